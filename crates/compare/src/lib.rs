@@ -1,0 +1,1 @@
+//! granshear-compare (being written).

@@ -1,0 +1,1 @@
+//! granshear-engine (being written).

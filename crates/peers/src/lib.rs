@@ -1,0 +1,1 @@
+//! granshear-peers (being written).

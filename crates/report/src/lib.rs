@@ -1,0 +1,1 @@
+//! granshear-report (being written).

@@ -1,0 +1,789 @@
+//! **Scenes**: what to simulate. A scene file (TOML) names the particles, the contact law, the
+//! integration settings, the three-step preparation and the shear protocol of the paper
+//! (Vescovi, Berzi & di Prisco, "Fluid-solid transition in unsteady, homogeneous, granular shear
+//! flows", section 2). This crate parses it, rejects bad input with an error naming the field, the
+//! value and the allowed range ([`SceneError`]), fills in defaults, and derives the quantities every
+//! code needs ([`Derived`]: masses, dashpots, tangential stiffness, contact duration, time step, box).
+//!
+//! ## Units
+//! Every number in a scene is in one consistent unit system; the shipped scenes use the paper's
+//! dimensionless units d = rho_p = k_n = 1, so that times are t* = t sqrt(k_n/(rho_p d^3)), rates
+//! gamma_dot* = gamma_dot sqrt(rho_p d^3 / k_n), pressures p* = p d / k_n. [`Scales`] converts any
+//! scene to those units; the series format is always dimensionless.
+//!
+//! ## Conventions
+//! Dashpots in a scene are *absolute* (force = gamma * v, units mass/time), as in the paper and
+//! MercuryDPM. Peers that use other conventions (LAMMPS: per effective mass) convert in
+//! `granshear_peers::units`, nowhere else.
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::path::Path;
+
+/// A scene input error: which field, what value, and what would have been allowed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SceneError {
+    #[error("scene {file}: field `{field}` = {value} is invalid: allowed {allowed}")]
+    Range {
+        file: String,
+        field: String,
+        value: String,
+        allowed: String,
+    },
+    #[error("scene {file}: {message}")]
+    Parse { file: String, message: String },
+    #[error("scene {file}: cannot read: {message}")]
+    Io { file: String, message: String },
+}
+
+impl SceneError {
+    /// The offending field, when the error is about one field.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            SceneError::Range { field, .. } => Some(field),
+            _ => None,
+        }
+    }
+}
+
+/// A complete scene. Every section but `particles` has defaults (the paper's values).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Short identifier, used in file names and reports.
+    pub name: String,
+    /// Free text: what this scene is for, which table or figure of the paper it reproduces.
+    #[serde(default)]
+    pub description: String,
+    /// Seed of every random choice (positions and velocities of the initial gas).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    pub particles: Particles,
+    #[serde(default)]
+    pub contact: Contact,
+    #[serde(default)]
+    pub integration: Integration,
+    pub preparation: Preparation,
+    pub shear: Shear,
+    #[serde(default)]
+    pub output: Output,
+    /// Deliberate physics errors, used only to prove that the gate catches them. Never set these
+    /// in a real scene.
+    #[serde(default, skip_serializing_if = "Faults::is_none")]
+    pub faults: Faults,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+/// Particle population. Equal spheres now; `size_ratio` leaves room for a size distribution.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Particles {
+    /// Number of particles N (the paper: 2000).
+    pub count: usize,
+    /// Diameter d (length unit of the paper's scaling).
+    #[serde(default = "one")]
+    pub diameter: f64,
+    /// Particle density rho_p (mass per volume).
+    #[serde(default = "one")]
+    pub density: f64,
+    /// Size distribution. Only "mono" (identical spheres, as in the paper) is implemented.
+    #[serde(default)]
+    pub distribution: Distribution,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Distribution {
+    #[default]
+    Mono,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// Which normal force the Coulomb cap |f_t| <= mu |f_n| uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CoulombNormal {
+    /// Spring plus dashpot normal force (LAMMPS gran/hooke/history, LIGGGHTS, MercuryDPM).
+    #[default]
+    Total,
+    /// Spring part only, k_n delta_n.
+    Elastic,
+}
+
+/// What happens to the tangential spring when the Coulomb cap is hit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SlidingRule {
+    /// The spring is rescaled so that spring plus dashpot force equals the cap
+    /// (LAMMPS gran/hooke/history, MercuryDPM sliding friction).
+    #[default]
+    SpringAndDashpot,
+    /// The spring alone is truncated to |k_t delta_t| = mu |f_n| and the dashpot is dropped while
+    /// sliding (LIGGGHTS tangential history, Cundall-Strack).
+    SpringOnly,
+}
+
+/// Linear spring-dashpot contact law with tangential history and a Coulomb cap (paper, section 2).
+/// Give either `et` or `kt_over_kn`; the other follows from the paper's relation
+/// k_t = (2/7) k_n (pi^2 + ln^2 e_t) / (pi^2 + ln^2 e_n).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Contact {
+    /// Normal spring stiffness k_n (force/length; the paper's stiffness unit).
+    #[serde(default = "one")]
+    pub kn: f64,
+    /// Normal coefficient of restitution e_n in (0, 1]; 1 means no normal dashpot.
+    #[serde(default = "e07")]
+    pub en: f64,
+    /// Tangential coefficient of restitution e_t in (0, 1]; defaults to e_n.
+    #[serde(default)]
+    pub et: Option<f64>,
+    /// k_t / k_n; defaults from e_t by the paper's relation (2/7 when e_t = e_n).
+    #[serde(default)]
+    pub kt_over_kn: Option<f64>,
+    /// Interparticle friction coefficient during shear (the paper: 0.3). 0 = frictionless.
+    #[serde(default = "mu03")]
+    pub mu: f64,
+    /// Tangential dashpot on (the paper's gamma_t) or off.
+    #[serde(default = "yes")]
+    pub tangential_damping: bool,
+    #[serde(default)]
+    pub coulomb_normal: CoulombNormal,
+    #[serde(default)]
+    pub sliding: SlidingRule,
+}
+
+fn e07() -> f64 {
+    0.7
+}
+fn mu03() -> f64 {
+    0.3
+}
+fn yes() -> bool {
+    true
+}
+
+impl Default for Contact {
+    fn default() -> Self {
+        Contact {
+            kn: 1.0,
+            en: 0.7,
+            et: None,
+            kt_over_kn: None,
+            mu: 0.3,
+            tangential_damping: true,
+            coulomb_normal: CoulombNormal::Total,
+            sliding: SlidingRule::SpringAndDashpot,
+        }
+    }
+}
+
+/// Time integration and neighbour search.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Integration {
+    /// Time step as a fraction of the binary contact duration t_c (default 1/50, the paper's
+    /// customary choice). Allowed (0, 0.25]: velocity Verlet on the pair oscillator is stable for
+    /// dt < (2/pi) t_c = 0.64 t_c, and modes of a dense contact network are up to about 2.5 times
+    /// faster than the pair mode.
+    #[serde(default = "dt50")]
+    pub dt_over_tc: f64,
+    /// Verlet skin as a fraction of d (neighbour lists rebuilt when a particle has moved skin/2).
+    #[serde(default = "skin")]
+    pub skin: f64,
+    /// Worker threads for the force loop (1 = serial). Results are bit-for-bit reproducible for a
+    /// given thread count.
+    #[serde(default = "one_usize")]
+    pub threads: usize,
+}
+
+fn dt50() -> f64 {
+    0.02
+}
+fn skin() -> f64 {
+    0.2
+}
+fn one_usize() -> usize {
+    1
+}
+
+impl Default for Integration {
+    fn default() -> Self {
+        Integration {
+            dt_over_tc: 0.02,
+            skin: 0.2,
+            threads: 1,
+        }
+    }
+}
+
+/// The three-step preparation of section 2.1: (i) a frictionless random gas at `nu0` left to
+/// randomise; (ii) friction `mu0` and isotropic compression `nu0 -> nu` by affine box shrink;
+/// (iii) relaxation at constant `nu` with a background viscous force until the kinetic energy is
+/// below `ke_threshold`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Preparation {
+    /// Volume fraction of the initial random gas, stage (i). Dense gases (the paper goes to 0.58,
+    /// far above random sequential placement) are reached by growing the particles from a dilute
+    /// random placement during stage (i), frictionless.
+    pub nu0: f64,
+    /// Friction coefficient during compression and relaxation, stages (ii)-(iii).
+    pub mu0: f64,
+    /// Target volume fraction of the specimen (kept constant during shear).
+    pub nu: f64,
+    /// Initial granular temperature of the random gas (T*, velocity^2 scale), stage (i).
+    #[serde(default = "t0")]
+    pub gas_temperature: f64,
+    /// Duration of stage (i), in t*.
+    #[serde(default = "gas_time")]
+    pub gas_time: f64,
+    /// Duration of the compression, stage (ii), in t* (the paper: 1.9e4 for 0.53 -> 0.59).
+    #[serde(default = "comp_time")]
+    pub compression_time: f64,
+    /// Background viscous force per unit mass, f = -b m v, during stage (iii); b in 1/t*.
+    #[serde(default = "bdamp")]
+    pub background_damping: f64,
+    /// Stage (iii) ends when the kinetic energy per particle falls below this (in k_n d^2)...
+    #[serde(default = "ke_thr")]
+    pub ke_threshold: f64,
+    /// ... or after this long (t*), whichever comes first.
+    #[serde(default = "relax_max")]
+    pub max_relax_time: f64,
+}
+
+fn t0() -> f64 {
+    1e-4
+}
+fn gas_time() -> f64 {
+    200.0
+}
+fn comp_time() -> f64 {
+    2000.0
+}
+fn bdamp() -> f64 {
+    0.05
+}
+fn ke_thr() -> f64 {
+    1e-12
+}
+fn relax_max() -> f64 {
+    5000.0
+}
+
+/// How the shear is driven.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Driver {
+    /// Lees-Edwards periodic boundaries in z (flow x, gradient z, vorticity y), periodic in x, y.
+    #[default]
+    LeesEdwards,
+    /// Two rough walls of frozen particles at the bottom and top in z moving at -V and +V along x,
+    /// periodic in x and y; measured over the central region `wall_exclusion` d from the walls.
+    Walls,
+}
+
+/// How the velocity field starts when shear is switched on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShearStart {
+    /// Specimen at rest: the boundary moves instantly and the profile develops (the paper).
+    #[default]
+    Rest,
+    /// Every particle given the affine streaming velocity u(z) = rate (z - L/2) e_x.
+    Affine,
+}
+
+/// Constant-volume shear at constant rate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Shear {
+    #[serde(default)]
+    pub driver: Driver,
+    /// Dimensionless shear rate gamma_dot* = gamma_dot sqrt(rho_p d^3 / k_n) (the paper: 3.16e-5).
+    pub rate: f64,
+    /// Total accumulated strain to run.
+    pub strain: f64,
+    /// Strain window for the per-window statistics (the paper: 0.01).
+    #[serde(default = "win")]
+    pub window: f64,
+    /// Strain between samples; default window / 10 (the paper's 10 measurements per window).
+    #[serde(default)]
+    pub sample_interval: Option<f64>,
+    #[serde(default)]
+    pub start: ShearStart,
+    /// Walls driver only: thickness of each frozen rough wall, in d.
+    #[serde(default = "wall_thick")]
+    pub wall_thickness: f64,
+    /// Walls driver only: measurement region excludes this distance from each wall, in d.
+    #[serde(default = "wall_excl")]
+    pub wall_exclusion: f64,
+}
+
+fn win() -> f64 {
+    0.01
+}
+fn wall_thick() -> f64 {
+    1.5
+}
+fn wall_excl() -> f64 {
+    3.0
+}
+
+/// Optional outputs.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    /// Write particle snapshots in the LAMMPS dump format every this much strain (0 = never).
+    #[serde(default)]
+    pub dump_interval: f64,
+}
+
+/// Deliberate errors for proving the gate works (issue: injected physics errors must be caught).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Faults {
+    /// Do not rotate the stored tangential spring into the current tangent plane.
+    #[serde(default)]
+    pub no_tangent_projection: bool,
+    /// Omit the Lees-Edwards velocity shift for images across the sheared boundary.
+    #[serde(default)]
+    pub no_le_velocity_shift: bool,
+}
+
+impl Faults {
+    pub fn is_none(&self) -> bool {
+        *self == Faults::default()
+    }
+}
+
+/// Largest volume fraction accepted: below the densest packing of equal spheres (0.7405).
+pub const NU_MAX: f64 = 0.74;
+/// Largest accepted dt / t_c (see [`Integration::dt_over_tc`]).
+pub const DT_OVER_TC_MAX: f64 = 0.25;
+
+/// Quantities derived from a scene that every code uses. All in the scene's own units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Derived {
+    /// Particle mass m = rho_p pi d^3 / 6.
+    pub mass: f64,
+    /// Moment of inertia of a solid sphere, I = m d^2 / 10.
+    pub inertia: f64,
+    /// Effective mass of a pair of equal spheres, m_eff = m / 2. The paper writes m_p in the
+    /// damping formulas; it must be the pair's effective mass for e_n to come out as requested.
+    pub meff: f64,
+    /// Tangential stiffness k_t.
+    pub kt: f64,
+    /// Absolute normal dashpot gamma_n = sqrt(4 m_eff k_n ln^2 e_n / (pi^2 + ln^2 e_n)).
+    pub gamma_n: f64,
+    /// Absolute tangential dashpot gamma_t = sqrt((2/7) 4 m_eff k_t ln^2 e_t / (pi^2 + ln^2 e_t)).
+    pub gamma_t: f64,
+    /// Binary contact duration t_c = sqrt(m_eff (pi^2 + ln^2 e_n) / k_n).
+    pub tc: f64,
+    /// Time step dt = dt_over_tc * t_c.
+    pub dt: f64,
+    /// Box edge at the initial gas, L0 = (N pi d^3 / (6 nu0))^(1/3).
+    pub l0: f64,
+    /// Box edge of the specimen, L = (N pi d^3 / (6 nu))^(1/3).
+    pub l: f64,
+    /// Shear rate in the scene's units (1/time).
+    pub rate: f64,
+    /// Strain between samples.
+    pub sample_interval: f64,
+    /// Integration steps of the shear stage (rounded up).
+    pub shear_steps: u64,
+    /// Steps between samples (at least 1).
+    pub sample_every: u64,
+}
+
+/// Unit scales of the paper's dimensionless variables for a scene (multiply a dimensionless value
+/// by the scale to get the scene's units; divide to go the other way).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Scales {
+    pub length: f64,
+    pub time: f64,
+    pub mass: f64,
+    pub velocity: f64,
+    pub stress: f64,
+    /// Granular temperature (velocity^2) scale k_n / (rho_p d).
+    pub temperature: f64,
+    pub energy: f64,
+}
+
+/// The paper's restitution-to-dashpot relation (Silbert et al. 2001): absolute dashpot for a
+/// linear oscillator of mass `m` and stiffness `k` that rebounds with restitution `e`.
+pub fn dashpot_for_restitution(m: f64, k: f64, e: f64) -> f64 {
+    if e >= 1.0 {
+        return 0.0;
+    }
+    let l = e.ln();
+    (4.0 * m * k * l * l / (PI * PI + l * l)).sqrt()
+}
+
+/// Contact duration of a damped linear oscillator of mass `m`, stiffness `k`, restitution `e`.
+pub fn contact_duration(m: f64, k: f64, e: f64) -> f64 {
+    let l = if e >= 1.0 { 0.0 } else { e.ln() };
+    (m * (PI * PI + l * l) / k).sqrt()
+}
+
+fn range(file: &str, field: &str, value: impl std::fmt::Display, allowed: &str) -> SceneError {
+    SceneError::Range {
+        file: file.to_string(),
+        field: field.to_string(),
+        value: value.to_string(),
+        allowed: allowed.to_string(),
+    }
+}
+
+impl Scene {
+    /// Read, parse and validate a scene file.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        Scene::from_toml_str(&text, &file)
+    }
+
+    /// Parse and validate scene TOML; `file` is only used in error messages.
+    pub fn from_toml_str(text: &str, file: &str) -> Result<Scene, SceneError> {
+        let scene: Scene = toml::from_str(text).map_err(|e| SceneError::Parse {
+            file: file.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        scene.validate(file)?;
+        Ok(scene)
+    }
+
+    /// Check every field against its allowed range.
+    pub fn validate(&self, file: &str) -> Result<(), SceneError> {
+        let pos = |field: &str, v: f64| -> Result<(), SceneError> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(range(file, field, v, "a finite number > 0"))
+            }
+        };
+        let nonneg = |field: &str, v: f64| -> Result<(), SceneError> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(range(file, field, v, "a finite number >= 0"))
+            }
+        };
+        if self.name.is_empty()
+            || !self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
+        {
+            return Err(range(
+                file,
+                "name",
+                format!("{:?}", self.name),
+                "a non-empty name of letters, digits, '_', '-', '.'",
+            ));
+        }
+        if self.particles.count < 2 || self.particles.count > 10_000_000 {
+            return Err(range(
+                file,
+                "particles.count",
+                self.particles.count,
+                "2 ..= 10000000",
+            ));
+        }
+        pos("particles.diameter", self.particles.diameter)?;
+        pos("particles.density", self.particles.density)?;
+        let c = &self.contact;
+        pos("contact.kn", c.kn)?;
+        let unit = |field: &str, v: f64| -> Result<(), SceneError> {
+            if v.is_finite() && v > 0.0 && v <= 1.0 {
+                Ok(())
+            } else {
+                Err(range(file, field, v, "(0, 1]"))
+            }
+        };
+        unit("contact.en", c.en)?;
+        if let Some(et) = c.et {
+            unit("contact.et", et)?;
+        }
+        if let Some(r) = c.kt_over_kn {
+            if !(r.is_finite() && r >= 0.0 && r <= 10.0) {
+                return Err(range(file, "contact.kt_over_kn", r, "[0, 10]"));
+            }
+        }
+        let mu_ok = |field: &str, v: f64| -> Result<(), SceneError> {
+            if v.is_finite() && (0.0..=10.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(range(file, field, v, "[0, 10]"))
+            }
+        };
+        mu_ok("contact.mu", c.mu)?;
+        let i = &self.integration;
+        if !(i.dt_over_tc.is_finite() && i.dt_over_tc > 0.0 && i.dt_over_tc <= DT_OVER_TC_MAX) {
+            return Err(range(
+                file,
+                "integration.dt_over_tc",
+                i.dt_over_tc,
+                &format!(
+                    "(0, {DT_OVER_TC_MAX}] (stability limit of velocity Verlet for a dense contact network; the pair oscillator alone is unstable above 2/pi = 0.64)"
+                ),
+            ));
+        }
+        if !(i.skin.is_finite() && i.skin > 0.0 && i.skin <= 2.0) {
+            return Err(range(file, "integration.skin", i.skin, "(0, 2] (in d)"));
+        }
+        if i.threads == 0 || i.threads > 256 {
+            return Err(range(file, "integration.threads", i.threads, "1 ..= 256"));
+        }
+        let p = &self.preparation;
+        let nu_ok = |field: &str, v: f64| -> Result<(), SceneError> {
+            if v.is_finite() && v > 0.0 && v < NU_MAX {
+                Ok(())
+            } else {
+                Err(range(file, field, v, &format!("(0, {NU_MAX})")))
+            }
+        };
+        nu_ok("preparation.nu0", p.nu0)?;
+        nu_ok("preparation.nu", p.nu)?;
+        if p.nu0 > p.nu {
+            return Err(range(
+                file,
+                "preparation.nu0",
+                p.nu0,
+                &format!("<= preparation.nu = {} (the preparation compresses)", p.nu),
+            ));
+        }
+        mu_ok("preparation.mu0", p.mu0)?;
+        nonneg("preparation.gas_temperature", p.gas_temperature)?;
+        nonneg("preparation.gas_time", p.gas_time)?;
+        nonneg("preparation.compression_time", p.compression_time)?;
+        nonneg("preparation.background_damping", p.background_damping)?;
+        pos("preparation.ke_threshold", p.ke_threshold)?;
+        nonneg("preparation.max_relax_time", p.max_relax_time)?;
+        let s = &self.shear;
+        if !(s.rate.is_finite() && s.rate >= 0.0 && s.rate <= 1.0) {
+            return Err(range(file, "shear.rate", s.rate, "[0, 1] (dimensionless gamma_dot*)"));
+        }
+        if !(s.strain.is_finite() && s.strain >= 0.0 && s.strain <= 1000.0) {
+            return Err(range(file, "shear.strain", s.strain, "[0, 1000]"));
+        }
+        pos("shear.window", s.window)?;
+        if let Some(si) = s.sample_interval {
+            if !(si.is_finite() && si > 0.0 && si <= s.window) {
+                return Err(range(
+                    file,
+                    "shear.sample_interval",
+                    si,
+                    &format!("(0, shear.window = {}]", s.window),
+                ));
+            }
+        }
+        pos("shear.wall_thickness", s.wall_thickness)?;
+        nonneg("shear.wall_exclusion", s.wall_exclusion)?;
+        nonneg("output.dump_interval", self.output.dump_interval)?;
+        // Box large enough for N: a cell list needs at least 3 cells of edge >= d + skin along
+        // every axis, so that no particle interacts with two images of the same particle.
+        let d = self.particles.diameter;
+        let l = self.box_edge(p.nu);
+        let need = 3.0 * d * (1.0 + i.skin);
+        if l < need {
+            return Err(range(
+                file,
+                "particles.count",
+                self.particles.count,
+                &format!(
+                    "a count that gives a box edge L >= 3 (d + skin) = {need:.3} at nu = {}; this count gives L = {l:.3}",
+                    p.nu
+                ),
+            ));
+        }
+        if s.driver == Driver::Walls {
+            let need_w = 2.0 * (s.wall_thickness + s.wall_exclusion) * d + d;
+            if l < need_w {
+                return Err(range(
+                    file,
+                    "particles.count",
+                    self.particles.count,
+                    &format!("a count that gives L >= 2 (wall_thickness + wall_exclusion) d + d = {need_w:.3} for the walls driver; this count gives L = {l:.3}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Box edge for volume fraction `nu`: L = (N pi d^3 / (6 nu))^(1/3).
+    pub fn box_edge(&self, nu: f64) -> f64 {
+        let d = self.particles.diameter;
+        (self.particles.count as f64 * PI * d * d * d / (6.0 * nu)).cbrt()
+    }
+
+    /// Tangential restitution in use (defaults to e_n).
+    pub fn et(&self) -> f64 {
+        self.contact.et.unwrap_or(self.contact.en)
+    }
+
+    /// The paper's unit scales for this scene.
+    pub fn scales(&self) -> Scales {
+        let d = self.particles.diameter;
+        let rho = self.particles.density;
+        let kn = self.contact.kn;
+        let time = (rho * d * d * d / kn).sqrt();
+        Scales {
+            length: d,
+            time,
+            mass: rho * d * d * d,
+            velocity: d / time,
+            stress: kn / d,
+            temperature: kn / (rho * d),
+            energy: kn * d * d,
+        }
+    }
+
+    /// Derived parameters (paper, eq. 1 and section 2).
+    pub fn derived(&self) -> Derived {
+        let d = self.particles.diameter;
+        let mass = self.particles.density * PI * d * d * d / 6.0;
+        let meff = 0.5 * mass;
+        let kn = self.contact.kn;
+        let en = self.contact.en;
+        let et = self.et();
+        let ln2 = |e: f64| if e >= 1.0 { 0.0 } else { e.ln().powi(2) };
+        let kt = match self.contact.kt_over_kn {
+            Some(r) => r * kn,
+            None => 2.0 / 7.0 * kn * (PI * PI + ln2(et)) / (PI * PI + ln2(en)),
+        };
+        let gamma_n = dashpot_for_restitution(meff, kn, en);
+        // Tangential oscillator of a sticking contact between solid spheres has mass (2/7) m_eff.
+        let gamma_t = if self.contact.tangential_damping {
+            dashpot_for_restitution(2.0 / 7.0 * meff, kt, et)
+        } else {
+            0.0
+        };
+        let tc = contact_duration(meff, kn, en);
+        let dt = self.integration.dt_over_tc * tc;
+        let scales = self.scales();
+        let rate = self.shear.rate / scales.time;
+        let sample_interval = self.shear.sample_interval.unwrap_or(self.shear.window / 10.0);
+        let (shear_steps, sample_every) = if rate > 0.0 {
+            let steps = (self.shear.strain / (rate * dt)).ceil() as u64;
+            let every = ((sample_interval / (rate * dt)).round() as u64).max(1);
+            (steps, every)
+        } else {
+            // No shear: `strain` is read as a duration in units of the sample interval.
+            let steps = (self.shear.strain * 1e3).ceil() as u64;
+            (steps, ((sample_interval * 1e3).round() as u64).max(1))
+        };
+        Derived {
+            mass,
+            inertia: mass * d * d / 10.0,
+            meff,
+            kt,
+            gamma_n,
+            gamma_t,
+            tc,
+            dt,
+            l0: self.box_edge(self.preparation.nu0),
+            l: self.box_edge(self.preparation.nu),
+            rate,
+            sample_interval,
+            shear_steps,
+            sample_every,
+        }
+    }
+
+    /// Canonical TOML of the resolved scene (all defaults filled in).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a scene always serialises")
+    }
+
+    /// Hash of the resolved scene (SHA-256 of its canonical JSON), first 16 hex digits.
+    pub fn hash(&self) -> String {
+        let json = serde_json::to_vec(self).expect("a scene always serialises");
+        granshear_series::sha256_hex(&json)[..16].to_string()
+    }
+
+    /// Hash of only what determines the prepared specimen (particles, contact law, integration,
+    /// preparation, seed): shear runs at different rates share a prepared specimen.
+    pub fn preparation_hash(&self) -> String {
+        let key = serde_json::json!({
+            "seed": self.seed,
+            "particles": self.particles,
+            "contact": self.contact,
+            "integration": self.integration,
+            "preparation": self.preparation,
+            "faults": self.faults,
+        });
+        granshear_series::sha256_hex(key.to_string().as_bytes())[..16].to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MIN: &str = r#"
+name = "t"
+[particles]
+count = 500
+[preparation]
+nu0 = 0.5
+mu0 = 0.0
+nu = 0.6
+[shear]
+rate = 1e-3
+strain = 0.1
+"#;
+
+    #[test]
+    fn paper_numbers() {
+        let s = Scene::from_toml_str(MIN, "t.toml").unwrap();
+        let d = s.derived();
+        // values worked out by hand in ../shared/notes/peers.md (d = rho = kn = 1, e = 0.7)
+        assert!((d.meff - PI / 12.0).abs() < 1e-15);
+        assert!((d.tc - 1.6178).abs() < 1e-4, "tc {}", d.tc);
+        assert!((d.gamma_n - 0.11544).abs() < 1e-5, "gn {}", d.gamma_n);
+        assert!((d.kt - 2.0 / 7.0).abs() < 1e-15);
+        assert!((d.gamma_t - 0.032983).abs() < 1e-6, "gt {}", d.gamma_t);
+        assert!((d.dt - 0.032356).abs() < 1e-5);
+    }
+
+    fn err_of(text: &str) -> SceneError {
+        Scene::from_toml_str(text, "bad.toml").unwrap_err()
+    }
+
+    #[test]
+    fn bad_input_names_field_value_and_range() {
+        let e = err_of(&MIN.replace("nu = 0.6", "nu = 0.8"));
+        assert_eq!(e.field(), Some("preparation.nu"));
+        assert!(e.to_string().contains("0.8") && e.to_string().contains("(0, 0.74)"));
+        let e = err_of(&MIN.replace("[shear]", "[contact]\nen = 1.5\n[shear]"));
+        assert_eq!(e.field(), Some("contact.en"));
+        let e = err_of(&MIN.replace("[shear]", "[contact]\nkn = -1\n[shear]"));
+        assert_eq!(e.field(), Some("contact.kn"));
+        let e = err_of(&MIN.replace("[shear]", "[integration]\ndt_over_tc = 0.5\n[shear]"));
+        assert_eq!(e.field(), Some("integration.dt_over_tc"));
+        let e = err_of(&MIN.replace("count = 500", "count = 10"));
+        assert_eq!(e.field(), Some("particles.count"));
+        let e = err_of(&MIN.replace("mu0 = 0.0", "mu0 = 0.0\ncolour = 3"));
+        assert!(e.to_string().contains("colour"), "{e}");
+    }
+
+    #[test]
+    fn hash_is_stable_and_sensitive() {
+        let a = Scene::from_toml_str(MIN, "a").unwrap();
+        let mut b = a.clone();
+        assert_eq!(a.hash(), b.hash());
+        b.shear.rate = 2e-3;
+        assert_ne!(a.hash(), b.hash());
+        assert_eq!(a.preparation_hash(), b.preparation_hash());
+    }
+}

@@ -1,0 +1,1 @@
+//! granshear-suite (being written).
