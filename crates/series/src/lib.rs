@@ -38,6 +38,9 @@
 //! Files are written atomically ([`atomic_write`]): a temporary file in the same directory, then a
 //! rename, so a reader never sees half a file and an interrupted write loses nothing already there.
 
+pub mod specimen;
+pub use specimen::{ContactHistory, Specimen};
+
 use serde::{Deserialize, Serialize};
 use std::fs;
 use std::io::Write;
