@@ -571,7 +571,12 @@ impl Scene {
         nonneg("preparation.max_relax_time", p.max_relax_time)?;
         let s = &self.shear;
         if !(s.rate.is_finite() && s.rate >= 0.0 && s.rate <= 1.0) {
-            return Err(range(file, "shear.rate", s.rate, "[0, 1] (dimensionless gamma_dot*)"));
+            return Err(range(
+                file,
+                "shear.rate",
+                s.rate,
+                "[0, 1] (dimensionless gamma_dot*)",
+            ));
         }
         if !(s.strain.is_finite() && s.strain >= 0.0 && s.strain <= 1000.0) {
             return Err(range(file, "shear.strain", s.strain, "[0, 1000]"));
@@ -672,7 +677,10 @@ impl Scene {
         let dt = self.integration.dt_over_tc * tc;
         let scales = self.scales();
         let rate = self.shear.rate / scales.time;
-        let sample_interval = self.shear.sample_interval.unwrap_or(self.shear.window / 10.0);
+        let sample_interval = self
+            .shear
+            .sample_interval
+            .unwrap_or(self.shear.window / 10.0);
         let (shear_steps, sample_every) = if rate > 0.0 {
             let steps = (self.shear.strain / (rate * dt)).ceil() as u64;
             let every = ((sample_interval / (rate * dt)).round() as u64).max(1);

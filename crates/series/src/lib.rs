@@ -328,8 +328,22 @@ pub fn series_to_csv(samples: &[Sample]) -> String {
     out.push('\n');
     for s in samples {
         let vals = [
-            s.t, s.strain, s.z, s.z_nr, s.p, s.temp, s.sxx, s.syy, s.szz, s.sxy, s.sxz, s.syz,
-            s.ekin, s.eel, s.sliding, s.max_overlap,
+            s.t,
+            s.strain,
+            s.z,
+            s.z_nr,
+            s.p,
+            s.temp,
+            s.sxx,
+            s.syy,
+            s.szz,
+            s.sxy,
+            s.sxz,
+            s.syz,
+            s.ekin,
+            s.eel,
+            s.sliding,
+            s.max_overlap,
         ];
         out.push_str(&s.step.to_string());
         for v in vals {
@@ -589,12 +603,18 @@ pub fn window_stats(samples: &[Sample], q: Quantity, window: f64) -> Vec<WindowS
 /// Render per-window statistics for Z, p and T as `windows.csv`.
 pub fn windows_to_csv(samples: &[Sample], window: f64) -> String {
     let qs = [Quantity::Z, Quantity::P, Quantity::T];
-    let stats: Vec<Vec<WindowStat>> = qs.iter().map(|&q| window_stats(samples, q, window)).collect();
+    let stats: Vec<Vec<WindowStat>> = qs
+        .iter()
+        .map(|&q| window_stats(samples, q, window))
+        .collect();
     let mut out = String::from("strain_lo,strain_hi,n,Z_mean,Z_sigma,Z_rel_sigma,p_mean,p_sigma,p_rel_sigma,T_mean,T_sigma,T_rel_sigma\n");
     for (k, w) in stats[0].iter().enumerate() {
         out.push_str(&format!("{:?},{:?},{}", w.strain_lo, w.strain_hi, w.n));
         for st in &stats {
-            match st.iter().find(|x| (x.strain_lo - w.strain_lo).abs() < 1e-9 * window) {
+            match st
+                .iter()
+                .find(|x| (x.strain_lo - w.strain_lo).abs() < 1e-9 * window)
+            {
                 Some(x) => out.push_str(&format!(
                     ",{},{},{}",
                     fmt_f(x.mean),
@@ -648,7 +668,10 @@ mod tests {
     #[test]
     fn bad_inputs_name_file_and_line() {
         let p = Path::new("x.csv");
-        assert!(matches!(parse_series(p, ""), Err(SeriesError::Empty { .. })));
+        assert!(matches!(
+            parse_series(p, ""),
+            Err(SeriesError::Empty { .. })
+        ));
         assert!(matches!(
             parse_series(p, "a,b\n1,2\n"),
             Err(SeriesError::Schema { .. })

@@ -97,8 +97,15 @@ impl Specimen {
         if s.vel.len() != n || s.omega.len() != n || s.diameter.len() != n || s.mass.len() != n {
             return Err(err("per-particle arrays have different lengths".into()));
         }
-        if let Some(c) = s.contacts.iter().find(|c| c.i as usize >= n || c.j as usize >= n) {
-            return Err(err(format!("contact ({}, {}) names a particle beyond N = {n}", c.i, c.j)));
+        if let Some(c) = s
+            .contacts
+            .iter()
+            .find(|c| c.i as usize >= n || c.j as usize >= n)
+        {
+            return Err(err(format!(
+                "contact ({}, {}) names a particle beyond N = {n}",
+                c.i, c.j
+            )));
         }
         Ok(s)
     }
