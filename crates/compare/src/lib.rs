@@ -1,6 +1,43 @@
 //! granshear-compare: the verdicts users act on. It owns the statistics of correlated series
-//! ([`stats`]), the cross-code comparator (`granshear compare`, [`compare_runs`]) and the
-//! critical-point analysis (`granshear critical`, [`critical_point`]). It reads only the series
-//! format (`granshear_series`), never the engine, so any producer can be judged.
+//! ([`stats`]), the cross-code comparator (`granshear compare`, [`compare_runs`]), the
+//! critical-point analysis (`granshear critical`, [`critical_point`]) and their tolerances and
+//! reference values, kept as data in `reference/`. It reads only the series format
+//! (`granshear_series`), never the engine, so any producer can be judged.
 
+pub mod cli;
+pub mod compare;
+pub mod critical;
 pub mod stats;
+pub mod tolerances;
+
+pub use compare::{compare_runs, CompareOptions, Comparison};
+pub use critical::{critical_point, CriticalReference, CriticalResult};
+pub use stats::Verdict;
+pub use tolerances::Tolerances;
+
+use granshear_series::{Run, SeriesError};
+use std::path::{Path, PathBuf};
+
+/// Errors of the comparator: all of them mean unusable input (exit code 2 in the CLI).
+#[derive(Debug, thiserror::Error)]
+pub enum CompareError {
+    /// Unreadable, empty, truncated, NaN-carrying or wrongly shaped series or run.json.
+    #[error(transparent)]
+    Series(#[from] SeriesError),
+    #[error("tolerances {path}: {message}")]
+    Tolerances { path: PathBuf, message: String },
+    #[error("critical reference {path}: {message}")]
+    Reference { path: PathBuf, message: String },
+    #[error("strain ranges do not overlap: {detail}")]
+    NoOverlap { detail: String },
+    #[error("{0}")]
+    Input(String),
+}
+
+/// Read runs (run directories or `series.csv` files).
+pub fn read_runs(paths: &[PathBuf]) -> Result<Vec<Run>, CompareError> {
+    paths
+        .iter()
+        .map(|p| granshear_series::read_run(Path::new(p)).map_err(CompareError::from))
+        .collect()
+}

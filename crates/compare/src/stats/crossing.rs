@@ -40,7 +40,7 @@ pub fn crossings(x1: &[f64], y1: &[f64], x2: &[f64], y2: &[f64]) -> Vec<Crossing
     }
     let lo = x1[0].max(x2[0]);
     let hi = x1[x1.len() - 1].min(x2[x2.len() - 1]);
-    if !(hi > lo) {
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return out;
     }
     let mut grid: Vec<f64> = x1

@@ -151,7 +151,10 @@ mod tests {
                 .map(|i| 10.0 * (-(i as f64) / 60.0).exp())
                 .sum::<f64>()
                 / kept as f64;
-            assert!(bias < (3.0 / kept as f64).sqrt(), "seed {seed}: bias {bias}");
+            assert!(
+                bias < (3.0 / kept as f64).sqrt(),
+                "seed {seed}: bias {bias}"
+            );
         }
         // A step: 200 samples at +5, then steady.
         let mut x = ar1(2000, 0.0, 0.0, 1.0, 9);
@@ -184,7 +187,10 @@ mod tests {
         assert_eq!(e.verdict, Verdict::Differ);
         assert!(e.ci_hi < -0.07 && e.p_value > 0.5);
         // Shift equal to the margin: neither.
-        assert_eq!(tost(&a, &b(1.07), 0.07, 0.05).verdict, Verdict::Inconclusive);
+        assert_eq!(
+            tost(&a, &b(1.07), 0.07, 0.05).verdict,
+            Verdict::Inconclusive
+        );
         // Tiny margin: cannot show equivalence even with equal means.
         assert_eq!(tost(&a, &b(1.0), 0.01, 0.05).verdict, Verdict::Inconclusive);
         // Known t statistics: diff 0, margin 0.0283 = 2 se_diff, df = 200:
@@ -205,7 +211,11 @@ mod tests {
         // Equal variances and df: 2 df.
         assert!((welch_df(&a, &a) - 18.0).abs() < 1e-12);
         // One side negligible: that side's df.
-        let b = MeanEstimate { se: 1e-6, df: 1000.0, ..a };
+        let b = MeanEstimate {
+            se: 1e-6,
+            df: 1000.0,
+            ..a
+        };
         assert!((welch_df(&a, &b) - 9.0).abs() < 1e-6);
     }
 

@@ -1,0 +1,703 @@
+//! The critical point of steady homogeneous shear (`granshear critical`): from steady states of
+//! runs over the volume fraction nu at two or more shear rates, the point (nu_c, Z_c) where the
+//! steady Z(nu) curves of different rates cross (the paper's Fig. 3), with moving-block bootstrap
+//! confidence intervals; each run classed fluid or solid by sigma_p/p and by Z against Z_c; and
+//! the Sun & Sundaresan scaling p* = A (Z - Z_c)^2 fitted in the solid regime. Checked against
+//! `reference/critical.toml` ([`CriticalReference`]).
+//!
+//! Per run: nu, rate and mu come from run.json's resolved scene (`scene.preparation.nu`,
+//! `scene.shear.rate`, `scene.contact.mu`); the steady state starts at the larger MSER-5
+//! truncation of Z and p*; the steady mean and standard error are block-averaged
+//! (Flyvbjerg-Petersen); sigma_p/p is the mean over steady windows (`scene.shear.window`, default
+//! 0.01) of the per-window p standard deviation over its mean, as in the paper.
+//!
+//! Crossing estimator: runs of the same rate and nu (seeds) are averaged; each rate gives a
+//! piecewise-linear Z(nu) curve; for every pair of rates the most decisive sign change of the
+//! difference is located (see [`crate::stats::crossing`]); nu_c is the mean over crossing pairs
+//! and Z_c the mean of both curves there. Bootstrap: every run's steady Z series is resampled by
+//! moving blocks (block length from its autocorrelation time) and the estimator re-run; the CI
+//! is the percentile interval of the replicates that cross. All dimensionless.
+
+use crate::stats::{self, bootstrap, crossings, mser5};
+use crate::CompareError;
+use granshear_series::{window_stats, Quantity, Run};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The embedded default reference file.
+pub const DEFAULT_CRITICAL: &str = include_str!("../../../reference/critical.toml");
+
+/// value(mu) = a + b exp(-k mu).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExpFit {
+    pub a: f64,
+    pub b: f64,
+    pub k: f64,
+}
+
+impl ExpFit {
+    pub fn at(&self, mu: f64) -> f64 {
+        self.a + self.b * (-self.k * mu).exp()
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PaperPoint {
+    pub mu: f64,
+    pub nu_c: f64,
+    pub z_c: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fits {
+    pub nu_c: ExpFit,
+    pub z_c: ExpFit,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CriticalTolerance {
+    pub nu_c: f64,
+    pub z_c: f64,
+    pub max_ci_width_nu_c: f64,
+    pub max_ci_width_z_c: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Classification {
+    /// sigma_p/p above this: fluid.
+    pub fluid_rel_sigma_p: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BootstrapSettings {
+    pub reps: usize,
+    pub seed: u64,
+    pub confidence: f64,
+}
+
+/// Reference values and tolerances of the critical point (`reference/critical.toml`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CriticalReference {
+    pub paper: PaperPoint,
+    pub fit: Fits,
+    pub tolerance: CriticalTolerance,
+    pub classification: Classification,
+    pub bootstrap: BootstrapSettings,
+}
+
+impl Default for CriticalReference {
+    /// The embedded `reference/critical.toml`.
+    fn default() -> Self {
+        CriticalReference::parse(
+            Path::new("reference/critical.toml (embedded)"),
+            DEFAULT_CRITICAL,
+        )
+        .expect("embedded reference/critical.toml is valid (checked by a test)")
+    }
+}
+
+impl CriticalReference {
+    pub fn load(path: &Path) -> Result<CriticalReference, CompareError> {
+        let text = std::fs::read_to_string(path).map_err(|e| CompareError::Reference {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        CriticalReference::parse(path, &text)
+    }
+
+    pub fn parse(path: &Path, text: &str) -> Result<CriticalReference, CompareError> {
+        let err = |message: String| CompareError::Reference {
+            path: path.to_path_buf(),
+            message,
+        };
+        let r: CriticalReference = toml::from_str(text).map_err(|e| err(e.to_string()))?;
+        let pos = [
+            ("tolerance.nu_c", r.tolerance.nu_c),
+            ("tolerance.z_c", r.tolerance.z_c),
+            ("tolerance.max_ci_width_nu_c", r.tolerance.max_ci_width_nu_c),
+            ("tolerance.max_ci_width_z_c", r.tolerance.max_ci_width_z_c),
+            (
+                "classification.fluid_rel_sigma_p",
+                r.classification.fluid_rel_sigma_p,
+            ),
+        ];
+        for (f, v) in pos {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(err(format!("field `{f}` = {v}: allowed range is (0, inf)")));
+            }
+        }
+        if !(r.bootstrap.confidence > 0.5 && r.bootstrap.confidence < 1.0) {
+            return Err(err(format!(
+                "field `bootstrap.confidence` = {}: allowed range is (0.5, 1)",
+                r.bootstrap.confidence
+            )));
+        }
+        if !(20..=100_000).contains(&r.bootstrap.reps) {
+            return Err(err(format!(
+                "field `bootstrap.reps` = {}: allowed range is [20, 100000]",
+                r.bootstrap.reps
+            )));
+        }
+        Ok(r)
+    }
+
+    /// Reference (nu_c, Z_c) at friction mu: the paper's Fig. 3 values at its mu, else the fits.
+    pub fn at(&self, mu: f64) -> (f64, f64, &'static str) {
+        if (mu - self.paper.mu).abs() < 1e-9 {
+            (self.paper.nu_c, self.paper.z_c, "paper Fig. 3")
+        } else {
+            (
+                self.fit.nu_c.at(mu),
+                self.fit.z_c.at(mu),
+                "fits nu_c(mu), Z_c(mu) (Sun & Sundaresan)",
+            )
+        }
+    }
+}
+
+/// Fluid or solid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Phase {
+    Fluid,
+    Solid,
+}
+
+/// Steady state of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSteady {
+    pub path: String,
+    pub nu: f64,
+    pub rate: f64,
+    pub mu: f64,
+    pub steady_from_strain: f64,
+    pub steady_detected: bool,
+    pub samples: usize,
+    pub z: f64,
+    pub z_se: f64,
+    pub p: f64,
+    pub p_se: f64,
+    pub rel_sigma_p: f64,
+    pub rel_sigma_z: f64,
+    pub phase_by_fluctuation: Phase,
+    pub phase_by_z: Phase,
+    /// The two classifications agree.
+    pub consistent: bool,
+    #[serde(skip)]
+    z_series: Vec<f64>,
+    #[serde(skip)]
+    block_len: usize,
+}
+
+/// A check against the reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CheckStatus {
+    Within,
+    Outside,
+    /// The confidence interval is wider than the reference allows.
+    TooUncertain,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Check {
+    pub estimate: f64,
+    pub ci_lo: f64,
+    pub ci_hi: f64,
+    pub reference: f64,
+    pub tolerance: f64,
+    pub status: CheckStatus,
+}
+
+/// Sun & Sundaresan fit p* = A (Z - Z_c)^2 in the solid regime.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SolidFit {
+    pub points: usize,
+    /// Free fit sqrt(p*) = sqrt(A) (Z - Z_c): both A and Z_c from the data.
+    pub prefactor: f64,
+    pub z_c: f64,
+    pub r2: f64,
+    /// Prefactor with Z_c fixed to the crossing estimate.
+    pub prefactor_at_crossing: f64,
+}
+
+/// Result of [`critical_point`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CriticalResult {
+    pub mu: f64,
+    pub reference_source: String,
+    pub rates: Vec<f64>,
+    pub runs: Vec<RunSteady>,
+    pub nu_c: Check,
+    pub z_c: Check,
+    /// Share of bootstrap replicates in which the curves cross.
+    pub bootstrap_cross_share: f64,
+    pub bootstrap_reps: usize,
+    /// Confidence level of the bootstrap intervals.
+    pub confidence: f64,
+    pub solid_fit: Option<SolidFit>,
+    pub notes: Vec<String>,
+}
+
+impl CriticalResult {
+    /// Both nu_c and Z_c within tolerance (and certain enough).
+    pub fn pass(&self) -> bool {
+        self.nu_c.status == CheckStatus::Within && self.z_c.status == CheckStatus::Within
+    }
+
+    pub fn render_text(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "granshear critical: {} runs, mu = {}, rates {:?}",
+            self.runs.len(),
+            self.mu,
+            self.rates
+        );
+        let _ = writeln!(
+            s,
+            "{:<40} {:>7} {:>10} {:>8} {:>8} {:>11} {:>10} {:>8} {:>8}",
+            "run", "nu", "rate", "Z", "se Z", "p*", "sig_p/p", "by sig", "by Z"
+        );
+        for r in &self.runs {
+            let _ = writeln!(
+                s,
+                "{:<40} {:>7.4} {:>10.3e} {:>8.4} {:>8.4} {:>11.4e} {:>10.3e} {:>8} {:>8}{}",
+                r.path,
+                r.nu,
+                r.rate,
+                r.z,
+                r.z_se,
+                r.p,
+                r.rel_sigma_p,
+                format!("{:?}", r.phase_by_fluctuation).to_lowercase(),
+                format!("{:?}", r.phase_by_z).to_lowercase(),
+                if r.steady_detected {
+                    ""
+                } else {
+                    "  (no steady state)"
+                }
+            );
+        }
+        for (name, c) in [("nu_c", &self.nu_c), ("Z_c", &self.z_c)] {
+            let _ = writeln!(
+                s,
+                "{name:<5} = {:.4}  {:.0}% CI [{:.4}, {:.4}]  reference {:.4} +- {}  -> {:?}",
+                c.estimate,
+                100.0 * self.confidence,
+                c.ci_lo,
+                c.ci_hi,
+                c.reference,
+                c.tolerance,
+                c.status
+            );
+        }
+        let _ = writeln!(
+            s,
+            "reference: {}; curves cross in {:.1}% of {} bootstrap replicates",
+            self.reference_source,
+            100.0 * self.bootstrap_cross_share,
+            self.bootstrap_reps
+        );
+        match &self.solid_fit {
+            Some(f) => {
+                let _ = writeln!(
+                    s,
+                    "solid regime p* = A (Z - Zc)^2 over {} runs: A = {:.4e}, Zc = {:.3} (R^2 {:.3}); A at the crossing Zc = {:.4e}",
+                    f.points, f.prefactor, f.z_c, f.r2, f.prefactor_at_crossing
+                );
+            }
+            None => {
+                let _ = writeln!(s, "solid regime fit: fewer than 2 solid runs");
+            }
+        }
+        for n in &self.notes {
+            let _ = writeln!(s, "note: {n}");
+        }
+        let _ = writeln!(s, "RESULT: {}", if self.pass() { "PASS" } else { "FAIL" });
+        s
+    }
+}
+
+fn scene_f64(run: &Run, path: &[&str]) -> Result<f64, CompareError> {
+    let meta = run.meta.as_ref().ok_or_else(|| {
+        CompareError::Input(format!(
+            "{}: no run.json; `critical` needs it for nu, shear rate and mu",
+            run.dir.display()
+        ))
+    })?;
+    let mut v = &meta.scene;
+    for k in path {
+        v = v.get(k).ok_or_else(|| {
+            CompareError::Input(format!(
+                "{}: run.json has no `scene.{}`",
+                run.dir.display(),
+                path.join(".")
+            ))
+        })?;
+    }
+    v.as_f64().filter(|x| x.is_finite()).ok_or_else(|| {
+        CompareError::Input(format!(
+            "{}: run.json `scene.{}` = {v} is not a finite number",
+            run.dir.display(),
+            path.join(".")
+        ))
+    })
+}
+
+fn steady_of(run: &Run, threshold: f64, z_ref: f64) -> Result<RunSteady, CompareError> {
+    let nu = scene_f64(run, &["preparation", "nu"])?;
+    let rate = scene_f64(run, &["shear", "rate"])?;
+    let mu = scene_f64(run, &["contact", "mu"])?;
+    let window = scene_f64(run, &["shear", "window"]).unwrap_or(0.01);
+    let s = &run.samples;
+    let zs: Vec<f64> = s.iter().map(|x| x.z).collect();
+    let ps: Vec<f64> = s.iter().map(|x| x.p).collect();
+    let (mz, mp) = (mser5(&zs), mser5(&ps));
+    let detected = mz.is_some_and(|m| m.detected) && mp.is_some_and(|m| m.detected);
+    let cut = mz
+        .map_or(0, |m| m.truncate)
+        .max(mp.map_or(0, |m| m.truncate))
+        .min(s.len() - 1);
+    let start = s[cut].strain;
+    let z_series = zs[cut..].to_vec();
+    let bz = stats::block_average(&z_series).ok_or_else(|| {
+        CompareError::Input(format!(
+            "{}: fewer than 2 steady samples",
+            run.dir.display()
+        ))
+    })?;
+    let bp = stats::block_average(&ps[cut..]).ok_or_else(|| {
+        CompareError::Input(format!(
+            "{}: fewer than 2 steady samples",
+            run.dir.display()
+        ))
+    })?;
+    let rel = |q: Quantity| {
+        let w: Vec<f64> = window_stats(&s[cut..], q, window)
+            .into_iter()
+            .filter(|w| w.n >= 2 && w.rel_sigma.is_finite())
+            .map(|w| w.rel_sigma)
+            .collect();
+        if w.is_empty() {
+            f64::NAN
+        } else {
+            w.iter().sum::<f64>() / w.len() as f64
+        }
+    };
+    let rel_sigma_p = rel(Quantity::P);
+    let tau = stats::integrated_autocorr(&z_series).map_or(0.5, |a| a.tau_int);
+    let phase_by_fluctuation = if rel_sigma_p > threshold {
+        Phase::Fluid
+    } else {
+        Phase::Solid
+    };
+    let phase_by_z = if bz.mean > z_ref {
+        Phase::Solid
+    } else {
+        Phase::Fluid
+    };
+    Ok(RunSteady {
+        path: run.dir.display().to_string(),
+        nu,
+        rate,
+        mu,
+        steady_from_strain: start,
+        steady_detected: detected,
+        samples: z_series.len(),
+        z: bz.mean,
+        z_se: bz.se,
+        p: bp.mean,
+        p_se: bp.se,
+        rel_sigma_p,
+        rel_sigma_z: rel(Quantity::Z),
+        phase_by_fluctuation,
+        phase_by_z,
+        consistent: phase_by_fluctuation == phase_by_z,
+        block_len: bootstrap::block_length(z_series.len(), tau),
+        z_series,
+    })
+}
+
+/// Curves per rate: sorted (nu, mean Z over runs with that nu).
+fn curves(groups: &[Vec<(f64, f64)>]) -> Vec<(Vec<f64>, Vec<f64>)> {
+    groups
+        .iter()
+        .map(|pts| {
+            let mut xs: Vec<f64> = Vec::new();
+            let mut ys: Vec<f64> = Vec::new();
+            let mut cnt: Vec<f64> = Vec::new();
+            for &(nu, z) in pts {
+                match xs.iter().position(|&x| (x - nu).abs() < 1e-9) {
+                    Some(i) => {
+                        ys[i] += z;
+                        cnt[i] += 1.0;
+                    }
+                    None => {
+                        xs.push(nu);
+                        ys.push(z);
+                        cnt.push(1.0);
+                    }
+                }
+            }
+            let mut v: Vec<(f64, f64)> = xs
+                .into_iter()
+                .zip(ys.iter().zip(&cnt).map(|(y, c)| y / c))
+                .collect();
+            v.sort_by(|a, b| a.0.total_cmp(&b.0));
+            v.into_iter().unzip()
+        })
+        .collect()
+}
+
+/// The crossing estimator (see the module docs): `None` when no pair of rate curves crosses.
+pub fn estimate_crossing(groups: &[Vec<(f64, f64)>]) -> Option<(f64, f64)> {
+    let c = curves(groups);
+    let mut nus = Vec::new();
+    let mut zs = Vec::new();
+    for i in 0..c.len() {
+        for j in i + 1..c.len() {
+            let best = crossings(&c[i].0, &c[i].1, &c[j].0, &c[j].1)
+                .into_iter()
+                .max_by(|a, b| a.strength.total_cmp(&b.strength));
+            if let Some(x) = best {
+                let zj = stats::interp(&c[j].0, &c[j].1, x.x).unwrap_or(x.y);
+                nus.push(x.x);
+                zs.push(0.5 * (x.y + zj));
+            }
+        }
+    }
+    if nus.is_empty() {
+        return None;
+    }
+    let n = nus.len() as f64;
+    Some((nus.iter().sum::<f64>() / n, zs.iter().sum::<f64>() / n))
+}
+
+fn check(est: f64, ci: (f64, f64), reference: f64, tol: f64, max_width: f64) -> Check {
+    let width = ci.1 - ci.0;
+    let status = if !est.is_finite() || width.is_nan() || width > max_width {
+        CheckStatus::TooUncertain
+    } else if (est - reference).abs() <= tol {
+        CheckStatus::Within
+    } else {
+        CheckStatus::Outside
+    };
+    Check {
+        estimate: est,
+        ci_lo: ci.0,
+        ci_hi: ci.1,
+        reference,
+        tolerance: tol,
+        status,
+    }
+}
+
+fn fit_solid(runs: &[RunSteady], zc_cross: f64) -> Option<SolidFit> {
+    let pts: Vec<(f64, f64)> = runs
+        .iter()
+        .filter(|r| {
+            r.phase_by_fluctuation == Phase::Solid && r.phase_by_z == Phase::Solid && r.p > 0.0
+        })
+        .map(|r| (r.z, r.p.sqrt()))
+        .collect();
+    if pts.len() < 2 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let syy: f64 = pts.iter().map(|p| (p.1 - my).powi(2)).sum();
+    if sxx <= 0.0 {
+        return None;
+    }
+    let b = sxy / sxx;
+    let a = my - b * mx;
+    let r2 = if syy > 0.0 {
+        sxy * sxy / (sxx * syy)
+    } else {
+        1.0
+    };
+    let num: f64 = runs
+        .iter()
+        .filter(|r| r.phase_by_fluctuation == Phase::Solid && r.phase_by_z == Phase::Solid)
+        .map(|r| r.p * (r.z - zc_cross).powi(2))
+        .sum();
+    let den: f64 = runs
+        .iter()
+        .filter(|r| r.phase_by_fluctuation == Phase::Solid && r.phase_by_z == Phase::Solid)
+        .map(|r| (r.z - zc_cross).powi(4))
+        .sum();
+    Some(SolidFit {
+        points: pts.len(),
+        prefactor: b * b,
+        z_c: if b != 0.0 { -a / b } else { f64::NAN },
+        r2,
+        prefactor_at_crossing: if den > 0.0 { num / den } else { f64::NAN },
+    })
+}
+
+/// Find the critical point of a sweep (see the module docs). Errors (unusable input): runs
+/// without run.json or without nu / rate / mu in the scene, runs of different mu, fewer than two
+/// rates with at least two volume fractions each.
+pub fn critical_point(
+    runs: &[Run],
+    reference: &CriticalReference,
+) -> Result<CriticalResult, CompareError> {
+    if runs.is_empty() {
+        return Err(CompareError::Input("no runs given".into()));
+    }
+    let mu0 = scene_f64(&runs[0], &["contact", "mu"])?;
+    let (nu_ref, z_ref, source) = reference.at(mu0);
+    let mut steady = Vec::new();
+    for r in runs {
+        let s = steady_of(r, reference.classification.fluid_rel_sigma_p, z_ref)?;
+        if (s.mu - mu0).abs() > 1e-9 {
+            return Err(CompareError::Input(format!(
+                "{} has mu = {} but {} has mu = {mu0}: a sweep must share the friction coefficient",
+                s.path,
+                s.mu,
+                runs[0].dir.display()
+            )));
+        }
+        steady.push(s);
+    }
+    // Deterministic order whatever the argument order.
+    steady.sort_by(|a, b| {
+        a.rate
+            .total_cmp(&b.rate)
+            .then(a.nu.total_cmp(&b.nu))
+            .then(a.path.cmp(&b.path))
+    });
+    let mut notes = Vec::new();
+    let undetected: Vec<&str> = steady
+        .iter()
+        .filter(|s| !s.steady_detected)
+        .map(|s| s.path.as_str())
+        .collect();
+    if !undetected.is_empty() {
+        notes.push(format!(
+            "MSER-5 found no steady state in {} (used from its truncation bound; run longer)",
+            undetected.join(", ")
+        ));
+    }
+    let mut rates: Vec<f64> = Vec::new();
+    for s in &steady {
+        if !rates.iter().any(|&r| ((r - s.rate) / r).abs() < 1e-6) {
+            rates.push(s.rate);
+        }
+    }
+    let group_of = |s: &RunSteady| {
+        rates
+            .iter()
+            .position(|&r| ((r - s.rate) / r).abs() < 1e-6)
+            .unwrap_or(0)
+    };
+    let distinct_nu = |g: usize| {
+        let mut v: Vec<f64> = steady
+            .iter()
+            .filter(|s| group_of(s) == g)
+            .map(|s| s.nu)
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        v.len()
+    };
+    let usable: Vec<usize> = (0..rates.len()).filter(|&g| distinct_nu(g) >= 2).collect();
+    if usable.len() < 2 {
+        return Err(CompareError::Input(format!(
+            "need at least two shear rates with at least two volume fractions each; found rates {:?} with {:?} distinct nu",
+            rates,
+            (0..rates.len()).map(distinct_nu).collect::<Vec<_>>()
+        )));
+    }
+    let groups_from = |zs: &[f64]| -> Vec<Vec<(f64, f64)>> {
+        usable
+            .iter()
+            .map(|&g| {
+                steady
+                    .iter()
+                    .zip(zs)
+                    .filter(|(s, _)| group_of(s) == g)
+                    .map(|(s, &z)| (s.nu, z))
+                    .collect()
+            })
+            .collect()
+    };
+    let means: Vec<f64> = steady.iter().map(|s| s.z).collect();
+    let point = estimate_crossing(&groups_from(&means));
+    if point.is_none() {
+        notes.push(
+            "the steady Z(nu) curves of different rates do not cross over the swept nu range"
+                .into(),
+        );
+    }
+    // Bootstrap.
+    let bs = reference.bootstrap;
+    let mut rng = bootstrap::rng(bs.seed);
+    let mut rep_nu = Vec::new();
+    let mut rep_z = Vec::new();
+    for _ in 0..bs.reps {
+        let zs: Vec<f64> = steady
+            .iter()
+            .map(|s| bootstrap::resample_mean(&s.z_series, s.block_len, &mut rng))
+            .collect();
+        if let Some((n, z)) = estimate_crossing(&groups_from(&zs)) {
+            rep_nu.push(n);
+            rep_z.push(z);
+        }
+    }
+    let share = rep_nu.len() as f64 / bs.reps as f64;
+    let nan2 = (f64::NAN, f64::NAN);
+    let ci_nu = bootstrap::percentile_interval(&mut rep_nu, bs.confidence).unwrap_or(nan2);
+    let ci_z = bootstrap::percentile_interval(&mut rep_z, bs.confidence).unwrap_or(nan2);
+    if share < 0.5 {
+        notes.push(format!(
+            "the curves cross in only {:.0}% of bootstrap replicates: the crossing is not resolved",
+            100.0 * share
+        ));
+    }
+    let (nu_c, z_c) = point.unwrap_or(nan2);
+    let t = reference.tolerance;
+    let mut nu_check = check(nu_c, ci_nu, nu_ref, t.nu_c, t.max_ci_width_nu_c);
+    let mut z_check = check(z_c, ci_z, z_ref, t.z_c, t.max_ci_width_z_c);
+    if share < 0.5 {
+        nu_check.status = CheckStatus::TooUncertain;
+        z_check.status = CheckStatus::TooUncertain;
+    }
+    let inconsistent: Vec<&str> = steady
+        .iter()
+        .filter(|s| !s.consistent)
+        .map(|s| s.path.as_str())
+        .collect();
+    if !inconsistent.is_empty() {
+        notes.push(format!(
+            "fluid/solid by sigma_p/p and by Z against Zc = {z_ref} disagree for {}",
+            inconsistent.join(", ")
+        ));
+    }
+    let solid_fit = fit_solid(&steady, if z_c.is_finite() { z_c } else { z_ref });
+    Ok(CriticalResult {
+        mu: mu0,
+        reference_source: source.into(),
+        rates: usable.iter().map(|&g| rates[g]).collect(),
+        runs: steady,
+        nu_c: nu_check,
+        z_c: z_check,
+        bootstrap_cross_share: share,
+        bootstrap_reps: bs.reps,
+        confidence: bs.confidence,
+        solid_fit,
+        notes,
+    })
+}
