@@ -23,12 +23,24 @@ struct Cli {
 enum Cmd {
     /// Validate a scene file and print it resolved, with its derived parameters.
     Scene(scene_cmd::SceneArgs),
+    /// Generate a LAMMPS or LIGGGHTS deck (input script + data file) for a scene.
+    Deck(granshear_peers::cli::DeckArgs),
+    /// Run a scene on LAMMPS or LIGGGHTS and parse its log into DIR/series.csv + DIR/run.json.
+    External(granshear_peers::cli::ExternalArgs),
+    /// Compare two runs or seed ensembles: transient bands, onset, TOST on steady means (exit 0 agree, 1 not, 2 bad input).
+    Compare(granshear_compare::cli::compare::CompareArgs),
+    /// Critical point nu_c, Z_c of a sweep over nu at several shear rates, checked against the paper.
+    Critical(granshear_compare::cli::critical::CriticalArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.cmd {
         Cmd::Scene(a) => scene_cmd::main(a),
+        Cmd::Deck(a) => granshear_peers::cli::deck_main(a),
+        Cmd::External(a) => granshear_peers::cli::external_main(a),
+        Cmd::Compare(a) => granshear_compare::cli::compare::main(a),
+        Cmd::Critical(a) => granshear_compare::cli::critical::main(a),
     };
     match result {
         Ok(code) => code,

@@ -1,0 +1,150 @@
+//! Command line of the peers: `granshear deck` (generate a deck) and `granshear external`
+//! (generate, run the program, parse its log into DIR/series.csv + DIR/run.json).
+
+use crate::deck::{generate, Start, DATA_NAME, INPUT_NAME};
+use crate::run::{run_external, start_state, ExternalOptions, StartFrom};
+use crate::Code;
+use anyhow::{bail, Context, Result};
+use granshear_scene::Scene;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Which peer program.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CodeArg {
+    Lammps,
+    Liggghts,
+}
+
+impl From<CodeArg> for Code {
+    fn from(c: CodeArg) -> Code {
+        match c {
+            CodeArg::Lammps => Code::Lammps,
+            CodeArg::Liggghts => Code::Liggghts,
+        }
+    }
+}
+
+/// Start of the deck.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FromArg {
+    /// The same random gas granshear starts from; the program runs the whole preparation.
+    Gas,
+    /// A granshear-prepared specimen (give --specimen); the program only shears.
+    Specimen,
+}
+
+fn start_from(from: FromArg, specimen: &Option<PathBuf>) -> Result<StartFrom> {
+    match (from, specimen) {
+        (FromArg::Gas, None) => Ok(StartFrom::Gas),
+        (FromArg::Gas, Some(_)) => bail!("--specimen is only used with --from specimen"),
+        (FromArg::Specimen, Some(p)) => Ok(StartFrom::Specimen(p.clone())),
+        (FromArg::Specimen, None) => {
+            bail!("--from specimen needs --specimen FILE (a specimen.json from `granshear prepare` or `granshear run`)")
+        }
+    }
+}
+
+/// `granshear deck SCENE --code lammps|liggghts --out DIR [--from gas|specimen] [--specimen FILE]`
+#[derive(Debug, clap::Args)]
+pub struct DeckArgs {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    #[arg(long, value_enum)]
+    pub code: CodeArg,
+    /// Output directory: in.granshear and data.granshear are written there.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long, value_enum, default_value = "gas")]
+    pub from: FromArg,
+    /// Prepared specimen (with --from specimen).
+    #[arg(long)]
+    pub specimen: Option<PathBuf>,
+}
+
+pub fn deck_main(a: DeckArgs) -> Result<ExitCode> {
+    let scene = Scene::load(&a.scene)?;
+    let code: Code = a.code.into();
+    let from = start_from(a.from, &a.specimen)?;
+    // Check the conventions before any work (and before writing anything).
+    crate::deck::input_script(&scene, code, crate::deck::StartMode::Gas)?;
+    let state = start_state(&scene, &from)?;
+    let start = match from {
+        StartFrom::Gas => Start::Gas(&state),
+        StartFrom::Specimen(_) => Start::Specimen(&state),
+    };
+    let deck = generate(&scene, code, start)?;
+    deck.write(&a.out)?;
+    println!(
+        "wrote {} and {} ({} deck for scene `{}`, start {}, deck sha256 {})",
+        a.out.join(INPUT_NAME).display(),
+        a.out.join(DATA_NAME).display(),
+        code,
+        scene.name,
+        deck.mode.name(),
+        deck.hash()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `granshear external SCENE --code lammps|liggghts --out DIR [--from gas|specimen] [--specimen FILE]`
+#[derive(Debug, clap::Args)]
+pub struct ExternalArgs {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    #[arg(long, value_enum)]
+    pub code: CodeArg,
+    /// Run directory: deck, log, series.csv, run.json.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long, value_enum, default_value = "gas")]
+    pub from: FromArg,
+    /// Prepared specimen (with --from specimen).
+    #[arg(long)]
+    pub specimen: Option<PathBuf>,
+    /// LAMMPS OpenMP threads (1 = serial).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+pub fn external_main(a: ExternalArgs) -> Result<ExitCode> {
+    let scene = Scene::load(&a.scene)?;
+    let code: Code = a.code.into();
+    let opts = ExternalOptions {
+        from: start_from(a.from, &a.specimen)?,
+        progress: !a.quiet,
+        threads: a.threads,
+    };
+    let meta = run_external(&scene, code, &a.out, &opts)
+        .with_context(|| format!("{code} run of scene `{}`", scene.name))?;
+    println!(
+        "{} {}: {} shear steps in {:.2} s ({:.0} steps/s, {:.3e} particle-steps/s), total wall {:.2} s; series in {}",
+        meta.code,
+        meta.code_version,
+        meta.steps,
+        meta.shear_wall_time_s,
+        meta.steps_per_s,
+        meta.particle_steps_per_s,
+        meta.wall_time_s,
+        a.out.join("series.csv").display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A progress bar over the shear steps, or None when off or stderr is not a terminal.
+pub fn progress_bar(on: bool, steps: u64, code: Code) -> Option<indicatif::ProgressBar> {
+    if !on || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new(steps);
+    let style = indicatif::ProgressStyle::with_template(&format!(
+        "{code} {{msg}} [{{bar:40}}] {{pos}}/{{len}} steps, {{per_sec}}, eta {{eta}}"
+    ))
+    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    b.set_style(style);
+    Some(b)
+}

@@ -1,0 +1,627 @@
+//! **Deck generation**: the LAMMPS or LIGGGHTS input script that runs a granshear scene's protocol
+//! with the scene's parameters, plus the data file with its initial state ([`crate::data`]).
+//!
+//! The input script depends only on the scene, the program and the start mode (never on the
+//! particle positions, which live in the data file), so the scripts of the shipped scenes are
+//! committed as golden files (`decks/lammps/`, `decks/liggghts/`) and any change shows in a diff.
+//!
+//! Protocols (all numbers dimensionless, `units lj`, see [`crate::units`]):
+//! * start [`Start::Specimen`]: the granshear-prepared specimen is sheared directly (its tangential
+//!   springs are not transferable and start at zero).
+//! * start [`Start::Gas`]: the deck runs the whole preparation itself from the same random gas:
+//!   (i) frictionless gas for `gas_time`; (ii) friction mu0 and affine isotropic compression to nu
+//!   (`fix deform ... final ... remap x`) over `compression_time`; (iii) `fix viscous` with
+//!   b m until the kinetic energy per particle (translational + rotational) is below
+//!   `ke_threshold` (checked every [`RELAX_CHECK_STEPS`] steps) or `max_relax_time` has passed.
+//! * shear, Lees-Edwards (LAMMPS only): prism box, `fix deform 1 xz erate RATE remap v`, flow x,
+//!   gradient z, vorticity y; every particle integrated by `fix nve/sphere`.
+//! * shear, walls: orthogonal box, boundary `p p f`; particles with centre below `wall_thickness`
+//!   (above L - `wall_thickness`) form the bottom (top) wall, frozen (`fix move linear`, spins 0)
+//!   at -V (+V) along x with V = rate L / 2; measurements over `wall_thickness + wall_exclusion`
+//!   < z < L - `wall_thickness - wall_exclusion`.
+//!
+//! Observables printed by `thermo` every `sample_every` shear steps, in the series format's
+//! scaling (crate `granshear-series`): `v_Z` (2C/N from `compute contact/atom`), `v_C` (C),
+//! `v_p` and `v_sxx`..`v_syz` (contact virial plus the kinetic part m (v - u)(v - u) / V about the
+//! streaming profile u(z) = rate (z - L/2) e_x, compression positive), `v_T`
+//! (<|v - u|^2>/3), `v_ekin` ((kinetic about u + rotational) per particle), `v_ovl` (largest
+//! overlap / d, LAMMPS only) and `v_kep` (lab-frame kinetic energy per particle, used by stage (iii)).
+
+use crate::data::{data_file, num, BoxShape};
+use crate::units::{check_conventions, dimless, stages, steps_for, wall_speed, Dimless};
+use crate::{Code, PeerError};
+use granshear_scene::{Driver, Scene, ShearStart};
+use granshear_series::Specimen;
+
+/// Name of the input script in a deck directory.
+pub const INPUT_NAME: &str = "in.granshear";
+/// Name of the data file in a deck directory.
+pub const DATA_NAME: &str = "data.granshear";
+/// Line the deck prints just before the shear run: the parser reads the thermo block after it.
+pub const SHEAR_MARKER: &str = "GRANSHEAR_SHEAR_BEGIN";
+/// Line printed after the shear run.
+pub const END_MARKER: &str = "GRANSHEAR_SHEAR_END";
+/// Stage (iii) checks its stop criterion every this many steps.
+pub const RELAX_CHECK_STEPS: u64 = 1000;
+/// Thermo interval during the preparation stages.
+pub const PREP_THERMO_STEPS: u64 = 1000;
+
+/// Where the deck starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StartMode {
+    /// From the random gas of stage (i): the program runs the whole preparation.
+    Gas,
+    /// From a granshear-prepared specimen: the program only shears.
+    Specimen,
+}
+
+impl StartMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            StartMode::Gas => "gas",
+            StartMode::Specimen => "specimen",
+        }
+    }
+}
+
+/// The initial state a deck starts from.
+#[derive(Debug, Clone, Copy)]
+pub enum Start<'a> {
+    Gas(&'a Specimen),
+    Specimen(&'a Specimen),
+}
+
+impl Start<'_> {
+    pub fn mode(&self) -> StartMode {
+        match self {
+            Start::Gas(_) => StartMode::Gas,
+            Start::Specimen(_) => StartMode::Specimen,
+        }
+    }
+    pub fn specimen(&self) -> &Specimen {
+        match self {
+            Start::Gas(s) | Start::Specimen(s) => s,
+        }
+    }
+}
+
+/// A generated deck: input script and data file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Deck {
+    pub code: Code,
+    pub mode: StartMode,
+    pub input: String,
+    pub data: String,
+}
+
+impl Deck {
+    /// SHA-256 of the input script and data file together (recorded in run.json notes).
+    pub fn hash(&self) -> String {
+        let mut b = self.input.as_bytes().to_vec();
+        b.extend_from_slice(self.data.as_bytes());
+        granshear_series::sha256_hex(&b)[..16].to_string()
+    }
+
+    /// Write `DIR/in.granshear` and `DIR/data.granshear` atomically.
+    pub fn write(&self, dir: &std::path::Path) -> Result<(), PeerError> {
+        granshear_series::atomic_write(&dir.join(INPUT_NAME), self.input.as_bytes())?;
+        granshear_series::atomic_write(&dir.join(DATA_NAME), self.data.as_bytes())?;
+        Ok(())
+    }
+}
+
+/// Generate the deck for `scene` on `code` from `start`.
+pub fn generate(scene: &Scene, code: Code, start: Start<'_>) -> Result<Deck, PeerError> {
+    let sp = start.specimen();
+    if sp.len() != scene.particles.count {
+        return Err(PeerError::Input(format!(
+            "the specimen has {} particles but the scene `{}` asks for particles.count = {}",
+            sp.len(),
+            scene.name,
+            scene.particles.count
+        )));
+    }
+    let input = input_script(scene, code, start.mode())?;
+    let shape = match (code, scene.shear.driver) {
+        (Code::Lammps, Driver::LeesEdwards) => BoxShape::Prism,
+        _ => BoxShape::Orthogonal,
+    };
+    let data = data_file(
+        scene,
+        sp,
+        shape,
+        &format!(
+            "granshear {} state of scene {} (scene hash {}), dimensionless units d = rho_p = k_n = 1",
+            start.mode().name(),
+            scene.name,
+            scene.hash()
+        ),
+    );
+    Ok(Deck {
+        code,
+        mode: start.mode(),
+        input,
+        data,
+    })
+}
+
+struct W {
+    s: String,
+}
+
+impl W {
+    fn line(&mut self, l: impl AsRef<str>) {
+        self.s.push_str(l.as_ref());
+        self.s.push('\n');
+    }
+    fn blank(&mut self) {
+        self.s.push('\n');
+    }
+}
+
+fn pair_lines(w: &mut W, code: Code, dl: &Dimless, mu: f64, tdamp: bool, first: bool) {
+    match code {
+        Code::Lammps => {
+            w.line(format!(
+                "pair_style gran/hooke/history {} {} {} {} {} {}",
+                num(dl.kn),
+                num(dl.kt),
+                num(dl.gamma_n_lammps),
+                num(dl.gamma_t_lammps),
+                num(mu),
+                if tdamp { 1 } else { 0 }
+            ));
+            w.line("pair_coeff * *");
+        }
+        Code::Liggghts => {
+            if first {
+                w.line(format!(
+                    "pair_style gran model hooke/stiffness tangential history absolute_damping on tangential_damping {}",
+                    if tdamp { "on" } else { "off" }
+                ));
+                w.line("pair_coeff * *");
+                w.line(format!(
+                    "fix gs_kn all property/global kn peratomtypepair 1 {}",
+                    num(dl.kn)
+                ));
+                w.line(format!(
+                    "fix gs_kt all property/global kt peratomtypepair 1 {}",
+                    num(dl.kt)
+                ));
+                w.line(format!(
+                    "fix gs_gn all property/global gamman_abs peratomtypepair 1 {}",
+                    num(dl.gamma_n_abs)
+                ));
+                w.line(format!(
+                    "fix gs_gt all property/global gammat_abs peratomtypepair 1 {}",
+                    num(dl.gamma_t_abs)
+                ));
+            }
+            w.line(format!(
+                "fix gs_mu all property/global coefficientFriction peratomtypepair 1 {}",
+                num(mu)
+            ));
+        }
+    }
+}
+
+/// Geometry of the walls driver, dimensionless.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WallGeometry {
+    pub l: f64,
+    /// Bottom wall: z < `bottom`; top wall: z > `top`.
+    pub bottom: f64,
+    pub top: f64,
+    /// Measurement region `zlo < z < zhi` and its volume.
+    pub zlo: f64,
+    pub zhi: f64,
+    pub volume: f64,
+    /// Wall speed V (the top wall moves at +V, the bottom one at -V).
+    pub speed: f64,
+}
+
+/// The walls driver's geometry for a scene (box edge L at nu).
+pub fn wall_geometry(scene: &Scene) -> WallGeometry {
+    let dl = dimless(scene);
+    let l = dl.l;
+    let wt = scene.shear.wall_thickness;
+    let ex = scene.shear.wall_exclusion;
+    let zlo = wt + ex;
+    let zhi = l - wt - ex;
+    WallGeometry {
+        l,
+        bottom: wt,
+        top: l - wt,
+        zlo,
+        zhi,
+        volume: l * l * (zhi - zlo),
+        speed: wall_speed(scene),
+    }
+}
+
+/// The input script alone (depends on scene, program and start mode only).
+pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String, PeerError> {
+    check_conventions(scene, code)?;
+    let dl = dimless(scene);
+    let der = scene.derived();
+    let st = stages(scene);
+    let n = scene.particles.count;
+    let walls = scene.shear.driver == Driver::Walls;
+    let tdamp = scene.contact.tangential_damping;
+    let prog = match code {
+        Code::Lammps => "LAMMPS (tested: 29 Sep 2021 - Update 2)",
+        Code::Liggghts => "LIGGGHTS-PUBLIC (tested: 3.8.0, Debian)",
+    };
+    let mut w = W { s: String::new() };
+    w.line(format!(
+        "# granshear deck for {prog}: scene `{}` (scene hash {}), start from the {}",
+        scene.name,
+        scene.hash(),
+        match mode {
+            StartMode::Gas => "random gas (the deck runs the whole preparation)",
+            StartMode::Specimen => "granshear-prepared specimen (tangential springs start at zero)",
+        }
+    ));
+    w.line("# Generated by granshear-peers (`granshear deck`); do not edit, regenerate.");
+    w.line("# Units: the paper's dimensionless units d = rho_p = k_n = 1, written as `units lj`;");
+    w.line("#   mass = rho_p pi d^3 / 6 = pi/6, pair effective mass pi/12.");
+    w.line(format!(
+        "# Contact: kn = {}, kt = {}, absolute dashpots gamma_n = {}, gamma_t = {} (e_n = {}, e_t = {}),",
+        num(dl.kn),
+        num(dl.kt),
+        num(dl.gamma_n_abs),
+        num(dl.gamma_t_abs),
+        num(scene.contact.en),
+        num(scene.et())
+    ));
+    match code {
+        Code::Lammps => w.line(format!(
+            "#   LAMMPS per-effective-mass damping {} and {}; Coulomb cap on the total normal force, spring+dashpot rescaled on sliding.",
+            num(dl.gamma_n_lammps),
+            num(dl.gamma_t_lammps)
+        )),
+        Code::Liggghts => w.line(
+            "#   LIGGGHTS absolute_damping; Coulomb cap on the total normal force, spring alone truncated on sliding.",
+        ),
+    }
+    w.line(format!(
+        "# Friction: gas 0, preparation mu0 = {}, shear mu = {}. tc = {}, dt = {} (dt/tc = {}).",
+        num(st.prep),
+        num(st.shear),
+        num(dl.tc),
+        num(dl.dt),
+        num(scene.integration.dt_over_tc)
+    ));
+    w.line(format!(
+        "# Shear: driver {}, rate {}, strain {}, {} steps, sampled every {} steps (strain {}).",
+        if walls { "walls" } else { "lees-edwards" },
+        num(dl.rate),
+        num(scene.shear.strain),
+        der.shear_steps,
+        der.sample_every,
+        num(der.sample_interval)
+    ));
+    w.blank();
+    w.line("units lj");
+    w.line("atom_style sphere");
+    w.line("atom_modify map array");
+    w.line("dimension 3");
+    // Walls in specimen mode: read straight into the non-periodic box.
+    if walls && mode == StartMode::Specimen {
+        w.line("boundary p p f");
+    } else {
+        w.line("boundary p p p");
+    }
+    w.line("newton off");
+    match code {
+        Code::Lammps => w.line("comm_modify vel yes"),
+        Code::Liggghts => w.line("communicate single vel yes"),
+    }
+    w.line(format!("read_data {DATA_NAME}"));
+    if code == Code::Liggghts {
+        w.line("hard_particles yes");
+    }
+    w.line(format!("neighbor {} bin", num(dl.skin)));
+    w.line("neigh_modify delay 0 every 1 check yes");
+    w.line(format!("timestep {}", num(dl.dt)));
+    let first_mu = match mode {
+        StartMode::Gas => st.gas,
+        StartMode::Specimen => st.shear,
+    };
+    pair_lines(&mut w, code, &dl, first_mu, tdamp, true);
+    w.blank();
+    w.line("# ---- measurements (see crates/peers/src/deck.rs for the definitions)");
+    w.line("variable gs_rate equal 0.0");
+    w.line("compute gs_c all contact/atom");
+    w.line("compute gs_ke all ke");
+    w.line("compute gs_rot all erotate/sphere");
+    w.line(format!(
+        "variable gs_ux atom vx-v_gs_rate*(z-{})",
+        num(0.5 * dl.l)
+    ));
+    let (mask, mask_end) = if walls { ("(", ")*v_gs_in") } else { ("", "") };
+    if walls {
+        let g = wall_geometry(scene);
+        w.line(format!(
+            "variable gs_in atom \"z>{} && z<{}\"",
+            num(g.zlo),
+            num(g.zhi)
+        ));
+    }
+    for (name, expr) in [
+        ("gs_kxx", "mass*v_gs_ux*v_gs_ux"),
+        ("gs_kyy", "mass*vy*vy"),
+        ("gs_kzz", "mass*vz*vz"),
+        ("gs_kxy", "mass*v_gs_ux*vy"),
+        ("gs_kxz", "mass*v_gs_ux*vz"),
+        ("gs_kyz", "mass*vy*vz"),
+        ("gs_u2", "v_gs_ux*v_gs_ux+vy*vy+vz*vz"),
+    ] {
+        w.line(format!("variable {name} atom {mask}{expr}{mask_end}"));
+    }
+    if walls {
+        match code {
+            Code::Lammps => w.line("compute gs_sa all stress/atom NULL pair"),
+            Code::Liggghts => w.line("compute gs_sa all stress/atom pair"),
+        }
+        w.line("variable gs_cin atom c_gs_c*v_gs_in");
+        for (k, c) in ["xx", "yy", "zz", "xy", "xz", "yz"].iter().enumerate() {
+            w.line(format!("variable gs_v{c} atom c_gs_sa[{}]*v_gs_in", k + 1));
+        }
+        w.line("compute gs_sum all reduce sum v_gs_cin v_gs_kxx v_gs_kyy v_gs_kzz v_gs_kxy v_gs_kxz v_gs_kyz v_gs_u2 v_gs_in v_gs_vxx v_gs_vyy v_gs_vzz v_gs_vxy v_gs_vxz v_gs_vyz");
+        let g = wall_geometry(scene);
+        let vm = num(g.volume);
+        w.line("variable Z equal c_gs_sum[1]/c_gs_sum[9]");
+        w.line("variable C equal c_gs_sum[1]/2");
+        // stress/atom is minus the per-atom pressure tensor times volume.
+        for (k, c) in ["xx", "yy", "zz", "xy", "xz", "yz"].iter().enumerate() {
+            w.line(format!(
+                "variable s{c} equal (c_gs_sum[{}]-c_gs_sum[{}])/{vm}",
+                k + 2,
+                k + 10
+            ));
+        }
+        w.line("variable T equal c_gs_sum[8]/(3*c_gs_sum[9])");
+        w.line(format!(
+            "variable ekin equal (0.5*(c_gs_sum[2]+c_gs_sum[3]+c_gs_sum[4])+c_gs_rot)/{n}"
+        ));
+    } else {
+        w.line("compute gs_vir all pressure NULL virial");
+        w.line("compute gs_sum all reduce sum c_gs_c v_gs_kxx v_gs_kyy v_gs_kzz v_gs_kxy v_gs_kxz v_gs_kyz v_gs_u2");
+        w.line(format!("variable Z equal c_gs_sum[1]/{n}"));
+        w.line("variable C equal c_gs_sum[1]/2");
+        for (k, c) in ["xx", "yy", "zz", "xy", "xz", "yz"].iter().enumerate() {
+            w.line(format!(
+                "variable s{c} equal c_gs_vir[{}]+c_gs_sum[{}]/vol",
+                k + 1,
+                k + 2
+            ));
+        }
+        w.line(format!("variable T equal c_gs_sum[8]/(3*{n})"));
+        w.line(format!(
+            "variable ekin equal (0.5*(c_gs_sum[2]+c_gs_sum[3]+c_gs_sum[4])+c_gs_rot)/{n}"
+        ));
+    }
+    w.line("variable p equal (v_sxx+v_syy+v_szz)/3");
+    w.line(format!("variable kep equal (c_gs_ke+c_gs_rot)/{n}"));
+    let ovl = if code == Code::Lammps {
+        w.line("compute gs_pl all pair/local dist");
+        w.line("compute gs_dmin all reduce min c_gs_pl");
+        w.line(format!(
+            "variable ovl equal max(0.0,{}-c_gs_dmin)",
+            num(dl.d)
+        ));
+        " v_ovl"
+    } else {
+        ""
+    };
+    w.line(format!(
+        "thermo_style custom step v_Z v_C v_p v_T v_sxx v_syy v_szz v_sxy v_sxz v_syz v_ekin{ovl} v_kep"
+    ));
+    w.line("thermo_modify norm no format float %.17g");
+    w.line("fix gs_nve all nve/sphere");
+    w.blank();
+
+    if mode == StartMode::Gas {
+        let gas_steps = steps_for(scene.preparation.gas_time, dl.dt);
+        let comp_steps = steps_for(scene.preparation.compression_time, dl.dt);
+        let relax_max = steps_for(scene.preparation.max_relax_time, dl.dt);
+        let chunks = relax_max.div_ceil(RELAX_CHECK_STEPS);
+        w.line(format!(
+            "# ---- preparation (i): frictionless random gas at nu0 = {} for t* = {}",
+            num(scene.preparation.nu0),
+            num(scene.preparation.gas_time)
+        ));
+        w.line(format!("thermo {PREP_THERMO_STEPS}"));
+        w.line(format!("run {gas_steps}"));
+        w.blank();
+        w.line(format!(
+            "# ---- preparation (ii): friction mu0 = {}, affine compression to nu = {} over t* = {}",
+            num(st.prep),
+            num(scene.preparation.nu),
+            num(scene.preparation.compression_time)
+        ));
+        pair_lines(&mut w, code, &dl, st.prep, tdamp, false);
+        let l = num(dl.l);
+        w.line(format!(
+            "fix gs_cmp all deform 1 x final 0.0 {l} y final 0.0 {l} z final 0.0 {l} remap x"
+        ));
+        w.line(format!("run {comp_steps}"));
+        w.line("unfix gs_cmp");
+        w.blank();
+        w.line(format!(
+            "# ---- preparation (iii): background damping b = {} (fix viscous b m = {}) until KE/N < {} (checked every {RELAX_CHECK_STEPS} steps) or t* = {}",
+            num(dl.background_damping),
+            num(dl.viscous_gamma),
+            num(dl.ke_threshold),
+            num(scene.preparation.max_relax_time)
+        ));
+        w.line(format!("fix gs_visc all viscous {}", num(dl.viscous_gamma)));
+        w.line(format!("variable gs_r loop {}", chunks.max(1)));
+        w.line("label gs_relax");
+        w.line(format!("run {RELAX_CHECK_STEPS}"));
+        w.line(format!(
+            "if \"${{kep}} < {}\" then \"jump SELF gs_relaxed\"",
+            num(dl.ke_threshold)
+        ));
+        w.line("next gs_r");
+        w.line("jump SELF gs_relax");
+        w.line("label gs_relaxed");
+        w.line("unfix gs_visc");
+        w.line("velocity all set 0.0 0.0 0.0");
+        w.blank();
+    }
+
+    w.line(format!(
+        "# ---- shear: mu = {}, rate {}, {} steps",
+        num(st.shear),
+        num(dl.rate),
+        der.shear_steps
+    ));
+    if mode == StartMode::Gas {
+        pair_lines(&mut w, code, &dl, st.shear, tdamp, false);
+    }
+    w.line(format!("variable gs_rate equal {}", num(dl.rate)));
+    if walls {
+        let g = wall_geometry(scene);
+        if mode == StartMode::Gas {
+            w.line("change_box all boundary p p f");
+        }
+        w.line(format!(
+            "region gs_rbot block INF INF INF INF INF {} units box",
+            num(g.bottom)
+        ));
+        w.line(format!(
+            "region gs_rtop block INF INF INF INF {} INF units box",
+            num(g.top)
+        ));
+        w.line("group gs_bot region gs_rbot");
+        w.line("group gs_top region gs_rtop");
+        w.line("group gs_wall union gs_bot gs_top");
+        w.line("group gs_mob subtract all gs_wall");
+        w.line("neigh_modify exclude group gs_wall gs_wall");
+        w.line("set group gs_wall omega 0.0 0.0 0.0");
+        w.line(format!("velocity gs_bot set {} 0.0 0.0", num(-g.speed)));
+        w.line(format!("velocity gs_top set {} 0.0 0.0", num(g.speed)));
+        w.line("unfix gs_nve");
+        w.line("fix gs_nve gs_mob nve/sphere");
+        w.line(format!(
+            "fix gs_mvb gs_bot move linear {} 0.0 0.0",
+            num(-g.speed)
+        ));
+        w.line(format!(
+            "fix gs_mvt gs_top move linear {} 0.0 0.0",
+            num(g.speed)
+        ));
+        if scene.shear.start == ShearStart::Affine {
+            w.line(format!(
+                "velocity gs_mob ramp vx {} {} z 0.0 {} sum yes units box",
+                num(-g.speed),
+                num(g.speed),
+                num(g.l)
+            ));
+        }
+    } else {
+        w.line(format!(
+            "fix gs_le all deform 1 xz erate {} remap v",
+            num(dl.rate)
+        ));
+        if scene.shear.start == ShearStart::Affine {
+            let v = 0.5 * dl.rate * dl.l;
+            w.line(format!(
+                "velocity all ramp vx {} {} z 0.0 {} sum yes units box",
+                num(-v),
+                num(v),
+                num(dl.l)
+            ));
+        }
+    }
+    w.line("reset_timestep 0");
+    w.line(format!("thermo {}", der.sample_every));
+    w.line(format!("print \"{SHEAR_MARKER}\""));
+    w.line(format!("run {}", der.shear_steps));
+    w.line(format!("print \"{END_MARKER}\""));
+    Ok(w.s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub(crate) fn scene(extra_contact: &str, driver: &str) -> Scene {
+        let count = if driver == "walls" { 2000 } else { 500 };
+        let text = format!(
+            r#"
+name = "deck-test"
+[particles]
+count = {count}
+[contact]
+{extra_contact}
+[preparation]
+nu0 = 0.5
+mu0 = 0.5
+nu = 0.6
+[shear]
+rate = 1e-3
+strain = 0.05
+driver = "{driver}"
+"#
+        );
+        Scene::from_toml_str(&text, "t.toml").unwrap()
+    }
+
+    #[test]
+    fn lammps_le_deck_has_the_protocol() {
+        let s = scene("", "lees-edwards");
+        let d = input_script(&s, Code::Lammps, StartMode::Gas).unwrap();
+        for needle in [
+            "units lj",
+            "comm_modify vel yes",
+            "pair_style gran/hooke/history 1.0 0.2857142857142857 0.44094",
+            "fix gs_le all deform 1 xz erate 0.001 remap v",
+            "fix gs_cmp all deform 1 x final 0.0 7.584",
+            "fix gs_visc all viscous 0.02617",
+            "fix gs_nve all nve/sphere",
+            "thermo 31",
+            SHEAR_MARKER,
+        ] {
+            assert!(d.contains(needle), "missing `{needle}` in\n{d}");
+        }
+        // friction stages in order: 0, mu0, mu
+        let mus: Vec<&str> = d
+            .lines()
+            .filter(|l| l.starts_with("pair_style"))
+            .map(|l| l.split_whitespace().nth(6).unwrap())
+            .collect();
+        assert_eq!(mus, ["0.0", "0.5", "0.3"]);
+    }
+
+    #[test]
+    fn liggghts_walls_deck() {
+        let s = scene("sliding = \"spring-only\"", "walls");
+        let d = input_script(&s, Code::Liggghts, StartMode::Specimen).unwrap();
+        for needle in [
+            "boundary p p f",
+            "communicate single vel yes",
+            "gamman_abs peratomtypepair 1 0.1154399",
+            "coefficientFriction peratomtypepair 1 0.3",
+            "fix gs_mvt gs_top move linear 0.006",
+            "compute gs_sa all stress/atom pair",
+        ] {
+            assert!(d.contains(needle), "missing `{needle}` in\n{d}");
+        }
+        assert!(!d.contains("deform"));
+        assert!(input_script(&s, Code::Liggghts, StartMode::Gas)
+            .unwrap()
+            .contains("change_box all boundary p p f"));
+    }
+
+    #[test]
+    fn wall_geometry_numbers() {
+        let s = scene("", "walls");
+        let g = wall_geometry(&s);
+        assert!((g.zlo - 4.5).abs() < 1e-12);
+        assert!((g.zhi - (g.l - 4.5)).abs() < 1e-12);
+        assert!((g.volume - g.l * g.l * (g.l - 9.0)).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,251 @@
+//! **Log parsing**: read what LAMMPS or LIGGGHTS printed (`log.lammps`, `log.liggghts`) into the
+//! series format. Only the thermo block of the shear run is read: the one after the line
+//! [`crate::deck::SHEAR_MARKER`] that the deck prints. Column names are matched with or without the
+//! `v_`/`c_` prefix (LAMMPS prints `v_Z`, LIGGGHTS 3.8.0 prints `Z`).
+//!
+//! A log that stops before the run's `Loop time` line (crash, kill, truncated file) still yields
+//! the rows read so far, with a [`LogProblem`] naming the file and line; an `ERROR` line is
+//! reported with its text.
+
+use granshear_series::Sample;
+use std::path::{Path, PathBuf};
+
+use crate::deck::SHEAR_MARKER;
+
+/// What was read from a log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParsedLog {
+    /// Program banner version (first line), e.g. "29 Sep 2021 - Update 2" or "LIGGGHTS-PUBLIC 3.8.0".
+    pub version: Option<String>,
+    /// Samples of the shear run, in the series format (t and strain from the step counter).
+    pub samples: Vec<Sample>,
+    /// `Loop time` of the shear run in seconds, and its step count, if the run finished.
+    pub loop_time_s: Option<f64>,
+    pub loop_steps: Option<u64>,
+    /// Whether the shear marker was seen.
+    pub shear_started: bool,
+    /// Why the series is incomplete, if it is.
+    pub problem: Option<LogProblem>,
+}
+
+/// A crash or truncation, located in the log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogProblem {
+    pub path: PathBuf,
+    pub line: usize,
+    pub message: String,
+}
+
+impl std::fmt::Display for LogProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}:{}: {}", self.path.display(), self.line, self.message)
+    }
+}
+
+/// Banner version of a LAMMPS or LIGGGHTS log's first line.
+pub fn banner_version(first_line: &str) -> Option<String> {
+    let l = first_line.trim();
+    if let Some(rest) = l.strip_prefix("LIGGGHTS (Version ") {
+        return rest.split(',').next().map(|s| s.trim().to_string());
+    }
+    if let Some(rest) = l.strip_prefix("LAMMPS (") {
+        return rest.strip_suffix(')').map(|s| s.trim().to_string());
+    }
+    None
+}
+
+fn strip_prefix(name: &str) -> &str {
+    name.strip_prefix("v_")
+        .or_else(|| name.strip_prefix("c_"))
+        .unwrap_or(name)
+}
+
+/// Parse log text. `dt` and `rate` are dimensionless (t = step dt, strain = rate t); `final_run`
+/// tells whether the program has exited (otherwise a missing `Loop time` is not a problem yet).
+pub fn parse_log(path: &Path, text: &str, dt: f64, rate: f64, finished: bool) -> ParsedLog {
+    // While the program runs, its last line may be half written: read complete lines only.
+    let text = if finished {
+        text
+    } else {
+        &text[..text.rfind('\n').map(|k| k + 1).unwrap_or(0)]
+    };
+    let mut out = ParsedLog {
+        version: text.lines().next().and_then(banner_version),
+        samples: Vec::new(),
+        loop_time_s: None,
+        loop_steps: None,
+        shear_started: false,
+        problem: None,
+    };
+    let problem = |line: usize, message: String| LogProblem {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut header: Option<Vec<String>> = None;
+    let mut last_line = 0;
+    let mut in_block = false;
+    for (i, raw) in text.lines().enumerate() {
+        let lineno = i + 1;
+        last_line = lineno;
+        let l = raw.trim();
+        if l.starts_with("ERROR") {
+            out.problem = Some(problem(lineno, format!("the program stopped: {l}")));
+            return out;
+        }
+        if !out.shear_started {
+            if l == SHEAR_MARKER {
+                out.shear_started = true;
+            }
+            continue;
+        }
+        if header.is_none() {
+            let toks: Vec<&str> = l.split_whitespace().collect();
+            if toks.first() == Some(&"Step") {
+                header = Some(toks.iter().map(|t| strip_prefix(t).to_string()).collect());
+                in_block = true;
+            }
+            continue;
+        }
+        if !in_block {
+            continue;
+        }
+        if l.starts_with("Loop time of") {
+            // "Loop time of 1.234 on 1 procs for 500 steps with 2000 atoms"
+            let toks: Vec<&str> = l.split_whitespace().collect();
+            out.loop_time_s = toks.get(3).and_then(|t| t.parse().ok());
+            out.loop_steps = toks
+                .iter()
+                .position(|t| *t == "for")
+                .and_then(|k| toks.get(k + 1))
+                .and_then(|t| t.parse().ok());
+            in_block = false;
+            continue;
+        }
+        let h = header.as_ref().expect("header set");
+        let toks: Vec<&str> = l.split_whitespace().collect();
+        if toks.is_empty() || toks[0].parse::<u64>().is_err() {
+            // WARNING lines and the like inside a thermo block
+            continue;
+        }
+        if toks.len() != h.len() {
+            out.problem = Some(problem(
+                lineno,
+                format!(
+                    "truncated thermo row: {} fields, the header has {}",
+                    toks.len(),
+                    h.len()
+                ),
+            ));
+            return out;
+        }
+        let mut vals = Vec::with_capacity(toks.len());
+        for (t, name) in toks.iter().zip(h) {
+            match t.parse::<f64>() {
+                Ok(v) => vals.push(v),
+                Err(_) => {
+                    out.problem = Some(problem(
+                        lineno,
+                        format!("thermo column `{name}`: `{t}` is not a number"),
+                    ));
+                    return out;
+                }
+            }
+        }
+        let get = |name: &str| -> f64 {
+            h.iter()
+                .position(|c| c == name)
+                .map(|k| vals[k])
+                .unwrap_or(f64::NAN)
+        };
+        let step = toks[0].parse::<u64>().unwrap_or(0);
+        let t = step as f64 * dt;
+        out.samples.push(Sample {
+            step,
+            t,
+            strain: rate * t,
+            z: get("Z"),
+            z_nr: f64::NAN,
+            p: get("p"),
+            temp: get("T"),
+            sxx: get("sxx"),
+            syy: get("syy"),
+            szz: get("szz"),
+            sxy: get("sxy"),
+            sxz: get("sxz"),
+            syz: get("syz"),
+            ekin: get("ekin"),
+            eel: f64::NAN,
+            sliding: f64::NAN,
+            max_overlap: get("ovl"),
+            contacts: get("C"),
+        });
+    }
+    if finished && out.loop_time_s.is_none() {
+        let why = if !out.shear_started {
+            "the log ends before the shear run started (crashed or truncated during preparation)"
+        } else {
+            "the shear run has no `Loop time` line: the program crashed or the log is truncated"
+        };
+        out.problem = Some(problem(last_line, why.to_string()));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LOG: &str = "LAMMPS (29 Sep 2021 - Update 2)\nunits lj\nprint \"GRANSHEAR_SHEAR_BEGIN\"\nGRANSHEAR_SHEAR_BEGIN\nrun 20\nPer MPI rank memory\nStep v_Z v_C v_p v_T v_sxx v_syy v_szz v_sxy v_sxz v_syz v_ekin v_ovl v_kep \n       0 4.5 1125 0.002 1e-7 0.002 0.002 0.002 0 -0.0001 0 1e-7 0.003 1e-7 \nWARNING: something harmless (src/x.cpp:1)\n      10 4.6 1150 0.0021 2e-7 0.002 0.002 0.002 0 -0.0002 0 2e-7 0.003 2e-7 \nLoop time of 0.5 on 1 procs for 20 steps with 500 atoms\n";
+
+    #[test]
+    fn parses_shear_block() {
+        let p = parse_log(Path::new("log.lammps"), LOG, 0.5, 1e-3, true);
+        assert_eq!(p.version.as_deref(), Some("29 Sep 2021 - Update 2"));
+        assert!(p.problem.is_none(), "{:?}", p.problem);
+        assert_eq!(p.samples.len(), 2);
+        let s = p.samples[1];
+        assert_eq!(s.step, 10);
+        assert!((s.t - 5.0).abs() < 1e-15 && (s.strain - 5e-3).abs() < 1e-15);
+        assert_eq!((s.z, s.contacts, s.sxz), (4.6, 1150.0, -0.0002));
+        assert!(s.eel.is_nan() && s.z_nr.is_nan());
+        assert_eq!(p.loop_time_s, Some(0.5));
+        assert_eq!(p.loop_steps, Some(20));
+    }
+
+    #[test]
+    fn truncated_and_crashed_logs_name_file_and_line() {
+        let cut = &LOG[..LOG.find("WARNING").unwrap() + 60];
+        let p = parse_log(Path::new("log.lammps"), cut, 0.5, 1e-3, true);
+        assert_eq!(p.samples.len(), 1);
+        let e = p.problem.unwrap().to_string();
+        assert!(e.starts_with("log.lammps:10:"), "{e}");
+        let crashed = LOG.replace(
+            "Loop time",
+            "ERROR: Lost atoms: original 500 current 499\nLoop",
+        );
+        let p = parse_log(Path::new("log.x"), &crashed, 0.5, 1e-3, true);
+        let e = p.problem.unwrap().to_string();
+        assert!(e.contains("log.x:11") && e.contains("Lost atoms"), "{e}");
+        assert_eq!(p.samples.len(), 2);
+        // still running: the half-written last line is not read yet, and no problem is reported
+        let p = parse_log(Path::new("log.lammps"), cut, 0.5, 1e-3, false);
+        assert!(p.problem.is_none());
+        assert_eq!(p.samples.len(), 1);
+    }
+
+    #[test]
+    fn liggghts_banner_and_unprefixed_header() {
+        assert_eq!(
+            banner_version("LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0, compiled 2022-01-26 by buildd, git commit unknown)").as_deref(),
+            Some("LIGGGHTS-PUBLIC 3.8.0")
+        );
+        let log = LOG.replace("v_", "").replace(
+            "LAMMPS (29 Sep 2021 - Update 2)",
+            "LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0, compiled x)",
+        );
+        let p = parse_log(Path::new("log.liggghts"), &log, 0.5, 1e-3, true);
+        assert_eq!(p.samples.len(), 2);
+        assert_eq!(p.samples[0].z, 4.5);
+    }
+}

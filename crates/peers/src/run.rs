@@ -1,0 +1,287 @@
+//! **Running a peer**: generate the deck into the run directory, start the program (from PATH or
+//! `GRANSHEAR_LAMMPS` / `GRANSHEAR_LIGGGHTS`), follow its log with a progress bar, and write
+//! `DIR/series.csv` and `DIR/run.json` in granshear's format (code, banner version, deck hash in
+//! the notes, wall time, steps/s). A crash or truncated log keeps the partial series with
+//! `complete = false` and returns an error naming the log file and line.
+
+use crate::deck::{generate, Start, DATA_NAME, INPUT_NAME};
+use crate::log::{parse_log, ParsedLog};
+use crate::units::dimless;
+use crate::{Code, PeerError};
+use granshear_scene::{Driver, Scene};
+use granshear_series::{RunMeta, Specimen, FORMAT_VERSION};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// Where a peer run starts.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StartFrom {
+    /// The random gas of stage (i) (`granshear_engine::random_gas`); the peer prepares it itself.
+    Gas,
+    /// A granshear-prepared specimen file (`specimen.json`); the peer only shears.
+    Specimen(PathBuf),
+}
+
+/// Options of [`run_external`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExternalOptions {
+    pub from: StartFrom,
+    /// Progress bar on stderr (forced off when stderr is not a terminal).
+    pub progress: bool,
+    /// LAMMPS OpenMP threads (`-sf omp -pk omp N`); `None` or 1 = serial. LIGGGHTS runs serial.
+    pub threads: Option<usize>,
+}
+
+impl Default for ExternalOptions {
+    fn default() -> Self {
+        ExternalOptions {
+            from: StartFrom::Gas,
+            progress: false,
+            threads: None,
+        }
+    }
+}
+
+/// Find the program: `$GRANSHEAR_LAMMPS` / `$GRANSHEAR_LIGGGHTS` if set, else `lmp` / `liggghts`
+/// on PATH.
+pub fn find_program(code: Code) -> Result<PathBuf, PeerError> {
+    let missing = |binary: String| PeerError::Missing {
+        code,
+        binary,
+        env: code.env_var(),
+        hint: code.install_hint(),
+    };
+    if let Some(p) = std::env::var_os(code.env_var()).filter(|v| !v.is_empty()) {
+        let p = PathBuf::from(p);
+        if p.is_file() {
+            return Ok(p);
+        }
+        if p.components().count() == 1 {
+            if let Some(found) = search_path(&p) {
+                return Ok(found);
+            }
+        }
+        return Err(missing(p.display().to_string()));
+    }
+    search_path(Path::new(code.default_binary()))
+        .ok_or_else(|| missing(code.default_binary().to_string()))
+}
+
+fn search_path(name: &Path) -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|d| d.join(name))
+        .find(|c| c.is_file())
+}
+
+/// Whether a program is available (for tests that skip outside CI).
+pub fn available(code: Code) -> bool {
+    find_program(code).is_ok()
+}
+
+fn git_commit() -> String {
+    Command::new("git")
+        .args(["rev-parse", "HEAD"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stderr(Stdio::null())
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// The starting state for `from`.
+pub fn start_state(scene: &Scene, from: &StartFrom) -> Result<Specimen, PeerError> {
+    match from {
+        StartFrom::Specimen(p) => Ok(Specimen::read(p)?),
+        StartFrom::Gas => crate::gas::random_gas(scene),
+    }
+}
+
+/// Run `scene` on `code` into `out` (created): deck, program run, `series.csv`, `run.json`.
+pub fn run_external(
+    scene: &Scene,
+    code: Code,
+    out: &Path,
+    opts: &ExternalOptions,
+) -> Result<RunMeta, PeerError> {
+    let program = find_program(code)?;
+    let state = start_state(scene, &opts.from)?;
+    let start = match opts.from {
+        StartFrom::Gas => Start::Gas(&state),
+        StartFrom::Specimen(_) => Start::Specimen(&state),
+    };
+    let deck = generate(scene, code, start)?;
+    std::fs::create_dir_all(out).map_err(|e| PeerError::Io {
+        path: out.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    deck.write(out)?;
+    let threads = opts.threads.unwrap_or(1).max(1);
+    let log_path = out.join(code.log_name());
+    let _ = std::fs::remove_file(&log_path);
+    let screen = std::fs::File::create(out.join("screen.txt")).map_err(|e| PeerError::Io {
+        path: out.join("screen.txt"),
+        message: e.to_string(),
+    })?;
+    let mut cmd = Command::new(&program);
+    cmd.current_dir(out)
+        .args([
+            "-in",
+            INPUT_NAME,
+            "-log",
+            code.log_name(),
+            "-screen",
+            "none",
+        ])
+        .env("OMP_NUM_THREADS", threads.to_string())
+        .stdin(Stdio::null())
+        .stdout(screen.try_clone().map_err(|e| PeerError::Io {
+            path: out.join("screen.txt"),
+            message: e.to_string(),
+        })?)
+        .stderr(screen);
+    if code == Code::Lammps && threads > 1 {
+        cmd.args(["-sf", "omp", "-pk", "omp", &threads.to_string()]);
+    }
+    let der = scene.derived();
+    let dl = dimless(scene);
+    let t0 = Instant::now();
+    let mut child = cmd.spawn().map_err(|e| PeerError::Io {
+        path: program.clone(),
+        message: format!("cannot start: {e}"),
+    })?;
+    let bar = crate::cli::progress_bar(opts.progress, der.shear_steps, code);
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(st)) => break st,
+            Ok(None) => {}
+            Err(e) => {
+                return Err(PeerError::Io {
+                    path: program.clone(),
+                    message: e.to_string(),
+                })
+            }
+        }
+        std::thread::sleep(Duration::from_millis(200));
+        if let Some(b) = &bar {
+            if let Ok(text) = std::fs::read_to_string(&log_path) {
+                let p = parse_log(&log_path, &text, dl.dt, dl.rate, false);
+                if p.shear_started {
+                    b.set_position(p.samples.last().map(|s| s.step).unwrap_or(0));
+                    b.set_message("shear");
+                } else {
+                    b.set_message("preparation");
+                }
+            }
+        }
+    };
+    let wall = t0.elapsed().as_secs_f64();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let text = std::fs::read_to_string(&log_path).unwrap_or_default();
+    let mut parsed = parse_log(&log_path, &text, dl.dt, dl.rate, true);
+    if !status.success() && parsed.problem.is_none() {
+        parsed.problem = Some(crate::log::LogProblem {
+            path: log_path.clone(),
+            line: text.lines().count(),
+            message: format!("{} exited with {status}", program.display()),
+        });
+    }
+    let meta = meta_for(scene, code, &deck.hash(), &parsed, wall, threads, opts);
+    granshear_series::write_series(&out.join("series.csv"), &parsed.samples)?;
+    granshear_series::write_meta(&out.join("run.json"), &meta)?;
+    if let Some(p) = parsed.problem {
+        return Err(PeerError::Run {
+            code,
+            problem: p.to_string(),
+            rows: parsed.samples.len(),
+            dir: out.to_path_buf(),
+        });
+    }
+    if parsed.samples.is_empty() {
+        return Err(PeerError::Run {
+            code,
+            problem: format!(
+                "{}: no thermo rows after the shear marker",
+                log_path.display()
+            ),
+            rows: 0,
+            dir: out.to_path_buf(),
+        });
+    }
+    Ok(meta)
+}
+
+fn meta_for(
+    scene: &Scene,
+    code: Code,
+    deck_hash: &str,
+    p: &ParsedLog,
+    wall: f64,
+    threads: usize,
+    opts: &ExternalOptions,
+) -> RunMeta {
+    let dl = dimless(scene);
+    let steps = p
+        .loop_steps
+        .or_else(|| p.samples.last().map(|s| s.step))
+        .unwrap_or(0);
+    // run.json holds no NaN (JSON has none): an unfinished shear run counts its whole wall time.
+    let shear_wall = p.loop_time_s.unwrap_or(wall);
+    let sps = if shear_wall > 0.0 {
+        steps as f64 / shear_wall
+    } else {
+        0.0
+    };
+    let mut notes = vec![
+        format!("deck sha256 {deck_hash} ({INPUT_NAME} + {DATA_NAME})"),
+        match &opts.from {
+            StartFrom::Gas => "start: random gas; the program ran the whole preparation".into(),
+            StartFrom::Specimen(f) => format!(
+                "start: prepared specimen {} (tangential springs not transferable, started at zero)",
+                f.display()
+            ),
+        },
+        "not measured by this peer (empty columns): Z_nr, eel, sliding".into(),
+    ];
+    if code == Code::Liggghts {
+        notes.push("not measured by this peer: max_overlap".into());
+    }
+    if scene.shear.driver == Driver::Walls {
+        notes.push(
+            "walls driver: Z, p, T, stresses over the central region; contacts = half the contact count of particles in it"
+                .into(),
+        );
+    }
+    if let Some(pr) = &p.problem {
+        notes.push(format!("incomplete: {pr}"));
+    }
+    RunMeta {
+        format_version: FORMAT_VERSION,
+        code: code.name().into(),
+        code_version: p.version.clone().unwrap_or_else(|| "unknown".into()),
+        git_commit: git_commit(),
+        scene_name: scene.name.clone(),
+        scene_hash: scene.hash(),
+        scene: serde_json::to_value(scene).unwrap_or(serde_json::Value::Null),
+        driver: match scene.shear.driver {
+            Driver::LeesEdwards => "lees-edwards".into(),
+            Driver::Walls => "walls".into(),
+        },
+        seed: scene.seed,
+        dt: dl.dt,
+        threads,
+        particles: scene.particles.count,
+        steps,
+        wall_time_s: wall,
+        shear_wall_time_s: shear_wall,
+        steps_per_s: sps,
+        particle_steps_per_s: sps * scene.particles.count as f64,
+        complete: p.problem.is_none() && !p.samples.is_empty(),
+        notes,
+    }
+}
