@@ -1,0 +1,427 @@
+//! The comparator and the critical-point analysis on synthetic series with known answers:
+//! same-process pairs agree, known shifts of the steady means or of the solidification onset are
+//! caught, the false-alarm share and the power are measured over many independent pairs, and a
+//! sweep built with a known crossing returns it.
+
+use granshear_compare::stats::synth::ar1;
+use granshear_compare::stats::{mean_estimate, tost};
+use granshear_compare::{
+    compare_runs, critical_point, CompareOptions, CriticalReference, Tolerances, Verdict,
+};
+use granshear_series::{Run, RunMeta, Sample, FORMAT_VERSION};
+use std::path::PathBuf;
+
+fn meta(code: &str, seed: u64, nu: f64, rate: f64, mu: f64) -> RunMeta {
+    RunMeta {
+        format_version: FORMAT_VERSION,
+        code: code.into(),
+        code_version: "synthetic".into(),
+        git_commit: "unknown".into(),
+        scene_name: "synthetic".into(),
+        scene_hash: "h".into(),
+        scene: serde_json::json!({
+            "preparation": {"nu": nu},
+            "shear": {"rate": rate, "window": 0.01},
+            "contact": {"mu": mu},
+        }),
+        driver: "lees-edwards".into(),
+        seed,
+        dt: 0.02,
+        threads: 1,
+        particles: 1000,
+        steps: 0,
+        wall_time_s: 0.0,
+        shear_wall_time_s: 0.0,
+        steps_per_s: 0.0,
+        particle_steps_per_s: 0.0,
+        complete: true,
+        notes: vec![],
+    }
+}
+
+/// A shear run: Z relaxes from `z0` to `z_ss` with strain constant `g0` (crossing 4.6 on the way
+/// when z0 < 4.6 < z_ss), AR(1) noise of sd `z_sd` (phi 0.8); p* = 1e-2 (Z - 4)^2 with 2 %
+/// noise; T* ~ 1e-6 with 10 % noise; sxz = 0.3 p.
+struct Spec {
+    n: usize,
+    ds: f64,
+    z0: f64,
+    z_ss: f64,
+    g0: f64,
+    z_sd: f64,
+    seed: u64,
+}
+
+impl Default for Spec {
+    fn default() -> Self {
+        Spec {
+            n: 2000,
+            ds: 0.001,
+            z0: 3.0,
+            z_ss: 5.0,
+            g0: 0.1,
+            z_sd: 0.03,
+            seed: 1,
+        }
+    }
+}
+
+fn run(sp: &Spec) -> Run {
+    let nz = ar1(sp.n, 0.8, 0.0, sp.z_sd, sp.seed * 4 + 1);
+    let np = ar1(sp.n, 0.8, 0.0, 0.02, sp.seed * 4 + 2);
+    let nt = ar1(sp.n, 0.5, 0.0, 0.1, sp.seed * 4 + 3);
+    let ns = ar1(sp.n, 0.5, 0.0, 0.02, sp.seed * 4 + 4);
+    let samples = (0..sp.n)
+        .map(|i| {
+            let g = i as f64 * sp.ds;
+            let z = sp.z_ss + (sp.z0 - sp.z_ss) * (-g / sp.g0).exp() + nz[i];
+            let p = 1e-2 * (z - 4.0).max(0.05).powi(2) * (1.0 + np[i]);
+            Sample {
+                step: i as u64 * 100,
+                t: g / 1e-4,
+                strain: g,
+                z,
+                p,
+                temp: 1e-6 * (1.0 + nt[i]),
+                sxz: 0.3 * p * (1.0 + ns[i]),
+                ..Sample::default()
+            }
+        })
+        .collect();
+    Run {
+        dir: PathBuf::from(format!("synthetic/seed{}", sp.seed)),
+        samples,
+        meta: Some(meta("synthetic", sp.seed, 0.6, 1e-4, 0.3)),
+    }
+}
+
+#[test]
+fn same_process_agrees_on_every_quantity() {
+    let a = run(&Spec::default());
+    let b = run(&Spec {
+        seed: 2,
+        ..Spec::default()
+    });
+    let c = compare_runs(
+        &[a],
+        &[b],
+        &Tolerances::default(),
+        &CompareOptions::default(),
+    )
+    .unwrap();
+    let text = c.render_text();
+    assert!(c.agree(), "{text}");
+    for q in ["Z", "p", "T", "mu_eff"] {
+        assert_eq!(c.steady_verdict(q), Some(Verdict::Agree), "{q}\n{text}");
+    }
+    // Onset: Z = 5 - 2 exp(-g/0.1) crosses 4.6 at g = 0.1 ln(5) = 0.161.
+    let o = c.onset.a.strain.unwrap();
+    assert!((o - 0.161).abs() < 0.02, "{o}\n{text}");
+    assert_eq!(c.onset.verdict, Verdict::Agree);
+    // The steady state starts after the transient (|Z - Zss| < noise after ~0.4).
+    assert!(c.steady_start > 0.15 && c.steady_start < 0.8, "{text}");
+    assert!(text.contains("VERDICT: AGREE"));
+    let json = serde_json::to_value(&c).unwrap();
+    assert_eq!(json["verdict"], "agree");
+}
+
+#[test]
+fn a_shift_of_the_steady_coordination_number_is_caught() {
+    let a = run(&Spec::default());
+    // +4 % in steady Z (margin 2 %), and p* follows it.
+    let b = run(&Spec {
+        seed: 2,
+        z_ss: 5.2,
+        ..Spec::default()
+    });
+    let c = compare_runs(
+        &[a],
+        &[b],
+        &Tolerances::default(),
+        &CompareOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(
+        c.steady_verdict("Z"),
+        Some(Verdict::Differ),
+        "{}",
+        c.render_text()
+    );
+    assert_eq!(c.steady_verdict("p"), Some(Verdict::Differ));
+    assert!(!c.agree());
+    assert!(c.failures().iter().any(|f| f.starts_with("Z ")));
+    let z = c.steady.iter().find(|s| s.quantity == "Z").unwrap();
+    assert!((z.rel_diff + 0.04).abs() < 0.005, "{}", z.rel_diff);
+}
+
+#[test]
+fn a_late_solidification_onset_is_caught() {
+    let a = run(&Spec::default());
+    // g0 0.1 -> 0.25: crossing at 0.40 instead of 0.16; same steady state.
+    let b = run(&Spec {
+        seed: 2,
+        g0: 0.25,
+        n: 3000,
+        ..Spec::default()
+    });
+    let c = compare_runs(
+        &[a],
+        &[b],
+        &Tolerances::default(),
+        &CompareOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(c.onset.verdict, Verdict::Differ, "{}", c.render_text());
+    assert!(!c.agree());
+    let t = c.transient.iter().find(|t| t.quantity == "Z").unwrap();
+    assert!(
+        !t.outside.is_empty() && t.outside[0].0 < 0.4,
+        "{:?}",
+        t.outside
+    );
+}
+
+#[test]
+fn seed_ensembles_compare_and_agree() {
+    let a: Vec<Run> = (10..13)
+        .map(|s| {
+            run(&Spec {
+                seed: s,
+                ..Spec::default()
+            })
+        })
+        .collect();
+    let b: Vec<Run> = (20..23)
+        .map(|s| {
+            run(&Spec {
+                seed: s,
+                ..Spec::default()
+            })
+        })
+        .collect();
+    let c = compare_runs(&a, &b, &Tolerances::default(), &CompareOptions::default()).unwrap();
+    assert!(c.agree(), "{}", c.render_text());
+    let z = c.steady.iter().find(|s| s.quantity == "Z").unwrap();
+    assert_eq!(z.a.unwrap().runs, 3);
+    assert_eq!(c.onset.a.per_run.len(), 3);
+}
+
+#[test]
+fn unusable_inputs_are_errors() {
+    let a = run(&Spec::default());
+    let mut late = run(&Spec {
+        seed: 2,
+        ..Spec::default()
+    });
+    for s in &mut late.samples {
+        s.strain += 5.0;
+    }
+    let tol = Tolerances::default();
+    let o = CompareOptions::default();
+    let e = compare_runs(&[a.clone()], &[late], &tol, &o)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("do not overlap") && e.contains("covers"), "{e}");
+    let short = Run {
+        samples: a.samples[..50].to_vec(),
+        ..a.clone()
+    };
+    let e = compare_runs(&[a.clone()], &[short], &tol, &o)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("windows"), "{e}");
+    let mut inc = a.clone();
+    inc.meta.as_mut().unwrap().complete = false;
+    let e = compare_runs(&[a.clone()], &[inc], &tol, &o)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("incomplete"), "{e}");
+    let bad = CompareOptions {
+        window: -1.0,
+        ..CompareOptions::default()
+    };
+    let e = compare_runs(&[a.clone()], &[a], &tol, &bad)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("window = -1"), "{e}");
+}
+
+/// Equivalence margin used by the power studies: 4 standard errors of the difference.
+fn ar1_se(n: usize, phi: f64, sd: f64) -> f64 {
+    sd * ((1.0 + phi) / ((1.0 - phi) * n as f64)).sqrt()
+}
+
+#[test]
+fn false_alarms_and_power_of_tost_on_ar1_pairs() {
+    // 200 pairs of independent AR(1) series (phi 0.8, n 4000); margin 4 se_diff.
+    let (n, phi, sd) = (4000, 0.8, 1.0);
+    let se_diff = 2f64.sqrt() * ar1_se(n, phi, sd);
+    let margin = 4.0 * se_diff;
+    let share = |shift: f64, want: &dyn Fn(Verdict) -> bool| {
+        let pairs = 200;
+        let hits = (0..pairs)
+            .filter(|&k| {
+                let a = mean_estimate(&ar1(n, phi, 0.0, sd, 10_000 + 2 * k)).unwrap();
+                let b = mean_estimate(&ar1(n, phi, shift, sd, 10_001 + 2 * k)).unwrap();
+                want(tost(&a, &b, margin, 0.05).verdict)
+            })
+            .count();
+        hits as f64 / pairs as f64
+    };
+    let agree = share(0.0, &|v| v == Verdict::Agree);
+    let caught4 = share(4.0 * se_diff, &|v| v != Verdict::Agree);
+    let caught6 = share(6.0 * se_diff, &|v| v != Verdict::Agree);
+    let differ8 = share(8.0 * se_diff, &|v| v == Verdict::Differ);
+    println!("TOST on 200 AR(1) pairs: same mean agree {agree:.3}; shift 4 se_diff not-agree {caught4:.3}; shift 6 se_diff not-agree {caught6:.3}; shift 8 se_diff differ {differ8:.3}");
+    assert!(agree >= 0.9, "false alarms: agree share {agree}");
+    assert!(caught4 >= 0.85, "{caught4}");
+    assert!(caught6 >= 0.98, "{caught6}");
+    assert!(differ8 >= 0.5, "{differ8}");
+}
+
+#[test]
+fn false_alarms_and_power_of_the_comparator_on_synthetic_runs() {
+    // 50 pairs of independent synthetic runs through the whole comparator. Z margin set to
+    // 4 standard errors of the steady difference so the test has teeth; other margins default.
+    let spec = |seed, z_ss| Spec {
+        seed,
+        z_ss,
+        n: 3000,
+        ..Spec::default()
+    };
+    let steady_n = 2500; // samples after the transient, roughly
+    let se_diff = 2f64.sqrt() * ar1_se(steady_n, 0.8, 0.03);
+    let mut tol = Tolerances::default();
+    tol.steady.get_mut("Z").unwrap().rel = 0.0;
+    tol.steady.get_mut("Z").unwrap().abs = 4.0 * se_diff;
+    let o = CompareOptions::default();
+    let pairs = 50;
+    let mut agree = 0;
+    let mut caught = 0;
+    for k in 0..pairs {
+        let a = run(&spec(1000 + 3 * k, 5.0));
+        let b = run(&spec(1001 + 3 * k, 5.0));
+        let s = run(&spec(1002 + 3 * k, 5.0 + 6.0 * se_diff));
+        if compare_runs(&[a.clone()], &[b], &tol, &o).unwrap().agree() {
+            agree += 1;
+        }
+        if compare_runs(&[a], &[s], &tol, &o)
+            .unwrap()
+            .steady_verdict("Z")
+            != Some(Verdict::Agree)
+        {
+            caught += 1;
+        }
+    }
+    let share = agree as f64 / pairs as f64;
+    let power = caught as f64 / pairs as f64;
+    println!("comparator on {pairs} synthetic pairs: all-quantities agree {share:.3}; Z shift of 6 se_diff ({:.4}) caught {power:.3}", 6.0 * se_diff);
+    assert!(share >= 0.88, "agree share {share}");
+    assert!(power >= 0.9, "power {power}");
+}
+
+/// A sweep with a known crossing: Z_ss = 4.6 + s_rate (nu - 0.596), slopes 60 and 110;
+/// p* = 0.02 (Z - 4.6)^2 (+0.1 %) in the solid, 1e-6 (+-30 %) in the fluid.
+fn sweep_run(nu: f64, rate: f64, slope: f64, seed: u64, nu_c: f64) -> Run {
+    let n = 1500;
+    let z_ss = 4.6 + slope * (nu - nu_c);
+    let solid = z_ss > 4.6;
+    let nz = ar1(n, 0.7, 0.0, if solid { 0.005 } else { 0.05 }, seed * 2);
+    let np = ar1(n, 0.3, 0.0, if solid { 1e-3 } else { 0.3 }, seed * 2 + 1);
+    let samples = (0..n)
+        .map(|i| {
+            let g = i as f64 * 1e-3;
+            let z = z_ss + nz[i];
+            let p = if solid {
+                0.02 * (z_ss - 4.6).powi(2) * (1.0 + np[i])
+            } else {
+                1e-6 * (1.0 + np[i])
+            };
+            Sample {
+                step: i as u64,
+                t: g / rate,
+                strain: g,
+                z,
+                p,
+                ..Sample::default()
+            }
+        })
+        .collect();
+    Run {
+        dir: PathBuf::from(format!("sweep/nu{nu}_rate{rate}")),
+        samples,
+        meta: Some(meta("synthetic", seed, nu, rate, 0.3)),
+    }
+}
+
+fn sweep(nu_c: f64) -> Vec<Run> {
+    let mut v = Vec::new();
+    let mut seed = 1;
+    for (rate, slope) in [(1e-5, 60.0), (1e-4, 110.0)] {
+        for nu in [0.58, 0.59, 0.60, 0.61, 0.62] {
+            v.push(sweep_run(nu, rate, slope, seed, nu_c));
+            seed += 1;
+        }
+    }
+    v
+}
+
+#[test]
+fn critical_point_of_a_known_crossing() {
+    let r = critical_point(&sweep(0.596), &CriticalReference::default()).unwrap();
+    let text = r.render_text();
+    assert!(r.pass(), "{text}");
+    assert!((r.nu_c.estimate - 0.596).abs() < 0.002, "{text}");
+    assert!((r.z_c.estimate - 4.6).abs() < 0.05, "{text}");
+    assert!(r.nu_c.ci_lo <= 0.596 && 0.596 <= r.nu_c.ci_hi, "{text}");
+    assert!(r.bootstrap_cross_share > 0.95);
+    // Classes: nu <= 0.59 fluid, nu >= 0.60 solid, by both criteria.
+    for s in &r.runs {
+        assert!(s.consistent, "{text}");
+    }
+    let f = r.solid_fit.unwrap();
+    assert!(
+        (f.z_c - 4.6).abs() < 0.05 && (f.prefactor - 0.02).abs() < 0.002,
+        "{text}"
+    );
+    // Deterministic bits.
+    let again = critical_point(&sweep(0.596), &CriticalReference::default()).unwrap();
+    assert_eq!(r.nu_c.ci_lo.to_bits(), again.nu_c.ci_lo.to_bits());
+}
+
+#[test]
+fn critical_point_off_the_reference_fails() {
+    let r = critical_point(&sweep(0.615), &CriticalReference::default()).unwrap();
+    assert!(!r.pass(), "{}", r.render_text());
+    assert!((r.nu_c.estimate - 0.615).abs() < 0.003);
+}
+
+#[test]
+fn critical_needs_two_rates_and_one_friction() {
+    let one_rate: Vec<Run> = sweep(0.596).into_iter().take(5).collect();
+    let e = critical_point(&one_rate, &CriticalReference::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("two shear rates"), "{e}");
+    let mut mixed = sweep(0.596);
+    mixed[3].meta.as_mut().unwrap().scene["contact"]["mu"] = serde_json::json!(0.25);
+    let e = critical_point(&mixed, &CriticalReference::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("mu = 0.25"), "{e}");
+    let mut nometa = sweep(0.596);
+    nometa[0].meta = None;
+    let e = critical_point(&nometa, &CriticalReference::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("run.json"), "{e}");
+}
+
+#[test]
+fn reference_values_at_other_frictions_come_from_the_fits() {
+    let r = CriticalReference::default();
+    assert_eq!(r.at(0.3).0, 0.596);
+    let (nu, z, _) = r.at(0.5);
+    assert!((nu - (0.582 + 0.058 * (-2.5f64).exp())).abs() < 1e-12);
+    assert!((z - (4.15 + 1.85 * (-2.5f64).exp())).abs() < 1e-12);
+}
