@@ -408,7 +408,8 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
         w.line("compute gs_pl all pair/local dist");
         w.line("compute gs_dmin all reduce min c_gs_pl");
         w.line(format!(
-            "variable ovl equal max(0.0,{}-c_gs_dmin)",
+            "variable ovl equal ({}-c_gs_dmin)*(c_gs_dmin<{})",
+            num(dl.d),
             num(dl.d)
         ));
         " v_ovl"
@@ -500,7 +501,10 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
         w.line("group gs_wall union gs_bot gs_top");
         w.line("group gs_mob subtract all gs_wall");
         w.line("neigh_modify exclude group gs_wall gs_wall");
-        w.line("set group gs_wall omega 0.0 0.0 0.0");
+        match code {
+            Code::Lammps => w.line("set group gs_wall omega 0.0 0.0 0.0"),
+            Code::Liggghts => w.line("set group gs_wall omegax 0.0 omegay 0.0 omegaz 0.0"),
+        }
         w.line(format!("velocity gs_bot set {} 0.0 0.0", num(-g.speed)));
         w.line(format!("velocity gs_top set {} 0.0 0.0", num(g.speed)));
         w.line("unfix gs_nve");

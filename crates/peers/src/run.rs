@@ -107,19 +107,41 @@ pub fn run_external(
     out: &Path,
     opts: &ExternalOptions,
 ) -> Result<RunMeta, PeerError> {
-    let program = find_program(code)?;
+    find_program(code)?;
     let state = start_state(scene, &opts.from)?;
     let start = match opts.from {
         StartFrom::Gas => Start::Gas(&state),
         StartFrom::Specimen(_) => Start::Specimen(&state),
     };
     let deck = generate(scene, code, start)?;
+    let note = match &opts.from {
+        StartFrom::Gas => "start: random gas; the program ran the whole preparation".to_string(),
+        StartFrom::Specimen(f) => format!(
+            "start: prepared specimen {} (tangential springs not transferable, started at zero)",
+            f.display()
+        ),
+    };
+    run_deck(scene, code, &deck, &note, out, opts.progress, opts.threads)
+}
+
+/// Run an already generated deck in `out` (see [`run_external`]); `start_note` goes into the
+/// run.json notes.
+pub fn run_deck(
+    scene: &Scene,
+    code: Code,
+    deck: &crate::Deck,
+    start_note: &str,
+    out: &Path,
+    progress: bool,
+    threads: Option<usize>,
+) -> Result<RunMeta, PeerError> {
+    let program = find_program(code)?;
     std::fs::create_dir_all(out).map_err(|e| PeerError::Io {
         path: out.to_path_buf(),
         message: e.to_string(),
     })?;
     deck.write(out)?;
-    let threads = opts.threads.unwrap_or(1).max(1);
+    let threads = threads.unwrap_or(1).max(1);
     let log_path = out.join(code.log_name());
     let _ = std::fs::remove_file(&log_path);
     let screen = std::fs::File::create(out.join("screen.txt")).map_err(|e| PeerError::Io {
@@ -153,7 +175,7 @@ pub fn run_external(
         path: program.clone(),
         message: format!("cannot start: {e}"),
     })?;
-    let bar = crate::cli::progress_bar(opts.progress, der.shear_steps, code);
+    let bar = crate::cli::progress_bar(progress, der.shear_steps, code);
     let status = loop {
         match child.try_wait() {
             Ok(Some(st)) => break st,
@@ -184,6 +206,8 @@ pub fn run_external(
     }
     let text = std::fs::read_to_string(&log_path).unwrap_or_default();
     let mut parsed = parse_log(&log_path, &text, dl.dt, dl.rate, true);
+    // thermo also prints the run's last step; keep the granshear sampling grid only.
+    parsed.samples.retain(|s| s.step % der.sample_every == 0);
     if !status.success() && parsed.problem.is_none() {
         parsed.problem = Some(crate::log::LogProblem {
             path: log_path.clone(),
@@ -191,7 +215,15 @@ pub fn run_external(
             message: format!("{} exited with {status}", program.display()),
         });
     }
-    let meta = meta_for(scene, code, &deck.hash(), &parsed, wall, threads, opts);
+    let meta = meta_for(
+        scene,
+        code,
+        &deck.hash(),
+        &parsed,
+        wall,
+        threads,
+        start_note,
+    );
     granshear_series::write_series(&out.join("series.csv"), &parsed.samples)?;
     granshear_series::write_meta(&out.join("run.json"), &meta)?;
     if let Some(p) = parsed.problem {
@@ -223,7 +255,7 @@ fn meta_for(
     p: &ParsedLog,
     wall: f64,
     threads: usize,
-    opts: &ExternalOptions,
+    start_note: &str,
 ) -> RunMeta {
     let dl = dimless(scene);
     let steps = p
@@ -239,13 +271,7 @@ fn meta_for(
     };
     let mut notes = vec![
         format!("deck sha256 {deck_hash} ({INPUT_NAME} + {DATA_NAME})"),
-        match &opts.from {
-            StartFrom::Gas => "start: random gas; the program ran the whole preparation".into(),
-            StartFrom::Specimen(f) => format!(
-                "start: prepared specimen {} (tangential springs not transferable, started at zero)",
-                f.display()
-            ),
-        },
+        start_note.to_string(),
         "not measured by this peer (empty columns): Z_nr, eel, sliding".into(),
     ];
     if code == Code::Liggghts {

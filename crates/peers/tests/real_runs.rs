@@ -71,3 +71,228 @@ fn lammps_two_sphere_collision_matches_analytic() {
 fn liggghts_two_sphere_collision_matches_analytic() {
     check_collision(Code::Liggghts, "spring-only");
 }
+
+fn shear_scene(
+    count: usize,
+    nu: f64,
+    driver: &str,
+    sliding: &str,
+    rate: f64,
+    strain: f64,
+) -> Scene {
+    let text = format!(
+        r#"
+name = "lattice-{driver}"
+[particles]
+count = {count}
+[contact]
+sliding = "{sliding}"
+[preparation]
+nu0 = {nu}
+mu0 = 0.0
+nu = {nu}
+[shear]
+rate = {rate}
+strain = {strain}
+driver = "{driver}"
+wall_exclusion = 1.0
+"#
+    );
+    Scene::from_toml_str(&text, "lattice.toml").unwrap()
+}
+
+/// Kinetic pressure about u(z) = rate (z - L/2) of particles with zlo < z < zhi over volume v.
+fn kinetic_pressure(
+    s: &granshear_series::Specimen,
+    rate: f64,
+    zlo: f64,
+    zhi: f64,
+    v: f64,
+) -> (f64, f64) {
+    let mut sum = 0.0;
+    let mut n = 0usize;
+    for i in 0..s.len() {
+        let z = s.pos[i][2];
+        if z > zlo && z < zhi {
+            let ux = s.vel[i][0] - rate * (z - 0.5 * s.lz);
+            let u2 = ux * ux + s.vel[i][1].powi(2) + s.vel[i][2].powi(2);
+            sum += s.mass[i] * u2;
+            n += 1;
+        }
+    }
+    (sum / (3.0 * v), n as f64)
+}
+
+fn run_lattice(
+    code: Code,
+    driver: &str,
+    sliding: &str,
+) -> Option<(
+    Scene,
+    granshear_series::Specimen,
+    Vec<granshear_series::Sample>,
+    granshear_series::RunMeta,
+)> {
+    if !have(code) {
+        return None;
+    }
+    let k = if driver == "walls" { 12 } else { 8 };
+    let s = shear_scene(k * k * k, 0.45, driver, sliding, 1e-2, 0.2);
+    let sp = granshear_peers::specimens::jittered_lattice(&s, k, 0.45, 0.8, 0.02, 7);
+    let dir = tempfile::tempdir().unwrap();
+    let dir = if std::env::var_os("GRANSHEAR_KEEP").is_some() {
+        Box::leak(Box::new(dir)).path().to_path_buf()
+    } else {
+        dir.path().to_path_buf()
+    };
+    eprintln!("run dir {}", dir.display());
+    let spec_path = dir.join("specimen.json");
+    sp.write(&spec_path).unwrap();
+    let out = dir.join("run");
+    let opts = granshear_peers::ExternalOptions {
+        from: granshear_peers::StartFrom::Specimen(spec_path),
+        progress: false,
+        threads: None,
+    };
+    let meta = granshear_peers::run_external(&s, code, &out, &opts).unwrap();
+    let run = granshear_series::read_run(&out).unwrap();
+    let back = run.meta.unwrap();
+    assert_eq!(
+        (back.code.as_str(), back.steps, back.complete),
+        (meta.code.as_str(), meta.steps, meta.complete)
+    );
+    Some((s, sp, run.samples, meta))
+}
+
+#[test]
+fn lammps_lees_edwards_shear_from_specimen() {
+    let Some((s, sp, samples, meta)) =
+        run_lattice(Code::Lammps, "lees-edwards", "spring-and-dashpot")
+    else {
+        return;
+    };
+    let der = s.derived();
+    assert!(meta.complete && meta.code == "lammps" && meta.code_version.contains("2021"));
+    assert_eq!(meta.steps, der.shear_steps);
+    assert_eq!(samples.len() as u64, der.shear_steps / der.sample_every + 1);
+    let l = sp.lz;
+    // Step 0: no contacts, the pressure is the kinetic one about u(z), computed here from the
+    // specimen itself: checks the streaming-profile subtraction and the volume.
+    let (pk, _) = kinetic_pressure(&sp, s.shear.rate, -1.0, l + 1.0, l * l * l);
+    let s0 = samples[0];
+    assert_eq!(s0.z, 0.0);
+    assert!((s0.p / pk - 1.0).abs() < 1e-9, "p(0) = {} vs {pk}", s0.p);
+    assert!(
+        (s0.temp - pk * l * l * l / (sp.len() as f64 * std::f64::consts::PI / 6.0)).abs() < 1e-12
+    );
+    // Then collisions happen: contacts appear and the strain is rate * t.
+    let last = samples.last().unwrap();
+    assert!((last.strain - s.shear.rate * last.t).abs() < 1e-12);
+    assert!(samples.iter().any(|x| x.z > 0.0));
+    assert!(samples
+        .iter()
+        .all(|x| x.p.is_finite() && x.temp > 0.0 && x.max_overlap < 0.05));
+    eprintln!(
+        "lammps LE: {} samples, Z(end) = {:.3}, p(end) = {:.3e}, {:.0} steps/s",
+        samples.len(),
+        last.z,
+        last.p,
+        meta.steps_per_s
+    );
+}
+
+#[test]
+fn liggghts_walls_shear_from_specimen() {
+    let Some((s, sp, samples, meta)) = run_lattice(Code::Liggghts, "walls", "spring-only") else {
+        return;
+    };
+    let der = s.derived();
+    assert!(
+        meta.complete && meta.code == "liggghts" && meta.code_version == "LIGGGHTS-PUBLIC 3.8.0"
+    );
+    assert_eq!(samples.len() as u64, der.shear_steps / der.sample_every + 1);
+    let g = granshear_peers::deck::wall_geometry(&s);
+    let (pk, nreg) = kinetic_pressure(&sp, s.shear.rate, g.zlo, g.zhi, g.volume);
+    let s0 = samples[0];
+    assert_eq!(s0.z, 0.0);
+    assert!(
+        (s0.p / pk - 1.0).abs() < 1e-9,
+        "p(0) = {} vs {pk} ({nreg} in region)",
+        s0.p
+    );
+    assert!(samples.iter().any(|x| x.z > 0.0));
+    assert!(samples.iter().all(|x| x.max_overlap.is_nan()));
+    let last = samples.last().unwrap();
+    eprintln!(
+        "liggghts walls: {} samples, Z(end) = {:.3}, p(end) = {:.3e}, {:.0} steps/s",
+        samples.len(),
+        last.z,
+        last.p,
+        meta.steps_per_s
+    );
+}
+
+/// The whole preparation inside the peer (gas mode): compression by affine box shrink, the
+/// friction stage changes, the viscous relaxation loop, then shear. Short stages so it stays fast.
+fn gas_mode(code: Code, driver: &str, sliding: &str) {
+    if !have(code) {
+        return;
+    }
+    let k = if driver == "walls" { 12 } else { 8 };
+    let text = format!(
+        r#"
+name = "gas-mode"
+[particles]
+count = {n}
+[contact]
+sliding = "{sliding}"
+[preparation]
+nu0 = 0.45
+mu0 = 0.5
+nu = 0.6
+gas_time = 20.0
+compression_time = 200.0
+background_damping = 0.5
+ke_threshold = 1e-9
+max_relax_time = 100.0
+[shear]
+rate = 1e-2
+strain = 0.05
+driver = "{driver}"
+wall_exclusion = 1.0
+"#,
+        n = k * k * k
+    );
+    let s = Scene::from_toml_str(&text, "gas.toml").unwrap();
+    let gas = granshear_peers::specimens::jittered_lattice(&s, k, 0.45, 0.8, 0.02, 3);
+    let deck = granshear_peers::generate(&s, code, granshear_peers::Start::Gas(&gas)).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let meta = granshear_peers::run::run_deck(&s, code, &deck, "test gas", dir.path(), false, None)
+        .unwrap();
+    let run = granshear_series::read_run(dir.path()).unwrap();
+    let first = run.samples[0];
+    // Compressed from 0.45 to 0.60 with friction: a contact network and a positive pressure.
+    eprintln!(
+        "{code} gas mode ({driver}): Z(0) = {:.3}, p(0) = {:.3e}, {} samples",
+        first.z,
+        first.p,
+        run.samples.len()
+    );
+    assert!(meta.complete);
+    assert!(
+        first.z > 1.0 && first.p > 0.0,
+        "Z(0) {} p(0) {}",
+        first.z,
+        first.p
+    );
+}
+
+#[test]
+fn lammps_gas_mode_runs_the_preparation() {
+    gas_mode(Code::Lammps, "lees-edwards", "spring-and-dashpot");
+}
+
+#[test]
+fn liggghts_gas_mode_runs_the_preparation() {
+    gas_mode(Code::Liggghts, "walls", "spring-only");
+}
