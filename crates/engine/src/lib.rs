@@ -1,1 +1,36 @@
-//! granshear-engine (being written).
+//! **granshear-engine**: the DEM engine behind `granshear run`. Soft frictional spheres with the
+//! paper's linear spring-dashpot law (Vescovi, Berzi & di Prisco, section 2, eq. 1), the
+//! three-step preparation (section 2.1) and constant-volume shear by Lees-Edwards boundaries or
+//! rough walls, sampled into the series format of `granshear_series`.
+//!
+//! Files follow the data flow, one job each:
+//! * [`contact`]: the pair law ([`contact::normal`], [`contact::damping`],
+//!   [`contact::tangential`]); change the physics there and nowhere else;
+//! * [`state`] (per-particle arrays), [`boundary`] (periodic, Lees-Edwards, closed z),
+//!   [`neighbor`] (cell + Verlet lists with history), [`force`] (the pair loop),
+//!   [`integrate`] (velocity Verlet), [`sim`] (one step of all of them);
+//! * [`observe`] (Z, p, T, stress, energies), [`prepare`] (stages (i)-(iii)), [`run`] (shear
+//!   stage, outputs), [`dump`] (LAMMPS dump snapshots), [`progress`], [`cli`].
+//!
+//! Units: the scene's own (shipped scenes use d = rho_p = k_n = 1); every output is made
+//! dimensionless with d, rho_p, k_n.
+
+pub mod boundary;
+pub mod cli;
+pub mod contact;
+pub mod dump;
+pub mod error;
+pub mod force;
+pub mod integrate;
+pub mod neighbor;
+pub mod observe;
+pub mod prepare;
+pub mod progress;
+pub mod run;
+pub mod sim;
+pub mod state;
+pub mod vec3;
+
+pub use error::EngineError;
+pub use prepare::{prepare, random_gas};
+pub use run::{run, shear, RunOptions};

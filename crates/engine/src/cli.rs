@@ -1,0 +1,107 @@
+//! `granshear run SCENE --out DIR [--specimen FILE] [--threads N] [--dump]` and
+//! `granshear prepare SCENE --out FILE [--threads N]`.
+
+use crate::prepare::prepare;
+use crate::run::{run, RunOptions};
+use anyhow::{Context, Result};
+use granshear_scene::Scene;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    /// Run directory to write (series.csv, run.json, windows.csv, specimen.json).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Reuse a prepared specimen (specimen.json from `granshear prepare` or an earlier run).
+    #[arg(long)]
+    pub specimen: Option<PathBuf>,
+    /// Worker threads (overrides integration.threads).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Also write particle snapshots in the LAMMPS dump format (DIR/dump.lammpstrj).
+    #[arg(long)]
+    pub dump: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+pub fn main(a: RunArgs) -> Result<ExitCode> {
+    let scene = Scene::load(&a.scene)?;
+    let opts = RunOptions {
+        out: a.out.clone(),
+        specimen: a.specimen.clone(),
+        threads: a.threads,
+        progress: !a.quiet,
+        dump: a.dump,
+    };
+    let meta = run(&scene, &opts).with_context(|| format!("run of {}", a.scene.display()))?;
+    let samples = granshear_series::read_series(&a.out.join("series.csv"))?;
+    let last = samples.last().copied().unwrap_or_default();
+    println!(
+        "{}: {} steps, {} particles, {} threads, {:.1} s ({:.0} steps/s, {:.3e} particle-steps/s)",
+        scene.name,
+        meta.steps,
+        meta.particles,
+        meta.threads,
+        meta.shear_wall_time_s,
+        meta.steps_per_s,
+        meta.particle_steps_per_s
+    );
+    println!(
+        "final: strain {:.4}  Z {:.3}  Z_nr {:.3}  p* {:.4e}  T* {:.4e}  sxz/p {:.4}",
+        last.strain,
+        last.z,
+        last.z_nr,
+        last.p,
+        last.temp,
+        last.sxz / last.p
+    );
+    for n in &meta.notes {
+        println!("note: {n}");
+    }
+    println!("wrote {}", a.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+#[derive(clap::Args, Debug)]
+pub struct PrepareArgs {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    /// Specimen file to write (JSON, see granshear_series::specimen).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Worker threads (overrides integration.threads).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+pub fn prepare_main(a: PrepareArgs) -> Result<ExitCode> {
+    let scene = Scene::load(&a.scene)?;
+    let threads = a.threads.unwrap_or(scene.integration.threads);
+    if threads == 0 || threads > 256 {
+        anyhow::bail!("--threads = {threads} is invalid: allowed 1 ..= 256");
+    }
+    let sp = prepare(&scene, threads, !a.quiet)
+        .with_context(|| format!("preparation of {}", a.scene.display()))?;
+    sp.write(&a.out)?;
+    println!(
+        "{}: N = {}, L = {:.4}, Z0 = {:.4}, p0* = {:.4e}, KE/N = {:.2e}, stage times t* = {:?}, {:.1} s",
+        scene.name,
+        sp.len(),
+        sp.lx,
+        sp.z0,
+        sp.p0,
+        sp.ke_final,
+        sp.stage_times,
+        sp.wall_time_s
+    );
+    println!("wrote {}", a.out.display());
+    Ok(ExitCode::SUCCESS)
+}

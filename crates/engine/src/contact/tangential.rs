@@ -1,0 +1,133 @@
+//! Tangential spring with history and Coulomb cap (paper, section 2:
+//! f^t = -k_t delta_t t - gamma_t v^t, |f^t| <= mu |f^n|; Luding 2008 for keeping delta_t in the
+//! tangent plane).
+//!
+//! Each step, for a contact with unit normal n (from j to i) and tangential relative velocity of
+//! the contact points v_t:
+//! 1. rotate: delta_t <- delta_t - (delta_t . n) n, rescaled to its previous length, so the
+//!    spring stays in the current tangent plane as the contact rotates (skipped under the
+//!    deliberate fault `no_tangent_projection`);
+//! 2. integrate: delta_t <- delta_t + v_t dt;
+//! 3. trial force f_t = -k_t delta_t - gamma_t v_t;
+//! 4. Coulomb cap with the scene's conventions:
+//!    * [`CoulombNormal`]: the cap uses |f_n| of spring plus dashpot (`Total`) or k_n delta_n
+//!      (`Elastic`);
+//!    * [`SlidingRule::SpringAndDashpot`]: if |f_t| > mu |f_n|, f_t is scaled to the cap and the
+//!      spring is reset so that -k_t delta_t - gamma_t v_t equals it (LAMMPS gran/hooke/history);
+//!    * [`SlidingRule::SpringOnly`]: if |k_t delta_t| > mu |f_n|, the spring alone is truncated
+//!      to the cap and the dashpot is dropped, f_t = -k_t delta_t (LIGGGHTS, Cundall-Strack).
+//!
+//! [`CoulombNormal`]: granshear_scene::CoulombNormal
+//! [`SlidingRule::SpringAndDashpot`]: granshear_scene::SlidingRule
+//! [`SlidingRule::SpringOnly`]: granshear_scene::SlidingRule
+
+use crate::vec3::{axpy, dot, norm2, scale, V3};
+
+/// Tangential law coefficients, validated by [`TangentialLaw::new`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TangentialLaw {
+    pub kt: f64,
+    pub gamma_t: f64,
+    pub mu: f64,
+    /// Cap with spring plus dashpot normal force (true) or spring only (false).
+    pub cap_total: bool,
+    /// Sliding rule: truncate the spring alone and drop the dashpot (true) or rescale so spring
+    /// plus dashpot meet the cap (false).
+    pub spring_only: bool,
+    /// Rotate the spring into the tangent plane (false only under the deliberate fault).
+    pub project: bool,
+}
+
+impl TangentialLaw {
+    pub fn new(
+        kt: f64,
+        gamma_t: f64,
+        mu: f64,
+        cap_total: bool,
+        spring_only: bool,
+        project: bool,
+    ) -> Result<TangentialLaw, String> {
+        if !(kt.is_finite() && kt >= 0.0) {
+            return Err(format!("contact kt = {kt}: allowed a finite number >= 0"));
+        }
+        if !(mu.is_finite() && mu >= 0.0) {
+            return Err(format!("contact mu = {mu}: allowed a finite number >= 0"));
+        }
+        if !(gamma_t.is_finite() && gamma_t >= 0.0) {
+            return Err(format!("gamma_t = {gamma_t}: allowed a finite number >= 0"));
+        }
+        Ok(TangentialLaw {
+            kt,
+            gamma_t,
+            mu,
+            cap_total,
+            spring_only,
+            project,
+        })
+    }
+
+    /// One step of the tangential law. `fn_cap` is |f_n| by the scene's convention. Updates the
+    /// stored spring and returns (force on i, sliding?).
+    #[inline(always)]
+    pub fn step<const DAMP: bool>(
+        &self,
+        n: V3,
+        vt: V3,
+        shear: &mut V3,
+        fn_cap: f64,
+        dt: f64,
+    ) -> (V3, bool) {
+        if self.project {
+            let old2 = norm2(*shear);
+            if old2 > 0.0 {
+                let sn = dot(*shear, n);
+                axpy(shear, -sn, n);
+                let new2 = norm2(*shear);
+                if new2 > 0.0 {
+                    *shear = scale(*shear, (old2 / new2).sqrt());
+                }
+            }
+        }
+        axpy(shear, dt, vt);
+        let cap = self.mu * fn_cap;
+        let kt = self.kt;
+        if self.spring_only {
+            let s2 = kt * kt * norm2(*shear);
+            if s2 > cap * cap {
+                let f = if s2 > 0.0 { cap / s2.sqrt() } else { 0.0 };
+                *shear = scale(*shear, f);
+                return (scale(*shear, -kt), true);
+            }
+            let mut ft = scale(*shear, -kt);
+            if DAMP {
+                axpy(&mut ft, -self.gamma_t, vt);
+            }
+            return (ft, false);
+        }
+        let mut ft = scale(*shear, -kt);
+        if DAMP {
+            axpy(&mut ft, -self.gamma_t, vt);
+        }
+        let f2 = norm2(ft);
+        if f2 > cap * cap {
+            let s = if f2 > 0.0 { cap / f2.sqrt() } else { 0.0 };
+            ft = scale(ft, s);
+            if kt > 0.0 {
+                // spring such that -kt shear - gamma_t vt = ft
+                let mut sh = ft;
+                if DAMP {
+                    axpy(&mut sh, self.gamma_t, vt);
+                }
+                *shear = scale(sh, -1.0 / kt);
+            }
+            return (ft, true);
+        }
+        (ft, false)
+    }
+
+    /// Energy stored in the tangential spring, k_t |delta_t|^2 / 2.
+    #[inline(always)]
+    pub fn energy(&self, shear: V3) -> f64 {
+        0.5 * self.kt * norm2(shear)
+    }
+}

@@ -1,0 +1,237 @@
+//! Observables of one sample (series format columns, see `granshear_series`), computed only at
+//! sampling steps from the state and the per-pair forces of an observation step:
+//! * Z = sum of contacts of the measured particles / their number (= 2C/N in Lees-Edwards),
+//!   floaters and rattlers included as in the paper; Z_nr after recursively removing particles
+//!   with fewer than 2 contacts;
+//! * stress sigma = (1/V) [sum_i m_i v'_i v'_i + sum_c r_ij f_ij] (compression positive),
+//!   v' = v - u(z) about the streaming profile u(z) = rate (z - L_z/2) e_x, r_ij = x_i - x_j,
+//!   f_ij the force on i; p = tr(sigma)/3;
+//! * T = <|v'|^2>/3; kinetic energy (translation about u(z) plus rotation) and spring energy
+//!   per particle; fraction of sliding contacts; largest overlap.
+//!
+//! All results are made dimensionless with d, rho_p, k_n (paper, section 2) via
+//! `granshear_scene::Scales`. For the walls driver only mobile particles in the central region
+//! (z in [z_lo, z_hi]) and contacts whose midpoint is in it count; V is that region's volume.
+
+use crate::sim::Sim;
+use crate::vec3::norm2;
+use granshear_scene::Scales;
+use granshear_series::Sample;
+
+/// Measurement region in z (all of the box for Lees-Edwards).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Region {
+    pub z_lo: f64,
+    pub z_hi: f64,
+    /// Only count mobile particles.
+    pub mobile_only: bool,
+    /// Whole box (Lees-Edwards: no filter; positions may sit just outside [0, L) between
+    /// rebuilds).
+    pub whole: bool,
+}
+
+impl Region {
+    pub fn whole() -> Region {
+        Region {
+            z_lo: f64::NEG_INFINITY,
+            z_hi: f64::INFINITY,
+            mobile_only: false,
+            whole: true,
+        }
+    }
+    #[inline]
+    fn contains(&self, z: f64) -> bool {
+        self.whole || (z >= self.z_lo && z < self.z_hi)
+    }
+}
+
+/// Scratch space reused between samples.
+#[derive(Debug, Default)]
+pub struct Observer {
+    count: Vec<u32>,
+    alive: Vec<bool>,
+    adj_start: Vec<u32>,
+    adj: Vec<u32>,
+    stack: Vec<u32>,
+}
+
+impl Observer {
+    /// Measure the current state. `rate` in 1/time (scene units); the sim must just have done
+    /// an observation step (`Sim::step(true)` or `Sim::compute_forces(true)`).
+    pub fn measure(&mut self, sim: &Sim, rate: f64, region: Region, sc: &Scales) -> Sample {
+        let st = &sim.st;
+        let n = st.len();
+        let lz = sim.bx.l[2];
+        let inr: Vec<bool> = (0..n)
+            .map(|i| (!region.mobile_only || st.mobile[i]) && region.contains(st.pos[i][2]))
+            .collect();
+        let nr = inr.iter().filter(|&&b| b).count();
+        let vol = if region.whole {
+            sim.bx.volume()
+        } else {
+            sim.bx.l[0] * sim.bx.l[1] * (region.z_hi - region.z_lo)
+        };
+        // kinetic part
+        let mut sk = [0.0f64; 6];
+        let mut v2sum = 0.0;
+        let mut ekin = 0.0;
+        for i in 0..n {
+            if !inr[i] {
+                continue;
+            }
+            let u = rate * (st.pos[i][2] - 0.5 * lz);
+            let v = [st.vel[i][0] - u, st.vel[i][1], st.vel[i][2]];
+            let m = st.mass[i];
+            sk[0] += m * v[0] * v[0];
+            sk[1] += m * v[1] * v[1];
+            sk[2] += m * v[2] * v[2];
+            sk[3] += m * v[0] * v[1];
+            sk[4] += m * v[0] * v[2];
+            sk[5] += m * v[1] * v[2];
+            let v2 = norm2(v);
+            v2sum += v2;
+            ekin += 0.5 * m * v2 + 0.5 / st.inv_inertia[i] * norm2(st.omega[i]);
+        }
+        // contacts
+        self.count.clear();
+        self.count.resize(n, 0);
+        let mut sc_ = [0.0f64; 6];
+        let mut contacts = 0usize;
+        let mut sliding = 0usize;
+        let mut eel = 0.0;
+        let mut max_ov = 0.0f64;
+        for (k, p) in sim.nl.pairs.iter().enumerate() {
+            if !p.touch {
+                continue;
+            }
+            let (i, j) = (p.i as usize, p.j as usize);
+            let s = sim.bx.image_shift(p.img);
+            let d = [
+                st.pos[i][0] - st.pos[j][0] - s[0],
+                st.pos[i][1] - st.pos[j][1] - s[1],
+                st.pos[i][2] - st.pos[j][2] - s[2],
+            ];
+            let ov = st.radius[i] + st.radius[j] - norm2(d).sqrt();
+            if ov <= 0.0 {
+                continue;
+            }
+            self.count[i] += 1;
+            self.count[j] += 1;
+            let zm = st.pos[i][2] - 0.5 * d[2];
+            if !region.contains(zm) {
+                continue;
+            }
+            let f = sim.obs[k].f;
+            sc_[0] += d[0] * f[0];
+            sc_[1] += d[1] * f[1];
+            sc_[2] += d[2] * f[2];
+            sc_[3] += 0.5 * (d[0] * f[1] + d[1] * f[0]);
+            sc_[4] += 0.5 * (d[0] * f[2] + d[2] * f[0]);
+            sc_[5] += 0.5 * (d[1] * f[2] + d[2] * f[1]);
+            contacts += 1;
+            if sim.obs[k].sliding {
+                sliding += 1;
+            }
+            eel += sim.law.energy(ov, p.shear);
+            max_ov = max_ov.max(ov);
+        }
+        let zsum: u64 = (0..n).filter(|&i| inr[i]).map(|i| self.count[i] as u64).sum();
+        let z = if nr > 0 { zsum as f64 / nr as f64 } else { 0.0 };
+        let z_nr = self.rattler_free(sim, &inr);
+        let s: Vec<f64> = (0..6).map(|a| (sk[a] + sc_[a]) / vol / sc.stress).collect();
+        let nrf = nr.max(1) as f64;
+        Sample {
+            z,
+            z_nr,
+            p: (s[0] + s[1] + s[2]) / 3.0,
+            temp: v2sum / (3.0 * nrf) / sc.temperature,
+            sxx: s[0],
+            syy: s[1],
+            szz: s[2],
+            sxy: s[3],
+            sxz: s[4],
+            syz: s[5],
+            ekin: ekin / nrf / sc.energy,
+            eel: eel / nrf / sc.energy,
+            sliding: if contacts > 0 {
+                sliding as f64 / contacts as f64
+            } else {
+                0.0
+            },
+            max_overlap: max_ov / sc.length,
+            contacts: contacts as f64,
+            ..Sample::default()
+        }
+    }
+
+    /// Z' of the contact network after recursively removing particles with < 2 contacts,
+    /// averaged over the surviving measured particles (0 if none survive). Uses `self.count`.
+    fn rattler_free(&mut self, sim: &Sim, inr: &[bool]) -> f64 {
+        let n = sim.st.len();
+        // adjacency (CSR) of touching pairs
+        self.adj_start.clear();
+        self.adj_start.resize(n + 1, 0);
+        for i in 0..n {
+            self.adj_start[i + 1] = self.adj_start[i] + self.count[i];
+        }
+        self.adj.clear();
+        self.adj.resize(self.adj_start[n] as usize, 0);
+        let mut fill: Vec<u32> = self.adj_start[..n].to_vec();
+        let st = &sim.st;
+        for p in &sim.nl.pairs {
+            if !p.touch {
+                continue;
+            }
+            let (i, j) = (p.i as usize, p.j as usize);
+            let s = sim.bx.image_shift(p.img);
+            let d = [
+                st.pos[i][0] - st.pos[j][0] - s[0],
+                st.pos[i][1] - st.pos[j][1] - s[1],
+                st.pos[i][2] - st.pos[j][2] - s[2],
+            ];
+            if st.radius[i] + st.radius[j] - norm2(d).sqrt() <= 0.0 {
+                continue;
+            }
+            self.adj[fill[i] as usize] = j as u32;
+            fill[i] += 1;
+            self.adj[fill[j] as usize] = i as u32;
+            fill[j] += 1;
+        }
+        let mut c = self.count.clone();
+        self.alive.clear();
+        self.alive.resize(n, true);
+        self.stack.clear();
+        for (i, &ci) in c.iter().enumerate() {
+            if ci < 2 {
+                self.stack.push(i as u32);
+                self.alive[i] = false;
+            }
+        }
+        while let Some(i) = self.stack.pop() {
+            let i = i as usize;
+            for k in self.adj_start[i]..self.adj_start[i + 1] {
+                let j = self.adj[k as usize] as usize;
+                if self.alive[j] {
+                    c[j] -= 1;
+                    if c[j] < 2 {
+                        self.alive[j] = false;
+                        self.stack.push(j as u32);
+                    }
+                }
+            }
+        }
+        let mut sum = 0u64;
+        let mut cnt = 0u64;
+        for i in 0..n {
+            if self.alive[i] && inr[i] {
+                sum += c[i] as u64;
+                cnt += 1;
+            }
+        }
+        if cnt > 0 {
+            sum as f64 / cnt as f64
+        } else {
+            0.0
+        }
+    }
+}

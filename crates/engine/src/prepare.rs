@@ -1,0 +1,412 @@
+//! The paper's three-step preparation (section 2.1), and conversion between a [`Sim`] and the
+//! prepared-specimen file ([`Specimen`]).
+//!
+//! Protocol (all times in t*):
+//! * stage (i), [`random_gas`]: N centres placed by random sequential addition at a dilute
+//!   volume fraction min(nu0, 0.25) with the diameters shrunk by (0.25/nu0)^(1/3), then the
+//!   diameters grown linearly to d over [`GROWTH_TIME`] (frictionless, velocities rescaled to
+//!   the gas temperature every 10 steps), then [`UNLAP_TIME`] at most of damped frictionless
+//!   relaxation at rest to remove the remaining overlaps (until the largest is below
+//!   [`UNLAP_TOL`] d), then fresh Gaussian velocities at `gas_temperature` with zero total
+//!   momentum. The result is a random non-overlapping gas at nu0. [`prepare`] then lets it
+//!   evolve frictionless for `gas_time` (randomisation, the gas cools by inelastic collisions).
+//! * stage (ii): friction mu0, affine isotropic compression L0 -> L with L linear in time over
+//!   `compression_time` (velocities are peculiar and not rescaled).
+//! * stage (iii): constant volume with background damping f = -b m v, torque = -b I omega,
+//!   until the kinetic energy per particle is below `ke_threshold` k_n d^2 (checked every 50
+//!   steps) or after `max_relax_time`.
+//!
+//! Every random choice comes from a ChaCha8 generator seeded with `scene.seed`; given the seed
+//! and the thread count the specimen is bit-for-bit reproducible.
+
+use crate::boundary::SimBox;
+use crate::contact::ContactLaw;
+use crate::error::EngineError;
+use crate::neighbor::Pair;
+use crate::observe::{Observer, Region};
+use crate::progress::Progress;
+use crate::sim::Sim;
+use crate::state::State;
+use crate::vec3::V3;
+use granshear_scene::Scene;
+use granshear_series::{ContactHistory, Specimen};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use std::time::Instant;
+
+/// Duration of the diameter growth of stage (i), t*.
+pub const GROWTH_TIME: f64 = 200.0;
+/// Longest damped relaxation to remove overlaps after growth, t*.
+pub const UNLAP_TIME: f64 = 400.0;
+/// Largest overlap (in d) accepted in the random gas.
+pub const UNLAP_TOL: f64 = 1e-4;
+/// Volume fraction of the random sequential placement.
+pub const RSA_NU: f64 = 0.25;
+
+fn law(scene: &Scene, mu: f64) -> Result<ContactLaw, EngineError> {
+    ContactLaw::from_scene(scene, mu).map_err(|m| EngineError::Input {
+        field: "contact".into(),
+        value: m,
+        allowed: "coefficients of a valid linear spring-dashpot law".into(),
+    })
+}
+
+fn damped(scene: &Scene) -> bool {
+    scene.contact.en < 1.0 || (scene.et() < 1.0 && scene.contact.tangential_damping)
+}
+
+/// Random sequential addition of `n` spheres of diameter `dia` in a periodic cube of edge `l`.
+fn rsa(n: usize, dia: f64, l: f64, rng: &mut ChaCha8Rng) -> Result<Vec<V3>, EngineError> {
+    let nc = ((l / dia).floor() as usize).max(1);
+    let w = l / nc as f64;
+    let mut cells: Vec<Vec<u32>> = vec![Vec::new(); nc * nc * nc];
+    let mut pos: Vec<V3> = Vec::with_capacity(n);
+    let bx = SimBox::cubic(l);
+    let d2 = dia * dia;
+    let cell = |p: V3| -> [usize; 3] {
+        [
+            ((p[0] / w) as usize).min(nc - 1),
+            ((p[1] / w) as usize).min(nc - 1),
+            ((p[2] / w) as usize).min(nc - 1),
+        ]
+    };
+    let mut tries = 0u64;
+    while pos.len() < n {
+        tries += 1;
+        if tries > 1000 * n as u64 + 100_000 {
+            return Err(EngineError::Other(format!(
+                "random placement of {n} spheres failed after {tries} attempts"
+            )));
+        }
+        let p = [rng.gen::<f64>() * l, rng.gen::<f64>() * l, rng.gen::<f64>() * l];
+        let c = cell(p);
+        let mut ok = true;
+        'outer: for dx in [nc - 1, 0, 1] {
+            for dy in [nc - 1, 0, 1] {
+                for dz in [nc - 1, 0, 1] {
+                    let id = (((c[2] + dz) % nc) * nc + (c[1] + dy) % nc) * nc + (c[0] + dx) % nc;
+                    for &j in &cells[id] {
+                        let (d, _) = bx.min_image(p, pos[j as usize]);
+                        if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < d2 {
+                            ok = false;
+                            break 'outer;
+                        }
+                    }
+                }
+            }
+        }
+        if ok {
+            let id = (c[2] * nc + c[1]) * nc + c[0];
+            cells[id].push(pos.len() as u32);
+            pos.push(p);
+        }
+    }
+    Ok(pos)
+}
+
+/// Gaussian velocities with variance `t` per component (T = <|v|^2>/3), zero total momentum.
+fn random_velocities(n: usize, t: f64, rng: &mut ChaCha8Rng) -> Vec<V3> {
+    let sd = t.max(0.0).sqrt();
+    let mut v: Vec<V3> = if sd > 0.0 {
+        let g = Normal::new(0.0, sd).expect("finite sd");
+        (0..n)
+            .map(|_| [g.sample(rng), g.sample(rng), g.sample(rng)])
+            .collect()
+    } else {
+        vec![[0.0; 3]; n]
+    };
+    let mut m = [0.0; 3];
+    for x in &v {
+        for k in 0..3 {
+            m[k] += x[k] / n as f64;
+        }
+    }
+    for x in &mut v {
+        for k in 0..3 {
+            x[k] -= m[k];
+        }
+    }
+    v
+}
+
+fn rescale_temperature(sim: &mut Sim, t: f64) {
+    let n = sim.st.len() as f64;
+    let v2: f64 = sim
+        .st
+        .vel
+        .iter()
+        .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        .sum();
+    let cur = v2 / (3.0 * n);
+    if cur > 0.0 {
+        let s = (t / cur).sqrt();
+        for v in &mut sim.st.vel {
+            for x in v.iter_mut() {
+                *x *= s;
+            }
+        }
+    }
+}
+
+/// Build a simulation from a specimen, with friction `mu` and contact history loaded.
+pub fn sim_from_specimen(
+    scene: &Scene,
+    sp: &Specimen,
+    mu: f64,
+    threads: usize,
+) -> Result<Sim, EngineError> {
+    let st = State::new(
+        sp.pos.clone(),
+        sp.vel.clone(),
+        sp.omega.clone(),
+        &sp.diameter,
+        &sp.mass,
+    );
+    let mut bx = SimBox::cubic(sp.lx);
+    bx.l = [sp.lx, sp.ly, sp.lz];
+    bx.offset = sp.le_offset;
+    let d = scene.derived();
+    let mut sim = Sim::new(
+        st,
+        bx,
+        law(scene, mu)?,
+        d.dt,
+        scene.integration.skin * scene.particles.diameter,
+        threads,
+        damped(scene),
+    )?;
+    let hist: Vec<Pair> = sp
+        .contacts
+        .iter()
+        .map(|c| Pair {
+            i: c.i.min(c.j),
+            j: c.i.max(c.j),
+            img: c.image,
+            touch: true,
+            shear: if c.i <= c.j {
+                c.shear
+            } else {
+                [-c.shear[0], -c.shear[1], -c.shear[2]]
+            },
+        })
+        .collect();
+    sim.nl.import_history(hist);
+    sim.compute_forces(false);
+    Ok(sim)
+}
+
+/// Snapshot a simulation as a specimen (wraps positions first so images match).
+pub fn specimen_from_sim(scene: &Scene, sim: &mut Sim) -> Specimen {
+    sim.rebuild();
+    let contacts = sim
+        .contact_history()
+        .into_iter()
+        .map(|p| ContactHistory {
+            i: p.i,
+            j: p.j,
+            image: p.img,
+            shear: p.shear,
+        })
+        .collect();
+    let st = &sim.st;
+    Specimen {
+        format_version: granshear_series::specimen::SPECIMEN_VERSION,
+        preparation_hash: scene.preparation_hash(),
+        scene_name: scene.name.clone(),
+        seed: scene.seed,
+        lx: sim.bx.l[0],
+        ly: sim.bx.l[1],
+        lz: sim.bx.l[2],
+        le_offset: sim.bx.offset,
+        diameter: st.radius.iter().map(|r| 2.0 * r).collect(),
+        mass: st.mass.clone(),
+        pos: st.pos.clone(),
+        vel: st.vel.clone(),
+        omega: st.omega.clone(),
+        contacts,
+        z0: f64::NAN,
+        p0: f64::NAN,
+        ke_final: f64::NAN,
+        stage_times: [0.0; 3],
+        wall_time_s: 0.0,
+    }
+}
+
+/// Stage (i) start: a random non-overlapping frictionless gas at nu0 with Gaussian velocities
+/// at `gas_temperature` (see the module docs for how dense gases are reached). Deterministic
+/// from `scene.seed`; single-threaded.
+pub fn random_gas(scene: &Scene) -> Result<Specimen, EngineError> {
+    random_gas_threads(scene, 1, false)
+}
+
+fn random_gas_threads(
+    scene: &Scene,
+    threads: usize,
+    progress: bool,
+) -> Result<Specimen, EngineError> {
+    let t0 = Instant::now();
+    let d = scene.derived();
+    let sc = scene.scales();
+    let n = scene.particles.count;
+    let dia = scene.particles.diameter;
+    let nu0 = scene.preparation.nu0;
+    let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
+    let nu_s = nu0.min(RSA_NU);
+    let s0 = (nu_s / nu0).cbrt();
+    let pos = rsa(n, s0 * dia, d.l0, &mut rng)?;
+    let t_gas = scene.preparation.gas_temperature * sc.temperature;
+    let vel = random_velocities(n, t_gas, &mut rng);
+    let mut st = State::new(pos, vel, vec![[0.0; 3]; n], &vec![dia; n], &vec![d.mass; n]);
+    for r in st.radius.iter_mut() {
+        *r *= s0;
+    }
+    let mut sim = Sim::new(
+        st,
+        SimBox::cubic(d.l0),
+        law(scene, 0.0)?,
+        d.dt,
+        scene.integration.skin * dia,
+        threads,
+        damped(scene),
+    )?;
+    // growth
+    let growth_steps = if s0 < 1.0 {
+        (GROWTH_TIME * sc.time / d.dt).ceil() as u64
+    } else {
+        0
+    };
+    let unlap_steps = (UNLAP_TIME * sc.time / d.dt).ceil() as u64;
+    let bar = Progress::new(growth_steps + unlap_steps, "gas", progress);
+    for k in 1..=growth_steps {
+        let s = s0 + (1.0 - s0) * k as f64 / growth_steps as f64;
+        for r in sim.st.radius.iter_mut() {
+            *r = 0.5 * dia * s;
+        }
+        sim.step(false);
+        if k % 10 == 0 {
+            rescale_temperature(&mut sim, t_gas);
+        }
+        if k % 1000 == 0 {
+            sim.check_blowup("preparation stage (i), growth", k, dia)?;
+            bar.set(k, || format!("growing s = {s:.3}"));
+        }
+    }
+    for r in sim.st.radius.iter_mut() {
+        *r = 0.5 * dia;
+    }
+    // remove overlaps: at rest with background damping (critical-ish for the pair mode)
+    for v in sim.st.vel.iter_mut() {
+        *v = [0.0; 3];
+    }
+    sim.background = 1.0 / sc.time;
+    let mut k = 0u64;
+    loop {
+        let (_, mo) = sim.elastic_energy_and_max_overlap();
+        if mo < UNLAP_TOL * dia || k >= unlap_steps {
+            break;
+        }
+        for _ in 0..20 {
+            sim.step(false);
+        }
+        k += 20;
+        if k % 1000 == 0 {
+            bar.set(growth_steps + k, || format!("overlap {:.1e} d", mo / dia));
+        }
+    }
+    bar.finish();
+    sim.background = 0.0;
+    let vel = random_velocities(n, t_gas, &mut rng);
+    sim.st.vel = vel;
+    let mut sp = specimen_from_sim(scene, &mut sim);
+    sp.contacts.clear();
+    sp.z0 = 0.0;
+    sp.p0 = 0.0;
+    sp.ke_final = sim.kinetic_energy() / n as f64 / sc.energy;
+    sp.wall_time_s = t0.elapsed().as_secs_f64();
+    Ok(sp)
+}
+
+/// Stages (i)-(iii) of the preparation; returns the specimen with Z0, p0* measured at the end.
+pub fn prepare(scene: &Scene, threads: usize, progress: bool) -> Result<Specimen, EngineError> {
+    let t0 = Instant::now();
+    let d = scene.derived();
+    let sc = scene.scales();
+    let p = &scene.preparation;
+    let dia = scene.particles.diameter;
+    let n = scene.particles.count;
+    let gas = random_gas_threads(scene, threads, progress)?;
+    let mut sim = sim_from_specimen(scene, &gas, 0.0, threads)?;
+    let dt = d.dt;
+    // stage (i): randomise, frictionless
+    let gas_steps = (p.gas_time * sc.time / dt).ceil() as u64;
+    let bar = Progress::new(gas_steps, "stage (i)", progress);
+    for k in 1..=gas_steps {
+        sim.step(false);
+        if k % 1000 == 0 {
+            sim.check_blowup("preparation stage (i)", k, dia)?;
+            bar.set(k, String::new);
+        }
+    }
+    bar.finish();
+    // stage (ii): friction mu0, compression L0 -> L
+    sim.set_law(law(scene, p.mu0)?);
+    let comp_steps = (p.compression_time * sc.time / dt).ceil() as u64;
+    let bar = Progress::new(comp_steps, "stage (ii)", progress);
+    let (l0, l1) = (sim.bx.l[0], d.l);
+    for k in 1..=comp_steps {
+        let target = l0 + (l1 - l0) * k as f64 / comp_steps as f64;
+        let s = target / sim.bx.l[0];
+        sim.scale_box(s);
+        sim.step(false);
+        if k % 1000 == 0 {
+            sim.check_blowup("preparation stage (ii)", k, dia)?;
+            let nu = n as f64 * std::f64::consts::PI * dia.powi(3) / 6.0 / sim.bx.volume();
+            bar.set(k, || format!("nu = {nu:.4}"));
+        }
+    }
+    if (sim.bx.l[0] - l1).abs() > 0.0 {
+        let s = l1 / sim.bx.l[0];
+        sim.scale_box(s);
+        sim.bx.l = [l1; 3];
+    }
+    bar.finish();
+    // stage (iii): relaxation with background damping
+    sim.background = p.background_damping / sc.time;
+    let relax_steps = (p.max_relax_time * sc.time / dt).ceil() as u64;
+    let bar = Progress::new(relax_steps, "stage (iii)", progress);
+    let mut k = 0u64;
+    let mut ke = f64::INFINITY;
+    while k < relax_steps {
+        for _ in 0..50 {
+            sim.step(false);
+        }
+        k += 50;
+        ke = sim.kinetic_energy() / n as f64 / sc.energy;
+        if ke < p.ke_threshold {
+            break;
+        }
+        if k % 1000 == 0 {
+            sim.check_blowup("preparation stage (iii)", k, dia)?;
+            bar.set(k, || format!("KE/N = {ke:.2e}"));
+        }
+    }
+    bar.finish();
+    sim.background = 0.0;
+    let relax_time = k as f64 * dt / sc.time;
+    // measure Z0, p0
+    sim.rebuild();
+    sim.compute_forces(true);
+    let s = Observer::default().measure(&sim, 0.0, Region::whole(), &sc);
+    let mut sp = specimen_from_sim(scene, &mut sim);
+    sp.z0 = s.z;
+    sp.p0 = s.p;
+    sp.ke_final = ke;
+    sp.stage_times = [
+        gas_steps as f64 * dt / sc.time,
+        comp_steps as f64 * dt / sc.time,
+        relax_time,
+    ];
+    sp.wall_time_s = t0.elapsed().as_secs_f64();
+    Ok(sp)
+}

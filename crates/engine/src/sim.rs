@@ -1,0 +1,327 @@
+//! The simulation object: particle [`State`], [`SimBox`], [`NeighborList`], [`ContactLaw`] and
+//! the kernel choice, advanced one velocity-Verlet step at a time. Preparation and the shear
+//! driver (`prepare.rs`, `run.rs`) drive it; nothing here knows about stages or output.
+//! The step allocates nothing (buffers are sized at rebuilds).
+
+use crate::boundary::SimBox;
+use crate::contact::ContactLaw;
+use crate::error::EngineError;
+use crate::force::{run_kernel, Inputs, KernelSpec, PairObs};
+use crate::integrate;
+use crate::neighbor::{NeighborList, Pair};
+use crate::state::State;
+use crate::vec3::{norm2, V3};
+use rayon::prelude::*;
+
+pub struct Sim {
+    pub st: State,
+    pub bx: SimBox,
+    pub nl: NeighborList,
+    pub law: ContactLaw,
+    pub spec: KernelSpec,
+    /// Time step (scene units).
+    pub dt: f64,
+    /// Background damping b (1/time), 0 outside preparation stage (iii).
+    pub background: f64,
+    /// Apply the Lees-Edwards velocity shift in pair velocities (false only under the fault).
+    pub le_vel_shift: bool,
+    /// Steps taken since construction.
+    pub step: u64,
+    /// Per-pair forces of the last observation step (parallel to `nl.pairs`).
+    pub obs: Vec<PairObs>,
+    /// Sum over wraps of the x-velocity jumps times mass (momentum injected by the Lees-Edwards
+    /// remap): lab-frame momentum minus this is conserved.
+    pub momentum_jump: f64,
+    threads: usize,
+    pool: Option<rayon::ThreadPool>,
+    bufs: Vec<(Vec<V3>, Vec<V3>)>,
+}
+
+impl Sim {
+    /// Build a simulation; forces are evaluated once so the first step has f(t).
+    pub fn new(
+        st: State,
+        bx: SimBox,
+        law: ContactLaw,
+        dt: f64,
+        skin: f64,
+        threads: usize,
+        damp: bool,
+    ) -> Result<Sim, EngineError> {
+        let threads = threads.max(1);
+        let pool = if threads > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .map_err(|e| EngineError::Other(format!("cannot start {threads} threads: {e}")))?,
+            )
+        } else {
+            None
+        };
+        let spec = KernelSpec {
+            fric: law.tangential.mu > 0.0,
+            damp,
+            le: false,
+        };
+        let mut sim = Sim {
+            st,
+            bx,
+            nl: NeighborList::new(skin),
+            law,
+            spec,
+            dt,
+            background: 0.0,
+            le_vel_shift: true,
+            step: 0,
+            obs: Vec::new(),
+            momentum_jump: 0.0,
+            threads,
+            pool,
+            bufs: Vec::new(),
+        };
+        sim.rebuild();
+        sim.compute_forces(false);
+        Ok(sim)
+    }
+
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// Change the contact law (e.g. friction mu0 -> mu between stages); picks the kernel again.
+    pub fn set_law(&mut self, law: ContactLaw) {
+        self.spec.fric = law.tangential.mu > 0.0;
+        self.law = law;
+    }
+
+    /// Switch on Lees-Edwards shear at `rate` (1/time): the image above moves at rate * L_z.
+    pub fn set_shear_rate(&mut self, rate: f64) {
+        self.bx.shear_vel = rate * self.bx.l[2];
+        self.spec.le = self.bx.periodic_z && rate != 0.0;
+    }
+
+    /// Wrap every particle into the box (Lees-Edwards remap across z), reduce the offset modulo
+    /// L_x, and rebuild the neighbour list keeping contact history.
+    pub fn rebuild(&mut self) {
+        let bx = self.bx;
+        let mut jump = 0.0;
+        for i in 0..self.st.len() {
+            let dv = bx.wrap(&mut self.st.pos[i], &mut self.st.vel[i]);
+            if dv != 0.0 {
+                jump += self.st.mass[i] * dv;
+            }
+        }
+        self.momentum_jump += jump;
+        self.bx.offset = self.bx.offset.rem_euclid(self.bx.l[0]);
+        self.nl.build(&self.st, &self.bx);
+        let np = self.nl.pairs.len();
+        if self.obs.len() < np {
+            self.obs.resize(np, PairObs::default());
+        }
+        let n = self.st.len();
+        if self.threads > 1 {
+            self.bufs
+                .resize_with(self.threads, || (Vec::new(), Vec::new()));
+            for b in &mut self.bufs {
+                b.0.resize(n, [0.0; 3]);
+                b.1.resize(n, [0.0; 3]);
+            }
+        }
+    }
+
+    /// Evaluate all pair forces (and background damping) at the current positions.
+    pub fn compute_forces(&mut self, observe: bool) {
+        let n = self.st.len();
+        let inp = Inputs {
+            law: &self.law,
+            bx: self.bx,
+            dt: self.dt,
+            le_vel_shift: self.le_vel_shift,
+            pos: &self.st.pos,
+            vel: &self.st.vel,
+            omega: &self.st.omega,
+            radius: &self.st.radius,
+        };
+        let spec = self.spec;
+        let pairs = &mut self.nl.pairs[..];
+        let np = pairs.len();
+        let obs = &mut self.obs[..np];
+        match &self.pool {
+            None => {
+                for f in self.st.force.iter_mut() {
+                    *f = [0.0; 3];
+                }
+                for t in self.st.torque.iter_mut() {
+                    *t = [0.0; 3];
+                }
+                run_kernel(
+                    spec,
+                    observe,
+                    &inp,
+                    pairs,
+                    obs,
+                    &mut self.st.force,
+                    &mut self.st.torque,
+                );
+            }
+            Some(pool) => {
+                let chunk = np.div_ceil(self.threads).max(1);
+                let bufs = &mut self.bufs;
+                pool.install(|| {
+                    pairs
+                        .par_chunks_mut(chunk)
+                        .zip(obs.par_chunks_mut(chunk))
+                        .zip(bufs.par_iter_mut())
+                        .for_each(|((pc, oc), (fb, tb))| {
+                            for f in fb.iter_mut() {
+                                *f = [0.0; 3];
+                            }
+                            for t in tb.iter_mut() {
+                                *t = [0.0; 3];
+                            }
+                            run_kernel(spec, observe, &inp, pc, oc, fb, tb);
+                        });
+                });
+                let used = np.div_ceil(chunk).min(self.threads);
+                let force = &mut self.st.force;
+                let torque = &mut self.st.torque;
+                for k in 0..n {
+                    let mut f = [0.0; 3];
+                    let mut t = [0.0; 3];
+                    for b in &self.bufs[..used] {
+                        for a in 0..3 {
+                            f[a] += b.0[k][a];
+                            t[a] += b.1[k][a];
+                        }
+                    }
+                    force[k] = f;
+                    torque[k] = t;
+                }
+            }
+        }
+        if self.background > 0.0 {
+            integrate::background_damping(&mut self.st, self.background);
+        }
+    }
+
+    /// One velocity-Verlet step; `observe` also stores per-pair forces for the observables.
+    pub fn step(&mut self, observe: bool) {
+        let spin = self.spec.fric;
+        integrate::first_half(&mut self.st, self.dt, spin);
+        if self.spec.le {
+            self.bx.offset += self.bx.shear_vel * self.dt;
+        }
+        if self.nl.needs_rebuild(&self.st, &self.bx) {
+            self.rebuild();
+        }
+        self.compute_forces(observe);
+        integrate::second_half(&mut self.st, self.dt, spin);
+        self.step += 1;
+    }
+
+    /// Affine isotropic rescale of box and positions by `s` (< 1 compresses); velocities are
+    /// peculiar and left unchanged.
+    pub fn scale_box(&mut self, s: f64) {
+        for p in self.st.pos.iter_mut() {
+            p[0] *= s;
+            p[1] *= s;
+            p[2] *= s;
+        }
+        for p in self.nl.pos_at_build.iter_mut() {
+            p[0] *= s;
+            p[1] *= s;
+            p[2] *= s;
+        }
+        self.bx.l = [self.bx.l[0] * s, self.bx.l[1] * s, self.bx.l[2] * s];
+        self.bx.offset *= s;
+        self.nl.offset_at_build *= s;
+    }
+
+    /// Kinetic energy (translational + rotational) of mobile particles in the lab frame.
+    pub fn kinetic_energy(&self) -> f64 {
+        let st = &self.st;
+        let mut e = 0.0;
+        for i in 0..st.len() {
+            if st.mobile[i] {
+                e += 0.5 * st.mass[i] * norm2(st.vel[i])
+                    + 0.5 / st.inv_inertia[i] * norm2(st.omega[i]);
+            }
+        }
+        e
+    }
+
+    /// Elastic energy stored in all contacts and the largest overlap, from positions (cheap
+    /// pass over the list, used by the blow-up check).
+    pub fn elastic_energy_and_max_overlap(&self) -> (f64, f64) {
+        let mut e = 0.0;
+        let mut m = 0.0f64;
+        for p in &self.nl.pairs {
+            let (i, j) = (p.i as usize, p.j as usize);
+            let s = self.bx.image_shift(p.img);
+            let d = [
+                self.st.pos[i][0] - self.st.pos[j][0] - s[0],
+                self.st.pos[i][1] - self.st.pos[j][1] - s[1],
+                self.st.pos[i][2] - self.st.pos[j][2] - s[2],
+            ];
+            let ov = self.st.radius[i] + self.st.radius[j] - norm2(d).sqrt();
+            if ov > 0.0 {
+                e += self.law.energy(ov, p.shear);
+                m = m.max(ov);
+            }
+        }
+        (e, m)
+    }
+
+    /// Stop with a clear error if the state is not finite, an overlap exceeds 0.2 d, or the
+    /// energy per particle exceeds what compresses one contact by 0.2 d (energy growth).
+    pub fn check_blowup(&self, stage: &str, step: u64, d: f64) -> Result<(), EngineError> {
+        let bad = self
+            .st
+            .pos
+            .iter()
+            .chain(&self.st.vel)
+            .chain(&self.st.omega)
+            .position(|v| !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite()));
+        if let Some(k) = bad {
+            return Err(EngineError::BlowUp {
+                stage: stage.into(),
+                step,
+                cause: format!(
+                    "non-finite position, velocity or spin of particle {}",
+                    k % self.st.len()
+                ),
+            });
+        }
+        let (eel, mo) = self.elastic_energy_and_max_overlap();
+        if mo > 0.2 * d {
+            return Err(EngineError::BlowUp {
+                stage: stage.into(),
+                step,
+                cause: format!(
+                    "overlap {:.4} d exceeds 0.2 d (time step too large or particles too soft for this rate?)",
+                    mo / d
+                ),
+            });
+        }
+        let n = self.st.len() as f64;
+        let e_per = (eel + self.kinetic_energy()) / n;
+        let limit = 0.5 * self.law.kn * (0.2 * d) * (0.2 * d);
+        if e_per > limit || !e_per.is_finite() {
+            return Err(EngineError::BlowUp {
+                stage: stage.into(),
+                step,
+                cause: format!(
+                    "energy per particle {e_per:.3e} exceeds {limit:.3e} (= k_n (0.2 d)^2 / 2): energy growth"
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Contacts with history, images relative to the current (wrapped) positions. Call right
+    /// after [`Sim::rebuild`] so images match wrapped positions.
+    pub fn contact_history(&self) -> Vec<Pair> {
+        self.nl.pairs.iter().filter(|p| p.touch).copied().collect()
+    }
+}

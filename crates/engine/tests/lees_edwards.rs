@@ -1,0 +1,156 @@
+//! Lees-Edwards boundaries: the relative velocity of a pair straddling the sheared boundary,
+//! momentum conservation (up to the remap jumps), and the linear profile of steady shear.
+
+use granshear_engine::boundary::SimBox;
+use granshear_engine::contact::ContactLaw;
+use granshear_engine::prepare::{random_gas, sim_from_specimen};
+use granshear_engine::sim::Sim;
+use granshear_engine::state::State;
+use granshear_scene::Scene;
+
+fn scene(n: usize, nu: f64, extra: &str) -> Scene {
+    let text = format!(
+        r#"
+name = "le"
+seed = 3
+[particles]
+count = {n}
+[preparation]
+nu0 = {nu}
+mu0 = 0.0
+nu = {nu}
+gas_temperature = 1e-5
+[shear]
+rate = 1e-2
+strain = 1.0
+{extra}
+"#
+    );
+    Scene::from_toml_str(&text, "le.toml").unwrap()
+}
+
+/// i just above z = 0, j just below z = L, touching through the boundary; both at rest in the
+/// lab frame. The image of j below the box sits at x_j - offset and moves at -rate L along x, so i sees a relative
+/// tangential velocity +rate L along x and a friction force against it.
+fn straddling(fault: bool) -> (Sim, f64) {
+    let sc = scene(500, 0.3, "");
+    let d = sc.derived();
+    let l: f64 = 5.0;
+    let offset = 0.3 * l;
+    let pos = vec![[1.0, 2.0, 0.2], [(1.0f64 + offset).rem_euclid(l), 2.0, l - 0.75]];
+    let st = State::new(pos, vec![[0.0; 3]; 2], vec![[0.0; 3]; 2], &[1.0, 1.0], &[d.mass; 2]);
+    let mut bx = SimBox::cubic(l);
+    bx.offset = offset;
+    let law = ContactLaw::from_scene(&sc, 0.3).unwrap();
+    let mut s = Sim::new(st, bx, law, d.dt, 0.2, 1, true).unwrap();
+    s.le_vel_shift = !fault;
+    let rate = 0.01;
+    s.set_shear_rate(rate);
+    // the first evaluation (in Sim::new) was before the shear was on: restart the spring
+    s.nl.pairs.iter_mut().for_each(|p| p.shear = [0.0; 3]);
+    s.compute_forces(false);
+    (s, rate * l)
+}
+
+#[test]
+fn pair_across_sheared_boundary_sees_the_boundary_velocity() {
+    let (s, w) = straddling(false);
+    assert_eq!(s.nl.pairs.len(), 1, "the pair is found through the shifted image");
+    assert_eq!(s.nl.pairs[0].img[2], -1);
+    let d = scene(500, 0.3, "").derived();
+    // v_t = (+w, 0, 0): spring kt w dt, dashpot gamma_t w, both against it
+    let want = -(d.kt * d.dt + d.gamma_t) * w;
+    let f = s.st.force[0];
+    eprintln!("force on i: {f:?}, expected f_x = {want:.6e}, f_z = {:.6e}", 0.05);
+    assert!((f[0] - want).abs() < 1e-12, "f_x {} want {want}", f[0]);
+    assert!((f[2] - 0.05).abs() < 1e-12, "normal force k_n * 0.05: {}", f[2]);
+    assert!(f[1].abs() < 1e-15);
+    // Newton's third law through the boundary
+    for k in 0..3 {
+        assert_eq!(s.st.force[0][k], -s.st.force[1][k]);
+    }
+    // torques from the tangential force about y
+    assert!(s.st.torque[0][1] != 0.0 && s.st.torque[0][1] == s.st.torque[1][1]);
+    // the deliberate fault removes the shift: no tangential force at all
+    let (sf, _) = straddling(true);
+    assert!(sf.st.force[0][0].abs() < 1e-15, "fault: {}", sf.st.force[0][0]);
+}
+
+#[test]
+fn momentum_is_conserved_up_to_the_remap() {
+    let sc = scene(300, 0.45, "");
+    let gas = random_gas(&sc).unwrap();
+    let mut s = sim_from_specimen(&sc, &gas, 0.3, 1).unwrap();
+    let rate = 0.01;
+    s.set_shear_rate(rate);
+    let p = |s: &Sim| {
+        let mut m = [0.0; 3];
+        for i in 0..s.st.len() {
+            for k in 0..3 {
+                m[k] += s.st.mass[i] * s.st.vel[i][k];
+            }
+        }
+        m
+    };
+    let p0 = p(&s);
+    let j0 = s.momentum_jump;
+    let scale = s.st.mass[0] * rate * s.bx.l[2];
+    for _ in 0..6000 {
+        s.step(false);
+    }
+    s.rebuild();
+    let p1 = p(&s);
+    let jumps = s.momentum_jump - j0;
+    eprintln!(
+        "P0 = {p0:?}, P1 = {p1:?}, remap jumps = {jumps:.6e} ({} crossings), builds {}",
+        (jumps / scale).round(),
+        s.nl.builds
+    );
+    assert!(jumps.abs() > 0.0, "particles crossed the sheared boundary");
+    assert!((p1[0] - p0[0] - jumps).abs() < 1e-9 * scale, "x: {}", p1[0] - p0[0] - jumps);
+    assert!((p1[1] - p0[1]).abs() < 1e-12, "y");
+    assert!((p1[2] - p0[2]).abs() < 1e-12, "z");
+}
+
+#[test]
+fn linear_velocity_profile_in_steady_shear() {
+    let sc = scene(500, 0.58, "");
+    let gas = random_gas(&sc).unwrap();
+    let mut s = sim_from_specimen(&sc, &gas, 0.3, 1).unwrap();
+    let d = sc.derived();
+    let rate = d.rate;
+    s.set_shear_rate(rate);
+    let l = s.bx.l[2];
+    let steps_per_strain = (1.0 / (rate * d.dt)) as usize;
+    let nb = 6;
+    let mut sum = vec![0.0; nb];
+    let mut cnt = vec![0usize; nb];
+    for k in 0..4 * steps_per_strain {
+        s.step(false);
+        if k > 2 * steps_per_strain && k % 20 == 0 {
+            for i in 0..s.st.len() {
+                let z = s.st.pos[i][2];
+                let b = ((z / l * nb as f64).floor() as isize).clamp(0, nb as isize - 1) as usize;
+                sum[b] += s.st.vel[i][0];
+                cnt[b] += 1;
+            }
+        }
+    }
+    let zc: Vec<f64> = (0..nb).map(|b| (b as f64 + 0.5) * l / nb as f64 - 0.5 * l).collect();
+    let u: Vec<f64> = (0..nb).map(|b| sum[b] / cnt[b] as f64).collect();
+    let zm = zc.iter().sum::<f64>() / nb as f64;
+    let um = u.iter().sum::<f64>() / nb as f64;
+    let sxy: f64 = zc.iter().zip(&u).map(|(z, v)| (z - zm) * (v - um)).sum();
+    let sxx: f64 = zc.iter().map(|z| (z - zm).powi(2)).sum();
+    let slope = sxy / sxx;
+    let resid: f64 = zc
+        .iter()
+        .zip(&u)
+        .map(|(z, v)| (v - um - slope * (z - zm)).powi(2))
+        .sum::<f64>();
+    let syy: f64 = u.iter().map(|v| (v - um).powi(2)).sum();
+    let r2 = 1.0 - resid / syy;
+    eprintln!("profile u(z) = {u:?}; slope {slope:.5e} vs rate {rate:.5e}; R^2 = {r2:.4}");
+    assert!((slope - rate).abs() / rate < 0.1, "slope {slope} rate {rate}");
+    assert!(r2 > 0.97, "R^2 {r2}");
+}
