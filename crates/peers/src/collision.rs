@@ -172,3 +172,45 @@ pub fn run(scene: &Scene, code: Code, dir: &Path) -> Result<Collision, PeerError
         dir: dir.to_path_buf(),
     })
 }
+
+/// The same collision in the granshear engine (same specimen, scene, time step), measured the same
+/// way.
+pub fn granshear(scene: &Scene) -> Result<Collision, PeerError> {
+    let sc = scene.scales();
+    let sp = crate::specimens::two_spheres(
+        scene,
+        BOX * scene.particles.diameter,
+        GAP * scene.particles.diameter,
+        SPEED * sc.velocity,
+    );
+    let mut sim = granshear_engine::prepare::sim_from_specimen(scene, &sp, scene.contact.mu, 1)
+        .map_err(|e| PeerError::Input(format!("granshear collision: {e}")))?;
+    let n = steps(scene);
+    let row = |sim: &granshear_engine::sim::Sim, k: u64| -> [f64; 6] {
+        let p = &sim.st.pos;
+        let v = &sim.st.vel;
+        let r = (p[1][0] - p[0][0]) / sc.length;
+        let touching = if r < scene.particles.diameter / sc.length {
+            2.0
+        } else {
+            0.0
+        };
+        [
+            k as f64,
+            p[0][0] / sc.length,
+            p[0][0] / sc.length + r,
+            v[0][0] / sc.velocity,
+            v[1][0] / sc.velocity,
+            touching,
+        ]
+    };
+    let mut rows = vec![row(&sim, 0)];
+    for k in 1..=n {
+        sim.step(false);
+        rows.push(row(&sim, k));
+    }
+    let dl = dimless(scene);
+    analyse(&rows, dl.dt, dl.d).ok_or_else(|| {
+        PeerError::Input("granshear collision: the spheres did not make exactly one contact".into())
+    })
+}

@@ -7,8 +7,6 @@ use granshear_series::Specimen;
 
 /// The scene's random gas (deterministic from `scene.seed`).
 pub fn random_gas(scene: &Scene) -> Result<Specimen, PeerError> {
-    Err(PeerError::Input(format!(
-        "scene `{}`: --from gas needs granshear_engine::random_gas, which this build does not have yet; use --from specimen --specimen FILE",
-        scene.name
-    )))
+    granshear_engine::random_gas(scene)
+        .map_err(|e| PeerError::Input(format!("scene `{}`: random gas: {e}", scene.name)))
 }

@@ -206,8 +206,10 @@ pub fn run_deck(
     }
     let text = std::fs::read_to_string(&log_path).unwrap_or_default();
     let mut parsed = parse_log(&log_path, &text, dl.dt, dl.rate, true);
-    // thermo also prints the run's last step; keep the granshear sampling grid only.
-    parsed.samples.retain(|s| s.step % der.sample_every == 0);
+    // Keep granshear's sampling: every `sample_every` steps plus the run's last step.
+    parsed
+        .samples
+        .retain(|s| s.step % der.sample_every == 0 || s.step == der.shear_steps);
     if !status.success() && parsed.problem.is_none() {
         parsed.problem = Some(crate::log::LogProblem {
             path: log_path.clone(),

@@ -48,6 +48,31 @@ fn check_collision(code: Code, sliding: &str) {
     let dir = tempfile::tempdir().unwrap();
     let c = collision::run(&s, code, dir.path()).unwrap();
     let tc = s.derived().tc;
+    let g = collision::granshear(&s).unwrap();
+    eprintln!(
+        "granshear: e = {:.6} (rel err {:+.3} %), tc = {:.6} (rel err {:+.3} %)",
+        g.e,
+        100.0 * (g.e / 0.7 - 1.0),
+        g.tc,
+        100.0 * (g.tc / tc - 1.0)
+    );
+    eprintln!(
+        "{code} vs granshear: e differs by {:.2e}, tc by {:.2e} (relative)",
+        c.e / g.e - 1.0,
+        c.tc / g.tc - 1.0
+    );
+    assert!(
+        (c.e / g.e - 1.0).abs() < 0.005,
+        "{code} e {} vs granshear {}",
+        c.e,
+        g.e
+    );
+    assert!(
+        (c.tc / g.tc - 1.0).abs() < 0.005,
+        "{code} tc {} vs granshear {}",
+        c.tc,
+        g.tc
+    );
     eprintln!(
         "{code}: e = {:.6} (rel err {:+.3} %), tc = {:.6} vs analytic {tc:.6} (rel err {:+.3} %), {} contact steps",
         c.e,
@@ -174,7 +199,11 @@ fn lammps_lees_edwards_shear_from_specimen() {
     let der = s.derived();
     assert!(meta.complete && meta.code == "lammps" && meta.code_version.contains("2021"));
     assert_eq!(meta.steps, der.shear_steps);
-    assert_eq!(samples.len() as u64, der.shear_steps / der.sample_every + 1);
+    let extra = u64::from(der.shear_steps % der.sample_every != 0);
+    assert_eq!(
+        samples.len() as u64,
+        der.shear_steps / der.sample_every + 1 + extra
+    );
     let l = sp.lz;
     // Step 0: no contacts, the pressure is the kinetic one about u(z), computed here from the
     // specimen itself: checks the streaming-profile subtraction and the volume.
@@ -210,7 +239,11 @@ fn liggghts_walls_shear_from_specimen() {
     assert!(
         meta.complete && meta.code == "liggghts" && meta.code_version == "LIGGGHTS-PUBLIC 3.8.0"
     );
-    assert_eq!(samples.len() as u64, der.shear_steps / der.sample_every + 1);
+    let extra = u64::from(der.shear_steps % der.sample_every != 0);
+    assert_eq!(
+        samples.len() as u64,
+        der.shear_steps / der.sample_every + 1 + extra
+    );
     let g = granshear_peers::deck::wall_geometry(&s);
     let (pk, nreg) = kinetic_pressure(&sp, s.shear.rate, g.zlo, g.zhi, g.volume);
     let s0 = samples[0];
