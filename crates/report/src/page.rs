@@ -223,7 +223,7 @@ fn verdict_table_html(out: &mut String, rows: &[VerdictRow], with_subject: bool)
         out.push_str("<th>scene</th>");
     }
     out.push_str(
-        "<th>quantity</th><th>measured</th><th>95% CI</th><th>expected</th><th>detail</th></tr>\n",
+        "<th>quantity</th><th>measured</th><th>interval</th><th>expected</th><th>detail</th></tr>\n",
     );
     for r in rows {
         let _ = write!(
@@ -370,18 +370,20 @@ fn short(c: &str) -> &str {
 }
 
 const HELP_HTML: &str = "<div class=\"help\"><b>How to read a verdict.</b> Each row is one check. \
-<i>measured</i> is the statistic the check computed (for a comparison between two codes, the difference of the steady means \
-of the quantity relative to their mean, and its 95% confidence interval from the windowed fluctuations; for a critical point, \
-the measured value). <i>expected</i> says what passes. PASS: within tolerance. FAIL: outside tolerance, the physics is off and \
-<code>granshear validate</code> exits 1. ERROR: the check could not be evaluated (a run failed or is incomplete), exit 2. \
-SKIPPED: not evaluated on purpose (for example <code>--no-peers</code>).</div>\n";
+For a comparison of two codes, <i>measured</i> is the difference a - b of their steady means and <i>interval</i> its \
+90% confidence interval (autocorrelation-aware, TOST at alpha = 0.05); it passes when the whole interval lies inside \
++-margin (<i>expected</i>), fails when it does not (an interval that straddles the margin is inconclusive and also fails: \
+agreement was not shown). For a steady bound or a critical value, <i>measured</i> is the value with its 95% interval. \
+PASS: within tolerance. FAIL: outside, the physics is off, <code>granshear validate</code> exits 1. \
+ERROR: could not be evaluated (a run failed or is missing), exit 2. SKIPPED: not evaluated on purpose \
+(for example <code>--no-peers</code> without a stored reference); does not fail the suite.</div>\n";
 
 fn md_cell(s: &str) -> String {
     s.replace('|', "\\|").replace('\n', " ")
 }
 
 fn verdict_table_md(o: &mut String, rows: &[VerdictRow]) {
-    o.push_str("| status | check | scene | quantity | measured | 95% CI | expected | detail |\n|---|---|---|---|---:|---|---|---|\n");
+    o.push_str("| status | check | scene | quantity | measured | interval | expected | detail |\n|---|---|---|---|---:|---|---|---|\n");
     for r in rows {
         let _ = writeln!(
             o,

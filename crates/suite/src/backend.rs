@@ -1,0 +1,85 @@
+//! The suite's only contact with the producers of series: the granshear engine
+//! (`granshear_engine::prepare`, `granshear_engine::run`) and the peer driver
+//! (`granshear_peers::run_external`, peers starting from the granshear-prepared specimen).
+
+use crate::spec::Code;
+use granshear_scene::Scene;
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+fn peer(code: Code) -> Option<granshear_peers::Code> {
+    match code {
+        Code::Granshear => None,
+        Code::Lammps => Some(granshear_peers::Code::Lammps),
+        Code::Liggghts => Some(granshear_peers::Code::Liggghts),
+    }
+}
+
+/// Version banner of an installed peer program (`-h` output), None when it is not installed.
+pub fn peer_version(code: Code) -> Option<String> {
+    let program = granshear_peers::run::find_program(peer(code)?).ok()?;
+    let out = Command::new(&program)
+        .arg("-h")
+        .stdin(Stdio::null())
+        .stderr(Stdio::null())
+        .output()
+        .ok()?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text
+        .lines()
+        .map(str::trim)
+        .find(|l| l.contains("LAMMPS") || l.contains("LIGGGHTS") || l.contains("Simulator"))?
+        .to_string();
+    let v = granshear_peers::log::banner_version(&line)
+        .or_else(|| {
+            line.rsplit(" - ")
+                .collect::<Vec<_>>()
+                .into_iter()
+                .rev()
+                .skip(1)
+                .map(str::to_string)
+                .reduce(|a, b| format!("{a} - {b}"))
+        })
+        .unwrap_or(line);
+    Some(format!("{} {v} ({})", code.name(), program.display()))
+}
+
+/// Prepare the specimen of `scene` into `file` (atomically).
+pub fn prepare(scene: &Scene, file: &Path, threads: usize) -> Result<(), String> {
+    let sp = granshear_engine::prepare(scene, threads, false).map_err(|e| e.to_string())?;
+    sp.write(file).map_err(|e| e.to_string())
+}
+
+/// Run `scene` in `code` from the prepared `specimen` into `out`.
+pub fn run(
+    scene: &Scene,
+    code: Code,
+    specimen: &Path,
+    out: &Path,
+    threads: usize,
+) -> Result<(), String> {
+    match peer(code) {
+        None => {
+            let opts = granshear_engine::RunOptions {
+                out: out.to_path_buf(),
+                specimen: Some(specimen.to_path_buf()),
+                threads: Some(threads),
+                progress: false,
+                ..Default::default()
+            };
+            granshear_engine::run(scene, &opts)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        }
+        Some(pc) => {
+            let opts = granshear_peers::ExternalOptions {
+                from: granshear_peers::StartFrom::Specimen(specimen.to_path_buf()),
+                progress: false,
+                threads: Some(threads),
+            };
+            granshear_peers::run_external(scene, pc, out, &opts)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        }
+    }
+}

@@ -1,0 +1,202 @@
+//! **Cache** of prepared specimens and finished runs, keyed by a hash of everything that
+//! determines them, so that a suite never redoes work and an interrupted suite resumes where it
+//! stopped:
+//!
+//! * `cache/specimens/<scene>-<key>/specimen.json`, key = hash of the scene's preparation hash and
+//!   the engine's identity (version, commit, hash of uncommitted engine changes);
+//! * `cache/runs/<scene>-<code>-<key>/{series.csv,run.json,...}`, key = hash of the resolved scene,
+//!   the code, the code's identity and the specimen key it started from.
+//!
+//! A run is produced in a scratch directory `cache/runs/.partial-<name>-<pid>` and renamed into
+//! place only when its `run.json` says `complete = true`, so an entry that exists is finished and
+//! an interruption at any moment loses only the runs that were in flight.
+
+use granshear_series::{read_meta, sha256_hex};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The cache root and the identities that go into keys.
+#[derive(Debug, Clone)]
+pub struct Cache {
+    pub root: PathBuf,
+}
+
+/// Identity of the granshear source that produced a run: crate version, git commit, and a hash
+/// of uncommitted changes to the crates that determine the physics (so that editing the engine
+/// without committing does not reuse stale runs).
+pub fn source_identity(repo: &Path) -> (String, String) {
+    let version = env!("CARGO_PKG_VERSION").to_string();
+    let git = |args: &[&str]| -> Option<String> {
+        let out = Command::new("git")
+            .arg("-C")
+            .arg(repo)
+            .args(args)
+            .output()
+            .ok()?;
+        out.status
+            .success()
+            .then(|| String::from_utf8_lossy(&out.stdout).into_owned())
+    };
+    let commit = git(&["rev-parse", "HEAD"])
+        .map(|s| s.trim().to_string())
+        .unwrap_or_else(|| "unknown".into());
+    let physics = [
+        "crates/engine",
+        "crates/scene",
+        "crates/series",
+        "crates/peers",
+    ];
+    let mut diff_args = vec!["diff", "HEAD", "--"];
+    diff_args.extend(physics);
+    let mut status_args = vec!["status", "--porcelain", "--untracked-files=all", "--"];
+    status_args.extend(physics);
+    let dirty = match (git(&diff_args), git(&status_args)) {
+        (Some(d), Some(s)) if !(d.is_empty() && s.is_empty()) => {
+            // Untracked files count by content, not only by name.
+            let mut key = d;
+            for line in s.lines().filter(|l| l.starts_with("??")) {
+                let f = repo.join(line[3..].trim());
+                key.push_str(line);
+                if let Ok(bytes) = std::fs::read(&f) {
+                    key.push_str(&sha256_hex(&bytes));
+                }
+            }
+            format!("+dirty.{}", &sha256_hex(key.as_bytes())[..12])
+        }
+        _ => String::new(),
+    };
+    (version, format!("{commit}{dirty}"))
+}
+
+/// Hash of a list of key parts, 16 hex digits.
+pub fn key(parts: &[&str]) -> String {
+    let joined = parts.join("\u{1f}");
+    sha256_hex(joined.as_bytes())[..16].to_string()
+}
+
+impl Cache {
+    pub fn new(root: impl Into<PathBuf>) -> Cache {
+        Cache { root: root.into() }
+    }
+
+    pub fn specimen_dir(&self, scene: &str, key: &str) -> PathBuf {
+        self.root.join("specimens").join(format!("{scene}-{key}"))
+    }
+
+    pub fn run_dir(&self, scene: &str, code: &str, key: &str) -> PathBuf {
+        self.root.join("runs").join(format!("{scene}-{code}-{key}"))
+    }
+
+    /// A scratch directory for a run in progress (removed first if a previous attempt left it).
+    pub fn partial_dir(&self, final_dir: &Path) -> std::io::Result<PathBuf> {
+        let name = final_dir
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let dir = final_dir
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join(format!(".partial-{name}-{}", std::process::id()));
+        if dir.exists() {
+            std::fs::remove_dir_all(&dir)?;
+        }
+        std::fs::create_dir_all(&dir)?;
+        Ok(dir)
+    }
+
+    /// Move a finished run into place. Refuses a run whose `run.json` is missing or says
+    /// `complete = false` (the scratch directory is kept for inspection).
+    pub fn commit_run(&self, partial: &Path, final_dir: &Path) -> Result<(), String> {
+        let meta = read_meta(&partial.join("run.json")).map_err(|e| e.to_string())?;
+        if !meta.complete {
+            return Err(format!(
+                "run in {} is incomplete (complete = false{}); not cached",
+                partial.display(),
+                if meta.notes.is_empty() {
+                    String::new()
+                } else {
+                    format!(": {}", meta.notes.join("; "))
+                }
+            ));
+        }
+        if final_dir.exists() {
+            std::fs::remove_dir_all(final_dir)
+                .map_err(|e| format!("{}: {e}", final_dir.display()))?;
+        }
+        std::fs::rename(partial, final_dir)
+            .map_err(|e| format!("{} -> {}: {e}", partial.display(), final_dir.display()))
+    }
+
+    /// Whether a finished run is in the cache: its directory exists, it has a series, and its
+    /// metadata says complete.
+    pub fn has_run(&self, dir: &Path) -> bool {
+        dir.join("series.csv").is_file()
+            && read_meta(&dir.join("run.json"))
+                .map(|m| m.complete)
+                .unwrap_or(false)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use granshear_series::{write_meta, write_series, RunMeta, Sample};
+
+    fn meta(complete: bool) -> RunMeta {
+        RunMeta {
+            format_version: granshear_series::FORMAT_VERSION,
+            code: "granshear".into(),
+            code_version: "0".into(),
+            git_commit: "x".into(),
+            scene_name: "s".into(),
+            scene_hash: "h".into(),
+            scene: serde_json::Value::Null,
+            driver: "lees-edwards".into(),
+            seed: 1,
+            dt: 0.03,
+            threads: 1,
+            particles: 10,
+            steps: 1,
+            wall_time_s: 0.0,
+            shear_wall_time_s: 0.0,
+            steps_per_s: 0.0,
+            particle_steps_per_s: 0.0,
+            complete,
+            notes: vec!["interrupted".into()],
+        }
+    }
+
+    #[test]
+    fn only_complete_runs_enter_the_cache() {
+        let tmp = tempfile::tempdir().unwrap();
+        let c = Cache::new(tmp.path());
+        let fin = c.run_dir("s", "granshear", &key(&["a", "b"]));
+        let part = c.partial_dir(&fin).unwrap();
+        write_series(
+            &part.join("series.csv"),
+            &[Sample {
+                z: 1.0,
+                p: 1.0,
+                ..Default::default()
+            }],
+        )
+        .unwrap();
+        write_meta(&part.join("run.json"), &meta(false)).unwrap();
+        let err = c.commit_run(&part, &fin).unwrap_err();
+        assert!(
+            err.contains("incomplete") && err.contains("interrupted"),
+            "{err}"
+        );
+        assert!(!c.has_run(&fin));
+        write_meta(&part.join("run.json"), &meta(true)).unwrap();
+        c.commit_run(&part, &fin).unwrap();
+        assert!(c.has_run(&fin) && !part.exists());
+    }
+
+    #[test]
+    fn keys_depend_on_every_part() {
+        assert_eq!(key(&["a", "b"]), key(&["a", "b"]));
+        assert_ne!(key(&["a", "b"]), key(&["ab"]));
+        assert_ne!(key(&["a", "b"]), key(&["b", "a"]));
+    }
+}

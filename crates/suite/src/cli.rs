@@ -1,0 +1,138 @@
+//! `granshear validate`: run a suite (default `quick`), compare the codes, check the critical
+//! values, write `reports/<suite>-<date>/index.html` (+ `report.md`, `report.json`, figures) and
+//! exit 0 when every verdict passes, 1 when the physics is off, 2 for errors (bad input, failed
+//! or missing runs).
+
+use crate::exec::{execute, ExecOptions};
+use crate::spec;
+use crate::validate::{build_report, Policy};
+use anyhow::Context;
+use granshear_report::{write_report, Status};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(clap::Args, Debug)]
+pub struct ValidateArgs {
+    /// Suite: quick, ci, nightly, paper (decks/suites/NAME.toml), or a suite file.
+    #[arg(long, default_value = "quick")]
+    pub suite: String,
+    /// Directory under which the report directory <suite>-<date>/ is written.
+    #[arg(long, default_value = "reports")]
+    pub out: PathBuf,
+    /// Runs at once (default: the number of cores). Each engine run uses one thread when several
+    /// run at once.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Never run LAMMPS/LIGGGHTS; use the stored references in reference/peers/ where present.
+    #[arg(long)]
+    pub no_peers: bool,
+    /// Cache of prepared specimens and finished runs (default: <repo>/cache).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+    /// Repository root (decks/, reference/); default: found upwards from the current directory.
+    #[arg(long)]
+    pub repo: Option<PathBuf>,
+}
+
+/// The repository root: the first ancestor of the current directory with `decks/suites/`, else
+/// the source tree this binary was built from.
+pub fn find_repo() -> PathBuf {
+    if let Ok(cwd) = std::env::current_dir() {
+        for d in cwd.ancestors() {
+            if d.join("decks/suites").is_dir() {
+                return d.to_path_buf();
+            }
+        }
+    }
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    built.canonicalize().unwrap_or(built)
+}
+
+pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
+    let t0 = Instant::now();
+    let repo = args.repo.clone().unwrap_or_else(find_repo);
+    let file = spec::resolve(&args.suite, &repo);
+    if !file.is_file() {
+        anyhow::bail!(
+            "--suite {}: no suite file at {} (allowed: {} or a path to a suite TOML)",
+            args.suite,
+            file.display(),
+            spec::TIERS.join(", ")
+        );
+    }
+    let suite = spec::load(&file)?;
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let jobs = args.jobs.unwrap_or(cores);
+    if jobs == 0 || jobs > 256 {
+        anyhow::bail!("--jobs {jobs}: allowed 1 ..= 256");
+    }
+    let opts = ExecOptions {
+        repo: repo.clone(),
+        cache: args.cache.clone().unwrap_or_else(|| repo.join("cache")),
+        jobs,
+        no_peers: args.no_peers,
+    };
+    eprintln!(
+        "granshear validate: suite {} ({}), {} scenes, {jobs} worker(s) on {cores} core(s){}",
+        suite.name,
+        file.display(),
+        suite.scenes.len(),
+        suite
+            .budget_s
+            .map(|b| format!(", budget ~{b:.0} s"))
+            .unwrap_or_default()
+    );
+    let results = execute(&suite, &opts);
+    let (generated, date) = granshear_report::page::utc_now();
+    let dir = args.out.join(format!("{}-{date}", suite.name));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let policy = Policy {
+        no_peers: args.no_peers,
+        require_live_peers: suite.require_live_peers,
+    };
+    let mut report = build_report(&suite, &results, &dir, policy);
+    report.generated = generated;
+    report.wall_time_s = t0.elapsed().as_secs_f64();
+    report.summary.insert(
+        0,
+        format!(
+            "{jobs} worker(s) on {cores} core(s); cache {}",
+            opts.cache.display()
+        ),
+    );
+    write_report(&dir, &report)?;
+    let t = report.tally();
+    let overall = report.overall();
+    println!(
+        "{}: suite {} - {} passed, {} failed, {} errors, {} skipped in {:.1} s",
+        overall.word(),
+        suite.name,
+        t.pass,
+        t.fail,
+        t.error,
+        t.skipped,
+        report.wall_time_s
+    );
+    for v in report
+        .verdicts()
+        .filter(|v| matches!(v.status, Status::Fail | Status::Error))
+    {
+        println!(
+            "  {} {} [{}] {}: {}",
+            v.status.word(),
+            v.check,
+            v.subject,
+            v.quantity,
+            v.detail
+        );
+    }
+    println!("report: {}", dir.join("index.html").display());
+    Ok(match overall {
+        Status::Pass => ExitCode::SUCCESS,
+        Status::Fail => ExitCode::from(1),
+        _ => ExitCode::from(2),
+    })
+}

@@ -1,0 +1,407 @@
+//! **Execution** of a suite's runs: plans every (scene, code) run, finds what is already in the
+//! cache or among the stored peer references, prepares the specimens that are missing, then runs
+//! the rest in parallel on `jobs` worker threads (each engine run single-threaded when several run
+//! at once, all cores when only one does), printing one progress line per event on stderr.
+//!
+//! Peers start from the specimen granshear prepared for the same scene (like-for-like initial
+//! state). When a peer program is absent, or with `--no-peers`, its run is taken from the stored
+//! reference `reference/peers/<scene>/<code>/` if that reference was made from the same resolved
+//! scene (same scene hash); otherwise the run is unavailable and its checks are skipped or fail,
+//! as the suite's peer policy says.
+
+use crate::backend;
+use crate::cache::{key, Cache};
+use crate::spec::{Code, Suite};
+use granshear_scene::Scene;
+use granshear_series::{read_run, Run};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// Where a run's series came from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Source {
+    /// Produced now.
+    Live,
+    /// Found finished in the cache.
+    Cache,
+    /// A stored peer reference under `reference/peers/`.
+    Stored,
+}
+
+impl Source {
+    pub fn word(&self) -> &'static str {
+        match self {
+            Source::Live => "live",
+            Source::Cache => "cache",
+            Source::Stored => "stored reference",
+        }
+    }
+}
+
+/// A finished run of one code on one scene.
+#[derive(Debug, Clone)]
+pub struct Done {
+    pub run: Run,
+    pub source: Source,
+}
+
+/// The outcome of one planned run.
+#[derive(Debug, Clone)]
+pub enum Outcome {
+    Done(Box<Done>),
+    /// Not run on purpose (peer absent or `--no-peers`, no stored reference); the reason.
+    Unavailable(String),
+    /// Tried and failed; the error.
+    Failed(String),
+}
+
+impl Outcome {
+    pub fn done(&self) -> Option<&Done> {
+        match self {
+            Outcome::Done(d) => Some(d),
+            _ => None,
+        }
+    }
+}
+
+/// Options of an execution.
+#[derive(Debug, Clone)]
+pub struct ExecOptions {
+    /// Repository root (for `reference/` and the source identity).
+    pub repo: PathBuf,
+    pub cache: PathBuf,
+    /// Worker threads (runs at once).
+    pub jobs: usize,
+    /// Never run the peer programs (stored references are still used).
+    pub no_peers: bool,
+}
+
+/// One planned run.
+#[derive(Debug, Clone)]
+struct Job {
+    scene: Scene,
+    code: Code,
+    dir: PathBuf,
+    specimen_key: String,
+}
+
+/// Results keyed by (scene name, code).
+#[derive(Debug, Default)]
+pub struct Results {
+    pub runs: Vec<(String, Code, Outcome)>,
+    /// Prepared specimens by scene name: (path, preparation outcome).
+    pub specimens: Vec<(String, Result<PathBuf, String>)>,
+    pub peer_versions: Vec<(Code, Option<String>)>,
+}
+
+impl Results {
+    pub fn get(&self, scene: &str, code: Code) -> Option<&Outcome> {
+        self.runs
+            .iter()
+            .find(|(s, c, _)| s == scene && *c == code)
+            .map(|x| &x.2)
+    }
+    pub fn specimen(&self, scene: &str) -> Option<&Path> {
+        self.specimens
+            .iter()
+            .find(|(s, _)| s == scene)
+            .and_then(|(_, r)| r.as_ref().ok().map(|p| p.as_path()))
+    }
+}
+
+/// A stored peer reference for this scene and code, if one exists and matches the scene.
+fn stored_reference(repo: &Path, scene: &Scene, code: Code) -> Result<Run, String> {
+    let dir = repo
+        .join("reference/peers")
+        .join(&scene.name)
+        .join(code.name());
+    if !dir.join("series.csv").is_file() {
+        return Err(format!("no stored reference at {}", dir.display()));
+    }
+    let run = read_run(&dir).map_err(|e| e.to_string())?;
+    let Some(meta) = &run.meta else {
+        return Err(format!(
+            "stored reference {} has no run.json (provenance required)",
+            dir.display()
+        ));
+    };
+    if meta.scene_hash != scene.hash() {
+        return Err(format!(
+            "stored reference {} was made from scene hash {} but the scene now hashes to {}: regenerate it",
+            dir.display(),
+            meta.scene_hash,
+            scene.hash()
+        ));
+    }
+    if !meta.complete {
+        return Err(format!("stored reference {} is incomplete", dir.display()));
+    }
+    Ok(run)
+}
+
+fn log(start: Instant, msg: &str) {
+    eprintln!("[{:>7.1} s] {msg}", start.elapsed().as_secs_f64());
+}
+
+/// Run `f` on every item on `jobs` threads; results in input order.
+fn parallel<T: Sync, R: Send>(items: &[T], jobs: usize, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let next = AtomicUsize::new(0);
+    let out: Mutex<Vec<Option<R>>> = Mutex::new((0..items.len()).map(|_| None).collect());
+    std::thread::scope(|s| {
+        for _ in 0..jobs.max(1).min(items.len().max(1)) {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::SeqCst);
+                if i >= items.len() {
+                    break;
+                }
+                let r = f(&items[i]);
+                out.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(r);
+            });
+        }
+    });
+    out.into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_iter()
+        .map(|r| r.expect("every item is processed"))
+        .collect()
+}
+
+/// Execute every run of the suite.
+pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
+    let start = Instant::now();
+    let cache = Cache::new(&opts.cache);
+    let (version, commit) = crate::cache::source_identity(&opts.repo);
+    let engine_id = format!("granshear {version} {commit}");
+    let mut results = Results::default();
+
+    // Peer programs: which are present, with their version banners (part of the cache key).
+    let mut peer_ids: Vec<(Code, Option<String>)> = Vec::new();
+    for c in [Code::Lammps, Code::Liggghts] {
+        let used = suite.scenes.iter().any(|s| s.codes.contains(&c));
+        if !used {
+            continue;
+        }
+        let v = if opts.no_peers {
+            None
+        } else {
+            backend::peer_version(c)
+        };
+        match &v {
+            Some(v) => log(start, &format!("{} found: {v}", c.name())),
+            None if opts.no_peers => log(start, &format!("{}: not run (--no-peers)", c.name())),
+            None => log(
+                start,
+                &format!(
+                    "{}: program not found, stored references will be used",
+                    c.name()
+                ),
+            ),
+        }
+        peer_ids.push((c, v));
+    }
+    results.peer_versions = peer_ids.clone();
+
+    // Plan: one job per (scene, code); specimens per distinct preparation.
+    let mut jobs: Vec<Job> = Vec::new();
+    let mut specimens: Vec<(String, Scene, PathBuf)> = Vec::new(); // (spec key, scene, file)
+    let mut scene_specimen: Vec<(String, String)> = Vec::new(); // (scene name, spec key)
+    for ss in &suite.scenes {
+        let sk = key(&[&ss.scene.preparation_hash(), &engine_id]);
+        let file = cache
+            .specimen_dir(&ss.scene.name, &sk)
+            .join("specimen.json");
+        if !specimens.iter().any(|(k, _, _)| *k == sk) {
+            specimens.push((sk.clone(), ss.scene.clone(), file));
+        }
+        scene_specimen.push((ss.scene.name.clone(), sk.clone()));
+        for &code in &ss.codes {
+            let code_id = match code {
+                Code::Granshear => engine_id.clone(),
+                _ => match peer_ids.iter().find(|(c, _)| *c == code) {
+                    Some((_, Some(v))) => format!("{v} deck by {engine_id}"),
+                    _ => {
+                        let why = if opts.no_peers {
+                            "--no-peers"
+                        } else {
+                            "program not installed"
+                        };
+                        let outcome = match stored_reference(&opts.repo, &ss.scene, code) {
+                            Ok(run) => Outcome::Done(Box::new(Done {
+                                run,
+                                source: Source::Stored,
+                            })),
+                            Err(e) => Outcome::Unavailable(format!(
+                                "{} not run ({why}); {e}",
+                                code.name()
+                            )),
+                        };
+                        results.runs.push((ss.scene.name.clone(), code, outcome));
+                        continue;
+                    }
+                },
+            };
+            let scene_json = serde_json::to_string(&ss.scene).unwrap_or_default();
+            let rk = key(&[&scene_json, code.name(), &code_id, &sk]);
+            jobs.push(Job {
+                scene: ss.scene.clone(),
+                code,
+                dir: cache.run_dir(&ss.scene.name, code.name(), &rk),
+                specimen_key: sk.clone(),
+            });
+        }
+    }
+
+    // Cached runs first.
+    let mut todo: Vec<Job> = Vec::new();
+    for j in jobs {
+        if cache.has_run(&j.dir) {
+            match read_run(&j.dir) {
+                Ok(run) => {
+                    results.runs.push((
+                        j.scene.name.clone(),
+                        j.code,
+                        Outcome::Done(Box::new(Done {
+                            run,
+                            source: Source::Cache,
+                        })),
+                    ));
+                    continue;
+                }
+                Err(e) => log(
+                    start,
+                    &format!("cache entry {} unreadable ({e}); redoing", j.dir.display()),
+                ),
+            }
+        }
+        todo.push(j);
+    }
+    let cached = results
+        .runs
+        .iter()
+        .filter(|r| matches!(r.2.done(), Some(d) if d.source == Source::Cache))
+        .count();
+    log(
+        start,
+        &format!(
+            "suite {}: {} runs planned, {} found in the cache, {} to run on {} worker(s)",
+            suite.name,
+            todo.len() + cached,
+            cached,
+            todo.len(),
+            opts.jobs
+        ),
+    );
+
+    // Specimens needed by runs still to do (and for the phase diagram of every scene).
+    let needed: Vec<&(String, Scene, PathBuf)> = specimens
+        .iter()
+        .filter(|(k, _, f)| !f.is_file() && todo.iter().any(|j| j.specimen_key == *k))
+        .collect();
+    let threads_each = |n: usize| {
+        if n > 1 && opts.jobs > 1 {
+            1
+        } else {
+            opts.jobs.max(1)
+        }
+    };
+    let prep_threads = threads_each(needed.len());
+    let done_prep = AtomicUsize::new(0);
+    let prep_results: Vec<(String, Result<(), String>)> =
+        parallel(&needed, opts.jobs, |(k, scene, file)| {
+            let t = Instant::now();
+            log(
+                start,
+                &format!(
+                    "preparing specimen for {} ({} particles)",
+                    scene.name, scene.particles.count
+                ),
+            );
+            let r = backend::prepare(scene, file, prep_threads);
+            let n = done_prep.fetch_add(1, Ordering::SeqCst) + 1;
+            match &r {
+                Ok(()) => log(
+                    start,
+                    &format!(
+                        "[prep {n}/{}] {} ready in {:.1} s",
+                        needed.len(),
+                        scene.name,
+                        t.elapsed().as_secs_f64()
+                    ),
+                ),
+                Err(e) => log(
+                    start,
+                    &format!("[prep {n}/{}] {} FAILED: {e}", needed.len(), scene.name),
+                ),
+            }
+            (k.clone(), r)
+        });
+    for (scene, sk) in &scene_specimen {
+        let (_, _, file) = specimens.iter().find(|(k, _, _)| k == sk).expect("planned");
+        let r = match prep_results.iter().find(|(k, _)| k == sk) {
+            Some((_, Err(e))) => Err(e.clone()),
+            _ if file.is_file() => Ok(file.clone()),
+            _ => Err("specimen not prepared (no run needed it)".to_string()),
+        };
+        results.specimens.push((scene.clone(), r));
+    }
+
+    // Runs.
+    let run_threads = threads_each(todo.len());
+    let total = todo.len();
+    let finished = AtomicUsize::new(0);
+    let outcomes = parallel(&todo, opts.jobs, |j| {
+        let t = Instant::now();
+        let spec = results.specimen(&j.scene.name).map(Path::to_path_buf);
+        let Some(spec) = spec else {
+            return Outcome::Failed(format!(
+                "no specimen for {}: its preparation failed",
+                j.scene.name
+            ));
+        };
+        log(
+            start,
+            &format!("running {} in {}", j.scene.name, j.code.name()),
+        );
+        let r = (|| -> Result<Run, String> {
+            let part = cache.partial_dir(&j.dir).map_err(|e| e.to_string())?;
+            backend::run(&j.scene, j.code, &spec, &part, run_threads)?;
+            cache.commit_run(&part, &j.dir)?;
+            read_run(&j.dir).map_err(|e| e.to_string())
+        })();
+        let n = finished.fetch_add(1, Ordering::SeqCst) + 1;
+        match r {
+            Ok(run) => {
+                log(
+                    start,
+                    &format!(
+                        "[{n}/{total}] {} {} done in {:.1} s",
+                        j.scene.name,
+                        j.code.name(),
+                        t.elapsed().as_secs_f64()
+                    ),
+                );
+                Outcome::Done(Box::new(Done {
+                    run,
+                    source: Source::Live,
+                }))
+            }
+            Err(e) => {
+                log(
+                    start,
+                    &format!(
+                        "[{n}/{total}] {} {} FAILED: {e}",
+                        j.scene.name,
+                        j.code.name()
+                    ),
+                );
+                Outcome::Failed(e)
+            }
+        }
+    });
+    for (j, o) in todo.into_iter().zip(outcomes) {
+        results.runs.push((j.scene.name, j.code, o));
+    }
+    results
+}

@@ -1,0 +1,554 @@
+//! **Suite files**: what a validation suite runs and checks, as TOML data in `decks/suites/`.
+//!
+//! ```toml
+//! name = "quick"
+//! description = "README default: ..."
+//! budget_s = 120                        # expected wall time on 2 cores (reported, not enforced)
+//! require_live_peers = false            # true: an absent peer program is an error
+//!
+//! [[scene]]                             # a scene run by several codes
+//! file = "../small/le_nu060.toml"       # relative to this suite file
+//! codes = ["granshear", "lammps", "liggghts"]
+//! steady_from = 0.5                     # steady state = strain >= 0.5 x total strain (default)
+//!
+//! [[compare]]                           # a cross-code comparison of steady means
+//! scene = "le_nu060"
+//! a = "granshear"
+//! b = "lammps"
+//! quantities = ["Z", "p", "T"]
+//! tolerances = "../tolerances.toml"     # optional; the comparator's defaults otherwise
+//!
+//! [[expect]]                            # a steady value of one code within bounds
+//! scene = "le_nu060"
+//! code = "granshear"
+//! quantity = "Z"
+//! min = 4.0
+//! max = 6.5
+//!
+//! [[sweep]]                             # scenes generated from a base: every nu at every rate
+//! name = "nu_sweep"
+//! base = "../small/sweep_base.toml"
+//! nu = [0.58, 0.59, 0.60, 0.61, 0.62]
+//! rates = [1e-3, 1e-4]
+//! codes = ["granshear"]
+//! critical = true                      # check nu_c, Z_c (default true; needs >= 2 rates)
+//! reference = "../../reference/critical.toml"  # optional; the comparator's embedded default otherwise
+//! ```
+//!
+//! Names given on the command line (`quick`, `ci`, `nightly`, `paper`) resolve to
+//! `decks/suites/NAME.toml` of the repository; anything else is read as a path.
+//! Every error names the file, the field, the value and what is allowed.
+
+use granshear_scene::Scene;
+use granshear_series::Quantity;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// A code that can run a scene.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Code {
+    Granshear,
+    Lammps,
+    Liggghts,
+}
+
+impl Code {
+    pub const ALL: [Code; 3] = [Code::Granshear, Code::Lammps, Code::Liggghts];
+    pub fn name(self) -> &'static str {
+        match self {
+            Code::Granshear => "granshear",
+            Code::Lammps => "lammps",
+            Code::Liggghts => "liggghts",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<Code> {
+        Code::ALL.into_iter().find(|c| c.name() == s)
+    }
+    /// Whether this is an external peer program.
+    pub fn is_peer(self) -> bool {
+        self != Code::Granshear
+    }
+    /// Palette index used for this code in every figure.
+    pub fn color(self) -> usize {
+        match self {
+            Code::Granshear => 0,
+            Code::Lammps => 1,
+            Code::Liggghts => 2,
+        }
+    }
+}
+
+/// Errors in a suite file.
+#[derive(Debug, thiserror::Error)]
+pub enum SpecError {
+    #[error("suite {file}: cannot read: {message}")]
+    Io { file: String, message: String },
+    #[error("suite {file}: {message}")]
+    Parse { file: String, message: String },
+    #[error("suite {file}: field `{field}` = {value} is invalid: allowed {allowed}")]
+    Range {
+        file: String,
+        field: String,
+        value: String,
+        allowed: String,
+    },
+    #[error("suite {file}: {field}: {source}")]
+    Scene {
+        file: String,
+        field: String,
+        #[source]
+        source: Box<granshear_scene::SceneError>,
+    },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSuite {
+    name: String,
+    #[serde(default)]
+    description: String,
+    #[serde(default)]
+    budget_s: Option<f64>,
+    #[serde(default)]
+    require_live_peers: bool,
+    #[serde(default)]
+    scene: Vec<RawScene>,
+    #[serde(default)]
+    compare: Vec<RawCompare>,
+    #[serde(default)]
+    expect: Vec<RawExpect>,
+    #[serde(default)]
+    sweep: Vec<RawSweep>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    file: String,
+    codes: Vec<String>,
+    #[serde(default)]
+    steady_from: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCompare {
+    scene: String,
+    a: String,
+    b: String,
+    quantities: Vec<String>,
+    #[serde(default)]
+    tolerances: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawExpect {
+    scene: String,
+    code: String,
+    quantity: String,
+    #[serde(default)]
+    min: Option<f64>,
+    #[serde(default)]
+    max: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSweep {
+    name: String,
+    base: String,
+    nu: Vec<f64>,
+    rates: Vec<f64>,
+    #[serde(default = "default_codes")]
+    codes: Vec<String>,
+    #[serde(default)]
+    steady_from: Option<f64>,
+    #[serde(default = "yes")]
+    critical: bool,
+    #[serde(default)]
+    reference: Option<String>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn default_codes() -> Vec<String> {
+    vec!["granshear".into()]
+}
+
+/// A scene of the suite with the codes that run it.
+#[derive(Debug, Clone)]
+pub struct SuiteScene {
+    pub scene: Scene,
+    /// Where the scene came from (file, or base file + sweep point).
+    pub origin: String,
+    pub codes: Vec<Code>,
+    /// Steady state starts at this fraction of the total strain.
+    pub steady_from: f64,
+    /// Sweep this scene belongs to, if generated by one.
+    pub sweep: Option<String>,
+}
+
+/// A cross-code comparison.
+#[derive(Debug, Clone)]
+pub struct CompareSpec {
+    pub scene: String,
+    pub a: Code,
+    pub b: Code,
+    pub quantities: Vec<Quantity>,
+    pub tolerances: Option<PathBuf>,
+}
+
+/// A bound on a steady value.
+#[derive(Debug, Clone)]
+pub struct ExpectSpec {
+    pub scene: String,
+    pub code: Code,
+    pub quantity: Quantity,
+    pub min: f64,
+    pub max: f64,
+}
+
+/// A sweep over nu and rate, with its critical-point checks.
+#[derive(Debug, Clone)]
+pub struct SweepSpec {
+    pub name: String,
+    pub base: Scene,
+    pub nu: Vec<f64>,
+    pub rates: Vec<f64>,
+    pub codes: Vec<Code>,
+    /// Check the critical point (nu_c, Z_c) of the sweep.
+    pub critical: bool,
+    /// Critical reference file (`granshear_compare::CriticalReference`); embedded default if None.
+    pub reference: Option<PathBuf>,
+    /// Names of the generated scenes, as (nu, rate, scene name).
+    pub points: Vec<(f64, f64, String)>,
+}
+
+/// A loaded, validated suite.
+#[derive(Debug, Clone)]
+pub struct Suite {
+    pub name: String,
+    pub description: String,
+    pub budget_s: Option<f64>,
+    /// Peers must run live: an absent peer program is an error (not a skip) unless `--no-peers`.
+    pub require_live_peers: bool,
+    pub file: PathBuf,
+    pub scenes: Vec<SuiteScene>,
+    pub compares: Vec<CompareSpec>,
+    pub expects: Vec<ExpectSpec>,
+    pub sweeps: Vec<SweepSpec>,
+}
+
+impl Suite {
+    pub fn scene(&self, name: &str) -> Option<&SuiteScene> {
+        self.scenes.iter().find(|s| s.scene.name == name)
+    }
+}
+
+/// The built-in tiers, in order of cost.
+pub const TIERS: [&str; 4] = ["quick", "ci", "nightly", "paper"];
+
+/// Resolve a `--suite` argument: a tier name maps to `<root>/decks/suites/NAME.toml`, anything
+/// else is a path.
+pub fn resolve(arg: &str, root: &Path) -> PathBuf {
+    if TIERS.contains(&arg) || (!arg.contains('/') && !arg.ends_with(".toml")) {
+        root.join("decks/suites").join(format!("{arg}.toml"))
+    } else {
+        PathBuf::from(arg)
+    }
+}
+
+/// A name-safe rendering of a number for scene names ("0.596" -> "0p596", "1e-4" -> "1em4").
+fn tag(x: f64) -> String {
+    format!("{x}").replace('.', "p").replace('-', "m")
+}
+
+/// Read and validate a suite file.
+pub fn load(path: &Path) -> Result<Suite, SpecError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| SpecError::Io {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    let raw: RawSuite = toml::from_str(&text).map_err(|e| SpecError::Parse {
+        file: file.clone(),
+        message: e.to_string().trim_end().to_string(),
+    })?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let range = |field: String, value: String, allowed: &str| SpecError::Range {
+        file: file.clone(),
+        field,
+        value,
+        allowed: allowed.to_string(),
+    };
+    let codes_of = |field: &str, names: &[String]| -> Result<Vec<Code>, SpecError> {
+        if names.is_empty() {
+            return Err(range(
+                field.into(),
+                "[]".into(),
+                "a non-empty list of granshear, lammps, liggghts",
+            ));
+        }
+        let mut out = Vec::new();
+        for n in names {
+            let c = Code::from_name(n).ok_or_else(|| {
+                range(
+                    field.into(),
+                    format!("{n:?}"),
+                    "granshear, lammps, liggghts",
+                )
+            })?;
+            if !out.contains(&c) {
+                out.push(c);
+            }
+        }
+        Ok(out)
+    };
+    let frac = |field: String, v: Option<f64>| -> Result<f64, SpecError> {
+        let v = v.unwrap_or(0.5);
+        if v.is_finite() && (0.0..1.0).contains(&v) {
+            Ok(v)
+        } else {
+            Err(range(
+                field,
+                v.to_string(),
+                "[0, 1) (fraction of the total strain)",
+            ))
+        }
+    };
+    let mut scenes: Vec<SuiteScene> = Vec::new();
+    for (i, s) in raw.scene.iter().enumerate() {
+        let f = dir.join(&s.file);
+        let scene = Scene::load(&f).map_err(|source| SpecError::Scene {
+            source: Box::new(source),
+            file: file.clone(),
+            field: format!("scene[{i}].file"),
+        })?;
+        if scenes.iter().any(|x| x.scene.name == scene.name) {
+            return Err(range(
+                format!("scene[{i}].file"),
+                format!("{:?} (scene name {:?})", s.file, scene.name),
+                "scenes with distinct names",
+            ));
+        }
+        scenes.push(SuiteScene {
+            codes: codes_of(&format!("scene[{i}].codes"), &s.codes)?,
+            steady_from: frac(format!("scene[{i}].steady_from"), s.steady_from)?,
+            origin: f.display().to_string(),
+            scene,
+            sweep: None,
+        });
+    }
+    let mut sweeps = Vec::new();
+    for (i, w) in raw.sweep.iter().enumerate() {
+        let f = dir.join(&w.base);
+        let base = Scene::load(&f).map_err(|source| SpecError::Scene {
+            source: Box::new(source),
+            file: file.clone(),
+            field: format!("sweep[{i}].base"),
+        })?;
+        if w.nu.is_empty() || w.rates.is_empty() {
+            return Err(range(
+                format!("sweep[{i}].nu/rates"),
+                format!("{} nu x {} rates", w.nu.len(), w.rates.len()),
+                "at least one volume fraction and one rate",
+            ));
+        }
+        let codes = codes_of(&format!("sweep[{i}].codes"), &w.codes)?;
+        let steady_from = frac(format!("sweep[{i}].steady_from"), w.steady_from)?;
+        let mut points = Vec::new();
+        for &rate in &w.rates {
+            for &nu in &w.nu {
+                let mut sc = base.clone();
+                sc.preparation.nu = nu;
+                if sc.preparation.nu0 > nu {
+                    sc.preparation.nu0 = nu;
+                }
+                sc.shear.rate = rate;
+                sc.name = format!("{}_nu{}_r{}", w.name, tag(nu), tag(rate));
+                sc.validate(&format!(
+                    "{} (sweep {} point nu = {nu}, rate = {rate})",
+                    f.display(),
+                    w.name
+                ))
+                .map_err(|source| SpecError::Scene {
+                    file: file.clone(),
+                    field: format!("sweep[{i}]"),
+                    source: Box::new(source),
+                })?;
+                points.push((nu, rate, sc.name.clone()));
+                scenes.push(SuiteScene {
+                    scene: sc,
+                    origin: format!(
+                        "{} (sweep {}: nu = {nu}, rate = {rate})",
+                        f.display(),
+                        w.name
+                    ),
+                    codes: codes.clone(),
+                    steady_from,
+                    sweep: Some(w.name.clone()),
+                });
+            }
+        }
+        if w.critical && w.rates.len() < 2 {
+            return Err(range(
+                format!("sweep[{i}].rates"),
+                format!("{:?}", w.rates),
+                "at least two rates when critical = true (nu_c is where the Z(nu) curves of different rates cross)",
+            ));
+        }
+        sweeps.push(SweepSpec {
+            name: w.name.clone(),
+            base,
+            nu: w.nu.clone(),
+            rates: w.rates.clone(),
+            codes,
+            critical: w.critical,
+            reference: w.reference.as_ref().map(|r| dir.join(r)),
+            points,
+        });
+    }
+    let scene_names: Vec<String> = scenes.iter().map(|s| s.scene.name.clone()).collect();
+    let find_scene = |field: String, name: &str| -> Result<&SuiteScene, SpecError> {
+        scenes.iter().find(|s| s.scene.name == name).ok_or_else(|| {
+            range(
+                field,
+                format!("{name:?}"),
+                &format!("one of the suite's scenes: {}", scene_names.join(", ")),
+            )
+        })
+    };
+    let quantity = |field: String, q: &str| -> Result<Quantity, SpecError> {
+        Quantity::from_name(q).ok_or_else(|| {
+            range(
+                field,
+                format!("{q:?}"),
+                &Quantity::ALL
+                    .iter()
+                    .map(|q| q.name())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            )
+        })
+    };
+    let mut compares = Vec::new();
+    for (i, c) in raw.compare.iter().enumerate() {
+        let sc = find_scene(format!("compare[{i}].scene"), &c.scene)?;
+        let code = |field: &str, n: &str| -> Result<Code, SpecError> {
+            let c = Code::from_name(n).ok_or_else(|| {
+                range(
+                    format!("compare[{i}].{field}"),
+                    format!("{n:?}"),
+                    "granshear, lammps, liggghts",
+                )
+            })?;
+            if !sc.codes.contains(&c) {
+                return Err(range(
+                    format!("compare[{i}].{field}"),
+                    format!("{n:?}"),
+                    &format!(
+                        "a code that runs scene {:?}: {}",
+                        sc.scene.name,
+                        sc.codes
+                            .iter()
+                            .map(|c| c.name())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            }
+            Ok(c)
+        };
+        let a = code("a", &c.a)?;
+        let b = code("b", &c.b)?;
+        if a == b {
+            return Err(range(
+                format!("compare[{i}].b"),
+                format!("{:?}", c.b),
+                "a code different from `a`",
+            ));
+        }
+        if c.quantities.is_empty() {
+            return Err(range(
+                format!("compare[{i}].quantities"),
+                "[]".into(),
+                "a non-empty list",
+            ));
+        }
+        let quantities = c
+            .quantities
+            .iter()
+            .map(|q| quantity(format!("compare[{i}].quantities"), q))
+            .collect::<Result<Vec<_>, _>>()?;
+        compares.push(CompareSpec {
+            scene: c.scene.clone(),
+            a,
+            b,
+            quantities,
+            tolerances: c.tolerances.as_ref().map(|t| dir.join(t)),
+        });
+    }
+    let mut expects = Vec::new();
+    for (i, e) in raw.expect.iter().enumerate() {
+        let sc = find_scene(format!("expect[{i}].scene"), &e.scene)?;
+        let code = Code::from_name(&e.code)
+            .filter(|c| sc.codes.contains(c))
+            .ok_or_else(|| {
+                range(
+                    format!("expect[{i}].code"),
+                    format!("{:?}", e.code),
+                    "a code that runs the scene",
+                )
+            })?;
+        let q = quantity(format!("expect[{i}].quantity"), &e.quantity)?;
+        let min = e.min.unwrap_or(f64::NEG_INFINITY);
+        let max = e.max.unwrap_or(f64::INFINITY);
+        if e.min.is_none() && e.max.is_none() || min.is_nan() || max.is_nan() || min > max {
+            return Err(range(
+                format!("expect[{i}].min/max"),
+                format!("min = {:?}, max = {:?}", e.min, e.max),
+                "at least one bound, min <= max",
+            ));
+        }
+        expects.push(ExpectSpec {
+            scene: e.scene.clone(),
+            code,
+            quantity: q,
+            min,
+            max,
+        });
+    }
+    if raw.name.is_empty()
+        || !raw
+            .name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    {
+        return Err(range(
+            "name".into(),
+            format!("{:?}", raw.name),
+            "a non-empty name of letters, digits, '-', '_'",
+        ));
+    }
+    if scenes.is_empty() {
+        return Err(range(
+            "scene".into(),
+            "none".into(),
+            "at least one [[scene]] or [[sweep]]",
+        ));
+    }
+    Ok(Suite {
+        name: raw.name,
+        description: raw.description,
+        budget_s: raw.budget_s,
+        require_live_peers: raw.require_live_peers,
+        file: path.to_path_buf(),
+        scenes,
+        compares,
+        expects,
+        sweeps,
+    })
+}

@@ -1,0 +1,621 @@
+//! **Verdicts and the report** of a suite: turns the runs of [`crate::exec`] into checks
+//! (cross-code comparisons by `granshear_compare::compare_runs`, steady bounds, the critical point
+//! of each sweep by `granshear_compare::critical_point`), draws the figures, and writes
+//! `reports/<suite>-<date>/` (`index.html`, `report.md`, `report.json`, SVG figures).
+//!
+//! Status of a check: PASS / FAIL from the statistic and its tolerance; an "inconclusive"
+//! comparison is a FAIL (agreement was not shown); a check whose run failed is an ERROR; a check
+//! whose peer run is unavailable (program absent and no stored reference, or `--no-peers`) is
+//! SKIPPED, or an ERROR when the suite requires live peers and `--no-peers` was not given.
+
+use crate::exec::{Outcome, Results};
+use crate::spec::{Code, Suite, SuiteScene};
+use crate::steady::steady;
+use granshear_compare::critical::CheckStatus;
+use granshear_compare::stats::Verdict;
+use granshear_compare::{
+    compare_runs, critical_point, CompareOptions, Comparison, CriticalReference,
+};
+use granshear_report::figures::{
+    p_vs_z_figure, phase_figure, rel_sigma_figure, strain_figure, z_vs_nu_figure, CriticalMark,
+    PhasePanel, PhasePoint, SteadyPoint, Trace,
+};
+use granshear_report::{Figure, ProvenanceRow, Report, Section, Status, VerdictRow, XyPlot};
+use granshear_series::{Quantity, Run, Specimen};
+use std::path::Path;
+
+/// How the report treats unavailable peers.
+#[derive(Debug, Clone, Copy)]
+pub struct Policy {
+    pub no_peers: bool,
+    pub require_live_peers: bool,
+}
+
+fn unavailable_status(p: Policy) -> Status {
+    if p.require_live_peers && !p.no_peers {
+        Status::Error
+    } else {
+        Status::Skipped
+    }
+}
+
+fn row(check: &str, subject: &str, quantity: &str, status: Status, detail: String) -> VerdictRow {
+    VerdictRow {
+        check: check.into(),
+        subject: subject.into(),
+        quantity: quantity.into(),
+        value: f64::NAN,
+        ci: None,
+        expected: String::new(),
+        status,
+        detail,
+    }
+}
+
+fn verdict_status(v: Verdict) -> Status {
+    match v {
+        Verdict::Agree => Status::Pass,
+        Verdict::Differ | Verdict::Inconclusive => Status::Fail,
+        Verdict::NotMeasured => Status::Skipped,
+    }
+}
+
+/// Label of a code's run in figures: "lammps (stored reference)" when not live.
+fn trace_label(code: Code, results: &Results, scene: &str) -> String {
+    match results.get(scene, code) {
+        Some(Outcome::Done(d)) if d.source == crate::exec::Source::Stored => {
+            format!("{} (stored reference)", code.name())
+        }
+        _ => code.name().to_string(),
+    }
+}
+
+fn write_fig(
+    dir: &Path,
+    file: &str,
+    plot: &XyPlot,
+    caption: String,
+    figs: &mut Vec<Figure>,
+    notes: &mut Vec<String>,
+) {
+    if !plot.has_data() {
+        return;
+    }
+    match plot.write_svg(&dir.join(file)) {
+        Ok(()) => figs.push(Figure {
+            file: file.into(),
+            caption,
+        }),
+        Err(e) => notes.push(format!("figure {file} could not be drawn: {e}")),
+    }
+}
+
+/// Rows of one comparison, restricted to the suite's quantities (plus the onset when required).
+fn comparison_rows(
+    c: &Comparison,
+    check: &str,
+    scene: &str,
+    quantities: &[Quantity],
+) -> Vec<VerdictRow> {
+    let mut out = Vec::new();
+    let level = ((1.0 - 2.0 * c.alpha) * 100.0).round();
+    for q in quantities {
+        let Some(s) = c.steady.iter().find(|s| s.quantity == q.name()) else {
+            out.push(row(
+                check,
+                scene,
+                q.name(),
+                Status::Error,
+                "the comparator does not judge this quantity".into(),
+            ));
+            continue;
+        };
+        let mut r = row(
+            check,
+            scene,
+            q.name(),
+            verdict_status(s.verdict),
+            String::new(),
+        );
+        if let Some(e) = &s.equivalence {
+            r.value = e.diff;
+            r.ci = Some((e.ci_lo, e.ci_hi));
+            r.expected = format!(
+                "|a - b| < {} ({level:.0}% interval inside)",
+                granshear_report::page::num(e.margin)
+            );
+        }
+        let means = match (&s.a, &s.b) {
+            (Some(a), Some(b)) => format!(
+                "{} vs {} ({:+.1}%)",
+                granshear_report::page::num(a.mean),
+                granshear_report::page::num(b.mean),
+                100.0 * s.rel_diff
+            ),
+            _ => String::new(),
+        };
+        r.detail = [means, s.verdict.name().to_string()]
+            .into_iter()
+            .chain(s.notes.iter().cloned())
+            .filter(|x| !x.is_empty())
+            .collect::<Vec<_>>()
+            .join("; ");
+        out.push(r);
+    }
+    let o = &c.onset;
+    if o.required && o.verdict != Verdict::NotMeasured {
+        let mut r = row(
+            check,
+            scene,
+            "onset strain (Z crosses Z_c)",
+            verdict_status(o.verdict),
+            String::new(),
+        );
+        if let Some(e) = &o.equivalence {
+            r.value = e.diff;
+            r.ci = Some((e.ci_lo, e.ci_hi));
+            r.expected = format!(
+                "|a - b| < {} ({level:.0}% interval inside)",
+                granshear_report::page::num(e.margin)
+            );
+        }
+        let side = |s: &granshear_compare::compare::OnsetSide| match s.strain {
+            Some(x) => granshear_report::page::num(x),
+            None => format!("{:?}", s.state).to_lowercase(),
+        };
+        r.detail = format!(
+            "{} vs {}; Z_c = {}; {}{}",
+            side(&o.a),
+            side(&o.b),
+            o.zc,
+            o.verdict.name(),
+            if o.note.is_empty() {
+                String::new()
+            } else {
+                format!("; {}", o.note)
+            }
+        );
+        out.push(r);
+    }
+    out
+}
+
+fn scene_text(ss: &SuiteScene) -> String {
+    let s = &ss.scene;
+    format!(
+        "N = {}, nu = {}, mu0 = {} (preparation), mu = {} (shear), shear rate gamma_dot* = {:e}, strain {}, driver {:?}; steady state from strain {} ({}).",
+        s.particles.count,
+        s.preparation.nu,
+        s.preparation.mu0,
+        s.contact.mu,
+        s.shear.rate,
+        s.shear.strain,
+        s.shear.driver,
+        ss.steady_from * s.shear.strain,
+        ss.origin
+    )
+}
+
+fn run_of<'a>(results: &'a Results, scene: &str, code: Code) -> Result<&'a Run, (Status, String)> {
+    match results.get(scene, code) {
+        Some(Outcome::Done(d)) => Ok(&d.run),
+        Some(Outcome::Failed(e)) => {
+            Err((Status::Error, format!("{} run failed: {e}", code.name())))
+        }
+        Some(Outcome::Unavailable(e)) => Err((Status::Skipped, e.clone())),
+        None => Err((
+            Status::Error,
+            format!("{} was not planned for {scene}", code.name()),
+        )),
+    }
+}
+
+/// Build the report of a suite into `dir` (figures written there) and return it; the caller
+/// writes the pages with [`granshear_report::write_report`].
+pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy) -> Report {
+    let mut sections = Vec::new();
+    let mut notes = Vec::new();
+    for ss in suite.scenes.iter().filter(|s| s.sweep.is_none()) {
+        let name = &ss.scene.name;
+        let mut sec = Section {
+            title: format!("Scene {name}"),
+            text: vec![],
+            ..Default::default()
+        };
+        if !ss.scene.description.is_empty() {
+            sec.text.push(ss.scene.description.clone());
+        }
+        sec.text.push(scene_text(ss));
+        // Runs that failed are errors in their own right.
+        for &code in &ss.codes {
+            match results.get(name, code) {
+                Some(Outcome::Failed(e)) => {
+                    sec.verdicts
+                        .push(row("run", name, code.name(), Status::Error, e.clone()))
+                }
+                Some(Outcome::Unavailable(e)) => {
+                    sec.text.push(format!("{}: {e}", code.name()));
+                }
+                _ => {}
+            }
+        }
+        for c in suite.compares.iter().filter(|c| &c.scene == name) {
+            let check = format!("{} vs {}", c.a.name(), c.b.name());
+            let (ra, rb) = (run_of(results, name, c.a), run_of(results, name, c.b));
+            match (ra, rb) {
+                (Ok(a), Ok(b)) => {
+                    let tol = match &c.tolerances {
+                        Some(p) => granshear_compare::tolerances::Tolerances::load(p)
+                            .map_err(|e| e.to_string()),
+                        None => Ok(granshear_compare::tolerances::Tolerances::default()),
+                    };
+                    let opts = CompareOptions {
+                        window: ss.scene.shear.window,
+                        label_a: c.a.name().into(),
+                        label_b: c.b.name().into(),
+                        ..Default::default()
+                    };
+                    match tol.and_then(|t| {
+                        compare_runs(std::slice::from_ref(a), std::slice::from_ref(b), &t, &opts)
+                            .map_err(|e| e.to_string())
+                    }) {
+                        Ok(cmp) => {
+                            sec.verdicts
+                                .extend(comparison_rows(&cmp, &check, name, &c.quantities));
+                            let f = format!("{name}-{}-{}-compare.txt", c.a.name(), c.b.name());
+                            let _ = granshear_series::atomic_write(
+                                &dir.join(&f),
+                                cmp.render_text().as_bytes(),
+                            );
+                            sec.text.push(format!("Full comparator output: {f}"));
+                        }
+                        Err(e) => sec
+                            .verdicts
+                            .push(row(&check, name, "all", Status::Error, e)),
+                    }
+                }
+                (Err((st, e)), _) | (_, Err((st, e))) => {
+                    let st = if st == Status::Skipped {
+                        unavailable_status(policy)
+                    } else {
+                        st
+                    };
+                    for q in &c.quantities {
+                        sec.verdicts
+                            .push(row(&check, name, q.name(), st, e.clone()));
+                    }
+                }
+            }
+        }
+        for e in suite.expects.iter().filter(|e| &e.scene == name) {
+            let check = format!("steady bound ({})", e.code.name());
+            match run_of(results, name, e.code) {
+                Ok(run) => {
+                    let mut r = row(
+                        &check,
+                        name,
+                        e.quantity.name(),
+                        Status::Error,
+                        String::new(),
+                    );
+                    r.expected = match (e.min.is_finite(), e.max.is_finite()) {
+                        (true, true) => format!("in [{}, {}]", e.min, e.max),
+                        (true, false) => format!(">= {}", e.min),
+                        _ => format!("<= {}", e.max),
+                    };
+                    match steady(&run.samples, e.quantity, ss.steady_from) {
+                        Some(s) => {
+                            r.value = s.mean;
+                            r.ci = Some((s.lo, s.hi));
+                            r.status = if s.mean >= e.min && s.mean <= e.max {
+                                Status::Pass
+                            } else {
+                                Status::Fail
+                            };
+                            r.detail = format!(
+                                "mean of {} samples with strain >= {}",
+                                s.n,
+                                ss.steady_from
+                                    * run.samples.last().map(|x| x.strain).unwrap_or(0.0)
+                            );
+                        }
+                        None => {
+                            r.detail = format!(
+                                "{} is not measured in this run (fewer than 2 finite samples)",
+                                e.quantity.name()
+                            )
+                        }
+                    }
+                    sec.verdicts.push(r);
+                }
+                Err((st, msg)) => sec.verdicts.push(row(
+                    &check,
+                    name,
+                    e.quantity.name(),
+                    if st == Status::Skipped {
+                        unavailable_status(policy)
+                    } else {
+                        st
+                    },
+                    msg,
+                )),
+            }
+        }
+        // Figures: every code overlaid.
+        let mut traces_owned: Vec<(String, usize, &Run)> = Vec::new();
+        for &code in &ss.codes {
+            if let Ok(r) = run_of(results, name, code) {
+                traces_owned.push((trace_label(code, results, name), code.color(), r));
+            }
+        }
+        let traces: Vec<Trace> = traces_owned
+            .iter()
+            .map(|(l, c, r)| Trace {
+                label: l,
+                color: *c,
+                samples: &r.samples,
+            })
+            .collect();
+        if !traces.is_empty() {
+            let w = Some(ss.scene.shear.window);
+            let zc = Some(4.6);
+            let figs = [
+                ("Z", strain_figure(&format!("{name}: Z against strain"), &traces, Quantity::Z, w, false, zc), "Coordination number against shear strain, window means (paper Figs. 4a, 7a); dashed: Z_c = 4.6."),
+                ("p", strain_figure(&format!("{name}: p* against strain"), &traces, Quantity::P, w, true, None), "Dimensionless pressure p* = p d / k_n against strain, window means, log axis (paper Figs. 4b, 7b)."),
+                ("T", strain_figure(&format!("{name}: T* against strain"), &traces, Quantity::T, w, true, None), "Granular temperature T* = T d rho_p / k_n against strain, log axis (paper Fig. 6)."),
+                ("Z-sigma", rel_sigma_figure(&format!("{name}: sigma/mean of Z"), &traces, Quantity::Z, ss.scene.shear.window), "Scaled standard deviation of Z over strain windows, log axis (paper Figs. 5a, 8a)."),
+                ("p-sigma", rel_sigma_figure(&format!("{name}: sigma/mean of p*"), &traces, Quantity::P, ss.scene.shear.window), "Scaled standard deviation of p* over strain windows, log axis (paper Figs. 5b, 8b)."),
+            ];
+            for (tag, plot, cap) in figs {
+                write_fig(
+                    dir,
+                    &format!("{name}-{tag}.svg"),
+                    &plot,
+                    cap.into(),
+                    &mut sec.figures,
+                    &mut notes,
+                );
+            }
+        }
+        sections.push(sec);
+    }
+    for sw in &suite.sweeps {
+        sections.push(sweep_section(suite, sw, results, dir, &mut notes));
+    }
+    let mut provenance = Vec::new();
+    for (scene, code, o) in &results.runs {
+        if let Outcome::Done(d) = o {
+            if let Some(m) = &d.run.meta {
+                provenance.push(ProvenanceRow {
+                    scene: scene.clone(),
+                    code: code.name().into(),
+                    code_version: m.code_version.clone(),
+                    git_commit: m.git_commit.clone(),
+                    scene_hash: m.scene_hash.clone(),
+                    particles: m.particles,
+                    steps: m.steps,
+                    wall_time_s: m.wall_time_s,
+                    steps_per_s: m.steps_per_s,
+                    complete: m.complete,
+                    source: d.source.word().into(),
+                });
+            }
+        }
+    }
+    provenance.sort_by(|a, b| (&a.scene, &a.code).cmp(&(&b.scene, &b.code)));
+    let mut summary = Vec::new();
+    if !suite.description.is_empty() {
+        summary.push(suite.description.clone());
+    }
+    for (c, v) in &results.peer_versions {
+        summary.push(match v {
+            Some(v) => format!("{}: live runs with {v}", c.name()),
+            None if policy.no_peers => format!(
+                "{}: not run (--no-peers); stored references used where present",
+                c.name()
+            ),
+            None => format!(
+                "{}: program not installed; stored references used where present",
+                c.name()
+            ),
+        });
+    }
+    summary.extend(notes);
+    Report {
+        suite: suite.name.clone(),
+        title: format!("granshear validate: suite {}", suite.name),
+        generated: String::new(),
+        wall_time_s: 0.0,
+        summary,
+        sections,
+        provenance,
+    }
+}
+
+fn sweep_section(
+    suite: &Suite,
+    sw: &crate::spec::SweepSpec,
+    results: &Results,
+    dir: &Path,
+    notes: &mut Vec<String>,
+) -> Section {
+    let mut sec = Section {
+        title: format!(
+            "Sweep {}: steady Z against nu at {} rate(s)",
+            sw.name,
+            sw.rates.len()
+        ),
+        ..Default::default()
+    };
+    sec.text.push(format!(
+        "Base scene {} (N = {}, mu = {}), nu in {:?}, rates gamma_dot* in {:?}, codes {}.",
+        sw.base.name,
+        sw.base.particles.count,
+        sw.base.contact.mu,
+        sw.nu,
+        sw.rates,
+        sw.codes
+            .iter()
+            .map(|c| c.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    let mut points = Vec::new();
+    let mut phase = Vec::new();
+    for (nu, rate, name) in &sw.points {
+        let Some(ss) = suite.scene(name) else {
+            continue;
+        };
+        if let Some(sp) = results.specimen(name).and_then(|p| Specimen::read(p).ok()) {
+            if !phase
+                .iter()
+                .any(|q: &PhasePoint| q.nu == *nu && q.mu0 == ss.scene.preparation.mu0)
+            {
+                phase.push(PhasePoint {
+                    mu0: ss.scene.preparation.mu0,
+                    nu: *nu,
+                    z0: sp.z0,
+                    packing: sp.z0 > 1.0,
+                });
+            }
+        }
+        for (k, &code) in sw.codes.iter().enumerate() {
+            match run_of(results, name, code) {
+                Ok(run) => {
+                    let z = steady(&run.samples, Quantity::Z, ss.steady_from);
+                    let p = steady(&run.samples, Quantity::P, ss.steady_from);
+                    if let (Some(z), Some(p)) = (z, p) {
+                        let ri = sw.rates.iter().position(|r| r == rate).unwrap_or(0);
+                        points.push(SteadyPoint {
+                            label: format!("{}, rate {rate:.1e}", code.name()),
+                            color: (ri + 3 * k) % 8,
+                            nu: *nu,
+                            rate: *rate,
+                            z: z.mean,
+                            z_ci: (z.lo, z.hi),
+                            p: p.mean,
+                            p_ci: (p.lo, p.hi),
+                        });
+                    }
+                }
+                Err((st, e)) => sec.verdicts.push(row(
+                    "run",
+                    name,
+                    code.name(),
+                    if st == Status::Skipped {
+                        Status::Skipped
+                    } else {
+                        Status::Error
+                    },
+                    e,
+                )),
+            }
+        }
+    }
+    let mut measured: Option<CriticalMark> = None;
+    if sw.critical {
+        let reference = match &sw.reference {
+            Some(p) => CriticalReference::load(p).map_err(|e| e.to_string()),
+            None => Ok(CriticalReference::default()),
+        };
+        for &code in &sw.codes {
+            let runs: Vec<Run> = sw
+                .points
+                .iter()
+                .filter_map(|(_, _, name)| run_of(results, name, code).ok().cloned())
+                .collect();
+            let check = format!("critical point ({})", code.name());
+            if runs.len() < sw.points.len() {
+                let st = if runs.len()
+                    + sec
+                        .verdicts
+                        .iter()
+                        .filter(|v| v.status == Status::Skipped)
+                        .count()
+                    >= sw.points.len()
+                {
+                    Status::Skipped
+                } else {
+                    Status::Error
+                };
+                for q in ["nu_c", "Z_c"] {
+                    sec.verdicts.push(row(
+                        &check,
+                        &sw.name,
+                        q,
+                        st,
+                        format!("{} of {} sweep runs available", runs.len(), sw.points.len()),
+                    ));
+                }
+                continue;
+            }
+            match reference
+                .clone()
+                .and_then(|r| critical_point(&runs, &r).map_err(|e| e.to_string()))
+            {
+                Ok(cr) => {
+                    let level = (cr.confidence * 100.0).round();
+                    for (q, c) in [("nu_c", cr.nu_c), ("Z_c", cr.z_c)] {
+                        let mut r = row(
+                            &check,
+                            &sw.name,
+                            q,
+                            match c.status {
+                                CheckStatus::Within => Status::Pass,
+                                _ => Status::Fail,
+                            },
+                            String::new(),
+                        );
+                        r.value = c.estimate;
+                        r.ci = Some((c.ci_lo, c.ci_hi));
+                        r.expected = format!(
+                            "{} +- {} ({})",
+                            c.reference, c.tolerance, cr.reference_source
+                        );
+                        r.detail = format!(
+                            "{:?}; {level:.0}% bootstrap interval; curves cross in {:.0}% of {} replicates{}",
+                            c.status,
+                            100.0 * cr.bootstrap_cross_share,
+                            cr.bootstrap_reps,
+                            if cr.notes.is_empty() { String::new() } else { format!("; {}", cr.notes.join("; ")) }
+                        )
+                        .to_lowercase();
+                        sec.verdicts.push(r);
+                    }
+                    if code == Code::Granshear || measured.is_none() {
+                        measured = Some(CriticalMark {
+                            nu_c: cr.nu_c.estimate,
+                            nu_ci: (cr.nu_c.ci_lo, cr.nu_c.ci_hi),
+                            z_c: cr.z_c.estimate,
+                            z_ci: (cr.z_c.ci_lo, cr.z_c.ci_hi),
+                        })
+                        .filter(|m| m.nu_c.is_finite() && m.z_c.is_finite());
+                    }
+                    let f = format!("{}-{}-critical.txt", sw.name, code.name());
+                    let _ =
+                        granshear_series::atomic_write(&dir.join(&f), cr.render_text().as_bytes());
+                    sec.text.push(format!(
+                        "{}: full critical-point analysis in {f}",
+                        code.name()
+                    ));
+                }
+                Err(e) => {
+                    for q in ["nu_c", "Z_c"] {
+                        sec.verdicts
+                            .push(row(&check, &sw.name, q, Status::Error, e.clone()));
+                    }
+                }
+            }
+        }
+    }
+    let z_c_for_plot = measured.map(|m| m.z_c).unwrap_or(4.6);
+    let fig = z_vs_nu_figure(&points, measured);
+    write_fig(dir, &format!("{}-Z-nu.svg", sw.name), &fig, "Steady coordination number against volume fraction, one curve per shear rate; the curves cross at the critical point (paper Fig. 3). Error bars: 95% intervals.".into(), &mut sec.figures, notes);
+    let (pz, a) = p_vs_z_figure(&points, z_c_for_plot);
+    write_fig(dir, &format!("{}-p-Z.svg", sw.name), &pz, format!("Steady p* against Z, log axis; dashed: the solid-regime scaling p* = A (Z - Z_c)^2 of Sun & Sundaresan{} (paper Fig. 14a).", a.map(|a| format!(" with A = {a:.3e} fitted to Z > Z_c + 0.3")).unwrap_or_default()), &mut sec.figures, notes);
+    for (panel, tag) in [(PhasePanel::Nu, "phase-nu"), (PhasePanel::Z, "phase-Z")] {
+        let f = phase_figure(panel, &phase, sw.base.contact.mu, measured);
+        write_fig(dir, &format!("{}-{tag}.svg", sw.name), &f, "Prepared specimens against the preparation friction mu0 with the critical lines of steady shear (paper eqs. 2-3, Fig. 6).".into(), &mut sec.figures, notes);
+    }
+    sec
+}
