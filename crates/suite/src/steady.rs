@@ -44,15 +44,14 @@ mod tests {
 
     #[test]
     fn steady_mean_ignores_the_transient_and_brackets_the_value() {
-        // Z jumps from 0 to 5 at strain 0.2; small alternating fluctuations afterwards.
+        // Z jumps from 0 to 5 at strain 0.2; uniform pseudo-random fluctuations of +-0.1 after.
+        let mut x: u64 = 12345;
         let s: Vec<Sample> = (0..=1000)
             .map(|i| {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                let u = (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
                 let g = i as f64 * 1e-3;
-                let z = if g < 0.2 {
-                    0.0
-                } else {
-                    5.0 + if i % 2 == 0 { 0.1 } else { -0.1 }
-                };
+                let z = if g < 0.2 { 0.0 } else { 5.0 + 0.1 * u };
                 Sample {
                     strain: g,
                     z,
@@ -62,15 +61,11 @@ mod tests {
             })
             .collect();
         let st = steady(&s, Quantity::Z, 0.5).unwrap();
-        assert!((st.mean - 5.0).abs() < 1e-3, "{st:?}");
-        assert!(
-            st.lo <= 5.0 && st.hi >= 5.0 && st.hi - st.lo < 0.05,
-            "{st:?}"
-        );
+        // sd of U(-0.1, 0.1) is 0.0577; se of 501 samples 0.0026; 95 % half-width ~0.005.
+        assert!((st.mean - 5.0).abs() < 0.01, "{st:?}");
+        assert!(st.lo <= 5.0 && st.hi >= 5.0, "{st:?}");
+        assert!(st.hi - st.lo > 0.005 && st.hi - st.lo < 0.03, "{st:?}");
         assert_eq!(st.n, 501);
-        assert!(
-            steady(&s, Quantity::T, 0.5).is_none(),
-            "T is not measured (NaN)"
-        );
+        assert!(steady(&s, Quantity::T, 0.5).is_none(), "T is not measured (NaN)");
     }
 }
