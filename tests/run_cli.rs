@@ -1,0 +1,94 @@
+//! `granshear run` on bad scene input: a clear error naming the field, the value and the allowed
+//! range, a non-zero exit, and nothing written. And one tiny successful run.
+
+use assert_cmd::Command;
+use std::path::Path;
+
+const GOOD: &str = r#"
+name = "cli_tiny"
+seed = 5
+[particles]
+count = 300
+[preparation]
+nu0 = 0.5
+mu0 = 0.0
+nu = 0.55
+gas_time = 10.0
+compression_time = 50.0
+max_relax_time = 20.0
+[shear]
+rate = 1e-2
+strain = 0.01
+"#;
+
+fn run_scene(text: &str, dir: &Path) -> (assert_cmd::assert::Assert, std::path::PathBuf) {
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join("out");
+    let a = Command::cargo_bin("granshear")
+        .unwrap()
+        .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
+        .assert();
+    (a, out)
+}
+
+#[test]
+fn bad_scene_input_is_rejected_and_nothing_is_written() {
+    let cases: [(&str, String, &[&str]); 6] = [
+        (
+            "unknown field",
+            GOOD.replace("mu0 = 0.0", "mu0 = 0.0\ncolour = 3"),
+            &["colour"],
+        ),
+        (
+            "nu outside (0, 0.74)",
+            GOOD.replace("nu = 0.55", "nu = 0.8"),
+            &["preparation.nu", "0.8", "(0, 0.74)"],
+        ),
+        (
+            "e outside (0, 1]",
+            GOOD.replace("[preparation]", "[contact]\nen = 1.5\n[preparation]"),
+            &["contact.en", "1.5", "(0, 1]"],
+        ),
+        (
+            "negative stiffness",
+            GOOD.replace("[preparation]", "[contact]\nkn = -2.0\n[preparation]"),
+            &["contact.kn", "-2", "> 0"],
+        ),
+        (
+            "dt above the stability limit",
+            GOOD.replace("[preparation]", "[integration]\ndt_over_tc = 0.5\n[preparation]"),
+            &["integration.dt_over_tc", "0.5", "0.25"],
+        ),
+        (
+            "box too small for N",
+            GOOD.replace("count = 300", "count = 10"),
+            &["particles.count", "10", "L >="],
+        ),
+    ];
+    for (what, text, needles) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, out) = run_scene(&text, dir.path());
+        let a = a.failure().code(2);
+        let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
+        for n in needles {
+            assert!(err.contains(n), "{what}: stderr lacks `{n}`: {err}");
+        }
+        assert!(!out.exists(), "{what}: {} was created", out.display());
+    }
+}
+
+#[test]
+fn tiny_run_writes_series_and_metadata() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, out) = run_scene(GOOD, dir.path());
+    a.success();
+    for f in ["series.csv", "run.json", "windows.csv", "specimen.json"] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(meta["code"], "granshear");
+    assert_eq!(meta["complete"], true);
+    assert!(meta["git_commit"].as_str().unwrap().len() >= 7);
+}
