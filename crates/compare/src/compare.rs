@@ -1025,3 +1025,48 @@ pub fn compare_runs(
         notes,
     })
 }
+
+/// Outcome of [`agreement_study`]: how often independent pairs of one scene are judged "agree".
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AgreementStudy {
+    pub pairs: usize,
+    pub agree: usize,
+    pub differ: usize,
+    pub inconclusive: usize,
+    /// agree / pairs: one minus the false-alarm rate when the pairs are truly equivalent.
+    pub share_agree: f64,
+    /// For every pair that did not agree: its index and the failing quantities.
+    pub failures: Vec<(usize, Vec<String>)>,
+}
+
+/// Compare many independent pairs (e.g. 10 seed pairs of one scene) and count the verdicts: the
+/// false-alarm measurement of the gate. Errors on the first unusable pair.
+pub fn agreement_study(
+    pairs: &[(Vec<Run>, Vec<Run>)],
+    tol: &Tolerances,
+    opts: &CompareOptions,
+) -> Result<AgreementStudy, CompareError> {
+    let mut s = AgreementStudy {
+        pairs: pairs.len(),
+        agree: 0,
+        differ: 0,
+        inconclusive: 0,
+        share_agree: f64::NAN,
+        failures: Vec::new(),
+    };
+    for (k, (a, b)) in pairs.iter().enumerate() {
+        let c = compare_runs(a, b, tol, opts)?;
+        match c.verdict {
+            Verdict::Agree => s.agree += 1,
+            Verdict::Differ => s.differ += 1,
+            _ => s.inconclusive += 1,
+        }
+        if !c.agree() {
+            s.failures.push((k, c.failures()));
+        }
+    }
+    if !pairs.is_empty() {
+        s.share_agree = s.agree as f64 / pairs.len() as f64;
+    }
+    Ok(s)
+}

@@ -10,7 +10,7 @@ pub mod critical;
 pub mod stats;
 pub mod tolerances;
 
-pub use compare::{compare_runs, CompareOptions, Comparison};
+pub use compare::{agreement_study, compare_runs, AgreementStudy, CompareOptions, Comparison};
 pub use critical::{critical_point, CriticalReference, CriticalResult};
 pub use stats::Verdict;
 pub use tolerances::Tolerances;
@@ -21,9 +21,10 @@ use std::path::{Path, PathBuf};
 /// Errors of the comparator: all of them mean unusable input (exit code 2 in the CLI).
 #[derive(Debug, thiserror::Error)]
 pub enum CompareError {
-    /// Unreadable, empty, truncated, NaN-carrying or wrongly shaped series or run.json.
-    #[error(transparent)]
-    Series(#[from] SeriesError),
+    /// Unreadable, empty, truncated, NaN-carrying or wrongly shaped series or run.json. (Its
+    /// message already includes the I/O cause, so no error source is chained: printed once.)
+    #[error("{0}")]
+    Series(SeriesError),
     #[error("tolerances {path}: {message}")]
     Tolerances { path: PathBuf, message: String },
     #[error("critical reference {path}: {message}")]
@@ -32,6 +33,12 @@ pub enum CompareError {
     NoOverlap { detail: String },
     #[error("{0}")]
     Input(String),
+}
+
+impl From<SeriesError> for CompareError {
+    fn from(e: SeriesError) -> Self {
+        CompareError::Series(e)
+    }
 }
 
 /// Read runs (run directories or `series.csv` files).

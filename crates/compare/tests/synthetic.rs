@@ -6,7 +6,8 @@
 use granshear_compare::stats::synth::ar1;
 use granshear_compare::stats::{mean_estimate, tost};
 use granshear_compare::{
-    compare_runs, critical_point, CompareOptions, CriticalReference, Tolerances, Verdict,
+    agreement_study, compare_runs, critical_point, CompareOptions, CriticalReference, Tolerances,
+    Verdict,
 };
 use granshear_series::{Run, RunMeta, Sample, FORMAT_VERSION};
 use std::path::PathBuf;
@@ -218,7 +219,7 @@ fn unusable_inputs_are_errors() {
     }
     let tol = Tolerances::default();
     let o = CompareOptions::default();
-    let e = compare_runs(&[a.clone()], &[late], &tol, &o)
+    let e = compare_runs(std::slice::from_ref(&a), &[late], &tol, &o)
         .unwrap_err()
         .to_string();
     assert!(e.contains("do not overlap") && e.contains("covers"), "{e}");
@@ -226,13 +227,13 @@ fn unusable_inputs_are_errors() {
         samples: a.samples[..50].to_vec(),
         ..a.clone()
     };
-    let e = compare_runs(&[a.clone()], &[short], &tol, &o)
+    let e = compare_runs(std::slice::from_ref(&a), &[short], &tol, &o)
         .unwrap_err()
         .to_string();
     assert!(e.contains("windows"), "{e}");
     let mut inc = a.clone();
     inc.meta.as_mut().unwrap().complete = false;
-    let e = compare_runs(&[a.clone()], &[inc], &tol, &o)
+    let e = compare_runs(std::slice::from_ref(&a), &[inc], &tol, &o)
         .unwrap_err()
         .to_string();
     assert!(e.contains("incomplete"), "{e}");
@@ -240,9 +241,14 @@ fn unusable_inputs_are_errors() {
         window: -1.0,
         ..CompareOptions::default()
     };
-    let e = compare_runs(&[a.clone()], &[a], &tol, &bad)
-        .unwrap_err()
-        .to_string();
+    let e = compare_runs(
+        std::slice::from_ref(&a),
+        std::slice::from_ref(&a),
+        &tol,
+        &bad,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("window = -1"), "{e}");
 }
 
@@ -296,15 +302,22 @@ fn false_alarms_and_power_of_the_comparator_on_synthetic_runs() {
     tol.steady.get_mut("Z").unwrap().abs = 4.0 * se_diff;
     let o = CompareOptions::default();
     let pairs = 50;
-    let mut agree = 0;
+    let same: Vec<(Vec<Run>, Vec<Run>)> = (0..pairs)
+        .map(|k| {
+            (
+                vec![run(&spec(1000 + 3 * k, 5.0))],
+                vec![run(&spec(1001 + 3 * k, 5.0))],
+            )
+        })
+        .collect();
+    let study = agreement_study(&same, &tol, &o).unwrap();
+    assert_eq!(study.pairs, pairs as usize);
+    assert_eq!(study.failures.len(), study.pairs - study.agree);
+    let share = study.share_agree;
     let mut caught = 0;
     for k in 0..pairs {
         let a = run(&spec(1000 + 3 * k, 5.0));
-        let b = run(&spec(1001 + 3 * k, 5.0));
         let s = run(&spec(1002 + 3 * k, 5.0 + 6.0 * se_diff));
-        if compare_runs(&[a.clone()], &[b], &tol, &o).unwrap().agree() {
-            agree += 1;
-        }
         if compare_runs(&[a], &[s], &tol, &o)
             .unwrap()
             .steady_verdict("Z")
@@ -313,7 +326,6 @@ fn false_alarms_and_power_of_the_comparator_on_synthetic_runs() {
             caught += 1;
         }
     }
-    let share = agree as f64 / pairs as f64;
     let power = caught as f64 / pairs as f64;
     println!("comparator on {pairs} synthetic pairs: all-quantities agree {share:.3}; Z shift of 6 se_diff ({:.4}) caught {power:.3}", 6.0 * se_diff);
     assert!(share >= 0.88, "agree share {share}");
