@@ -14,7 +14,9 @@
 //!   b m until the kinetic energy per particle (translational + rotational) is below
 //!   `ke_threshold` (checked every [`RELAX_CHECK_STEPS`] steps) or `max_relax_time` has passed.
 //! * shear, Lees-Edwards (LAMMPS only): prism box, `fix deform 1 xz erate RATE remap v`, flow x,
-//!   gradient z, vorticity y; every particle integrated by `fix nve/sphere`.
+//!   gradient z, vorticity y; every particle integrated by `fix nve/sphere`. The box is first
+//!   tilted by one step of shear (`change_box all xz delta rate*L*dt`, atoms not remapped): LAMMPS deforms the box at
+//!   the end of each step, so without it every force would see the image offset one step late.
 //! * shear, walls: orthogonal box, boundary `p p f`; particles with centre below `wall_thickness`
 //!   (above L - `wall_thickness`) form the bottom (top) wall, frozen (`fix move linear`, spins 0)
 //!   at -V (+V) along x with V = rate L / 2; measurements over `wall_thickness + wall_exclusion`
@@ -542,7 +544,23 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
     }
     w.line("reset_timestep 0");
     w.line(format!("thermo {}", der.sample_every));
-    w.line(format!("print \"{SHEAR_MARKER}\""));
+    if walls {
+        w.line(format!("print \"{SHEAR_MARKER}\""));
+    } else {
+        // The step-0 sample is taken before the pre-tilt below, from a zero-step run.
+        w.line(format!("print \"{SHEAR_MARKER}\""));
+        // `start`/`stop` give fix deform a non-zero run length, so its tilt rate (and the
+        // image velocity shift of remap v) is set in this zero-step run too.
+        w.line(format!("run 0 start 0 stop {}", der.shear_steps));
+        // LAMMPS applies fix deform at the end of a step, so the forces of step k would see the
+        // tilt of step k - 1. Pre-tilting by one step of shear makes the forces of every step
+        // see the image offset rate L k dt of the exact Lees-Edwards boundary (as in granshear);
+        // only the set-up force evaluation of step 0 sees one step more.
+        w.line(format!(
+            "change_box all xz delta {} units box",
+            num(dl.rate * dl.l * dl.dt)
+        ));
+    }
     w.line(format!("run {}", der.shear_steps));
     w.line(format!("print \"{END_MARKER}\""));
     Ok(w.s)

@@ -10,7 +10,7 @@
 use granshear_series::Sample;
 use std::path::{Path, PathBuf};
 
-use crate::deck::SHEAR_MARKER;
+use crate::deck::{END_MARKER, SHEAR_MARKER};
 
 /// What was read from a log.
 #[derive(Debug, Clone, PartialEq)]
@@ -84,6 +84,7 @@ pub fn parse_log(path: &Path, text: &str, dt: f64, rate: f64, finished: bool) ->
     };
     let mut header: Option<Vec<String>> = None;
     let mut last_line = 0;
+    let mut ended = false;
     let mut in_block = false;
     for (i, raw) in text.lines().enumerate() {
         let lineno = i + 1;
@@ -99,7 +100,11 @@ pub fn parse_log(path: &Path, text: &str, dt: f64, rate: f64, finished: bool) ->
             }
             continue;
         }
-        if header.is_none() {
+        if l == END_MARKER {
+            ended = true;
+            break;
+        }
+        if !in_block {
             let toks: Vec<&str> = l.split_whitespace().collect();
             if toks.first() == Some(&"Step") {
                 header = Some(toks.iter().map(|t| strip_prefix(t).to_string()).collect());
@@ -107,22 +112,24 @@ pub fn parse_log(path: &Path, text: &str, dt: f64, rate: f64, finished: bool) ->
             }
             continue;
         }
-        if !in_block {
-            continue;
-        }
         if l.starts_with("Loop time of") {
-            // "Loop time of 1.234 on 1 procs for 500 steps with 2000 atoms"
+            // "Loop time of 1.234 on 1 procs for 500 steps with 2000 atoms"; the shear may be
+            // split into several runs (a zero-step run for the step-0 sample): sum them.
             let toks: Vec<&str> = l.split_whitespace().collect();
-            out.loop_time_s = toks.get(3).and_then(|t| t.parse().ok());
-            out.loop_steps = toks
+            let t: Option<f64> = toks.get(3).and_then(|t| t.parse().ok());
+            let n: Option<u64> = toks
                 .iter()
                 .position(|t| *t == "for")
                 .and_then(|k| toks.get(k + 1))
                 .and_then(|t| t.parse().ok());
+            if let (Some(t), Some(n)) = (t, n) {
+                out.loop_time_s = Some(out.loop_time_s.unwrap_or(0.0) + t);
+                out.loop_steps = Some(out.loop_steps.unwrap_or(0) + n);
+            }
             in_block = false;
             continue;
         }
-        let h = header.as_ref().expect("header set");
+        let Some(h) = header.as_ref() else { continue };
         let toks: Vec<&str> = l.split_whitespace().collect();
         if toks.is_empty() || toks[0].parse::<u64>().is_err() {
             // WARNING lines and the like inside a thermo block
@@ -159,6 +166,10 @@ pub fn parse_log(path: &Path, text: &str, dt: f64, rate: f64, finished: bool) ->
                 .unwrap_or(f64::NAN)
         };
         let step = toks[0].parse::<u64>().unwrap_or(0);
+        if out.samples.last().is_some_and(|s| s.step >= step) {
+            // a later run's first row repeats the step the previous run ended on
+            continue;
+        }
         let t = step as f64 * dt;
         out.samples.push(Sample {
             step,
@@ -181,11 +192,11 @@ pub fn parse_log(path: &Path, text: &str, dt: f64, rate: f64, finished: bool) ->
             contacts: get("C"),
         });
     }
-    if finished && out.loop_time_s.is_none() {
+    if finished && !ended {
         let why = if !out.shear_started {
             "the log ends before the shear run started (crashed or truncated during preparation)"
         } else {
-            "the shear run has no `Loop time` line: the program crashed or the log is truncated"
+            "the shear run did not reach its end (no `GRANSHEAR_SHEAR_END` line): the program crashed or the log is truncated"
         };
         out.problem = Some(problem(last_line, why.to_string()));
     }
@@ -196,7 +207,7 @@ pub fn parse_log(path: &Path, text: &str, dt: f64, rate: f64, finished: bool) ->
 mod tests {
     use super::*;
 
-    const LOG: &str = "LAMMPS (29 Sep 2021 - Update 2)\nunits lj\nprint \"GRANSHEAR_SHEAR_BEGIN\"\nGRANSHEAR_SHEAR_BEGIN\nrun 20\nPer MPI rank memory\nStep v_Z v_C v_p v_T v_sxx v_syy v_szz v_sxy v_sxz v_syz v_ekin v_ovl v_kep \n       0 4.5 1125 0.002 1e-7 0.002 0.002 0.002 0 -0.0001 0 1e-7 0.003 1e-7 \nWARNING: something harmless (src/x.cpp:1)\n      10 4.6 1150 0.0021 2e-7 0.002 0.002 0.002 0 -0.0002 0 2e-7 0.003 2e-7 \nLoop time of 0.5 on 1 procs for 20 steps with 500 atoms\n";
+    const LOG: &str = "LAMMPS (29 Sep 2021 - Update 2)\nunits lj\nprint \"GRANSHEAR_SHEAR_BEGIN\"\nGRANSHEAR_SHEAR_BEGIN\nrun 20\nPer MPI rank memory\nStep v_Z v_C v_p v_T v_sxx v_syy v_szz v_sxy v_sxz v_syz v_ekin v_ovl v_kep \n       0 4.5 1125 0.002 1e-7 0.002 0.002 0.002 0 -0.0001 0 1e-7 0.003 1e-7 \nWARNING: something harmless (src/x.cpp:1)\n      10 4.6 1150 0.0021 2e-7 0.002 0.002 0.002 0 -0.0002 0 2e-7 0.003 2e-7 \nLoop time of 0.5 on 1 procs for 20 steps with 500 atoms\nprint \"GRANSHEAR_SHEAR_END\"\nGRANSHEAR_SHEAR_END\n";
 
     #[test]
     fn parses_shear_block() {

@@ -1,0 +1,186 @@
+//! granshear against LAMMPS and LIGGGHTS on the same prepared specimen (N = 500, fast rate):
+//! how long the trajectories stay together before chaos separates them, and whether the
+//! steady-state Z and p* agree within their statistical errors. Under CI a missing program
+//! fails; elsewhere it skips with a message.
+
+use granshear_peers::{Code, ExternalOptions, StartFrom};
+use granshear_scene::Scene;
+use granshear_series::Sample;
+use std::path::Path;
+
+fn have(code: Code) -> bool {
+    if granshear_peers::run::available(code) {
+        return true;
+    }
+    if std::env::var_os("CI").is_some() {
+        panic!(
+            "CI is set but {code} is missing: install it with `{}`",
+            code.install_hint()
+        );
+    }
+    eprintln!("skipping: {code} not installed ({})", code.install_hint());
+    false
+}
+
+fn scene(name: &str) -> Scene {
+    Scene::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/scenes")
+            .join(name),
+    )
+    .unwrap()
+}
+
+/// First sample where |a - b| exceeds `rel` times the scale |a|+|b| (with an absolute floor).
+fn separation_step(a: &[Sample], b: &[Sample], f: fn(&Sample) -> f64, rel: f64) -> Option<u64> {
+    a.iter()
+        .zip(b)
+        .find(|(x, y)| {
+            let (u, v) = (f(x), f(y));
+            (u - v).abs() > rel * (u.abs() + v.abs()).max(1e-12)
+        })
+        .map(|(x, _)| x.step)
+}
+
+struct Side {
+    mean: f64,
+    se: f64,
+}
+
+fn steady(s: &[Sample], from_strain: f64, f: fn(&Sample) -> f64) -> Side {
+    let x: Vec<f64> = s
+        .iter()
+        .filter(|q| q.strain >= from_strain)
+        .map(f)
+        .collect();
+    let m = granshear_compare::stats::mean_estimate(&x).unwrap();
+    Side {
+        mean: m.mean,
+        se: m.se,
+    }
+}
+
+fn cross_check(scene_file: &str, code: Code) {
+    if !have(code) {
+        return;
+    }
+    let s = scene(scene_file);
+    let dir = tempfile::tempdir().unwrap();
+    let t = std::time::Instant::now();
+    let prepared = granshear_engine::prepare(&s, 1, false).unwrap();
+    eprintln!(
+        "granshear prepare: Z0 = {:.3}, p0 = {:.3e}, {:.1} s",
+        prepared.z0,
+        prepared.p0,
+        t.elapsed().as_secs_f64()
+    );
+    // Tangential springs cannot be given to the peers: both codes start without them.
+    let sp = granshear_peers::data::without_history(&prepared);
+    let spec = dir.path().join("specimen.json");
+    sp.write(&spec).unwrap();
+    let (gs, gmeta) = granshear_engine::shear(&s, &sp, 1, false).unwrap();
+    let opts = ExternalOptions {
+        from: StartFrom::Specimen(spec),
+        progress: false,
+        threads: None,
+    };
+    let pmeta =
+        granshear_peers::run_external(&s, code, &dir.path().join(code.name()), &opts).unwrap();
+    let peer = granshear_series::read_run(&dir.path().join(code.name()))
+        .unwrap()
+        .samples;
+    assert_eq!(gs.len(), peer.len(), "same sampling grid");
+    for (a, b) in gs.iter().zip(&peer) {
+        assert_eq!(a.step, b.step);
+    }
+    // Same start: the first sample agrees to rounding (p is blind to tangential forces; sxz is
+    // not, and differs where the engine's first force evaluation already advances the springs).
+    let (a0, b0) = (gs[0], peer[0]);
+    eprintln!(
+        "step 0: granshear Z {} p {:.9e} sxz {:.4e} | {code} Z {} p {:.9e} sxz {:.4e}",
+        a0.z, a0.p, a0.sxz, b0.z, b0.p, b0.sxz
+    );
+    assert_eq!(a0.z, b0.z);
+    assert!((a0.p / b0.p - 1.0).abs() < 1e-9);
+    let dt = s.derived().dt;
+    for rel in [1e-3, 1e-2, 1e-1] {
+        let k = separation_step(&gs, &peer, |q| q.p, rel);
+        eprintln!(
+            "{code}: p first differs by more than {rel:e} (relative) at step {k:?} (strain {:?})",
+            k.map(|k| k as f64 * dt * s.shear.rate)
+        );
+        assert!(k.unwrap_or(u64::MAX) > 0);
+    }
+    let kz = separation_step(&gs, &peer, |q| q.z, 1e-9);
+    eprintln!("{code}: Z first differs at step {kz:?}");
+    let from = 0.3;
+    for (name, f) in [
+        ("Z", (|q: &Sample| q.z) as fn(&Sample) -> f64),
+        ("p", |q: &Sample| q.p),
+    ] {
+        let a = steady(&gs, from, f);
+        let b = steady(&peer, from, f);
+        let se = (a.se * a.se + b.se * b.se).sqrt();
+        let zscore = (a.mean - b.mean) / se;
+        eprintln!(
+            "steady {name} (strain >= {from}): granshear {:.5e} +- {:.1e} | {code} {:.5e} +- {:.1e} | diff {:+.2} sigma",
+            a.mean, a.se, b.mean, b.se, zscore
+        );
+        assert!(zscore.abs() < 3.0, "{name}: {zscore} sigma apart");
+    }
+    eprintln!(
+        "throughput on this scene: granshear {:.0} steps/s, {code} {:.0} steps/s",
+        gmeta.steps_per_s, pmeta.steps_per_s
+    );
+}
+
+#[test]
+fn lammps_and_granshear_lees_edwards_n500() {
+    cross_check("le500.toml", Code::Lammps);
+}
+
+/// By hand: per-step comparison of the first steps (GRANSHEAR_DEBUG_SCENE = a scene file).
+#[test]
+#[ignore]
+fn debug_first_steps() {
+    let Some(f) = std::env::var_os("GRANSHEAR_DEBUG_SCENE") else {
+        return;
+    };
+    let s = Scene::load(Path::new(&f)).unwrap();
+    let code = Code::Lammps;
+    let dir = Path::new("/tmp/pp/debug");
+    let prepared = granshear_engine::prepare(&s, 1, false).unwrap();
+    let sp = granshear_peers::data::without_history(&prepared);
+    let spec = dir.join("specimen.json");
+    sp.write(&spec).unwrap();
+    let (gs, _) = granshear_engine::shear(&s, &sp, 1, false).unwrap();
+    let opts = ExternalOptions {
+        from: StartFrom::Specimen(spec),
+        progress: false,
+        threads: None,
+    };
+    granshear_peers::run_external(&s, code, &dir.join("peer"), &opts).unwrap();
+    let peer = granshear_series::read_run(&dir.join("peer"))
+        .unwrap()
+        .samples;
+    for (a, b) in gs.iter().zip(&peer).take(14) {
+        eprintln!(
+            "{:4} Z {:.4} {:.4} p {:.9e} {:.9e} rel {:+.2e} T {:.3e} {:.3e} sxz {:.3e} {:.3e}",
+            a.step,
+            a.z,
+            b.z,
+            a.p,
+            b.p,
+            a.p / b.p - 1.0,
+            a.temp,
+            b.temp,
+            a.sxz,
+            b.sxz
+        );
+    }
+}
+
+#[test]
+fn lammps_and_granshear_lees_edwards_n500_frictionless() {
+    cross_check("le500_mu0.toml", Code::Lammps);
+}
