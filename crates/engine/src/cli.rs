@@ -5,8 +5,16 @@ use crate::prepare::prepare;
 use crate::run::{run, RunOptions};
 use anyhow::{Context, Result};
 use granshear_scene::Scene;
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// Print to stdout, ignoring a closed pipe (`granshear run ... | head` must not panic).
+macro_rules! out {
+    ($($t:tt)*) => {{
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
 
 #[derive(clap::Args, Debug)]
 pub struct RunArgs {
@@ -41,7 +49,7 @@ pub fn main(a: RunArgs) -> Result<ExitCode> {
     let meta = run(&scene, &opts).with_context(|| format!("run of {}", a.scene.display()))?;
     let samples = granshear_series::read_series(&a.out.join("series.csv"))?;
     let last = samples.last().copied().unwrap_or_default();
-    println!(
+    out!(
         "{}: {} steps, {} particles, {} threads, {:.1} s ({:.0} steps/s, {:.3e} particle-steps/s)",
         scene.name,
         meta.steps,
@@ -51,7 +59,7 @@ pub fn main(a: RunArgs) -> Result<ExitCode> {
         meta.steps_per_s,
         meta.particle_steps_per_s
     );
-    println!(
+    out!(
         "final: strain {:.4}  Z {:.3}  Z_nr {:.3}  p* {:.4e}  T* {:.4e}  sxz/p {:.4}",
         last.strain,
         last.z,
@@ -61,9 +69,9 @@ pub fn main(a: RunArgs) -> Result<ExitCode> {
         last.sxz / last.p
     );
     for n in &meta.notes {
-        println!("note: {n}");
+        out!("note: {n}");
     }
-    println!("wrote {}", a.out.display());
+    out!("wrote {}", a.out.display());
     Ok(ExitCode::SUCCESS)
 }
 
@@ -91,7 +99,7 @@ pub fn prepare_main(a: PrepareArgs) -> Result<ExitCode> {
     let sp = prepare(&scene, threads, !a.quiet)
         .with_context(|| format!("preparation of {}", a.scene.display()))?;
     sp.write(&a.out)?;
-    println!(
+    out!(
         "{}: N = {}, L = {:.4}, Z0 = {:.4}, p0* = {:.4e}, KE/N = {:.2e}, stage times t* = {:?}, {:.1} s",
         scene.name,
         sp.len(),
@@ -102,6 +110,6 @@ pub fn prepare_main(a: PrepareArgs) -> Result<ExitCode> {
         sp.stage_times,
         sp.wall_time_s
     );
-    println!("wrote {}", a.out.display());
+    out!("wrote {}", a.out.display());
     Ok(ExitCode::SUCCESS)
 }

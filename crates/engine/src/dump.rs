@@ -12,7 +12,11 @@ pub fn frame(out: &mut String, sim: &Sim, step: u64) {
     let st = &sim.st;
     let bx = &sim.bx;
     let zb = if bx.periodic_z { "pp" } else { "ff" };
-    let _ = writeln!(out, "ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{}", st.len());
+    let _ = writeln!(
+        out,
+        "ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{}",
+        st.len()
+    );
     let _ = writeln!(out, "ITEM: BOX BOUNDS pp pp {zb}");
     for k in 0..3 {
         let _ = writeln!(out, "0 {:.10e}", bx.l[k]);

@@ -15,6 +15,9 @@
 //! Units: the scene's own (shipped scenes use d = rho_p = k_n = 1); every output is made
 //! dimensionless with d, rho_p, k_n.
 
+// Index loops over particle arrays read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
+
 pub mod boundary;
 pub mod cli;
 pub mod contact;

@@ -135,7 +135,10 @@ impl Observer {
             eel += sim.law.energy(ov, p.shear);
             max_ov = max_ov.max(ov);
         }
-        let zsum: u64 = (0..n).filter(|&i| inr[i]).map(|i| self.count[i] as u64).sum();
+        let zsum: u64 = (0..n)
+            .filter(|&i| inr[i])
+            .map(|i| self.count[i] as u64)
+            .sum();
         let z = if nr > 0 { zsum as f64 / nr as f64 } else { 0.0 };
         let z_nr = self.rattler_free(sim, &inr);
         let s: Vec<f64> = (0..6).map(|a| (sk[a] + sc_[a]) / vol / sc.stress).collect();

@@ -79,7 +79,11 @@ fn rsa(n: usize, dia: f64, l: f64, rng: &mut ChaCha8Rng) -> Result<Vec<V3>, Engi
                 "random placement of {n} spheres failed after {tries} attempts"
             )));
         }
-        let p = [rng.gen::<f64>() * l, rng.gen::<f64>() * l, rng.gen::<f64>() * l];
+        let p = [
+            rng.gen::<f64>() * l,
+            rng.gen::<f64>() * l,
+            rng.gen::<f64>() * l,
+        ];
         let c = cell(p);
         let mut ok = true;
         'outer: for dx in [nc - 1, 0, 1] {
@@ -284,10 +288,10 @@ fn random_gas_threads(
             *r = 0.5 * dia * s;
         }
         sim.step(false);
-        if k % 10 == 0 {
+        if k.is_multiple_of(10) {
             rescale_temperature(&mut sim, t_gas);
         }
-        if k % 1000 == 0 {
+        if k.is_multiple_of(1000) {
             sim.check_blowup("preparation stage (i), growth", k, dia)?;
             bar.set(k, || format!("growing s = {s:.3}"));
         }
@@ -310,7 +314,7 @@ fn random_gas_threads(
             sim.step(false);
         }
         k += 20;
-        if k % 1000 == 0 {
+        if k.is_multiple_of(1000) {
             bar.set(growth_steps + k, || format!("overlap {:.1e} d", mo / dia));
         }
     }
@@ -343,7 +347,7 @@ pub fn prepare(scene: &Scene, threads: usize, progress: bool) -> Result<Specimen
     let bar = Progress::new(gas_steps, "stage (i)", progress);
     for k in 1..=gas_steps {
         sim.step(false);
-        if k % 1000 == 0 {
+        if k.is_multiple_of(1000) {
             sim.check_blowup("preparation stage (i)", k, dia)?;
             bar.set(k, String::new);
         }
@@ -359,7 +363,7 @@ pub fn prepare(scene: &Scene, threads: usize, progress: bool) -> Result<Specimen
         let s = target / sim.bx.l[0];
         sim.scale_box(s);
         sim.step(false);
-        if k % 1000 == 0 {
+        if k.is_multiple_of(1000) {
             sim.check_blowup("preparation stage (ii)", k, dia)?;
             let nu = n as f64 * std::f64::consts::PI * dia.powi(3) / 6.0 / sim.bx.volume();
             bar.set(k, || format!("nu = {nu:.4}"));
@@ -386,7 +390,7 @@ pub fn prepare(scene: &Scene, threads: usize, progress: bool) -> Result<Specimen
         if ke < p.ke_threshold {
             break;
         }
-        if k % 1000 == 0 {
+        if k.is_multiple_of(1000) {
             sim.check_blowup("preparation stage (iii)", k, dia)?;
             bar.set(k, || format!("KE/N = {ke:.2e}"));
         }

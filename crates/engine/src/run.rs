@@ -21,7 +21,7 @@ use crate::progress::Progress;
 use crate::sim::Sim;
 use granshear_scene::{Driver, Scene, ShearStart};
 use granshear_series::{
-    write_meta, write_series, windows_to_csv, atomic_write, RunMeta, Sample, Specimen,
+    atomic_write, windows_to_csv, write_meta, write_series, RunMeta, Sample, Specimen,
     FORMAT_VERSION,
 };
 use std::path::PathBuf;
@@ -68,6 +68,18 @@ pub fn git_commit() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
+/// CPU seconds (user + system, all threads) used by this process so far, from
+/// `/proc/self/stat` (Linux, 100 ticks/s); None elsewhere. Lets a run on a loaded machine
+/// report its throughput per CPU-second beside the wall-clock one.
+pub fn process_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &s[s.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ut: f64 = f.get(11)?.parse().ok()?;
+    let st: f64 = f.get(12)?.parse().ok()?;
+    Some((ut + st) / 100.0)
+}
+
 /// Result of a shear stage, also when it stopped early.
 pub(crate) struct ShearOutcome {
     pub samples: Vec<Sample>,
@@ -87,7 +99,7 @@ fn check_specimen(scene: &Scene, sp: &Specimen) -> Result<(), EngineError> {
     }
     let l = scene.derived().l;
     for (name, v) in [("lx", sp.lx), ("ly", sp.ly), ("lz", sp.lz)] {
-        if !((v - l).abs() <= 1e-9 * l) {
+        if (v - l).abs() > 1e-9 * l || !v.is_finite() {
             return Err(EngineError::Input {
                 field: format!("specimen {name}"),
                 value: format!("{v}"),
@@ -174,6 +186,7 @@ pub(crate) fn shear_inner(
     }
     let bar = Progress::new(steps, "shear", progress);
     let t0 = Instant::now();
+    let cpu0 = process_cpu_seconds();
     let mut error = None;
     let mut done = 0u64;
     for k in 1..=steps {
@@ -213,6 +226,14 @@ pub(crate) fn shear_inner(
         "neighbour list builds: {}; kernel: friction {}, dashpots {}, lees-edwards {}",
         sim.nl.builds, sim.spec.fric, sim.spec.damp, sim.spec.le
     )];
+    if let (Some(c0), Some(c1)) = (cpu0, process_cpu_seconds()) {
+        let cpu = (c1 - c0).max(1e-9);
+        notes.push(format!(
+            "shear CPU time {cpu:.2} s for {wall:.2} s wall ({:.0} % of one core per thread; below 100 % means a loaded machine): {:.3e} particle-steps per CPU-second",
+            100.0 * cpu / wall.max(1e-9) / sim.threads() as f64,
+            done as f64 * n as f64 / cpu
+        ));
+    }
     if let Some(e) = &error {
         notes.push(format!("incomplete: {e}"));
     }
@@ -320,9 +341,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunMeta, EngineError> {
     let mut meta = out.meta;
     meta.wall_time_s = t0.elapsed().as_secs_f64();
     match &reused {
-        Some(p) => meta
-            .notes
-            .push(format!("reused specimen {}", p.display())),
+        Some(p) => meta.notes.push(format!("reused specimen {}", p.display())),
         None => meta.notes.push(format!(
             "prepared in {prep_time:.1} s: Z0 = {:.4}, p0* = {:.4e}, stage times t* = {:?}",
             specimen.z0, specimen.p0, specimen.stage_times

@@ -54,7 +54,9 @@ impl Sim {
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(threads)
                     .build()
-                    .map_err(|e| EngineError::Other(format!("cannot start {threads} threads: {e}")))?,
+                    .map_err(|e| {
+                        EngineError::Other(format!("cannot start {threads} threads: {e}"))
+                    })?,
             )
         } else {
             None

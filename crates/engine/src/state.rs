@@ -29,7 +29,13 @@ pub struct State {
 }
 
 impl State {
-    pub fn new(pos: Vec<V3>, vel: Vec<V3>, omega: Vec<V3>, diameter: &[f64], mass: &[f64]) -> State {
+    pub fn new(
+        pos: Vec<V3>,
+        vel: Vec<V3>,
+        omega: Vec<V3>,
+        diameter: &[f64],
+        mass: &[f64],
+    ) -> State {
         let n = pos.len();
         let radius: Vec<f64> = diameter.iter().map(|d| 0.5 * d).collect();
         let inv_mass = mass.iter().map(|m| 1.0 / m).collect();

@@ -33,7 +33,10 @@ strain = 0.1
 fn pair(sc: &Scene, gap: f64, vi: [f64; 3], wi: [f64; 3]) -> Sim {
     let d = sc.derived();
     let l = 20.0;
-    let pos = vec![[10.0 - 0.5 - gap / 2.0, 10.0, 10.0], [10.0 + 0.5 + gap / 2.0, 10.0, 10.0]];
+    let pos = vec![
+        [10.0 - 0.5 - gap / 2.0, 10.0, 10.0],
+        [10.0 + 0.5 + gap / 2.0, 10.0, 10.0],
+    ];
     let st = State::new(
         pos,
         vec![vi, [0.0; 3]],
@@ -85,9 +88,16 @@ fn head_on_restitution_and_contact_duration() {
     let tcoll = collide(&mut s);
     let vrel = s.st.vel[1][0] - s.st.vel[0][0];
     let e = vrel / v0;
-    eprintln!("e_n = {e:.5} (want 0.7), contact {tcoll:.5} vs tc {:.5}", d.tc);
+    eprintln!(
+        "e_n = {e:.5} (want 0.7), contact {tcoll:.5} vs tc {:.5}",
+        d.tc
+    );
     assert!((e - 0.7).abs() / 0.7 < 0.005, "e_n = {e}");
-    assert!((tcoll - d.tc).abs() / d.tc < 0.01, "duration {tcoll} vs {}", d.tc);
+    assert!(
+        (tcoll - d.tc).abs() / d.tc < 0.01,
+        "duration {tcoll} vs {}",
+        d.tc
+    );
     // momentum conserved exactly
     let p = s.st.vel[0][0] + s.st.vel[1][0];
     assert!((p - v0).abs() < 1e-12);
@@ -170,9 +180,15 @@ fn oblique_sliding_limit_gives_coulomb_impulse() {
         eprintln!(
             "sliding ({cap} cap): R dw = {rw:.5e} (analytic {want_rw:.5e}), dv_t = {dv:.5e} (analytic {want_dv:.5e}), e = {e:.4}"
         );
-        assert!((rw - want_rw).abs() / want_rw < tol, "{cap}: R w {rw} want {want_rw}");
+        assert!(
+            (rw - want_rw).abs() / want_rw < tol,
+            "{cap}: R w {rw} want {want_rw}"
+        );
         // the normal force tilts with the line of centres and adds to the y impulse: 5 %
-        assert!((dv - want_dv).abs() / want_dv < 0.05, "{cap}: dv {dv} want {want_dv}");
+        assert!(
+            (dv - want_dv).abs() / want_dv < 0.05,
+            "{cap}: dv {dv} want {want_dv}"
+        );
         assert!(
             s.st.omega[0][2] < 0.0,
             "spin sense: friction on i along -y at its +x side spins it about -z"

@@ -1,6 +1,8 @@
 //! Lees-Edwards boundaries: the relative velocity of a pair straddling the sheared boundary,
 //! momentum conservation (up to the remap jumps), and the linear profile of steady shear.
 
+#![allow(clippy::needless_range_loop)]
+
 use granshear_engine::boundary::SimBox;
 use granshear_engine::contact::ContactLaw;
 use granshear_engine::prepare::{random_gas, sim_from_specimen};
@@ -37,8 +39,17 @@ fn straddling(fault: bool) -> (Sim, f64) {
     let d = sc.derived();
     let l: f64 = 5.0;
     let offset = 0.3 * l;
-    let pos = vec![[1.0, 2.0, 0.2], [(1.0f64 + offset).rem_euclid(l), 2.0, l - 0.75]];
-    let st = State::new(pos, vec![[0.0; 3]; 2], vec![[0.0; 3]; 2], &[1.0, 1.0], &[d.mass; 2]);
+    let pos = vec![
+        [1.0, 2.0, 0.2],
+        [(1.0f64 + offset).rem_euclid(l), 2.0, l - 0.75],
+    ];
+    let st = State::new(
+        pos,
+        vec![[0.0; 3]; 2],
+        vec![[0.0; 3]; 2],
+        &[1.0, 1.0],
+        &[d.mass; 2],
+    );
     let mut bx = SimBox::cubic(l);
     bx.offset = offset;
     let law = ContactLaw::from_scene(&sc, 0.3).unwrap();
@@ -55,15 +66,26 @@ fn straddling(fault: bool) -> (Sim, f64) {
 #[test]
 fn pair_across_sheared_boundary_sees_the_boundary_velocity() {
     let (s, w) = straddling(false);
-    assert_eq!(s.nl.pairs.len(), 1, "the pair is found through the shifted image");
+    assert_eq!(
+        s.nl.pairs.len(),
+        1,
+        "the pair is found through the shifted image"
+    );
     assert_eq!(s.nl.pairs[0].img[2], -1);
     let d = scene(500, 0.3, "").derived();
     // v_t = (+w, 0, 0): spring kt w dt, dashpot gamma_t w, both against it
     let want = -(d.kt * d.dt + d.gamma_t) * w;
     let f = s.st.force[0];
-    eprintln!("force on i: {f:?}, expected f_x = {want:.6e}, f_z = {:.6e}", 0.05);
+    eprintln!(
+        "force on i: {f:?}, expected f_x = {want:.6e}, f_z = {:.6e}",
+        0.05
+    );
     assert!((f[0] - want).abs() < 1e-12, "f_x {} want {want}", f[0]);
-    assert!((f[2] - 0.05).abs() < 1e-12, "normal force k_n * 0.05: {}", f[2]);
+    assert!(
+        (f[2] - 0.05).abs() < 1e-12,
+        "normal force k_n * 0.05: {}",
+        f[2]
+    );
     assert!(f[1].abs() < 1e-15);
     // Newton's third law through the boundary
     for k in 0..3 {
@@ -73,7 +95,11 @@ fn pair_across_sheared_boundary_sees_the_boundary_velocity() {
     assert!(s.st.torque[0][1] != 0.0 && s.st.torque[0][1] == s.st.torque[1][1]);
     // the deliberate fault removes the shift: no tangential force at all
     let (sf, _) = straddling(true);
-    assert!(sf.st.force[0][0].abs() < 1e-15, "fault: {}", sf.st.force[0][0]);
+    assert!(
+        sf.st.force[0][0].abs() < 1e-15,
+        "fault: {}",
+        sf.st.force[0][0]
+    );
 }
 
 #[test]
@@ -107,7 +133,11 @@ fn momentum_is_conserved_up_to_the_remap() {
         s.nl.builds
     );
     assert!(jumps.abs() > 0.0, "particles crossed the sheared boundary");
-    assert!((p1[0] - p0[0] - jumps).abs() < 1e-9 * scale, "x: {}", p1[0] - p0[0] - jumps);
+    assert!(
+        (p1[0] - p0[0] - jumps).abs() < 1e-9 * scale,
+        "x: {}",
+        p1[0] - p0[0] - jumps
+    );
     assert!((p1[1] - p0[1]).abs() < 1e-12, "y");
     assert!((p1[2] - p0[2]).abs() < 1e-12, "z");
 }
@@ -136,7 +166,9 @@ fn linear_velocity_profile_in_steady_shear() {
             }
         }
     }
-    let zc: Vec<f64> = (0..nb).map(|b| (b as f64 + 0.5) * l / nb as f64 - 0.5 * l).collect();
+    let zc: Vec<f64> = (0..nb)
+        .map(|b| (b as f64 + 0.5) * l / nb as f64 - 0.5 * l)
+        .collect();
     let u: Vec<f64> = (0..nb).map(|b| sum[b] / cnt[b] as f64).collect();
     let zm = zc.iter().sum::<f64>() / nb as f64;
     let um = u.iter().sum::<f64>() / nb as f64;
@@ -151,6 +183,9 @@ fn linear_velocity_profile_in_steady_shear() {
     let syy: f64 = u.iter().map(|v| (v - um).powi(2)).sum();
     let r2 = 1.0 - resid / syy;
     eprintln!("profile u(z) = {u:?}; slope {slope:.5e} vs rate {rate:.5e}; R^2 = {r2:.4}");
-    assert!((slope - rate).abs() / rate < 0.1, "slope {slope} rate {rate}");
+    assert!(
+        (slope - rate).abs() / rate < 0.1,
+        "slope {slope} rate {rate}"
+    );
     assert!(r2 > 0.97, "R^2 {r2}");
 }

@@ -17,13 +17,19 @@ fn packing_at_062_and_gas_at_062_as_in_table_1() {
     // Table 1(b): nu = 0.62, nu0 = 0.58, mu0 = 0.1 -> Z0 = 5.75, p0* = 2.12e-3 (N = 2000 in the
     // paper; here N = 500 with a 20x faster compression, so only the regime is checked).
     let sp = prepare(&deck("small_packing_nu062_r1e-3"), 1, false).unwrap();
-    eprintln!("packing 0.62: Z0 = {:.3}, p0* = {:.3e}, KE/N = {:.2e}", sp.z0, sp.p0, sp.ke_final);
+    eprintln!(
+        "packing 0.62: Z0 = {:.3}, p0* = {:.3e}, KE/N = {:.2e}",
+        sp.z0, sp.p0, sp.ke_final
+    );
     assert!(sp.z0 > 5.0 && sp.z0 < 6.5, "Z0 {}", sp.z0);
     assert!(sp.p0 > 1e-3 && sp.p0 < 5e-3, "p0 {}", sp.p0);
     assert!(!sp.contacts.is_empty());
     // Table 1(a): same nu, frictionless compression -> athermal gas, Z0 = 0, p0 = 0.
     let sp = prepare(&deck("small_gas_nu062_r1e-3"), 1, false).unwrap();
-    eprintln!("gas 0.62: Z0 = {:.3}, p0* = {:.3e}, KE/N = {:.2e}", sp.z0, sp.p0, sp.ke_final);
+    eprintln!(
+        "gas 0.62: Z0 = {:.3}, p0* = {:.3e}, KE/N = {:.2e}",
+        sp.z0, sp.p0, sp.ke_final
+    );
     assert!(sp.z0 < 0.05, "Z0 {}", sp.z0);
     assert!(sp.p0.abs() < 1e-6, "p0 {}", sp.p0);
 }
@@ -103,7 +109,13 @@ fn run_writes_every_output_and_reuses_a_specimen() {
         },
     )
     .unwrap();
-    for f in ["series.csv", "run.json", "windows.csv", "specimen.json", "dump.lammpstrj"] {
+    for f in [
+        "series.csv",
+        "run.json",
+        "windows.csv",
+        "specimen.json",
+        "dump.lammpstrj",
+    ] {
         assert!(out.join(f).exists(), "{f}");
     }
     let r = granshear_series::read_run(&out).unwrap();
@@ -111,8 +123,12 @@ fn run_writes_every_output_and_reuses_a_specimen() {
     assert_eq!(m.code, "granshear");
     assert!(m.complete && m.particle_steps_per_s > 0.0);
     let every = sc.derived().sample_every;
-    let expect = meta.steps / every + 1 + u64::from(meta.steps % every != 0);
-    assert_eq!(r.samples.len() as u64, expect, "a sample every {every} steps and at the end");
+    let expect = meta.steps / every + 1 + u64::from(!meta.steps.is_multiple_of(every));
+    assert_eq!(
+        r.samples.len() as u64,
+        expect,
+        "a sample every {every} steps and at the end"
+    );
     let dump = std::fs::read_to_string(out.join("dump.lammpstrj")).unwrap();
     assert!(dump.starts_with("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n500\n"));
     // reuse the specimen: same series

@@ -43,7 +43,10 @@ impl ContactLaw {
         damping::validate(d.gamma_n, d.meff, c.kn, "gamma_n")?;
         damping::validate(d.gamma_t, 2.0 / 7.0 * d.meff, d.kt, "gamma_t")?;
         if !(c.kn.is_finite() && c.kn > 0.0) {
-            return Err(format!("contact.kn = {}: allowed a finite number > 0", c.kn));
+            return Err(format!(
+                "contact.kn = {}: allowed a finite number > 0",
+                c.kn
+            ));
         }
         let tangential = TangentialLaw::new(
             d.kt,
