@@ -8,12 +8,15 @@
 //!    `min_windows` windows, is unusable input.
 //! 2. **Transient** on the windows (Z, p*, T*, mu_eff = sxz/p): pointwise bands per side (a single
 //!    run: window mean +- `band_sigmas` window standard deviations, the window spread; several
-//!    runs: mean of the run means +- t(0.975, m-1) sd/sqrt(m), the seed ensemble); a window is
+//!    runs: mean of the run means +- t(0.975, m-1) sd/sqrt(m), the seed ensemble); for a single
+//!    run the window spread is combined in quadrature with the spread of that run's steady
+//!    window means, the slow fluctuations a single seed cannot average out; a window is
 //!    "within" when the two means differ by less than both half-widths plus the steady margin. The
 //!    **solidification onset** is the strain where the window-mean Z first crosses Z_c from
-//!    below, interpolated between window centres; its uncertainty comes from where the band
-//!    edges cross Z_c (and from the seed spread for ensembles), combined with the window
-//!    quantisation w/sqrt(12).
+//!    below, interpolated between window centres; its standard uncertainty is half the strain
+//!    between the first crossings of Z_c by (window mean + window sd) and (window mean - window
+//!    sd), combined in quadrature with the window quantisation w/sqrt(12) (and with the seed
+//!    spread for ensembles).
 //! 3. **Steady state** from the largest MSER-5 truncation strain of Z and p* over all runs (both
 //!    sides compared over the same strain range). Per run: block-averaged (Flyvbjerg-Petersen)
 //!    mean and standard error, df = ESS - 1. Per side: the average of the run means, standard
@@ -649,11 +652,26 @@ fn side_bands(
     name: &str,
     grid: (f64, f64, f64, usize),
     band_sigmas: f64,
+    steady_start: f64,
 ) -> Vec<Option<Band>> {
     let (lo, _, w, nw) = grid;
     let per: Vec<Vec<Option<(f64, f64, usize)>>> = runs
         .iter()
         .map(|r| windows(&r.samples, name, lo, w, nw))
+        .collect();
+    // Single run: spread of its steady window means (the slow fluctuations one seed cannot
+    // average out), added in quadrature to each window's own spread.
+    let k0 = ((steady_start - lo) / w - 1e-9).ceil().max(0.0) as usize;
+    let slow: Vec<f64> = per
+        .iter()
+        .map(|p| {
+            let m: Vec<f64> = p.iter().skip(k0).flatten().map(|v| v.0).collect();
+            if m.len() < 2 {
+                return 0.0;
+            }
+            let c = m.iter().sum::<f64>() / m.len() as f64;
+            (m.iter().map(|x| (x - c).powi(2)).sum::<f64>() / (m.len() as f64 - 1.0)).sqrt()
+        })
         .collect();
     (0..nw)
         .map(|k| {
@@ -664,7 +682,7 @@ fn side_bands(
             if vals.len() == 1 {
                 return Some(Band {
                     mean: vals[0].0,
-                    half: band_sigmas * vals[0].1,
+                    half: band_sigmas * vals[0].1.hypot(slow[0]),
                 });
             }
             let m = vals.len() as f64;
@@ -678,7 +696,7 @@ fn side_bands(
         .collect()
 }
 
-fn onset_side(runs: &[Run], zc: f64, grid: (f64, f64, f64, usize), band_sigmas: f64) -> OnsetSide {
+fn onset_side(runs: &[Run], zc: f64, grid: (f64, f64, f64, usize)) -> OnsetSide {
     let (lo, hi, w, nw) = grid;
     let mut states = Vec::new();
     let mut xs_u = Vec::new();
@@ -693,8 +711,8 @@ fn onset_side(runs: &[Run], zc: f64, grid: (f64, f64, f64, usize), band_sigmas: 
             if let Some((mean, sd, _)) = v {
                 xs.push(lo + (k as f64 + 0.5) * w);
                 m.push(*mean);
-                up.push(mean + band_sigmas.max(1.0) * sd);
-                dn.push(mean - band_sigmas.max(1.0) * sd);
+                up.push(mean + sd);
+                dn.push(mean - sd);
             }
         }
         if m.first().is_some_and(|&z| z >= zc) {
@@ -918,8 +936,8 @@ pub fn compare_runs(
     let mut transient = Vec::new();
     let mut z_curve = Vec::new();
     for name in ["Z", "p", "T", "mu_eff"] {
-        let ba = side_bands(a, name, grid, tol.transient.band_sigmas);
-        let bb = side_bands(b, name, grid, tol.transient.band_sigmas);
+        let ba = side_bands(a, name, grid, tol.transient.band_sigmas, steady_start);
+        let bb = side_bands(b, name, grid, tol.transient.band_sigmas, steady_start);
         if name == "Z" {
             z_curve = (0..nw)
                 .map(|k| (lo + (k as f64 + 0.5) * w, ba[k], bb[k]))
@@ -985,8 +1003,8 @@ pub fn compare_runs(
 
     // Onset.
     let zc = opts.zc.unwrap_or(tol.onset.zc);
-    let oa = onset_side(a, zc, grid, tol.transient.band_sigmas);
-    let ob = onset_side(b, zc, grid, tol.transient.band_sigmas);
+    let oa = onset_side(a, zc, grid);
+    let ob = onset_side(b, zc, grid);
     let onset = judge_onset(oa, ob, zc, tol, lo, hi, w);
 
     let mut required: Vec<Verdict> = steady

@@ -394,7 +394,11 @@ fn steady_of(run: &Run, threshold: f64, z_ref: f64) -> Result<RunSteady, Compare
         }
     };
     let rel_sigma_p = rel(Quantity::P);
-    let tau = stats::integrated_autocorr(&z_series).map_or(0.5, |a| a.tau_int);
+    // Bootstrap block length from the larger of Sokal's tau_int and the blocking estimate
+    // n / (2 ESS), so a poorly resolved correlation time widens rather than narrows the CI.
+    let tau = stats::integrated_autocorr(&z_series)
+        .map_or(0.5, |a| a.tau_int)
+        .max(bz.n as f64 / (2.0 * bz.ess));
     let phase_by_fluctuation = if rel_sigma_p > threshold {
         Phase::Fluid
     } else {
