@@ -14,6 +14,7 @@ pub mod collision;
 pub mod data;
 pub mod deck;
 pub mod gas;
+pub mod golden;
 pub mod log;
 pub mod run;
 pub mod specimens;

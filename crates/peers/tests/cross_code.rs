@@ -184,3 +184,10 @@ fn debug_first_steps() {
 fn lammps_and_granshear_lees_edwards_n500_frictionless() {
     cross_check("le500_mu0.toml", Code::Lammps);
 }
+
+/// By hand (about a minute): the frictional comparison to strain 4 for tighter error bars.
+#[test]
+#[ignore]
+fn lammps_and_granshear_lees_edwards_n500_long() {
+    cross_check("le500_long.toml", Code::Lammps);
+}

@@ -329,3 +329,74 @@ fn lammps_gas_mode_runs_the_preparation() {
 fn liggghts_gas_mode_runs_the_preparation() {
     gas_mode(Code::Liggghts, "walls", "spring-only");
 }
+
+/// Oblique frictional impact (impact parameter 0.5 d, friction on): final velocities and spins in
+/// LAMMPS against granshear. Checks the tangential law (spring with history, dashpot, cap) beyond
+/// the head-on case.
+#[test]
+fn lammps_oblique_frictional_impact_matches_granshear() {
+    if !have(Code::Lammps) {
+        return;
+    }
+    for (mu, b) in [(0.3, 0.5), (10.0, 0.5), (0.3, 0.2)] {
+        let mut s = collision_scene("spring-and-dashpot");
+        s.contact.mu = mu;
+        let mut sp = granshear_peers::specimens::two_spheres(&s, 10.0, 0.1, 0.01);
+        sp.pos[0][1] -= 0.5 * b;
+        sp.pos[1][1] += 0.5 * b;
+        // centre distance 1.1 d at the start, whatever b
+        sp.pos[1][0] = sp.pos[0][0] + (1.1f64 * 1.1 - b * b).sqrt();
+        let dir = tempfile::tempdir().unwrap();
+        let data = granshear_peers::data::data_file(
+            &s,
+            &sp,
+            granshear_peers::data::BoxShape::Orthogonal,
+            "oblique",
+        );
+        std::fs::write(dir.path().join("data.granshear"), data).unwrap();
+        let mut script = collision::script(&s, Code::Lammps).unwrap();
+        script.push_str("write_dump all custom final.txt id vx vy vz omegax omegay omegaz modify format float %.17g\n");
+        std::fs::write(dir.path().join("in.granshear"), script).unwrap();
+        let st =
+            std::process::Command::new(granshear_peers::run::find_program(Code::Lammps).unwrap())
+                .current_dir(dir.path())
+                .args([
+                    "-in",
+                    "in.granshear",
+                    "-log",
+                    "log.lammps",
+                    "-screen",
+                    "none",
+                ])
+                .status()
+                .unwrap();
+        assert!(st.success());
+        let text = std::fs::read_to_string(dir.path().join("final.txt")).unwrap();
+        let mut lmp = [[0.0f64; 6]; 2];
+        for l in text.lines().skip(9) {
+            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            lmp[v[0] as usize - 1].copy_from_slice(&v[1..7]);
+        }
+        let mut sim = granshear_engine::prepare::sim_from_specimen(&s, &sp, mu, 1).unwrap();
+        for _ in 0..collision::steps(&s) {
+            sim.step(false);
+        }
+        let gs = [0, 1].map(|i| {
+            let v = sim.st.vel[i];
+            let w = sim.st.omega[i];
+            [v[0], v[1], v[2], w[0], w[1], w[2]]
+        });
+        eprintln!("mu {mu} b {b}: sphere 0 lammps v = ({:.6e}, {:.6e}) wz = {:.6e} | granshear v = ({:.6e}, {:.6e}) wz = {:.6e}", lmp[0][0], lmp[0][1], lmp[0][5], gs[0][0], gs[0][1], gs[0][5]);
+        for i in 0..2 {
+            for k in [0, 1, 5] {
+                let scale = 0.01;
+                assert!(
+                    (lmp[i][k] - gs[i][k]).abs() < 1e-3 * scale,
+                    "mu {mu} b {b} sphere {i} component {k}: lammps {} granshear {}",
+                    lmp[i][k],
+                    gs[i][k]
+                );
+            }
+        }
+    }
+}

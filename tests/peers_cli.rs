@@ -1,0 +1,192 @@
+//! `granshear deck` and `granshear external` through the command line: decks written for both
+//! programs, conventions a program cannot do refused with the field named and nothing written, a
+//! missing program reported with its install command, and (when LAMMPS is installed, always under
+//! CI) a real external run producing series.csv and run.json.
+
+use assert_cmd::Command;
+use std::path::{Path, PathBuf};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_granshear"))
+}
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+const SCENE: &str = r#"
+name = "cli-peers"
+[particles]
+count = 500
+[preparation]
+nu0 = 0.3
+mu0 = 0.0
+nu = 0.4
+gas_time = 5.0
+compression_time = 20.0
+max_relax_time = 10.0
+[shear]
+rate = 1e-2
+strain = 0.02
+"#;
+
+fn write_scene(dir: &Path, text: &str) -> PathBuf {
+    let p = dir.join("scene.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn deck_from_gas_for_lammps() {
+    let d = tempfile::tempdir().unwrap();
+    let scene = write_scene(d.path(), SCENE);
+    let out = d.path().join("deck");
+    let a = bin()
+        .args(["deck", scene.to_str().unwrap(), "--code", "lammps", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let stdout = String::from_utf8_lossy(&a.get_output().stdout).to_string();
+    assert!(stdout.contains("in.granshear"), "{stdout}");
+    let input = std::fs::read_to_string(out.join("in.granshear")).unwrap();
+    assert!(input.contains("pair_style gran/hooke/history"));
+    assert!(input.contains("fix gs_le all deform 1 xz erate 0.01 remap v"));
+    let data = std::fs::read_to_string(out.join("data.granshear")).unwrap();
+    assert!(data.contains("500 atoms") && data.contains("xy xz yz") && data.contains("Velocities"));
+    assert_eq!(
+        data.lines()
+            .filter(|l| l.split_whitespace().count() == 7)
+            .count(),
+        2 * 500
+    );
+}
+
+#[test]
+fn liggghts_refuses_lees_edwards_and_writes_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let scene = write_scene(d.path(), SCENE);
+    let out = d.path().join("deck");
+    let a = bin()
+        .args([
+            "deck",
+            scene.to_str().unwrap(),
+            "--code",
+            "liggghts",
+            "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .code(2);
+    let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
+    assert!(
+        err.contains("contact.sliding") && err.contains("spring-only"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let spring_only = SCENE.replace(
+        "[preparation]",
+        "[contact]\nsliding = \"spring-only\"\n[preparation]",
+    );
+    let scene = write_scene(d.path(), &spring_only);
+    let a = bin()
+        .args([
+            "deck",
+            scene.to_str().unwrap(),
+            "--code",
+            "liggghts",
+            "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .code(2);
+    let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
+    assert!(
+        err.contains("shear.driver") && err.contains("walls"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn specimen_mode_needs_a_specimen() {
+    let d = tempfile::tempdir().unwrap();
+    let scene = write_scene(d.path(), SCENE);
+    let a = bin()
+        .args([
+            "deck",
+            scene.to_str().unwrap(),
+            "--code",
+            "lammps",
+            "--from",
+            "specimen",
+            "--out",
+        ])
+        .arg(d.path().join("x"))
+        .assert()
+        .code(2);
+    let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
+    assert!(err.contains("--specimen"), "{err}");
+}
+
+#[test]
+fn missing_program_gives_the_install_command() {
+    let d = tempfile::tempdir().unwrap();
+    let scene = write_scene(d.path(), SCENE);
+    let a = bin()
+        .env("GRANSHEAR_LAMMPS", d.path().join("no-such-lmp"))
+        .args([
+            "external",
+            scene.to_str().unwrap(),
+            "--code",
+            "lammps",
+            "--quiet",
+            "--out",
+        ])
+        .arg(d.path().join("run"))
+        .assert()
+        .code(2);
+    let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
+    assert!(
+        err.contains("apt-get install -y lammps") && err.contains("GRANSHEAR_LAMMPS"),
+        "{err}"
+    );
+    assert!(!d.path().join("run").exists());
+}
+
+#[test]
+fn external_lammps_run_writes_a_series() {
+    if !granshear_peers::run::available(granshear_peers::Code::Lammps) {
+        if std::env::var_os("CI").is_some() {
+            panic!("CI is set but LAMMPS is missing: apt-get install -y lammps");
+        }
+        eprintln!("skipping: LAMMPS not installed (apt-get install -y lammps)");
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let scene = write_scene(d.path(), SCENE);
+    let run = d.path().join("run");
+    bin()
+        .args([
+            "external",
+            scene.to_str().unwrap(),
+            "--code",
+            "lammps",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&run)
+        .assert()
+        .success();
+    let r = granshear_series::read_run(&run).unwrap();
+    let meta = r.meta.unwrap();
+    assert!(meta.complete && meta.code == "lammps" && meta.steps_per_s > 0.0);
+    assert!(meta.notes.iter().any(|n| n.starts_with("deck sha256")));
+    assert!(r.samples.len() > 5);
+    // a truncated log: the parser names the file and line
+    let log = std::fs::read_to_string(run.join("log.lammps")).unwrap();
+    let cut = &log[..log.find("Loop time").unwrap() - 30];
+    let p = granshear_peers::log::parse_log(&run.join("log.lammps"), cut, 0.03, 1e-2, true);
+    let e = p.problem.unwrap().to_string();
+    assert!(e.contains("log.lammps:"), "{e}");
+    let _ = repo();
+}
