@@ -131,3 +131,49 @@ impl TangentialLaw {
         0.5 * self.kt * norm2(shear)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn law(project: bool, spring_only: bool) -> TangentialLaw {
+        TangentialLaw::new(2.0 / 7.0, 0.033, 0.3, true, spring_only, project).unwrap()
+    }
+
+    #[test]
+    fn spring_is_rotated_into_the_new_tangent_plane_keeping_its_length() {
+        let n = [0.0, 0.6, 0.8];
+        let mut s = [1e-3, 1e-3, 0.0];
+        let len0 = norm2(s).sqrt();
+        let (_, sliding) = law(true, false).step::<true>(n, [0.0; 3], &mut s, 1.0, 0.01);
+        assert!(!sliding);
+        assert!(dot(s, n).abs() < 1e-18, "in plane: {}", dot(s, n));
+        assert!((norm2(s).sqrt() - len0).abs() < 1e-15);
+        // the deliberate fault leaves it out of the plane
+        let mut s = [1e-3, 1e-3, 0.0];
+        law(false, false).step::<true>(n, [0.0; 3], &mut s, 1.0, 0.01);
+        assert!(dot(s, n).abs() > 1e-4);
+    }
+
+    #[test]
+    fn coulomb_cap_and_sliding_rules() {
+        let n = [0.0, 0.0, 1.0];
+        let vt = [0.1, 0.0, 0.0];
+        let fn_cap = 0.01;
+        // spring-and-dashpot: |f_t| = mu |f_n| and -kt s - gamma_t vt reproduces it
+        let l = law(true, false);
+        let mut s = [0.5, 0.0, 0.0];
+        let (f, sl) = l.step::<true>(n, vt, &mut s, fn_cap, 0.01);
+        assert!(sl);
+        assert!((norm2(f).sqrt() - 0.3 * fn_cap).abs() < 1e-15);
+        let back = -l.kt * s[0] - l.gamma_t * vt[0];
+        assert!((back - f[0]).abs() < 1e-15);
+        // spring-only: the spring alone is at the cap and the dashpot is dropped
+        let l = law(true, true);
+        let mut s = [0.5, 0.0, 0.0];
+        let (f, sl) = l.step::<true>(n, vt, &mut s, fn_cap, 0.01);
+        assert!(sl);
+        assert!((l.kt * s[0] - 0.3 * fn_cap).abs() < 1e-15);
+        assert!((f[0] + 0.3 * fn_cap).abs() < 1e-15);
+    }
+}
