@@ -223,8 +223,12 @@ pub(crate) fn shear_inner(
     let wall = t0.elapsed().as_secs_f64();
     let n = sim.st.len();
     let mut notes = vec![format!(
-        "neighbour list builds: {}; kernel: friction {}, dashpots {}, lees-edwards {}",
-        sim.nl.builds, sim.spec.fric, sim.spec.damp, sim.spec.le
+        "neighbour list builds: {}, pairs in the list at the end: {}; kernel: friction {}, dashpots {}, lees-edwards {}",
+        sim.nl.builds,
+        sim.nl.pairs.len(),
+        sim.spec.fric,
+        sim.spec.damp,
+        sim.spec.le
     )];
     if let (Some(c0), Some(c1)) = (cpu0, process_cpu_seconds()) {
         let cpu = (c1 - c0).max(1e-9);

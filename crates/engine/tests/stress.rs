@@ -50,7 +50,9 @@ fn mean<F: Fn(&Sample) -> f64>(s: &[Sample], f: F) -> f64 {
     s.iter().map(&f).sum::<f64>() / s.len() as f64
 }
 
-fn blow_up_cause(r: Result<(Vec<Sample>, granshear_series::RunMeta), EngineError>) -> (u64, String) {
+fn blow_up_cause(
+    r: Result<(Vec<Sample>, granshear_series::RunMeta), EngineError>,
+) -> (u64, String) {
     match r {
         Err(EngineError::BlowUp { step, cause, .. }) => (step, cause),
         Err(e) => panic!("expected a blow-up error, got another error: {e}"),
@@ -67,11 +69,14 @@ fn blow_up_cause(r: Result<(Vec<Sample>, granshear_series::RunMeta), EngineError
 #[test]
 fn dt_beyond_the_validated_limit_is_rejected_naming_field_value_and_range() {
     let text = std::fs::read_to_string(
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../decks/small/small_packing_nu060_r1e-3.toml"),
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../decks/small/small_packing_nu060_r1e-3.toml"),
     )
     .unwrap()
     .replace("dt_over_tc = 0.02", "dt_over_tc = 0.3");
-    let err = Scene::from_toml_str(&text, "stress.toml").unwrap_err().to_string();
+    let err = Scene::from_toml_str(&text, "stress.toml")
+        .unwrap_err()
+        .to_string();
     eprintln!("{err}");
     assert!(err.contains("integration.dt_over_tc"), "{err}");
     assert!(err.contains("0.3"), "{err}");
@@ -153,7 +158,12 @@ fn very_stiff_and_very_soft_contacts_give_the_same_dimensionless_results() {
         for (a, b) in one.iter().zip(&other) {
             let rel = |x: f64, y: f64| (x - y).abs() / x.abs().max(1e-300);
             assert!(rel(a.p, b.p) < 1e-9, "kn {kn}: p* {} vs {}", a.p, b.p);
-            assert!(rel(a.temp, b.temp) < 1e-9, "kn {kn}: T* {} vs {}", a.temp, b.temp);
+            assert!(
+                rel(a.temp, b.temp) < 1e-9,
+                "kn {kn}: T* {} vs {}",
+                a.temp,
+                b.temp
+            );
             assert_eq!(a.z, b.z, "kn {kn}: Z");
             assert!((a.strain - b.strain).abs() < 1e-12);
         }
@@ -174,14 +184,24 @@ fn very_stiff_and_very_soft_contacts_give_the_same_dimensionless_results() {
 #[test]
 fn high_shear_rate_completes_with_bounded_overlaps() {
     let sp = specimen();
-    let fast = shear(&with_steps(base(), 5e-2, 4000), sp, 1, false).unwrap().0;
-    let slow = shear(&with_steps(base(), 1e-3, 4000), sp, 1, false).unwrap().0;
+    let fast = shear(&with_steps(base(), 5e-2, 4000), sp, 1, false)
+        .unwrap()
+        .0;
+    let slow = shear(&with_steps(base(), 1e-3, 4000), sp, 1, false)
+        .unwrap()
+        .0;
     let ov = fast.iter().map(|s| s.max_overlap).fold(0.0, f64::max);
     let (pf, ps) = (fast.last().unwrap().p, slow.last().unwrap().p);
-    eprintln!("rate 5e-2: p* {pf:.4e}, T* {:.3e}, max overlap {ov:.4} d; rate 1e-3: p* {ps:.4e}", fast.last().unwrap().temp);
+    eprintln!(
+        "rate 5e-2: p* {pf:.4e}, T* {:.3e}, max overlap {ov:.4} d; rate 1e-3: p* {ps:.4e}",
+        fast.last().unwrap().temp
+    );
     assert!(fast.iter().all(|s| s.p.is_finite() && s.temp.is_finite()));
     assert!(ov < 0.2);
-    assert!(pf > ps, "p* at 5e-2 ({pf:e}) should exceed p* at 1e-3 ({ps:e})");
+    assert!(
+        pf > ps,
+        "p* at 5e-2 ({pf:e}) should exceed p* at 1e-3 ({ps:e})"
+    );
 }
 
 /// An absurd rate (gamma_dot* = 1, the largest the scene accepts) crushes the soft spheres: the
@@ -192,7 +212,10 @@ fn extreme_shear_rate_stops_with_a_clear_error() {
     let (step, cause) = blow_up_cause(shear(&with_steps(base(), 1.0, 20_000), sp, 1, false));
     eprintln!("rate 1: blow-up at step {step}: {cause}");
     assert!(step <= 2000, "detected only at step {step}");
-    assert!(cause.contains("overlap") || cause.contains("energy"), "{cause}");
+    assert!(
+        cause.contains("overlap") || cause.contains("energy"),
+        "{cause}"
+    );
 }
 
 // ---- density ------------------------------------------------------------------------------
@@ -206,7 +229,9 @@ fn above_random_close_packing_prepares_and_shears() {
     sc.preparation.nu = 0.70;
     sc.validate("stress").unwrap();
     let sp = prepare(&sc, 1, false).unwrap();
-    let s = shear(&with_steps(sc.clone(), 1e-3, 2000), &sp, 1, false).unwrap().0;
+    let s = shear(&with_steps(sc.clone(), 1e-3, 2000), &sp, 1, false)
+        .unwrap()
+        .0;
     let last = s.last().unwrap();
     eprintln!(
         "nu 0.70: Z0 {:.3} p0* {:.4e}; after shear Z {:.3} p* {:.4e} max overlap {:.4} d",
@@ -240,7 +265,10 @@ fn huge_initial_overlap_is_refused_before_the_first_step() {
 fn statistics_independent_of_threads_and_bits_reproducible() {
     let sp = specimen();
     let sc = with_steps(base(), 1e-2, 3000);
-    let runs: Vec<Vec<Sample>> = [1, 2, 3].iter().map(|&t| shear(&sc, sp, t, false).unwrap().0).collect();
+    let runs: Vec<Vec<Sample>> = [1, 2, 3]
+        .iter()
+        .map(|&t| shear(&sc, sp, t, false).unwrap().0)
+        .collect();
     let again = shear(&sc, sp, 2, false).unwrap().0;
     for (a, b) in runs[1].iter().zip(&again) {
         assert_eq!(a.p.to_bits(), b.p.to_bits());
@@ -276,7 +304,9 @@ fn long_elastic_gas_1e7_steps_conserves_energy() {
     sc.validate("stress").unwrap();
     let gas = granshear_engine::random_gas(&sc).unwrap();
     let mut sim = sim_from_specimen(&sc, &gas, 0.0, 1).unwrap();
-    let energy = |sim: &granshear_engine::sim::Sim| sim.kinetic_energy() + sim.elastic_energy_and_max_overlap().0;
+    let energy = |sim: &granshear_engine::sim::Sim| {
+        sim.kinetic_energy() + sim.elastic_energy_and_max_overlap().0
+    };
     let e0 = energy(&sim);
     let steps = 10_000_000u64;
     let mut trace = Vec::new();
