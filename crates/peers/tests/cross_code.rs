@@ -101,7 +101,18 @@ fn cross_check(scene_file: &str, code: Code) {
         a0.z, a0.p, a0.sxz, b0.z, b0.p, b0.sxz
     );
     assert_eq!(a0.z, b0.z);
-    assert!((a0.p / b0.p - 1.0).abs() < 1e-9);
+    if s.shear.driver == granshear_scene::Driver::LeesEdwards {
+        assert!((a0.p / b0.p - 1.0).abs() < 1e-9);
+    } else {
+        // Walls: the region's contact virial is estimated differently at the region's faces
+        // (granshear: contacts with the midpoint inside count whole; the deck: per-atom halves
+        // of the atoms inside), so the same state gives slightly different p.
+        eprintln!(
+            "step 0 region estimators: p differs by {:+.2e}",
+            a0.p / b0.p - 1.0
+        );
+        assert!((a0.p / b0.p - 1.0).abs() < 0.02);
+    }
     let dt = s.derived().dt;
     for rel in [1e-3, 1e-2, 1e-1] {
         let k = separation_step(&gs, &peer, |q| q.p, rel);
@@ -109,10 +120,13 @@ fn cross_check(scene_file: &str, code: Code) {
             "{code}: p first differs by more than {rel:e} (relative) at step {k:?} (strain {:?})",
             k.map(|k| k as f64 * dt * s.shear.rate)
         );
-        assert!(k.unwrap_or(u64::MAX) > 0);
+        if s.shear.driver == granshear_scene::Driver::LeesEdwards {
+            assert!(k.unwrap_or(u64::MAX) > 0);
+        }
     }
     let kz = separation_step(&gs, &peer, |q| q.z, 1e-9);
     eprintln!("{code}: Z first differs at step {kz:?}");
+    assert!(kz.unwrap_or(u64::MAX) > 0);
     let from = 0.3;
     for (name, f) in [
         ("Z", (|q: &Sample| q.z) as fn(&Sample) -> f64),
@@ -190,4 +204,9 @@ fn lammps_and_granshear_lees_edwards_n500_frictionless() {
 #[ignore]
 fn lammps_and_granshear_lees_edwards_n500_long() {
     cross_check("le500_long.toml", Code::Lammps);
+}
+
+#[test]
+fn liggghts_and_granshear_walls_n1000() {
+    cross_check("walls1000.toml", Code::Liggghts);
 }
