@@ -9,7 +9,7 @@
 //! stiffness k_n: strain gamma is a pure number, p* = p d / k_n, T* = T d rho_p / k_n, nu and Z are
 //! pure numbers, mu0 is a friction coefficient.
 
-use crate::plot::{Curve, Style, XyPlot};
+use crate::plot::{Curve, LegendPos, Style, XyPlot};
 use granshear_series::{window_stats, Quantity, Sample};
 
 /// Fit of the critical volume fraction against friction in steady simple shear (paper eq. 2,
@@ -45,7 +45,9 @@ pub fn strain_figure(
     log_y: bool,
     z_c: Option<f64>,
 ) -> XyPlot {
-    let mut plot = XyPlot::new(title, "shear strain gamma (dimensionless)", q.label()).log_y(log_y);
+    let mut plot = XyPlot::new(title, "shear strain gamma (dimensionless)", q.label())
+        .log_y(log_y)
+        .legend(LegendPos::LowerRight);
     for t in traces {
         let pts: Vec<(f64, f64)> = match window {
             Some(w) if w > 0.0 => window_stats(t.samples, q, w)
@@ -132,7 +134,8 @@ pub fn z_vs_nu_figure(points: &[SteadyPoint], measured: Option<CriticalMark>) ->
         "Steady Z against nu (paper Fig. 3)",
         "volume fraction nu (dimensionless)",
         Quantity::Z.label(),
-    );
+    )
+    .legend(LegendPos::LowerRight);
     for (label, color, mut pts) in group(points) {
         pts.sort_by(|a, b| a.nu.total_cmp(&b.nu));
         let xy = pts.iter().map(|p| (p.nu, p.z)).collect();
@@ -196,6 +199,9 @@ pub fn phase_figure(
         ),
     };
     let mut plot = XyPlot::new(title, "friction coefficient mu0 (dimensionless)", ylabel);
+    if panel == PhasePanel::Z {
+        plot = plot.legend(LegendPos::LowerRight);
+    }
     let line: Vec<(f64, f64)> = (0..=100)
         .map(|i| i as f64 / 100.0)
         .map(|m| (m, fit(m)))
@@ -283,7 +289,8 @@ pub fn p_vs_z_figure(points: &[SteadyPoint], z_c: f64) -> (XyPlot, Option<f64>) 
         Quantity::Z.label(),
         Quantity::P.label(),
     )
-    .log_y(true);
+    .log_y(true)
+    .legend(LegendPos::UpperLeft);
     for (label, color, mut pts) in group(points) {
         pts.sort_by(|a, b| a.z.total_cmp(&b.z));
         let xy = pts.iter().map(|p| (p.z, p.p)).collect();

@@ -18,7 +18,7 @@ pub mod plot;
 
 pub use figures::{CriticalMark, PhasePanel, PhasePoint, SteadyPoint, Trace, WorkPoint};
 pub use page::{write_report, Figure, ProvenanceRow, Report, Section, Status, Tally, VerdictRow};
-pub use plot::{Curve, RefLine, Style, XyPlot};
+pub use plot::{Curve, LegendPos, RefLine, Style, XyPlot};
 
 use std::path::PathBuf;
 

@@ -16,6 +16,9 @@ pub enum Status {
     Pass,
     /// Outside tolerance: the physics is off (validate exits 1).
     Fail,
+    /// The data cannot tell (the interval straddles the tolerance): agreement not shown, which
+    /// fails the suite like a FAIL (validate exits 1) but says "run longer or more seeds".
+    Inconclusive,
     /// Could not be evaluated (missing data, a run failed): counts as a failure of the suite.
     Error,
     /// Not evaluated on purpose (e.g. `--no-peers`); does not fail the suite.
@@ -27,6 +30,7 @@ impl Status {
         match self {
             Status::Pass => "PASS",
             Status::Fail => "FAIL",
+            Status::Inconclusive => "INCONCLUSIVE",
             Status::Error => "ERROR",
             Status::Skipped => "SKIPPED",
         }
@@ -35,6 +39,7 @@ impl Status {
         match self {
             Status::Pass => "pass",
             Status::Fail => "fail",
+            Status::Inconclusive => "inconclusive",
             Status::Error => "error",
             Status::Skipped => "skip",
         }
@@ -124,6 +129,7 @@ pub struct Report {
 pub struct Tally {
     pub pass: usize,
     pub fail: usize,
+    pub inconclusive: usize,
     pub error: usize,
     pub skipped: usize,
 }
@@ -138,20 +144,24 @@ impl Report {
             match v.status {
                 Status::Pass => t.pass += 1,
                 Status::Fail => t.fail += 1,
+                Status::Inconclusive => t.inconclusive += 1,
                 Status::Error => t.error += 1,
                 Status::Skipped => t.skipped += 1,
             }
         }
         t
     }
-    /// The suite's overall status: Error if any check errored, else Fail if any failed, else Pass
-    /// (a report with no evaluated check at all is an Error: it proves nothing).
+    /// The suite's overall status: Error if any check errored, else Fail if any failed, else
+    /// Inconclusive if any was, else Pass (a report with no evaluated check at all is an Error: it
+    /// proves nothing).
     pub fn overall(&self) -> Status {
         let t = self.tally();
-        if t.error > 0 || t.pass + t.fail == 0 {
+        if t.error > 0 || t.pass + t.fail + t.inconclusive == 0 {
             Status::Error
         } else if t.fail > 0 {
             Status::Fail
+        } else if t.inconclusive > 0 {
+            Status::Inconclusive
         } else {
             Status::Pass
         }
@@ -204,13 +214,14 @@ h1{margin:.2em 0} h2{margin-top:1.6em;border-bottom:1px solid #ddd;padding-botto
 .banner{padding:14px 18px;border-radius:8px;font-size:1.25em;font-weight:600;margin:12px 0}
 .banner.pass{background:#e3f6e8;border:2px solid #1e8e3e;color:#0d5223}
 .banner.fail{background:#fde7e7;border:2px solid #c5221f;color:#7a1210}
+.banner.inconclusive{background:#fff8d6;border:2px solid #c9a400;color:#5c4a00}
 .banner.error{background:#fff1db;border:2px solid #e37400;color:#6b3600}
 table{border-collapse:collapse;margin:8px 0 16px;font-size:.92em;width:100%}
 th,td{border:1px solid #d6d6d6;padding:4px 8px;text-align:left;vertical-align:top}
 th{background:#f3f3f3} td.n{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
 td.st{font-weight:700;text-align:center;white-space:nowrap}
 tr.pass td.st{background:#d4f1dc;color:#0d5223} tr.fail td.st{background:#f9d2d0;color:#7a1210}
-tr.error td.st{background:#ffe2b8;color:#6b3600} tr.skip td.st{background:#eee;color:#555}
+tr.error td.st{background:#ffe2b8;color:#6b3600} tr.inconclusive td.st{background:#fff4c2;color:#5c4a00} tr.skip td.st{background:#eee;color:#555}
 .figs{display:flex;flex-wrap:wrap;gap:14px} figure{margin:0;flex:1 1 520px;max-width:560px}
 figure img{width:100%;border:1px solid #e3e3e3} figcaption{font-size:.85em;color:#444}
 .muted{color:#666;font-size:.9em} code{background:#f4f4f4;padding:0 3px}
@@ -286,11 +297,12 @@ pub fn render_html(r: &Report) -> String {
     };
     let _ = writeln!(
         o,
-        "<div class=\"banner {}\">{}<br><span style=\"font-size:.7em;font-weight:400\">{} passed, {} failed, {} errors, {} skipped</span></div>",
+        "<div class=\"banner {}\">{}<br><span style=\"font-size:.7em;font-weight:400\">{} passed, {} failed, {} inconclusive, {} errors, {} skipped</span></div>",
         overall.class(),
         esc(&headline),
         t.pass,
         t.fail,
+        t.inconclusive,
         t.error,
         t.skipped
     );
@@ -310,8 +322,9 @@ pub fn render_html(r: &Report) -> String {
         sorted.sort_by_key(|v| match v.status {
             Status::Fail => 0,
             Status::Error => 1,
-            Status::Pass => 2,
-            Status::Skipped => 3,
+            Status::Inconclusive => 2,
+            Status::Pass => 3,
+            Status::Skipped => 4,
         });
         verdict_table_html(&mut o, &sorted, true);
     }
@@ -372,8 +385,8 @@ fn short(c: &str) -> &str {
 const HELP_HTML: &str = "<div class=\"help\"><b>How to read a verdict.</b> Each row is one check. \
 For a comparison of two codes, <i>measured</i> is the difference a - b of their steady means and <i>interval</i> its \
 90% confidence interval (autocorrelation-aware, TOST at alpha = 0.05); it passes when the whole interval lies inside \
-+-margin (<i>expected</i>), fails when it does not (an interval that straddles the margin is inconclusive and also fails: \
-agreement was not shown). For a steady bound or a critical value, <i>measured</i> is the value with its 95% interval. \
++-margin (<i>expected</i>), FAILS when it lies entirely outside, and is INCONCLUSIVE when it straddles the margin \
+(agreement not shown: the suite does not pass, exit 1; run longer or with more seeds). For a steady bound or a critical value, <i>measured</i> is the value with its 95% interval. \
 PASS: within tolerance. FAIL: outside, the physics is off, <code>granshear validate</code> exits 1. \
 ERROR: could not be evaluated (a run failed or is missing), exit 2. SKIPPED: not evaluated on purpose \
 (for example <code>--no-peers</code> without a stored reference); does not fail the suite.</div>\n";
@@ -413,10 +426,11 @@ pub fn render_markdown(r: &Report) -> String {
     );
     let _ = writeln!(
         o,
-        "**Overall: {}** ({} passed, {} failed, {} errors, {} skipped)\n",
+        "**Overall: {}** ({} passed, {} failed, {} inconclusive, {} errors, {} skipped)\n",
         r.overall().word(),
         t.pass,
         t.fail,
+        t.inconclusive,
         t.error,
         t.skipped
     );

@@ -78,6 +78,16 @@ pub const PALETTE: [RGBColor; 8] = [
     RGBColor(0, 0, 0),       // black
 ];
 
+/// Where the legend goes inside the plot area.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LegendPos {
+    #[default]
+    UpperRight,
+    UpperLeft,
+    LowerRight,
+    LowerLeft,
+}
+
 /// A 2-D plot with a legend.
 #[derive(Debug, Clone, PartialEq)]
 pub struct XyPlot {
@@ -93,6 +103,7 @@ pub struct XyPlot {
     pub y_range: Option<(f64, f64)>,
     pub width: u32,
     pub height: u32,
+    pub legend: LegendPos,
 }
 
 impl XyPlot {
@@ -113,6 +124,7 @@ impl XyPlot {
             y_range: None,
             width: 720,
             height: 460,
+            legend: LegendPos::UpperRight,
         }
     }
     pub fn log_x(mut self, on: bool) -> XyPlot {
@@ -121,6 +133,10 @@ impl XyPlot {
     }
     pub fn log_y(mut self, on: bool) -> XyPlot {
         self.log_y = on;
+        self
+    }
+    pub fn legend(mut self, pos: LegendPos) -> XyPlot {
+        self.legend = pos;
         self
     }
     pub fn curve(mut self, c: Curve) -> XyPlot {
@@ -364,7 +380,12 @@ impl XyPlot {
         if self.curves.iter().any(|c| !c.label.is_empty()) {
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
+                .position(match self.legend {
+                    LegendPos::UpperRight => SeriesLabelPosition::UpperRight,
+                    LegendPos::UpperLeft => SeriesLabelPosition::UpperLeft,
+                    LegendPos::LowerRight => SeriesLabelPosition::LowerRight,
+                    LegendPos::LowerLeft => SeriesLabelPosition::LowerLeft,
+                })
                 .background_style(WHITE.mix(0.85))
                 .border_style(RGBColor(180, 180, 180))
                 .label_font(("sans-serif", 13))

@@ -107,19 +107,22 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
     let t = report.tally();
     let overall = report.overall();
     println!(
-        "{}: suite {} - {} passed, {} failed, {} errors, {} skipped in {:.1} s",
+        "{}: suite {} - {} passed, {} failed, {} inconclusive, {} errors, {} skipped in {:.1} s",
         overall.word(),
         suite.name,
         t.pass,
         t.fail,
+        t.inconclusive,
         t.error,
         t.skipped,
         report.wall_time_s
     );
-    for v in report
-        .verdicts()
-        .filter(|v| matches!(v.status, Status::Fail | Status::Error))
-    {
+    for v in report.verdicts().filter(|v| {
+        matches!(
+            v.status,
+            Status::Fail | Status::Error | Status::Inconclusive
+        )
+    }) {
         println!(
             "  {} {} [{}] {}: {}",
             v.status.word(),
@@ -132,7 +135,7 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
     println!("report: {}", dir.join("index.html").display());
     Ok(match overall {
         Status::Pass => ExitCode::SUCCESS,
-        Status::Fail => ExitCode::from(1),
+        Status::Fail | Status::Inconclusive => ExitCode::from(1),
         _ => ExitCode::from(2),
     })
 }

@@ -48,7 +48,9 @@ mod tests {
         let mut x: u64 = 12345;
         let s: Vec<Sample> = (0..=1000)
             .map(|i| {
-                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 let u = (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
                 let g = i as f64 * 1e-3;
                 let z = if g < 0.2 { 0.0 } else { 5.0 + 0.1 * u };
@@ -66,6 +68,9 @@ mod tests {
         assert!(st.lo <= 5.0 && st.hi >= 5.0, "{st:?}");
         assert!(st.hi - st.lo > 0.005 && st.hi - st.lo < 0.03, "{st:?}");
         assert_eq!(st.n, 501);
-        assert!(steady(&s, Quantity::T, 0.5).is_none(), "T is not measured (NaN)");
+        assert!(
+            steady(&s, Quantity::T, 0.5).is_none(),
+            "T is not measured (NaN)"
+        );
     }
 }

@@ -55,7 +55,8 @@ fn row(check: &str, subject: &str, quantity: &str, status: Status, detail: Strin
 fn verdict_status(v: Verdict) -> Status {
     match v {
         Verdict::Agree => Status::Pass,
-        Verdict::Differ | Verdict::Inconclusive => Status::Fail,
+        Verdict::Differ => Status::Fail,
+        Verdict::Inconclusive => Status::Inconclusive,
         Verdict::NotMeasured => Status::Skipped,
     }
 }
@@ -178,6 +179,28 @@ fn comparison_rows(
         out.push(r);
     }
     out
+}
+
+/// Replace every path-like word by its last component (cache directories are long and say
+/// nothing to a reader beyond the run's name).
+fn short_paths(s: &str) -> String {
+    s.split(' ')
+        .map(|w| {
+            if w.contains('/') {
+                let trail: String = w
+                    .chars()
+                    .rev()
+                    .take_while(|c| !c.is_alphanumeric())
+                    .collect();
+                let core = w.trim_end_matches(|c: char| !c.is_alphanumeric());
+                let last = core.rsplit('/').next().unwrap_or(core);
+                format!("{last}{}", trail.chars().rev().collect::<String>())
+            } else {
+                w.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn scene_text(ss: &SuiteScene) -> String {
@@ -562,7 +585,8 @@ fn sweep_section(
                             q,
                             match c.status {
                                 CheckStatus::Within => Status::Pass,
-                                _ => Status::Fail,
+                                CheckStatus::Outside => Status::Fail,
+                                CheckStatus::TooUncertain => Status::Inconclusive,
                             },
                             String::new(),
                         );
@@ -573,13 +597,12 @@ fn sweep_section(
                             c.reference, c.tolerance, cr.reference_source
                         );
                         r.detail = format!(
-                            "{:?}; {level:.0}% bootstrap interval; curves cross in {:.0}% of {} replicates{}",
-                            c.status,
+                            "{}; {level:.0}% bootstrap interval; curves cross in {:.0}% of {} replicates{}",
+                            format!("{:?}", c.status).to_lowercase(),
                             100.0 * cr.bootstrap_cross_share,
                             cr.bootstrap_reps,
-                            if cr.notes.is_empty() { String::new() } else { format!("; {}", cr.notes.join("; ")) }
-                        )
-                        .to_lowercase();
+                            if cr.notes.is_empty() { String::new() } else { format!("; {}", short_paths(&cr.notes.join("; "))) }
+                        );
                         sec.verdicts.push(r);
                     }
                     if code == Code::Granshear || measured.is_none() {
@@ -608,7 +631,8 @@ fn sweep_section(
             }
         }
     }
-    let z_c_for_plot = measured.map(|m| m.z_c).unwrap_or(4.6);
+    // Fig. 14a draws the scaling with the paper's Z_c; the measured crossing is in the verdicts.
+    let z_c_for_plot = 4.6;
     let fig = z_vs_nu_figure(&points, measured);
     write_fig(dir, &format!("{}-Z-nu.svg", sw.name), &fig, "Steady coordination number against volume fraction, one curve per shear rate; the curves cross at the critical point (paper Fig. 3). Error bars: 95% intervals.".into(), &mut sec.figures, notes);
     let (pz, a) = p_vs_z_figure(&points, z_c_for_plot);

@@ -1,0 +1,189 @@
+//! `granshear validate` end to end on a tiny suite (a 150-sphere specimen sheared for a few
+//! hundred steps: about a second): it writes a report with the figures and the verdict tables,
+//! reuses its cache on a second run, exits 1 when a deliberately broken expectation fails, and
+//! exits 2 naming the field for a bad suite file.
+
+use assert_cmd::Command;
+use std::path::Path;
+
+const SCENE: &str = r#"
+name = "tiny"
+description = "150 spheres at nu = 0.62 (solid branch), fast shear: seconds, for the CLI test"
+seed = 5
+[particles]
+count = 150
+[preparation]
+nu0 = 0.5
+mu0 = 0.0
+nu = 0.62
+gas_time = 20.0
+compression_time = 100.0
+max_relax_time = 200.0
+ke_threshold = 1e-10
+[shear]
+rate = 1e-2
+strain = 1.0
+"#;
+
+/// A suite with one scene run by granshear and LAMMPS (not run: `--no-peers`, so the comparison
+/// is skipped) and a steady bound on Z: nu = 0.62 is above nu_c, so the steady Z lies above
+/// Z_c = 4.6 and below the isostatic value of frictionless spheres, 6.
+fn suite(dir: &Path, zmin: f64, zmax: f64) -> std::path::PathBuf {
+    std::fs::write(dir.join("tiny.toml"), SCENE).unwrap();
+    let text = format!(
+        r#"
+name = "tiny"
+description = "CLI test suite"
+[[scene]]
+file = "tiny.toml"
+codes = ["granshear", "lammps"]
+[[compare]]
+scene = "tiny"
+a = "granshear"
+b = "lammps"
+quantities = ["Z", "p"]
+[[expect]]
+scene = "tiny"
+code = "granshear"
+quantity = "Z"
+min = {zmin}
+max = {zmax}
+"#
+    );
+    let f = dir.join("suite.toml");
+    std::fs::write(&f, text).unwrap();
+    f
+}
+
+fn validate(dir: &Path, suite: &Path) -> assert_cmd::assert::Assert {
+    Command::cargo_bin("granshear")
+        .unwrap()
+        .current_dir(dir)
+        .args(["validate", "--no-peers", "--jobs", "2", "--suite"])
+        .arg(suite)
+        .arg("--out")
+        .arg(dir.join("reports"))
+        .arg("--cache")
+        .arg(dir.join("cache"))
+        .arg("--repo")
+        .arg(env!("CARGO_MANIFEST_DIR"))
+        .assert()
+}
+
+fn report_dir(dir: &Path) -> std::path::PathBuf {
+    let reports = dir.join("reports");
+    let mut entries: Vec<_> = std::fs::read_dir(&reports)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    entries.sort();
+    assert_eq!(entries.len(), 1, "one report directory: {entries:?}");
+    let d = entries.pop().unwrap();
+    let name = d.file_name().unwrap().to_string_lossy().into_owned();
+    assert!(
+        name.starts_with("tiny-20"),
+        "report directory named <suite>-<date>: {name}"
+    );
+    d
+}
+
+#[test]
+fn tiny_suite_passes_writes_report_and_reuses_cache() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = suite(tmp.path(), 4.6, 6.0);
+    let out = validate(tmp.path(), &s).code(0);
+    let stdout = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    assert!(
+        stdout.starts_with("PASS: suite tiny - 1 passed, 0 failed"),
+        "{stdout}"
+    );
+    let rep = report_dir(tmp.path());
+    let html = std::fs::read_to_string(rep.join("index.html")).unwrap();
+    assert!(html.contains("banner pass"), "green banner");
+    assert!(html.contains("All verdicts") && html.contains("steady bound (granshear)"));
+    assert!(
+        html.contains("SKIPPED") && html.contains("--no-peers"),
+        "skipped comparison says why"
+    );
+    for fig in [
+        "tiny-Z.svg",
+        "tiny-p.svg",
+        "tiny-T.svg",
+        "tiny-Z-sigma.svg",
+        "tiny-p-sigma.svg",
+    ] {
+        assert!(
+            html.contains(&format!("<img src=\"{fig}\"")),
+            "{fig} in the page"
+        );
+        let svg = std::fs::read_to_string(rep.join(fig)).unwrap();
+        assert!(
+            svg.contains("shear strain gamma (dimensionless)"),
+            "{fig} axis label"
+        );
+    }
+    assert!(html.contains("Provenance") && html.contains("granshear"));
+    let md = std::fs::read_to_string(rep.join("report.md")).unwrap();
+    assert!(
+        md.contains("**Overall: PASS**") && md.contains("| **PASS** | steady bound (granshear)")
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(rep.join("report.json")).unwrap()).unwrap();
+    assert_eq!(json["suite"], "tiny");
+
+    // Second run: everything comes from the cache, same verdicts.
+    let again = validate(tmp.path(), &s).code(0);
+    let stderr = String::from_utf8_lossy(&again.get_output().stderr).into_owned();
+    assert!(
+        stderr.contains("1 runs planned, 1 found in the cache, 0 to run"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn broken_expectation_exits_1() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Z between 6.5 and 7 at nu = 0.62 with friction would be wrong physics: the check must fail.
+    let s = suite(tmp.path(), 6.5, 7.0);
+    let out = validate(tmp.path(), &s).code(1);
+    let stdout = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    assert!(
+        stdout.starts_with("FAIL: suite tiny - 0 passed, 1 failed"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("FAIL steady bound (granshear) [tiny] Z"),
+        "{stdout}"
+    );
+    let html = std::fs::read_to_string(report_dir(tmp.path()).join("index.html")).unwrap();
+    assert!(html.contains("banner fail") && html.contains("in [6.5, 7]"));
+}
+
+#[test]
+fn bad_suite_exits_2_naming_the_field() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = suite(tmp.path(), 4.6, 6.0);
+    let text = std::fs::read_to_string(&s).unwrap().replace(
+        "codes = [\"granshear\", \"lammps\"]",
+        "codes = [\"granshear\", \"gromacs\"]",
+    );
+    std::fs::write(&s, text).unwrap();
+    let out = validate(tmp.path(), &s).code(2);
+    let stderr = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(
+        stderr.contains("scene[0].codes")
+            && stderr.contains("gromacs")
+            && stderr.contains("granshear, lammps, liggghts"),
+        "{stderr}"
+    );
+    let out = Command::cargo_bin("granshear")
+        .unwrap()
+        .args(["validate", "--suite", "no-such-tier"])
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(
+        stderr.contains("no-such-tier") && stderr.contains("quick, ci, nightly, paper"),
+        "{stderr}"
+    );
+}
