@@ -101,7 +101,7 @@ pub struct SideEstimate {
     /// Effective sample size, summed over runs.
     pub ess: f64,
     pub runs: usize,
-    /// True when every run's blocking reached its plateau.
+    /// True when every run's blocking reached its plateau, or the side has at least 3 runs.
     pub plateau: bool,
     /// True when the between-run spread set the standard error.
     pub between_runs: bool,
@@ -469,7 +469,9 @@ fn combine(runs: &[RunEst]) -> SideEstimate {
         n: runs.iter().map(|r| r.n).sum(),
         ess: runs.iter().map(|r| r.ess).sum(),
         runs: runs.len(),
-        plateau: runs.iter().all(|r| r.plateau),
+        // Three or more independent runs give their own check of the error (the between-run
+        // spread, used when larger), whether or not each run's blocking converged.
+        plateau: runs.len() >= 3 || runs.iter().all(|r| r.plateau),
         between_runs,
     }
 }
@@ -618,11 +620,19 @@ fn judge_steady(
     let centre = 0.5 * (sa.mean + sb.mean);
     let e = tost(&ma, &mb, margin.at(centre), alpha);
     let mut verdict = e.verdict;
-    if verdict == Verdict::Agree && !(sa.plateau && sb.plateau) {
-        verdict = Verdict::Inconclusive;
-        notes.push(
-            "blocking found no plateau (series short for its correlation time): standard error not trusted, agreement not claimed".into(),
-        );
+    if !(sa.plateau && sb.plateau) {
+        let sides: Vec<&str> = [("A", sa.plateau), ("B", sb.plateau)]
+            .iter()
+            .filter(|x| !x.1)
+            .map(|x| x.0)
+            .collect();
+        notes.push(format!(
+            "side {}: blocking found no plateau with >= 16 blocks (series short for its correlation time; run longer or give >= 3 seeds): standard error not trusted, agreement not claimed",
+            sides.join(", ")
+        ));
+        if verdict == Verdict::Agree {
+            verdict = Verdict::Inconclusive;
+        }
     }
     let pooled = (0.5 * (sa.sd * sa.sd + sb.sd * sb.sd)).sqrt();
     SteadyResult {

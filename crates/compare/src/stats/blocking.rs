@@ -16,8 +16,11 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Fewest blocks a level may have to be chosen as the plateau.
-pub const MIN_BLOCKS_OPTIMAL: usize = 4;
+/// Fewest blocks a level may have to be chosen as the plateau: with 16 blocks the standard error
+/// itself is known to 1/sqrt(2 * 15) = 18 %; with 4 (the bare criterion allows it) only to 41 %,
+/// and on real DEM series (tau_int ~ 200 samples, n ~ 10^4) such a level was seen to halve the
+/// estimate by chance.
+pub const MIN_BLOCKS_OPTIMAL: usize = 16;
 /// Fewest blocks a level may have to enter the conservative fallback.
 pub const MIN_BLOCKS_FALLBACK: usize = 8;
 
