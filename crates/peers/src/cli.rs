@@ -103,7 +103,7 @@ pub struct ExternalArgs {
     /// Prepared specimen (with --from specimen).
     #[arg(long)]
     pub specimen: Option<PathBuf>,
-    /// LAMMPS OpenMP threads (1 = serial).
+    /// Threads of the peer (only 1: the peers run serially).
     #[arg(long)]
     pub threads: Option<usize>,
     /// No progress bar.

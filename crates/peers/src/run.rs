@@ -29,7 +29,8 @@ pub struct ExternalOptions {
     pub from: StartFrom,
     /// Progress bar on stderr (forced off when stderr is not a terminal).
     pub progress: bool,
-    /// LAMMPS OpenMP threads (`-sf omp -pk omp N`); `None` or 1 = serial. LIGGGHTS runs serial.
+    /// Threads of the peer; only `None` or 1 (serial) is accepted: the Debian LAMMPS has no
+    /// OPENMP package and both programs parallelise with MPI, which granshear does not drive.
     pub threads: Option<usize>,
 }
 
@@ -141,7 +142,14 @@ pub fn run_deck(
         message: e.to_string(),
     })?;
     deck.write(out)?;
-    let threads = threads.unwrap_or(1).max(1);
+    let threads = threads.unwrap_or(1);
+    if threads != 1 {
+        // The Debian LAMMPS 29 Sep 2021 has no OPENMP package (`lmp -h`: no */omp styles) and
+        // LIGGGHTS parallelises with MPI only: the peers run on one core.
+        return Err(PeerError::Input(format!(
+            "--threads {threads}: the peers run serially (allowed: 1); this LAMMPS build has no OPENMP package and MPI runs are not driven by granshear"
+        )));
+    }
     let log_path = out.join(code.log_name());
     let _ = std::fs::remove_file(&log_path);
     let screen = std::fs::File::create(out.join("screen.txt")).map_err(|e| PeerError::Io {
@@ -158,16 +166,13 @@ pub fn run_deck(
             "-screen",
             "none",
         ])
-        .env("OMP_NUM_THREADS", threads.to_string())
+        .env("OMP_NUM_THREADS", "1")
         .stdin(Stdio::null())
         .stdout(screen.try_clone().map_err(|e| PeerError::Io {
             path: out.join("screen.txt"),
             message: e.to_string(),
         })?)
         .stderr(screen);
-    if code == Code::Lammps && threads > 1 {
-        cmd.args(["-sf", "omp", "-pk", "omp", &threads.to_string()]);
-    }
     let der = scene.derived();
     let dl = dimless(scene);
     let t0 = Instant::now();
