@@ -158,6 +158,20 @@ pub struct OnsetResult {
     pub note: String,
 }
 
+/// Another transient event (informational): the strain at which a window curve first crosses a
+/// level, compared like the onset. Today: "p_fluctuation_drop", window sigma_p/p first falling
+/// below the fluid/solid threshold (the paper's signature of solidification, 1e-1 -> 1e-3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EventResult {
+    pub name: String,
+    pub level: f64,
+    pub a: OnsetSide,
+    pub b: OnsetSide,
+    pub verdict: Verdict,
+    pub equivalence: Option<Equivalence>,
+    pub note: String,
+}
+
 /// Transient comparison of one quantity over the common windows.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TransientResult {
@@ -198,6 +212,9 @@ pub struct Comparison {
     pub alpha: f64,
     pub steady: Vec<SteadyResult>,
     pub onset: OnsetResult,
+    /// Other transient events (informational, never in the verdict).
+    #[serde(default)]
+    pub events: Vec<EventResult>,
     pub transient: Vec<TransientResult>,
     /// Window centres and bands of Z for both sides (for plots).
     pub z_curve: Vec<(f64, Option<Band>, Option<Band>)>,
@@ -305,7 +322,10 @@ impl Comparison {
         let o = &self.onset;
         let fmt_side = |x: &OnsetSide| match (x.state, x.strain, x.se) {
             (OnsetState::Crosses, Some(v), Some(u)) => format!("{v:.4} +- {u:.4}"),
-            (st, _, _) => format!("{st:?}").to_lowercase(),
+            (OnsetState::Never, _, _) => "never".into(),
+            (OnsetState::FromStart, _, _) => "from the start".into(),
+            (OnsetState::Mixed, _, _) => "mixed over runs".into(),
+            (OnsetState::Crosses, _, _) => "crosses (no estimate)".into(),
         };
         let _ = writeln!(
             s,
@@ -324,6 +344,26 @@ impl Comparison {
         );
         if !o.note.is_empty() {
             let _ = writeln!(s, "    note: {}", o.note);
+        }
+        for ev in &self.events {
+            let _ = writeln!(
+                s,
+                "event {} (window sigma_p/p first below {}): A {}, B {}{}  {} (info)",
+                ev.name,
+                ev.level,
+                fmt_side(&ev.a),
+                fmt_side(&ev.b),
+                ev.equivalence
+                    .map(|e| format!(
+                        "; A-B in [{:+.4}, {:+.4}], margin {}",
+                        e.ci_lo, e.ci_hi, e.margin
+                    ))
+                    .unwrap_or_default(),
+                ev.verdict.name()
+            );
+            if !ev.note.is_empty() {
+                let _ = writeln!(s, "    note: {}", ev.note);
+            }
         }
         for t in &self.transient {
             let _ = writeln!(
@@ -706,13 +746,41 @@ fn side_bands(
         .collect()
 }
 
+/// Per-window (value, spread) curve of one run for an event.
+type EventCurve<'a> = &'a dyn Fn(&Run) -> Vec<Option<(f64, f64, usize)>>;
+
 fn onset_side(runs: &[Run], zc: f64, grid: (f64, f64, f64, usize)) -> OnsetSide {
-    let (lo, hi, w, nw) = grid;
+    let (lo, _, w, nw) = grid;
+    event_side(runs, zc, grid, &|r: &Run| {
+        windows(&r.samples, "Z", lo, w, nw)
+    })
+}
+
+/// Window sigma_p/p, negated so that its fall below a threshold is an upward crossing.
+fn neg_rel_sigma_p(r: &Run, grid: (f64, f64, f64, usize)) -> Vec<Option<(f64, f64, usize)>> {
+    let (lo, _, w, nw) = grid;
+    windows(&r.samples, "p", lo, w, nw)
+        .into_iter()
+        .map(|v| {
+            v.filter(|x| x.2 >= 2 && x.0 != 0.0)
+                .map(|(m, sd, n)| (-sd / m.abs(), 0.0, n))
+        })
+        .collect()
+}
+
+/// First upward crossing of `level` by each run's window curve (see the module docs).
+fn event_side(
+    runs: &[Run],
+    zc: f64,
+    grid: (f64, f64, f64, usize),
+    curve: EventCurve<'_>,
+) -> OnsetSide {
+    let (lo, hi, w, _) = grid;
     let mut states = Vec::new();
     let mut xs_u = Vec::new();
     let mut per_run = Vec::new();
     for r in runs {
-        let win = windows(&r.samples, "Z", lo, w, nw);
+        let win = curve(r);
         let mut xs = Vec::new();
         let mut m = Vec::new();
         let mut up = Vec::new();
@@ -1016,6 +1084,31 @@ pub fn compare_runs(
     let oa = onset_side(a, zc, grid);
     let ob = onset_side(b, zc, grid);
     let onset = judge_onset(oa, ob, zc, tol, lo, hi, w);
+    let thr = tol.onset.fluid_rel_sigma_p;
+    let da = event_side(a, -thr, grid, &|r: &Run| neg_rel_sigma_p(r, grid));
+    let db = event_side(b, -thr, grid, &|r: &Run| neg_rel_sigma_p(r, grid));
+    let d = judge_onset(da, db, -thr, tol, lo, hi, w);
+    let events = vec![EventResult {
+        name: "p_fluctuation_drop".into(),
+        level: thr,
+        a: d.a,
+        b: d.b,
+        verdict: d.verdict,
+        equivalence: d.equivalence,
+        note: d
+            .note
+            .replace("reaches Zc", "falls below the threshold")
+            .replace("crosses Zc", "falls below the threshold")
+            .replace(
+                "below Zc throughout",
+                "above the threshold throughout (fluid)",
+            )
+            .replace(
+                "above Zc from the start",
+                "below the threshold from the start (solid)",
+            )
+            .replace("at or above Zc", "below the threshold"),
+    }];
 
     let mut required: Vec<Verdict> = steady
         .iter()
@@ -1047,6 +1140,7 @@ pub fn compare_runs(
         alpha: tol.alpha,
         steady,
         onset,
+        events,
         transient,
         z_curve,
         verdict,

@@ -29,6 +29,10 @@ fn yes() -> bool {
     true
 }
 
+fn fluid_rel_sigma_p() -> f64 {
+    0.01
+}
+
 impl Margin {
     /// The margin for a reference value `mean` (the average of the two sides' means).
     pub fn at(&self, mean: f64) -> f64 {
@@ -42,8 +46,11 @@ impl Margin {
 pub struct OnsetTol {
     /// Critical coordination number crossed at the onset.
     pub zc: f64,
-    /// Margin on the onset-strain difference.
+    /// Margin on the onset-strain difference (also used for the fluctuation-drop event).
     pub abs: f64,
+    /// Window sigma_p/p below which a window counts as solid, for the fluctuation-drop event.
+    #[serde(default = "fluid_rel_sigma_p")]
+    pub fluid_rel_sigma_p: f64,
     #[serde(default = "yes")]
     pub required: bool,
 }
@@ -140,6 +147,12 @@ impl Tolerances {
             return Err(err(format!(
                 "field `onset.abs` = {}: allowed range is (0, inf)",
                 t.onset.abs
+            )));
+        }
+        if !(t.onset.fluid_rel_sigma_p.is_finite() && t.onset.fluid_rel_sigma_p > 0.0) {
+            return Err(err(format!(
+                "field `onset.fluid_rel_sigma_p` = {}: allowed range is (0, inf)",
+                t.onset.fluid_rel_sigma_p
             )));
         }
         if !(t.transient.band_sigmas.is_finite() && t.transient.band_sigmas >= 0.0) {
