@@ -7,7 +7,10 @@ use std::path::Path;
 
 #[test]
 fn golden_decks_match() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .unwrap();
     if std::env::var_os("GRANSHEAR_BLESS").is_some() {
         let n = golden::bless(&root).unwrap();
         eprintln!("blessed {n} golden decks");
