@@ -238,6 +238,10 @@ pub struct CriticalResult {
     pub runs: Vec<RunSteady>,
     pub nu_c: Check,
     pub z_c: Check,
+    /// The same estimates against the fits nu_c(mu), Z_c(mu) at this mu (informational when the
+    /// paper's own values are the reference; identical to `nu_c`, `z_c` otherwise).
+    pub fit_nu_c: Check,
+    pub fit_z_c: Check,
     /// Share of bootstrap replicates in which the curves cross.
     pub bootstrap_cross_share: f64,
     pub bootstrap_reps: usize,
@@ -300,6 +304,15 @@ impl CriticalResult {
                 c.status
             );
         }
+        let _ = writeln!(
+            s,
+            "fits at mu = {}: nu_c(mu) = {:.4} -> {:?}, Z_c(mu) = {:.3} -> {:?} (informational)",
+            self.mu,
+            self.fit_nu_c.reference,
+            self.fit_nu_c.status,
+            self.fit_z_c.reference,
+            self.fit_z_c.status
+        );
         let _ = writeln!(
             s,
             "reference: {}; curves cross in {:.1}% of {} bootstrap replicates",
@@ -675,9 +688,24 @@ pub fn critical_point(
     let t = reference.tolerance;
     let mut nu_check = check(nu_c, ci_nu, nu_ref, t.nu_c, t.max_ci_width_nu_c);
     let mut z_check = check(z_c, ci_z, z_ref, t.z_c, t.max_ci_width_z_c);
+    let mut fit_nu = check(
+        nu_c,
+        ci_nu,
+        reference.fit.nu_c.at(mu0),
+        t.nu_c,
+        t.max_ci_width_nu_c,
+    );
+    let mut fit_z = check(
+        z_c,
+        ci_z,
+        reference.fit.z_c.at(mu0),
+        t.z_c,
+        t.max_ci_width_z_c,
+    );
     if share < 0.5 {
-        nu_check.status = CheckStatus::TooUncertain;
-        z_check.status = CheckStatus::TooUncertain;
+        for c in [&mut nu_check, &mut z_check, &mut fit_nu, &mut fit_z] {
+            c.status = CheckStatus::TooUncertain;
+        }
     }
     let inconsistent: Vec<&str> = steady
         .iter()
@@ -698,6 +726,8 @@ pub fn critical_point(
         runs: steady,
         nu_c: nu_check,
         z_c: z_check,
+        fit_nu_c: fit_nu,
+        fit_z_c: fit_z,
         bootstrap_cross_share: share,
         bootstrap_reps: bs.reps,
         confidence: bs.confidence,

@@ -3,6 +3,7 @@
 //! caught, the false-alarm share and the power are measured over many independent pairs, and a
 //! sweep built with a known crossing returns it.
 
+use granshear_compare::critical::CheckStatus;
 use granshear_compare::stats::synth::ar1;
 use granshear_compare::stats::{mean_estimate, tost};
 use granshear_compare::{
@@ -387,6 +388,9 @@ fn critical_point_of_a_known_crossing() {
     assert!((r.z_c.estimate - 4.6).abs() < 0.05, "{text}");
     assert!(r.nu_c.ci_lo <= 0.596 && 0.596 <= r.nu_c.ci_hi, "{text}");
     assert!(r.bootstrap_cross_share > 0.95);
+    // The fits at mu = 0.3 (0.5949, 4.563) are also met.
+    assert_eq!(r.fit_nu_c.status, CheckStatus::Within);
+    assert!((r.fit_z_c.reference - 4.5628).abs() < 1e-3);
     // Classes: nu <= 0.59 fluid, nu >= 0.60 solid, by both criteria.
     for s in &r.runs {
         assert!(s.consistent, "{text}");
@@ -436,4 +440,92 @@ fn reference_values_at_other_frictions_come_from_the_fits() {
     let (nu, z, _) = r.at(0.5);
     assert!((nu - (0.582 + 0.058 * (-2.5f64).exp())).abs() < 1e-12);
     assert!((z - (4.15 + 1.85 * (-2.5f64).exp())).abs() < 1e-12);
+}
+
+#[test]
+fn comparison_is_deterministic_and_symmetric() {
+    let a = run(&Spec::default());
+    let b = run(&Spec {
+        seed: 2,
+        ..Spec::default()
+    });
+    let t = Tolerances::default();
+    let o = CompareOptions::default();
+    let c1 = compare_runs(std::slice::from_ref(&a), std::slice::from_ref(&b), &t, &o).unwrap();
+    let c2 = compare_runs(std::slice::from_ref(&a), std::slice::from_ref(&b), &t, &o).unwrap();
+    assert_eq!(
+        serde_json::to_string(&c1).unwrap(),
+        serde_json::to_string(&c2).unwrap()
+    );
+    // Swapping the sides flips the differences and keeps the verdicts.
+    let r = compare_runs(&[b], &[a], &t, &o).unwrap();
+    for (x, y) in c1.steady.iter().zip(&r.steady) {
+        assert_eq!(x.verdict, y.verdict, "{}", x.quantity);
+        let (ex, ey) = (x.equivalence.unwrap(), y.equivalence.unwrap());
+        assert!((ex.diff + ey.diff).abs() <= 1e-12 * ex.diff.abs().max(1e-300));
+    }
+}
+
+#[test]
+fn unmeasured_quantities_are_skipped_not_failed() {
+    // A peer that prints no temperature: T is "not measured", the rest still decides.
+    let a = run(&Spec::default());
+    let mut b = run(&Spec {
+        seed: 2,
+        ..Spec::default()
+    });
+    for s in &mut b.samples {
+        s.temp = f64::NAN;
+    }
+    let c = compare_runs(
+        &[a],
+        &[b],
+        &Tolerances::default(),
+        &CompareOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(c.steady_verdict("T"), Some(Verdict::NotMeasured));
+    assert!(c.agree(), "{}", c.render_text());
+    assert!(c.transient.iter().all(|t| t.quantity != "T"));
+}
+
+#[test]
+fn fluctuation_drop_event_is_located() {
+    // sigma_p/p: 0.2 (fluid) until strain 0.3, then 0.002 (solid); the first window below 1e-2 is
+    // [0.30, 0.31), centre 0.305, and the crossing interpolates between 0.295 and 0.305.
+    let mk = |seed: u64| {
+        let n = 1500;
+        let noise = ar1(n, 0.0, 0.0, 1.0, seed);
+        let samples: Vec<Sample> = (0..n)
+            .map(|i| {
+                let g = i as f64 * 1e-3;
+                let rel = if g < 0.3 - 1e-9 { 0.2 } else { 0.002 };
+                Sample {
+                    step: i as u64,
+                    t: g,
+                    strain: g,
+                    z: 5.0,
+                    p: 1e-3 * (1.0 + rel * noise[i]),
+                    ..Sample::default()
+                }
+            })
+            .collect();
+        Run {
+            dir: PathBuf::from(format!("drop{seed}")),
+            samples,
+            meta: None,
+        }
+    };
+    let c = compare_runs(
+        &[mk(1)],
+        &[mk(2)],
+        &Tolerances::default(),
+        &CompareOptions::default(),
+    )
+    .unwrap();
+    let e = &c.events[0];
+    assert_eq!(e.name, "p_fluctuation_drop");
+    let x = e.a.strain.unwrap();
+    assert!((0.295..=0.305).contains(&x), "{x}");
+    assert_eq!(e.verdict, Verdict::Agree);
 }
