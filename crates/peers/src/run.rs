@@ -137,6 +137,24 @@ pub fn run_deck(
     threads: Option<usize>,
 ) -> Result<RunMeta, PeerError> {
     let program = find_program(code)?;
+    run_deck_with(
+        &program, scene, code, deck, start_note, out, progress, threads,
+    )
+}
+
+/// [`run_deck`] with an explicit executable.
+#[allow(clippy::too_many_arguments)]
+pub fn run_deck_with(
+    program: &Path,
+    scene: &Scene,
+    code: Code,
+    deck: &crate::Deck,
+    start_note: &str,
+    out: &Path,
+    progress: bool,
+    threads: Option<usize>,
+) -> Result<RunMeta, PeerError> {
+    let program = program.to_path_buf();
     std::fs::create_dir_all(out).map_err(|e| PeerError::Io {
         path: out.to_path_buf(),
         message: e.to_string(),

@@ -400,3 +400,70 @@ fn lammps_oblique_frictional_impact_matches_granshear() {
         }
     }
 }
+
+#[test]
+fn lammps_walls_shear_from_specimen() {
+    let Some((s, sp, samples, meta)) = run_lattice(Code::Lammps, "walls", "spring-and-dashpot")
+    else {
+        return;
+    };
+    assert!(meta.complete && meta.driver == "walls");
+    let g = granshear_peers::deck::wall_geometry(&s);
+    let (pk, _) = kinetic_pressure(&sp, s.shear.rate, g.zlo, g.zhi, g.volume);
+    assert!(
+        (samples[0].p / pk - 1.0).abs() < 1e-9,
+        "p(0) = {} vs {pk}",
+        samples[0].p
+    );
+    assert!(samples.iter().any(|x| x.z > 0.0));
+}
+
+/// A program that crashes half way: the partial series is kept, marked incomplete, and the error
+/// names the log file and line. The "program" is a script that prints a log cut in the middle of
+/// the shear run and exits with status 1.
+#[test]
+fn crashed_run_keeps_the_partial_series() {
+    let s = shear_scene(512, 0.45, "lees-edwards", "spring-and-dashpot", 1e-2, 0.05);
+    let sp = granshear_peers::specimens::jittered_lattice(&s, 8, 0.45, 0.8, 0.02, 7);
+    let dir = tempfile::tempdir().unwrap();
+    let fake = dir.path().join("fake-lmp");
+    let log = "LAMMPS (29 Sep 2021 - Update 2)\nGRANSHEAR_SHEAR_BEGIN\nStep v_Z v_C v_p v_T v_sxx v_syy v_szz v_sxy v_sxz v_syz v_ekin v_ovl v_kep\n0 0 0 1e-5 1e-5 1e-5 1e-5 1e-5 0 0 0 1e-5 0 1e-5\n3 0.1 25 1e-5 1e-5 1e-5 1e-5 1e-5 0 0 0 1e-5 0 1e-5\nERROR: Lost atoms: original 512 current 511 (src/thermo.cpp:481)\n";
+    std::fs::write(dir.path().join("log.txt"), log).unwrap();
+    std::fs::write(
+        &fake,
+        format!(
+            "#!/bin/sh\ncp {} log.lammps\nexit 1\n",
+            dir.path().join("log.txt").display()
+        ),
+    )
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let deck =
+        granshear_peers::generate(&s, Code::Lammps, granshear_peers::Start::Specimen(&sp)).unwrap();
+    let out = dir.path().join("run");
+    let err = granshear_peers::run::run_deck_with(
+        &fake,
+        &s,
+        Code::Lammps,
+        &deck,
+        "test",
+        &out,
+        false,
+        None,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("log.lammps:6") && err.contains("Lost atoms"),
+        "{err}"
+    );
+    let run = granshear_series::read_run(&out).unwrap();
+    assert_eq!(run.samples.len(), 2);
+    let meta = run.meta.unwrap();
+    assert!(!meta.complete);
+    assert!(meta
+        .notes
+        .iter()
+        .any(|n| n.contains("incomplete") && n.contains("Lost atoms")));
+}
