@@ -471,7 +471,6 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
         w.line("jump SELF gs_relax");
         w.line("label gs_relaxed");
         w.line("unfix gs_visc");
-        w.line("velocity all set 0.0 0.0 0.0");
         w.blank();
     }
 
