@@ -103,7 +103,7 @@ pub struct ExternalArgs {
     /// Prepared specimen (with --from specimen).
     #[arg(long)]
     pub specimen: Option<PathBuf>,
-    /// Threads of the peer (only 1: the peers run serially).
+    /// Threads asked for (the peers run serially; a larger value is noted in run.json).
     #[arg(long)]
     pub threads: Option<usize>,
     /// No progress bar.

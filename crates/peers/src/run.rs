@@ -29,8 +29,9 @@ pub struct ExternalOptions {
     pub from: StartFrom,
     /// Progress bar on stderr (forced off when stderr is not a terminal).
     pub progress: bool,
-    /// Threads of the peer; only `None` or 1 (serial) is accepted: the Debian LAMMPS has no
-    /// OPENMP package and both programs parallelise with MPI, which granshear does not drive.
+    /// Threads asked for. The peers always run serially (the Debian LAMMPS has no OPENMP package
+    /// and both programs parallelise with MPI, which granshear does not drive); a request for more
+    /// is recorded in run.json's notes.
     pub threads: Option<usize>,
 }
 
@@ -160,13 +161,16 @@ pub fn run_deck_with(
         message: e.to_string(),
     })?;
     deck.write(out)?;
-    let threads = threads.unwrap_or(1);
-    if threads != 1 {
-        // The Debian LAMMPS 29 Sep 2021 has no OPENMP package (`lmp -h`: no */omp styles) and
-        // LIGGGHTS parallelises with MPI only: the peers run on one core.
-        return Err(PeerError::Input(format!(
-            "--threads {threads}: the peers run serially (allowed: 1); this LAMMPS build has no OPENMP package and MPI runs are not driven by granshear"
-        )));
+    // The Debian LAMMPS 29 Sep 2021 has no OPENMP package (`lmp -h`: no */omp styles) and
+    // LIGGGHTS parallelises with MPI only, which granshear does not drive: the peers run on one
+    // core whatever was asked, and run.json says so.
+    let asked = threads.unwrap_or(1);
+    let threads = 1;
+    let mut start_note = start_note.to_string();
+    if asked != 1 {
+        start_note.push_str(&format!(
+            "; {asked} threads were requested, the peer ran serially (no OPENMP package in this build, MPI not driven)"
+        ));
     }
     let log_path = out.join(code.log_name());
     let _ = std::fs::remove_file(&log_path);
@@ -247,7 +251,7 @@ pub fn run_deck_with(
         &parsed,
         wall,
         threads,
-        start_note,
+        &start_note,
     );
     granshear_series::write_series(&out.join("series.csv"), &parsed.samples)?;
     granshear_series::write_meta(&out.join("run.json"), &meta)?;

@@ -177,9 +177,15 @@ fn run_lattice(
     let opts = granshear_peers::ExternalOptions {
         from: granshear_peers::StartFrom::Specimen(spec_path),
         progress: false,
-        threads: None,
+        // more than one thread is asked for: the peer runs serially and says so
+        threads: Some(2),
     };
     let meta = granshear_peers::run_external(&s, code, &out, &opts).unwrap();
+    assert_eq!(meta.threads, 1);
+    assert!(meta
+        .notes
+        .iter()
+        .any(|n| n.contains("2 threads were requested")));
     let run = granshear_series::read_run(&out).unwrap();
     let back = run.meta.unwrap();
     assert_eq!(
