@@ -33,6 +33,8 @@ enum Cmd {
     Compare(granshear_compare::cli::compare::CompareArgs),
     /// Critical point nu_c, Z_c of a sweep over nu at several shear rates, checked against the paper.
     Critical(granshear_compare::cli::critical::CriticalArgs),
+    /// Throughput against LAMMPS (steps/s, ratio), work-precision and skipping studies.
+    Bench(granshear_bench::cli::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +46,7 @@ fn main() -> ExitCode {
         Cmd::External(a) => granshear_peers::cli::external_main(a),
         Cmd::Compare(a) => granshear_compare::cli::compare::main(a),
         Cmd::Critical(a) => granshear_compare::cli::critical::main(a),
+        Cmd::Bench(a) => granshear_bench::cli::main(a),
     };
     match result {
         Ok(code) => code,

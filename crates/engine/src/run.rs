@@ -167,6 +167,16 @@ pub(crate) fn shear_inner(
         }
     }
     sim.compute_forces(true);
+    // A specimen that starts beyond the blow-up limit (corrupt or hand-made file) would be
+    // launched apart silently: refuse it before the first step.
+    let (_, start_overlap) = sim.elastic_energy_and_max_overlap();
+    if !(start_overlap <= 0.2 * dia) {
+        return Err(EngineError::Input {
+            field: "specimen largest overlap".into(),
+            value: format!("{:.4} d", start_overlap / dia),
+            allowed: "<= 0.2 d (the blow-up limit); the specimen is corrupt or was not prepared for this scene".into(),
+        });
+    }
     let mut obs = Observer::default();
     let steps = d.shear_steps;
     let every = d.sample_every;

@@ -245,16 +245,21 @@ fn above_random_close_packing_prepares_and_shears() {
 // ---- huge initial overlaps ----------------------------------------------------------------
 
 /// A specimen in which one particle sits half a diameter inside another (a corrupted or
-/// hand-made file) is refused before the first step, naming the overlap.
+/// hand-made file) is refused before the first step, naming the overlap and the 0.2 d limit
+/// (without the check the pair is launched apart and the run goes on silently).
 #[test]
 fn huge_initial_overlap_is_refused_before_the_first_step() {
     let mut sp = specimen().clone();
     let p0 = sp.pos[0];
     sp.pos[1] = [p0[0] + 0.5, p0[1], p0[2]];
-    let (step, cause) = blow_up_cause(shear(&with_steps(base(), 1e-3, 2000), &sp, 1, false));
-    eprintln!("overlap 0.5 d: refused at step {step}: {cause}");
-    assert_eq!(step, 0);
-    assert!(cause.contains("overlap"), "{cause}");
+    let err = shear(&with_steps(base(), 1e-3, 2000), &sp, 1, false).unwrap_err();
+    let msg = err.to_string();
+    eprintln!("overlap 0.5 d: {msg}");
+    assert!(matches!(err, EngineError::Input { .. }), "{msg}");
+    assert!(
+        msg.contains("overlap") && msg.contains("0.5000 d") && msg.contains("0.2 d"),
+        "{msg}"
+    );
 }
 
 // ---- threads ------------------------------------------------------------------------------

@@ -1,0 +1,250 @@
+//! Helpers shared by the studies: scene variants (N, steps, shortened preparation), the
+//! prepared-specimen cache keyed by `Scene::preparation_hash`, running LAMMPS on a
+//! `granshear_peers` deck (serial or `mpirun -np P`) and reading its `Loop time`, machine load,
+//! and writing tables atomically.
+
+use anyhow::{bail, Context, Result};
+use granshear_peers::{Code, Start};
+use granshear_scene::Scene;
+use granshear_series::{atomic_write, Specimen};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+/// The base scene of the throughput benchmark: N = 2000, nu = 0.60, mu = 0.3, Lees-Edwards
+/// shear at gamma_dot* = 1e-3 (the paper's Table 1(b) packing, `decks/paper/packing_nu060_r1e-3.toml`).
+pub const BASE_SCENE: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../decks/paper/packing_nu060_r1e-3.toml"
+);
+
+/// Default cache of prepared specimens.
+pub fn default_cache() -> PathBuf {
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../target/bench-specimens"
+    ))
+}
+
+/// Shorten the preparation so that N = 32000 prepares in about a minute: the benchmark needs a
+/// dense frictional packing at the scene's nu, not the paper's slow protocol (t* = 1.9e4).
+/// Times in t* (dimensionless with sqrt(rho_p d^3 / k_n)).
+pub fn quick_preparation(scene: &mut Scene) {
+    let p = &mut scene.preparation;
+    p.gas_time = p.gas_time.min(20.0);
+    p.compression_time = p.compression_time.min(300.0);
+    p.max_relax_time = p.max_relax_time.min(300.0);
+    p.ke_threshold = p.ke_threshold.max(1e-8);
+}
+
+/// Set the shear stage to exactly `steps` steps (strain = steps rate dt, up to rounding).
+pub fn set_steps(scene: &mut Scene, steps: u64) {
+    let d = scene.derived();
+    let rate_dt = scene.shear.rate * (d.dt / scene.scales().time);
+    scene.shear.strain = (steps as f64 - 0.5) * rate_dt;
+    let every = scene.derived().sample_every;
+    // Keep the window no longer than the run (validation) and the sampling unchanged.
+    if scene.shear.window > scene.shear.strain {
+        let si = scene.derived().sample_interval;
+        scene.shear.sample_interval = Some(si);
+        scene.shear.window = scene.shear.strain;
+    }
+    debug_assert_eq!(scene.derived().sample_every, every);
+}
+
+/// A prepared specimen for `scene` (serial preparation), from `cache` when present.
+pub fn specimen(scene: &Scene, cache: &Path) -> Result<(Specimen, PathBuf)> {
+    let mut s = scene.clone();
+    s.integration.threads = 1;
+    let file = cache.join(format!(
+        "specimen-n{}-{}.json",
+        s.particles.count,
+        s.preparation_hash()
+    ));
+    if file.is_file() {
+        if let Ok(sp) = Specimen::read(&file) {
+            return Ok((sp, file));
+        }
+    }
+    std::fs::create_dir_all(cache).with_context(|| format!("creating {}", cache.display()))?;
+    eprintln!(
+        "preparing N = {} (nu = {}) into {} ...",
+        s.particles.count,
+        s.preparation.nu,
+        file.display()
+    );
+    let sp = granshear_engine::prepare(&s, 1, false)
+        .with_context(|| format!("preparing N = {}", s.particles.count))?;
+    sp.write(&file)?;
+    eprintln!(
+        "  prepared in {:.1} s: Z0 = {:.3}, p0* = {:.3e}",
+        sp.wall_time_s, sp.z0, sp.p0
+    );
+    Ok((sp, file))
+}
+
+/// One LAMMPS measurement: shear-stage loop time, its CPU time and steps.
+#[derive(Debug, Clone, Copy)]
+pub struct LammpsTiming {
+    pub loop_time_s: f64,
+    /// CPU seconds of the shear runs, all processes: sum of `Loop time` x `% CPU use` x procs.
+    pub cpu_s: f64,
+    pub steps: u64,
+}
+
+/// CPU seconds used by the runs after the shear marker of a LAMMPS log: each `Loop time of T on
+/// P procs` is followed by `X% CPU use with P MPI tasks`; CPU = T X/100 P.
+pub fn lammps_cpu_seconds(text: &str) -> Option<f64> {
+    let after = &text[text.rfind(granshear_peers::deck::SHEAR_MARKER)?..];
+    let mut total = 0.0;
+    let mut pending: Option<(f64, f64)> = None;
+    let mut found = false;
+    for l in after.lines().map(str::trim) {
+        if l.starts_with("Loop time of") {
+            let t: Vec<&str> = l.split_whitespace().collect();
+            let time: f64 = t.get(3)?.parse().ok()?;
+            let procs: f64 = t.get(5)?.parse().ok()?;
+            pending = Some((time, procs));
+        } else if let (Some((time, procs)), true) = (pending, l.contains("% CPU use with")) {
+            let pct: f64 = l.split('%').next()?.trim().parse().ok()?;
+            total += time * pct / 100.0 * procs;
+            pending = None;
+            found = true;
+        }
+    }
+    found.then_some(total)
+}
+
+/// CPU seconds of the calling thread (from /proc/thread-self/schedstat, nanoseconds), NaN when
+/// unavailable.
+pub fn thread_cpu_seconds() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| {
+            s.split_whitespace()
+                .next()
+                .and_then(|t| t.parse::<f64>().ok())
+        })
+        .map(|ns| ns * 1e-9)
+        .unwrap_or(f64::NAN)
+}
+
+/// CPU seconds (user + system) of the whole process, all threads (from /proc/self/stat, clock
+/// ticks of 10 ms), NaN when unavailable.
+pub fn process_cpu_seconds() -> f64 {
+    let s = match std::fs::read_to_string("/proc/self/stat") {
+        Ok(s) => s,
+        Err(_) => return f64::NAN,
+    };
+    let rest = match s.rfind(')') {
+        Some(k) => &s[k + 2..],
+        None => return f64::NAN,
+    };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    // fields 14 and 15 of stat (utime, stime) are 12 and 13 after the command name
+    match (
+        f.get(11).and_then(|x| x.parse::<f64>().ok()),
+        f.get(12).and_then(|x| x.parse::<f64>().ok()),
+    ) {
+        (Some(u), Some(k)) => (u + k) / 100.0,
+        _ => f64::NAN,
+    }
+}
+
+/// Run `scene` on LAMMPS from `specimen` (the granshear-prepared state, tangential springs at
+/// zero) with `procs` MPI processes in `dir`; returns the shear run's `Loop time`.
+pub fn run_lammps(
+    scene: &Scene,
+    specimen: &Specimen,
+    procs: usize,
+    dir: &Path,
+) -> Result<LammpsTiming> {
+    let program = granshear_peers::run::find_program(Code::Lammps)?;
+    let deck = granshear_peers::generate(scene, Code::Lammps, Start::Specimen(specimen))?;
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    deck.write(dir)?;
+    let log = dir.join("log.lammps");
+    let _ = std::fs::remove_file(&log);
+    let mut cmd = if procs > 1 {
+        let mut c = Command::new("mpirun");
+        c.args([
+            "--allow-run-as-root",
+            "--oversubscribe",
+            "--bind-to",
+            "none",
+            "-np",
+        ])
+        .arg(procs.to_string())
+        .arg(&program);
+        c
+    } else {
+        Command::new(&program)
+    };
+    cmd.current_dir(dir)
+        .args([
+            "-in",
+            granshear_peers::deck::INPUT_NAME,
+            "-log",
+            "log.lammps",
+            "-screen",
+            "none",
+        ])
+        .env("OMP_NUM_THREADS", "1")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    let out = cmd
+        .output()
+        .with_context(|| format!("starting {}", program.display()))?;
+    let text = std::fs::read_to_string(&log).unwrap_or_default();
+    let dl = granshear_peers::units::dimless(scene);
+    let parsed = granshear_peers::log::parse_log(&log, &text, dl.dt, dl.rate, true);
+    if let Some(p) = parsed.problem {
+        bail!(
+            "LAMMPS ({procs} procs) failed: {p}; stderr: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        );
+    }
+    match (parsed.loop_time_s, parsed.loop_steps) {
+        (Some(t), Some(n)) if n > 0 => Ok(LammpsTiming {
+            loop_time_s: t,
+            cpu_s: lammps_cpu_seconds(&text).unwrap_or(f64::NAN),
+            steps: n,
+        }),
+        _ => bail!("{}: no `Loop time` of the shear run", log.display()),
+    }
+}
+
+/// The 1-minute load average (from /proc/loadavg), NaN when unavailable.
+pub fn load_average() -> f64 {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|t| t.parse().ok()))
+        .unwrap_or(f64::NAN)
+}
+
+/// Write `text` atomically, creating the parent directory.
+pub fn write_text(path: &Path, text: &str) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    atomic_write(path, text.as_bytes())?;
+    Ok(())
+}
+
+/// Parse a comma-separated list of positive integers for option `name`.
+pub fn parse_list(name: &str, s: &str, lo: usize, hi: usize) -> Result<Vec<usize>> {
+    let mut v = Vec::new();
+    for t in s.split(',').map(str::trim).filter(|t| !t.is_empty()) {
+        let x: usize = t
+            .parse()
+            .map_err(|_| anyhow::anyhow!("{name} = `{t}`: allowed integers {lo} ..= {hi}"))?;
+        if x < lo || x > hi {
+            bail!("{name} = {x}: allowed {lo} ..= {hi}");
+        }
+        v.push(x);
+    }
+    if v.is_empty() {
+        bail!("{name} = `{s}`: give at least one value ({lo} ..= {hi})");
+    }
+    Ok(v)
+}

@@ -1,0 +1,241 @@
+//! Throughput: granshear against LAMMPS on the same prepared specimen and the same deck, in one
+//! invocation. For each N the base scene (nu = 0.60, mu = 0.3, Lees-Edwards shear at
+//! gamma_dot* = 1e-3) is prepared once (cached), then sheared for K steps by granshear at each
+//! thread count and by LAMMPS (`peers` deck from the same specimen) at each process count (MPI:
+//! the Debian LAMMPS has no OPENMP package). Both sample the observables at the same steps.
+//! Reported: shear-stage wall time (granshear: the step loop; LAMMPS: `Loop time`), steps/s,
+//! particle-steps/s, and the ratios granshear/LAMMPS(1 process) and granshear/LAMMPS(same count).
+//! The best of `repeat` runs is kept (machine shared with builds; the load average is recorded).
+
+use crate::common::{
+    load_average, process_cpu_seconds, run_lammps, set_steps, specimen, thread_cpu_seconds,
+};
+use anyhow::{Context, Result};
+use granshear_scene::Scene;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// One measured configuration.
+#[derive(Debug, Clone)]
+pub struct Row {
+    pub n: usize,
+    pub code: &'static str,
+    /// Threads (granshear) or MPI processes (LAMMPS).
+    pub workers: usize,
+    pub steps: u64,
+    pub seconds: f64,
+    /// CPU seconds of the run, all workers (granshear: the calling thread for 1 thread, the
+    /// process otherwise, including the few-ms setup; LAMMPS: loop time x % CPU use x procs).
+    pub cpu_s: f64,
+    pub load: f64,
+    /// Coordination number at the end of the run (granshear rows), NaN otherwise.
+    pub z_end: f64,
+}
+
+impl Row {
+    pub fn steps_per_s(&self) -> f64 {
+        self.steps as f64 / self.seconds
+    }
+    pub fn particle_steps_per_s(&self) -> f64 {
+        self.steps_per_s() * self.n as f64
+    }
+    /// Steps per CPU second (all workers together): what the code does per core-second,
+    /// independent of how much of the machine other processes took.
+    pub fn steps_per_cpu_s(&self) -> f64 {
+        self.steps as f64 / self.cpu_s
+    }
+}
+
+/// Settings of a throughput run.
+pub struct Settings<'a> {
+    pub base: &'a Scene,
+    pub ns: &'a [usize],
+    pub threads: &'a [usize],
+    /// LAMMPS MPI process counts.
+    pub procs: &'a [usize],
+    pub steps: u64,
+    pub repeat: usize,
+    pub lammps: bool,
+    pub cache: &'a Path,
+    pub work: &'a Path,
+}
+
+/// Measure every configuration; rows are printed as they come.
+pub fn measure(s: &Settings) -> Result<Vec<Row>> {
+    let mut rows = Vec::new();
+    for &n in s.ns {
+        let mut scene = s.base.clone();
+        scene.name = format!("bench_n{n}");
+        scene.particles.count = n;
+        crate::common::quick_preparation(&mut scene);
+        set_steps(&mut scene, s.steps);
+        scene
+            .validate("bench scene")
+            .with_context(|| format!("bench scene for N = {n}"))?;
+        let (sp, _) = specimen(&scene, s.cache)?;
+        for &t in s.threads {
+            let mut best: Option<Row> = None;
+            for _ in 0..s.repeat.max(1) {
+                let load = load_average();
+                let cpu = |t: usize| {
+                    if t == 1 {
+                        thread_cpu_seconds()
+                    } else {
+                        process_cpu_seconds()
+                    }
+                };
+                let c0 = cpu(t);
+                let (samples, meta) = granshear_engine::shear(&scene, &sp, t, false)
+                    .with_context(|| format!("granshear shear, N = {n}, {t} threads"))?;
+                let cpu_s = cpu(t) - c0;
+                let r = Row {
+                    n,
+                    code: "granshear",
+                    workers: t,
+                    steps: meta.steps,
+                    seconds: meta.shear_wall_time_s,
+                    cpu_s,
+                    load,
+                    z_end: samples.last().map(|x| x.z).unwrap_or(f64::NAN),
+                };
+                if best.as_ref().is_none_or(|b| r.seconds < b.seconds) {
+                    best = Some(r);
+                }
+            }
+            let r = best.expect("at least one repeat");
+            print_row(&r);
+            rows.push(r);
+        }
+        if s.lammps {
+            for &p in s.procs {
+                let mut best: Option<Row> = None;
+                for _ in 0..s.repeat.max(1) {
+                    let load = load_average();
+                    let dir = s.work.join(format!("lammps-n{n}-np{p}"));
+                    let lt = run_lammps(&scene, &sp, p, &dir)?;
+                    let r = Row {
+                        n,
+                        code: "lammps",
+                        workers: p,
+                        steps: lt.steps,
+                        seconds: lt.loop_time_s,
+                        cpu_s: lt.cpu_s,
+                        load,
+                        z_end: f64::NAN,
+                    };
+                    if best.as_ref().is_none_or(|b| r.seconds < b.seconds) {
+                        best = Some(r);
+                    }
+                }
+                let r = best.expect("at least one repeat");
+                print_row(&r);
+                rows.push(r);
+            }
+        }
+    }
+    Ok(rows)
+}
+
+fn print_row(r: &Row) {
+    eprintln!(
+        "  N {:>6} {:<9} x{} {:>6} steps {:>8.3} s {:>9.0} steps/s {:>9.3e} particle-steps/s, CPU {:.3} s = {:.0} steps per CPU s (load {:.2})",
+        r.n,
+        r.code,
+        r.workers,
+        r.steps,
+        r.seconds,
+        r.steps_per_s(),
+        r.particle_steps_per_s(),
+        r.cpu_s,
+        r.steps_per_cpu_s(),
+        r.load
+    );
+}
+
+fn lammps_rate(rows: &[Row], n: usize, p: usize) -> Option<f64> {
+    rows.iter()
+        .find(|r| r.n == n && r.code == "lammps" && r.workers == p)
+        .map(Row::steps_per_s)
+}
+
+/// CSV of the rows with the ratios (granshear rows only; empty for LAMMPS rows).
+pub fn to_csv(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "n,code,workers,steps,seconds,steps_per_s,particle_steps_per_s,ratio_vs_lammps_1,ratio_vs_lammps_same,cpu_s,steps_per_cpu_s,cpu_ratio_same,load1,z_end\n",
+    );
+    for r in rows {
+        let (a, b) = ratios(rows, r);
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{:.6},{:.2},{:.6e},{},{},{:.4},{:.1},{},{:.2},{}",
+            r.n,
+            r.code,
+            r.workers,
+            r.steps,
+            r.seconds,
+            r.steps_per_s(),
+            r.particle_steps_per_s(),
+            a.map(|x| format!("{x:.3}")).unwrap_or_default(),
+            b.map(|x| format!("{x:.3}")).unwrap_or_default(),
+            r.cpu_s,
+            r.steps_per_cpu_s(),
+            cpu_ratio(rows, r)
+                .map(|x| format!("{x:.3}"))
+                .unwrap_or_default(),
+            r.load,
+            if r.z_end.is_finite() {
+                format!("{:.3}", r.z_end)
+            } else {
+                String::new()
+            }
+        );
+    }
+    s
+}
+
+/// granshear / LAMMPS in steps per CPU second at the same worker count.
+fn cpu_ratio(rows: &[Row], r: &Row) -> Option<f64> {
+    if r.code != "granshear" {
+        return None;
+    }
+    rows.iter()
+        .find(|x| x.n == r.n && x.code == "lammps" && x.workers == r.workers)
+        .map(|l| r.steps_per_cpu_s() / l.steps_per_cpu_s())
+}
+
+fn ratios(rows: &[Row], r: &Row) -> (Option<f64>, Option<f64>) {
+    if r.code != "granshear" {
+        return (None, None);
+    }
+    let g = r.steps_per_s();
+    (
+        lammps_rate(rows, r.n, 1).map(|l| g / l),
+        lammps_rate(rows, r.n, r.workers).map(|l| g / l),
+    )
+}
+
+/// Markdown table: one line per (N, workers), granshear and LAMMPS side by side.
+pub fn to_markdown(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "| N | threads / procs | granshear steps/s | granshear particle-steps/s | LAMMPS steps/s | ratio vs LAMMPS same count | ratio vs LAMMPS 1 proc | granshear / LAMMPS steps per CPU s | load |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for r in rows.iter().filter(|r| r.code == "granshear") {
+        let l = lammps_rate(rows, r.n, r.workers);
+        let (a, b) = ratios(rows, r);
+        let f = |x: Option<f64>, p: usize| x.map(|v| format!("{v:.*}", p)).unwrap_or("-".into());
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.0} | {:.3e} | {} | {} | {} | {} | {:.2} |",
+            r.n,
+            r.workers,
+            r.steps_per_s(),
+            r.particle_steps_per_s(),
+            f(l, 0),
+            f(b, 2),
+            f(a, 2),
+            f(cpu_ratio(rows, r), 2),
+            r.load
+        );
+    }
+    s
+}
