@@ -170,7 +170,7 @@ pub(crate) fn shear_inner(
     // A specimen that starts beyond the blow-up limit (corrupt or hand-made file) would be
     // launched apart silently: refuse it before the first step.
     let (_, start_overlap) = sim.elastic_energy_and_max_overlap();
-    if !(start_overlap <= 0.2 * dia) {
+    if start_overlap > 0.2 * dia || start_overlap.is_nan() {
         return Err(EngineError::Input {
             field: "specimen largest overlap".into(),
             value: format!("{:.4} d", start_overlap / dia),
@@ -355,7 +355,17 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunMeta, EngineError> {
     let mut meta = out.meta;
     meta.wall_time_s = t0.elapsed().as_secs_f64();
     match &reused {
-        Some(p) => meta.notes.push(format!("reused specimen {}", p.display())),
+        Some(p) => {
+            meta.notes.push(format!("reused specimen {}", p.display()));
+            if specimen.preparation_hash != scene.preparation_hash() {
+                meta.notes.push(format!(
+                    "WARNING: the specimen was prepared with preparation_hash {} (scene `{}`), this scene's is {}",
+                    specimen.preparation_hash,
+                    specimen.scene_name,
+                    scene.preparation_hash()
+                ));
+            }
+        }
         None => meta.notes.push(format!(
             "prepared in {prep_time:.1} s: Z0 = {:.4}, p0* = {:.4e}, stage times t* = {:?}",
             specimen.z0, specimen.p0, specimen.stage_times
