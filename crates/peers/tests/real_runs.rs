@@ -473,3 +473,126 @@ fn crashed_run_keeps_the_partial_series() {
         .iter()
         .any(|n| n.contains("incomplete") && n.contains("Lost atoms")));
 }
+
+/// Final state (vx, vy, wz of sphere 1) of an oblique impact run from `script` in `code`.
+fn oblique_final(code: Code, s: &Scene, script: &str) -> [f64; 3] {
+    let mut sp = granshear_peers::specimens::two_spheres(s, 10.0, 0.1, 0.01);
+    sp.pos[0][1] -= 0.25;
+    sp.pos[1][1] += 0.25;
+    sp.pos[1][0] = sp.pos[0][0] + (1.1f64 * 1.1 - 0.25).sqrt();
+    let dir = tempfile::tempdir().unwrap();
+    let data = granshear_peers::data::data_file(
+        s,
+        &sp,
+        granshear_peers::data::BoxShape::Orthogonal,
+        "oblique",
+    );
+    std::fs::write(dir.path().join("data.granshear"), data).unwrap();
+    // the spin is read through a per-atom compute, which must be current at the last step:
+    // it goes into the thermo output of the collision run
+    let mut script = script.replace(
+        "print \"GRANSHEAR_SHEAR_BEGIN\"",
+        "compute gs_oz all property/atom omegaz\nvariable fw equal c_gs_oz[1]\nthermo_style custom step v_fw\nthermo_modify norm no format float %.17g\nprint \"GRANSHEAR_SHEAR_BEGIN\"",
+    );
+    script.push_str(
+        "variable fx equal vx[1]\nvariable fy equal vy[1]\nprint \"FINAL ${fx} ${fy} ${fw}\"\n",
+    );
+    std::fs::write(dir.path().join("in.granshear"), script).unwrap();
+    let prog = granshear_peers::run::find_program(code).unwrap();
+    let st = std::process::Command::new(prog)
+        .current_dir(dir.path())
+        .args(["-in", "in.granshear", "-log", "log.txt", "-screen", "none"])
+        .status()
+        .unwrap();
+    let log = std::fs::read_to_string(dir.path().join("log.txt")).unwrap();
+    let err: Vec<&str> = log.lines().filter(|l| l.contains("ERROR")).collect();
+    assert!(st.success(), "{code} failed: {err:?}");
+    let line = log
+        .lines()
+        .find(|l| l.starts_with("FINAL "))
+        .expect("FINAL line");
+    let v: Vec<f64> = line
+        .split_whitespace()
+        .skip(1)
+        .map(|x| x.parse().unwrap())
+        .collect();
+    [v[0], v[1], v[2]]
+}
+
+/// The stage change of friction (re-issued pair style in LAMMPS, re-defined friction property in
+/// LIGGGHTS) takes effect: a sliding impact after switching mu from 10 to 0.1 ends exactly as one
+/// run with mu = 0.1 throughout, and differently from mu = 10.
+#[test]
+fn friction_stage_change_takes_effect() {
+    for (code, sliding) in [
+        (Code::Lammps, "spring-and-dashpot"),
+        (Code::Liggghts, "spring-only"),
+    ] {
+        if !have(code) {
+            continue;
+        }
+        let mut low = collision_scene(sliding);
+        low.contact.mu = 0.1;
+        let mut high = low.clone();
+        high.contact.mu = 10.0;
+        let direct = oblique_final(code, &low, &collision::script(&low, code).unwrap());
+        let sticky = oblique_final(code, &high, &collision::script(&high, code).unwrap());
+        let reissue = match code {
+            Code::Lammps => collision::script(&low, code)
+                .unwrap()
+                .lines()
+                .filter(|l| l.starts_with("pair_style") || l.starts_with("pair_coeff"))
+                .map(|l| format!("{l}\n"))
+                .collect::<String>(),
+            Code::Liggghts => {
+                "fix gs_mu all property/global coefficientFriction peratomtypepair 1 0.1\n"
+                    .to_string()
+            }
+        };
+        let switched = collision::script(&high, code).unwrap().replace(
+            "print \"GRANSHEAR_SHEAR_BEGIN\"",
+            &format!("run 0\n{reissue}print \"GRANSHEAR_SHEAR_BEGIN\""),
+        );
+        let changed = oblique_final(code, &high, &switched);
+        eprintln!("{code}: mu 0.1 {direct:?} | mu 10 {sticky:?} | 10 -> 0.1 {changed:?}");
+        for k in 0..3 {
+            assert!(
+                (changed[k] - direct[k]).abs() <= 1e-12 * direct[k].abs().max(1e-6),
+                "{code} component {k}"
+            );
+        }
+        assert!(
+            (sticky[2] - direct[2]).abs() > 0.1 * direct[2].abs(),
+            "{code}: mu should matter"
+        );
+        // granshear with the same sliding rule: LIGGGHTS checks the engine's spring-only rule,
+        // LAMMPS its spring-and-dashpot rule, in a sliding impact.
+        let mut sp = granshear_peers::specimens::two_spheres(&low, 10.0, 0.1, 0.01);
+        sp.pos[0][1] -= 0.25;
+        sp.pos[1][1] += 0.25;
+        sp.pos[1][0] = sp.pos[0][0] + (1.1f64 * 1.1 - 0.25).sqrt();
+        let mut sim = granshear_engine::prepare::sim_from_specimen(&low, &sp, 0.1, 1).unwrap();
+        for _ in 0..collision::steps(&low) {
+            sim.step(false);
+        }
+        let g = [sim.st.vel[0][0], sim.st.vel[0][1], sim.st.omega[0][2]];
+        eprintln!("granshear ({sliding}): {g:?}");
+        // LIGGGHTS takes the lever arm of the spin term and the torque as the contact radius
+        // r - delta/2 (pair_gran surfacesIntersect: cri = radi - 0.5 deltan), LAMMPS and
+        // granshear the radius: with overlaps of ~1e-3 d this moves the spin by ~0.5 %.
+        let tol = match code {
+            Code::Lammps => 1e-8,
+            Code::Liggghts => 1e-2,
+        };
+        for k in 0..3 {
+            let rel = (g[k] - direct[k]).abs() / direct[k].abs();
+            eprintln!("{code} vs granshear, component {k}: relative difference {rel:.2e}");
+            assert!(
+                rel < tol,
+                "{code} vs granshear component {k}: {} vs {}",
+                direct[k],
+                g[k]
+            );
+        }
+    }
+}
