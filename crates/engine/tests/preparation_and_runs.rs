@@ -15,8 +15,11 @@ fn deck(name: &str) -> Scene {
 #[test]
 fn packing_at_062_and_gas_at_062_as_in_table_1() {
     // Table 1(b): nu = 0.62, nu0 = 0.58, mu0 = 0.1 -> Z0 = 5.75, p0* = 2.12e-3 (N = 2000 in the
-    // paper; here N = 500 with a 20x faster compression, so only the regime is checked).
-    let sp = prepare(&deck("small_packing_nu062_r1e-3"), 1, false).unwrap();
+    // paper; here N = 500 with a 19x faster compression, so only the regime is checked).
+    // compression over 1000 t* instead of the deck's 3000 to keep the test short
+    let mut sc = deck("small_packing_nu062_r1e-3");
+    sc.preparation.compression_time = 1000.0;
+    let sp = prepare(&sc, 1, false).unwrap();
     eprintln!(
         "packing 0.62: Z0 = {:.3}, p0* = {:.3e}, KE/N = {:.2e}",
         sp.z0, sp.p0, sp.ke_final
@@ -25,7 +28,9 @@ fn packing_at_062_and_gas_at_062_as_in_table_1() {
     assert!(sp.p0 > 1e-3 && sp.p0 < 5e-3, "p0 {}", sp.p0);
     assert!(!sp.contacts.is_empty());
     // Table 1(a): same nu, frictionless compression -> athermal gas, Z0 = 0, p0 = 0.
-    let sp = prepare(&deck("small_gas_nu062_r1e-3"), 1, false).unwrap();
+    let mut sc = deck("small_gas_nu062_r1e-3");
+    sc.preparation.compression_time = 1000.0;
+    let sp = prepare(&sc, 1, false).unwrap();
     eprintln!(
         "gas 0.62: Z0 = {:.3}, p0* = {:.3e}, KE/N = {:.2e}",
         sp.z0, sp.p0, sp.ke_final

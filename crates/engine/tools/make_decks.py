@@ -7,7 +7,8 @@ frictionless evolution; stage (ii) compression nu0 -> nu over 1.9e4 t* (the pape
 0.53 -> 0.59, used for every nu); stage (iii) background damping b = 0.05 / t* until KE/N < 1e-12
 k_n d^2 or 5000 t*. Rates 3.16e-5 (the paper's) and the faster 1e-4, 3.16e-4, 1e-3.
 
-Small tier (names start with small_): N = 500, same law, shorter preparation (compression 1000 t*, relaxation <= 2000 t*),
+Small tier (names start with small_): N = 500, same law, shorter preparation (compression 3000 t*: at N = 500, 1000 t* left nu = 0.59, mu0 = 0.5 a gas,
+3000 t* gave Z0 = 4.47, p0* = 1.47e-3; relaxation <= 2000 t*),
 rate 1e-3 to strain 0.3 (window 0.01), plus a walls-driver variant (N = 1500): for tests and the quick tier.
 """
 import os
@@ -92,14 +93,14 @@ def main():
                     f"gamma_dot* = 1e-3 to strain 0.3): nu = {nu}, nu0 = {nu0}, mu0 = {mu0}. "
                     f"For tests and the quick tier, not for the paper's numbers.")
             with open(f"decks/small/{name}.toml", "w") as f:
-                f.write(deck(name, desc, 500, nu, nu0, mu0, 1e-3, 0.3, 1000.0, 2000.0,
+                f.write(deck(name, desc, 500, nu, nu0, mu0, 1e-3, 0.3, 3000.0, 2000.0,
                              gas_time=50.0))
             name = f"small_{kind}_nu{tag(nu)}_r1e-3_walls"
             desc = (f"Walls-driver variant (two rough frozen walls at -V, +V, measured 3 d away "
                     f"from them; what LIGGGHTS can run) of the small {ref}: N = 1500 (the smallest N giving "
                     f"L >= 2 (1.5 + 3) d + d), nu = {nu}.")
             with open(f"decks/small/{name}.toml", "w") as f:
-                f.write(deck(name, desc, 1500, nu, nu0, mu0, 1e-3, 0.3, 1000.0, 2000.0,
+                f.write(deck(name, desc, 1500, nu, nu0, mu0, 1e-3, 0.3, 3000.0, 2000.0,
                              gas_time=50.0, driver="walls"))
 
 
