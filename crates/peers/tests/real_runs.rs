@@ -596,3 +596,61 @@ fn friction_stage_change_takes_effect() {
         }
     }
 }
+
+/// The stage change keeps the tangential springs of the contacts alive at that moment: the
+/// sticking oblique impact split in the middle of the contact with the friction re-set there
+/// ends bit-identical to the same split without the re-set (splitting a run alone moves the
+/// result by ~1e-4: the set-up force evaluation of a run uses full-step velocities).
+#[test]
+fn friction_stage_change_and_contact_history() {
+    for (code, sliding) in [
+        (Code::Lammps, "spring-and-dashpot"),
+        (Code::Liggghts, "spring-only"),
+    ] {
+        if !have(code) {
+            continue;
+        }
+        let mut s = collision_scene(sliding);
+        s.contact.mu = 10.0; // sticking: the spring carries the tangential force
+        let whole = collision::script(&s, code).unwrap();
+        let total = collision::steps(&s);
+        // contact starts after ~ (1.1 - 1) / 0.02 t = 5 t* = 155 steps and lasts ~50 steps
+        let split = 180;
+        let reissue: String = match code {
+            Code::Lammps => whole
+                .lines()
+                .filter(|l| l.starts_with("pair_style") || l.starts_with("pair_coeff"))
+                .map(|l| format!("{l}\n"))
+                .collect(),
+            Code::Liggghts => {
+                "fix gs_mu all property/global coefficientFriction peratomtypepair 1 10.0\n".into()
+            }
+        };
+        let split_script = whole.replace(
+            &format!("run {total}\n"),
+            &format!("run {split}\n{reissue}run {}\n", total - split),
+        );
+        let plain_split = whole.replace(
+            &format!("run {total}\n"),
+            &format!("run {split}\nrun {}\n", total - split),
+        );
+        let a = oblique_final(code, &s, &whole);
+        let b = oblique_final(code, &s, &split_script);
+        let c = oblique_final(code, &s, &plain_split);
+        let rel = ((a[2] - b[2]) / a[2]).abs();
+        let rel_c = ((a[2] - c[2]) / a[2]).abs();
+        eprintln!(
+            "{code}: spin after the impact, uninterrupted {:.9e}, re-set mid-contact {:.9e} (relative {rel:.2e}), split without re-set {:.9e} (relative {rel_c:.2e})",
+            a[2], b[2], c[2]
+        );
+        // Losing the spring of this sticking contact would change the spin by tens of percent.
+        assert!(
+            rel < 1e-3,
+            "{code}: the stage change lost the tangential history"
+        );
+        assert_eq!(
+            b, c,
+            "{code}: re-setting the friction changed more than the friction"
+        );
+    }
+}
