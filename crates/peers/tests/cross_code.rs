@@ -210,3 +210,126 @@ fn lammps_and_granshear_lees_edwards_n500_long() {
 fn liggghts_and_granshear_walls_n1000() {
     cross_check("walls1000.toml", Code::Liggghts);
 }
+
+/// Positions of every particle, LAMMPS against granshear, every `every` steps of the shear of
+/// `scene_file` from the same specimen (springs cleared): RMS and largest separation (in d,
+/// minimum image through the Lees-Edwards boundary). Prints the step at which the largest
+/// separation passes 1e-6, 1e-3 and 0.1 d: how long the trajectories stay together.
+fn trajectory_separation(scene_file: &str, steps: u64, every: u64) -> Vec<(u64, f64, f64)> {
+    let mut s = scene(scene_file);
+    let dl = granshear_peers::units::dimless(&s);
+    s.shear.strain = steps as f64 * s.shear.rate * dl.dt * 1.000001;
+    let dir = tempfile::tempdir().unwrap();
+    let sp =
+        granshear_peers::data::without_history(&granshear_engine::prepare(&s, 1, false).unwrap());
+    let n = sp.len();
+    // LAMMPS: the deck with a position dump in the shear run
+    let mut deck =
+        granshear_peers::generate(&s, Code::Lammps, granshear_peers::Start::Specimen(&sp)).unwrap();
+    let run_line = format!("run {}\n", s.derived().shear_steps);
+    assert!(deck.input.contains(&run_line));
+    deck.input = deck.input.replace(
+        &run_line,
+        &format!("dump gs_pos all custom {every} pos.txt id x y z\ndump_modify gs_pos sort id format float %.17g\n{run_line}"),
+    );
+    granshear_peers::run::run_deck(
+        &s,
+        Code::Lammps,
+        &deck,
+        "trajectory test",
+        dir.path(),
+        false,
+        None,
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(dir.path().join("pos.txt")).unwrap();
+    let mut frames: Vec<(u64, Vec<[f64; 3]>)> = Vec::new();
+    let mut lines = text.lines();
+    while let Some(l) = lines.next() {
+        if l.starts_with("ITEM: TIMESTEP") {
+            let step: u64 = lines.next().unwrap().trim().parse().unwrap();
+            for _ in 0..7 {
+                lines.next();
+            }
+            let mut pos = vec![[0.0; 3]; n];
+            for _ in 0..n {
+                let v: Vec<f64> = lines
+                    .next()
+                    .unwrap()
+                    .split_whitespace()
+                    .map(|x| x.parse().unwrap())
+                    .collect();
+                pos[v[0] as usize - 1] = [v[1], v[2], v[3]];
+            }
+            frames.push((step, pos));
+        }
+    }
+    // granshear: the same set-up as its shear stage (Lees-Edwards), stepped by hand
+    let mut sim = granshear_engine::prepare::sim_from_specimen(&s, &sp, s.contact.mu, 1).unwrap();
+    sim.set_shear_rate(s.derived().rate);
+    sim.compute_forces(true);
+    let l = sp.lz;
+    let mut out = Vec::new();
+    let mut k = 0;
+    for (step, pos) in &frames {
+        while k < *step {
+            sim.step(false);
+            k += 1;
+        }
+        let off = sim.bx.offset;
+        let mut sum = 0.0;
+        let mut max: f64 = 0.0;
+        for i in 0..n {
+            let g = sim.st.pos[i];
+            let mut d = [pos[i][0] - g[0], pos[i][1] - g[1], pos[i][2] - g[2]];
+            let nz = (d[2] / l).round();
+            d[2] -= nz * l;
+            d[0] -= nz * off;
+            d[0] -= (d[0] / l).round() * l;
+            d[1] -= (d[1] / l).round() * l;
+            let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            sum += r2;
+            max = max.max(r2.sqrt());
+        }
+        out.push((*step, (sum / n as f64).sqrt(), max));
+    }
+    for thr in [1e-6, 1e-3, 1e-1] {
+        let k = out.iter().find(|x| x.2 > thr).map(|x| x.0);
+        eprintln!("{scene_file}: largest position difference first above {thr:e} d at step {k:?}");
+    }
+    for x in out.iter().step_by((out.len() / 8).max(1)) {
+        eprintln!("  step {:6}: rms {:.3e} d, max {:.3e} d", x.0, x.1, x.2);
+    }
+    out
+}
+
+#[test]
+fn lammps_and_granshear_trajectories_frictionless() {
+    if !have(Code::Lammps) {
+        return;
+    }
+    let sep = trajectory_separation("le500_mu0.toml", 4000, 50);
+    // Identical at step 0; then one force evaluation per LAMMPS run sees the Lees-Edwards image
+    // offset one step off (fix deform acts at the end of a step, see deck.rs): a one-time kick of
+    // the boundary pairs that grows linearly (~1e-4 d after 50 steps) until chaos takes over.
+    assert!(sep[0].2 < 1e-12);
+    assert!(
+        sep.iter().take_while(|x| x.0 <= 500).all(|x| x.2 < 1e-3),
+        "{:?}",
+        &sep[..3]
+    );
+}
+
+#[test]
+fn lammps_and_granshear_trajectories_frictional() {
+    if !have(Code::Lammps) {
+        return;
+    }
+    let sep = trajectory_separation("le500.toml", 4000, 50);
+    assert!(sep[0].2 < 1e-12);
+    assert!(
+        sep.iter().take_while(|x| x.0 <= 500).all(|x| x.2 < 1e-3),
+        "{:?}",
+        &sep[..3]
+    );
+}
