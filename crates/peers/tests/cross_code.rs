@@ -279,9 +279,8 @@ fn trajectory_separation(scene_file: &str, steps: u64, every: u64) -> Vec<(u64, 
         let off = sim.bx.offset;
         let mut sum = 0.0;
         let mut max: f64 = 0.0;
-        for i in 0..n {
-            let g = sim.st.pos[i];
-            let mut d = [pos[i][0] - g[0], pos[i][1] - g[1], pos[i][2] - g[2]];
+        for (p, g) in pos.iter().zip(&sim.st.pos) {
+            let mut d = [p[0] - g[0], p[1] - g[1], p[2] - g[2]];
             let nz = (d[2] / l).round();
             d[2] -= nz * l;
             d[0] -= nz * off;
