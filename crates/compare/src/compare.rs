@@ -667,7 +667,7 @@ fn judge_steady(
             .map(|x| x.0)
             .collect();
         notes.push(format!(
-            "side {}: blocking found no plateau with >= 16 blocks (series short for its correlation time; run longer or give >= 3 seeds): standard error not trusted, agreement not claimed",
+            "side {}: blocking found no plateau with >= 8 blocks (series short for its correlation time; run longer or give >= 3 seeds): standard error not trusted, agreement not claimed",
             sides.join(", ")
         ));
         if verdict == Verdict::Agree {

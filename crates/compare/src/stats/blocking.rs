@@ -16,11 +16,11 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Fewest blocks a level may have to be chosen as the plateau: with 16 blocks the standard error
-/// itself is known to 1/sqrt(2 * 15) = 18 %; with 4 (the bare criterion allows it) only to 41 %,
-/// and on real DEM series (tau_int ~ 200 samples, n ~ 10^4) such a level was seen to halve the
-/// estimate by chance.
-pub const MIN_BLOCKS_OPTIMAL: usize = 16;
+/// Fewest blocks a level may have to be chosen as the plateau: with 8 blocks the standard error
+/// itself is known to 1/sqrt(2 * 7) = 27 %; the bare criterion allows 4 (41 %), and on a real DEM
+/// series (tau_int ~ 200 samples, n ~ 10^4) such a level was seen to halve the estimate by
+/// chance. 8 blocks need about 64 tau_int samples (16 blocks would need ~180 tau_int).
+pub const MIN_BLOCKS_OPTIMAL: usize = 8;
 /// Fewest blocks a level may have to enter the conservative fallback.
 pub const MIN_BLOCKS_FALLBACK: usize = 8;
 

@@ -103,6 +103,21 @@ mod tests {
     }
 
     #[test]
+    fn plateau_is_never_a_level_of_few_blocks() {
+        // n ~ 10^4 with tau_int ~ 200 samples (a real small DEM run): the bare Lee criterion can
+        // be met at 4 blocks by chance; such a level must not be called a plateau.
+        for seed in 0..20 {
+            let x = ar1(10_000, 0.995, 0.0, 1.0, 500 + seed);
+            let b = block_average(&x).unwrap();
+            if b.plateau {
+                assert!(b.levels[b.level].n_blocks >= blocking::MIN_BLOCKS_OPTIMAL);
+            } else {
+                assert!(b.levels[b.level].n_blocks >= blocking::MIN_BLOCKS_FALLBACK);
+            }
+        }
+    }
+
+    #[test]
     fn autocorrelation_time_of_ar1() {
         for phi in [0.0, 0.5, 0.8, 0.95] {
             let x = ar1(1 << 16, phi, 0.0, 1.0, 11);
