@@ -242,6 +242,8 @@ pub struct CriticalResult {
     /// paper's own values are the reference; identical to `nu_c`, `z_c` otherwise).
     pub fit_nu_c: Check,
     pub fit_z_c: Check,
+    /// Every candidate crossing of the point estimate (the most decisive per pair is used).
+    pub candidates: Vec<CrossingCandidate>,
     /// Share of bootstrap replicates in which the curves cross.
     pub bootstrap_cross_share: f64,
     pub bootstrap_reps: usize,
@@ -303,6 +305,14 @@ impl CriticalResult {
                 c.tolerance,
                 c.status
             );
+        }
+        if self.candidates.len() > 1 {
+            let list: Vec<String> = self
+                .candidates
+                .iter()
+                .map(|c| format!("nu {:.4}, Z {:.3} (strength {:.3})", c.nu, c.z, c.strength))
+                .collect();
+            let _ = writeln!(s, "candidate crossings: {}", list.join("; "));
         }
         let _ = writeln!(
             s,
@@ -473,6 +483,37 @@ fn curves(groups: &[Vec<(f64, f64)>]) -> Vec<(Vec<f64>, Vec<f64>)> {
             v.into_iter().unzip()
         })
         .collect()
+}
+
+/// Every sign change of every pair of rate curves (index pair, nu, Z, strength), for reports:
+/// more than one per pair means the curves touch again in noise and the choice matters.
+pub fn all_crossings(groups: &[Vec<(f64, f64)>]) -> Vec<CrossingCandidate> {
+    let c = curves(groups);
+    let mut out = Vec::new();
+    for i in 0..c.len() {
+        for j in i + 1..c.len() {
+            for x in crossings(&c[i].0, &c[i].1, &c[j].0, &c[j].1) {
+                out.push(CrossingCandidate {
+                    pair: (i, j),
+                    nu: x.x,
+                    z: x.y,
+                    strength: x.strength,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// One candidate crossing of two rate curves.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CrossingCandidate {
+    /// Indices into `CriticalResult::rates`.
+    pub pair: (usize, usize),
+    pub nu: f64,
+    pub z: f64,
+    /// |dZ left| + |dZ right| of the bracketing points: the most decisive is used.
+    pub strength: f64,
 }
 
 /// The crossing estimator (see the module docs): `None` when no pair of rate curves crosses.
@@ -653,6 +694,16 @@ pub fn critical_point(
     };
     let means: Vec<f64> = steady.iter().map(|s| s.z).collect();
     let point = estimate_crossing(&groups_from(&means));
+    let candidates = all_crossings(&groups_from(&means));
+    let pairs_with_many = (0..usable.len())
+        .flat_map(|i| (i + 1..usable.len()).map(move |j| (i, j)))
+        .filter(|&p| candidates.iter().filter(|c| c.pair == p).count() > 1)
+        .count();
+    if pairs_with_many > 0 {
+        notes.push(format!(
+            "{pairs_with_many} pair(s) of rate curves cross more than once (noise where the curves run together): the most decisive crossing is used; see `candidates`"
+        ));
+    }
     if point.is_none() {
         notes.push(
             "the steady Z(nu) curves of different rates do not cross over the swept nu range"
@@ -726,6 +777,7 @@ pub fn critical_point(
         runs: steady,
         nu_c: nu_check,
         z_c: z_check,
+        candidates,
         fit_nu_c: fit_nu,
         fit_z_c: fit_z,
         bootstrap_cross_share: share,

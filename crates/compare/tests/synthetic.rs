@@ -529,3 +529,30 @@ fn fluctuation_drop_event_is_located() {
     assert!((0.295..=0.305).contains(&x), "{x}");
     assert_eq!(e.verdict, Verdict::Agree);
 }
+
+#[test]
+fn different_sampling_intervals_still_agree() {
+    // A peer printing every 5th sample: same windows, fewer samples per window.
+    let a = run(&Spec::default());
+    let mut b = run(&Spec {
+        seed: 2,
+        ..Spec::default()
+    });
+    b.samples = b.samples.into_iter().step_by(5).collect();
+    let c = compare_runs(
+        &[a],
+        &[b],
+        &Tolerances::default(),
+        &CompareOptions::default(),
+    )
+    .unwrap();
+    for q in ["Z", "p", "mu_eff"] {
+        assert_eq!(
+            c.steady_verdict(q),
+            Some(Verdict::Agree),
+            "{q}\n{}",
+            c.render_text()
+        );
+    }
+    assert_eq!(c.onset.verdict, Verdict::Agree, "{}", c.render_text());
+}
