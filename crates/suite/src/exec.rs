@@ -5,8 +5,8 @@
 //!
 //! Peers start from the specimen granshear prepared for the same scene (like-for-like initial
 //! state). When a peer program is absent, or with `--no-peers`, its run is taken from the stored
-//! reference `reference/peers/<scene>/<code>/` if that reference was made from the same resolved
-//! scene (same scene hash); otherwise the run is unavailable and its checks are skipped or fail,
+//! reference under `reference/peers/` made by that code from the same resolved scene (same scene
+//! hash in its `run.json`); otherwise the run is unavailable and its checks are skipped or fail,
 //! as the suite's peer policy says.
 
 use crate::backend;
@@ -111,34 +111,55 @@ impl Results {
     }
 }
 
-/// A stored peer reference for this scene and code, if one exists and matches the scene.
+/// A stored peer reference for this scene and code: a run directory under `reference/peers/`
+/// (any name; the peers crate writes `reference/peers/<code>_<scene>/`) whose `run.json` names
+/// this code and the scene's hash, and is complete.
 fn stored_reference(repo: &Path, scene: &Scene, code: Code) -> Result<Run, String> {
-    let dir = repo
-        .join("reference/peers")
-        .join(&scene.name)
-        .join(code.name());
-    if !dir.join("series.csv").is_file() {
-        return Err(format!("no stored reference at {}", dir.display()));
+    let root = repo.join("reference/peers");
+    let hash = scene.hash();
+    let mut stale = Vec::new();
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&root)
+        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect())
+        .unwrap_or_default();
+    dirs.sort();
+    for dir in dirs {
+        let Ok(meta) = granshear_series::read_meta(&dir.join("run.json")) else {
+            continue;
+        };
+        if meta.code != code.name() {
+            continue;
+        }
+        if meta.scene_name == scene.name && meta.scene_hash != hash {
+            stale.push(format!(
+                "{} (scene hash {})",
+                dir.display(),
+                meta.scene_hash
+            ));
+            continue;
+        }
+        if meta.scene_hash != hash {
+            continue;
+        }
+        if !meta.complete {
+            return Err(format!("stored reference {} is incomplete", dir.display()));
+        }
+        return read_run(&dir).map_err(|e| e.to_string());
     }
-    let run = read_run(&dir).map_err(|e| e.to_string())?;
-    let Some(meta) = &run.meta else {
-        return Err(format!(
-            "stored reference {} has no run.json (provenance required)",
-            dir.display()
-        ));
-    };
-    if meta.scene_hash != scene.hash() {
-        return Err(format!(
-            "stored reference {} was made from scene hash {} but the scene now hashes to {}: regenerate it",
-            dir.display(),
-            meta.scene_hash,
-            scene.hash()
-        ));
+    if stale.is_empty() {
+        Err(format!(
+            "no stored {} reference for scene {} (hash {hash}) under {}",
+            code.name(),
+            scene.name,
+            root.display()
+        ))
+    } else {
+        Err(format!(
+            "the stored {} reference {} was made from another version of scene {} (now hash {hash}): regenerate it",
+            code.name(),
+            stale.join(", "),
+            scene.name
+        ))
     }
-    if !meta.complete {
-        return Err(format!("stored reference {} is incomplete", dir.display()));
-    }
-    Ok(run)
 }
 
 fn log(start: Instant, msg: &str) {

@@ -219,6 +219,37 @@ fn scene_text(ss: &SuiteScene) -> String {
     )
 }
 
+/// All available runs of `code` over a scene's replicas (seeds): the runs and a note when some
+/// replicas are unavailable; an error when any failed or none is available.
+fn side(
+    results: &Results,
+    replicas: &[&SuiteScene],
+    code: Code,
+) -> Result<(Vec<Run>, Option<String>), (Status, String)> {
+    let mut runs = Vec::new();
+    let mut missing = Vec::new();
+    for r in replicas {
+        match run_of(results, &r.scene.name, code) {
+            Ok(run) => runs.push(run.clone()),
+            Err((Status::Skipped, e)) => missing.push(e),
+            Err(e) => return Err(e),
+        }
+    }
+    if runs.is_empty() {
+        return Err((Status::Skipped, missing.join("; ")));
+    }
+    let note = (!missing.is_empty()).then(|| {
+        format!(
+            "{}: {} of {} seeds available ({})",
+            code.name(),
+            runs.len(),
+            replicas.len(),
+            missing.join("; ")
+        )
+    });
+    Ok((runs, note))
+}
+
 fn run_of<'a>(results: &'a Results, scene: &str, code: Code) -> Result<&'a Run, (Status, String)> {
     match results.get(scene, code) {
         Some(Outcome::Done(d)) => Ok(&d.run),
@@ -238,7 +269,16 @@ fn run_of<'a>(results: &'a Results, scene: &str, code: Code) -> Result<&'a Run, 
 pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy) -> Report {
     let mut sections = Vec::new();
     let mut notes = Vec::new();
-    for ss in suite.scenes.iter().filter(|s| s.sweep.is_none()) {
+    for ss in suite
+        .scenes
+        .iter()
+        .filter(|s| s.sweep.is_none() && s.primary)
+    {
+        let replicas: Vec<&SuiteScene> = suite
+            .scenes
+            .iter()
+            .filter(|r| r.group == ss.group)
+            .collect();
         let name = &ss.scene.name;
         let mut sec = Section {
             title: format!("Scene {name}"),
@@ -249,8 +289,21 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
             sec.text.push(ss.scene.description.clone());
         }
         sec.text.push(scene_text(ss));
+        if replicas.len() > 1 {
+            sec.text.push(format!(
+                "{} independent seeds per code ({}); comparisons use them as ensembles, figures show seed {}.",
+                replicas.len(),
+                replicas.iter().map(|r| r.scene.seed.to_string()).collect::<Vec<_>>().join(", "),
+                ss.scene.seed
+            ));
+        }
         // Runs that failed are errors in their own right.
-        for &code in &ss.codes {
+        for (code, rep) in ss
+            .codes
+            .iter()
+            .flat_map(|&c| replicas.iter().map(move |r| (c, r)))
+        {
+            let name = &rep.scene.name;
             match results.get(name, code) {
                 Some(Outcome::Failed(e)) => {
                     sec.verdicts
@@ -264,9 +317,12 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
         }
         for c in suite.compares.iter().filter(|c| &c.scene == name) {
             let check = format!("{} vs {}", c.a.name(), c.b.name());
-            let (ra, rb) = (run_of(results, name, c.a), run_of(results, name, c.b));
+            let (ra, rb) = (side(results, &replicas, c.a), side(results, &replicas, c.b));
             match (ra, rb) {
-                (Ok(a), Ok(b)) => {
+                (Ok((a, na)), Ok((b, nb))) => {
+                    for n in [na, nb].into_iter().flatten() {
+                        sec.text.push(n);
+                    }
                     let tol = match &c.tolerances {
                         Some(p) => granshear_compare::tolerances::Tolerances::load(p)
                             .map_err(|e| e.to_string()),
@@ -278,10 +334,9 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
                         label_b: c.b.name().into(),
                         ..Default::default()
                     };
-                    match tol.and_then(|t| {
-                        compare_runs(std::slice::from_ref(a), std::slice::from_ref(b), &t, &opts)
-                            .map_err(|e| e.to_string())
-                    }) {
+                    match tol
+                        .and_then(|t| compare_runs(&a, &b, &t, &opts).map_err(|e| e.to_string()))
+                    {
                         Ok(cmp) => {
                             sec.verdicts
                                 .extend(comparison_rows(&cmp, &check, name, &c.quantities));
