@@ -116,7 +116,9 @@ pub struct SteadyResult {
     pub a: Option<SideEstimate>,
     pub b: Option<SideEstimate>,
     pub equivalence: Option<Equivalence>,
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub rel_diff: f64,
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub effect_size: f64,
     pub notes: Vec<String>,
 }
@@ -184,7 +186,9 @@ pub struct TransientResult {
     /// Strain intervals [lo, hi) where the bands do not overlap (merged, first 20).
     pub outside: Vec<(f64, f64)>,
     /// Largest |a - b| / (half_a + half_b + margin) and the window centre where it occurs.
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub worst_ratio: f64,
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub worst_strain: f64,
 }
 

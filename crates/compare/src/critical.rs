@@ -182,10 +182,14 @@ pub struct RunSteady {
     pub steady_detected: bool,
     pub samples: usize,
     pub z: f64,
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub z_se: f64,
     pub p: f64,
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub p_se: f64,
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub rel_sigma_p: f64,
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub rel_sigma_z: f64,
     pub phase_by_fluctuation: Phase,
     pub phase_by_z: Phase,
@@ -209,8 +213,11 @@ pub enum CheckStatus {
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Check {
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub estimate: f64,
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub ci_lo: f64,
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub ci_hi: f64,
     pub reference: f64,
     pub tolerance: f64,
@@ -222,10 +229,14 @@ pub struct Check {
 pub struct SolidFit {
     pub points: usize,
     /// Free fit sqrt(p*) = sqrt(A) (Z - Z_c): both A and Z_c from the data.
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub prefactor: f64,
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub z_c: f64,
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub r2: f64,
     /// Prefactor with Z_c fixed to the crossing estimate.
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub prefactor_at_crossing: f64,
 }
 
@@ -245,6 +256,7 @@ pub struct CriticalResult {
     /// Every candidate crossing of the point estimate (the most decisive per pair is used).
     pub candidates: Vec<CrossingCandidate>,
     /// Share of bootstrap replicates in which the curves cross.
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub bootstrap_cross_share: f64,
     pub bootstrap_reps: usize,
     /// Confidence level of the bootstrap intervals.

@@ -35,6 +35,15 @@ pub enum CompareError {
     Input(String),
 }
 
+/// JSON has no NaN: serde_json writes NaN ("no value": not measured, no crossing) as `null`; this
+/// reads `null` back as NaN so that saved results round-trip.
+pub(crate) mod nan_serde {
+    use serde::{Deserialize, Deserializer};
+    pub fn de<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+}
+
 impl From<SeriesError> for CompareError {
     fn from(e: SeriesError) -> Self {
         CompareError::Series(e)

@@ -409,6 +409,9 @@ fn critical_point_of_a_known_crossing() {
 fn critical_point_off_the_reference_fails() {
     let r = critical_point(&sweep(0.615), &CriticalReference::default()).unwrap();
     assert!(!r.pass(), "{}", r.render_text());
+    let json = serde_json::to_string(&r).unwrap();
+    let back: granshear_compare::CriticalResult = serde_json::from_str(&json).unwrap();
+    assert_eq!(back.nu_c.status, r.nu_c.status);
     assert!((r.nu_c.estimate - 0.615).abs() < 0.003);
 }
 
@@ -485,6 +488,12 @@ fn unmeasured_quantities_are_skipped_not_failed() {
     )
     .unwrap();
     assert_eq!(c.steady_verdict("T"), Some(Verdict::NotMeasured));
+    // NaN fields (effect sizes of an unmeasured quantity) survive a JSON round trip as null.
+    let json = serde_json::to_string(&c).unwrap();
+    let back: granshear_compare::Comparison = serde_json::from_str(&json).unwrap();
+    assert_eq!(back.verdict, c.verdict);
+    let t = back.steady.iter().find(|s| s.quantity == "T").unwrap();
+    assert!(t.rel_diff.is_nan());
     assert!(c.agree(), "{}", c.render_text());
     assert!(c.transient.iter().all(|t| t.quantity != "T"));
 }

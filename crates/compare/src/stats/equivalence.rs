@@ -50,15 +50,21 @@ impl Verdict {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Equivalence {
     /// a - b.
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub diff: f64,
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub se: f64,
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub df: f64,
     pub margin: f64,
     pub alpha: f64,
     /// max of the two one-sided p-values: equivalence shown at level alpha when < alpha.
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub p_value: f64,
     /// (1 - 2 alpha) confidence interval of the difference.
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub ci_lo: f64,
+    #[serde(deserialize_with = "crate::nan_serde::de")]
     pub ci_hi: f64,
     pub verdict: Verdict,
 }
