@@ -282,8 +282,17 @@ pub fn render_html(r: &Report) -> String {
     let headline = match overall {
         Status::Pass => "PASS: every check agrees within tolerance".to_string(),
         Status::Fail => format!(
-            "FAIL: {} check(s) outside tolerance, the physics is off",
-            t.fail
+            "FAIL: {} check(s) outside tolerance, the physics is off{}",
+            t.fail,
+            if t.inconclusive > 0 {
+                format!("; {} more inconclusive", t.inconclusive)
+            } else {
+                String::new()
+            }
+        ),
+        Status::Inconclusive => format!(
+            "INCONCLUSIVE: {} check(s) could not show agreement (the data cannot tell: run longer or with more seeds); none is outside tolerance",
+            t.inconclusive
         ),
         _ => format!(
             "ERROR: {} check(s) could not be evaluated{}",

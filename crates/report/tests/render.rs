@@ -242,11 +242,20 @@ fn report_writes_html_markdown_json_with_verdicts() {
     assert!(html.contains("banner pass") && html.contains("<img src=\"z.svg\""));
     assert!(html.contains("[-0.01000, 0.03400]"), "CI missing");
     assert!(!html.contains("<script>"), "text must be escaped");
+    r.sections[0].verdicts.push(row(Status::Inconclusive, "T"));
+    assert_eq!(r.overall(), Status::Inconclusive);
+    write_report(dir.path(), &r).unwrap();
+    let html = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
+    assert!(html.contains("banner inconclusive") && html.contains("none is outside tolerance"));
     r.sections[0].verdicts.push(row(Status::Fail, "T"));
     assert_eq!(r.overall(), Status::Fail);
     write_report(dir.path(), &r).unwrap();
     let html = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
-    assert!(html.contains("banner fail") && html.contains("1 check(s) outside tolerance"));
+    assert!(
+        html.contains("banner fail")
+            && html
+                .contains("1 check(s) outside tolerance, the physics is off; 1 more inconclusive")
+    );
     let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
     assert!(md.contains("**Overall: FAIL**") && md.contains("| **FAIL** |"));
     let back: Report =

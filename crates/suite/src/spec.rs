@@ -329,6 +329,7 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
     let mut scenes: Vec<SuiteScene> = Vec::new();
     for (i, s) in raw.scene.iter().enumerate() {
         let f = dir.join(&s.file);
+        let f = f.canonicalize().unwrap_or(f);
         let scene = Scene::load(&f).map_err(|source| SpecError::Scene {
             source: Box::new(source),
             file: file.clone(),
@@ -375,6 +376,7 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
     let mut sweeps = Vec::new();
     for (i, w) in raw.sweep.iter().enumerate() {
         let f = dir.join(&w.base);
+        let f = f.canonicalize().unwrap_or(f);
         let base = Scene::load(&f).map_err(|source| SpecError::Scene {
             source: Box::new(source),
             file: file.clone(),

@@ -393,8 +393,10 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
                             r.detail = format!(
                                 "mean of {} samples with strain >= {}",
                                 s.n,
-                                ss.steady_from
-                                    * run.samples.last().map(|x| x.strain).unwrap_or(0.0)
+                                granshear_report::page::num(
+                                    ss.steady_from
+                                        * run.samples.last().map(|x| x.strain).unwrap_or(0.0)
+                                )
                             );
                         }
                         None => {
