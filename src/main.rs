@@ -25,10 +25,6 @@ enum Cmd {
     Validate(granshear_suite::cli::ValidateArgs),
     /// Validate a scene file and print it resolved, with its derived parameters.
     Scene(scene_cmd::SceneArgs),
-    /// Prepare (or reuse) a specimen and shear it: DIR/series.csv, run.json, windows.csv, specimen.json.
-    Run(granshear_engine::cli::RunArgs),
-    /// Run the three-step preparation only and write the specimen file.
-    Prepare(granshear_engine::cli::PrepareArgs),
     /// Generate a LAMMPS or LIGGGHTS deck (input script + data file) for a scene.
     Deck(granshear_peers::cli::DeckArgs),
     /// Run a scene on LAMMPS or LIGGGHTS and parse its log into DIR/series.csv + DIR/run.json.
@@ -37,6 +33,8 @@ enum Cmd {
     Compare(granshear_compare::cli::compare::CompareArgs),
     /// Critical point nu_c, Z_c of a sweep over nu at several shear rates, checked against the paper.
     Critical(granshear_compare::cli::critical::CriticalArgs),
+    /// Physics gate: run the gate scenes with the current engine against the stored baselines (exit 0 pass, 1 fail, 2 error); `gate accept --why` stores new baselines.
+    Gate(granshear_suite::gate::cli::GateArgs),
     /// Throughput against LAMMPS (steps/s, ratio), work-precision and skipping studies.
     Bench(granshear_bench::cli::BenchArgs),
 }
@@ -46,12 +44,11 @@ fn main() -> ExitCode {
     let result = match cli.cmd {
         Cmd::Validate(a) => granshear_suite::cli::main(a),
         Cmd::Scene(a) => scene_cmd::main(a),
-        Cmd::Run(a) => granshear_engine::cli::main(a),
-        Cmd::Prepare(a) => granshear_engine::cli::prepare_main(a),
         Cmd::Deck(a) => granshear_peers::cli::deck_main(a),
         Cmd::External(a) => granshear_peers::cli::external_main(a),
         Cmd::Compare(a) => granshear_compare::cli::compare::main(a),
         Cmd::Critical(a) => granshear_compare::cli::critical::main(a),
+        Cmd::Gate(a) => granshear_suite::gate::cli::main(a),
         Cmd::Bench(a) => granshear_bench::cli::main(a),
     };
     match result {

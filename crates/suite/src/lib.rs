@@ -9,7 +9,9 @@
 //!   stored references), with progress on stderr;
 //! * [`steady`]: steady means with confidence intervals for the suite's own checks;
 //! * [`validate`]: the verdicts and the report (`granshear_report` draws and writes it);
-//! * [`cli`]: the command line.
+//! * [`cli`]: the command line;
+//! * [`gate`]: the physics gate (`granshear gate`, `granshear gate accept`), owned by the gate
+//!   engineer.
 //!
 //! Every number in a verdict is dimensionless (scaled by d, rho_p, k_n, as the series are).
 
@@ -17,6 +19,7 @@ pub mod backend;
 pub mod cache;
 pub mod cli;
 pub mod exec;
+pub mod gate;
 pub mod spec;
 pub mod steady;
 pub mod validate;

@@ -1,0 +1,62 @@
+//! **The physics gate**: `granshear gate` and `granshear gate accept`. A gate (TOML data in
+//! `decks/gate/gate.toml`) names small, fast, sensitive scenes and the seeds of each; the gate
+//! runs them with the current engine (preparation and shear, one thread per run, runs in
+//! parallel) and compares them with the stored baselines in `reference/baselines/<scene>/`: the
+//! last accepted granshear ensemble and, when stored, peer (LAMMPS) ensembles. Accepting a new
+//! baseline is the deliberate, separate command `granshear gate accept --why TEXT`, which records
+//! why, who, when, the git commit and the scene hashes in `PROVENANCE.json` and appends to
+//! `HISTORY.jsonl`.
+//!
+//! Three layers of checks, each of which can fail the gate (see [`check`]):
+//! 1. **Steady statistics** by the comparator (`granshear_compare::compare_runs`, its default
+//!    tolerances, seed ensembles on both sides): Z, p*, T*, sigma_xz/p and the onset;
+//! 2. **Gate quantities** the comparator does not judge (sliding fraction, energies): TOST on
+//!    the seed ensembles' steady means with margins kept as data in the gate file;
+//! 3. **Short-horizon trajectory**: from the baseline's stored specimen, the first few hundred
+//!    steps must reproduce the baseline series to a relative tolerance far above round-off
+//!    growth and far below any first-order change of the force law.
+//!
+//! Modules: [`spec`] (gate file), [`baseline`] (storage and provenance), [`check`] (running and
+//! judging), [`cli`] (command line). All compared quantities are dimensionless (scaled by d,
+//! rho_p, k_n as in the series format).
+
+pub mod baseline;
+pub mod check;
+pub mod cli;
+pub mod spec;
+
+pub use check::{accept, run_gate, GateOptions, GateReport, Injection};
+pub use spec::GateSpec;
+
+use std::path::PathBuf;
+
+/// Errors of the gate: unusable input or a failed operation (exit code 2). A physics
+/// disagreement is not an error: it is a [`GateReport`] that does not pass (exit code 1).
+#[derive(Debug, thiserror::Error)]
+pub enum GateError {
+    #[error("gate file {path}: {message}")]
+    Spec { path: PathBuf, message: String },
+    #[error("baseline {path}: {message}")]
+    Baseline { path: PathBuf, message: String },
+    #[error("{0}")]
+    Input(String),
+    #[error("{path}: {message}")]
+    Io { path: PathBuf, message: String },
+    #[error(transparent)]
+    Series(#[from] granshear_series::SeriesError),
+    #[error(transparent)]
+    Scene(#[from] granshear_scene::SceneError),
+    #[error(transparent)]
+    Compare(#[from] granshear_compare::CompareError),
+    #[error(transparent)]
+    Engine(#[from] granshear_engine::EngineError),
+    #[error(transparent)]
+    Peer(#[from] granshear_peers::PeerError),
+}
+
+pub(crate) fn io_err(path: &std::path::Path, e: impl std::fmt::Display) -> GateError {
+    GateError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}

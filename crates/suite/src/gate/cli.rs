@@ -1,0 +1,104 @@
+//! `granshear gate [--gate FILE] [--inject FAULT] [--json]` and
+//! `granshear gate accept --why TEXT [--peers]`. Exit codes: 0 pass, 1 fail, 2 unusable input
+//! or an error (returned to the root, which prints `error: ...`).
+
+use super::check::{accept, run_gate, GateOptions, Injection};
+use super::spec::GateSpec;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Run the physics gate (the gate scenes with the current engine against the stored baselines),
+/// or accept the current runs as the new baselines.
+#[derive(Debug, clap::Args)]
+pub struct GateArgs {
+    #[command(subcommand)]
+    pub action: Option<GateAction>,
+    /// Gate file (default: decks/gate/gate.toml).
+    #[arg(long, global = true)]
+    pub gate: Option<PathBuf>,
+    /// Directory for the current runs (default: <tmp>/granshear-gate).
+    #[arg(long, global = true)]
+    pub work: Option<PathBuf>,
+    /// Runs at the same time (default: the gate file's `workers`).
+    #[arg(long, global = true)]
+    pub workers: Option<usize>,
+    /// No progress lines on stderr.
+    #[arg(long, global = true)]
+    pub quiet: bool,
+    /// Prove the gate: apply a deliberate physics error to every scene (kt-scale=1.2, en=0.6,
+    /// mu=0.25, no-tangent-projection, no-le-velocity-shift). The gate must fail.
+    #[arg(long)]
+    pub inject: Option<String>,
+    /// Print the report as JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, clap::Subcommand)]
+pub enum GateAction {
+    /// Store the current runs as the new baselines (a deliberate act: say why).
+    Accept(AcceptArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct AcceptArgs {
+    /// Why the new baseline is right (recorded in PROVENANCE.json and HISTORY.jsonl).
+    #[arg(long)]
+    pub why: String,
+    /// Who accepts (default: $GRANSHEAR_USER, git user.name, $USER).
+    #[arg(long)]
+    pub who: Option<String>,
+    /// Also run the scenes' peer codes (LAMMPS) on the same specimens and store their series.
+    #[arg(long)]
+    pub peers: bool,
+}
+
+pub fn main(a: GateArgs) -> anyhow::Result<ExitCode> {
+    let path = a.gate.clone().unwrap_or_else(GateSpec::default_path);
+    let spec = GateSpec::load(&path)?;
+    let inject = match &a.inject {
+        Some(s) => Some(s.parse::<Injection>().map_err(anyhow::Error::msg)?),
+        None => None,
+    };
+    let opts = GateOptions {
+        work: a
+            .work
+            .clone()
+            .unwrap_or_else(|| std::env::temp_dir().join("granshear-gate")),
+        inject,
+        workers: a.workers,
+        progress: !a.quiet,
+    };
+    match a.action {
+        Some(GateAction::Accept(acc)) => {
+            let done = accept(&spec, &opts, &acc.why, acc.who, acc.peers)?;
+            for d in done {
+                println!(
+                    "accepted {} -> {} (the gate said before: {}){}",
+                    d.scene,
+                    d.dir,
+                    d.gate_before,
+                    if d.peers.is_empty() {
+                        String::new()
+                    } else {
+                        format!("; peers: {}", d.peers.join(", "))
+                    }
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        None => {
+            let r = run_gate(&spec, &opts)?;
+            if a.json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                print!("{}", r.render_text());
+            }
+            Ok(if r.pass {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            })
+        }
+    }
+}

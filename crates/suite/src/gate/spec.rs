@@ -1,0 +1,283 @@
+//! The gate file (`decks/gate/gate.toml`): which scenes, which seeds, where the baselines live,
+//! the margins of the gate's own quantities and the trajectory horizon. Paths in the file are
+//! relative to the file's directory. Validation names the field, the value and the allowed range.
+
+use super::GateError;
+use granshear_compare::tolerances::{Margin, STEADY_QUANTITIES};
+use granshear_compare::Tolerances;
+use granshear_scene::Scene;
+use granshear_series::Quantity;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The gate file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GateFile {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Directory of the baselines, relative to the gate file.
+    pub baselines: PathBuf,
+    /// Comparator tolerances file (relative to the gate file); default: the comparator's
+    /// embedded `reference/tolerances.toml`.
+    #[serde(default)]
+    pub tolerances: Option<PathBuf>,
+    /// Runs executed at the same time (each run is single-threaded, so results do not depend
+    /// on this number).
+    #[serde(default = "two")]
+    pub workers: usize,
+    pub scene: Vec<GateScene>,
+    /// Margins of the gate's own steady quantities (names of `granshear_series::Quantity` that
+    /// the comparator does not judge, e.g. `sliding`, `eel`, `ekin`), in their own
+    /// (dimensionless) units: margin = max(abs, rel * |mean of the two sides|).
+    #[serde(default)]
+    pub extra: BTreeMap<String, Margin>,
+    pub trajectory: TrajectorySpec,
+}
+
+fn two() -> usize {
+    2
+}
+
+/// One gate scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GateScene {
+    /// Scene file, relative to the gate file.
+    pub file: PathBuf,
+    /// Seeds of the ensemble (the scene's own `seed` is replaced by each of these).
+    pub seeds: Vec<u64>,
+    /// Peer codes whose stored ensembles (if present) are compared too.
+    #[serde(default)]
+    pub peers: Vec<String>,
+    /// Strain from which the scene is steady (a property of the scene's design, checked every
+    /// run by MSER-5 on the ensemble-mean Z and p*): steady means are taken from here on.
+    pub steady_from: f64,
+}
+
+/// Short-horizon trajectory check.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectorySpec {
+    /// Seed whose prepared specimen is stored with the baseline and re-sheared.
+    pub seed: u64,
+    /// Shear steps re-run from the stored specimen.
+    pub steps: u64,
+    /// Largest accepted |current - baseline| / max|baseline| over the horizon, per quantity.
+    pub rel_tol: f64,
+    /// Quantities compared sample by sample.
+    #[serde(default = "traj_q")]
+    pub quantities: Vec<String>,
+}
+
+fn traj_q() -> Vec<String> {
+    ["p", "sxz", "T", "eel", "ekin"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+}
+
+/// A loaded and validated gate.
+#[derive(Debug, Clone)]
+pub struct GateSpec {
+    pub path: PathBuf,
+    pub file: GateFile,
+    /// Scenes as loaded (seed as in the file), parallel to `file.scene`.
+    pub scenes: Vec<Scene>,
+    pub baselines: PathBuf,
+    pub tolerances: Tolerances,
+}
+
+impl GateSpec {
+    /// The default gate file: `decks/gate/gate.toml` under the current directory, else under
+    /// the source tree this binary was built from.
+    pub fn default_path() -> PathBuf {
+        let local = PathBuf::from("decks/gate/gate.toml");
+        if local.is_file() {
+            return local;
+        }
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../decks/gate/gate.toml")
+    }
+
+    pub fn load(path: &Path) -> Result<GateSpec, GateError> {
+        let err = |message: String| GateError::Spec {
+            path: path.to_path_buf(),
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
+        let file: GateFile = toml::from_str(&text).map_err(|e| err(e.to_string()))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        if file.scene.is_empty() {
+            return Err(err("no [[scene]]: a gate needs at least one scene".into()));
+        }
+        if !(1..=64).contains(&file.workers) {
+            return Err(err(format!(
+                "field `workers` = {}: allowed 1 ..= 64",
+                file.workers
+            )));
+        }
+        let mut scenes = Vec::new();
+        let mut names = Vec::new();
+        for (i, gs) in file.scene.iter().enumerate() {
+            if gs.seeds.len() < 3 {
+                return Err(err(format!(
+                    "field `scene[{i}].seeds` has {} seed(s): allowed at least 3 (the ensemble spread sets the standard errors)",
+                    gs.seeds.len()
+                )));
+            }
+            let mut s = gs.seeds.clone();
+            s.sort_unstable();
+            s.dedup();
+            if s.len() != gs.seeds.len() {
+                return Err(err(format!(
+                    "field `scene[{i}].seeds` = {:?}: allowed distinct seeds only",
+                    gs.seeds
+                )));
+            }
+            for p in &gs.peers {
+                if granshear_peers::Code::from_name(p).is_none() {
+                    return Err(err(format!(
+                        "field `scene[{i}].peers` has {p:?}: allowed \"lammps\", \"liggghts\""
+                    )));
+                }
+            }
+            let scene = Scene::load(&dir.join(&gs.file))?;
+            if !(gs.steady_from.is_finite()
+                && gs.steady_from >= 0.0
+                && gs.steady_from <= 0.8 * scene.shear.strain)
+            {
+                return Err(err(format!(
+                    "field `scene[{i}].steady_from` = {}: allowed [0, 0.8 * shear.strain = {}] (at least a fifth of the run must be steady)",
+                    gs.steady_from,
+                    0.8 * scene.shear.strain
+                )));
+            }
+            if names.contains(&scene.name) {
+                return Err(err(format!(
+                    "scene name {:?} appears twice: baselines are stored by scene name",
+                    scene.name
+                )));
+            }
+            if !scene.faults.is_none() {
+                return Err(err(format!(
+                    "scene {} has deliberate faults set: a gate scene must be correct physics (inject faults with --inject)",
+                    scene.name
+                )));
+            }
+            if !gs.seeds.contains(&file.trajectory.seed) {
+                return Err(err(format!(
+                    "field `trajectory.seed` = {}: allowed one of scene[{i}].seeds {:?}",
+                    file.trajectory.seed, gs.seeds
+                )));
+            }
+            names.push(scene.name.clone());
+            scenes.push(scene);
+        }
+        for (name, m) in &file.extra {
+            if STEADY_QUANTITIES.contains(&name.as_str()) || Quantity::from_name(name).is_none() {
+                return Err(err(format!(
+                    "table `extra.{name}`: allowed a series quantity the comparator does not judge ({})",
+                    Quantity::ALL
+                        .iter()
+                        .map(|q| q.name())
+                        .filter(|n| !STEADY_QUANTITIES.contains(n))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )));
+            }
+            if !(m.rel.is_finite() && m.rel >= 0.0 && m.abs.is_finite() && m.abs >= 0.0)
+                || (m.rel == 0.0 && m.abs == 0.0)
+            {
+                return Err(err(format!(
+                    "table `extra.{name}`: rel = {}, abs = {}: allowed finite values >= 0, not both 0",
+                    m.rel, m.abs
+                )));
+            }
+        }
+        let t = &file.trajectory;
+        if t.steps == 0 || t.steps > 100_000 {
+            return Err(err(format!(
+                "field `trajectory.steps` = {}: allowed 1 ..= 100000",
+                t.steps
+            )));
+        }
+        if !(t.rel_tol.is_finite() && t.rel_tol > 0.0 && t.rel_tol < 1.0) {
+            return Err(err(format!(
+                "field `trajectory.rel_tol` = {}: allowed (0, 1)",
+                t.rel_tol
+            )));
+        }
+        for q in &t.quantities {
+            if Quantity::from_name(q).is_none() {
+                return Err(err(format!(
+                    "field `trajectory.quantities` has {q:?}: allowed {}",
+                    Quantity::ALL
+                        .iter()
+                        .map(|q| q.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )));
+            }
+        }
+        let tolerances = match &file.tolerances {
+            Some(p) => Tolerances::load(&dir.join(p))?,
+            None => Tolerances::default(),
+        };
+        Ok(GateSpec {
+            path: path.to_path_buf(),
+            baselines: dir.join(&file.baselines),
+            file,
+            scenes,
+            tolerances,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_gate_file_is_valid() {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../decks/gate/gate.toml");
+        let g = GateSpec::load(&p).unwrap();
+        assert!(!g.scenes.is_empty());
+        assert!(g.file.scene.iter().all(|s| s.seeds.len() >= 3));
+    }
+
+    #[test]
+    fn bad_gate_files_name_field_value_and_range() {
+        let dir = tempfile::tempdir().unwrap();
+        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../decks/gate");
+        for f in std::fs::read_dir(&src).unwrap() {
+            let f = f.unwrap().path();
+            if f.extension().is_some_and(|e| e == "toml") {
+                std::fs::copy(&f, dir.path().join(f.file_name().unwrap())).unwrap();
+            }
+        }
+        let good = std::fs::read_to_string(src.join("gate.toml")).unwrap();
+        let check = |text: String, want: &[&str]| {
+            let p = dir.path().join("bad.toml");
+            std::fs::write(&p, text).unwrap();
+            let e = GateSpec::load(&p).unwrap_err().to_string();
+            for w in want {
+                assert!(e.contains(w), "{e:?} lacks {w:?}");
+            }
+        };
+        check(
+            good.replace("workers = 2", "workers = 0"),
+            &["bad.toml", "`workers` = 0", "1 ..= 64"],
+        );
+        check(
+            good.replace("rel_tol = ", "rel_tol = 7 #"),
+            &["`trajectory.rel_tol` = 7", "(0, 1)"],
+        );
+        check(
+            good.replace("[extra.sliding]", "[extra.Z]"),
+            &["extra.Z", "allowed"],
+        );
+        check(good.replace("[[scene]]", "[[scenes]]"), &["bad.toml"]);
+    }
+}

@@ -1,0 +1,86 @@
+//! Power of the physics gate, measured: each injected physics error makes `granshear gate`
+//! fail against the committed baseline (reference/baselines/gate_dense, 8 seeds of N = 500,
+//! about 10 CPU-seconds per gate run), and the failing checks are named. Which layer catches
+//! which fault is asserted where the statistics have the power (mu = 0.25 and the missing
+//! Lees-Edwards velocity shift: steady means); k_t x 1.2, e_n = 0.6 and the missing tangent
+//! projection move the steady means by less than the ensemble can resolve within the
+//! comparator's margins and are caught by the short-horizon trajectory layer (their steady
+//! figures are printed). The clean engine passes (it reproduces the accepted baseline).
+
+use granshear_suite::gate::{run_gate, GateOptions, GateReport, GateSpec, Injection};
+use std::path::Path;
+
+fn gate(inject: Option<Injection>) -> GateReport {
+    let g = GateSpec::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("decks/gate/gate.toml"))
+        .unwrap();
+    let work = tempfile::tempdir().unwrap();
+    let mut opts = GateOptions::new(work.path().to_path_buf());
+    opts.inject = inject;
+    let r = run_gate(&g, &opts).unwrap();
+    println!("{}", r.render_text());
+    r
+}
+
+fn failures(r: &GateReport) -> Vec<String> {
+    r.scenes.iter().flat_map(|s| s.failures.clone()).collect()
+}
+
+fn statistical(r: &GateReport) -> Vec<String> {
+    failures(r)
+        .into_iter()
+        .filter(|f| f.starts_with("vs baseline:"))
+        .collect()
+}
+
+fn caught(inject: Injection, by_statistics: bool) -> GateReport {
+    let r = gate(Some(inject));
+    assert!(!r.pass, "{} was not caught", inject.describe());
+    let f = failures(&r);
+    assert!(
+        f.iter().any(|f| f.starts_with("trajectory:")),
+        "{}: trajectory layer silent: {f:?}",
+        inject.describe()
+    );
+    if by_statistics {
+        assert!(
+            !statistical(&r).is_empty(),
+            "{}: no steady quantity failed: {f:?}",
+            inject.describe()
+        );
+    }
+    r
+}
+
+#[test]
+fn clean_engine_passes_against_its_accepted_baseline() {
+    let r = gate(None);
+    assert!(r.pass, "{:?}", failures(&r));
+}
+
+#[test]
+fn kt_times_1_2_is_caught() {
+    caught(Injection::KtScale(1.2), false);
+}
+
+#[test]
+fn en_0_6_is_caught() {
+    caught(Injection::En(0.6), false);
+}
+
+#[test]
+fn mu_0_25_is_caught_by_the_steady_state() {
+    let r = caught(Injection::Mu(0.25), true);
+    let s = statistical(&r);
+    assert!(s.iter().any(|f| f.contains(" p differ")), "{s:?}");
+    assert!(s.iter().any(|f| f.contains("sliding differ")), "{s:?}");
+}
+
+#[test]
+fn missing_tangent_projection_is_caught() {
+    caught(Injection::NoTangentProjection, false);
+}
+
+#[test]
+fn missing_lees_edwards_velocity_shift_is_caught_by_the_steady_state() {
+    caught(Injection::NoLeVelocityShift, true);
+}
