@@ -25,6 +25,10 @@ enum Cmd {
     Validate(granshear_suite::cli::ValidateArgs),
     /// Validate a scene file and print it resolved, with its derived parameters.
     Scene(scene_cmd::SceneArgs),
+    /// Prepare (or reuse) a specimen and shear it: DIR/series.csv, run.json, windows.csv, specimen.json.
+    Run(granshear_engine::cli::RunArgs),
+    /// Run the three-step preparation only and write the specimen file.
+    Prepare(granshear_engine::cli::PrepareArgs),
     /// Generate a LAMMPS or LIGGGHTS deck (input script + data file) for a scene.
     Deck(granshear_peers::cli::DeckArgs),
     /// Run a scene on LAMMPS or LIGGGHTS and parse its log into DIR/series.csv + DIR/run.json.
@@ -44,6 +48,8 @@ fn main() -> ExitCode {
     let result = match cli.cmd {
         Cmd::Validate(a) => granshear_suite::cli::main(a),
         Cmd::Scene(a) => scene_cmd::main(a),
+        Cmd::Run(a) => granshear_engine::cli::main(a),
+        Cmd::Prepare(a) => granshear_engine::cli::prepare_main(a),
         Cmd::Deck(a) => granshear_peers::cli::deck_main(a),
         Cmd::External(a) => granshear_peers::cli::external_main(a),
         Cmd::Compare(a) => granshear_compare::cli::compare::main(a),
