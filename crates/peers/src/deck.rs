@@ -20,7 +20,9 @@
 //! * shear, walls: orthogonal box, boundary `p p f`; particles with centre below `wall_thickness`
 //!   (above L - `wall_thickness`) form the bottom (top) wall, frozen (`fix move linear`, spins 0)
 //!   at -V (+V) along x with V = rate L / 2; measurements over `wall_thickness + wall_exclusion`
-//!   < z < L - `wall_thickness - wall_exclusion`.
+//!   < z < L - `wall_thickness - wall_exclusion`. The contact virial there is the sum of the
+//!   per-atom halves (`compute stress/atom ... pair`) of the particles inside; granshear counts
+//!   the contacts whose midpoint is inside instead (0.6 % apart on the same state, N = 1000).
 //!
 //! Observables printed by `thermo` every `sample_every` shear steps, in the series format's
 //! scaling (crate `granshear-series`): `v_Z` (2C/N from `compute contact/atom`), `v_C` (C),
