@@ -17,6 +17,8 @@
 //!    between the first crossings of Z_c by (window mean + window sd) and (window mean - window
 //!    sd), combined in quadrature with the window quantisation w/sqrt(12) (and with the seed
 //!    spread for ensembles).
+//!    Informational **events** ([`EventResult`]): the strain where window sigma_p/p first falls
+//!    below the fluid/solid threshold (`onset.fluid_rel_sigma_p`), compared like the onset.
 //! 3. **Steady state** from the largest MSER-5 truncation strain of Z and p* over all runs (both
 //!    sides compared over the same strain range). Per run: block-averaged (Flyvbjerg-Petersen)
 //!    mean and standard error, df = ESS - 1. Per side: the average of the run means, standard
