@@ -4,7 +4,7 @@
 //! steady Z(nu) curves at different shear rates intersect at nu_c, Z_c) and for the onset of
 //! solidification (Z(gamma) crossing Z_c).
 
-/// Linear interpolation of the curve (xs, ys) at x; `None` outside [xs[0], xs[last]].
+/// Linear interpolation of the curve (xs, ys) at x; `None` outside `[xs[0], xs[last]]`.
 pub fn interp(xs: &[f64], ys: &[f64], x: f64) -> Option<f64> {
     if xs.is_empty() || x < xs[0] || x > xs[xs.len() - 1] {
         return None;
