@@ -148,9 +148,12 @@ fn cross_check(scene_file: &str, code: Code) {
     );
 }
 
+/// Strain 2 (about 17 s): at strain 1 the series is too short for its correlation time (the
+/// comparator says so: no blocking plateau) and the steady p came out 2.9 sigma apart; at strain 2
+/// 0.8 sigma, at strain 4 (by hand, below) 0.1 sigma.
 #[test]
 fn lammps_and_granshear_lees_edwards_n500() {
-    cross_check("le500.toml", Code::Lammps);
+    cross_check("le500_s2.toml", Code::Lammps);
 }
 
 /// By hand: per-step comparison of the first steps (GRANSHEAR_DEBUG_SCENE = a scene file).
