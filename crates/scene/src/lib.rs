@@ -515,7 +515,7 @@ impl Scene {
             unit("contact.et", et)?;
         }
         if let Some(r) = c.kt_over_kn {
-            if !(r.is_finite() && r >= 0.0 && r <= 10.0) {
+            if !(r.is_finite() && (0.0..=10.0).contains(&r)) {
                 return Err(range(file, "contact.kt_over_kn", r, "[0, 10]"));
             }
         }
