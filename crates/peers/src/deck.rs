@@ -29,7 +29,7 @@
 //! `v_p` and `v_sxx`..`v_syz` (contact virial plus the kinetic part m (v - u)(v - u) / V about the
 //! streaming profile u(z) = rate (z - L/2) e_x, compression positive), `v_T`
 //! (<|v - u|^2>/3), `v_ekin` ((kinetic about u + rotational) per particle), `v_ovl` (largest
-//! overlap / d, LAMMPS only) and `v_kep` (lab-frame kinetic energy per particle, used by stage (iii)).
+//! overlap / d over the whole box, walls included) and `v_kep` (lab-frame kinetic energy per particle, used by stage (iii)).
 
 use crate::data::{data_file, num, BoxShape};
 use crate::units::{check_conventions, dimless, stages, steps_for, wall_speed, Dimless};
@@ -408,21 +408,25 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
     }
     w.line("variable p equal (v_sxx+v_syy+v_szz)/3");
     w.line(format!("variable kep equal (c_gs_ke+c_gs_rot)/{n}"));
-    let ovl = if code == Code::Lammps {
-        w.line("compute gs_pl all pair/local dist");
-        w.line("compute gs_dmin all reduce min c_gs_pl");
-        w.line(format!(
-            "variable ovl equal ({}-c_gs_dmin)*(c_gs_dmin<{})",
-            num(dl.d),
-            num(dl.d)
-        ));
-        " v_ovl"
-    } else {
-        ""
-    };
-    w.line(format!(
-        "thermo_style custom step v_Z v_C v_p v_T v_sxx v_syy v_szz v_sxy v_sxz v_syz v_ekin{ovl} v_kep"
-    ));
+    match code {
+        // smallest centre distance of the pairs within the force cutoff (empty: 1e20)
+        Code::Lammps => {
+            w.line("compute gs_pl all pair/local dist");
+            w.line("compute gs_dmin all reduce min c_gs_pl");
+            w.line(format!(
+                "variable ovl equal ({}-c_gs_dmin)*(c_gs_dmin<{})",
+                num(dl.d),
+                num(dl.d)
+            ));
+        }
+        // largest overlap of the contacts (empty: -1e20)
+        Code::Liggghts => {
+            w.line("compute gs_pg all pair/gran/local delta");
+            w.line("compute gs_dmax all reduce max c_gs_pg[1]");
+            w.line("variable ovl equal c_gs_dmax*(c_gs_dmax>0.0)");
+        }
+    }
+    w.line("thermo_style custom step v_Z v_C v_p v_T v_sxx v_syy v_szz v_sxy v_sxz v_syz v_ekin v_ovl v_kep");
     w.line("thermo_modify norm no format float %.17g");
     w.line("fix gs_nve all nve/sphere");
     w.blank();

@@ -303,9 +303,6 @@ fn meta_for(
         start_note.to_string(),
         "not measured by this peer (empty columns): Z_nr, eel, sliding".into(),
     ];
-    if code == Code::Liggghts {
-        notes.push("not measured by this peer: max_overlap".into());
-    }
     if scene.shear.driver == Driver::Walls {
         notes.push(
             "walls driver: Z, p, T, stresses over the central region; contacts = half the contact count of particles in it"

@@ -260,7 +260,11 @@ fn liggghts_walls_shear_from_specimen() {
         s0.p
     );
     assert!(samples.iter().any(|x| x.z > 0.0));
-    assert!(samples.iter().all(|x| x.max_overlap.is_nan()));
+    assert!(samples
+        .iter()
+        .all(|x| x.max_overlap >= 0.0 && x.max_overlap < 0.05));
+    assert_eq!(samples[0].max_overlap, 0.0); // the lattice starts without contacts
+    assert!(samples.iter().any(|x| x.max_overlap > 0.0));
     let last = samples.last().unwrap();
     eprintln!(
         "liggghts walls: {} samples, Z(end) = {:.3}, p(end) = {:.3e}, {:.0} steps/s",
