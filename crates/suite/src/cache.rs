@@ -21,9 +21,18 @@ pub struct Cache {
     pub root: PathBuf,
 }
 
-/// Identity of the granshear source that produced a run: crate version, git commit, and a hash
-/// of uncommitted changes to the crates that determine the physics (so that editing the engine
-/// without committing does not reuse stale runs).
+/// Crates whose source determines a run's series (the physics and the peer decks).
+pub const PHYSICS_PATHS: [&str; 4] = [
+    "crates/engine",
+    "crates/scene",
+    "crates/series",
+    "crates/peers",
+];
+
+/// Identity of the granshear source that produces runs, for cache keys: the crate version and a
+/// hash of the committed trees of [`PHYSICS_PATHS`] plus any uncommitted change to them (so a
+/// commit elsewhere, say to the report, does not invalidate finished runs, while editing the
+/// engine without committing does). Returns (version, identity); "unknown" outside git.
 pub fn source_identity(repo: &Path) -> (String, String) {
     let version = env!("CARGO_PKG_VERSION").to_string();
     let git = |args: &[&str]| -> Option<String> {
@@ -37,35 +46,30 @@ pub fn source_identity(repo: &Path) -> (String, String) {
             .success()
             .then(|| String::from_utf8_lossy(&out.stdout).into_owned())
     };
-    let commit = git(&["rev-parse", "HEAD"])
-        .map(|s| s.trim().to_string())
-        .unwrap_or_else(|| "unknown".into());
-    let physics = [
-        "crates/engine",
-        "crates/scene",
-        "crates/series",
-        "crates/peers",
-    ];
-    let mut diff_args = vec!["diff", "HEAD", "--"];
-    diff_args.extend(physics);
-    let mut status_args = vec!["status", "--porcelain", "--untracked-files=all", "--"];
-    status_args.extend(physics);
-    let dirty = match (git(&diff_args), git(&status_args)) {
-        (Some(d), Some(s)) if !(d.is_empty() && s.is_empty()) => {
-            // Untracked files count by content, not only by name.
-            let mut key = d;
-            for line in s.lines().filter(|l| l.starts_with("??")) {
-                let f = repo.join(line[3..].trim());
-                key.push_str(line);
-                if let Ok(bytes) = std::fs::read(&f) {
-                    key.push_str(&sha256_hex(&bytes));
-                }
-            }
-            format!("+dirty.{}", &sha256_hex(key.as_bytes())[..12])
-        }
-        _ => String::new(),
+    let mut tree_args = vec!["ls-tree", "HEAD", "--"];
+    tree_args.extend(PHYSICS_PATHS);
+    let Some(trees) = git(&tree_args) else {
+        return (version, "unknown".into());
     };
-    (version, format!("{commit}{dirty}"))
+    let mut diff_args = vec!["diff", "HEAD", "--"];
+    diff_args.extend(PHYSICS_PATHS);
+    let mut status_args = vec!["status", "--porcelain", "--untracked-files=all", "--"];
+    status_args.extend(PHYSICS_PATHS);
+    let mut key = trees;
+    if let (Some(d), Some(st)) = (git(&diff_args), git(&status_args)) {
+        key.push_str(&d);
+        // Untracked files count by content, not only by name.
+        for line in st.lines().filter(|l| l.starts_with("??")) {
+            key.push_str(line);
+            if let Ok(bytes) = std::fs::read(repo.join(line[3..].trim())) {
+                key.push_str(&sha256_hex(&bytes));
+            }
+        }
+    }
+    (
+        version,
+        format!("src.{}", &sha256_hex(key.as_bytes())[..16]),
+    )
 }
 
 /// Hash of a list of key parts, 16 hex digits.
