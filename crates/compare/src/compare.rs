@@ -667,10 +667,18 @@ fn judge_steady(
     let e = tost(&ma, &mb, margin.at(centre), alpha);
     let mut verdict = e.verdict;
     if !(sa.plateau && sb.plateau) {
-        let sides: Vec<&str> = [("A", sa.plateau), ("B", sb.plateau)]
+        let sides: Vec<String> = [("A", &sa), ("B", &sb)]
             .iter()
-            .filter(|x| !x.1)
-            .map(|x| x.0)
+            .filter(|x| !x.1.plateau)
+            .map(|(name, e)| {
+                // tau_int >= n / (2 ESS) per run; 8 blocks at the Lee criterion need ~64 tau_int.
+                let per_run = e.n as f64 / e.runs as f64;
+                let tau = per_run / (2.0 * e.ess / e.runs as f64);
+                format!(
+                    "{name} ({per_run:.0} steady values per run, tau_int >= {tau:.1}: needs >= ~{:.0})",
+                    64.0 * tau
+                )
+            })
             .collect();
         notes.push(format!(
             "side {}: blocking found no plateau with >= 8 blocks (series short for its correlation time; run longer or give >= 3 seeds): standard error not trusted, agreement not claimed",
