@@ -10,8 +10,16 @@
 //!   per particle; fraction of sliding contacts; largest overlap.
 //!
 //! All results are made dimensionless with d, rho_p, k_n (paper, section 2) via
-//! `granshear_scene::Scales`. For the walls driver only mobile particles in the central region
-//! (z in [z_lo, z_hi]) and contacts whose midpoint is in it count; V is that region's volume.
+//! `granshear_scene::Scales`. For the walls driver only mobile particles whose centre is in the
+//! central region (z in [z_lo, z_hi)) count, and V is that region's volume. Contacts are shared
+//! out by the per-atom convention of LAMMPS `compute stress/atom`: each particle in the region
+//! takes half of each of its contacts, so a contact with both particles inside counts whole, one
+//! with one particle inside counts one half (its virial r_ij f_ij, spring energy, contact count
+//! and sliding count alike; the `contacts` column is then half the summed contact numbers of the
+//! particles inside, as in the peer decks). The largest overlap is over the contacts of the
+//! particles inside. In Lees-Edwards every particle is inside and every contact counts whole.
+//! (Before, a contact counted whole when its midpoint was inside: 0.6 % apart in p from the peer
+//! decks' per-atom estimator on the same state, N = 1000.)
 
 use crate::sim::Sim;
 use crate::vec3::norm2;
@@ -96,8 +104,9 @@ impl Observer {
         self.count.clear();
         self.count.resize(n, 0);
         let mut sc_ = [0.0f64; 6];
-        let mut contacts = 0usize;
-        let mut sliding = 0usize;
+        // contact and sliding counts, weighted by the per-atom halves (whole numbers in LE)
+        let mut contacts = 0.0f64;
+        let mut sliding = 0.0f64;
         let mut eel = 0.0;
         let mut max_ov = 0.0f64;
         for (k, p) in sim.nl.pairs.iter().enumerate() {
@@ -117,22 +126,23 @@ impl Observer {
             }
             self.count[i] += 1;
             self.count[j] += 1;
-            let zm = st.pos[i][2] - 0.5 * d[2];
-            if !region.contains(zm) {
+            // per-atom halves: weight 1 (both inside), 1/2 (one inside) or 0
+            let w = 0.5 * (inr[i] as u8 + inr[j] as u8) as f64;
+            if w == 0.0 {
                 continue;
             }
             let f = sim.obs[k].f;
-            sc_[0] += d[0] * f[0];
-            sc_[1] += d[1] * f[1];
-            sc_[2] += d[2] * f[2];
-            sc_[3] += 0.5 * (d[0] * f[1] + d[1] * f[0]);
-            sc_[4] += 0.5 * (d[0] * f[2] + d[2] * f[0]);
-            sc_[5] += 0.5 * (d[1] * f[2] + d[2] * f[1]);
-            contacts += 1;
+            sc_[0] += w * (d[0] * f[0]);
+            sc_[1] += w * (d[1] * f[1]);
+            sc_[2] += w * (d[2] * f[2]);
+            sc_[3] += w * (0.5 * (d[0] * f[1] + d[1] * f[0]));
+            sc_[4] += w * (0.5 * (d[0] * f[2] + d[2] * f[0]));
+            sc_[5] += w * (0.5 * (d[1] * f[2] + d[2] * f[1]));
+            contacts += w;
             if sim.obs[k].sliding {
-                sliding += 1;
+                sliding += w;
             }
-            eel += sim.law.energy(ov, p.shear);
+            eel += w * sim.law.energy(ov, p.shear);
             max_ov = max_ov.max(ov);
         }
         let zsum: u64 = (0..n)
@@ -156,13 +166,13 @@ impl Observer {
             syz: s[5],
             ekin: ekin / nrf / sc.energy,
             eel: eel / nrf / sc.energy,
-            sliding: if contacts > 0 {
-                sliding as f64 / contacts as f64
+            sliding: if contacts > 0.0 {
+                sliding / contacts
             } else {
                 0.0
             },
             max_overlap: max_ov / sc.length,
-            contacts: contacts as f64,
+            contacts,
             ..Sample::default()
         }
     }
@@ -236,5 +246,76 @@ impl Observer {
         } else {
             0.0
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::prepare::sim_from_specimen;
+    use granshear_scene::Scene;
+    use granshear_series::Specimen;
+
+    /// Two resting overlapping pairs along z in a 10 d box: pair A-B straddles the region's
+    /// lower face (A below, B and the contact midpoint above), pair C-D lies inside. Per-atom
+    /// halves count A-B as one half: region virial x V = 0.75 of the whole-box virial x V.
+    #[test]
+    fn walls_region_counts_a_straddling_contact_as_one_half() {
+        let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../decks/small/small_packing_nu060_r1e-3_walls.toml");
+        let scene = Scene::load(&p).unwrap();
+        let dia = scene.particles.diameter;
+        let m = scene.derived().mass;
+        let l = 10.0 * dia;
+        let z = |f: f64| f * dia;
+        let sp = Specimen {
+            format_version: granshear_series::specimen::SPECIMEN_VERSION,
+            preparation_hash: String::new(),
+            scene_name: "halves".into(),
+            seed: 0,
+            lx: l,
+            ly: l,
+            lz: l,
+            le_offset: 0.0,
+            diameter: vec![dia; 4],
+            mass: vec![m; 4],
+            pos: vec![
+                [z(5.0), z(5.0), z(4.9)],
+                [z(5.0), z(5.0), z(5.85)],
+                [z(2.0), z(2.0), z(6.5)],
+                [z(2.0), z(2.0), z(7.45)],
+            ],
+            vel: vec![[0.0; 3]; 4],
+            omega: vec![[0.0; 3]; 4],
+            contacts: Vec::new(),
+            z0: 0.0,
+            p0: 0.0,
+            ke_final: 0.0,
+            stage_times: [0.0; 3],
+            wall_time_s: 0.0,
+        };
+        let mut sim = sim_from_specimen(&scene, &sp, 0.3, 1).unwrap();
+        sim.compute_forces(true);
+        let sc = scene.scales();
+        let mut ob = Observer::default();
+        let whole = ob.measure(&sim, 0.0, Region::whole(), &sc);
+        let region = Region {
+            z_lo: z(5.0),
+            z_hi: z(8.0),
+            mobile_only: false,
+            whole: false,
+        };
+        let part = ob.measure(&sim, 0.0, region, &sc);
+        assert_eq!(whole.contacts, 2.0);
+        assert_eq!(part.contacts, 1.5);
+        assert!(whole.szz > 0.0);
+        let ratio = part.szz * 3.0 / (whole.szz * 10.0);
+        assert!((ratio - 0.75).abs() < 1e-12, "ratio {ratio}");
+        // three of the four particles are inside, with 1 + 1 + 1 contacts
+        assert_eq!(part.z, 1.0);
+        // spring energy per particle: (1/2 + 1) pair energies over 3 particles
+        let ratio_e = part.eel * 3.0 / (whole.eel * 4.0);
+        assert!((ratio_e - 0.75).abs() < 1e-12, "energy ratio {ratio_e}");
+        assert!(part.max_overlap > 0.0);
     }
 }
