@@ -62,8 +62,38 @@ fn timed(
         }
         best = best.min(thread_cpu_seconds() - c0);
         pos = sim.st.pos.clone();
+        eprintln!(
+            "    {steps} steps: {:.3} CPU s, {} neighbour-list builds, {} pairs",
+            thread_cpu_seconds() - c0,
+            sim.nl.builds,
+            sim.nl.pairs.len()
+        );
     }
     Ok((best, pos))
+}
+
+/// A variant to time: how to build its simulation, and (every, rate, scene) when it observes.
+type Variant<'a> = (&'a dyn Fn() -> Result<Sim>, Option<(u64, f64, &'a Scene)>);
+
+/// Time the specialised (`a`) and the general (`b`) variant alternately, `repeat` times each,
+/// so that both see the same machine load; best of each.
+fn interleaved(
+    a: Variant<'_>,
+    b: Variant<'_>,
+    steps: u64,
+    repeat: usize,
+) -> Result<(f64, f64, f64)> {
+    let (mut ta, mut tb) = (f64::INFINITY, f64::INFINITY);
+    let (mut pa, mut pb) = (Vec::new(), Vec::new());
+    for _ in 0..repeat.max(1) {
+        let (t, p) = timed(a.0, steps, 1, a.1)?;
+        ta = ta.min(t);
+        pa = p;
+        let (t, p) = timed(b.0, steps, 1, b.1)?;
+        tb = tb.min(t);
+        pb = p;
+    }
+    Ok((ta, tb, max_dx(&pa, &pb)))
 }
 
 fn max_dx(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
@@ -107,13 +137,12 @@ pub fn measure(
             Ok(b)
         };
         let load = load_average();
-        let (ta, pa) = timed(&mk, steps, repeat, None)?;
-        let (tb, pb) = timed(&gen, steps, repeat, None)?;
+        let (ta, tb, dx) = interleaved((&mk, None), (&gen, None), steps, repeat)?;
         push(Saving {
             skip: "frictionless: no history, no spins".into(),
             specialised_s: ta,
             general_s: tb,
-            max_dx: max_dx(&pa, &pb),
+            max_dx: dx,
             load,
         });
     }
@@ -133,13 +162,12 @@ pub fn measure(
             Ok(b)
         };
         let load = load_average();
-        let (ta, pa) = timed(&mk, steps, repeat, None)?;
-        let (tb, pb) = timed(&gen, steps, repeat, None)?;
+        let (ta, tb, dx) = interleaved((&mk, None), (&gen, None), steps, repeat)?;
         push(Saving {
             skip: "elastic (e = 1): no dashpot".into(),
             specialised_s: ta,
             general_s: tb,
-            max_dx: max_dx(&pa, &pb),
+            max_dx: dx,
             load,
         });
     }
@@ -152,13 +180,12 @@ pub fn measure(
             Ok(b)
         };
         let load = load_average();
-        let (ta, pa) = timed(&mk, steps, repeat, None)?;
-        let (tb, pb) = timed(&gen, steps, repeat, None)?;
+        let (ta, tb, dx) = interleaved((&mk, None), (&gen, None), steps, repeat)?;
         push(Saving {
             skip: "no shear: no Lees-Edwards shift".into(),
             specialised_s: ta,
             general_s: tb,
-            max_dx: max_dx(&pa, &pb),
+            max_dx: dx,
             load,
         });
     }
@@ -171,13 +198,17 @@ pub fn measure(
             Ok(sim)
         };
         let load = load_average();
-        let (ta, pa) = timed(&mk, steps, repeat, Some((every, rate, &scene)))?;
-        let (tb, pb) = timed(&mk, steps, repeat, Some((1, rate, &scene)))?;
+        let (ta, tb, dx) = interleaved(
+            (&mk, Some((every, rate, &scene))),
+            (&mk, Some((1, rate, &scene))),
+            steps,
+            repeat,
+        )?;
         push(Saving {
             skip: format!("observables every {every} steps, not every step"),
             specialised_s: ta,
             general_s: tb,
-            max_dx: max_dx(&pa, &pb),
+            max_dx: dx,
             load,
         });
     }
