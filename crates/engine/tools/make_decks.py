@@ -9,7 +9,10 @@ k_n d^2 or 5000 t*. Rates 3.16e-5 (the paper's) and the faster 1e-4, 3.16e-4, 1e
 
 Small tier (names start with small_): N = 500, same law, shorter preparation (compression 3000 t*: at N = 500, 1000 t* left nu = 0.59, mu0 = 0.5 a gas,
 3000 t* gave Z0 = 4.47, p0* = 1.47e-3; relaxation <= 2000 t*),
-rate 1e-3 to strain 0.3 (window 0.01), plus a walls-driver variant (N = 1500): for tests and the quick tier.
+rate 1e-3 to strain 0.3 (window 0.01), plus walls-driver variants (N = 1500): for tests and the quick tier.
+Two walls variants per scene: `_walls` with the default sliding rule (spring-and-dashpot, LAMMPS's
+gran/hooke/history; LIGGGHTS refuses it) and `_walls_springonly` with contact.sliding = "spring-only"
+(LIGGGHTS's tangential history; LAMMPS refuses it), so each peer has shipped walls scenes to run.
 """
 import os
 
@@ -19,7 +22,7 @@ PAPER_B = {0.59: (1.85e-3, 4.54), 0.60: (2.05e-3, 4.73), 0.62: (2.12e-3, 5.75)}
 
 
 def deck(name, desc, n, nu, nu0, mu0, rate, strain, comp, relax, gas_time=200.0, driver=None,
-         seed=1):
+         seed=1, sliding=None):
     lines = [
         f'name = "{name}"',
         f'description = """{desc}"""',
@@ -35,6 +38,10 @@ def deck(name, desc, n, nu, nu0, mu0, rate, strain, comp, relax, gas_time=200.0,
         "en = 0.7",
         "et = 0.7",
         "mu = 0.3",
+    ]
+    if sliding:
+        lines.append(f'sliding = "{sliding}"')
+    lines += [
         "",
         "[integration]",
         "dt_over_tc = 0.02",
@@ -102,6 +109,15 @@ def main():
             with open(f"decks/small/{name}.toml", "w") as f:
                 f.write(deck(name, desc, 1500, nu, nu0, mu0, 1e-3, 0.3, 3000.0, 2000.0,
                              gas_time=50.0, driver="walls"))
+            name = f"small_{kind}_nu{tag(nu)}_r1e-3_walls_springonly"
+            desc = (f"Walls-driver variant for LIGGGHTS (two rough frozen walls at -V, +V, measured "
+                    f"3 d away from them; sliding = spring-only: on sliding the tangential spring "
+                    f"alone is truncated to mu |f_n| and the tangential dashpot is dropped, the only "
+                    f"rule LIGGGHTS has) of the small {ref}: N = 1500, nu = {nu}. The preparation "
+                    f"uses the same rule, so its specimen differs from the _walls scene's.")
+            with open(f"decks/small/{name}.toml", "w") as f:
+                f.write(deck(name, desc, 1500, nu, nu0, mu0, 1e-3, 0.3, 3000.0, 2000.0,
+                             gas_time=50.0, driver="walls", sliding="spring-only"))
 
 
 if __name__ == "__main__":
