@@ -44,10 +44,19 @@ pub fn peer_version(code: Code) -> Option<String> {
     Some(format!("{} {v} ({})", code.name(), program.display()))
 }
 
+/// What [`prepare`] stores, part of the specimen cache key (change it when that changes).
+pub const SPECIMEN_KIND: &str = "prepared, tangential history cleared";
+
 /// Prepare the specimen of `scene` into `file` (atomically).
+///
+/// The stored specimen carries no tangential spring history: neither LAMMPS nor LIGGGHTS can read
+/// it from a data file, so every code of a suite (granshear included) starts the shear from the
+/// same positions, velocities and spins with all springs at zero — like for like.
 pub fn prepare(scene: &Scene, file: &Path, threads: usize) -> Result<(), String> {
     let sp = granshear_engine::prepare(scene, threads, false).map_err(|e| e.to_string())?;
-    sp.write(file).map_err(|e| e.to_string())
+    granshear_peers::data::without_history(&sp)
+        .write(file)
+        .map_err(|e| e.to_string())
 }
 
 /// Run `scene` in `code` from the prepared `specimen` into `out`.

@@ -229,7 +229,11 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
     let mut specimens: Vec<(String, Scene, PathBuf)> = Vec::new(); // (spec key, scene, file)
     let mut scene_specimen: Vec<(String, String)> = Vec::new(); // (scene name, spec key)
     for ss in &suite.scenes {
-        let sk = key(&[&ss.scene.preparation_hash(), &engine_id]);
+        let sk = key(&[
+            &ss.scene.preparation_hash(),
+            &engine_id,
+            backend::SPECIMEN_KIND,
+        ]);
         let file = cache
             .specimen_dir(&ss.scene.name, &sk)
             .join("specimen.json");
