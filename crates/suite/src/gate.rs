@@ -7,14 +7,14 @@
 //! why, who, when, the git commit and the scene hashes in `PROVENANCE.json` and appends to
 //! `HISTORY.jsonl`.
 //!
-//! Three layers of checks, each of which can fail the gate (see [`check`]):
-//! 1. **Steady statistics** by the comparator (`granshear_compare::compare_runs`, its default
-//!    tolerances, seed ensembles on both sides): Z, p*, T*, sigma_xz/p and the onset;
-//! 2. **Gate quantities** the comparator does not judge (sliding fraction, energies): TOST on
-//!    the seed ensembles' steady means with margins kept as data in the gate file;
-//! 3. **Short-horizon trajectory**: from the baseline's stored specimen, the first few hundred
+//! Layers of checks, each of which can fail the gate (details in [`check`]):
+//! 1. **steady means** of Z, p*, T*, sigma_xz/p with the comparator's margins and of the gate's
+//!    own quantities (sliding fraction, energies), TOST on the seed ensembles;
+//! 2. the comparator's **solidification onset**;
+//! 3. **short-horizon trajectory**: from the baseline's stored specimen, the first few hundred
 //!    steps must reproduce the baseline series to a relative tolerance far above round-off
-//!    growth and far below any first-order change of the force law.
+//!    growth and far below any first-order change of the force law;
+//! 4. stored **peer** ensembles, judged like 1.
 //!
 //! Modules: [`spec`] (gate file), [`baseline`] (storage and provenance), [`check`] (running and
 //! judging), [`cli`] (command line). All compared quantities are dimensionless (scaled by d,

@@ -1,16 +1,27 @@
 //! Running the gate and judging it ([`run_gate`]), and accepting a new baseline ([`accept`]).
 //!
-//! For every gate scene: the current engine runs the whole pipeline (three-step preparation and
-//! shear) once per seed, single-threaded, runs in parallel over `workers`; then
-//! 1. the comparator compares the current ensemble with the baseline ensemble (its default
-//!    tolerances unless the gate file names others): Z, p*, T*, sigma_xz/p, onset;
-//! 2. each gate quantity (`[extra.*]`: sliding fraction, energies per particle / (k_n d^2)) is
-//!    judged by TOST on the seed means over the comparator's steady range: side mean, standard
-//!    error from the between-seed spread (df = seeds - 1), margin max(abs, rel |mean|);
-//! 3. the trajectory seed's stored specimen is sheared for `trajectory.steps` steps and every
-//!    common sample is compared with the baseline series: the largest
-//!    |current - baseline| / max|baseline| per quantity must stay below `rel_tol`;
-//! 4. stored peer ensembles are compared with the current ensemble by the comparator.
+//! For every gate scene the current engine runs the whole pipeline (three-step preparation and
+//! shear) once per seed, single-threaded, runs in parallel over `workers`. Then:
+//! 1. **Steady means** ([`judge_quantities`]): for Z, p*, T*, sigma_xz/p with the comparator's
+//!    margins (its tolerances file, default `reference/tolerances.toml`) and for the gate's own
+//!    quantities (`[extra.*]`, e.g. the sliding fraction and ekin / (k_n d^2)), TOST at the
+//!    comparator's alpha on the seed means over [steady_from, end]: side mean, standard error
+//!    from the between-seed spread, df = seeds - 1, Welch. Independent seeds make this exact
+//!    whatever the autocorrelation inside a run.
+//! 2. The comparator itself (`compare_runs`) on the two ensembles: its **onset** verdict
+//!    counts; its steady verdicts are shown for information only, because its MSER-5
+//!    truncation is the latest over all runs and with 16 noisy N = 500 runs one of them
+//!    usually sits at the search bound, which forbids "agree" (measured on the gate scene:
+//!    8 of 8 runs of identical physics judged "inconclusive"). The steady start is instead a
+//!    property of the gate scene (`steady_from`), checked by MSER-5 on the *ensemble mean*
+//!    ([`ensemble_steady`], a note when late).
+//! 3. **Trajectory** ([`check_trajectory`]): the baseline's stored specimen of the trajectory
+//!    seed is sheared for `trajectory.steps` steps and every common sample is compared with the
+//!    baseline series: max |current - baseline| / max |baseline| per quantity <= `rel_tol`.
+//!    Round-off growth over the horizon is ~1e-13, a first-order change of the force law
+//!    1e-3 or more (tests/gate_trajectory.rs).
+//! 4. Stored peer ensembles (e.g. LAMMPS on the same specimens) are judged like 1 with the
+//!    comparator's margins, on the quantities both codes measure.
 //!
 //! A scene passes when every required verdict is "agree" (equivalence shown: "inconclusive"
 //! fails too, the burden of proof is on agreement) and the trajectory is reproduced.
@@ -669,9 +680,15 @@ fn judge_scene(
             } else {
                 None
             };
-            quantity_failures(&format!("vs {code}"), &q, &mut failures);
+            let mut pf = Vec::new();
+            quantity_failures(&format!("vs {code}"), &q, &mut pf);
             if let Some(e) = &error {
-                failures.push(format!("vs {code}: {e}"));
+                pf.push(format!("vs {code}: {e}"));
+            }
+            if gs.peers_required {
+                failures.extend(pf);
+            } else {
+                notes.extend(pf.into_iter().map(|f| format!("{f} (peers not required)")));
             }
             peers.push(PeerResult {
                 code: code.clone(),

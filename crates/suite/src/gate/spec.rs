@@ -41,6 +41,10 @@ fn two() -> usize {
     2
 }
 
+fn yes() -> bool {
+    true
+}
+
 /// One gate scene.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -52,6 +56,9 @@ pub struct GateScene {
     /// Peer codes whose stored ensembles (if present) are compared too.
     #[serde(default)]
     pub peers: Vec<String>,
+    /// Whether a peer disagreement fails the gate (default true); false reports it only.
+    #[serde(default = "yes")]
+    pub peers_required: bool,
     /// Strain from which the scene is steady (a property of the scene's design, checked every
     /// run by MSER-5 on the ensemble-mean Z and p*): steady means are taken from here on.
     pub steady_from: f64,
