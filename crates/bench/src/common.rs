@@ -41,14 +41,13 @@ pub fn set_steps(scene: &mut Scene, steps: u64) {
     let d = scene.derived();
     let rate_dt = scene.shear.rate * (d.dt / scene.scales().time);
     scene.shear.strain = (steps as f64 - 0.5) * rate_dt;
-    let every = scene.derived().sample_every;
-    // Keep the window no longer than the run (validation) and the sampling unchanged.
+    // Keep the window no longer than the run and the sample interval within the window
+    // (validation); the sampling is unchanged unless the run is shorter than one interval.
     if scene.shear.window > scene.shear.strain {
         let si = scene.derived().sample_interval;
-        scene.shear.sample_interval = Some(si);
         scene.shear.window = scene.shear.strain;
+        scene.shear.sample_interval = Some(si.min(scene.shear.strain));
     }
-    debug_assert_eq!(scene.derived().sample_every, every);
 }
 
 /// A prepared specimen for `scene` (serial preparation), from `cache` when present.
@@ -247,4 +246,54 @@ pub fn parse_list(name: &str, s: &str, lo: usize, hi: usize) -> Result<Vec<usize
         bail!("{name} = `{s}`: give at least one value ({lo} ..= {hi})");
     }
     Ok(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lammps_cpu_time_sums_the_shear_runs_only() {
+        let m = granshear_peers::deck::SHEAR_MARKER;
+        let log = format!(
+            "Loop time of 9.0 on 1 procs for 100 steps with 10 atoms\n\n50.0% CPU use with 1 MPI tasks x 1 OpenMP threads\n\
+             print \"{m}\"\n{m}\nLoop time of 1e-06 on 2 procs for 0 steps with 10 atoms\n\n0.0% CPU use with 2 MPI tasks x 1 OpenMP threads\n\
+             Loop time of 2.0 on 2 procs for 100 steps with 10 atoms\n\nPerformance: 1 tau/day, 50 timesteps/s\n25.0% CPU use with 2 MPI tasks x 1 OpenMP threads\n"
+        );
+        let c = lammps_cpu_seconds(&log).unwrap();
+        assert!((c - 1.0).abs() < 1e-12, "{c}");
+        assert_eq!(lammps_cpu_seconds("no marker"), None);
+    }
+
+    #[test]
+    fn lists_name_the_option_and_range() {
+        assert_eq!(
+            parse_list("--n", "500, 2000", 2, 10)
+                .err()
+                .unwrap()
+                .to_string(),
+            "--n = 500: allowed 2 ..= 10"
+        );
+        assert_eq!(parse_list("--n", "2,3", 2, 10).unwrap(), vec![2, 3]);
+        assert!(parse_list("--threads", "x", 1, 256)
+            .unwrap_err()
+            .to_string()
+            .contains("--threads = `x`"));
+        assert!(parse_list("--threads", "", 1, 256).is_err());
+    }
+
+    #[test]
+    fn set_steps_gives_exactly_that_many_steps_and_keeps_sampling() {
+        let base = Scene::load(Path::new(BASE_SCENE)).unwrap();
+        let every = base.derived().sample_every;
+        for k in [10u64, 100, 1000, 2000, 12345] {
+            let mut s = base.clone();
+            set_steps(&mut s, k);
+            assert_eq!(s.derived().shear_steps, k);
+            s.validate("t").unwrap();
+            if k >= 1000 {
+                assert_eq!(s.derived().sample_every, every);
+            }
+        }
+    }
 }
