@@ -55,9 +55,12 @@ pub struct VerdictRow {
     pub subject: String,
     /// Quantity name (Z, p, T, nu_c, ...).
     pub quantity: String,
-    /// Measured statistic (a difference, a ratio, a critical value), dimensionless.
+    /// Measured statistic (a difference, a ratio, a critical value), dimensionless. NaN (JSON
+    /// null) when nothing was measured.
+    #[serde(deserialize_with = "nan_if_null")]
     pub value: f64,
-    /// Confidence interval of `value` (lo, hi), when one was computed.
+    /// Confidence interval of `value` (lo, hi), when one was computed (NaN ends read from null).
+    #[serde(deserialize_with = "nan_pair")]
     pub ci: Option<(f64, f64)>,
     /// What it was compared with, in words, e.g. "|diff| <= 0.05" or "0.596 +- 0.006".
     pub expected: String,
@@ -65,6 +68,16 @@ pub struct VerdictRow {
     /// Further detail (reason of an error, the two means, ...).
     #[serde(default)]
     pub detail: String,
+}
+
+/// serde_json writes NaN as null; read null back as NaN.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+fn nan_pair<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<(f64, f64)>, D::Error> {
+    let v = Option::<(Option<f64>, Option<f64>)>::deserialize(d)?;
+    Ok(v.map(|(a, b)| (a.unwrap_or(f64::NAN), b.unwrap_or(f64::NAN))))
 }
 
 /// A figure file in the report directory.
@@ -228,6 +241,17 @@ figure img{width:100%;border:1px solid #e3e3e3} figcaption{font-size:.85em;color
 .help{background:#f7f9fc;border:1px solid #dde4ee;border-radius:6px;padding:8px 14px;font-size:.9em}
 "#;
 
+/// The first `n` "; "-separated clauses of a detail text (the summary table keeps the verdict and
+/// the two means; the scene's own table has the full notes).
+fn first_clauses(s: &str, n: usize) -> String {
+    let parts: Vec<&str> = s.split("; ").collect();
+    if parts.len() <= n {
+        s.to_string()
+    } else {
+        format!("{} (more below)", parts[..n].join("; "))
+    }
+}
+
 fn verdict_table_html(out: &mut String, rows: &[VerdictRow], with_subject: bool) {
     out.push_str("<table><tr><th>status</th><th>check</th>");
     if with_subject {
@@ -247,14 +271,15 @@ fn verdict_table_html(out: &mut String, rows: &[VerdictRow], with_subject: bool)
         if with_subject {
             let _ = write!(out, "<td>{}</td>", esc(&r.subject));
         }
-        let _ = writeln!(
+        let _ =
+            writeln!(
             out,
             "<td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{}</td><td>{}</td></tr>",
             esc(&r.quantity),
             num(r.value),
             ci_text(r.ci),
             esc(&r.expected),
-            esc(&r.detail)
+            esc(&if with_subject { first_clauses(&r.detail, 2) } else { r.detail.clone() })
         );
     }
     out.push_str("</table>\n");

@@ -262,6 +262,12 @@ fn report_writes_html_markdown_json_with_verdicts() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap())
             .unwrap();
     assert_eq!(back, r);
+    // Unmeasured values (NaN, written as null) read back as NaN.
+    let mut nan_row = row(Status::Error, "Z");
+    nan_row.value = f64::NAN;
+    nan_row.ci = Some((f64::NAN, 1.0));
+    let back: VerdictRow = serde_json::from_str(&serde_json::to_string(&nan_row).unwrap()).unwrap();
+    assert!(back.value.is_nan() && back.ci.unwrap().0.is_nan() && back.ci.unwrap().1 == 1.0);
     // A report with nothing evaluated proves nothing.
     assert_eq!(Report::default().overall(), Status::Error);
     if let Ok(keep) = std::env::var("GRANSHEAR_KEEP_REPORT") {

@@ -33,6 +33,9 @@ pub struct ValidateArgs {
     /// Repository root (decks/, reference/); default: found upwards from the current directory.
     #[arg(long)]
     pub repo: Option<PathBuf>,
+    /// Only re-render DIR/index.html and DIR/report.md from DIR/report.json (no runs).
+    #[arg(long, value_name = "DIR")]
+    pub rerender: Option<PathBuf>,
 }
 
 /// The repository root: the first ancestor of the current directory with `decks/suites/`, else
@@ -51,6 +54,20 @@ pub fn find_repo() -> PathBuf {
 
 pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
     let t0 = Instant::now();
+    if let Some(dir) = &args.rerender {
+        let f = dir.join("report.json");
+        let text = std::fs::read_to_string(&f)
+            .with_context(|| format!("--rerender: reading {}", f.display()))?;
+        let report: granshear_report::Report = serde_json::from_str(&text)
+            .with_context(|| format!("--rerender: {} is not a report", f.display()))?;
+        write_report(dir, &report)?;
+        println!(
+            "{}: re-rendered {}",
+            report.overall().word(),
+            dir.join("index.html").display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
     let repo = args.repo.clone().unwrap_or_else(find_repo);
     let file = spec::resolve(&args.suite, &repo);
     if !file.is_file() {

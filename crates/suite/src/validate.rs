@@ -122,7 +122,7 @@ fn comparison_rows(
             r.value = e.diff;
             r.ci = Some((e.ci_lo, e.ci_hi));
             r.expected = format!(
-                "|a - b| < {} ({level:.0}% interval inside)",
+                "|a - b| < {} ({level:.0}%)",
                 granshear_report::page::num(e.margin)
             );
         }
@@ -156,7 +156,7 @@ fn comparison_rows(
             r.value = e.diff;
             r.ci = Some((e.ci_lo, e.ci_hi));
             r.expected = format!(
-                "|a - b| < {} ({level:.0}% interval inside)",
+                "|a - b| < {} ({level:.0}%)",
                 granshear_report::page::num(e.margin)
             );
         }
@@ -655,7 +655,7 @@ fn sweep_section(
                         );
                         r.detail = format!(
                             "{}; {level:.0}% bootstrap interval; curves cross in {:.0}% of {} replicates{}",
-                            format!("{:?}", c.status).to_lowercase(),
+                            match c.status { CheckStatus::Within => "within", CheckStatus::Outside => "outside", CheckStatus::TooUncertain => "too uncertain" },
                             100.0 * cr.bootstrap_cross_share,
                             cr.bootstrap_reps,
                             if cr.notes.is_empty() { String::new() } else { format!("; {}", short_paths(&cr.notes.join("; "))) }
