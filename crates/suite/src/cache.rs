@@ -108,6 +108,29 @@ impl Cache {
         Ok(dir)
     }
 
+    /// Remove scratch directories left by suites that were interrupted (their process is gone;
+    /// Linux: no `/proc/<pid>`). Returns how many were removed.
+    pub fn sweep_stale_partials(&self) -> usize {
+        let Ok(rd) = std::fs::read_dir(self.root.join("runs")) else {
+            return 0;
+        };
+        let mut n = 0;
+        for e in rd.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let Some(rest) = name.strip_prefix(".partial-") else {
+                continue;
+            };
+            let Some(pid) = rest.rsplit('-').next().and_then(|p| p.parse::<u32>().ok()) else {
+                continue;
+            };
+            let alive = pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists();
+            if !alive && std::fs::remove_dir_all(e.path()).is_ok() {
+                n += 1;
+            }
+        }
+        n
+    }
+
     /// Move a finished run into place. Refuses a run whose `run.json` is missing or says
     /// `complete = false` (the scratch directory is kept for inspection).
     pub fn commit_run(&self, partial: &Path, final_dir: &Path) -> Result<(), String> {
@@ -195,6 +218,12 @@ mod tests {
         write_meta(&part.join("run.json"), &meta(true)).unwrap();
         c.commit_run(&part, &fin).unwrap();
         assert!(c.has_run(&fin) && !part.exists());
+        // A scratch directory of a dead process is swept, one of this process is kept.
+        let dead = tmp.path().join("runs/.partial-s-granshear-x-4294967295");
+        std::fs::create_dir_all(&dead).unwrap();
+        let mine = c.partial_dir(&c.run_dir("t", "granshear", "k")).unwrap();
+        assert_eq!(c.sweep_stale_partials(), 1);
+        assert!(!dead.exists() && mine.exists());
     }
 
     #[test]

@@ -196,6 +196,13 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
     let (version, commit) = crate::cache::source_identity(&opts.repo);
     let engine_id = format!("granshear {version} {commit}");
     let mut results = Results::default();
+    let swept = cache.sweep_stale_partials();
+    if swept > 0 {
+        log(
+            start,
+            &format!("removed {swept} partial run(s) left by an interrupted suite"),
+        );
+    }
 
     // Peer programs: which are present, with their version banners (part of the cache key).
     let mut peer_ids: Vec<(Code, Option<String>)> = Vec::new();
