@@ -6,25 +6,31 @@
 
 use crate::state::State;
 
+/// Half kick of particle `i`: v += dt/2 f/m and, with `spin`, omega += dt/2 torque/I.
+#[inline(always)]
+fn half_kick(st: &mut State, i: usize, h: f64, spin: bool) {
+    let a = st.inv_mass[i] * h;
+    let f = st.force[i];
+    let v = &mut st.vel[i];
+    v[0] += a * f[0];
+    v[1] += a * f[1];
+    v[2] += a * f[2];
+    if spin {
+        let b = st.inv_inertia[i] * h;
+        let t = st.torque[i];
+        let w = &mut st.omega[i];
+        w[0] += b * t[0];
+        w[1] += b * t[1];
+        w[2] += b * t[2];
+    }
+}
+
 /// First half kick and drift. `spin`: integrate angular velocities (frictional kernels only).
 pub fn first_half(st: &mut State, dt: f64, spin: bool) {
     let h = 0.5 * dt;
     for i in 0..st.pos.len() {
         if st.mobile[i] {
-            let a = st.inv_mass[i] * h;
-            let f = st.force[i];
-            let v = &mut st.vel[i];
-            v[0] += a * f[0];
-            v[1] += a * f[1];
-            v[2] += a * f[2];
-            if spin {
-                let b = st.inv_inertia[i] * h;
-                let t = st.torque[i];
-                let w = &mut st.omega[i];
-                w[0] += b * t[0];
-                w[1] += b * t[1];
-                w[2] += b * t[2];
-            }
+            half_kick(st, i, h, spin);
         }
         let v = st.vel[i];
         let p = &mut st.pos[i];
@@ -38,22 +44,8 @@ pub fn first_half(st: &mut State, dt: f64, spin: bool) {
 pub fn second_half(st: &mut State, dt: f64, spin: bool) {
     let h = 0.5 * dt;
     for i in 0..st.pos.len() {
-        if !st.mobile[i] {
-            continue;
-        }
-        let a = st.inv_mass[i] * h;
-        let f = st.force[i];
-        let v = &mut st.vel[i];
-        v[0] += a * f[0];
-        v[1] += a * f[1];
-        v[2] += a * f[2];
-        if spin {
-            let b = st.inv_inertia[i] * h;
-            let t = st.torque[i];
-            let w = &mut st.omega[i];
-            w[0] += b * t[0];
-            w[1] += b * t[1];
-            w[2] += b * t[2];
+        if st.mobile[i] {
+            half_kick(st, i, h, spin);
         }
     }
 }
