@@ -6,6 +6,8 @@ mu = 0.3 during shear, dt = t_c/50. Preparation: stage (i) growth to nu0 + 200 t
 frictionless evolution; stage (ii) compression nu0 -> nu over 1.9e4 t* (the paper's duration for
 0.53 -> 0.59, used for every nu); stage (iii) background damping b = 0.05 / t* until KE/N < 1e-12
 k_n d^2 or 5000 t*. Rates 3.16e-5 (the paper's) and the faster 1e-4, 3.16e-4, 1e-3.
+With this protocol the Table 1(b) packings come out at ~2x the paper's p0* (measured, with the
+sensitivity to gas temperature, compression speed and KE threshold, in crates/engine/PROTOCOL.md).
 
 Small tier (names start with small_): N = 500, same law, shorter preparation (compression 3000 t*: at N = 500, 1000 t* left nu = 0.59, mu0 = 0.5 a gas,
 3000 t* gave Z0 = 4.47, p0* = 1.47e-3; relaxation <= 2000 t*),
