@@ -79,12 +79,25 @@ fn stderr_of(out: &std::process::Output) -> String {
 #[test]
 fn agreeing_runs_exit_0_with_a_table_and_json() {
     let t = tempfile::tempdir().unwrap();
-    let a = write_run(t.path(), "a", &samples(1, 5.0, 0.0, 2000), &meta(1, 0.6, 1e-4));
-    let b = write_run(t.path(), "b", &samples(2, 5.0, 0.0, 2000), &meta(2, 0.6, 1e-4));
+    let a = write_run(
+        t.path(),
+        "a",
+        &samples(1, 5.0, 0.0, 2000),
+        &meta(1, 0.6, 1e-4),
+    );
+    let b = write_run(
+        t.path(),
+        "b",
+        &samples(2, 5.0, 0.0, 2000),
+        &meta(2, 0.6, 1e-4),
+    );
     let out = bin().args(["compare"]).arg(&a).arg(&b).output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{text}{}", stderr_of(&out));
-    assert!(text.contains("VERDICT: AGREE") && text.contains("mu_eff"), "{text}");
+    assert!(
+        text.contains("VERDICT: AGREE") && text.contains("mu_eff"),
+        "{text}"
+    );
     // series.csv paths work too, and --json is machine-readable.
     let out = bin()
         .args(["compare", "--json"])
@@ -97,7 +110,12 @@ fn agreeing_runs_exit_0_with_a_table_and_json() {
     assert_eq!(v["verdict"], "agree");
     assert!(v["steady"].as_array().unwrap().len() >= 4);
     // Ensembles by --a/--b.
-    let c = write_run(t.path(), "c", &samples(3, 5.0, 0.0, 2000), &meta(3, 0.6, 1e-4));
+    let c = write_run(
+        t.path(),
+        "c",
+        &samples(3, 5.0, 0.0, 2000),
+        &meta(3, 0.6, 1e-4),
+    );
     let out = bin()
         .args(["compare", "--a"])
         .arg(&a)
@@ -112,18 +130,36 @@ fn agreeing_runs_exit_0_with_a_table_and_json() {
 #[test]
 fn differing_runs_exit_1() {
     let t = tempfile::tempdir().unwrap();
-    let a = write_run(t.path(), "a", &samples(1, 5.0, 0.0, 2000), &meta(1, 0.6, 1e-4));
-    let b = write_run(t.path(), "b", &samples(2, 5.25, 0.0, 2000), &meta(2, 0.6, 1e-4));
+    let a = write_run(
+        t.path(),
+        "a",
+        &samples(1, 5.0, 0.0, 2000),
+        &meta(1, 0.6, 1e-4),
+    );
+    let b = write_run(
+        t.path(),
+        "b",
+        &samples(2, 5.25, 0.0, 2000),
+        &meta(2, 0.6, 1e-4),
+    );
     let out = bin().args(["compare"]).arg(&a).arg(&b).output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{text}");
-    assert!(text.contains("VERDICT: DIFFER") && text.contains("Z (differ)"), "{text}");
+    assert!(
+        text.contains("VERDICT: DIFFER") && text.contains("Z (differ)"),
+        "{text}"
+    );
 }
 
 /// Run `compare good bad` and return (exit code, stderr).
 fn compare_bad(bad: &Path) -> (Option<i32>, String) {
     let t = tempfile::tempdir().unwrap();
-    let a = write_run(t.path(), "a", &samples(1, 5.0, 0.0, 2000), &meta(1, 0.6, 1e-4));
+    let a = write_run(
+        t.path(),
+        "a",
+        &samples(1, 5.0, 0.0, 2000),
+        &meta(1, 0.6, 1e-4),
+    );
     let out = bin().args(["compare"]).arg(&a).arg(bad).output().unwrap();
     (out.status.code(), stderr_of(&out))
 }
@@ -141,9 +177,17 @@ fn different_schema_exits_2() {
     std::fs::write(&f, csv).unwrap();
     let (code, err) = compare_bad(&f);
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("header does not match") && err.contains("other.csv"), "{err}");
+    assert!(
+        err.contains("header does not match") && err.contains("other.csv"),
+        "{err}"
+    );
     // A run.json of another format version is another schema too.
-    let d = write_run(t.path(), "v2", &samples(2, 5.0, 0.0, 2000), &meta(2, 0.6, 1e-4));
+    let d = write_run(
+        t.path(),
+        "v2",
+        &samples(2, 5.0, 0.0, 2000),
+        &meta(2, 0.6, 1e-4),
+    );
     let j = std::fs::read_to_string(d.join("run.json"))
         .unwrap()
         .replace("\"format_version\": 1", "\"format_version\": 2");
@@ -156,10 +200,18 @@ fn different_schema_exits_2() {
 #[test]
 fn non_overlapping_strain_ranges_exit_2() {
     let t = tempfile::tempdir().unwrap();
-    let b = write_run(t.path(), "late", &samples(2, 5.0, 10.0, 2000), &meta(2, 0.6, 1e-4));
+    let b = write_run(
+        t.path(),
+        "late",
+        &samples(2, 5.0, 10.0, 2000),
+        &meta(2, 0.6, 1e-4),
+    );
     let (code, err) = compare_bad(&b);
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("do not overlap") && err.contains("late"), "{err}");
+    assert!(
+        err.contains("do not overlap") && err.contains("late"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -170,7 +222,10 @@ fn nan_rows_exit_2() {
     let d = write_run(t.path(), "nan", &s, &meta(2, 0.6, 1e-4));
     let (code, err) = compare_bad(&d);
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("series.csv:502") && err.contains("`Z`"), "{err}");
+    assert!(
+        err.contains("series.csv:502") && err.contains("`Z`"),
+        "{err}"
+    );
     // A literal NaN in a required column, too.
     let text = std::fs::read_to_string(d.join("series.csv")).unwrap();
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
@@ -193,12 +248,21 @@ fn empty_and_truncated_files_exit_2() {
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("empty"), "{err}");
     // Header only.
-    std::fs::write(d.join("series.csv"), granshear_series::COLUMNS.join(",") + "\n").unwrap();
+    std::fs::write(
+        d.join("series.csv"),
+        granshear_series::COLUMNS.join(",") + "\n",
+    )
+    .unwrap();
     let (code, err) = compare_bad(&d);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("no data rows"), "{err}");
     // Cut in the middle of a row.
-    let tr = write_run(t.path(), "trunc", &samples(2, 5.0, 0.0, 2000), &meta(2, 0.6, 1e-4));
+    let tr = write_run(
+        t.path(),
+        "trunc",
+        &samples(2, 5.0, 0.0, 2000),
+        &meta(2, 0.6, 1e-4),
+    );
     let text = std::fs::read_to_string(tr.join("series.csv")).unwrap();
     std::fs::write(tr.join("series.csv"), &text[..text.len() - 40]).unwrap();
     let (code, err) = compare_bad(&tr);
@@ -211,7 +275,10 @@ fn empty_and_truncated_files_exit_2() {
     let inc = write_run(t.path(), "incomplete", &samples(2, 5.0, 0.0, 900), &m);
     let (code, err) = compare_bad(&inc);
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("incomplete") && err.contains("killed"), "{err}");
+    assert!(
+        err.contains("incomplete") && err.contains("killed"),
+        "{err}"
+    );
     // Missing input.
     let (code, err) = compare_bad(&t.path().join("nowhere"));
     assert_eq!(code, Some(2), "{err}");
@@ -221,7 +288,12 @@ fn empty_and_truncated_files_exit_2() {
 #[test]
 fn bad_arguments_exit_2() {
     let t = tempfile::tempdir().unwrap();
-    let a = write_run(t.path(), "a", &samples(1, 5.0, 0.0, 2000), &meta(1, 0.6, 1e-4));
+    let a = write_run(
+        t.path(),
+        "a",
+        &samples(1, 5.0, 0.0, 2000),
+        &meta(1, 0.6, 1e-4),
+    );
     let out = bin().args(["compare"]).arg(&a).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr_of(&out).contains("exactly two inputs"));
@@ -232,7 +304,11 @@ fn bad_arguments_exit_2() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(stderr_of(&out).contains("window = 0"), "{}", stderr_of(&out));
+    assert!(
+        stderr_of(&out).contains("window = 0"),
+        "{}",
+        stderr_of(&out)
+    );
     let tol = t.path().join("tol.toml");
     std::fs::write(&tol, "alpha = 0.9\n").unwrap();
     let out = bin()
@@ -270,7 +346,12 @@ fn sweep(dir: &Path, nu_c: f64, rates: &[f64]) -> Vec<PathBuf> {
                     ..Sample::default()
                 })
                 .collect();
-            out.push(write_run(dir, &format!("nu{nu}_r{rate}"), &s, &meta(seed, nu, rate)));
+            out.push(write_run(
+                dir,
+                &format!("nu{nu}_r{rate}"),
+                &s,
+                &meta(seed, nu, rate),
+            ));
             seed += 1;
         }
     }
@@ -284,8 +365,15 @@ fn critical_exit_codes() {
     let out = bin().arg("critical").args(&good).output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{text}{}", stderr_of(&out));
-    assert!(text.contains("RESULT: PASS") && text.contains("nu_c"), "{text}");
-    let out = bin().args(["critical", "--json"]).args(&good).output().unwrap();
+    assert!(
+        text.contains("RESULT: PASS") && text.contains("nu_c"),
+        "{text}"
+    );
+    let out = bin()
+        .args(["critical", "--json"])
+        .args(&good)
+        .output()
+        .unwrap();
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!((v["nu_c"]["estimate"].as_f64().unwrap() - 0.596).abs() < 0.003);
     let off = sweep(&t.path().join("off"), 0.615, &[1e-5, 1e-4]);
@@ -293,5 +381,9 @@ fn critical_exit_codes() {
     assert_eq!(out.status.code(), Some(1));
     let out = bin().arg("critical").args(&good[..5]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(stderr_of(&out).contains("two shear rates"), "{}", stderr_of(&out));
+    assert!(
+        stderr_of(&out).contains("two shear rates"),
+        "{}",
+        stderr_of(&out)
+    );
 }

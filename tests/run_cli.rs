@@ -27,7 +27,13 @@ fn run_scene(text: &str, dir: &Path) -> (assert_cmd::assert::Assert, std::path::
     let out = dir.join("out");
     let a = Command::cargo_bin("granshear")
         .unwrap()
-        .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
         .assert();
     (a, out)
 }
@@ -57,7 +63,10 @@ fn bad_scene_input_is_rejected_and_nothing_is_written() {
         ),
         (
             "dt above the stability limit",
-            GOOD.replace("[preparation]", "[integration]\ndt_over_tc = 0.5\n[preparation]"),
+            GOOD.replace(
+                "[preparation]",
+                "[integration]\ndt_over_tc = 0.5\n[preparation]",
+            ),
             &["integration.dt_over_tc", "0.5", "0.25"],
         ),
         (
