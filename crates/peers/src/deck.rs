@@ -21,8 +21,8 @@
 //!   (above L - `wall_thickness`) form the bottom (top) wall, frozen (`fix move linear`, spins 0)
 //!   at -V (+V) along x with V = rate L / 2; measurements over `wall_thickness + wall_exclusion`
 //!   < z < L - `wall_thickness - wall_exclusion`. The contact virial there is the sum of the
-//!   per-atom halves (`compute stress/atom ... pair`) of the particles inside; granshear counts
-//!   the contacts whose midpoint is inside instead (0.6 % apart on the same state, N = 1000).
+//!   per-atom halves (`compute stress/atom ... pair`) of the particles inside, the same convention
+//!   as granshear's walls-region observables (`crates/engine/src/observe.rs`).
 //!
 //! Observables printed by `thermo` every `sample_every` shear steps, in the series format's
 //! scaling (crate `granshear-series`): `v_Z` (2C/N from `compute contact/atom`), `v_C` (C),
