@@ -155,11 +155,7 @@ fn missing_program_gives_the_install_command() {
 
 #[test]
 fn external_lammps_run_writes_a_series() {
-    if !granshear_peers::run::available(granshear_peers::Code::Lammps) {
-        if std::env::var_os("CI").is_some() {
-            panic!("CI is set but LAMMPS is missing: apt-get install -y lammps");
-        }
-        eprintln!("skipping: LAMMPS not installed (apt-get install -y lammps)");
+    if !granshear_peers::run::available_or_skip(granshear_peers::Code::Lammps) {
         return;
     }
     let d = tempfile::tempdir().unwrap();

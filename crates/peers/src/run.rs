@@ -82,6 +82,23 @@ pub fn available(code: Code) -> bool {
     find_program(code).is_ok()
 }
 
+/// The policy of every test that drives a real program: true when `code` is installed; under CI
+/// (env `CI` set) a missing program panics with its install command, so CI never skips silently;
+/// elsewhere it prints why and returns false so the test can skip.
+pub fn available_or_skip(code: Code) -> bool {
+    if available(code) {
+        return true;
+    }
+    if std::env::var_os("CI").is_some() {
+        panic!(
+            "CI is set but {code} is missing: install it with `{}`",
+            code.install_hint()
+        );
+    }
+    eprintln!("skipping: {code} not installed ({})", code.install_hint());
+    false
+}
+
 fn git_commit() -> String {
     Command::new("git")
         .args(["rev-parse", "HEAD"])

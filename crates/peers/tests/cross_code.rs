@@ -8,19 +8,7 @@ use granshear_scene::Scene;
 use granshear_series::Sample;
 use std::path::Path;
 
-fn have(code: Code) -> bool {
-    if granshear_peers::run::available(code) {
-        return true;
-    }
-    if std::env::var_os("CI").is_some() {
-        panic!(
-            "CI is set but {code} is missing: install it with `{}`",
-            code.install_hint()
-        );
-    }
-    eprintln!("skipping: {code} not installed ({})", code.install_hint());
-    false
-}
+use granshear_peers::run::available_or_skip as have;
 
 fn scene(name: &str) -> Scene {
     Scene::load(

@@ -4,19 +4,7 @@
 use granshear_peers::{collision, Code};
 use granshear_scene::Scene;
 
-fn have(code: Code) -> bool {
-    if granshear_peers::run::available(code) {
-        return true;
-    }
-    if std::env::var_os("CI").is_some() {
-        panic!(
-            "CI is set but {code} is missing: install it with `{}`",
-            code.install_hint()
-        );
-    }
-    eprintln!("skipping: {code} not installed ({})", code.install_hint());
-    false
-}
+use granshear_peers::run::available_or_skip as have;
 
 fn collision_scene(sliding: &str) -> Scene {
     let text = format!(
