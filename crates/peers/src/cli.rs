@@ -46,14 +46,15 @@ fn start_from(from: FromArg, specimen: &Option<PathBuf>) -> Result<StartFrom> {
     }
 }
 
-/// `granshear deck SCENE --code lammps|liggghts --out DIR [--from gas|specimen] [--specimen FILE]`
+/// What both `deck` and `external` take: the scene, the program, where to write, and the start.
 #[derive(Debug, clap::Args)]
-pub struct DeckArgs {
+pub struct DeckSource {
     /// Scene file (TOML).
     pub scene: PathBuf,
     #[arg(long, value_enum)]
     pub code: CodeArg,
-    /// Output directory: in.granshear and data.granshear are written there.
+    /// Output directory: in.granshear and data.granshear (and, for `external`, the log,
+    /// series.csv and run.json) are written there.
     #[arg(long)]
     pub out: PathBuf,
     #[arg(long, value_enum, default_value = "gas")]
@@ -63,7 +64,15 @@ pub struct DeckArgs {
     pub specimen: Option<PathBuf>,
 }
 
-pub fn deck_main(a: DeckArgs) -> Result<ExitCode> {
+/// `granshear deck SCENE --code lammps|liggghts --out DIR [--from gas|specimen] [--specimen FILE]`
+#[derive(Debug, clap::Args)]
+pub struct DeckArgs {
+    #[command(flatten)]
+    pub src: DeckSource,
+}
+
+pub fn deck_main(args: DeckArgs) -> Result<ExitCode> {
+    let a = args.src;
     let scene = Scene::load(&a.scene)?;
     let code: Code = a.code.into();
     let from = start_from(a.from, &a.specimen)?;
@@ -91,18 +100,8 @@ pub fn deck_main(a: DeckArgs) -> Result<ExitCode> {
 /// `granshear external SCENE --code lammps|liggghts --out DIR [--from gas|specimen] [--specimen FILE]`
 #[derive(Debug, clap::Args)]
 pub struct ExternalArgs {
-    /// Scene file (TOML).
-    pub scene: PathBuf,
-    #[arg(long, value_enum)]
-    pub code: CodeArg,
-    /// Run directory: deck, log, series.csv, run.json.
-    #[arg(long)]
-    pub out: PathBuf,
-    #[arg(long, value_enum, default_value = "gas")]
-    pub from: FromArg,
-    /// Prepared specimen (with --from specimen).
-    #[arg(long)]
-    pub specimen: Option<PathBuf>,
+    #[command(flatten)]
+    pub src: DeckSource,
     /// Threads asked for (the peers run serially; a larger value is noted in run.json).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -111,13 +110,14 @@ pub struct ExternalArgs {
     pub quiet: bool,
 }
 
-pub fn external_main(a: ExternalArgs) -> Result<ExitCode> {
+pub fn external_main(args: ExternalArgs) -> Result<ExitCode> {
+    let a = &args.src;
     let scene = Scene::load(&a.scene)?;
     let code: Code = a.code.into();
     let opts = ExternalOptions {
         from: start_from(a.from, &a.specimen)?,
-        progress: !a.quiet,
-        threads: a.threads,
+        progress: !args.quiet,
+        threads: args.threads,
     };
     let meta = run_external(&scene, code, &a.out, &opts)
         .with_context(|| format!("{code} run of scene `{}`", scene.name))?;
