@@ -1,8 +1,11 @@
-//! `granshear run SCENE --out DIR [--specimen FILE] [--threads N] [--dump]` and
-//! `granshear prepare SCENE --out FILE [--threads N]`.
+//! `granshear run SCENE --out DIR [--specimen FILE] [--threads N] [--dump]
+//! [--checkpoint-every S] [--resume | --fresh]` and `granshear prepare SCENE --out FILE
+//! [--threads N]`.
 
 use crate::prepare::prepare;
-use crate::run::{run, RunOptions};
+use crate::run::{
+    run_resumable, CheckpointOptions, Resume, RunOptions, RunStatus, DEFAULT_CHECKPOINT_EVERY_S,
+};
 use anyhow::{Context, Result};
 use granshear_scene::Scene;
 use std::io::Write;
@@ -35,6 +38,20 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Write DIR/checkpoint.bin (with the partial series.csv and run.json) every S seconds of
+    /// wall time during the shear stage; 0 disables. Running again into DIR resumes from it.
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_CHECKPOINT_EVERY_S)]
+    pub checkpoint_every: f64,
+    /// Insist on resuming: an error when DIR holds no checkpoint (without this flag a
+    /// checkpoint of the same run is resumed automatically).
+    #[arg(long, conflicts_with = "fresh")]
+    pub resume: bool,
+    /// Discard a checkpoint in DIR and start over.
+    #[arg(long)]
+    pub fresh: bool,
+    /// Testing hook: stop after this shear step with a checkpoint written (exit 0).
+    #[arg(long, hide = true, value_name = "STEP")]
+    pub stop_after: Option<u64>,
 }
 
 pub fn main(a: RunArgs) -> Result<ExitCode> {
@@ -46,7 +63,40 @@ pub fn main(a: RunArgs) -> Result<ExitCode> {
         progress: !a.quiet,
         dump: a.dump,
     };
-    let meta = run(&scene, &opts).with_context(|| format!("run of {}", a.scene.display()))?;
+    let ck = CheckpointOptions {
+        every_s: Some(a.checkpoint_every),
+        every_steps: None,
+        resume: if a.resume {
+            Resume::Require
+        } else if a.fresh {
+            Resume::Fresh
+        } else {
+            Resume::Auto
+        },
+        stop_after: a.stop_after,
+    };
+    let status = run_resumable(&scene, &opts, &ck)
+        .with_context(|| format!("run of {}", a.scene.display()))?;
+    let meta = match status {
+        RunStatus::Complete { meta, resumed_from } => {
+            if let Some(k) = resumed_from {
+                out!("resumed from the checkpoint at shear step {k}");
+            }
+            meta
+        }
+        RunStatus::Stopped {
+            step,
+            steps,
+            checkpoint,
+        } => {
+            out!(
+                "{}: stopped after shear step {step} of {steps}; checkpoint {}",
+                scene.name,
+                checkpoint.display()
+            );
+            return Ok(ExitCode::SUCCESS);
+        }
+    };
     let samples = granshear_series::read_series(&a.out.join("series.csv"))?;
     let last = samples.last().copied().unwrap_or_default();
     out!(

@@ -10,7 +10,8 @@
 //!   [`neighbor`] (cell + Verlet lists with history), [`force`] (the pair loop),
 //!   [`integrate`] (velocity Verlet), [`sim`] (one step of all of them);
 //! * [`observe`] (Z, p, T, stress, energies), [`prepare`] (stages (i)-(iii)), [`run`] (shear
-//!   stage, outputs), [`dump`] (LAMMPS dump snapshots), [`progress`], [`cli`].
+//!   stage, outputs, resuming), [`checkpoint`] (the checkpoint file of a long run), [`dump`]
+//!   (LAMMPS dump snapshots), [`progress`], [`cli`].
 //!
 //! Units: the scene's own (shipped scenes use d = rho_p = k_n = 1); every output is made
 //! dimensionless with d, rho_p, k_n.
@@ -19,6 +20,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod boundary;
+pub mod checkpoint;
 pub mod cli;
 pub mod contact;
 pub mod dump;
@@ -36,4 +38,4 @@ pub mod vec3;
 
 pub use error::EngineError;
 pub use prepare::{prepare, random_gas};
-pub use run::{run, shear, RunOptions};
+pub use run::{run, run_resumable, shear, CheckpointOptions, Resume, RunOptions, RunStatus};

@@ -13,7 +13,29 @@
 //!
 //! Shear starts from the specimen at rest by default (the boundary moves instantly, the profile
 //! develops), or from the affine profile u(z) = rate (z - L/2) e_x (`shear.start = "affine"`).
+//!
+//! Checkpoints ([`run_resumable`], `granshear run --checkpoint-every S`): during the shear
+//! stage the run writes `DIR/checkpoint.bin` (format in [`crate::checkpoint`]) every S seconds
+//! of wall time, each time with the partial `DIR/series.csv` and a `DIR/run.json` saying
+//! `complete = false`; `DIR/specimen.json` is written before the first step. All of them are
+//! written by temporary file and rename, so a `kill -9` at any moment leaves the previous
+//! checkpoint or the new one (never a torn file) and a readable partial series. Run again into
+//! the same DIR (automatic, or `--resume` to insist) and the run continues from the checkpoint:
+//! the final `series.csv`, `windows.csv`, `specimen.json` and `dump.lammpstrj` are
+//! byte-identical to those of an uninterrupted run with the same scene, seed and thread count
+//! (`specimen.json` except its `wall_time_s` when each run prepared its own specimen), and so
+//! is `run.json` except the wall-clock and speed fields (`wall_time_s`,
+//! `shear_wall_time_s`, `steps_per_s`, `particle_steps_per_s`), the CPU-time note, the seconds
+//! of the "prepared in" note when each run prepared its own specimen, `git_commit`
+//! (read when the run ends) and one added note saying where it resumed. A checkpoint of another
+//! run (different scene hash, engine version, thread count, dump interval or reused specimen) is
+//! refused with an error naming the field; `--fresh` discards it. A run that ends (complete or
+//! blown up) deletes its checkpoint. An interruption during the preparation is not
+//! checkpointed: the resumed run prepares again, which gives the same specimen bit for bit.
 
+use crate::checkpoint::{
+    self, RunCheckpoint, ShearCheckpoint, SimSnapshot, SpecimenSource, Stage, CHECKPOINT_FILE,
+};
 use crate::error::EngineError;
 use crate::observe::{Observer, Region};
 use crate::prepare::{prepare, sim_from_specimen};
@@ -21,7 +43,7 @@ use crate::progress::Progress;
 use crate::sim::Sim;
 use granshear_scene::{Driver, Scene, ShearStart};
 use granshear_series::{
-    atomic_write, windows_to_csv, write_meta, write_series, RunMeta, Sample, Specimen,
+    atomic_write, sha256_hex, windows_to_csv, write_meta, write_series, RunMeta, Sample, Specimen,
     FORMAT_VERSION,
 };
 use std::path::PathBuf;
@@ -80,12 +102,102 @@ pub fn process_cpu_seconds() -> Option<f64> {
     Some((ut + st) / 100.0)
 }
 
-/// Result of a shear stage, also when it stopped early.
-pub(crate) struct ShearOutcome {
-    pub samples: Vec<Sample>,
-    pub meta: RunMeta,
-    pub error: Option<EngineError>,
-    pub dump: Option<String>,
+/// When to write checkpoints and what to do with an existing one ([`run_resumable`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckpointOptions {
+    /// Wall-clock seconds between two checkpoints of the shear stage; None or 0: by wall time
+    /// never.
+    pub every_s: Option<f64>,
+    /// Also a checkpoint after every this many shear steps (tests, scripted interruptions).
+    pub every_steps: Option<u64>,
+    /// What to do with an existing `DIR/checkpoint.bin`.
+    pub resume: Resume,
+    /// Testing hook: stop after this shear step with a checkpoint written, as if killed there
+    /// (returns [`RunStatus::Stopped`]).
+    pub stop_after: Option<u64>,
+}
+
+/// Default wall-clock interval of `granshear run` checkpoints, seconds.
+pub const DEFAULT_CHECKPOINT_EVERY_S: f64 = 60.0;
+
+impl CheckpointOptions {
+    /// No checkpoints and any existing one discarded: what [`run`] does.
+    pub fn disabled() -> CheckpointOptions {
+        CheckpointOptions {
+            every_s: None,
+            every_steps: None,
+            resume: Resume::Fresh,
+            stop_after: None,
+        }
+    }
+    /// A checkpoint every `s` wall seconds, resuming automatically: what `granshear run` does.
+    pub fn every(s: f64) -> CheckpointOptions {
+        CheckpointOptions {
+            every_s: Some(s),
+            every_steps: None,
+            resume: Resume::Auto,
+            stop_after: None,
+        }
+    }
+    fn writes(&self) -> bool {
+        self.every_s.is_some_and(|s| s > 0.0)
+            || self.every_steps.is_some()
+            || self.stop_after.is_some()
+    }
+}
+
+impl Default for CheckpointOptions {
+    fn default() -> Self {
+        CheckpointOptions::every(DEFAULT_CHECKPOINT_EVERY_S)
+    }
+}
+
+/// What [`run_resumable`] does with `DIR/checkpoint.bin`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Resume {
+    /// Continue from it when there is one (an error naming what differs when it belongs to
+    /// another run), start otherwise.
+    Auto,
+    /// Continue from it; an error when there is none.
+    Require,
+    /// Delete it and start over.
+    Fresh,
+}
+
+/// How [`run_resumable`] ended without an error.
+// returned once per run: the size of the metadata does not matter
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+pub enum RunStatus {
+    /// Every output written. `resumed_from`: the shear step this session resumed at.
+    Complete {
+        meta: RunMeta,
+        resumed_from: Option<u64>,
+    },
+    /// Stopped by [`CheckpointOptions::stop_after`] after shear step `step` of `steps`, with the
+    /// checkpoint, the partial series.csv and run.json (complete = false) written.
+    Stopped {
+        step: u64,
+        steps: u64,
+        checkpoint: PathBuf,
+    },
+}
+
+/// The shear stage between two steps: what the loop carries from one step to the next.
+pub(crate) struct ShearRun {
+    sim: Sim,
+    region: Region,
+    samples: Vec<Sample>,
+    dump: Option<String>,
+    /// Steps done.
+    done: u64,
+}
+
+/// Whether the loop goes on after a step.
+#[derive(PartialEq, Eq)]
+enum Flow {
+    Go,
+    Stop,
 }
 
 fn check_specimen(scene: &Scene, sp: &Specimen) -> Result<(), EngineError> {
@@ -121,20 +233,47 @@ pub fn shear(
     threads: usize,
     progress: bool,
 ) -> Result<(Vec<Sample>, RunMeta), EngineError> {
-    let o = shear_inner(scene, specimen, threads, progress, None)?;
-    match o.error {
+    let mut r = shear_start(scene, specimen, threads, None)?;
+    let t0 = Instant::now();
+    let cpu0 = process_cpu_seconds();
+    let error = shear_loop(scene, &mut r, progress, &mut |_| Flow::Go);
+    let cpu = cpu_since(cpu0);
+    let meta = shear_meta(scene, &r, t0.elapsed().as_secs_f64(), cpu, error.as_ref());
+    match error {
         Some(e) => Err(e),
-        None => Ok((o.samples, o.meta)),
+        None => Ok((r.samples, meta)),
     }
 }
 
-pub(crate) fn shear_inner(
+fn cpu_since(c0: Option<f64>) -> Option<f64> {
+    Some(process_cpu_seconds()? - c0?)
+}
+
+/// The measurement region of the scene's driver in a box of height `lz`.
+fn region_for(scene: &Scene, lz: f64) -> Region {
+    match scene.shear.driver {
+        Driver::LeesEdwards => Region::whole(),
+        Driver::Walls => {
+            let e = (scene.shear.wall_thickness + scene.shear.wall_exclusion)
+                * scene.particles.diameter;
+            Region {
+                z_lo: e,
+                z_hi: lz - e,
+                mobile_only: true,
+                whole: false,
+            }
+        }
+    }
+}
+
+/// Set up the shear stage from a specimen: boundaries, start profile, the sample at step 0 and
+/// the first dump frame.
+fn shear_start(
     scene: &Scene,
     specimen: &Specimen,
     threads: usize,
-    progress: bool,
     dump_every: Option<u64>,
-) -> Result<ShearOutcome, EngineError> {
+) -> Result<ShearRun, EngineError> {
     check_specimen(scene, specimen)?;
     let d = scene.derived();
     let sc = scene.scales();
@@ -143,22 +282,11 @@ pub(crate) fn shear_inner(
     sim.le_vel_shift = !scene.faults.no_le_velocity_shift;
     let l = sim.bx.l[2];
     let rate = d.rate;
-    let region = match scene.shear.driver {
-        Driver::LeesEdwards => {
-            sim.set_shear_rate(rate);
-            Region::whole()
-        }
-        Driver::Walls => {
-            setup_walls(&mut sim, scene, rate);
-            let e = (scene.shear.wall_thickness + scene.shear.wall_exclusion) * dia;
-            Region {
-                z_lo: e,
-                z_hi: l - e,
-                mobile_only: true,
-                whole: false,
-            }
-        }
-    };
+    match scene.shear.driver {
+        Driver::LeesEdwards => sim.set_shear_rate(rate),
+        Driver::Walls => setup_walls(&mut sim, scene, rate),
+    }
+    let region = region_for(scene, l);
     if scene.shear.start == ShearStart::Affine {
         for i in 0..sim.st.len() {
             if sim.st.mobile[i] {
@@ -177,61 +305,102 @@ pub(crate) fn shear_inner(
             allowed: "<= 0.2 d (the blow-up limit); the specimen is corrupt or was not prepared for this scene".into(),
         });
     }
-    let mut obs = Observer::default();
-    let steps = d.shear_steps;
-    let every = d.sample_every;
-    let dt_star = d.dt / sc.time;
-    let mut samples = Vec::with_capacity((steps / every + 2) as usize);
-    let stamp = |s: &mut Sample, k: u64| {
-        s.step = k;
-        s.t = k as f64 * dt_star;
-        s.strain = rate * d.dt * k as f64;
-    };
-    let mut s0 = obs.measure(&sim, rate, region, &sc);
-    stamp(&mut s0, 0);
+    let mut samples = Vec::with_capacity((d.shear_steps / d.sample_every + 2) as usize);
+    let mut s0 = Observer::default().measure(&sim, rate, region, &sc);
+    stamp(scene, &mut s0, 0);
     samples.push(s0);
     let mut dump = dump_every.map(|_| String::new());
     if let Some(buf) = dump.as_mut() {
         crate::dump::frame(buf, &sim, 0);
     }
+    Ok(ShearRun {
+        sim,
+        region,
+        samples,
+        dump,
+        done: 0,
+    })
+}
+
+/// Step, strain and time of a sample at shear step `k` (dimensionless t = k dt / t*).
+fn stamp(scene: &Scene, s: &mut Sample, k: u64) {
+    let d = scene.derived();
+    s.step = k;
+    s.t = k as f64 * (d.dt / scene.scales().time);
+    s.strain = d.rate * d.dt * k as f64;
+}
+
+/// Advance `r` from step `r.done + 1` to the scene's last shear step, sampling, checking for
+/// blow-ups, dumping, and calling `hook` after every step (it may stop the loop). Returns the
+/// blow-up, if any.
+fn shear_loop(
+    scene: &Scene,
+    r: &mut ShearRun,
+    progress: bool,
+    hook: &mut dyn FnMut(&ShearRun) -> Flow,
+) -> Option<EngineError> {
+    let d = scene.derived();
+    let sc = scene.scales();
+    let dia = scene.particles.diameter;
+    let rate = d.rate;
+    let steps = d.shear_steps;
+    let every = d.sample_every;
+    let dump_every = dump_interval(scene, r.dump.is_some());
+    let mut obs = Observer::default();
     let bar = Progress::new(steps, "shear", progress);
-    let t0 = Instant::now();
-    let cpu0 = process_cpu_seconds();
+    bar.set(r.done, String::new);
     let mut error = None;
-    let mut done = 0u64;
-    for k in 1..=steps {
+    for k in r.done + 1..=steps {
         let observe = k % every == 0 || k == steps;
-        sim.step(observe);
-        done = k;
+        r.sim.step(observe);
+        r.done = k;
         if observe {
-            let mut s = obs.measure(&sim, rate, region, &sc);
-            stamp(&mut s, k);
+            let mut s = obs.measure(&r.sim, rate, r.region, &sc);
+            stamp(scene, &mut s, k);
             let bad = !(s.p.is_finite() && s.z.is_finite());
-            samples.push(s);
+            r.samples.push(s);
             if bad || s.max_overlap > 0.2 {
-                if let Err(e) = sim.check_blowup("shear", k, dia) {
+                if let Err(e) = r.sim.check_blowup("shear", k, dia) {
                     error = Some(e);
                     break;
                 }
             }
         }
         if k % 1000 == 0 {
-            if let Err(e) = sim.check_blowup("shear", k, dia) {
+            if let Err(e) = r.sim.check_blowup("shear", k, dia) {
                 error = Some(e);
                 break;
             }
             let strain = rate * d.dt * k as f64;
             bar.set(k, || format!("strain {strain:.4}"));
         }
-        if let (Some(de), Some(buf)) = (dump_every, dump.as_mut()) {
+        if let (Some(de), Some(buf)) = (dump_every, r.dump.as_mut()) {
             if k % de == 0 {
-                crate::dump::frame(buf, &sim, k);
+                crate::dump::frame(buf, &r.sim, k);
             }
+        }
+        if hook(r) == Flow::Stop {
+            break;
         }
     }
     bar.finish();
-    let wall = t0.elapsed().as_secs_f64();
+    error
+}
+
+/// Run metadata of the shear stage as it stands (`shear_wall` and `shear_cpu` in seconds,
+/// summed over the sessions of a resumed run).
+fn shear_meta(
+    scene: &Scene,
+    r: &ShearRun,
+    shear_wall: f64,
+    shear_cpu: Option<f64>,
+    error: Option<&EngineError>,
+) -> RunMeta {
+    let sim = &r.sim;
+    let done = r.done;
+    let wall = shear_wall;
     let n = sim.st.len();
+    let d = scene.derived();
     let mut notes = vec![format!(
         "neighbour list builds: {}, pairs in the list at the end: {}; kernel: friction {}, dashpots {}, lees-edwards {}",
         sim.nl.builds,
@@ -240,21 +409,21 @@ pub(crate) fn shear_inner(
         sim.spec.damp,
         sim.spec.le
     )];
-    if let (Some(c0), Some(c1)) = (cpu0, process_cpu_seconds()) {
-        let cpu = (c1 - c0).max(1e-9);
+    if let Some(cpu) = shear_cpu {
+        let cpu = cpu.max(1e-9);
         notes.push(format!(
             "shear CPU time {cpu:.2} s for {wall:.2} s wall ({:.0} % of one core per thread; below 100 % means a loaded machine): {:.3e} particle-steps per CPU-second",
             100.0 * cpu / wall.max(1e-9) / sim.threads() as f64,
             done as f64 * n as f64 / cpu
         ));
     }
-    if let Some(e) = &error {
+    if let Some(e) = error {
         notes.push(format!("incomplete: {e}"));
     }
     if !scene.faults.is_none() {
         notes.push(format!("DELIBERATE FAULTS ACTIVE: {:?}", scene.faults));
     }
-    let meta = RunMeta {
+    RunMeta {
         format_version: FORMAT_VERSION,
         code: "granshear".into(),
         code_version: env!("CARGO_PKG_VERSION").into(),
@@ -267,7 +436,7 @@ pub(crate) fn shear_inner(
             Driver::Walls => "walls".into(),
         },
         seed: scene.seed,
-        dt: dt_star,
+        dt: d.dt / scene.scales().time,
         threads: sim.threads(),
         particles: n,
         steps: done,
@@ -277,13 +446,7 @@ pub(crate) fn shear_inner(
         particle_steps_per_s: (done as f64 * n as f64) / wall.max(1e-9),
         complete: error.is_none(),
         notes,
-    };
-    Ok(ShearOutcome {
-        samples,
-        meta,
-        error,
-        dump,
-    })
+    }
 }
 
 fn setup_walls(sim: &mut Sim, scene: &Scene, rate: f64) {
@@ -313,10 +476,76 @@ fn setup_walls(sim: &mut Sim, scene: &Scene, rate: f64) {
     sim.rebuild();
 }
 
+/// Steps between dump frames: every `output.dump_interval` of strain, or every window when the
+/// run was asked for a dump without an interval; None without a dump.
+fn dump_interval(scene: &Scene, dump: bool) -> Option<u64> {
+    if !(dump || scene.output.dump_interval > 0.0) {
+        return None;
+    }
+    let d = scene.derived();
+    let interval = if scene.output.dump_interval > 0.0 {
+        scene.output.dump_interval
+    } else {
+        scene.shear.window
+    };
+    let steps = if d.rate > 0.0 {
+        (interval / (d.rate * d.dt)).round() as u64
+    } else {
+        d.sample_every * 10
+    };
+    Some(steps.max(1))
+}
+
+/// Notes of the run (beside the shear stage's): where the specimen came from.
+fn specimen_notes(
+    scene: &Scene,
+    specimen: &Specimen,
+    source: Option<&SpecimenSource>,
+    prep_time: f64,
+) -> Vec<String> {
+    let mut notes = Vec::new();
+    match source {
+        Some(s) => {
+            notes.push(format!("reused specimen {}", s.path));
+            if specimen.preparation_hash != scene.preparation_hash() {
+                notes.push(format!(
+                    "WARNING: the specimen was prepared with preparation_hash {} (scene `{}`), this scene's is {}",
+                    specimen.preparation_hash,
+                    specimen.scene_name,
+                    scene.preparation_hash()
+                ));
+            }
+        }
+        None => notes.push(format!(
+            "prepared in {prep_time:.1} s: Z0 = {:.4}, p0* = {:.4e}, stage times t* = {:?}",
+            specimen.z0, specimen.p0, specimen.stage_times
+        )),
+    }
+    notes
+}
+
 /// Prepare (or reuse a specimen), shear, and write every output of the run atomically into
 /// `opts.out`. On a blow-up the partial series is written with `complete = false` and the
-/// error is returned. Nothing is written when the inputs are unusable.
+/// error is returned. Nothing is written when the inputs are unusable. No checkpoints (see
+/// [`run_resumable`]); a checkpoint left in `opts.out` by an interrupted run is discarded.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunMeta, EngineError> {
+    match run_resumable(scene, opts, &CheckpointOptions::disabled())? {
+        RunStatus::Complete { meta, .. } => Ok(meta),
+        RunStatus::Stopped { step, .. } => Err(EngineError::Other(format!(
+            "run stopped at shear step {step} without a stop being asked for"
+        ))),
+    }
+}
+
+/// [`run`] with checkpoints: writes `DIR/checkpoint.bin` during the shear stage as `ck` says
+/// and continues from one found in `DIR` (see the module docs for the guarantee). The final
+/// outputs are those of [`run`] with the same scene, seed and threads, byte for byte except the
+/// wall-clock fields of run.json.
+pub fn run_resumable(
+    scene: &Scene,
+    opts: &RunOptions,
+    ck: &CheckpointOptions,
+) -> Result<RunStatus, EngineError> {
     let t0 = Instant::now();
     let threads = opts.threads.unwrap_or(scene.integration.threads);
     if threads == 0 || threads > 256 {
@@ -326,64 +555,223 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunMeta, EngineError> {
             allowed: "1 ..= 256".into(),
         });
     }
-    let (specimen, reused) = match &opts.specimen {
-        Some(p) => {
-            let sp = Specimen::read(p)?;
-            check_specimen(scene, &sp)?;
-            (sp, Some(p.clone()))
+    if let Some(s) = ck.every_s {
+        if !(s.is_finite() && s >= 0.0) {
+            return Err(EngineError::Input {
+                field: "--checkpoint-every".into(),
+                value: s.to_string(),
+                allowed: "a finite number of seconds >= 0 (0 disables checkpoints)".into(),
+            });
         }
-        None => (prepare(scene, threads, opts.progress)?, None),
-    };
-    let d = scene.derived();
-    let dump_every = if opts.dump || scene.output.dump_interval > 0.0 {
-        let interval = if scene.output.dump_interval > 0.0 {
-            scene.output.dump_interval
-        } else {
-            scene.shear.window
-        };
-        let steps = if d.rate > 0.0 {
-            (interval / (d.rate * d.dt)).round() as u64
-        } else {
-            d.sample_every * 10
-        };
-        Some(steps.max(1))
-    } else {
-        None
-    };
-    let prep_time = t0.elapsed().as_secs_f64();
-    let out = shear_inner(scene, &specimen, threads, opts.progress, dump_every)?;
-    let mut meta = out.meta;
-    meta.wall_time_s = t0.elapsed().as_secs_f64();
-    match &reused {
-        Some(p) => {
-            meta.notes.push(format!("reused specimen {}", p.display()));
-            if specimen.preparation_hash != scene.preparation_hash() {
-                meta.notes.push(format!(
-                    "WARNING: the specimen was prepared with preparation_hash {} (scene `{}`), this scene's is {}",
-                    specimen.preparation_hash,
-                    specimen.scene_name,
-                    scene.preparation_hash()
-                ));
-            }
-        }
-        None => meta.notes.push(format!(
-            "prepared in {prep_time:.1} s: Z0 = {:.4}, p0* = {:.4e}, stage times t* = {:?}",
-            specimen.z0, specimen.p0, specimen.stage_times
-        )),
+    }
+    if ck.every_steps == Some(0) {
+        return Err(EngineError::Input {
+            field: "checkpoint every_steps".into(),
+            value: "0".into(),
+            allowed: ">= 1 steps".into(),
+        });
     }
     let dir = &opts.out;
+    let ck_path = dir.join(CHECKPOINT_FILE);
+    checkpoint::remove_stale_temps(dir);
+    let d = scene.derived();
+    let steps = d.shear_steps;
+    let dump_every = dump_interval(scene, opts.dump);
+    let source = match &opts.specimen {
+        Some(p) => {
+            let bytes = std::fs::read(p).map_err(|e| EngineError::Input {
+                field: "--specimen".into(),
+                value: p.display().to_string(),
+                allowed: format!("a readable specimen file ({e})"),
+            })?;
+            Some(SpecimenSource {
+                path: p.display().to_string(),
+                sha256: sha256_hex(&bytes),
+            })
+        }
+        None => None,
+    };
+    let existing: Option<RunCheckpoint> = match ck.resume {
+        Resume::Fresh => None,
+        Resume::Auto | Resume::Require => {
+            if ck_path.exists() {
+                Some(checkpoint::read(&ck_path)?)
+            } else {
+                None
+            }
+        }
+    };
+    if ck.resume == Resume::Require && existing.is_none() {
+        return Err(EngineError::Input {
+            field: "--resume".into(),
+            value: format!("{} (no such file)", ck_path.display()),
+            allowed: "a run directory holding the checkpoint of an interrupted `granshear run`"
+                .into(),
+        });
+    }
+    // wall, shear wall and shear CPU seconds of the sessions before this one, and resumes
+    let mut before = (0.0, 0.0, Some(0.0), 0u32);
+    let mut resumed_from = None;
+    let (specimen, prep_time, mut r) = match existing {
+        Some(c) => {
+            c.check(&ck_path, scene, threads, dump_every, source.as_ref())?;
+            let Stage::Shear(s) = c.stage;
+            let sim = s.sim.restore()?;
+            let region = region_for(scene, sim.bx.l[2]);
+            before = (c.wall_s, c.shear_wall_s, c.shear_cpu_s, c.resumes + 1);
+            resumed_from = Some(s.done);
+            let r = ShearRun {
+                sim,
+                region,
+                samples: s.samples,
+                dump: s.dump,
+                done: s.done,
+            };
+            (c.specimen, c.prep_time_s, r)
+        }
+        None => {
+            let specimen = match &opts.specimen {
+                Some(p) => {
+                    let sp = Specimen::read(p)?;
+                    check_specimen(scene, &sp)?;
+                    sp
+                }
+                None => prepare(scene, threads, opts.progress)?,
+            };
+            let prep_time = t0.elapsed().as_secs_f64();
+            let r = shear_start(scene, &specimen, threads, dump_every)?;
+            if ck_path.exists() {
+                std::fs::remove_file(&ck_path).map_err(|e| {
+                    EngineError::Other(format!("cannot discard {}: {e}", ck_path.display()))
+                })?;
+            }
+            if ck.writes() {
+                specimen.write(&dir.join("specimen.json"))?;
+            }
+            (specimen, prep_time, r)
+        }
+    };
+    let (wall0, shear_wall0, cpu_before, resumes) = before;
+    let notes = specimen_notes(scene, &specimen, source.as_ref(), prep_time);
+    let s0 = Instant::now();
+    let cpu0 = process_cpu_seconds();
+    let clocks = |s0: Instant| {
+        let shear_wall = shear_wall0 + s0.elapsed().as_secs_f64();
+        let cpu = cpu_before.and_then(|c| Some(c + cpu_since(cpu0)?));
+        (wall0 + t0.elapsed().as_secs_f64(), shear_wall, cpu)
+    };
+    let mut last = Instant::now();
+    let mut ck_failure: Option<String> = None;
+    let mut stopped = false;
+    let mut hook = |r: &ShearRun| -> Flow {
+        let k = r.done;
+        if k >= steps {
+            return Flow::Go;
+        }
+        let stop = ck.stop_after == Some(k);
+        let due = stop
+            || ck.every_steps.is_some_and(|n| k.is_multiple_of(n))
+            || ck
+                .every_s
+                .is_some_and(|s| s > 0.0 && last.elapsed().as_secs_f64() >= s);
+        if due {
+            let (wall, shear_wall, cpu) = clocks(s0);
+            let c = RunCheckpoint {
+                engine_version: env!("CARGO_PKG_VERSION").into(),
+                git_commit: git_commit(),
+                scene_name: scene.name.clone(),
+                scene_hash: scene.hash(),
+                threads,
+                dump_every,
+                specimen_source: source.clone(),
+                specimen: specimen.clone(),
+                prep_time_s: prep_time,
+                wall_s: wall,
+                shear_wall_s: shear_wall,
+                shear_cpu_s: cpu,
+                resumes,
+                written_unix_s: std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map(|t| t.as_secs())
+                    .unwrap_or(0),
+                stage: Stage::Shear(ShearCheckpoint {
+                    sim: SimSnapshot::capture(&r.sim),
+                    done: k,
+                    samples: r.samples.clone(),
+                    dump: r.dump.clone(),
+                }),
+            };
+            let mut meta = shear_meta(scene, r, shear_wall, cpu, None);
+            meta.wall_time_s = wall;
+            meta.complete = false;
+            meta.notes.extend(notes.iter().cloned());
+            meta.notes.push(format!(
+                "interrupted or still running: checkpoint at shear step {k} of {steps} in {}; `granshear run` of the same scene into this directory resumes it",
+                ck_path.display()
+            ));
+            // series first, checkpoint last: a kill in between leaves a series at least as long
+            // as the checkpoint's, which the resumed run rewrites with the same values
+            let written = write_series(&dir.join("series.csv"), &r.samples)
+                .map_err(EngineError::from)
+                .and_then(|_| write_meta(&dir.join("run.json"), &meta).map_err(EngineError::from))
+                .and_then(|_| checkpoint::write(&ck_path, &c));
+            if let Err(e) = written {
+                eprintln!("warning: checkpoint at shear step {k} not written: {e}");
+                ck_failure = Some(format!("checkpoint at shear step {k} not written: {e}"));
+                if stop {
+                    stopped = true;
+                    return Flow::Stop;
+                }
+            }
+            last = Instant::now();
+        }
+        if stop {
+            stopped = true;
+            Flow::Stop
+        } else {
+            Flow::Go
+        }
+    };
+    let error = shear_loop(scene, &mut r, opts.progress, &mut hook);
+    if stopped {
+        if let Some(f) = ck_failure {
+            return Err(EngineError::Other(f));
+        }
+        return Ok(RunStatus::Stopped {
+            step: r.done,
+            steps,
+            checkpoint: ck_path,
+        });
+    }
+    let (wall, shear_wall, cpu) = clocks(s0);
+    let mut meta = shear_meta(scene, &r, shear_wall, cpu, error.as_ref());
+    meta.wall_time_s = wall;
+    meta.notes.extend(notes);
+    if let Some(k) = resumed_from {
+        meta.notes.push(format!(
+            "resumed from a checkpoint at shear step {k} of {steps} (resume {resumes}); the series is that of an uninterrupted run with the same seed and threads"
+        ));
+    }
+    if let Some(f) = ck_failure {
+        meta.notes.push(f);
+    }
     specimen.write(&dir.join("specimen.json"))?;
-    write_series(&dir.join("series.csv"), &out.samples)?;
+    write_series(&dir.join("series.csv"), &r.samples)?;
     atomic_write(
         &dir.join("windows.csv"),
-        windows_to_csv(&out.samples, scene.shear.window).as_bytes(),
+        windows_to_csv(&r.samples, scene.shear.window).as_bytes(),
     )?;
-    if let Some(text) = &out.dump {
+    if let Some(text) = &r.dump {
         atomic_write(&dir.join("dump.lammpstrj"), text.as_bytes())?;
     }
     write_meta(&dir.join("run.json"), &meta)?;
-    match out.error {
+    // the outputs are final: the checkpoint is spent (a kill before this line resumes and
+    // writes the same outputs again)
+    if ck_path.exists() {
+        let _ = std::fs::remove_file(&ck_path);
+    }
+    match error {
         Some(e) => Err(e),
-        None => Ok(meta),
+        None => Ok(RunStatus::Complete { meta, resumed_from }),
     }
 }

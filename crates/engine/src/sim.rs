@@ -87,6 +87,66 @@ impl Sim {
         Ok(sim)
     }
 
+    /// Rebuild a simulation from saved parts exactly as they were (a checkpoint, see
+    /// [`crate::checkpoint`]): unlike [`Sim::new`] nothing is wrapped, rebuilt or evaluated, so
+    /// the next [`Sim::step`] does what the saved simulation's next step would have done, bit
+    /// for bit (the stored forces are f(t) of the first half kick; the neighbour list, its
+    /// build reference and the pair order are the saved ones). Only scratch space (thread
+    /// pool, per-thread buffers, per-pair observation records) is made anew.
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_parts(
+        st: State,
+        bx: SimBox,
+        nl: NeighborList,
+        law: ContactLaw,
+        spec: KernelSpec,
+        dt: f64,
+        background: f64,
+        le_vel_shift: bool,
+        step: u64,
+        momentum_jump: f64,
+        threads: usize,
+    ) -> Result<Sim, EngineError> {
+        let threads = threads.max(1);
+        let pool = if threads > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .map_err(|e| {
+                        EngineError::Other(format!("cannot start {threads} threads: {e}"))
+                    })?,
+            )
+        } else {
+            None
+        };
+        let n = st.len();
+        let np = nl.pairs.len();
+        let bufs = if threads > 1 {
+            (0..threads)
+                .map(|_| (vec![[0.0; 3]; n], vec![[0.0; 3]; n]))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Ok(Sim {
+            st,
+            bx,
+            nl,
+            law,
+            spec,
+            dt,
+            background,
+            le_vel_shift,
+            step,
+            obs: vec![PairObs::default(); np],
+            momentum_jump,
+            threads,
+            pool,
+            bufs,
+        })
+    }
+
     pub fn threads(&self) -> usize {
         self.threads
     }
