@@ -22,7 +22,13 @@
 //! numbers, so there is no generator state. Beside the simulation: the samples so far, the dump
 //! frames so far, the prepared specimen, and the identity of the run (engine version, scene hash,
 //! threads, dump interval, reused specimen file and its SHA-256) that [`RunCheckpoint::check`]
-//! compares with the run being resumed.
+//! compares with the run being resumed. A checkpoint taken during the run's own preparation
+//! ([`Stage::Prepare`], no specimen yet) holds the simulation, the stage (i)-(iii), the steps
+//! done in it, the box edge at the start of the compression and the last kinetic energy;
+//! `granshear prepare --out FILE` writes the same in a [`PrepareFileCheckpoint`] to
+//! `FILE.checkpoint.bin`, identified by `Scene::preparation_hash` (a scene that differs only in
+//! its shear resumes the same preparation). The preparation draws random numbers only while the
+//! random gas is made, before the first checkpoint, so no generator state is stored either.
 //!
 //! All quantities are in the scene's units, as in the simulation (shipped scenes: d = rho_p =
 //! k_n = 1); nothing here is rescaled.
@@ -296,6 +302,92 @@ impl SimSnapshot {
     }
 }
 
+/// Whether a step loop goes on after a step (what a checkpoint hook answers).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    Go,
+    Stop,
+}
+
+/// The preparation (stages (i)-(iii) of [`crate::prepare`]) between two steps, after the random
+/// gas was made (an interruption while the gas is made is not checkpointed: making it again is
+/// deterministic and takes a small part of the preparation).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PrepareCheckpoint {
+    pub sim: SimSnapshot,
+    /// 1: free frictionless gas, 2: compression, 3: damped relaxation.
+    pub stage: u8,
+    /// Steps done in that stage.
+    pub k: u64,
+    /// Box edge when the compression started (length; NaN before stage 2).
+    pub l0: f64,
+    /// Kinetic energy per particle at the last check of stage 3, in k_n d^2 (dimensionless).
+    pub ke: f64,
+    /// Wall seconds of the preparation so far (summed over sessions).
+    pub wall_s: f64,
+}
+
+/// A checkpoint of `granshear prepare --out FILE` (written to `FILE.checkpoint.bin`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PrepareFileCheckpoint {
+    pub engine_version: String,
+    pub git_commit: String,
+    pub scene_name: String,
+    /// `Scene::preparation_hash`: what determines the specimen.
+    pub preparation_hash: String,
+    pub threads: usize,
+    pub resumes: u32,
+    pub written_unix_s: u64,
+    pub prep: PrepareCheckpoint,
+}
+
+impl PrepareFileCheckpoint {
+    /// Refuse a checkpoint of another preparation, naming the field that differs.
+    pub fn check(&self, path: &Path, scene: &Scene, threads: usize) -> Result<(), EngineError> {
+        let fresh = "pass --fresh to discard the checkpoint and start over";
+        let at = path.display();
+        if self.engine_version != env!("CARGO_PKG_VERSION") {
+            return Err(bad(
+                &format!("checkpoint {at} engine_version"),
+                &self.engine_version,
+                &format!(
+                    "{} (the engine resuming it; {fresh})",
+                    env!("CARGO_PKG_VERSION")
+                ),
+            ));
+        }
+        if self.preparation_hash != scene.preparation_hash() {
+            return Err(bad(
+                &format!("checkpoint {at} preparation_hash"),
+                &format!("{} (scene `{}`)", self.preparation_hash, self.scene_name),
+                &format!(
+                    "{} (scene `{}` being prepared: its particles, contact, integration, preparation or seed differ; {fresh})",
+                    scene.preparation_hash(),
+                    scene.name
+                ),
+            ));
+        }
+        if self.threads != threads || self.prep.sim.threads != threads {
+            return Err(bad(
+                &format!("checkpoint {at} threads"),
+                &self.threads.to_string(),
+                &format!(
+                    "{threads} (--threads of this run; the pair sums and so the bits depend on it: pass --threads {} or {fresh})",
+                    self.threads
+                ),
+            ));
+        }
+        if !(1..=3).contains(&self.prep.stage) {
+            return Err(bad(
+                &format!("checkpoint {at} preparation stage"),
+                &self.prep.stage.to_string(),
+                "1, 2 or 3",
+            ));
+        }
+        self.prep.sim.validate(scene.particles.count)
+    }
+}
+
 /// Where the specimen of a run came from when it was not prepared by the run itself.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SpecimenSource {
@@ -320,6 +412,8 @@ pub struct ShearCheckpoint {
 /// Which loop the checkpoint interrupts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Stage {
+    /// The run's own preparation (no `--specimen`).
+    Prepare(PrepareCheckpoint),
     Shear(ShearCheckpoint),
 }
 
@@ -339,8 +433,8 @@ pub struct RunCheckpoint {
     /// Dump interval in steps, None when the run writes no dump.
     pub dump_every: Option<u64>,
     pub specimen_source: Option<SpecimenSource>,
-    /// The prepared (or reused) specimen the shear started from.
-    pub specimen: Specimen,
+    /// The prepared (or reused) specimen the shear started from (None while preparing).
+    pub specimen: Option<Specimen>,
     /// Wall seconds of the preparation (for the run.json note).
     pub prep_time_s: f64,
     /// Wall and CPU seconds of the run so far, summed over its sessions up to this checkpoint.
@@ -443,7 +537,24 @@ impl RunCheckpoint {
         }
         let n = scene.particles.count;
         match &self.stage {
+            Stage::Prepare(p) => {
+                p.sim.validate(n)?;
+                if !(1..=3).contains(&p.stage) || p.sim.threads != threads {
+                    return Err(bad(
+                        &format!("checkpoint {at} preparation stage"),
+                        &format!("{} on {} threads", p.stage, p.sim.threads),
+                        &format!("stage 1, 2 or 3 on {threads} threads"),
+                    ));
+                }
+            }
             Stage::Shear(s) => {
+                if self.specimen.is_none() {
+                    return Err(bad(
+                        &format!("checkpoint {at} specimen"),
+                        "missing",
+                        "the specimen of the shear stage (the file is not a checkpoint of this engine)",
+                    ));
+                }
                 s.sim.validate(n)?;
                 if s.sim.threads != threads {
                     return Err(bad(

@@ -1,8 +1,8 @@
 //! `granshear run SCENE --out DIR [--specimen FILE] [--threads N] [--dump]
 //! [--checkpoint-every S] [--resume | --fresh]` and `granshear prepare SCENE --out FILE
-//! [--threads N]`.
+//! [--threads N] [--checkpoint-every S] [--resume | --fresh]`.
 
-use crate::prepare::prepare;
+use crate::prepare::{prepare_resumable, PrepareStatus};
 use crate::run::{
     run_resumable, CheckpointOptions, Resume, RunOptions, RunStatus, DEFAULT_CHECKPOINT_EVERY_S,
 };
@@ -52,6 +52,19 @@ pub struct RunArgs {
     /// Testing hook: stop after this shear step with a checkpoint written (exit 0).
     #[arg(long, hide = true, value_name = "STEP")]
     pub stop_after: Option<u64>,
+    /// Testing hook: stop after this step of the run's own preparation (exit 0).
+    #[arg(long, hide = true, value_name = "STEP")]
+    pub stop_in_preparation: Option<u64>,
+}
+
+fn resume_mode(resume: bool, fresh: bool) -> Resume {
+    if resume {
+        Resume::Require
+    } else if fresh {
+        Resume::Fresh
+    } else {
+        Resume::Auto
+    }
 }
 
 pub fn main(a: RunArgs) -> Result<ExitCode> {
@@ -66,14 +79,9 @@ pub fn main(a: RunArgs) -> Result<ExitCode> {
     let ck = CheckpointOptions {
         every_s: Some(a.checkpoint_every),
         every_steps: None,
-        resume: if a.resume {
-            Resume::Require
-        } else if a.fresh {
-            Resume::Fresh
-        } else {
-            Resume::Auto
-        },
+        resume: resume_mode(a.resume, a.fresh),
         stop_after: a.stop_after,
+        stop_in_preparation: a.stop_in_preparation,
     };
     let status = run_resumable(&scene, &opts, &ck)
         .with_context(|| format!("run of {}", a.scene.display()))?;
@@ -85,12 +93,13 @@ pub fn main(a: RunArgs) -> Result<ExitCode> {
             meta
         }
         RunStatus::Stopped {
+            stage,
             step,
             steps,
             checkpoint,
         } => {
             out!(
-                "{}: stopped after shear step {step} of {steps}; checkpoint {}",
+                "{}: stopped after {stage} step {step} of {steps}; checkpoint {}",
                 scene.name,
                 checkpoint.display()
             );
@@ -138,6 +147,19 @@ pub struct PrepareArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Write FILE.checkpoint.bin every S seconds of wall time during stages (i)-(iii); 0
+    /// disables. Preparing again into FILE resumes from it.
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_CHECKPOINT_EVERY_S)]
+    pub checkpoint_every: f64,
+    /// Insist on resuming: an error when there is no FILE.checkpoint.bin.
+    #[arg(long, conflicts_with = "fresh")]
+    pub resume: bool,
+    /// Discard FILE.checkpoint.bin and start over.
+    #[arg(long)]
+    pub fresh: bool,
+    /// Testing hook: stop after this preparation step with a checkpoint written (exit 0).
+    #[arg(long, hide = true, value_name = "STEP")]
+    pub stop_after: Option<u64>,
 }
 
 pub fn prepare_main(a: PrepareArgs) -> Result<ExitCode> {
@@ -146,9 +168,38 @@ pub fn prepare_main(a: PrepareArgs) -> Result<ExitCode> {
     if threads == 0 || threads > 256 {
         anyhow::bail!("--threads = {threads} is invalid: allowed 1 ..= 256");
     }
-    let sp = prepare(&scene, threads, !a.quiet)
+    let ck = CheckpointOptions {
+        every_s: Some(a.checkpoint_every),
+        every_steps: None,
+        resume: resume_mode(a.resume, a.fresh),
+        stop_after: a.stop_after,
+        stop_in_preparation: None,
+    };
+    let status = prepare_resumable(&scene, threads, !a.quiet, &a.out, &ck)
         .with_context(|| format!("preparation of {}", a.scene.display()))?;
-    sp.write(&a.out)?;
+    let sp = match status {
+        PrepareStatus::Complete {
+            specimen,
+            resumed_from,
+        } => {
+            if let Some(k) = resumed_from {
+                out!("resumed from the checkpoint at preparation step {k}");
+            }
+            specimen
+        }
+        PrepareStatus::Stopped {
+            step,
+            steps,
+            checkpoint,
+        } => {
+            out!(
+                "{}: stopped after preparation step {step} of at most {steps}; checkpoint {}",
+                scene.name,
+                checkpoint.display()
+            );
+            return Ok(ExitCode::SUCCESS);
+        }
+    };
     out!(
         "{}: N = {}, L = {:.4}, Z0 = {:.4}, p0* = {:.4e}, KE/N = {:.2e}, stage times t* = {:?}, {:.1} s",
         scene.name,

@@ -18,13 +18,19 @@
 //!
 //! Every random choice comes from a ChaCha8 generator seeded with `scene.seed`; given the seed
 //! and the thread count the specimen is bit-for-bit reproducible.
+//!
+//! Stages (i)-(iii) after the random gas can be checkpointed and resumed bit for bit
+//! ([`prepare_resumable`], `granshear prepare --checkpoint-every S`, and `granshear run` while it
+//! prepares its own specimen); the format is in [`crate::checkpoint`].
 
 use crate::boundary::SimBox;
+use crate::checkpoint::{self, Flow, PrepareCheckpoint, PrepareFileCheckpoint, SimSnapshot};
 use crate::contact::ContactLaw;
 use crate::error::EngineError;
 use crate::neighbor::Pair;
 use crate::observe::{Observer, Region};
 use crate::progress::Progress;
+use crate::run::{CheckpointOptions, Resume};
 use crate::sim::Sim;
 use crate::state::State;
 use crate::vec3::V3;
@@ -33,6 +39,7 @@ use granshear_series::{ContactHistory, Specimen};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Duration of the diameter growth of stage (i), t*.
@@ -44,7 +51,7 @@ pub const UNLAP_TOL: f64 = 1e-4;
 /// Volume fraction of the random sequential placement.
 pub const RSA_NU: f64 = 0.25;
 
-fn law(scene: &Scene, mu: f64) -> Result<ContactLaw, EngineError> {
+pub(crate) fn law(scene: &Scene, mu: f64) -> Result<ContactLaw, EngineError> {
     ContactLaw::from_scene(scene, mu).map_err(|m| EngineError::Input {
         field: "contact".into(),
         value: m,
@@ -331,73 +338,188 @@ fn random_gas_threads(
     Ok(sp)
 }
 
+/// The preparation between two steps of stages (i)-(iii), after the random gas was made.
+pub(crate) struct PrepRun {
+    pub sim: Sim,
+    /// 1: free frictionless gas, 2: compression, 3: damped relaxation.
+    pub stage: u8,
+    /// Steps done in that stage.
+    pub k: u64,
+    /// Box edge when the compression started (NaN before).
+    pub l0: f64,
+    /// KE per particle at the last check of stage (iii), k_n d^2.
+    pub ke: f64,
+}
+
+impl PrepRun {
+    pub(crate) fn snapshot(&self, wall_s: f64) -> PrepareCheckpoint {
+        PrepareCheckpoint {
+            sim: SimSnapshot::capture(&self.sim),
+            stage: self.stage,
+            k: self.k,
+            l0: self.l0,
+            ke: self.ke,
+            wall_s,
+        }
+    }
+    pub(crate) fn restore(c: &PrepareCheckpoint) -> Result<PrepRun, EngineError> {
+        Ok(PrepRun {
+            sim: c.sim.restore()?,
+            stage: c.stage,
+            k: c.k,
+            l0: c.l0,
+            ke: c.ke,
+        })
+    }
+}
+
+/// Steps of the three stages of the preparation.
+fn stage_steps(scene: &Scene) -> [u64; 3] {
+    let d = scene.derived();
+    let t = scene.scales().time;
+    let p = &scene.preparation;
+    [
+        (p.gas_time * t / d.dt).ceil() as u64,
+        (p.compression_time * t / d.dt).ceil() as u64,
+        (p.max_relax_time * t / d.dt).ceil() as u64,
+    ]
+}
+
+/// Preparation steps done before step `k` of `stage` (a single count over the three stages,
+/// for checkpoint intervals and the stop hook).
+pub(crate) fn prep_steps_done(scene: &Scene, stage: u8, k: u64) -> u64 {
+    let s = stage_steps(scene);
+    match stage {
+        1 => k,
+        2 => s[0] + k,
+        _ => s[0] + s[1] + k,
+    }
+}
+
+/// Most steps the preparation can take (stage (iii) may end early).
+pub(crate) fn prep_steps_total(scene: &Scene) -> u64 {
+    stage_steps(scene).iter().sum()
+}
+
 /// Stages (i)-(iii) of the preparation; returns the specimen with Z0, p0* measured at the end.
 pub fn prepare(scene: &Scene, threads: usize, progress: bool) -> Result<Specimen, EngineError> {
+    prepare_loop(scene, threads, progress, None, 0.0, &mut |_, _| Flow::Go)?.ok_or_else(|| {
+        EngineError::Other("the preparation stopped without a stop being asked for".into())
+    })
+}
+
+/// The preparation from `start` (None: make the random gas first), calling `hook` with the
+/// state and the wall seconds so far (`wall_before` plus this session's) after every step of
+/// stages (i) and (ii) and every 50-step block of stage (iii); None when the hook stopped it.
+/// Resumed from a [`PrepRun`] it gives the same specimen bits as without the interruption
+/// (except `wall_time_s`).
+pub(crate) fn prepare_loop(
+    scene: &Scene,
+    threads: usize,
+    progress: bool,
+    start: Option<PrepRun>,
+    wall_before: f64,
+    hook: &mut dyn FnMut(&PrepRun, f64) -> Flow,
+) -> Result<Option<Specimen>, EngineError> {
     let t0 = Instant::now();
+    let wall = |t0: Instant| wall_before + t0.elapsed().as_secs_f64();
     let d = scene.derived();
     let sc = scene.scales();
     let p = &scene.preparation;
     let dia = scene.particles.diameter;
     let n = scene.particles.count;
-    let gas = random_gas_threads(scene, threads, progress)?;
-    let mut sim = sim_from_specimen(scene, &gas, 0.0, threads)?;
     let dt = d.dt;
+    let [gas_steps, comp_steps, relax_steps] = stage_steps(scene);
+    let mut r = match start {
+        Some(r) => r,
+        None => {
+            let gas = random_gas_threads(scene, threads, progress)?;
+            PrepRun {
+                sim: sim_from_specimen(scene, &gas, 0.0, threads)?,
+                stage: 1,
+                k: 0,
+                l0: f64::NAN,
+                ke: f64::INFINITY,
+            }
+        }
+    };
     // stage (i): randomise, frictionless
-    let gas_steps = (p.gas_time * sc.time / dt).ceil() as u64;
-    let bar = Progress::new(gas_steps, "stage (i)", progress);
-    for k in 1..=gas_steps {
-        sim.step(false);
-        if k.is_multiple_of(1000) {
-            sim.check_blowup("preparation stage (i)", k, dia)?;
-            bar.set(k, String::new);
+    if r.stage == 1 {
+        let bar = Progress::new(gas_steps, "stage (i)", progress);
+        while r.k < gas_steps {
+            r.k += 1;
+            let k = r.k;
+            r.sim.step(false);
+            if k.is_multiple_of(1000) {
+                r.sim.check_blowup("preparation stage (i)", k, dia)?;
+                bar.set(k, String::new);
+            }
+            if hook(&r, wall(t0)) == Flow::Stop {
+                return Ok(None);
+            }
         }
+        bar.finish();
+        // stage (ii) starts: friction mu0, compression L0 -> L
+        r.sim.set_law(law(scene, p.mu0)?);
+        r.stage = 2;
+        r.k = 0;
+        r.l0 = r.sim.bx.l[0];
     }
-    bar.finish();
-    // stage (ii): friction mu0, compression L0 -> L
-    sim.set_law(law(scene, p.mu0)?);
-    let comp_steps = (p.compression_time * sc.time / dt).ceil() as u64;
-    let bar = Progress::new(comp_steps, "stage (ii)", progress);
-    let (l0, l1) = (sim.bx.l[0], d.l);
-    for k in 1..=comp_steps {
-        let target = l0 + (l1 - l0) * k as f64 / comp_steps as f64;
-        let s = target / sim.bx.l[0];
-        sim.scale_box(s);
-        sim.step(false);
-        if k.is_multiple_of(1000) {
-            sim.check_blowup("preparation stage (ii)", k, dia)?;
-            let nu = n as f64 * std::f64::consts::PI * dia.powi(3) / 6.0 / sim.bx.volume();
-            bar.set(k, || format!("nu = {nu:.4}"));
+    if r.stage == 2 {
+        let bar = Progress::new(comp_steps, "stage (ii)", progress);
+        let (l0, l1) = (r.l0, d.l);
+        while r.k < comp_steps {
+            r.k += 1;
+            let k = r.k;
+            let target = l0 + (l1 - l0) * k as f64 / comp_steps as f64;
+            let s = target / r.sim.bx.l[0];
+            r.sim.scale_box(s);
+            r.sim.step(false);
+            if k.is_multiple_of(1000) {
+                r.sim.check_blowup("preparation stage (ii)", k, dia)?;
+                let nu = n as f64 * std::f64::consts::PI * dia.powi(3) / 6.0 / r.sim.bx.volume();
+                bar.set(k, || format!("nu = {nu:.4}"));
+            }
+            if hook(&r, wall(t0)) == Flow::Stop {
+                return Ok(None);
+            }
         }
+        if (r.sim.bx.l[0] - l1).abs() > 0.0 {
+            let s = l1 / r.sim.bx.l[0];
+            r.sim.scale_box(s);
+            r.sim.bx.l = [l1; 3];
+        }
+        bar.finish();
+        // stage (iii) starts: relaxation with background damping
+        r.sim.background = p.background_damping / sc.time;
+        r.stage = 3;
+        r.k = 0;
+        r.ke = f64::INFINITY;
     }
-    if (sim.bx.l[0] - l1).abs() > 0.0 {
-        let s = l1 / sim.bx.l[0];
-        sim.scale_box(s);
-        sim.bx.l = [l1; 3];
-    }
-    bar.finish();
-    // stage (iii): relaxation with background damping
-    sim.background = p.background_damping / sc.time;
-    let relax_steps = (p.max_relax_time * sc.time / dt).ceil() as u64;
     let bar = Progress::new(relax_steps, "stage (iii)", progress);
-    let mut k = 0u64;
-    let mut ke = f64::INFINITY;
-    while k < relax_steps {
+    while r.k < relax_steps {
         for _ in 0..50 {
-            sim.step(false);
+            r.sim.step(false);
         }
-        k += 50;
-        ke = sim.kinetic_energy() / n as f64 / sc.energy;
-        if ke < p.ke_threshold {
+        r.k += 50;
+        let k = r.k;
+        r.ke = r.sim.kinetic_energy() / n as f64 / sc.energy;
+        if r.ke < p.ke_threshold {
             break;
         }
         if k.is_multiple_of(1000) {
-            sim.check_blowup("preparation stage (iii)", k, dia)?;
+            r.sim.check_blowup("preparation stage (iii)", k, dia)?;
+            let ke = r.ke;
             bar.set(k, || format!("KE/N = {ke:.2e}"));
+        }
+        if hook(&r, wall(t0)) == Flow::Stop {
+            return Ok(None);
         }
     }
     bar.finish();
+    let mut sim = r.sim;
     sim.background = 0.0;
-    let relax_time = k as f64 * dt / sc.time;
+    let relax_time = r.k as f64 * dt / sc.time;
     // measure Z0, p0
     sim.rebuild();
     sim.compute_forces(true);
@@ -405,12 +527,162 @@ pub fn prepare(scene: &Scene, threads: usize, progress: bool) -> Result<Specimen
     let mut sp = specimen_from_sim(scene, &mut sim);
     sp.z0 = s.z;
     sp.p0 = s.p;
-    sp.ke_final = ke;
+    sp.ke_final = r.ke;
     sp.stage_times = [
         gas_steps as f64 * dt / sc.time,
         comp_steps as f64 * dt / sc.time,
         relax_time,
     ];
-    sp.wall_time_s = t0.elapsed().as_secs_f64();
-    Ok(sp)
+    sp.wall_time_s = wall(t0);
+    Ok(Some(sp))
+}
+
+/// How [`prepare_resumable`] ended without an error.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+pub enum PrepareStatus {
+    /// The specimen is written. `resumed_from`: the preparation step this session resumed at.
+    Complete {
+        specimen: Specimen,
+        resumed_from: Option<u64>,
+    },
+    /// Stopped by `CheckpointOptions::stop_after` after preparation step `step` of at most
+    /// `steps`, with the checkpoint written.
+    Stopped {
+        step: u64,
+        steps: u64,
+        checkpoint: PathBuf,
+    },
+}
+
+/// The checkpoint of `granshear prepare --out FILE`: `FILE.checkpoint.bin` beside it.
+pub fn prepare_checkpoint_path(out: &Path) -> PathBuf {
+    let mut name = out
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_else(|| "specimen.json".into());
+    name.push(".checkpoint.bin");
+    out.with_file_name(name)
+}
+
+/// [`prepare`] with checkpoints (`granshear prepare --out FILE`): writes
+/// [`prepare_checkpoint_path`]`(out)` during stages (i)-(iii) as `ck` says (steps are counted
+/// over the three stages; `stop_after` is a preparation step), continues from one found there,
+/// and writes the specimen to `out` at the end (then deletes the checkpoint). The specimen is
+/// the one of [`prepare`] with the same scene, seed and threads, bit for bit (its
+/// `wall_time_s` aside). A checkpoint of another preparation is refused naming the field
+/// (`preparation_hash`, `threads`, `engine_version`).
+pub fn prepare_resumable(
+    scene: &Scene,
+    threads: usize,
+    progress: bool,
+    out: &Path,
+    ck: &CheckpointOptions,
+) -> Result<PrepareStatus, EngineError> {
+    if threads == 0 || threads > 256 {
+        return Err(EngineError::Input {
+            field: "--threads".into(),
+            value: threads.to_string(),
+            allowed: "1 ..= 256".into(),
+        });
+    }
+    ck.validate()?;
+    let path = prepare_checkpoint_path(out);
+    if let Some(dir) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        checkpoint::remove_stale_temps(dir);
+    }
+    let existing: Option<PrepareFileCheckpoint> = match ck.resume {
+        Resume::Fresh => {
+            if path.exists() {
+                std::fs::remove_file(&path).map_err(|e| {
+                    EngineError::Other(format!("cannot discard {}: {e}", path.display()))
+                })?;
+            }
+            None
+        }
+        Resume::Auto | Resume::Require => {
+            if path.exists() {
+                Some(checkpoint::read(&path)?)
+            } else {
+                None
+            }
+        }
+    };
+    if ck.resume == Resume::Require && existing.is_none() {
+        return Err(EngineError::Input {
+            field: "--resume".into(),
+            value: format!("{} (no such file)", path.display()),
+            allowed: "the checkpoint of an interrupted `granshear prepare --out FILE`".into(),
+        });
+    }
+    let (start, wall_before, resumes, resumed_from) = match existing {
+        Some(c) => {
+            c.check(&path, scene, threads)?;
+            let at = prep_steps_done(scene, c.prep.stage, c.prep.k);
+            (
+                Some(PrepRun::restore(&c.prep)?),
+                c.prep.wall_s,
+                c.resumes + 1,
+                Some(at),
+            )
+        }
+        None => (None, 0.0, 0, None),
+    };
+    let mut last = Instant::now();
+    let mut failure: Option<String> = None;
+    let mut stopped_at = None;
+    let mut hook = |pr: &PrepRun, wall: f64| -> Flow {
+        let g = prep_steps_done(scene, pr.stage, pr.k);
+        let stop = ck.stop_after == Some(g);
+        if stop || ck.due(g, last) {
+            let c = PrepareFileCheckpoint {
+                engine_version: env!("CARGO_PKG_VERSION").into(),
+                git_commit: crate::run::git_commit(),
+                scene_name: scene.name.clone(),
+                preparation_hash: scene.preparation_hash(),
+                threads,
+                resumes,
+                written_unix_s: std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map(|t| t.as_secs())
+                    .unwrap_or(0),
+                prep: pr.snapshot(wall),
+            };
+            if let Err(e) = checkpoint::write(&path, &c) {
+                eprintln!("warning: checkpoint at preparation step {g} not written: {e}");
+                failure = Some(format!(
+                    "checkpoint at preparation step {g} not written: {e}"
+                ));
+            }
+            last = Instant::now();
+        }
+        if stop {
+            stopped_at = Some(g);
+            Flow::Stop
+        } else {
+            Flow::Go
+        }
+    };
+    match prepare_loop(scene, threads, progress, start, wall_before, &mut hook)? {
+        Some(sp) => {
+            sp.write(out)?;
+            if path.exists() {
+                let _ = std::fs::remove_file(&path);
+            }
+            Ok(PrepareStatus::Complete {
+                specimen: sp,
+                resumed_from,
+            })
+        }
+        None => {
+            if let Some(f) = failure {
+                return Err(EngineError::Other(f));
+            }
+            Ok(PrepareStatus::Stopped {
+                step: stopped_at.unwrap_or(0),
+                steps: prep_steps_total(scene),
+                checkpoint: path,
+            })
+        }
+    }
 }

@@ -30,15 +30,19 @@
 //! (read when the run ends) and one added note saying where it resumed. A checkpoint of another
 //! run (different scene hash, engine version, thread count, dump interval or reused specimen) is
 //! refused with an error naming the field; `--fresh` discards it. A run that ends (complete or
-//! blown up) deletes its checkpoint. An interruption during the preparation is not
-//! checkpointed: the resumed run prepares again, which gives the same specimen bit for bit.
+//! blown up) deletes its checkpoint. The run's own preparation (no `--specimen`) is
+//! checkpointed the same way (stages (i)-(iii) after the random gas is made; a kill while the
+//! gas is made repeats that deterministic part), and `granshear prepare --out FILE` writes
+//! `FILE.checkpoint.bin` ([`crate::prepare::prepare_resumable`]).
 
 use crate::checkpoint::{
-    self, RunCheckpoint, ShearCheckpoint, SimSnapshot, SpecimenSource, Stage, CHECKPOINT_FILE,
+    self, Flow, RunCheckpoint, ShearCheckpoint, SimSnapshot, SpecimenSource, Stage, CHECKPOINT_FILE,
 };
 use crate::error::EngineError;
 use crate::observe::{Observer, Region};
-use crate::prepare::{prepare, sim_from_specimen};
+use crate::prepare::{
+    prep_steps_done, prep_steps_total, prepare, prepare_loop, sim_from_specimen, PrepRun,
+};
 use crate::progress::Progress;
 use crate::sim::Sim;
 use granshear_scene::{Driver, Scene, ShearStart};
@@ -113,8 +117,12 @@ pub struct CheckpointOptions {
     /// What to do with an existing `DIR/checkpoint.bin`.
     pub resume: Resume,
     /// Testing hook: stop after this shear step with a checkpoint written, as if killed there
-    /// (returns [`RunStatus::Stopped`]).
+    /// (returns [`RunStatus::Stopped`]). For [`crate::prepare::prepare_resumable`]: after this
+    /// preparation step.
     pub stop_after: Option<u64>,
+    /// Testing hook of [`run_resumable`]: stop after this step of the run's own preparation
+    /// (steps counted over stages (i)-(iii)), with a checkpoint written.
+    pub stop_in_preparation: Option<u64>,
 }
 
 /// Default wall-clock interval of `granshear run` checkpoints, seconds.
@@ -128,6 +136,7 @@ impl CheckpointOptions {
             every_steps: None,
             resume: Resume::Fresh,
             stop_after: None,
+            stop_in_preparation: None,
         }
     }
     /// A checkpoint every `s` wall seconds, resuming automatically: what `granshear run` does.
@@ -137,12 +146,42 @@ impl CheckpointOptions {
             every_steps: None,
             resume: Resume::Auto,
             stop_after: None,
+            stop_in_preparation: None,
         }
     }
-    fn writes(&self) -> bool {
+    pub(crate) fn writes(&self) -> bool {
         self.every_s.is_some_and(|s| s > 0.0)
             || self.every_steps.is_some()
             || self.stop_after.is_some()
+            || self.stop_in_preparation.is_some()
+    }
+    /// Is a checkpoint due after step `k` (counted in the loop's own steps), `last` being the
+    /// time of the previous one?
+    pub(crate) fn due(&self, k: u64, last: Instant) -> bool {
+        self.every_steps.is_some_and(|n| k.is_multiple_of(n))
+            || self
+                .every_s
+                .is_some_and(|s| s > 0.0 && last.elapsed().as_secs_f64() >= s)
+    }
+    /// Check the intervals: a clear error for a negative or non-finite interval.
+    pub(crate) fn validate(&self) -> Result<(), EngineError> {
+        if let Some(s) = self.every_s {
+            if !(s.is_finite() && s >= 0.0) {
+                return Err(EngineError::Input {
+                    field: "--checkpoint-every".into(),
+                    value: s.to_string(),
+                    allowed: "a finite number of seconds >= 0 (0 disables checkpoints)".into(),
+                });
+            }
+        }
+        if self.every_steps == Some(0) {
+            return Err(EngineError::Input {
+                field: "checkpoint every_steps".into(),
+                value: "0".into(),
+                allowed: ">= 1 steps".into(),
+            });
+        }
+        Ok(())
     }
 }
 
@@ -175,8 +214,11 @@ pub enum RunStatus {
         resumed_from: Option<u64>,
     },
     /// Stopped by [`CheckpointOptions::stop_after`] after shear step `step` of `steps`, with the
-    /// checkpoint, the partial series.csv and run.json (complete = false) written.
+    /// checkpoint, the partial series.csv and run.json (complete = false) written; or by
+    /// [`CheckpointOptions::stop_in_preparation`] after preparation step `step` of at most
+    /// `steps` (stage "preparation"), with the checkpoint written.
     Stopped {
+        stage: &'static str,
         step: u64,
         steps: u64,
         checkpoint: PathBuf,
@@ -191,13 +233,6 @@ pub(crate) struct ShearRun {
     dump: Option<String>,
     /// Steps done.
     done: u64,
-}
-
-/// Whether the loop goes on after a step.
-#[derive(PartialEq, Eq)]
-enum Flow {
-    Go,
-    Stop,
 }
 
 fn check_specimen(scene: &Scene, sp: &Specimen) -> Result<(), EngineError> {
@@ -243,6 +278,13 @@ pub fn shear(
         Some(e) => Err(e),
         None => Ok((r.samples, meta)),
     }
+}
+
+fn unix_now() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|t| t.as_secs())
+        .unwrap_or(0)
 }
 
 fn cpu_since(c0: Option<f64>) -> Option<f64> {
@@ -531,8 +573,8 @@ fn specimen_notes(
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunMeta, EngineError> {
     match run_resumable(scene, opts, &CheckpointOptions::disabled())? {
         RunStatus::Complete { meta, .. } => Ok(meta),
-        RunStatus::Stopped { step, .. } => Err(EngineError::Other(format!(
-            "run stopped at shear step {step} without a stop being asked for"
+        RunStatus::Stopped { stage, step, .. } => Err(EngineError::Other(format!(
+            "run stopped at {stage} step {step} without a stop being asked for"
         ))),
     }
 }
@@ -555,22 +597,7 @@ pub fn run_resumable(
             allowed: "1 ..= 256".into(),
         });
     }
-    if let Some(s) = ck.every_s {
-        if !(s.is_finite() && s >= 0.0) {
-            return Err(EngineError::Input {
-                field: "--checkpoint-every".into(),
-                value: s.to_string(),
-                allowed: "a finite number of seconds >= 0 (0 disables checkpoints)".into(),
-            });
-        }
-    }
-    if ck.every_steps == Some(0) {
-        return Err(EngineError::Input {
-            field: "checkpoint every_steps".into(),
-            value: "0".into(),
-            allowed: ">= 1 steps".into(),
-        });
-    }
+    ck.validate()?;
     let dir = &opts.out;
     let ck_path = dir.join(CHECKPOINT_FILE);
     checkpoint::remove_stale_temps(dir);
@@ -612,33 +639,108 @@ pub fn run_resumable(
     // wall, shear wall and shear CPU seconds of the sessions before this one, and resumes
     let mut before = (0.0, 0.0, Some(0.0), 0u32);
     let mut resumed_from = None;
-    let (specimen, prep_time, mut r) = match existing {
-        Some(c) => {
-            c.check(&ck_path, scene, threads, dump_every, source.as_ref())?;
-            let Stage::Shear(s) = c.stage;
-            let sim = s.sim.restore()?;
-            let region = region_for(scene, sim.bx.l[2]);
-            before = (c.wall_s, c.shear_wall_s, c.shear_cpu_s, c.resumes + 1);
-            resumed_from = Some(s.done);
-            let r = ShearRun {
-                sim,
-                region,
-                samples: s.samples,
-                dump: s.dump,
-                done: s.done,
-            };
-            (c.specimen, c.prep_time_s, r)
+    let mut prep_resume = None;
+    let mut shear_resume = None;
+    if let Some(c) = existing {
+        c.check(&ck_path, scene, threads, dump_every, source.as_ref())?;
+        before = (c.wall_s, c.shear_wall_s, c.shear_cpu_s, c.resumes + 1);
+        match c.stage {
+            Stage::Prepare(p) => prep_resume = Some((PrepRun::restore(&p)?, p.wall_s)),
+            Stage::Shear(s) => {
+                let sim = s.sim.restore()?;
+                let region = region_for(scene, sim.bx.l[2]);
+                resumed_from = Some(s.done);
+                let r = ShearRun {
+                    sim,
+                    region,
+                    samples: s.samples,
+                    dump: s.dump,
+                    done: s.done,
+                };
+                let sp = c.specimen.ok_or_else(|| {
+                    EngineError::Other("checkpoint of the shear stage without its specimen".into())
+                })?;
+                shear_resume = Some((sp, c.prep_time_s, r));
+            }
         }
+    }
+    let (specimen, prep_time, mut r) = match shear_resume {
+        Some(x) => x,
         None => {
+            let prep_before = before.0;
             let specimen = match &opts.specimen {
                 Some(p) => {
                     let sp = Specimen::read(p)?;
                     check_specimen(scene, &sp)?;
                     sp
                 }
+                None if ck.writes() || prep_resume.is_some() => {
+                    let (start, wall_before) = match prep_resume {
+                        Some((r, w)) => (Some(r), w),
+                        None => (None, 0.0),
+                    };
+                    let resumes = before.3;
+                    let mut last = Instant::now();
+                    let mut failure: Option<String> = None;
+                    let mut stopped_at = None;
+                    let mut hook = |pr: &PrepRun, wall: f64| -> Flow {
+                        let g = prep_steps_done(scene, pr.stage, pr.k);
+                        let stop = ck.stop_in_preparation == Some(g);
+                        if stop || ck.due(g, last) {
+                            let c = RunCheckpoint {
+                                engine_version: env!("CARGO_PKG_VERSION").into(),
+                                git_commit: git_commit(),
+                                scene_name: scene.name.clone(),
+                                scene_hash: scene.hash(),
+                                threads,
+                                dump_every,
+                                specimen_source: None,
+                                specimen: None,
+                                prep_time_s: wall,
+                                wall_s: wall,
+                                shear_wall_s: 0.0,
+                                shear_cpu_s: Some(0.0),
+                                resumes,
+                                written_unix_s: unix_now(),
+                                stage: Stage::Prepare(pr.snapshot(wall)),
+                            };
+                            if let Err(e) = checkpoint::write(&ck_path, &c) {
+                                eprintln!(
+                                    "warning: checkpoint at preparation step {g} not written: {e}"
+                                );
+                                failure = Some(format!(
+                                    "checkpoint at preparation step {g} not written: {e}"
+                                ));
+                            }
+                            last = Instant::now();
+                        }
+                        if stop {
+                            stopped_at = Some(g);
+                            Flow::Stop
+                        } else {
+                            Flow::Go
+                        }
+                    };
+                    let sp =
+                        prepare_loop(scene, threads, opts.progress, start, wall_before, &mut hook)?;
+                    match sp {
+                        Some(sp) => sp,
+                        None => {
+                            if let Some(f) = failure {
+                                return Err(EngineError::Other(f));
+                            }
+                            return Ok(RunStatus::Stopped {
+                                stage: "preparation",
+                                step: stopped_at.unwrap_or(0),
+                                steps: prep_steps_total(scene),
+                                checkpoint: ck_path,
+                            });
+                        }
+                    }
+                }
                 None => prepare(scene, threads, opts.progress)?,
             };
-            let prep_time = t0.elapsed().as_secs_f64();
+            let prep_time = prep_before + t0.elapsed().as_secs_f64();
             let r = shear_start(scene, &specimen, threads, dump_every)?;
             if ck_path.exists() {
                 std::fs::remove_file(&ck_path).map_err(|e| {
@@ -669,12 +771,7 @@ pub fn run_resumable(
             return Flow::Go;
         }
         let stop = ck.stop_after == Some(k);
-        let due = stop
-            || ck.every_steps.is_some_and(|n| k.is_multiple_of(n))
-            || ck
-                .every_s
-                .is_some_and(|s| s > 0.0 && last.elapsed().as_secs_f64() >= s);
-        if due {
+        if stop || ck.due(k, last) {
             let (wall, shear_wall, cpu) = clocks(s0);
             let c = RunCheckpoint {
                 engine_version: env!("CARGO_PKG_VERSION").into(),
@@ -684,16 +781,13 @@ pub fn run_resumable(
                 threads,
                 dump_every,
                 specimen_source: source.clone(),
-                specimen: specimen.clone(),
+                specimen: Some(specimen.clone()),
                 prep_time_s: prep_time,
                 wall_s: wall,
                 shear_wall_s: shear_wall,
                 shear_cpu_s: cpu,
                 resumes,
-                written_unix_s: std::time::SystemTime::now()
-                    .duration_since(std::time::UNIX_EPOCH)
-                    .map(|t| t.as_secs())
-                    .unwrap_or(0),
+                written_unix_s: unix_now(),
                 stage: Stage::Shear(ShearCheckpoint {
                     sim: SimSnapshot::capture(&r.sim),
                     done: k,
@@ -738,6 +832,7 @@ pub fn run_resumable(
             return Err(EngineError::Other(f));
         }
         return Ok(RunStatus::Stopped {
+            stage: "shear",
             step: r.done,
             steps,
             checkpoint: ck_path,

@@ -50,6 +50,7 @@ fn stop_at(k: u64) -> CheckpointOptions {
         every_steps: None,
         resume: Resume::Auto,
         stop_after: Some(k),
+        stop_in_preparation: None,
     }
 }
 
@@ -150,7 +151,9 @@ fn lees_edwards_shear_resumes_to_the_same_bytes_two_threads() {
         let m = granshear_series::read_meta(&parts.join("run.json")).unwrap();
         assert!(!m.complete && m.steps == k);
         let c: RunCheckpoint = checkpoint::read(&parts.join("checkpoint.bin")).unwrap();
-        let Stage::Shear(s) = &c.stage;
+        let Stage::Shear(s) = &c.stage else {
+            panic!("a shear checkpoint expected")
+        };
         assert_eq!((s.done, c.threads, c.resumes), (k, 2, u32::from(k == k2)));
     }
     let resumed = CheckpointOptions {
@@ -305,4 +308,121 @@ fn a_checkpoint_of_another_run_is_refused_naming_the_field() {
         }
     ));
     assert!(!ck.exists());
+}
+
+#[test]
+fn the_runs_own_preparation_resumes_in_every_stage_to_the_same_outputs() {
+    let mut sc = small("small_packing_nu059_r1e-3");
+    sc.shear.strain = 0.1;
+    let tmp = tempfile::tempdir().unwrap();
+    let whole = tmp.path().join("whole");
+    run(&sc, &opts(&whole, None, 1, false)).unwrap();
+    // preparation steps: stage (i) 1546, (ii) 6182, (iii) in blocks of 50
+    let t = sc.scales().time;
+    let dt = sc.derived().dt;
+    let s1 = (sc.preparation.gas_time * t / dt).ceil() as u64;
+    let s2 = (sc.preparation.compression_time * t / dt).ceil() as u64;
+    let parts = tmp.path().join("parts");
+    for g in [s1 / 2 + 1, s1 + s2 / 2 + 3, s1 + s2 + 100] {
+        let ck = CheckpointOptions {
+            stop_in_preparation: Some(g),
+            ..CheckpointOptions::every(60.0)
+        };
+        match run_resumable(&sc, &opts(&parts, None, 1, false), &ck).unwrap() {
+            RunStatus::Stopped { stage, step, .. } => assert_eq!((stage, step), ("preparation", g)),
+            s => panic!("expected a stop at preparation step {g}, got {s:?}"),
+        }
+        let c: RunCheckpoint = checkpoint::read(&parts.join("checkpoint.bin")).unwrap();
+        assert!(matches!(c.stage, Stage::Prepare(_)) && c.specimen.is_none());
+    }
+    let st = run_resumable(&sc, &opts(&parts, None, 1, false), &stop_at(40)).unwrap();
+    assert!(matches!(
+        st,
+        RunStatus::Stopped {
+            stage: "shear",
+            step: 40,
+            ..
+        }
+    ));
+    let st = run_resumable(
+        &sc,
+        &opts(&parts, None, 1, false),
+        &CheckpointOptions::every(60.0),
+    )
+    .unwrap();
+    assert!(matches!(
+        st,
+        RunStatus::Complete {
+            resumed_from: Some(40),
+            ..
+        }
+    ));
+    assert_same_outputs(&whole, &parts, &["series.csv", "windows.csv"]);
+    assert_eq!(comparable_specimen(&whole), comparable_specimen(&parts));
+}
+
+#[test]
+fn granshear_prepare_resumes_to_the_same_specimen_and_refuses_another_preparation() {
+    use granshear_engine::prepare::{prepare_checkpoint_path, prepare_resumable, PrepareStatus};
+    let sc = small("small_packing_nu059_r1e-3");
+    let tmp = tempfile::tempdir().unwrap();
+    let mut whole = prepare(&sc, 1, false).unwrap();
+    let out = tmp.path().join("sp.json");
+    let k = 4000; // in the compression
+    let st = prepare_resumable(
+        &sc,
+        1,
+        false,
+        &out,
+        &CheckpointOptions {
+            stop_after: Some(k),
+            ..CheckpointOptions::every(60.0)
+        },
+    )
+    .unwrap();
+    assert!(matches!(st, PrepareStatus::Stopped { step, .. } if step == k));
+    let ck = prepare_checkpoint_path(&out);
+    assert_eq!(ck, tmp.path().join("sp.json.checkpoint.bin"));
+    assert!(ck.exists() && !out.exists());
+    // another preparation (mu0) is refused naming the field; another shear rate is the same
+    // preparation
+    let mut other = sc.clone();
+    other.preparation.mu0 = 0.4;
+    let e = prepare_resumable(&other, 1, false, &out, &CheckpointOptions::every(60.0))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("preparation_hash") && e.contains("--fresh"),
+        "{e}"
+    );
+    let e = prepare_resumable(&sc, 2, false, &out, &CheckpointOptions::every(60.0))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("threads = 1"), "{e}");
+    let mut faster = sc.clone();
+    faster.shear.rate = 0.1;
+    let st = prepare_resumable(&faster, 1, false, &out, &CheckpointOptions::every(60.0)).unwrap();
+    let PrepareStatus::Complete {
+        specimen: mut resumed,
+        resumed_from,
+    } = st
+    else {
+        panic!("{st:?}")
+    };
+    assert_eq!(resumed_from, Some(k));
+    assert!(!ck.exists());
+    // the file holds it (to the last digit or so: serde_json's float parsing is not
+    // correctly rounded, so the text does not read back bit for bit)
+    let on_disk = granshear_series::Specimen::read(&out).unwrap();
+    let worst = on_disk
+        .pos
+        .iter()
+        .zip(&resumed.pos)
+        .flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs()))
+        .fold(0.0f64, f64::max);
+    assert!(worst <= 1e-14, "specimen file vs memory: {worst:e}");
+    whole.wall_time_s = 0.0;
+    resumed.wall_time_s = 0.0;
+    assert!(whole == resumed, "the resumed preparation differs");
+    assert!(whole.z0 > 0.0 || whole.p0 >= 0.0);
 }

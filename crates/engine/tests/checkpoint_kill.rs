@@ -54,8 +54,10 @@ fn spawn(args: &[String]) -> std::process::Child {
 
 fn checkpoint_step(dir: &Path) -> Option<u64> {
     let c: RunCheckpoint = checkpoint::read(&dir.join("checkpoint.bin")).ok()?;
-    let Stage::Shear(s) = c.stage;
-    Some(s.done)
+    match c.stage {
+        Stage::Shear(s) => Some(s.done),
+        Stage::Prepare(_) => None,
+    }
 }
 
 #[test]
