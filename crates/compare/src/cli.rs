@@ -37,6 +37,24 @@ pub mod compare {
         /// Compare series whose run.json says complete = false.
         #[arg(long)]
         pub allow_incomplete: bool,
+        /// Where the steady state starts: `per-run` (each run from its own MSER-5 truncation),
+        /// `common` (the largest truncation over all runs), or a strain (e.g. `0.5`: every run
+        /// from that accumulated strain, MSER-5 only checks the rest is steady).
+        #[arg(long, default_value = "per-run", value_parser = parse_steady_start)]
+        pub steady_start: crate::SteadyStart,
+    }
+
+    fn parse_steady_start(s: &str) -> Result<crate::SteadyStart, String> {
+        match s {
+            "per-run" => Ok(crate::SteadyStart::PerRun),
+            "common" => Ok(crate::SteadyStart::Common),
+            x => match x.parse::<f64>() {
+                Ok(v) if v.is_finite() && v >= 0.0 => Ok(crate::SteadyStart::From(v)),
+                _ => Err(format!(
+                    "--steady-start = {x:?}: allowed values are per-run, common, or a strain >= 0"
+                )),
+            },
+        }
     }
 
     pub fn main(args: CompareArgs) -> anyhow::Result<ExitCode> {
@@ -69,6 +87,7 @@ pub mod compare {
             allow_incomplete: args.allow_incomplete,
             label_a: label(&pa),
             label_b: label(&pb),
+            steady_start: args.steady_start,
             ..CompareOptions::default()
         };
         if let Some(z) = args.zc {

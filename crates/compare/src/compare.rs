@@ -19,16 +19,27 @@
 //!    spread for ensembles).
 //!    Informational **events** ([`EventResult`]): the strain where window sigma_p/p first falls
 //!    below the fluid/solid threshold (`onset.fluid_rel_sigma_p`), compared like the onset.
-//! 3. **Steady state** from the largest MSER-5 truncation strain of Z and p* over all runs (both
-//!    sides compared over the same strain range). Per run: block-averaged (Flyvbjerg-Petersen)
+//! 3. **Steady state**: where it starts is [`SteadyStart`]: by default (`per-run`) each run from
+//!    its own MSER-5 truncation strain (the larger of Z's and p*'s), so one slow seed of an
+//!    ensemble does not shorten every other run; `common`: the largest truncation over all runs,
+//!    both sides over the same strain range; `from X`: a declared strain X (the suites' `steady_from`),
+//!    with MSER-5 run on the part after X only as a check that it is steady. Per run: block-averaged (Flyvbjerg-Petersen)
 //!    mean and standard error, df = ESS - 1. Per side: the average of the run means, standard
 //!    error from the runs' errors, replaced by the between-run spread when that is larger and
 //!    there are at least 3 runs. Fluctuation levels sigma/mean are the per-window values over
 //!    the steady windows, treated the same way.
 //! 4. **Decision** per quantity by TOST at the tolerances' alpha with margin
-//!    max(abs, rel * |mean of the two means|) (see [`crate::stats::equivalence`]). "agree" is
+//!    max(abs, rel * |mean of the two means|) (see [`crate::stats::equivalence`]). When both
+//!    sides are ensembles of the same >= 3 seeds (run.json `seed`), the runs are **paired** by
+//!    seed (the suites shear every code from the same prepared specimen of a seed, and a
+//!    specimen's structure can outlive the transient): the difference is the mean of the per-seed
+//!    differences, its standard error the larger of the within-run errors combined and the
+//!    spread of the differences / sqrt(m), with df = m - 1 when the spread sets it. "agree" is
 //!    downgraded to "inconclusive" when a blocking estimate found no plateau (the standard error
-//!    is then not trustworthy). The overall verdict: "differ" if any required quantity differs,
+//!    is then not trustworthy), and so is "differ" unless the difference still exceeds the margin
+//!    with each side's standard error replaced by its worst case, the sample standard deviation
+//!    / sqrt(runs) (the error of a mean never exceeds the spread of the values it averages): an
+//!    underestimated error must not turn slow noise into a failure. The overall verdict: "differ" if any required quantity differs,
 //!    else "inconclusive" if any required quantity is inconclusive, else "agree".
 //!
 //! Effect sizes: `rel_diff` = (a - b) / |mean of the means|; `effect_size` = (a - b) / pooled
@@ -44,6 +55,30 @@ use granshear_series::{Quantity, Run, Sample};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
+/// Where the steady state starts (see the module docs, step 3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum SteadyStart {
+    /// Each run from its own MSER-5 truncation strain.
+    #[default]
+    PerRun,
+    /// Every run from the largest MSER-5 truncation strain over all runs of both sides.
+    Common,
+    /// Every run from this accumulated strain (dimensionless); MSER-5 checks the rest is steady.
+    From(f64),
+}
+
+impl SteadyStart {
+    /// Short description for reports.
+    pub fn describe(&self) -> String {
+        match self {
+            SteadyStart::PerRun => "per run, MSER-5".into(),
+            SteadyStart::Common => "common, largest MSER-5 truncation".into(),
+            SteadyStart::From(x) => format!("declared, strain >= {x}"),
+        }
+    }
+}
+
 /// Options of a comparison (the tolerances are passed separately).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CompareOptions {
@@ -58,6 +93,9 @@ pub struct CompareOptions {
     /// Labels of the two sides in reports (default "A", "B").
     pub label_a: String,
     pub label_b: String,
+    /// Where the steady state starts.
+    #[serde(default)]
+    pub steady_start: SteadyStart,
 }
 
 impl Default for CompareOptions {
@@ -69,6 +107,7 @@ impl Default for CompareOptions {
             min_windows: 10,
             label_a: "A".into(),
             label_b: "B".into(),
+            steady_start: SteadyStart::PerRun,
         }
     }
 }
@@ -85,9 +124,13 @@ pub struct RunInfo {
     pub samples: usize,
     pub strain_lo: f64,
     pub strain_hi: f64,
-    /// Strain where MSER-5 put the end of the transient, max over Z and p*.
+    /// Strain where MSER-5 put the end of the transient, max over Z and p* (searched after the
+    /// declared start under [`SteadyStart::From`]).
     pub mser_strain: f64,
     pub mser_detected: bool,
+    /// Strain from which this run's steady values were taken.
+    #[serde(default)]
+    pub steady_from: f64,
 }
 
 /// One side's steady estimate of a quantity.
@@ -122,6 +165,9 @@ pub struct SteadyResult {
     pub rel_diff: f64,
     #[serde(deserialize_with = "crate::nan_serde::de")]
     pub effect_size: f64,
+    /// True when the decision used seed-paired differences (see the module docs, step 4).
+    #[serde(default)]
+    pub paired: bool,
     pub notes: Vec<String>,
 }
 
@@ -212,8 +258,12 @@ pub struct Comparison {
     pub strain_hi: f64,
     pub window: f64,
     pub n_windows: usize,
-    /// Strain from which both sides are steady (MSER-5, max over runs and over Z, p*).
+    /// Latest strain from which a run's steady values were taken (all runs from here on
+    /// under `common` and `from`; see `runs_*[i].steady_from` under `per-run`).
     pub steady_start: f64,
+    /// How the steady start was chosen ([`SteadyStart::describe`]).
+    #[serde(default)]
+    pub steady_mode: String,
     pub steady_detected: bool,
     pub alpha: f64,
     pub steady: Vec<SteadyResult>,
@@ -283,12 +333,21 @@ impl Comparison {
         );
         let _ = writeln!(
             s,
-            "common strain [{:.4}, {:.4}], {} windows of {}; steady state from strain {:.4} (MSER-5{}); TOST alpha {} ({}% CI)",
+            "common strain [{:.4}, {:.4}], {} windows of {}; steady state from strain {} ({}{}); TOST alpha {} ({}% CI)",
             self.strain_lo,
             self.strain_hi,
             self.n_windows,
             self.window,
-            self.steady_start,
+            {
+                let all: Vec<f64> = self.runs_a.iter().chain(&self.runs_b).map(|r| r.steady_from).collect();
+                let lo = all.iter().copied().fold(f64::INFINITY, f64::min);
+                if (self.steady_start - lo).abs() > 1e-9 {
+                    format!("{lo:.4} .. {:.4}", self.steady_start)
+                } else {
+                    format!("{:.4}", self.steady_start)
+                }
+            },
+            self.steady_mode,
             if self.steady_detected { "" } else { ", NOT detected in every run" },
             self.alpha,
             ((1.0 - 2.0 * self.alpha) * 100.0).round()
@@ -547,7 +606,7 @@ fn check_runs(label: &str, runs: &[Run], opts: &CompareOptions) -> Result<(), Co
 }
 
 fn run_info(r: &Run, lo: f64, hi: f64) -> RunInfo {
-    // MSER-5 on Z and p* inside the common range; truncation strain = max of the two.
+    // MSER-5 on Z and p* inside [lo, hi]; truncation strain = max of the two.
     let idx: Vec<usize> = (0..r.samples.len())
         .filter(|&i| r.samples[i].strain >= lo - 1e-12 && r.samples[i].strain <= hi + 1e-12)
         .collect();
@@ -578,6 +637,7 @@ fn run_info(r: &Run, lo: f64, hi: f64) -> RunInfo {
         strain_hi: r.samples[r.samples.len() - 1].strain,
         mser_strain: strain,
         mser_detected: detected,
+        steady_from: strain,
     }
 }
 
@@ -606,14 +666,14 @@ fn steady_values(r: &Run, name: &str, start: f64, lo: f64, hi: f64, w: f64, nw: 
 fn steady_side(
     runs: &[Run],
     name: &str,
-    start: f64,
+    starts: &[f64],
     grid: (f64, f64, f64, usize),
     label: &str,
     notes: &mut Vec<String>,
 ) -> Option<SideEstimate> {
     let (lo, hi, w, nw) = grid;
     let mut ests = Vec::new();
-    for r in runs {
+    for (r, &start) in runs.iter().zip(starts) {
         let x = steady_values(r, name, start, lo, hi, w, nw);
         match run_estimate(&x) {
             Some(e) => ests.push(e),
@@ -636,6 +696,7 @@ fn judge_steady(
     a: Option<SideEstimate>,
     b: Option<SideEstimate>,
     alpha: f64,
+    paired: Option<PairedDiff>,
     mut notes: Vec<String>,
 ) -> SteadyResult {
     let (Some(sa), Some(sb)) = (a, b) else {
@@ -648,6 +709,7 @@ fn judge_steady(
             equivalence: None,
             rel_diff: f64::NAN,
             effect_size: f64::NAN,
+            paired: false,
             notes,
         };
     };
@@ -664,9 +726,46 @@ fn judge_steady(
         sd: sb.sd,
     };
     let centre = 0.5 * (sa.mean + sb.mean);
-    let e = tost(&ma, &mb, margin.at(centre), alpha);
+    let e = match &paired {
+        Some(p) => {
+            notes.push(format!(
+                "paired by seed ({} pairs from the same specimens): difference of the per-seed means {:+.4e}, se {:.3e} from {} (df {:.1})",
+                p.pairs,
+                p.diff,
+                p.se,
+                if p.between { "their spread" } else { "the runs' own errors" },
+                p.df
+            ));
+            tost_diff(p.diff, p.se, p.df, margin.at(centre), alpha)
+        }
+        None => tost(&ma, &mb, margin.at(centre), alpha),
+    };
     let mut verdict = e.verdict;
-    if !(sa.plateau && sb.plateau) {
+    // Paired ensembles (>= 3 pairs) carry their own check of the error: the spread of the
+    // differences, used when larger.
+    let trusted = paired.is_some() || (sa.plateau && sb.plateau);
+    if !trusted {
+        if verdict == Verdict::Differ {
+            let worst = |m: &MeanEstimate, runs: usize| MeanEstimate {
+                se: m.se.max(m.sd / (runs as f64).sqrt()),
+                ..*m
+            };
+            let wide = tost(
+                &worst(&ma, sa.runs),
+                &worst(&mb, sb.runs),
+                margin.at(centre),
+                alpha,
+            );
+            if wide.verdict != Verdict::Differ {
+                verdict = Verdict::Inconclusive;
+                notes.push(format!(
+                    "the difference ({:+.3e}) does not exceed the margin once the untrusted standard errors are replaced by their worst case, the sample sd / sqrt(runs) ({:.3e}, {:.3e}): not called a difference",
+                    e.diff,
+                    ma.sd / (sa.runs as f64).sqrt(),
+                    mb.sd / (sb.runs as f64).sqrt()
+                ));
+            }
+        }
         let sides: Vec<String> = [("A", &sa), ("B", &sb)]
             .iter()
             .filter(|x| !x.1.plateau)
@@ -706,8 +805,84 @@ fn judge_steady(
         } else {
             f64::NAN
         },
+        paired: paired.is_some(),
         notes,
     }
+}
+
+/// Seed-paired difference of a steady quantity (module docs, step 4).
+#[derive(Debug, Clone, Copy)]
+struct PairedDiff {
+    pairs: usize,
+    diff: f64,
+    se: f64,
+    df: f64,
+    between: bool,
+}
+
+/// Pairs (index in A, index in B) by seed when both sides hold the same >= 3 distinct seeds.
+fn seed_pairs(a: &[Run], b: &[Run]) -> Option<Vec<(usize, usize)>> {
+    if a.len() != b.len() || a.len() < 3 {
+        return None;
+    }
+    let seeds = |runs: &[Run]| -> Option<Vec<u64>> {
+        runs.iter()
+            .map(|r| r.meta.as_ref().map(|m| m.seed))
+            .collect()
+    };
+    let (sa, sb) = (seeds(a)?, seeds(b)?);
+    let mut u = sa.clone();
+    u.sort_unstable();
+    u.dedup();
+    if u.len() != sa.len() {
+        return None;
+    }
+    sa.iter()
+        .enumerate()
+        .map(|(i, s)| sb.iter().position(|x| x == s).map(|j| (i, j)))
+        .collect()
+}
+
+/// The paired difference of `name` over `pairs`; None when a run has too few steady values.
+#[allow(clippy::too_many_arguments)]
+fn paired_diff(
+    a: &[Run],
+    b: &[Run],
+    pairs: &[(usize, usize)],
+    name: &str,
+    starts_a: &[f64],
+    starts_b: &[f64],
+    grid: (f64, f64, f64, usize),
+) -> Option<PairedDiff> {
+    let (lo, hi, w, nw) = grid;
+    let mut d = Vec::with_capacity(pairs.len());
+    let mut var_within = 0.0;
+    let mut den = 0.0;
+    for &(i, j) in pairs {
+        let ea = run_estimate(&steady_values(&a[i], name, starts_a[i], lo, hi, w, nw))?;
+        let eb = run_estimate(&steady_values(&b[j], name, starts_b[j], lo, hi, w, nw))?;
+        d.push(ea.est.mean - eb.est.mean);
+        let (va, vb) = (ea.est.se * ea.est.se, eb.est.se * eb.est.se);
+        var_within += va + vb;
+        den += va * va / ea.est.df + vb * vb / eb.est.df;
+    }
+    let m = d.len() as f64;
+    let diff = d.iter().sum::<f64>() / m;
+    let se_w = var_within.sqrt() / m;
+    let df_w = if den > 0.0 {
+        var_within * var_within / den
+    } else {
+        m - 1.0
+    };
+    let se_b = (d.iter().map(|x| (x - diff).powi(2)).sum::<f64>() / (m - 1.0) / m).sqrt();
+    let between = se_b > se_w;
+    Some(PairedDiff {
+        pairs: d.len(),
+        diff,
+        se: se_w.max(se_b),
+        df: if between { m - 1.0 } else { df_w },
+        between,
+    })
 }
 
 /// Bands of one side on every window for a quantity.
@@ -716,7 +891,7 @@ fn side_bands(
     name: &str,
     grid: (f64, f64, f64, usize),
     band_sigmas: f64,
-    steady_start: f64,
+    starts: &[f64],
 ) -> Vec<Option<Band>> {
     let (lo, _, w, nw) = grid;
     let per: Vec<Vec<Option<(f64, f64, usize)>>> = runs
@@ -725,10 +900,11 @@ fn side_bands(
         .collect();
     // Single run: spread of its steady window means (the slow fluctuations one seed cannot
     // average out), added in quadrature to each window's own spread.
-    let k0 = ((steady_start - lo) / w - 1e-9).ceil().max(0.0) as usize;
     let slow: Vec<f64> = per
         .iter()
-        .map(|p| {
+        .zip(starts)
+        .map(|(p, &start)| {
+            let k0 = ((start - lo) / w - 1e-9).ceil().max(0.0) as usize;
             let m: Vec<f64> = p.iter().skip(k0).flatten().map(|v| v.0).collect();
             if m.len() < 2 {
                 return 0.0;
@@ -986,27 +1162,70 @@ pub fn compare_runs(
     }
     let grid = (lo, hi, w, nw);
     let mut notes = Vec::new();
+    let from = match opts.steady_start {
+        SteadyStart::From(x) => {
+            if !(x.is_finite() && x >= 0.0 && x < hi) {
+                return Err(CompareError::Input(format!(
+                    "steady start = {x}: allowed range is [0, {hi}) in strain (before the end of the common range)"
+                )));
+            }
+            x.max(lo)
+        }
+        _ => lo,
+    };
     let infos =
-        |runs: &[Run]| -> Vec<RunInfo> { runs.iter().map(|r| run_info(r, lo, hi)).collect() };
-    let runs_a = infos(a);
-    let runs_b = infos(b);
-    let steady_start = runs_a
+        |runs: &[Run]| -> Vec<RunInfo> { runs.iter().map(|r| run_info(r, from, hi)).collect() };
+    let mut runs_a = infos(a);
+    let mut runs_b = infos(b);
+    let common = runs_a
         .iter()
         .chain(&runs_b)
         .map(|r| r.mser_strain)
         .fold(lo, f64::max);
+    for r in runs_a.iter_mut().chain(runs_b.iter_mut()) {
+        r.steady_from = match opts.steady_start {
+            SteadyStart::PerRun => r.mser_strain,
+            SteadyStart::Common => common,
+            SteadyStart::From(_) => from,
+        };
+    }
+    let starts_a: Vec<f64> = runs_a.iter().map(|r| r.steady_from).collect();
+    let starts_b: Vec<f64> = runs_b.iter().map(|r| r.steady_from).collect();
+    let steady_start = starts_a.iter().chain(&starts_b).copied().fold(lo, f64::max);
     let steady_detected = runs_a.iter().chain(&runs_b).all(|r| r.mser_detected);
-    if !steady_detected {
+    // Under a declared start MSER-5 is a check: an ensemble may lose a run or so to a slow
+    // fluctuation at the end without the steady state being in doubt; a side whose majority
+    // fails the check is not steady. Otherwise every run must pass.
+    let failing = |runs: &[RunInfo]| runs.iter().filter(|r| !r.mser_detected).count();
+    let steady_ok = match opts.steady_start {
+        SteadyStart::From(_) => {
+            2 * failing(&runs_a) <= runs_a.len() && 2 * failing(&runs_b) <= runs_b.len()
+        }
+        _ => steady_detected,
+    };
+    if !steady_detected && steady_ok {
+        notes.push(format!(
+            "MSER-5 after the declared start found no steady state in {} of {} runs (A) and {} of {} (B): a minority, reported only",
+            failing(&runs_a),
+            runs_a.len(),
+            failing(&runs_b),
+            runs_b.len()
+        ));
+    } else if !steady_ok {
         notes.push("MSER-5 found no steady state in at least one run (truncation at the search bound): steady verdicts cannot be 'agree'".into());
     }
-    let hashes: Vec<&String> = runs_a
-        .iter()
-        .chain(&runs_b)
-        .filter_map(|r| r.scene_hash.as_ref())
-        .collect();
-    if hashes.windows(2).any(|p| p[0] != p[1]) {
-        notes.push("the runs come from different scene hashes (deliberate for fault injection; otherwise check the inputs)".into());
+    // Seeds change the scene hash: compare the sets of hashes of the two sides.
+    let hash_set = |runs: &[RunInfo]| -> Vec<String> {
+        let mut h: Vec<String> = runs.iter().filter_map(|r| r.scene_hash.clone()).collect();
+        h.sort();
+        h.dedup();
+        h
+    };
+    let (ha, hb) = (hash_set(&runs_a), hash_set(&runs_b));
+    if !ha.is_empty() && !hb.is_empty() && ha != hb {
+        notes.push("the two sides come from different scene hashes (deliberate for fault injection; otherwise check the inputs)".into());
     }
+    let pairs = seed_pairs(a, b);
 
     // Steady state.
     let mut steady = Vec::new();
@@ -1015,10 +1234,13 @@ pub fn compare_runs(
             continue;
         };
         let mut qnotes = Vec::new();
-        let sa = steady_side(a, name, steady_start, grid, &opts.label_a, &mut qnotes);
-        let sb = steady_side(b, name, steady_start, grid, &opts.label_b, &mut qnotes);
-        let mut r = judge_steady(name, margin, sa, sb, tol.alpha, qnotes);
-        if !steady_detected && r.verdict == Verdict::Agree {
+        let sa = steady_side(a, name, &starts_a, grid, &opts.label_a, &mut qnotes);
+        let sb = steady_side(b, name, &starts_b, grid, &opts.label_b, &mut qnotes);
+        let paired = pairs
+            .as_ref()
+            .and_then(|p| paired_diff(a, b, p, name, &starts_a, &starts_b, grid));
+        let mut r = judge_steady(name, margin, sa, sb, tol.alpha, paired, qnotes);
+        if !steady_ok && r.verdict == Verdict::Agree {
             r.verdict = Verdict::Inconclusive;
         }
         steady.push(r);
@@ -1028,8 +1250,8 @@ pub fn compare_runs(
     let mut transient = Vec::new();
     let mut z_curve = Vec::new();
     for name in ["Z", "p", "T", "mu_eff"] {
-        let ba = side_bands(a, name, grid, tol.transient.band_sigmas, steady_start);
-        let bb = side_bands(b, name, grid, tol.transient.band_sigmas, steady_start);
+        let ba = side_bands(a, name, grid, tol.transient.band_sigmas, &starts_a);
+        let bb = side_bands(b, name, grid, tol.transient.band_sigmas, &starts_b);
         if name == "Z" {
             z_curve = (0..nw)
                 .map(|k| (lo + (k as f64 + 0.5) * w, ba[k], bb[k]))
@@ -1150,6 +1372,7 @@ pub fn compare_runs(
         window: w,
         n_windows: nw,
         steady_start,
+        steady_mode: opts.steady_start.describe(),
         steady_detected,
         alpha: tol.alpha,
         steady,

@@ -10,7 +10,9 @@ pub mod critical;
 pub mod stats;
 pub mod tolerances;
 
-pub use compare::{agreement_study, compare_runs, AgreementStudy, CompareOptions, Comparison};
+pub use compare::{
+    agreement_study, compare_runs, AgreementStudy, CompareOptions, Comparison, SteadyStart,
+};
 pub use critical::{critical_point, CriticalReference, CriticalResult};
 pub use stats::Verdict;
 pub use tolerances::Tolerances;

@@ -7,8 +7,8 @@ use granshear_compare::critical::CheckStatus;
 use granshear_compare::stats::synth::ar1;
 use granshear_compare::stats::{mean_estimate, tost};
 use granshear_compare::{
-    agreement_study, compare_runs, critical_point, CompareOptions, CriticalReference, Tolerances,
-    Verdict,
+    agreement_study, compare_runs, critical_point, CompareOptions, CriticalReference, SteadyStart,
+    Tolerances, Verdict,
 };
 use granshear_series::{Run, RunMeta, Sample, FORMAT_VERSION};
 use std::path::PathBuf;
@@ -51,6 +51,8 @@ struct Spec {
     z_ss: f64,
     g0: f64,
     z_sd: f64,
+    /// AR(1) coefficient of the Z noise.
+    phi: f64,
     seed: u64,
 }
 
@@ -63,13 +65,14 @@ impl Default for Spec {
             z_ss: 5.0,
             g0: 0.1,
             z_sd: 0.03,
+            phi: 0.8,
             seed: 1,
         }
     }
 }
 
 fn run(sp: &Spec) -> Run {
-    let nz = ar1(sp.n, 0.8, 0.0, sp.z_sd, sp.seed * 4 + 1);
+    let nz = ar1(sp.n, sp.phi, 0.0, sp.z_sd, sp.seed * 4 + 1);
     let np = ar1(sp.n, 0.8, 0.0, 0.02, sp.seed * 4 + 2);
     let nt = ar1(sp.n, 0.5, 0.0, 0.1, sp.seed * 4 + 3);
     let ns = ar1(sp.n, 0.5, 0.0, 0.02, sp.seed * 4 + 4);
@@ -564,4 +567,153 @@ fn different_sampling_intervals_still_agree() {
         );
     }
     assert_eq!(c.onset.verdict, Verdict::Agree, "{}", c.render_text());
+}
+
+/// An ensemble of `seeds`, each with a seed-specific steady Z (5 + 0.15 x a fixed offset per
+/// seed, as a specimen's structure can fix it), noise from `noise_base + seed`, and `shift` added.
+fn seeded_ensemble(seeds: &[u64], noise_base: u64, shift: f64) -> Vec<Run> {
+    let offsets = [-1.2, 0.4, 1.5, -0.6, 0.9, -1.0];
+    seeds
+        .iter()
+        .enumerate()
+        .map(|(k, &s)| {
+            let mut r = run(&Spec {
+                seed: noise_base + s,
+                z_ss: 5.0 + 0.15 * offsets[k % offsets.len()] + shift,
+                ..Spec::default()
+            });
+            r.meta.as_mut().unwrap().seed = s;
+            r
+        })
+        .collect()
+}
+
+#[test]
+fn seed_pairing_removes_a_shared_specimen_effect() {
+    let seeds = [1, 2, 3, 4, 5, 6];
+    let a = seeded_ensemble(&seeds, 100, 0.0);
+    let b = seeded_ensemble(&seeds, 200, 0.0);
+    let tol = Tolerances::default();
+    let c = compare_runs(&a, &b, &tol, &CompareOptions::default()).unwrap();
+    let z = c.steady.iter().find(|s| s.quantity == "Z").unwrap();
+    assert!(z.paired, "{}", c.render_text());
+    assert_eq!(z.verdict, Verdict::Agree, "{}", c.render_text());
+    // Unpaired (seeds shuffled on one side), the spread between specimens (sd 0.15) swamps the
+    // 2 % margin: not decidable with 6 seeds.
+    let mut b2 = b.clone();
+    for (k, r) in b2.iter_mut().enumerate() {
+        r.meta.as_mut().unwrap().seed = 1000 + k as u64;
+    }
+    let c2 = compare_runs(&a, &b2, &tol, &CompareOptions::default()).unwrap();
+    let z2 = c2.steady.iter().find(|s| s.quantity == "Z").unwrap();
+    assert!(!z2.paired);
+    assert_eq!(z2.verdict, Verdict::Inconclusive, "{}", c2.render_text());
+    // A real +4 % shift is still caught when paired.
+    let b3 = seeded_ensemble(&seeds, 200, 0.2);
+    let c3 = compare_runs(&a, &b3, &tol, &CompareOptions::default()).unwrap();
+    assert_eq!(
+        c3.steady_verdict("Z"),
+        Some(Verdict::Differ),
+        "{}",
+        c3.render_text()
+    );
+}
+
+#[test]
+fn an_untrusted_standard_error_does_not_make_a_difference() {
+    // Short, slowly correlated series (phi 0.995: tau_int ~ 400 samples in 1500): blocking finds
+    // no plateau, the standard error is underestimated. A shift just beyond the margin must
+    // then be inconclusive, not "differ"; a gross shift is still a difference.
+    let spec = |seed: u64, z_ss: f64| Spec {
+        n: 1500,
+        phi: 0.995,
+        z_sd: 0.03,
+        seed,
+        z_ss,
+        ..Spec::default()
+    };
+    let tol = Tolerances::default();
+    let a = run(&spec(1, 5.0));
+    let b = run(&spec(2, 5.18));
+    let c = compare_runs(
+        std::slice::from_ref(&a),
+        &[b],
+        &tol,
+        &CompareOptions::default(),
+    )
+    .unwrap();
+    let z = c.steady.iter().find(|s| s.quantity == "Z").unwrap();
+    assert_eq!(z.verdict, Verdict::Inconclusive, "{}", c.render_text());
+    assert!(
+        z.notes.iter().any(|n| n.contains("worst case")),
+        "{}",
+        c.render_text()
+    );
+    let far = run(&spec(2, 5.6));
+    let c = compare_runs(&[a], &[far], &tol, &CompareOptions::default()).unwrap();
+    assert_eq!(
+        c.steady_verdict("Z"),
+        Some(Verdict::Differ),
+        "{}",
+        c.render_text()
+    );
+}
+
+#[test]
+fn steady_start_modes() {
+    let a: Vec<Run> = (10..13)
+        .map(|s| {
+            run(&Spec {
+                seed: s,
+                ..Spec::default()
+            })
+        })
+        .collect();
+    let b: Vec<Run> = (20..23)
+        .map(|s| {
+            run(&Spec {
+                seed: s,
+                ..Spec::default()
+            })
+        })
+        .collect();
+    let tol = Tolerances::default();
+    let opts = |m| CompareOptions {
+        steady_start: m,
+        ..CompareOptions::default()
+    };
+    // Declared: every run from strain 1.2, whatever MSER-5 says.
+    let c = compare_runs(&a, &b, &tol, &opts(SteadyStart::From(1.2))).unwrap();
+    assert!(c
+        .runs_a
+        .iter()
+        .chain(&c.runs_b)
+        .all(|r| r.steady_from == 1.2));
+    assert!(c.agree(), "{}", c.render_text());
+    let z = c.steady.iter().find(|s| s.quantity == "Z").unwrap();
+    // 2000 samples of 0.001: strain >= 1.2 keeps samples 1200..1999 of each run.
+    assert_eq!(z.a.unwrap().n, 3 * 800);
+    // Common: one start for all, the largest per-run truncation.
+    let c = compare_runs(&a, &b, &tol, &opts(SteadyStart::Common)).unwrap();
+    let max = c
+        .runs_a
+        .iter()
+        .chain(&c.runs_b)
+        .map(|r| r.mser_strain)
+        .fold(0.0, f64::max);
+    assert!(c
+        .runs_a
+        .iter()
+        .chain(&c.runs_b)
+        .all(|r| r.steady_from == max));
+    // Per run: each from its own truncation, none later than the common start.
+    let c = compare_runs(&a, &b, &tol, &opts(SteadyStart::PerRun)).unwrap();
+    assert!(c
+        .runs_a
+        .iter()
+        .chain(&c.runs_b)
+        .all(|r| r.steady_from == r.mser_strain && r.steady_from <= max));
+    // A declared start beyond the data is unusable input.
+    let e = compare_runs(&a, &b, &tol, &opts(SteadyStart::From(5.0))).unwrap_err();
+    assert!(e.to_string().contains("steady start = 5"), "{e}");
 }

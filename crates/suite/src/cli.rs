@@ -33,6 +33,10 @@ pub struct ValidateArgs {
     /// Repository root (decks/, reference/); default: found upwards from the current directory.
     #[arg(long)]
     pub repo: Option<PathBuf>,
+    /// After the runs, store every peer run made by the real program (now or from the cache) as
+    /// the suite's reference in reference/peers/<code>_<scene>/ (needs LAMMPS/LIGGGHTS installed).
+    #[arg(long, conflicts_with = "no_peers")]
+    pub write_references: bool,
     /// Only re-render DIR/index.html and DIR/report.md from DIR/report.json (no runs).
     #[arg(long, value_name = "DIR")]
     pub rerender: Option<PathBuf>,
@@ -104,13 +108,21 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
     );
     let results = execute(&suite, &opts);
     let (generated, date) = granshear_report::page::utc_now();
+    // The report is built in a temporary sibling and swapped in at the end: a report of the same
+    // suite and day is replaced whole (no stale figures from an earlier run), and an interrupted
+    // build leaves the previous report intact.
     let dir = args.out.join(format!("{}-{date}", suite.name));
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let build = args.out.join(format!(".tmp-{}-{date}", suite.name));
+    if build.exists() {
+        std::fs::remove_dir_all(&build)
+            .with_context(|| format!("removing the leftover {}", build.display()))?;
+    }
+    std::fs::create_dir_all(&build).with_context(|| format!("creating {}", build.display()))?;
     let policy = Policy {
         no_peers: args.no_peers,
         require_live_peers: suite.require_live_peers,
     };
-    let mut report = build_report(&suite, &results, &dir, policy);
+    let mut report = build_report(&suite, &results, &build, policy);
     report.generated = generated;
     report.wall_time_s = t0.elapsed().as_secs_f64();
     report.summary.insert(
@@ -120,7 +132,15 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
             opts.cache.display()
         ),
     );
-    write_report(&dir, &report)?;
+    write_report(&build, &report)?;
+    swap_into_place(&build, &dir)?;
+    if args.write_references {
+        let written =
+            crate::references::write_references(&suite, &results, &repo, &report.generated)?;
+        for d in &written {
+            eprintln!("stored reference {}", d.display());
+        }
+    }
     let t = report.tally();
     let overall = report.overall();
     println!(
@@ -155,4 +175,25 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
         Status::Fail | Status::Inconclusive => ExitCode::from(1),
         _ => ExitCode::from(2),
     })
+}
+
+/// Move the freshly built report directory `build` to `dir`, replacing an older one.
+fn swap_into_place(build: &Path, dir: &Path) -> anyhow::Result<()> {
+    if dir.exists() {
+        let old = dir.with_file_name(format!(
+            ".old-{}",
+            dir.file_name().and_then(|n| n.to_str()).unwrap_or("report")
+        ));
+        if old.exists() {
+            std::fs::remove_dir_all(&old)?;
+        }
+        std::fs::rename(dir, &old).with_context(|| format!("moving aside {}", dir.display()))?;
+        std::fs::rename(build, dir)
+            .with_context(|| format!("renaming {} to {}", build.display(), dir.display()))?;
+        std::fs::remove_dir_all(&old).with_context(|| format!("removing {}", old.display()))?;
+    } else {
+        std::fs::rename(build, dir)
+            .with_context(|| format!("renaming {} to {}", build.display(), dir.display()))?;
+    }
+    Ok(())
 }

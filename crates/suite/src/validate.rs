@@ -14,7 +14,7 @@ use crate::steady::steady;
 use granshear_compare::critical::CheckStatus;
 use granshear_compare::stats::Verdict;
 use granshear_compare::{
-    compare_runs, critical_point, CompareOptions, Comparison, CriticalReference,
+    compare_runs, critical_point, CompareOptions, Comparison, CriticalReference, SteadyStart,
 };
 use granshear_report::figures::{
     p_vs_z_figure, phase_figure, rel_sigma_figure, strain_figure, z_vs_nu_figure, CriticalMark,
@@ -332,6 +332,7 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
                         window: ss.scene.shear.window,
                         label_a: c.a.name().into(),
                         label_b: c.b.name().into(),
+                        steady_start: SteadyStart::From(ss.steady_from * ss.scene.shear.strain),
                         ..Default::default()
                     };
                     match tol
