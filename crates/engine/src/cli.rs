@@ -38,8 +38,9 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
-    /// Write DIR/checkpoint.bin (with the partial series.csv and run.json) every S seconds of
-    /// wall time during the shear stage; 0 disables. Running again into DIR resumes from it.
+    /// Write DIR/checkpoint.bin every S seconds of wall time during the run's own preparation
+    /// and the shear stage (with the partial series.csv and run.json); 0 disables. Running
+    /// again into DIR resumes from it.
     #[arg(long, value_name = "S", default_value_t = DEFAULT_CHECKPOINT_EVERY_S)]
     pub checkpoint_every: f64,
     /// Insist on resuming: an error when DIR holds no checkpoint (without this flag a

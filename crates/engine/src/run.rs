@@ -579,10 +579,10 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunMeta, EngineError> {
     }
 }
 
-/// [`run`] with checkpoints: writes `DIR/checkpoint.bin` during the shear stage as `ck` says
-/// and continues from one found in `DIR` (see the module docs for the guarantee). The final
-/// outputs are those of [`run`] with the same scene, seed and threads, byte for byte except the
-/// wall-clock fields of run.json.
+/// [`run`] with checkpoints: writes `DIR/checkpoint.bin` during the shear stage (and the run's
+/// own preparation) as `ck` says and continues from one found in `DIR` (see the module docs for
+/// the guarantee). The final outputs are those of [`run`] with the same scene, seed and threads,
+/// byte for byte except the wall-clock fields of run.json.
 pub fn run_resumable(
     scene: &Scene,
     opts: &RunOptions,
@@ -619,7 +619,14 @@ pub fn run_resumable(
         None => None,
     };
     let existing: Option<RunCheckpoint> = match ck.resume {
-        Resume::Fresh => None,
+        Resume::Fresh => {
+            if ck_path.exists() {
+                std::fs::remove_file(&ck_path).map_err(|e| {
+                    EngineError::Other(format!("cannot discard {}: {e}", ck_path.display()))
+                })?;
+            }
+            None
+        }
         Resume::Auto | Resume::Require => {
             if ck_path.exists() {
                 Some(checkpoint::read(&ck_path)?)
@@ -742,11 +749,8 @@ pub fn run_resumable(
             };
             let prep_time = prep_before + t0.elapsed().as_secs_f64();
             let r = shear_start(scene, &specimen, threads, dump_every)?;
-            if ck_path.exists() {
-                std::fs::remove_file(&ck_path).map_err(|e| {
-                    EngineError::Other(format!("cannot discard {}: {e}", ck_path.display()))
-                })?;
-            }
+            // a checkpoint of the preparation stays until the first one of the shear replaces
+            // it (a kill in between resumes the preparation's end: the same outputs)
             if ck.writes() {
                 specimen.write(&dir.join("specimen.json"))?;
             }
