@@ -34,6 +34,19 @@ pub fn without_history(s: &Specimen) -> Specimen {
     c
 }
 
+/// The Lees-Edwards offset of the image above (dimensionless, any value) as a LAMMPS `xz` tilt
+/// factor: the same lattice of periodic images, reduced into [-L_x/2, L_x/2]. LAMMPS refuses a
+/// larger skew in `read_data` ("Triclinic box skew is too large"), which a specimen taken in the
+/// middle of a shear (offset up to L_x) has; offsets differing by L_x give identical images.
+pub fn lammps_tilt(offset: f64, lx: f64) -> f64 {
+    let t = offset - (offset / lx).round() * lx;
+    if t == 0.0 {
+        0.0
+    } else {
+        t
+    }
+}
+
 /// Render the data file for `specimen` (in `scene` units) as dimensionless text.
 pub fn data_file(scene: &Scene, specimen: &Specimen, shape: BoxShape, title: &str) -> String {
     let sc = scene.scales();
@@ -48,7 +61,11 @@ pub fn data_file(scene: &Scene, specimen: &Specimen, shape: BoxShape, title: &st
     let _ = writeln!(out, "0 {} ylo yhi", num(ly));
     let _ = writeln!(out, "0 {} zlo zhi", num(lz));
     if shape == BoxShape::Prism {
-        let _ = writeln!(out, "0 {} 0 xy xz yz", num(specimen.le_offset / sc.length));
+        let _ = writeln!(
+            out,
+            "0 {} 0 xy xz yz",
+            num(lammps_tilt(specimen.le_offset / sc.length, lx))
+        );
     }
     out.push_str("\nAtoms # sphere\n\n");
     let wrap = |x: f64, l: f64| {
@@ -104,5 +121,37 @@ mod tests {
             assert_eq!(num(x).parse::<f64>().unwrap().to_bits(), x.to_bits());
         }
         assert_eq!(num(-0.0), "0.0");
+    }
+
+    #[test]
+    fn tilt_is_the_same_image_lattice_within_half_a_box() {
+        let lx = 9.6647;
+        for (off, want) in [
+            (0.0, 0.0),
+            (1.0, 1.0),
+            (4.8, 4.8),
+            (4.9, 4.9 - lx),
+            (8.2132, 8.2132 - lx),
+            (lx, 0.0),
+            (lx + 0.3, 0.3),
+            (-0.3, -0.3),
+            (-5.0, -5.0 + lx),
+        ] {
+            let t = lammps_tilt(off, lx);
+            assert!(
+                (t - want).abs() < 1e-12,
+                "offset {off}: tilt {t}, want {want}"
+            );
+            assert!(
+                t.abs() <= 0.5 * lx + 1e-12,
+                "offset {off}: |tilt| {t} > L/2"
+            );
+            // an integer number of box lengths apart: the same images
+            let k = (off - t) / lx;
+            assert!(
+                (k - k.round()).abs() < 1e-12,
+                "offset {off}: {k} box lengths"
+            );
+        }
     }
 }

@@ -17,6 +17,8 @@
 //!   gradient z, vorticity y; every particle integrated by `fix nve/sphere`. The box is first
 //!   tilted by one step of shear (`change_box all xz delta rate*L*dt`, atoms not remapped): LAMMPS deforms the box at
 //!   the end of each step, so without it every force would see the image offset one step late.
+//!   A specimen taken mid-shear has a non-zero offset: the data file writes it as the equivalent
+//!   tilt in [-L/2, L/2] and the deck says `box tilt large` so that the pre-tilt may pass L/2.
 //! * shear, walls: orthogonal box, boundary `p p f`; particles with centre below `wall_thickness`
 //!   (above L - `wall_thickness`) form the bottom (top) wall, frozen (`fix move linear`, spins 0)
 //!   at -V (+V) along x with V = rate L / 2; measurements over `wall_thickness + wall_exclusion`
@@ -321,6 +323,14 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
         Code::Lammps => w.line("comm_modify vel yes"),
         Code::Liggghts => w.line("communicate single vel yes"),
     }
+    if code == Code::Lammps && !walls {
+        // The data file's tilt is the Lees-Edwards offset reduced into [-L/2, L/2]
+        // (`data::lammps_tilt`); the one-step pre-tilt below can carry it past L/2, which
+        // `change_box` refuses by default ("Triclinic box skew is too large"). `fix deform`
+        // still flips the box at L/2 during the run, so this only lets a specimen taken
+        // mid-shear start: results are unchanged (bit-identical thermo on a test specimen).
+        w.line("box tilt large");
+    }
     w.line(format!("read_data {DATA_NAME}"));
     if code == Code::Liggghts {
         w.line("hard_particles yes");
@@ -606,6 +616,7 @@ driver = "{driver}"
             "comm_modify vel yes",
             "pair_style gran/hooke/history 1.0 0.2857142857142857 0.44094",
             "fix gs_le all deform 1 xz erate 0.001 remap v",
+            "box tilt large\nread_data",
             "fix gs_cmp all deform 1 x final 0.0 7.584",
             "fix gs_visc all viscous 0.02617",
             "fix gs_nve all nve/sphere",
@@ -638,6 +649,7 @@ driver = "{driver}"
             assert!(d.contains(needle), "missing `{needle}` in\n{d}");
         }
         assert!(!d.contains("deform"));
+        assert!(!d.contains("box tilt"));
         assert!(input_script(&s, Code::Liggghts, StartMode::Gas)
             .unwrap()
             .contains("change_box all boundary p p f"));
