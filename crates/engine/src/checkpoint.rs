@@ -1,6 +1,6 @@
 //! Checkpoints of a long run: everything the step loop needs to continue bit for bit, in one
 //! file written atomically (`DIR/checkpoint.bin`), and the checks that refuse a checkpoint that
-//! does not belong to the run being resumed. [`crate::run`] decides when to write one and how to
+//! does not belong to the run being resumed. [`crate::run`](mod@crate::run) decides when to write one and how to
 //! resume from it; this module owns the format.
 //!
 //! File layout (all of it covered by the checksum except the header itself):
@@ -309,7 +309,7 @@ pub enum Flow {
     Stop,
 }
 
-/// The preparation (stages (i)-(iii) of [`crate::prepare`]) between two steps, after the random
+/// The preparation (stages (i)-(iii) of [`crate::prepare`](mod@crate::prepare)) between two steps, after the random
 /// gas was made (an interruption while the gas is made is not checkpointed: making it again is
 /// deterministic and takes a small part of the preparation).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -9,7 +9,7 @@
 //! * [`state`] (per-particle arrays), [`boundary`] (periodic, Lees-Edwards, closed z),
 //!   [`neighbor`] (cell + Verlet lists with history), [`force`] (the pair loop),
 //!   [`integrate`] (velocity Verlet), [`sim`] (one step of all of them);
-//! * [`observe`] (Z, p, T, stress, energies), [`prepare`] (stages (i)-(iii)), [`run`] (shear
+//! * [`observe`] (Z, p, T, stress, energies), [`prepare`](mod@prepare) (stages (i)-(iii)), [`run`](mod@run) (shear
 //!   stage, outputs, resuming), [`checkpoint`] (the checkpoint file of a long run), [`dump`]
 //!   (LAMMPS dump snapshots), [`progress`], [`cli`].
 //!
