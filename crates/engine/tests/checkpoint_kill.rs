@@ -16,12 +16,12 @@ use std::time::{Duration, Instant};
 const CHILD_ENV: &str = "GRANSHEAR_CKPT_CHILD_ARGS";
 
 #[derive(Parser)]
-struct Cli {
-    #[command(flatten)]
-    run: granshear_engine::cli::RunArgs,
+enum Cli {
+    Run(granshear_engine::cli::RunArgs),
+    Prepare(granshear_engine::cli::PrepareArgs),
 }
 
-/// The child process: `granshear run` with the arguments in `CHILD_ENV`. Not a test by itself
+/// The child process: `granshear run` or `granshear prepare` with the arguments in `CHILD_ENV`. Not a test by itself
 /// (ignored; without the variable it returns at once).
 #[test]
 #[ignore = "helper process of kill_9_at_any_moment_then_resume_gives_the_uninterrupted_outputs"]
@@ -31,8 +31,11 @@ fn child_granshear_run() {
     };
     let argv =
         std::iter::once("granshear-run".to_string()).chain(args.split('\u{1f}').map(String::from));
-    let cli = Cli::parse_from(argv);
-    match granshear_engine::cli::main(cli.run) {
+    let r = match Cli::parse_from(argv) {
+        Cli::Run(a) => granshear_engine::cli::main(a),
+        Cli::Prepare(a) => granshear_engine::cli::prepare_main(a),
+    };
+    match r {
         Ok(_) => std::process::exit(0),
         Err(e) => {
             eprintln!("error: {e:#}");
@@ -99,6 +102,7 @@ fn kill_9_at_any_moment_then_resume_gives_the_uninterrupted_outputs() {
     );
     let dir = tmp.path().join("killed");
     let args: Vec<String> = [
+        "run",
         scene_file.to_str().unwrap(),
         "--out",
         dir.to_str().unwrap(),
@@ -184,4 +188,98 @@ fn kill_9_at_any_moment_then_resume_gives_the_uninterrupted_outputs() {
         .filter(|n| n.ends_with(".tmp"))
         .collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+}
+
+#[test]
+fn kill_9_during_granshear_prepare_then_resume_gives_the_same_specimen() {
+    let tmp = tempfile::tempdir().unwrap();
+    let deck = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../decks/small/small_packing_nu059_r1e-3.toml");
+    let text = std::fs::read_to_string(&deck)
+        .unwrap()
+        .replace("compression_time = 3000.0", "compression_time = 1000.0")
+        .replace("max_relax_time = 2000.0", "max_relax_time = 100.0");
+    assert!(text.contains("compression_time = 1000.0"));
+    let scene_file = tmp.path().join("scene.toml");
+    std::fs::write(&scene_file, &text).unwrap();
+    let sc = Scene::load(&scene_file).unwrap();
+    let t = Instant::now();
+    let whole = tmp.path().join("whole.json");
+    prepare(&sc, 1, false).unwrap().write(&whole).unwrap();
+    eprintln!(
+        "uninterrupted preparation: {:.2} s",
+        t.elapsed().as_secs_f64()
+    );
+    let out = tmp.path().join("sp.json");
+    let ck = granshear_engine::prepare::prepare_checkpoint_path(&out);
+    let args: Vec<String> = [
+        "prepare",
+        scene_file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--quiet",
+        "--checkpoint-every",
+        "0.05",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let step_of = |p: &Path| {
+        checkpoint::read::<checkpoint::PrepareFileCheckpoint>(p)
+            .ok()
+            .map(|c| (c.prep.stage, c.prep.k))
+    };
+    let mut last = (0, 0);
+    // the last kill waits for the compression (stage 2)
+    for (delay_ms, stage) in [(0u64, 1u8), (17, 1), (5, 2)] {
+        let mut child = spawn(&args);
+        let t = Instant::now();
+        loop {
+            if let Some(at) = step_of(&ck) {
+                if at > last && at.0 >= stage {
+                    last = at;
+                    break;
+                }
+            }
+            if let Some(status) = child.try_wait().unwrap() {
+                panic!("the preparation ended ({status}) before it was killed");
+            }
+            assert!(
+                t.elapsed() < Duration::from_secs(60),
+                "no checkpoint within 60 s"
+            );
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        child.kill().unwrap();
+        assert_eq!(child.wait().unwrap().signal(), Some(9));
+        let now = step_of(&ck).expect("a valid checkpoint after kill -9");
+        assert!(now >= last && !out.exists());
+        eprintln!(
+            "killed {delay_ms} ms after the checkpoint at stage {} step {}",
+            last.0, last.1
+        );
+    }
+    let done = spawn(&args).wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&done.stdout);
+    assert!(
+        done.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    assert!(
+        stdout.contains("resumed from the checkpoint at preparation step"),
+        "{stdout}"
+    );
+    assert!(!ck.exists());
+    // the same specimen file except the preparation's wall time
+    let read = |p: &Path| {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+        v.as_object_mut().unwrap().remove("wall_time_s");
+        v
+    };
+    assert!(read(&whole) == read(&out), "the resumed specimen differs");
 }
