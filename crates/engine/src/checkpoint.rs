@@ -525,7 +525,7 @@ impl RunCheckpoint {
                 Some(s) => format!(
                     "--specimen {} (sha256 {})",
                     s.path,
-                    &s.sha256[..16.min(s.sha256.len())]
+                    s.sha256.chars().take(16).collect::<String>()
                 ),
                 None => "prepared by the run (no --specimen)".to_string(),
             };
