@@ -7,7 +7,10 @@
 //!    quantities (`[extra.*]`, e.g. the sliding fraction and ekin / (k_n d^2)), TOST at the
 //!    comparator's alpha on the seed means over [steady_from, end]: side mean, standard error
 //!    from the between-seed spread, df = seeds - 1, Welch. Independent seeds make this exact
-//!    whatever the autocorrelation inside a run.
+//!    whatever the autocorrelation inside a run. When both sides ran the same seeds (the
+//!    baseline and the current engine always do), the decision uses the **seed-paired**
+//!    differences instead: mean of the per-seed differences, standard error from their spread,
+//!    df = seeds - 1 (what a specimen fixes cancels).
 //! 2. The comparator itself (`compare_runs`) on the two ensembles: its **onset** verdict
 //!    counts; its steady verdicts are shown for information only, because its MSER-5
 //!    truncation is the latest over all runs and with 16 noisy N = 500 runs one of them
@@ -32,7 +35,7 @@
 use super::baseline::{self, Baseline, HistoryEntry, Provenance, SourceProvenance};
 use super::spec::{GateScene, GateSpec};
 use super::{io_err, GateError};
-use granshear_compare::stats::{mser5, tost, Equivalence, MeanEstimate, Verdict};
+use granshear_compare::stats::{mser5, tost, tost_diff, Equivalence, MeanEstimate, Verdict};
 use granshear_compare::tolerances::Margin;
 use granshear_compare::{compare_runs, CompareOptions, Comparison};
 use granshear_engine::RunOptions;
@@ -156,6 +159,9 @@ pub struct QuantityResult {
     pub current: MeanEstimate,
     pub other: MeanEstimate,
     pub equivalence: Equivalence,
+    /// True when the decision used seed-paired differences.
+    #[serde(default)]
+    pub paired: bool,
 }
 
 /// MSER-5 end of the transient of an ensemble-mean series.
@@ -326,6 +332,34 @@ fn run_means(runs: &[Run], q: Quantity, lo: f64, hi: f64) -> Vec<f64> {
         .collect()
 }
 
+/// Seed-paired differences current - other of per-run means over [lo, hi]: mean, standard error
+/// from their spread, df = pairs - 1. None unless both sides hold the same >= 3 distinct seeds.
+fn paired_estimate(
+    current: &[Run],
+    other: &[Run],
+    q: Quantity,
+    lo: f64,
+    hi: f64,
+) -> Option<(f64, f64, f64)> {
+    let seed = |r: &Run| r.meta.as_ref().map(|m| m.seed);
+    if current.len() != other.len() || current.len() < 3 {
+        return None;
+    }
+    let mut d = Vec::new();
+    for (k, r) in current.iter().enumerate() {
+        let s = seed(r)?;
+        if current[..k].iter().any(|x| seed(x) == Some(s)) {
+            return None;
+        }
+        let o = other.iter().find(|x| seed(x) == Some(s))?;
+        let a = run_means(std::slice::from_ref(r), q, lo, hi);
+        let b = run_means(std::slice::from_ref(o), q, lo, hi);
+        d.push(a.first()? - b.first()?);
+    }
+    let e = ensemble_estimate(&d)?;
+    Some((e.mean, e.se, e.df))
+}
+
 /// Mean of seed means with the between-seed standard error (df = m - 1).
 fn ensemble_estimate(x: &[f64]) -> Option<MeanEstimate> {
     if x.len() < 2 {
@@ -378,13 +412,14 @@ pub fn judge_quantities(
         ) else {
             continue;
         };
-        let e = tost(
-            &a,
-            &b,
-            margin.at(0.5 * (a.mean + b.mean)),
-            spec.tolerances.alpha,
-        );
+        let m = margin.at(0.5 * (a.mean + b.mean));
+        let paired = paired_estimate(current, other, q, lo, hi);
+        let e = match paired {
+            Some((diff, se, df)) => tost_diff(diff, se, df, m, spec.tolerances.alpha),
+            None => tost(&a, &b, m, spec.tolerances.alpha),
+        };
         out.push(QuantityResult {
+            paired: paired.is_some(),
             quantity: name,
             margin_from: from.into(),
             required: margin.required,
@@ -963,13 +998,14 @@ fn quantity_rows(s: &mut String, other: &str, q: &[QuantityResult]) {
         let e = &r.equivalence;
         let _ = writeln!(
             s,
-            "  {:<22} {:<23} {:<23} {:<34} {:>10.3e}  {}{}",
+            "  {:<22} {:<23} {:<23} {:<34} {:>10.3e}  {}{}{}",
             format!("{} ({})", r.quantity, r.margin_from),
             pm(&r.current),
             pm(&r.other),
             format!("{:+.3e} [{:+.3e}, {:+.3e}]", e.diff, e.ci_lo, e.ci_hi),
             e.margin,
             r.verdict.name(),
+            if r.paired { " (seed-paired)" } else { "" },
             if r.required { "" } else { " (not required)" }
         );
     }
