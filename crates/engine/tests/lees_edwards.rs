@@ -189,3 +189,74 @@ fn linear_velocity_profile_in_steady_shear() {
     );
     assert!(r2 > 0.97, "R^2 {r2}");
 }
+
+/// Every overlapping pair found by brute force (all N^2/2 pairs, Lees-Edwards minimum image) is
+/// in the Verlet list, in a fluid at nu = 0.58 sheared through many offset wraps and list
+/// rebuilds (the fluid investigation of crates/peers/PEERS.md: LAMMPS's `contact/atom` count
+/// matched the brute-force count in all 41 frames of a run; this is the same check for
+/// granshear's list, mid-run, where a stale list or a wrong image across the sheared boundary
+/// would drop contacts).
+#[test]
+fn verlet_list_misses_no_contact_in_a_sheared_fluid() {
+    let sc = scene(500, 0.58, "");
+    let gas = random_gas(&sc).unwrap();
+    let mut s = sim_from_specimen(&sc, &gas, 0.3, 1).unwrap();
+    let d = sc.derived();
+    s.set_shear_rate(d.rate);
+    let n = s.st.len();
+    let (mut checks, mut contacts, mut boundary) = (0, 0usize, 0usize);
+    let builds0 = s.nl.builds;
+    // strain 3 at rate 1e-2: the offset wraps three times
+    let steps = (3.0 / (d.rate * d.dt)) as usize;
+    for k in 1..=steps {
+        s.step(false);
+        if k % 250 != 0 {
+            continue;
+        }
+        let mut brute = Vec::new();
+        for i in 0..n {
+            for j in i + 1..n {
+                let (dv, img) = s.bx.min_image(s.st.pos[i], s.st.pos[j]);
+                let r = (dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2]).sqrt();
+                if r < s.st.radius[i] + s.st.radius[j] {
+                    brute.push((i as u32, j as u32, img[2] != 0));
+                }
+            }
+        }
+        let listed: Vec<(u32, u32)> =
+            s.nl.pairs
+                .iter()
+                .filter(|p| {
+                    let sh = s.bx.image_shift(p.img);
+                    let (a, b) = (s.st.pos[p.i as usize], s.st.pos[p.j as usize]);
+                    let dv = [
+                        a[0] - b[0] - sh[0],
+                        a[1] - b[1] - sh[1],
+                        a[2] - b[2] - sh[2],
+                    ];
+                    let r = (dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2]).sqrt();
+                    r < s.st.radius[p.i as usize] + s.st.radius[p.j as usize]
+                })
+                .map(|p| (p.i, p.j))
+                .collect();
+        for &(i, j, _) in &brute {
+            assert!(
+                listed.binary_search(&(i, j)).is_ok(),
+                "step {k}: contact ({i}, {j}) overlaps but is not in the Verlet list (offset {})",
+                s.bx.offset
+            );
+        }
+        assert_eq!(listed.len(), brute.len(), "step {k}: list vs brute force");
+        // the force loop saw the same contacts (touch flags of this step's evaluation)
+        let touching = s.nl.pairs.iter().filter(|p| p.touch).count();
+        assert_eq!(touching, brute.len(), "step {k}: touch flags");
+        checks += 1;
+        contacts += brute.len();
+        boundary += brute.iter().filter(|c| c.2).count();
+    }
+    eprintln!(
+        "{checks} checks, {contacts} contacts ({boundary} across the sheared boundary), {} list builds",
+        s.nl.builds - builds0
+    );
+    assert!(boundary > 0 && contacts > 10 * checks);
+}
