@@ -187,3 +187,104 @@ fn bad_suite_exits_2_naming_the_field() {
         "{stderr}"
     );
 }
+
+/// A suite whose one granshear run takes a few seconds: 400 spheres sheared to strain 3.
+fn long_suite(dir: &Path) -> std::path::PathBuf {
+    let scene = SCENE
+        .replace("count = 150", "count = 400")
+        .replace("strain = 1.0", "strain = 3.0");
+    std::fs::write(dir.join("tiny.toml"), scene).unwrap();
+    let f = dir.join("suite.toml");
+    std::fs::write(
+        &f,
+        "name = \"tiny\"\ndescription = \"resume test\"\n[[scene]]\nfile = \"tiny.toml\"\ncodes = [\"granshear\"]\n\
+         [[expect]]\nscene = \"tiny\"\ncode = \"granshear\"\nquantity = \"Z\"\nmin = 4.6\nmax = 6.0\n",
+    )
+    .unwrap();
+    f
+}
+
+fn validate_cmd(dir: &Path, suite: &Path, cache: &str) -> std::process::Command {
+    let mut c = std::process::Command::new(assert_cmd::cargo::cargo_bin("granshear"));
+    c.current_dir(dir)
+        .args([
+            "validate",
+            "--no-peers",
+            "--jobs",
+            "1",
+            "--checkpoint-every",
+            "0.2",
+            "--suite",
+        ])
+        .arg(suite)
+        .arg("--out")
+        .arg(dir.join("reports"))
+        .arg("--cache")
+        .arg(dir.join(cache))
+        .arg("--repo")
+        .arg(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    c
+}
+
+/// The one finished granshear series of a cache.
+fn cached_series(cache: &Path) -> Vec<u8> {
+    let runs: Vec<_> = std::fs::read_dir(cache.join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| !p.file_name().unwrap().to_string_lossy().starts_with('.'))
+        .collect();
+    assert_eq!(runs.len(), 1, "{runs:?}");
+    std::fs::read(runs[0].join("series.csv")).unwrap()
+}
+
+/// Kill -9 a suite in the middle of its granshear run, after a checkpoint was written; the next
+/// `validate` adopts the interrupted run, resumes it from the checkpoint and caches the series an
+/// uninterrupted suite writes, byte for byte.
+#[test]
+fn an_interrupted_suite_resumes_its_run_from_the_checkpoint() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = long_suite(tmp.path());
+    // Reference: uninterrupted.
+    let out = validate_cmd(tmp.path(), &s, "cache-ref").output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let want = cached_series(&tmp.path().join("cache-ref"));
+    // Interrupted: wait for a checkpoint of the shear stage in the scratch directory, then kill.
+    let mut child = validate_cmd(tmp.path(), &s, "cache").spawn().unwrap();
+    let runs = tmp.path().join("cache/runs");
+    let t0 = std::time::Instant::now();
+    let mut killed = false;
+    while t0.elapsed().as_secs() < 120 {
+        let ck = std::fs::read_dir(&runs).ok().and_then(|rd| {
+            rd.flatten()
+                .map(|e| e.path())
+                .find(|p| p.join("checkpoint.bin").is_file() && p.join("series.csv").is_file())
+        });
+        if ck.is_some() {
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            child.kill().unwrap();
+            killed = true;
+            break;
+        }
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let _ = child.wait();
+    assert!(
+        killed,
+        "the run finished before a shear checkpoint appeared"
+    );
+    // Resume.
+    let out = validate_cmd(tmp.path(), &s, "cache").output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("resumed from the checkpoint at step"), "{err}");
+    assert_eq!(cached_series(&tmp.path().join("cache")), want);
+}

@@ -71,7 +71,7 @@ proptest! {
             preparation_hash: "h".into(),
             scene_name: "prop".into(),
             seed: 1,
-            lx: 7.1234567890123456,
+            lx: 7.123_456_789_012_346,
             ly: 7.1,
             lz: 7.3,
             le_offset: 0.0,

@@ -59,14 +59,16 @@ pub fn prepare(scene: &Scene, file: &Path, threads: usize) -> Result<(), String>
         .map_err(|e| e.to_string())
 }
 
-/// Run `scene` in `code` from the prepared `specimen` into `out`.
+/// Run `scene` in `code` from the prepared `specimen` into `out`. Returns the step a granshear
+/// run resumed from, when it continued from a checkpoint of an interrupted suite.
 pub fn run(
     scene: &Scene,
     code: Code,
     specimen: &Path,
     out: &Path,
     threads: usize,
-) -> Result<(), String> {
+    checkpoint_every_s: f64,
+) -> Result<Option<u64>, String> {
     match peer(code) {
         None => {
             let opts = granshear_engine::RunOptions {
@@ -76,9 +78,30 @@ pub fn run(
                 progress: false,
                 ..Default::default()
             };
-            granshear_engine::run(scene, &opts)
-                .map(|_| ())
-                .map_err(|e| e.to_string())
+            // Checkpoints every `checkpoint_every_s` of wall time; a checkpoint left in `out` by an interrupted suite is
+            // resumed. One that belongs to another run (it cannot, by the cache key, unless the
+            // thread count changed) is discarded and the run starts over.
+            use granshear_engine::{run_resumable, CheckpointOptions, Resume, RunStatus};
+            let ck = CheckpointOptions::every(checkpoint_every_s);
+            let had_checkpoint = out.join(crate::cache::CHECKPOINT).is_file();
+            let status = match run_resumable(scene, &opts, &ck) {
+                Err(granshear_engine::EngineError::Input { .. }) if had_checkpoint => {
+                    let fresh = CheckpointOptions {
+                        resume: Resume::Fresh,
+                        ..ck
+                    };
+                    run_resumable(scene, &opts, &fresh)
+                }
+                r => r,
+            }
+            .map_err(|e| e.to_string())?;
+            match status {
+                RunStatus::Complete { resumed_from, .. } => Ok(resumed_from),
+                RunStatus::Stopped { step, .. } => Err(format!(
+                    "the run stopped at step {step} without finishing (checkpoint kept in {})",
+                    out.display()
+                )),
+            }
         }
         Some(pc) => {
             let opts = granshear_peers::ExternalOptions {
@@ -87,7 +110,7 @@ pub fn run(
                 threads: Some(threads),
             };
             granshear_peers::run_external(scene, pc, out, &opts)
-                .map(|_| ())
+                .map(|_| None)
                 .map_err(|e| e.to_string())
         }
     }

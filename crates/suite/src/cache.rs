@@ -9,11 +9,22 @@
 //!
 //! A run is produced in a scratch directory `cache/runs/.partial-<name>-<pid>` and renamed into
 //! place only when its `run.json` says `complete = true`, so an entry that exists is finished and
-//! an interruption at any moment loses only the runs that were in flight.
+//! an interruption at any moment loses only the runs that were in flight. A granshear run in
+//! flight writes `checkpoint.bin` into its scratch directory (every minute of wall time); a later
+//! suite adopts the scratch directory of a dead process that holds one and the engine resumes
+//! from it, to the series it would have written uninterrupted (`granshear_engine::run_resumable`).
 
 use granshear_series::{read_meta, sha256_hex};
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+/// The engine's checkpoint file in a run directory.
+pub const CHECKPOINT: &str = "checkpoint.bin";
+
+/// Whether process `pid` is this one or still running (Linux: `/proc/<pid>` exists).
+fn pid_alive(pid: u32) -> bool {
+    pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists()
+}
 
 /// The cache root and the identities that go into keys.
 #[derive(Debug, Clone)]
@@ -91,25 +102,40 @@ impl Cache {
         self.root.join("runs").join(format!("{scene}-{code}-{key}"))
     }
 
-    /// A scratch directory for a run in progress (removed first if a previous attempt left it).
+    /// A scratch directory for a run in progress. When an interrupted suite (its process gone)
+    /// left a scratch directory for the same run with a checkpoint in it, that directory is
+    /// adopted (renamed to this process) so the run resumes; otherwise a fresh one is made
+    /// (removed first if a previous attempt of this process left it).
     pub fn partial_dir(&self, final_dir: &Path) -> std::io::Result<PathBuf> {
         let name = final_dir
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let dir = final_dir
-            .parent()
-            .unwrap_or(Path::new("."))
-            .join(format!(".partial-{name}-{}", std::process::id()));
+        let parent = final_dir.parent().unwrap_or(Path::new("."));
+        let dir = parent.join(format!(".partial-{name}-{}", std::process::id()));
         if dir.exists() {
             std::fs::remove_dir_all(&dir)?;
+        }
+        let prefix = format!(".partial-{name}-");
+        if let Ok(rd) = std::fs::read_dir(parent) {
+            for e in rd.flatten() {
+                let n = e.file_name().to_string_lossy().into_owned();
+                let Some(pid) = n.strip_prefix(&prefix).and_then(|p| p.parse::<u32>().ok()) else {
+                    continue;
+                };
+                if !pid_alive(pid) && e.path().join(CHECKPOINT).is_file() {
+                    std::fs::rename(e.path(), &dir)?;
+                    return Ok(dir);
+                }
+            }
         }
         std::fs::create_dir_all(&dir)?;
         Ok(dir)
     }
 
     /// Remove scratch directories left by suites that were interrupted (their process is gone;
-    /// Linux: no `/proc/<pid>`). Returns how many were removed.
+    /// Linux: no `/proc/<pid>`), except those holding a checkpoint, which the next suite that
+    /// plans the same run resumes. Returns how many were removed.
     pub fn sweep_stale_partials(&self) -> usize {
         let Ok(rd) = std::fs::read_dir(self.root.join("runs")) else {
             return 0;
@@ -123,8 +149,10 @@ impl Cache {
             let Some(pid) = rest.rsplit('-').next().and_then(|p| p.parse::<u32>().ok()) else {
                 continue;
             };
-            let alive = pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists();
-            if !alive && std::fs::remove_dir_all(e.path()).is_ok() {
+            if pid_alive(pid) || e.path().join(CHECKPOINT).is_file() {
+                continue;
+            }
+            if std::fs::remove_dir_all(e.path()).is_ok() {
                 n += 1;
             }
         }
@@ -224,6 +252,27 @@ mod tests {
         let mine = c.partial_dir(&c.run_dir("t", "granshear", "k")).unwrap();
         assert_eq!(c.sweep_stale_partials(), 1);
         assert!(!dead.exists() && mine.exists());
+    }
+
+    #[test]
+    fn a_dead_run_with_a_checkpoint_is_kept_and_adopted() {
+        let tmp = tempfile::tempdir().unwrap();
+        let c = Cache::new(tmp.path());
+        let fin = c.run_dir("s", "granshear", "k");
+        let dead = tmp.path().join("runs/.partial-s-granshear-k-4294967295");
+        std::fs::create_dir_all(&dead).unwrap();
+        std::fs::write(dead.join(CHECKPOINT), b"state").unwrap();
+        std::fs::write(dead.join("series.csv"), b"partial").unwrap();
+        // Not swept: it can be resumed.
+        assert_eq!(c.sweep_stale_partials(), 0);
+        assert!(dead.exists());
+        // The next attempt of the same run takes it over, checkpoint and partial series included.
+        let part = c.partial_dir(&fin).unwrap();
+        assert!(!dead.exists());
+        assert_eq!(std::fs::read(part.join(CHECKPOINT)).unwrap(), b"state");
+        // Another run does not.
+        let other = c.partial_dir(&c.run_dir("t", "granshear", "k")).unwrap();
+        assert!(!other.join(CHECKPOINT).exists());
     }
 
     #[test]

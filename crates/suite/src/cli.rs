@@ -37,6 +37,10 @@ pub struct ValidateArgs {
     /// the suite's reference in reference/peers/<code>_<scene>/ (needs LAMMPS/LIGGGHTS installed).
     #[arg(long, conflicts_with = "no_peers")]
     pub write_references: bool,
+    /// Wall-clock seconds between checkpoints of each granshear run: an interrupted suite
+    /// resumes its runs from them, to the same series.
+    #[arg(long, default_value_t = 60.0)]
+    pub checkpoint_every: f64,
     /// Only re-render DIR/index.html and DIR/report.md from DIR/report.json (no runs).
     #[arg(long, value_name = "DIR")]
     pub rerender: Option<PathBuf>,
@@ -95,7 +99,14 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
         cache: args.cache.clone().unwrap_or_else(|| repo.join("cache")),
         jobs,
         no_peers: args.no_peers,
+        checkpoint_every_s: args.checkpoint_every,
     };
+    if !(args.checkpoint_every.is_finite() && args.checkpoint_every > 0.0) {
+        anyhow::bail!(
+            "--checkpoint-every {}: allowed (0, inf) seconds",
+            args.checkpoint_every
+        );
+    }
     eprintln!(
         "granshear validate: suite {} ({}), {} scenes, {jobs} worker(s) on {cores} core(s){}",
         suite.name,

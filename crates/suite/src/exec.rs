@@ -76,6 +76,8 @@ pub struct ExecOptions {
     pub jobs: usize,
     /// Never run the peer programs (stored references are still used).
     pub no_peers: bool,
+    /// Wall-clock seconds between checkpoints of a granshear run (> 0).
+    pub checkpoint_every_s: f64,
 }
 
 /// One planned run.
@@ -396,9 +398,17 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
             start,
             &format!("running {} in {}", j.scene.name, j.code.name()),
         );
+        let mut resumed = None;
         let r = (|| -> Result<Run, String> {
             let part = cache.partial_dir(&j.dir).map_err(|e| e.to_string())?;
-            backend::run(&j.scene, j.code, &spec, &part, run_threads)?;
+            resumed = backend::run(
+                &j.scene,
+                j.code,
+                &spec,
+                &part,
+                run_threads,
+                opts.checkpoint_every_s,
+            )?;
             cache.commit_run(&part, &j.dir)?;
             read_run(&j.dir).map_err(|e| e.to_string())
         })();
@@ -408,10 +418,13 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
                 log(
                     start,
                     &format!(
-                        "[{n}/{total}] {} {} done in {:.1} s",
+                        "[{n}/{total}] {} {} done in {:.1} s{}",
                         j.scene.name,
                         j.code.name(),
-                        t.elapsed().as_secs_f64()
+                        t.elapsed().as_secs_f64(),
+                        resumed
+                            .map(|k| format!(" (resumed from the checkpoint at step {k})"))
+                            .unwrap_or_default()
                     ),
                 );
                 Outcome::Done(Box::new(Done {
