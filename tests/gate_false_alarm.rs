@@ -1,7 +1,8 @@
-//! False alarms of the physics gate, measured: 10 pairs of independent 8-seed ensembles of the
-//! gate scene (160 runs of N = 500 to strain 2, about 1 CPU-second each) judged by the gate's
-//! statistical layer exactly as `granshear gate` judges current against baseline. The share
-//! that passes must be at least 9 in 10 (the design value is ~95 %; see decks/gate/gate.toml).
+//! False alarms of the physics gate, measured: for each gate scene, 10 pairs of independent
+//! 8-seed ensembles (160 runs of N = 500: about 1 CPU-second each for the dense scene, 0.3 for
+//! the gas) judged by the gate's statistical layer exactly as `granshear gate` judges current
+//! against baseline. The share that passes must be at least 9 in 10 per scene (the design value
+//! is ~95 %; see decks/gate/gate.toml).
 //! Also printed, not asserted: the comparator's own verdict on the same ensemble pairs and on
 //! 10 pairs of single seeds (it cannot claim agreement when MSER-5 lands at its search bound).
 
@@ -13,11 +14,21 @@ use granshear_suite::gate::{GateOptions, GateSpec};
 use std::path::Path;
 
 #[test]
-fn ten_pairs_of_independent_ensembles_mostly_pass() {
+fn ten_pairs_of_independent_ensembles_mostly_pass_dense() {
+    false_alarms(0);
+}
+
+#[test]
+fn ten_pairs_of_independent_ensembles_mostly_pass_gas() {
+    false_alarms(1);
+}
+
+fn false_alarms(index: usize) {
     let g = GateSpec::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("decks/gate/gate.toml"))
         .unwrap();
-    let gs = &g.file.scene[0];
-    let scene = &g.scenes[0];
+    let gs = &g.file.scene[index];
+    let scene = &g.scenes[index];
+    println!("gate scene {}", scene.name);
     let m = gs.seeds.len();
     let pairs = 10;
     let seeds: Vec<u64> = (0..(2 * m * pairs) as u64).map(|k| 10_001 + k).collect();
@@ -39,7 +50,7 @@ fn ten_pairs_of_independent_ensembles_mostly_pass() {
     for k in 0..pairs {
         let a = &runs[2 * m * k..2 * m * k + m];
         let b = &runs[2 * m * k + m..2 * m * (k + 1)];
-        let q = judge_quantities(&g, a, b, gs.steady_from, end, true);
+        let q = judge_quantities(&g, a, b, gs.steady_from, end, true, &gs.skip);
         let ok = q.iter().all(|r| !r.required || r.verdict == Verdict::Agree);
         pass += ok as usize;
         for r in &q {

@@ -380,8 +380,10 @@ fn ensemble_estimate(x: &[f64]) -> Option<MeanEstimate> {
 pub const COMPARATOR_QUANTITIES: [&str; 4] = ["Z", "p", "T", "mu_eff"];
 
 /// Judge the steady quantities (the comparator's, with its margins, and with `with_extra` the
-/// gate's own) on the seed means over [lo, hi] of strain. Quantities that one side does not
-/// measure (NaN columns of a peer) are left out.
+/// gate's own) on the seed means over [lo, hi] of strain, except those in `skip` (the gate
+/// scene's `skip`). Quantities that one side does not measure (NaN columns of a peer) are left
+/// out.
+#[allow(clippy::too_many_arguments)]
 pub fn judge_quantities(
     spec: &GateSpec,
     current: &[Run],
@@ -389,6 +391,7 @@ pub fn judge_quantities(
     lo: f64,
     hi: f64,
     with_extra: bool,
+    skip: &[String],
 ) -> Vec<QuantityResult> {
     let mut list: Vec<(String, Margin, &str)> = COMPARATOR_QUANTITIES
         .iter()
@@ -403,6 +406,9 @@ pub fn judge_quantities(
     }
     let mut out = Vec::new();
     for (name, margin, from) in list {
+        if skip.contains(&name) {
+            continue;
+        }
         let Some(q) = Quantity::from_name(&name) else {
             continue;
         };
@@ -657,6 +663,7 @@ fn judge_scene(
             gs.steady_from,
             steady_to,
             true,
+            &gs.skip,
         );
         quantity_failures("vs baseline", &steady, &mut failures);
         let opts = CompareOptions {
@@ -709,7 +716,7 @@ fn judge_scene(
                 continue;
             };
             let to = common_end(&current, runs);
-            let q = judge_quantities(spec, &current, runs, gs.steady_from, to, false);
+            let q = judge_quantities(spec, &current, runs, gs.steady_from, to, false, &gs.skip);
             let error = if q.is_empty() {
                 Some("no quantity measured by both sides".to_string())
             } else {

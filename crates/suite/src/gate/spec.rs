@@ -62,6 +62,10 @@ pub struct GateScene {
     /// Strain from which the scene is steady (a property of the scene's design, checked every
     /// run by MSER-5 on the ensemble-mean Z and p*): steady means are taken from here on.
     pub steady_from: f64,
+    /// Steady quantities not judged for this scene (e.g. Z of a dilute gas, where the
+    /// comparator's absolute margin of 0.02 is below what 8 seeds resolve); say why in the file.
+    #[serde(default)]
+    pub skip: Vec<String>,
 }
 
 /// Short-horizon trajectory check.
@@ -160,6 +164,17 @@ impl GateSpec {
                     gs.steady_from,
                     0.8 * scene.shear.strain
                 )));
+            }
+            for (k, q) in gs.skip.iter().enumerate() {
+                let known = crate::gate::check::COMPARATOR_QUANTITIES.contains(&q.as_str())
+                    || file.extra.contains_key(q);
+                if !known {
+                    return Err(err(format!(
+                        "field `scene[{i}].skip[{k}]` = {q:?}: allowed one of the judged quantities ({}, or an [extra] quantity: {})",
+                        crate::gate::check::COMPARATOR_QUANTITIES.join(", "),
+                        file.extra.keys().cloned().collect::<Vec<_>>().join(", ")
+                    )));
+                }
             }
             if names.contains(&scene.name) {
                 return Err(err(format!(
