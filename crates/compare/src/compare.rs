@@ -23,7 +23,10 @@
 //!    its own MSER-5 truncation strain (the larger of Z's and p*'s), so one slow seed of an
 //!    ensemble does not shorten every other run; `common`: the largest truncation over all runs,
 //!    both sides over the same strain range; `from X`: a declared strain X (the suites' `steady_from`),
-//!    with MSER-5 run on the part after X only as a check that it is steady. Per run: block-averaged (Flyvbjerg-Petersen)
+//!    with MSER-5 run on the part after X only as a check that it is steady. A run whose MSER-5
+//!    minimum sits at its search bound is "not detected"; the steady verdicts cannot be "agree"
+//!    when that happens to a single run, or to a majority of an ensemble (>= 3 seeds) or of a
+//!    side under a declared start. Per run: block-averaged (Flyvbjerg-Petersen)
 //!    mean and standard error, df = ESS - 1. Per side: the average of the run means, standard
 //!    error from the runs' errors, replaced by the between-run spread when that is larger and
 //!    there are at least 3 runs. Fluctuation levels sigma/mean are the per-window values over
@@ -1193,19 +1196,19 @@ pub fn compare_runs(
     let starts_b: Vec<f64> = runs_b.iter().map(|r| r.steady_from).collect();
     let steady_start = starts_a.iter().chain(&starts_b).copied().fold(lo, f64::max);
     let steady_detected = runs_a.iter().chain(&runs_b).all(|r| r.mser_detected);
-    // Under a declared start MSER-5 is a check: an ensemble may lose a run or so to a slow
-    // fluctuation at the end without the steady state being in doubt; a side whose majority
-    // fails the check is not steady. Otherwise every run must pass.
+    // Under a declared start MSER-5 is a check, and an ensemble of >= 3 seeds may lose a run or
+    // so to a slow fluctuation at the end without the steady state being in doubt: a side whose
+    // majority fails is not steady. A side of one or two runs without a declared start needs
+    // every run to pass.
     let failing = |runs: &[RunInfo]| runs.iter().filter(|r| !r.mser_detected).count();
-    let steady_ok = match opts.steady_start {
-        SteadyStart::From(_) => {
-            2 * failing(&runs_a) <= runs_a.len() && 2 * failing(&runs_b) <= runs_b.len()
-        }
-        _ => steady_detected,
+    let side_ok = |runs: &[RunInfo]| match (opts.steady_start, runs.len()) {
+        (SteadyStart::From(_), _) | (_, 3..) => 2 * failing(runs) <= runs.len(),
+        _ => failing(runs) == 0,
     };
+    let steady_ok = side_ok(&runs_a) && side_ok(&runs_b);
     if !steady_detected && steady_ok {
         notes.push(format!(
-            "MSER-5 after the declared start found no steady state in {} of {} runs (A) and {} of {} (B): a minority, reported only",
+            "MSER-5 found no steady state in {} of {} runs (A) and {} of {} (B): a minority of an ensemble, reported only",
             failing(&runs_a),
             runs_a.len(),
             failing(&runs_b),
