@@ -29,7 +29,8 @@
 //! Observables printed by `thermo` every `sample_every` shear steps, in the series format's
 //! scaling (crate `granshear-series`): `v_Z` (2C/N from `compute contact/atom`), `v_C` (C),
 //! `v_p` and `v_sxx`..`v_syz` (contact virial plus the kinetic part m (v - u)(v - u) / V about the
-//! streaming profile u(z) = rate (z - L/2) e_x, compression positive), `v_T`
+//! streaming profile u(z) = rate (z - L/2) e_x, compression positive; Lees-Edwards: the symmetric
+//! part, the torques giving the half LAMMPS's `compute pressure` leaves out), `v_T`
 //! (<|v - u|^2>/3), `v_ekin` ((kinetic about u + rotational) per particle), `v_ovl` (largest
 //! overlap / d over the whole box, walls included) and `v_kep` (lab-frame kinetic energy per particle, used by stage (iii)).
 
@@ -401,12 +402,25 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
         ));
     } else {
         w.line("compute gs_vir all pressure NULL virial");
-        w.line("compute gs_sum all reduce sum c_gs_c v_gs_kxx v_gs_kyy v_gs_kzz v_gs_kxy v_gs_kxz v_gs_kyz v_gs_u2");
+        // LAMMPS's virial is sum d_a f_b, not symmetrised: its xy, xz, yz hold d_x f_y, d_x f_z,
+        // d_y f_z, and tangential forces make the tensor asymmetric. The series wants the
+        // symmetric part (granshear's convention). The missing halves come from the torques:
+        // summed over all contacts, d x f = -(sum of torques) to O(overlap / d) (exact with the
+        // lever arm at the contact point), so e.g. sum d_z f_x = sum d_x f_z - sum tq_y.
+        w.line("compute gs_tq all property/atom tqx tqy tqz");
+        w.line("compute gs_sum all reduce sum c_gs_c v_gs_kxx v_gs_kyy v_gs_kzz v_gs_kxy v_gs_kxz v_gs_kyz v_gs_u2 c_gs_tq[1] c_gs_tq[2] c_gs_tq[3]");
         w.line(format!("variable Z equal c_gs_sum[1]/{n}"));
         w.line("variable C equal c_gs_sum[1]/2");
         for (k, c) in ["xx", "yy", "zz", "xy", "xz", "yz"].iter().enumerate() {
+            // symmetric part: xy + tq_z / 2, xz - tq_y / 2, yz + tq_x / 2
+            let sym = match *c {
+                "xy" => "+0.5*c_gs_sum[11]",
+                "xz" => "-0.5*c_gs_sum[10]",
+                "yz" => "+0.5*c_gs_sum[9]",
+                _ => "",
+            };
             w.line(format!(
-                "variable s{c} equal c_gs_vir[{}]+c_gs_sum[{}]/vol",
+                "variable s{c} equal c_gs_vir[{}]+(c_gs_sum[{}]{sym})/vol",
                 k + 1,
                 k + 2
             ));
