@@ -145,8 +145,9 @@ fn mean_se(x: &[f64]) -> (f64, f64) {
 /// strain 2), each prepared by granshear and sheared by both codes from the same specimen
 /// without springs; steady means over strain >= 0.5. GRANSHEAR_FLUID_SEEDS = number of seeds
 /// (default 6, seeds 1..). The ensemble difference must be within 3 of its standard errors.
-/// Results (PEERS.md): 11 seeds to strain 2, Z +4.8 % (1.4 se), p* +10 % (1.1 se); 8 seeds to
-/// strain 10, see PEERS.md.
+/// Run on 2026-12-13 (6 seeds, 108 s): Z +2.8 % (0.6 se), p* +5.0 % (0.4 se), T* +3.4 % (1.3 se).
+/// More in PEERS.md: 11 seeds to strain 2, Z +4.8 % (1.4 se), p* +10 % (1.1 se); 8 seeds to
+/// strain 10, Z -0.8 % (-0.6 se), p* -1.6 % (-0.4 se).
 #[test]
 #[ignore]
 fn fluid_seed_ensemble_agrees() {
