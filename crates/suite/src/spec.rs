@@ -586,3 +586,35 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
         sweeps,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every shipped tier loads: scene files resolve, names are unique, every comparison and
+    /// bound names a scene of the suite, and the replicas expand to distinct seeds.
+    #[test]
+    fn shipped_tiers_load() {
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        for tier in TIERS {
+            let s = load(&resolve(tier, &repo)).unwrap_or_else(|e| panic!("{tier}: {e}"));
+            assert!(!s.scenes.is_empty(), "{tier}");
+            for c in &s.compares {
+                assert!(
+                    s.scenes.iter().any(|x| x.scene.name == c.scene),
+                    "{tier}: {}",
+                    c.scene
+                );
+            }
+            let mut seeds: Vec<(String, u64)> = s
+                .scenes
+                .iter()
+                .map(|x| (x.group.clone(), x.scene.seed))
+                .collect();
+            let n = seeds.len();
+            seeds.sort();
+            seeds.dedup();
+            assert_eq!(seeds.len(), n, "{tier}: replicas repeat a seed");
+        }
+    }
+}
