@@ -29,8 +29,8 @@
 //! Observables printed by `thermo` every `sample_every` shear steps, in the series format's
 //! scaling (crate `granshear-series`): `v_Z` (2C/N from `compute contact/atom`), `v_C` (C),
 //! `v_p` and `v_sxx`..`v_syz` (contact virial plus the kinetic part m (v - u)(v - u) / V about the
-//! streaming profile u(z) = rate (z - L/2) e_x, compression positive; Lees-Edwards: the symmetric
-//! part, the torques giving the half LAMMPS's `compute pressure` leaves out), `v_T`
+//! streaming profile u(z) = rate (z - L/2) e_x, compression positive; the symmetric part, the
+//! torques giving the half that `compute pressure` and `stress/atom` leave out), `v_T`
 //! (<|v - u|^2>/3), `v_ekin` ((kinetic about u + rotational) per particle), `v_ovl` (largest
 //! overlap / d over the whole box, walls included) and `v_kep` (lab-frame kinetic energy per particle, used by stage (iii)).
 
@@ -383,15 +383,30 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
         for (k, c) in ["xx", "yy", "zz", "xy", "xz", "yz"].iter().enumerate() {
             w.line(format!("variable gs_v{c} atom c_gs_sa[{}]*v_gs_in", k + 1));
         }
-        w.line("compute gs_sum all reduce sum v_gs_cin v_gs_kxx v_gs_kyy v_gs_kzz v_gs_kxy v_gs_kxz v_gs_kyz v_gs_u2 v_gs_in v_gs_vxx v_gs_vyy v_gs_vzz v_gs_vxy v_gs_vxz v_gs_vyz");
+        // Per-atom torques of the particles inside: they give the half of the off-diagonal
+        // virial that `stress/atom` (d_x f_y, d_x f_z, d_y f_z) leaves out, as in the
+        // Lees-Edwards branch; per atom the identity needs equal sizes (exact with
+        // LIGGGHTS's contact-point lever arm, O(overlap/d) with LAMMPS's).
+        w.line("compute gs_tq all property/atom tqx tqy tqz");
+        for (k, c) in ["x", "y", "z"].iter().enumerate() {
+            w.line(format!("variable gs_t{c} atom c_gs_tq[{}]*v_gs_in", k + 1));
+        }
+        w.line("compute gs_sum all reduce sum v_gs_cin v_gs_kxx v_gs_kyy v_gs_kzz v_gs_kxy v_gs_kxz v_gs_kyz v_gs_u2 v_gs_in v_gs_vxx v_gs_vyy v_gs_vzz v_gs_vxy v_gs_vxz v_gs_vyz v_gs_tx v_gs_ty v_gs_tz");
         let g = wall_geometry(scene);
         let vm = num(g.volume);
         w.line("variable Z equal c_gs_sum[1]/c_gs_sum[9]");
         w.line("variable C equal c_gs_sum[1]/2");
-        // stress/atom is minus the per-atom pressure tensor times volume.
+        // stress/atom is minus the per-atom pressure tensor times volume; symmetric part of the
+        // off-diagonals: xy + tq_z / 2, xz - tq_y / 2, yz + tq_x / 2.
         for (k, c) in ["xx", "yy", "zz", "xy", "xz", "yz"].iter().enumerate() {
+            let sym = match *c {
+                "xy" => "+0.5*c_gs_sum[18]",
+                "xz" => "-0.5*c_gs_sum[17]",
+                "yz" => "+0.5*c_gs_sum[16]",
+                _ => "",
+            };
             w.line(format!(
-                "variable s{c} equal (c_gs_sum[{}]-c_gs_sum[{}])/{vm}",
+                "variable s{c} equal (c_gs_sum[{}]-c_gs_sum[{}]{sym})/{vm}",
                 k + 2,
                 k + 10
             ));
