@@ -320,6 +320,29 @@ fn bad_arguments_exit_2() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr_of(&out).contains("tol.toml"), "{}", stderr_of(&out));
+    // --steady-start: a strain inside the range works, one beyond it and a word are refused.
+    let out = bin()
+        .args(["compare", "--steady-start", "0.8"])
+        .arg(&a)
+        .arg(&a)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("declared, strain >= 0.8"),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    for (bad, says) in [("9", "steady start = 9"), ("soon", "--steady-start")] {
+        let out = bin()
+            .args(["compare", "--steady-start", bad])
+            .arg(&a)
+            .arg(&a)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{bad}");
+        assert!(stderr_of(&out).contains(says), "{bad}: {}", stderr_of(&out));
+    }
 }
 
 /// Steady sweep with a known crossing at (nu_c, 4.6): slopes 60 and 110 for two rates.

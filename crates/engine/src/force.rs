@@ -27,6 +27,8 @@ pub struct Inputs<'a> {
     pub dt: f64,
     /// Apply the Lees-Edwards velocity shift to images across z (false only under the fault).
     pub le_vel_shift: bool,
+    /// Advance the tangential springs (a time step); false in set-up evaluations.
+    pub advance_history: bool,
     pub pos: &'a [V3],
     pub vel: &'a [V3],
     pub omega: &'a [V3],
@@ -106,7 +108,7 @@ pub fn pair_loop<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: 
         } else {
             [0.0; 3]
         };
-        let pf = law.force::<FRIC, DAMP>(overlap, n, vn, vt, &mut p.shear, dt);
+        let pf = law.force::<FRIC, DAMP>(overlap, n, vn, vt, &mut p.shear, dt, inp.advance_history);
         let f = pf.f;
         {
             let fi = &mut force[i];

@@ -194,12 +194,17 @@ impl Sim {
 
     /// Evaluate all pair forces (and background damping) at the current positions.
     pub fn compute_forces(&mut self, observe: bool) {
+        self.evaluate(observe, false);
+    }
+
+    fn evaluate(&mut self, observe: bool, advance_history: bool) {
         let n = self.st.len();
         let inp = Inputs {
             law: &self.law,
             bx: self.bx,
             dt: self.dt,
             le_vel_shift: self.le_vel_shift,
+            advance_history,
             pos: &self.st.pos,
             vel: &self.st.vel,
             omega: &self.st.omega,
@@ -277,7 +282,7 @@ impl Sim {
         if self.nl.needs_rebuild(&self.st, &self.bx) {
             self.rebuild();
         }
-        self.compute_forces(observe);
+        self.evaluate(observe, true);
         integrate::second_half(&mut self.st, self.dt, spin);
         self.step += 1;
     }

@@ -57,9 +57,10 @@ fn straddling(fault: bool) -> (Sim, f64) {
     s.le_vel_shift = !fault;
     let rate = 0.01;
     s.set_shear_rate(rate);
-    // the first evaluation (in Sim::new) was before the shear was on: restart the spring
-    s.nl.pairs.iter_mut().for_each(|p| p.shear = [0.0; 3]);
+    // A set-up evaluation: it sees the boundary velocity but does not advance the spring (no
+    // time step is taken; LAMMPS's set-up does the same), so the spring stays at zero.
     s.compute_forces(false);
+    assert!(s.nl.pairs.iter().all(|p| p.shear == [0.0; 3]));
     (s, rate * l)
 }
 
@@ -73,8 +74,8 @@ fn pair_across_sheared_boundary_sees_the_boundary_velocity() {
     );
     assert_eq!(s.nl.pairs[0].img[2], -1);
     let d = scene(500, 0.3, "").derived();
-    // v_t = (+w, 0, 0): spring kt w dt, dashpot gamma_t w, both against it
-    let want = -(d.kt * d.dt + d.gamma_t) * w;
+    // v_t = (+w, 0, 0): the dashpot gamma_t w against it (the spring is still zero)
+    let want = -d.gamma_t * w;
     let f = s.st.force[0];
     eprintln!(
         "force on i: {f:?}, expected f_x = {want:.6e}, f_z = {:.6e}",

@@ -75,6 +75,7 @@ impl ContactLaw {
         vt: V3,
         shear: &mut V3,
         dt: f64,
+        advance: bool,
     ) -> PairForce {
         let fel = normal::spring_force(self.kn, overlap);
         let fnm = if DAMP {
@@ -95,7 +96,9 @@ impl ContactLaw {
         } else {
             fel
         };
-        let (ft, sliding) = self.tangential.step::<DAMP>(n, vt, shear, cap_n, dt);
+        let (ft, sliding) = self
+            .tangential
+            .step::<DAMP>(n, vt, shear, cap_n, dt, advance);
         f[0] += ft[0];
         f[1] += ft[1];
         f[2] += ft[2];

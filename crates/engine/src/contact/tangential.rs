@@ -76,8 +76,9 @@ impl TangentialLaw {
         shear: &mut V3,
         fn_cap: f64,
         dt: f64,
+        advance: bool,
     ) -> (V3, bool) {
-        if self.project {
+        if advance && self.project {
             let old2 = norm2(*shear);
             if old2 > 0.0 {
                 let sn = dot(*shear, n);
@@ -88,7 +89,9 @@ impl TangentialLaw {
                 }
             }
         }
-        axpy(shear, dt, vt);
+        if advance {
+            axpy(shear, dt, vt);
+        }
         let cap = self.mu * fn_cap;
         let kt = self.kt;
         if self.spring_only {
@@ -145,13 +148,13 @@ mod tests {
         let n = [0.0, 0.6, 0.8];
         let mut s = [1e-3, 1e-3, 0.0];
         let len0 = norm2(s).sqrt();
-        let (_, sliding) = law(true, false).step::<true>(n, [0.0; 3], &mut s, 1.0, 0.01);
+        let (_, sliding) = law(true, false).step::<true>(n, [0.0; 3], &mut s, 1.0, 0.01, true);
         assert!(!sliding);
         assert!(dot(s, n).abs() < 1e-18, "in plane: {}", dot(s, n));
         assert!((norm2(s).sqrt() - len0).abs() < 1e-15);
         // the deliberate fault leaves it out of the plane
         let mut s = [1e-3, 1e-3, 0.0];
-        law(false, false).step::<true>(n, [0.0; 3], &mut s, 1.0, 0.01);
+        law(false, false).step::<true>(n, [0.0; 3], &mut s, 1.0, 0.01, true);
         assert!(dot(s, n).abs() > 1e-4);
     }
 
@@ -163,7 +166,7 @@ mod tests {
         // spring-and-dashpot: |f_t| = mu |f_n| and -kt s - gamma_t vt reproduces it
         let l = law(true, false);
         let mut s = [0.5, 0.0, 0.0];
-        let (f, sl) = l.step::<true>(n, vt, &mut s, fn_cap, 0.01);
+        let (f, sl) = l.step::<true>(n, vt, &mut s, fn_cap, 0.01, true);
         assert!(sl);
         assert!((norm2(f).sqrt() - 0.3 * fn_cap).abs() < 1e-15);
         let back = -l.kt * s[0] - l.gamma_t * vt[0];
@@ -171,7 +174,7 @@ mod tests {
         // spring-only: the spring alone is at the cap and the dashpot is dropped
         let l = law(true, true);
         let mut s = [0.5, 0.0, 0.0];
-        let (f, sl) = l.step::<true>(n, vt, &mut s, fn_cap, 0.01);
+        let (f, sl) = l.step::<true>(n, vt, &mut s, fn_cap, 0.01, true);
         assert!(sl);
         assert!((l.kt * s[0] - 0.3 * fn_cap).abs() < 1e-15);
         assert!((f[0] + 0.3 * fn_cap).abs() < 1e-15);
