@@ -65,8 +65,11 @@ impl ContactLaw {
 
     /// The pair force for overlap `overlap` > 0, unit normal n (j to i), relative velocity of
     /// the centres `vn_scalar` = (v_i - v_j) . n and tangential relative velocity of the
-    /// contact points `vt`; `shear` is the contact's stored spring.
+    /// contact points `vt`; `shear` is the contact's stored spring, advanced by `vt dt` (and
+    /// kept in the tangent plane) only when `advance` is true: a time step, not a set-up
+    /// evaluation.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // the hot pair kernel: plain values, no struct to build
     pub fn force<const FRIC: bool, const DAMP: bool>(
         &self,
         overlap: f64,
