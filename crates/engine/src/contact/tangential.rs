@@ -66,8 +66,10 @@ impl TangentialLaw {
         })
     }
 
-    /// One step of the tangential law. `fn_cap` is |f_n| by the scene's convention. Updates the
-    /// stored spring and returns (force on i, sliding?).
+    /// One step of the tangential law. `fn_cap` is |f_n| by the scene's convention. With
+    /// `advance` (a time step) the stored spring is rotated into the tangent plane and advanced
+    /// by `vt dt`; without it (a set-up evaluation) it is only read, and truncated to the
+    /// Coulomb cap when sliding. Returns (force on i, sliding?).
     #[inline(always)]
     pub fn step<const DAMP: bool>(
         &self,
