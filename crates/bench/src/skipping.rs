@@ -61,7 +61,7 @@ fn timed(
             }
         }
         best = best.min(thread_cpu_seconds() - c0);
-        pos = sim.st.pos.clone();
+        pos = sim.st.by_id(&sim.st.pos);
         eprintln!(
             "    {steps} steps: {:.3} CPU s, {} neighbour-list builds, {} pairs",
             thread_cpu_seconds() - c0,

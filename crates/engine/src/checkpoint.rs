@@ -93,6 +93,10 @@ pub struct SimSnapshot {
     pub inv_mass: Vec<f64>,
     pub inv_inertia: Vec<f64>,
     pub mobile: Vec<bool>,
+    /// Particle id of each slot (`State::id`: the engine may reorder slots spatially); empty in
+    /// checkpoints written before reordering existed, read as the identity.
+    #[serde(default)]
+    pub id: Vec<u32>,
     pub box_l: V3,
     /// Lees-Edwards offset, unwrapped since the last rebuild (length).
     pub box_offset: f64,
@@ -138,6 +142,7 @@ impl SimSnapshot {
             inv_mass: st.inv_mass.clone(),
             inv_inertia: st.inv_inertia.clone(),
             mobile: st.mobile.clone(),
+            id: st.id.clone(),
             box_l: sim.bx.l,
             box_offset: sim.bx.offset,
             box_shear_vel: sim.bx.shear_vel,
@@ -208,6 +213,24 @@ impl SimSnapshot {
                 ));
             }
         }
+        if !self.id.is_empty() {
+            let mut seen = vec![false; n];
+            let ok = self.id.len() == n
+                && self.id.iter().all(|&i| {
+                    let fresh = (i as usize) < n && !seen[i as usize];
+                    if fresh {
+                        seen[i as usize] = true;
+                    }
+                    fresh
+                });
+            if !ok {
+                return Err(bad(
+                    "checkpoint particle ids",
+                    &format!("{} ids, not a permutation", self.id.len()),
+                    &format!("a permutation of 0..{n}"),
+                ));
+            }
+        }
         if let Some(p) = self
             .pairs
             .iter()
@@ -243,6 +266,11 @@ impl SimSnapshot {
             inv_mass: self.inv_mass.clone(),
             inv_inertia: self.inv_inertia.clone(),
             mobile: self.mobile.clone(),
+            id: if self.id.is_empty() {
+                (0..self.pos.len() as u32).collect()
+            } else {
+                self.id.clone()
+            },
         };
         let bx = SimBox {
             l: self.box_l,

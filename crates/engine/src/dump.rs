@@ -25,7 +25,10 @@ pub fn frame(out: &mut String, sim: &Sim, step: u64) {
         out,
         "ITEM: ATOMS id type radius x y z vx vy vz omegax omegay omegaz"
     );
-    for i in 0..st.len() {
+    // lines in particle-id order (the engine may have reordered its slots)
+    let slot = st.slot_of_id();
+    for (id, &s) in slot.iter().enumerate() {
+        let i = s as usize;
         let mut p = st.pos[i];
         let mut v = st.vel[i];
         bx.wrap(&mut p, &mut v);
@@ -33,7 +36,7 @@ pub fn frame(out: &mut String, sim: &Sim, step: u64) {
         let _ = writeln!(
             out,
             "{} {} {:.6e} {:.9e} {:.9e} {:.9e} {:.6e} {:.6e} {:.6e} {:.6e} {:.6e} {:.6e}",
-            i + 1,
+            id + 1,
             if st.mobile[i] { 1 } else { 2 },
             st.radius[i],
             p[0],

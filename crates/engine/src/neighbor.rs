@@ -218,7 +218,8 @@ impl NeighborList {
         }
     }
 
-    /// Load contact history (e.g. from a specimen file): pairs sorted by (i, j).
+    /// Load contact history (e.g. from a specimen file): pairs sorted by (i, j). The indices are
+    /// slots: a specimen's ids may be imported only while slots are ids (a fresh `Sim`).
     pub fn import_history(&mut self, mut hist: Vec<Pair>) {
         hist.sort_unstable_by_key(|p| (p.i, p.j));
         merge_history(&mut self.pairs, &hist);

@@ -230,11 +230,12 @@ pub fn specimen_from_sim(scene: &Scene, sim: &mut Sim) -> Specimen {
         ly: sim.bx.l[1],
         lz: sim.bx.l[2],
         le_offset: sim.bx.offset,
-        diameter: st.radius.iter().map(|r| 2.0 * r).collect(),
-        mass: st.mass.clone(),
-        pos: st.pos.clone(),
-        vel: st.vel.clone(),
-        omega: st.omega.clone(),
+        // by particle id: the engine may have reordered its slots (`State::id`)
+        diameter: st.by_id(&st.radius).iter().map(|r| 2.0 * r).collect(),
+        mass: st.by_id(&st.mass),
+        pos: st.by_id(&st.pos),
+        vel: st.by_id(&st.vel),
+        omega: st.by_id(&st.omega),
         contacts,
         z0: f64::NAN,
         p0: f64::NAN,
@@ -328,7 +329,7 @@ fn random_gas_threads(
     bar.finish();
     sim.background = 0.0;
     let vel = random_velocities(n, t_gas, &mut rng);
-    sim.st.vel = vel;
+    sim.st.vel = sim.st.by_slot(&vel);
     let mut sp = specimen_from_sim(scene, &mut sim);
     sp.contacts.clear();
     sp.z0 = 0.0;

@@ -1,7 +1,19 @@
 //! The simulation object: particle [`State`], [`SimBox`], [`NeighborList`], [`ContactLaw`] and
 //! the kernel choice, advanced one velocity-Verlet step at a time. Preparation and the shear
 //! driver (`prepare.rs`, `run.rs`) drive it; nothing here knows about stages or output.
-//! The step allocates nothing (buffers are sized at rebuilds).
+//! The step allocates nothing (buffers are sized at rebuilds) except at a spatial reorder.
+//!
+//! Spatial reorder (issue #6): with `sort_every` = K > 0 and at least `sort_min_n` particles,
+//! a step that has to rebuild the neighbour list first reorders the particle slots into Morton
+//! order of a cell grid (cells of edge about the list cutoff) whenever `nl.builds % K == 1`
+//! (the first rebuild a step triggers after [`Sim::new`], then every K-th). Neighbours then sit
+//! near each other in memory, so the pair loop's j-side loads and stores hit the cache at large
+//! N. Every per-particle array is permuted and `st.id` follows ([`State::permute`]); the
+//! neighbour pairs (contact history) are renumbered with the same permutation, a pair whose
+//! order flips being stored as (j, i) with image and spring negated. The decision depends only
+//! on saved state (`nl.builds`, positions), so a given thread count gives the same bits and a
+//! checkpointed run resumes to the same bits. Sums over particles and pairs are taken in slot
+//! order, so a reordered run differs from an unordered one in the last bits only.
 
 use crate::boundary::SimBox;
 use crate::contact::ContactLaw;
@@ -32,9 +44,29 @@ pub struct Sim {
     /// Sum over wraps of the x-velocity jumps times mass (momentum injected by the Lees-Edwards
     /// remap): lab-frame momentum minus this is conserved.
     pub momentum_jump: f64,
+    /// Reorder the slots spatially every this many list builds (0 = never); see the module docs.
+    pub sort_every: u64,
+    /// Reorder only with at least this many particles (below, the state fits in cache).
+    pub sort_min_n: usize,
     threads: usize,
     pool: Option<rayon::ThreadPool>,
     bufs: Vec<(Vec<V3>, Vec<V3>)>,
+}
+
+/// Default of [`Sim::sort_every`]: reorder every 10th neighbour-list build.
+pub const SORT_EVERY: u64 = 10;
+/// Default of [`Sim::sort_min_n`].
+pub const SORT_MIN_N: usize = 1024;
+
+/// Spread the low 21 bits of `v` to every third bit (Morton interleave).
+fn spread3(v: u64) -> u64 {
+    let mut x = v & 0x1f_ffff;
+    x = (x | (x << 32)) & 0x001f_0000_0000_ffff;
+    x = (x | (x << 16)) & 0x001f_0000_ff00_00ff;
+    x = (x | (x << 8)) & 0x100f_00f0_0f00_f00f;
+    x = (x | (x << 4)) & 0x10c3_0c30_c30c_30c3;
+    x = (x | (x << 2)) & 0x1249_2492_4924_9249;
+    x
 }
 
 impl Sim {
@@ -78,6 +110,8 @@ impl Sim {
             step: 0,
             obs: Vec::new(),
             momentum_jump: 0.0,
+            sort_every: SORT_EVERY,
+            sort_min_n: SORT_MIN_N,
             threads,
             pool,
             bufs: Vec::new(),
@@ -141,6 +175,8 @@ impl Sim {
             step,
             obs: vec![PairObs::default(); np],
             momentum_jump,
+            sort_every: SORT_EVERY,
+            sort_min_n: SORT_MIN_N,
             threads,
             pool,
             bufs,
@@ -190,6 +226,67 @@ impl Sim {
                 b.1.resize(n, [0.0; 3]);
             }
         }
+    }
+
+    /// Is a spatial reorder due before the next (step-triggered) rebuild?
+    fn sort_due(&self) -> bool {
+        let k = self.sort_every;
+        k > 0 && self.st.len() >= self.sort_min_n.max(2) && self.nl.builds % k == 1 % k
+    }
+
+    /// Reorder the particle slots into Morton order of a grid of cells of edge >= the list
+    /// cutoff (ties keep the current slot order), renumbering the neighbour pairs alike. Call
+    /// only right before [`Sim::rebuild`] (the list's build reference is then renewed).
+    pub fn sort_spatially(&mut self) {
+        let n = self.st.len();
+        let rc = if self.nl.cutoff > 0.0 {
+            self.nl.cutoff
+        } else {
+            2.0 * self.st.max_radius() + self.nl.skin
+        };
+        let l = self.bx.l;
+        let mut nc = [1i64; 3];
+        let mut w = [1.0f64; 3];
+        for k in 0..3 {
+            nc[k] = ((l[k] / rc).floor() as i64).clamp(1, 1 << 21);
+            w[k] = l[k] / nc[k] as f64;
+        }
+        let mut keyed: Vec<(u64, u32)> = (0..n)
+            .map(|s| {
+                let p = self.st.pos[s];
+                let mut key = 0u64;
+                for k in 0..3 {
+                    let c = if p[k].is_finite() {
+                        ((p[k] / w[k]).floor() as i64).rem_euclid(nc[k])
+                    } else {
+                        0
+                    };
+                    key |= spread3(c as u64) << k;
+                }
+                (key, s as u32)
+            })
+            .collect();
+        keyed.sort_unstable();
+        let order: Vec<u32> = keyed.iter().map(|&(_, s)| s).collect();
+        let mut inv = vec![0u32; n];
+        for (new, &old) in order.iter().enumerate() {
+            inv[old as usize] = new as u32;
+        }
+        self.st.permute(&order);
+        for p in self.nl.pairs.iter_mut() {
+            let (a, b) = (inv[p.i as usize], inv[p.j as usize]);
+            if a < b {
+                p.i = a;
+                p.j = b;
+            } else {
+                p.i = b;
+                p.j = a;
+                p.img = [-p.img[0], -p.img[1], -p.img[2]];
+                p.shear = [-p.shear[0], -p.shear[1], -p.shear[2]];
+            }
+        }
+        self.nl.pairs.sort_unstable_by_key(|p| (p.i, p.j));
+        self.nl.pos_at_build.clear();
     }
 
     /// Evaluate all pair forces (and background damping) at the current positions.
@@ -280,6 +377,9 @@ impl Sim {
             self.bx.offset += self.bx.shear_vel * self.dt;
         }
         if self.nl.needs_rebuild(&self.st, &self.bx) {
+            if self.sort_due() {
+                self.sort_spatially();
+            }
             self.rebuild();
         }
         self.evaluate(observe, true);
@@ -386,9 +486,32 @@ impl Sim {
         Ok(())
     }
 
-    /// Contacts with history, images relative to the current (wrapped) positions. Call right
-    /// after [`Sim::rebuild`] so images match wrapped positions.
+    /// Contacts with history, images relative to the current (wrapped) positions, numbered by
+    /// particle id (`st.id`, not slot), i < j, sorted by (i, j). Call right after
+    /// [`Sim::rebuild`] so images match wrapped positions.
     pub fn contact_history(&self) -> Vec<Pair> {
-        self.nl.pairs.iter().filter(|p| p.touch).copied().collect()
+        let id = &self.st.id;
+        let mut h: Vec<Pair> = self
+            .nl
+            .pairs
+            .iter()
+            .filter(|p| p.touch)
+            .map(|p| {
+                let (a, b) = (id[p.i as usize], id[p.j as usize]);
+                if a < b {
+                    Pair { i: a, j: b, ..*p }
+                } else {
+                    Pair {
+                        i: b,
+                        j: a,
+                        img: [-p.img[0], -p.img[1], -p.img[2]],
+                        shear: [-p.shear[0], -p.shear[1], -p.shear[2]],
+                        ..*p
+                    }
+                }
+            })
+            .collect();
+        h.sort_unstable_by_key(|p| (p.i, p.j));
+        h
     }
 }

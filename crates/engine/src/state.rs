@@ -2,6 +2,12 @@
 //! one `Vec<[f64; 3]>` per vector field, one `Vec<f64>` per scalar), in the scene's units
 //! (shipped scenes: d = rho_p = k_n = 1, so lengths are in d, times in t*).
 //! Velocities are in the lab frame (streaming profile included).
+//!
+//! Slots and ids: the arrays are indexed by *slot*. [`crate::sim::Sim`] may reorder the slots
+//! into spatial (Morton) order for cache locality ([`State::permute`]); `id[slot]` is the
+//! particle's identity, its index in the specimen / scene it came from (0-based). Everything
+//! that leaves the engine with a particle's identity (specimens, dumps) goes through
+//! [`State::by_id`] / [`State::slot_of_id`]; sums over particles are order-free in meaning.
 
 use crate::vec3::V3;
 
@@ -26,6 +32,9 @@ pub struct State {
     /// 1 / I with I = m d^2 / 10 (solid sphere); 0 for wall particles.
     pub inv_inertia: Vec<f64>,
     pub mobile: Vec<bool>,
+    /// Identity of the particle in each slot (a permutation of 0..n; identity until the first
+    /// spatial reorder).
+    pub id: Vec<u32>,
 }
 
 impl State {
@@ -55,6 +64,7 @@ impl State {
             inv_mass,
             inv_inertia,
             mobile: vec![true; n],
+            id: (0..n as u32).collect(),
         }
     }
     pub fn len(&self) -> usize {
@@ -66,6 +76,55 @@ impl State {
     pub fn max_radius(&self) -> f64 {
         self.radius.iter().cloned().fold(0.0, f64::max)
     }
+    /// Is `id` the identity permutation (no reorder has happened)?
+    pub fn in_id_order(&self) -> bool {
+        self.id.iter().enumerate().all(|(s, &i)| s == i as usize)
+    }
+
+    /// Slot of each particle id: `slot_of_id()[id] = slot`.
+    pub fn slot_of_id(&self) -> Vec<u32> {
+        let mut inv = vec![0u32; self.id.len()];
+        for (s, &i) in self.id.iter().enumerate() {
+            inv[i as usize] = s as u32;
+        }
+        inv
+    }
+
+    /// A per-slot array (`a[slot]`) rearranged by particle id (`out[id]`).
+    pub fn by_id<T: Copy>(&self, a: &[T]) -> Vec<T> {
+        let mut out = a.to_vec();
+        for (s, &i) in self.id.iter().enumerate() {
+            out[i as usize] = a[s];
+        }
+        out
+    }
+
+    /// A per-id array (`a[id]`, e.g. velocities drawn for particles 0..n) rearranged by slot.
+    pub fn by_slot<T: Copy>(&self, a: &[T]) -> Vec<T> {
+        self.id.iter().map(|&i| a[i as usize]).collect()
+    }
+
+    /// Reorder every per-particle array: new slot `s` takes what old slot `order[s]` held
+    /// (`order` must be a permutation of 0..n).
+    pub fn permute(&mut self, order: &[u32]) {
+        fn gather<T: Copy>(a: &mut Vec<T>, order: &[u32]) {
+            let g: Vec<T> = order.iter().map(|&o| a[o as usize]).collect();
+            *a = g;
+        }
+        debug_assert_eq!(order.len(), self.len());
+        gather(&mut self.pos, order);
+        gather(&mut self.vel, order);
+        gather(&mut self.omega, order);
+        gather(&mut self.force, order);
+        gather(&mut self.torque, order);
+        gather(&mut self.radius, order);
+        gather(&mut self.mass, order);
+        gather(&mut self.inv_mass, order);
+        gather(&mut self.inv_inertia, order);
+        gather(&mut self.mobile, order);
+        gather(&mut self.id, order);
+    }
+
     pub fn role(&self, i: usize) -> Role {
         if self.mobile[i] {
             Role::Mobile
