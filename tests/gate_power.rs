@@ -1,11 +1,12 @@
 //! Power of the physics gate, measured: each injected physics error makes `granshear gate`
-//! fail against the committed baseline (reference/baselines/gate_dense, 8 seeds of N = 500,
-//! about 10 CPU-seconds per gate run), and the failing checks are named. Which layer catches
-//! which fault is asserted where the statistics have the power (mu = 0.25 and the missing
-//! Lees-Edwards velocity shift: steady means); k_t x 1.2, e_n = 0.6 and the missing tangent
-//! projection move the steady means by less than the ensemble can resolve within the
-//! comparator's margins and are caught by the short-horizon trajectory layer (their steady
-//! figures are printed). The clean engine passes (it reproduces the accepted baseline).
+//! fail against the committed baselines (reference/baselines/gate_dense and gate_gas, 8 seeds
+//! of N = 500 each, about 15 CPU-seconds per gate run), and the failing checks are named. Which
+//! layer catches which fault is asserted: the steady statistics catch k_t x 1.2, e_n = 0.6 and
+//! mu = 0.25 (the collisional gas scene's sliding fraction, and for mu also the dense scene's
+//! p* and sliding fraction) and the missing Lees-Edwards velocity shift; the missing tangent
+//! projection moves no steady mean beyond what 8 seeds resolve and is caught by the
+//! short-horizon trajectory layer (its steady figures are printed). Every fault also fails the
+//! trajectory layer. The clean engine passes (it reproduces the accepted baselines).
 
 use granshear_suite::gate::{run_gate, GateOptions, GateReport, GateSpec, Injection};
 use std::path::Path;
@@ -58,13 +59,17 @@ fn clean_engine_passes_against_its_accepted_baseline() {
 }
 
 #[test]
-fn kt_times_1_2_is_caught() {
-    caught(Injection::KtScale(1.2), false);
+fn kt_times_1_2_is_caught_by_the_steady_state() {
+    let r = caught(Injection::KtScale(1.2), true);
+    let s = statistical(&r);
+    assert!(s.iter().any(|f| f.contains("sliding differ")), "{s:?}");
 }
 
 #[test]
-fn en_0_6_is_caught() {
-    caught(Injection::En(0.6), false);
+fn en_0_6_is_caught_by_the_steady_state() {
+    let r = caught(Injection::En(0.6), true);
+    let s = statistical(&r);
+    assert!(s.iter().any(|f| f.contains("sliding differ")), "{s:?}");
 }
 
 #[test]
