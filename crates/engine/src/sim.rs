@@ -45,6 +45,7 @@ pub struct Sim {
     /// remap): lab-frame momentum minus this is conserved.
     pub momentum_jump: f64,
     /// Reorder the slots spatially every this many list builds (0 = never); see the module docs.
+    /// Like `sort_min_n`, a setting not saved in checkpoints: a restored run uses the defaults.
     pub sort_every: u64,
     /// Reorder only with at least this many particles (below, the state fits in cache).
     pub sort_min_n: usize,
