@@ -35,7 +35,11 @@ strain = 1.0
 
 /// A sheared frictional sim from `gas`, reordering at every list build (`sort`) or never.
 fn sheared(sc: &Scene, gas: &Specimen, sort: bool) -> Sim {
-    let mut s = sim_from_specimen(sc, gas, 0.3, 1).unwrap();
+    sheared_threads(sc, gas, sort, 1)
+}
+
+fn sheared_threads(sc: &Scene, gas: &Specimen, sort: bool, threads: usize) -> Sim {
+    let mut s = sim_from_specimen(sc, gas, 0.3, threads).unwrap();
     s.set_shear_rate(sc.derived().rate);
     if sort {
         s.sort_every = 1;
@@ -185,6 +189,23 @@ fn reordered_runs_are_deterministic_and_resume_from_a_checkpoint_to_the_same_bit
     assert!(!a.st.in_id_order(), "no reorder happened");
     assert_eq!(a.st.pos, b.st.pos);
     assert_eq!(a.st.id, b.st.id);
+    // two threads: deterministic too, and the same physics by id
+    let mut t1 = sheared_threads(&sc, &gas, true, 2);
+    let mut t2 = sheared_threads(&sc, &gas, true, 2);
+    steps(&mut t1, 300);
+    steps(&mut t2, 300);
+    assert_eq!(t1.st.pos, t2.st.pos);
+    assert_eq!(t1.st.id, t2.st.id);
+    let l = a.bx.l[0];
+    for (p, q) in a.st.by_id(&a.st.pos).iter().zip(&t1.st.by_id(&t1.st.pos)) {
+        for k in 0..3 {
+            let d = p[k] - q[k];
+            assert!(
+                (d - (d / l).round() * l).abs() < 1e-9,
+                "1 vs 2 threads: {d}"
+            );
+        }
+    }
     // checkpoint mid-run (through the file encoding), then both go on
     let snap = SimSnapshot::capture(&a);
     let bytes = checkpoint::encode(&snap).unwrap();
