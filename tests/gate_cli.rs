@@ -10,7 +10,9 @@ use std::path::Path;
 
 fn gate_copy(dir: &Path) -> std::path::PathBuf {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("decks/gate");
-    std::fs::copy(src.join("gate_dense.toml"), dir.join("gate_dense.toml")).unwrap();
+    for scene in ["gate_dense.toml", "gate_gas.toml"] {
+        std::fs::copy(src.join(scene), dir.join(scene)).unwrap();
+    }
     let g = std::fs::read_to_string(src.join("gate.toml"))
         .unwrap()
         .replace("../../reference/baselines", "baselines")
