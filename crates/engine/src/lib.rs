@@ -34,6 +34,7 @@ pub mod progress;
 pub mod run;
 pub mod sim;
 pub mod state;
+pub mod team;
 pub mod vec3;
 
 pub use error::EngineError;

@@ -23,7 +23,6 @@ use crate::integrate;
 use crate::neighbor::{NeighborList, Pair};
 use crate::state::State;
 use crate::vec3::{norm2, V3};
-use rayon::prelude::*;
 
 pub struct Sim {
     pub st: State,
@@ -50,7 +49,7 @@ pub struct Sim {
     /// Reorder only with at least this many particles (below, the state fits in cache).
     pub sort_min_n: usize,
     threads: usize,
-    pool: Option<rayon::ThreadPool>,
+    pool: Option<crate::team::Team>,
     bufs: Vec<(Vec<V3>, Vec<V3>)>,
 }
 
@@ -82,18 +81,14 @@ impl Sim {
         damp: bool,
     ) -> Result<Sim, EngineError> {
         let threads = threads.max(1);
-        let pool = if threads > 1 {
-            Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .map_err(|e| {
-                        EngineError::Other(format!("cannot start {threads} threads: {e}"))
-                    })?,
-            )
-        } else {
-            None
-        };
+        let pool =
+            if threads > 1 {
+                Some(crate::team::Team::new(threads).map_err(|e| {
+                    EngineError::Other(format!("cannot start {threads} threads: {e}"))
+                })?)
+            } else {
+                None
+            };
         let spec = KernelSpec {
             fric: law.tangential.mu > 0.0,
             damp,
@@ -143,18 +138,14 @@ impl Sim {
         threads: usize,
     ) -> Result<Sim, EngineError> {
         let threads = threads.max(1);
-        let pool = if threads > 1 {
-            Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .map_err(|e| {
-                        EngineError::Other(format!("cannot start {threads} threads: {e}"))
-                    })?,
-            )
-        } else {
-            None
-        };
+        let pool =
+            if threads > 1 {
+                Some(crate::team::Team::new(threads).map_err(|e| {
+                    EngineError::Other(format!("cannot start {threads} threads: {e}"))
+                })?)
+            } else {
+                None
+            };
         let n = st.len();
         let np = nl.pairs.len();
         let bufs = if threads > 1 {
@@ -330,23 +321,37 @@ impl Sim {
                     &mut self.st.torque,
                 );
             }
-            Some(pool) => {
+            Some(team) => {
+                // Member k of the team takes pairs [k chunk, (k + 1) chunk) and its own force
+                // and torque buffers; the buffers are summed below in member order, so the bits
+                // depend only on the thread count.
                 let chunk = np.div_ceil(self.threads).max(1);
-                let bufs = &mut self.bufs;
-                pool.install(|| {
-                    pairs
-                        .par_chunks_mut(chunk)
-                        .zip(obs.par_chunks_mut(chunk))
-                        .zip(bufs.par_iter_mut())
-                        .for_each(|((pc, oc), (fb, tb))| {
-                            for f in fb.iter_mut() {
-                                *f = [0.0; 3];
-                            }
-                            for t in tb.iter_mut() {
-                                *t = [0.0; 3];
-                            }
-                            run_kernel(spec, observe, &inp, pc, oc, fb, tb);
-                        });
+                let pp = SyncPtr(pairs.as_mut_ptr());
+                let op = SyncPtr(obs.as_mut_ptr());
+                let bp = SyncPtr(self.bufs.as_mut_ptr());
+                let members = self.bufs.len().min(self.threads);
+                team.run(&|k| {
+                    if k >= members {
+                        return;
+                    }
+                    let lo = (k * chunk).min(np);
+                    let hi = ((k + 1) * chunk).min(np);
+                    // SAFETY: the ranges [lo, hi) of different members are disjoint, buffer k
+                    // is touched by member k only, and `run` returns after every member is done.
+                    let (pc, oc, (fb, tb)) = unsafe {
+                        (
+                            std::slice::from_raw_parts_mut(pp.get().add(lo), hi - lo),
+                            std::slice::from_raw_parts_mut(op.get().add(lo), hi - lo),
+                            &mut *bp.get().add(k),
+                        )
+                    };
+                    for f in fb.iter_mut() {
+                        *f = [0.0; 3];
+                    }
+                    for t in tb.iter_mut() {
+                        *t = [0.0; 3];
+                    }
+                    run_kernel(spec, observe, &inp, pc, oc, fb, tb);
                 });
                 let used = np.div_ceil(chunk).min(self.threads);
                 let force = &mut self.st.force;
@@ -514,5 +519,20 @@ impl Sim {
             .collect();
         h.sort_unstable_by_key(|p| (p.i, p.j));
         h
+    }
+}
+
+/// A raw pointer that may be shared with the force team (each member dereferences a disjoint
+/// part; see `Sim::evaluate`).
+struct SyncPtr<T>(*mut T);
+
+// SAFETY: only used to hand disjoint sub-slices to the members of a `Team::run`, which does not
+// return before they are done.
+unsafe impl<T> Sync for SyncPtr<T> {}
+unsafe impl<T> Send for SyncPtr<T> {}
+
+impl<T> SyncPtr<T> {
+    fn get(&self) -> *mut T {
+        self.0
     }
 }
