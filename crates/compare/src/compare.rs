@@ -666,14 +666,15 @@ fn steady_values(r: &Run, name: &str, start: f64, lo: f64, hi: f64, w: f64, nw: 
     }
 }
 
-fn steady_side(
+/// Per-run steady estimates of one side (None, with a note, when a run has too few values).
+fn run_estimates(
     runs: &[Run],
     name: &str,
     starts: &[f64],
     grid: (f64, f64, f64, usize),
     label: &str,
     notes: &mut Vec<String>,
-) -> Option<SideEstimate> {
+) -> Option<Vec<RunEst>> {
     let (lo, hi, w, nw) = grid;
     let mut ests = Vec::new();
     for (r, &start) in runs.iter().zip(starts) {
@@ -690,7 +691,7 @@ fn steady_side(
             }
         }
     }
-    Some(combine(&ests))
+    Some(ests)
 }
 
 fn judge_steady(
@@ -823,8 +824,9 @@ struct PairedDiff {
     between: bool,
 }
 
-/// Pairs (index in A, index in B) by seed when both sides hold the same >= 3 distinct seeds.
-fn seed_pairs(a: &[Run], b: &[Run]) -> Option<Vec<(usize, usize)>> {
+/// Pairs (index in A, index in B) by seed (run.json `seed`) when both sides hold the same >= 3
+/// distinct seeds; None otherwise.
+pub fn seed_pairs(a: &[Run], b: &[Run]) -> Option<Vec<(usize, usize)>> {
     if a.len() != b.len() || a.len() < 3 {
         return None;
     }
@@ -846,24 +848,13 @@ fn seed_pairs(a: &[Run], b: &[Run]) -> Option<Vec<(usize, usize)>> {
         .collect()
 }
 
-/// The paired difference of `name` over `pairs`; None when a run has too few steady values.
-#[allow(clippy::too_many_arguments)]
-fn paired_diff(
-    a: &[Run],
-    b: &[Run],
-    pairs: &[(usize, usize)],
-    name: &str,
-    starts_a: &[f64],
-    starts_b: &[f64],
-    grid: (f64, f64, f64, usize),
-) -> Option<PairedDiff> {
-    let (lo, hi, w, nw) = grid;
+/// The paired difference over `pairs` of the per-run estimates of the two sides.
+fn paired_diff(ests_a: &[RunEst], ests_b: &[RunEst], pairs: &[(usize, usize)]) -> PairedDiff {
     let mut d = Vec::with_capacity(pairs.len());
     let mut var_within = 0.0;
     let mut den = 0.0;
     for &(i, j) in pairs {
-        let ea = run_estimate(&steady_values(&a[i], name, starts_a[i], lo, hi, w, nw))?;
-        let eb = run_estimate(&steady_values(&b[j], name, starts_b[j], lo, hi, w, nw))?;
+        let (ea, eb) = (&ests_a[i], &ests_b[j]);
         d.push(ea.est.mean - eb.est.mean);
         let (va, vb) = (ea.est.se * ea.est.se, eb.est.se * eb.est.se);
         var_within += va + vb;
@@ -879,13 +870,13 @@ fn paired_diff(
     };
     let se_b = (d.iter().map(|x| (x - diff).powi(2)).sum::<f64>() / (m - 1.0) / m).sqrt();
     let between = se_b > se_w;
-    Some(PairedDiff {
+    PairedDiff {
         pairs: d.len(),
         diff,
         se: se_w.max(se_b),
         df: if between { m - 1.0 } else { df_w },
         between,
-    })
+    }
 }
 
 /// Bands of one side on every window for a quantity.
@@ -1237,11 +1228,13 @@ pub fn compare_runs(
             continue;
         };
         let mut qnotes = Vec::new();
-        let sa = steady_side(a, name, &starts_a, grid, &opts.label_a, &mut qnotes);
-        let sb = steady_side(b, name, &starts_b, grid, &opts.label_b, &mut qnotes);
-        let paired = pairs
-            .as_ref()
-            .and_then(|p| paired_diff(a, b, p, name, &starts_a, &starts_b, grid));
+        let ea = run_estimates(a, name, &starts_a, grid, &opts.label_a, &mut qnotes);
+        let eb = run_estimates(b, name, &starts_b, grid, &opts.label_b, &mut qnotes);
+        let (sa, sb) = (ea.as_deref().map(combine), eb.as_deref().map(combine));
+        let paired = match (&pairs, &ea, &eb) {
+            (Some(p), Some(ea), Some(eb)) => Some(paired_diff(ea, eb, p)),
+            _ => None,
+        };
         let mut r = judge_steady(name, margin, sa, sb, tol.alpha, paired, qnotes);
         if !steady_ok && r.verdict == Verdict::Agree {
             r.verdict = Verdict::Inconclusive;

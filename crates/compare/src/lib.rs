@@ -11,7 +11,8 @@ pub mod stats;
 pub mod tolerances;
 
 pub use compare::{
-    agreement_study, compare_runs, AgreementStudy, CompareOptions, Comparison, SteadyStart,
+    agreement_study, compare_runs, seed_pairs, AgreementStudy, CompareOptions, Comparison,
+    SteadyStart,
 };
 pub use critical::{critical_point, CriticalReference, CriticalResult};
 pub use stats::Verdict;

@@ -100,6 +100,18 @@ fn run(sp: &Spec) -> Run {
     }
 }
 
+/// Default runs with the given seeds.
+fn default_runs(seeds: std::ops::Range<u64>) -> Vec<Run> {
+    seeds
+        .map(|seed| {
+            run(&Spec {
+                seed,
+                ..Spec::default()
+            })
+        })
+        .collect()
+}
+
 #[test]
 fn same_process_agrees_on_every_quantity() {
     let a = run(&Spec::default());
@@ -188,22 +200,8 @@ fn a_late_solidification_onset_is_caught() {
 
 #[test]
 fn seed_ensembles_compare_and_agree() {
-    let a: Vec<Run> = (10..13)
-        .map(|s| {
-            run(&Spec {
-                seed: s,
-                ..Spec::default()
-            })
-        })
-        .collect();
-    let b: Vec<Run> = (20..23)
-        .map(|s| {
-            run(&Spec {
-                seed: s,
-                ..Spec::default()
-            })
-        })
-        .collect();
+    let a = default_runs(10..13);
+    let b = default_runs(20..23);
     let c = compare_runs(&a, &b, &Tolerances::default(), &CompareOptions::default()).unwrap();
     assert!(c.agree(), "{}", c.render_text());
     let z = c.steady.iter().find(|s| s.quantity == "Z").unwrap();
@@ -661,22 +659,8 @@ fn an_untrusted_standard_error_does_not_make_a_difference() {
 
 #[test]
 fn steady_start_modes() {
-    let a: Vec<Run> = (10..13)
-        .map(|s| {
-            run(&Spec {
-                seed: s,
-                ..Spec::default()
-            })
-        })
-        .collect();
-    let b: Vec<Run> = (20..23)
-        .map(|s| {
-            run(&Spec {
-                seed: s,
-                ..Spec::default()
-            })
-        })
-        .collect();
+    let a = default_runs(10..13);
+    let b = default_runs(20..23);
     let tol = Tolerances::default();
     let opts = |m| CompareOptions {
         steady_start: m,

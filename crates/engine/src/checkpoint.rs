@@ -372,38 +372,21 @@ pub struct PrepareFileCheckpoint {
 impl PrepareFileCheckpoint {
     /// Refuse a checkpoint of another preparation, naming the field that differs.
     pub fn check(&self, path: &Path, scene: &Scene, threads: usize) -> Result<(), EngineError> {
-        let fresh = "pass --fresh to discard the checkpoint and start over";
         let at = path.display();
-        if self.engine_version != env!("CARGO_PKG_VERSION") {
-            return Err(bad(
-                &format!("checkpoint {at} engine_version"),
-                &self.engine_version,
-                &format!(
-                    "{} (the engine resuming it; {fresh})",
-                    env!("CARGO_PKG_VERSION")
-                ),
-            ));
-        }
+        check_engine_version(path, &self.engine_version)?;
         if self.preparation_hash != scene.preparation_hash() {
             return Err(bad(
                 &format!("checkpoint {at} preparation_hash"),
                 &format!("{} (scene `{}`)", self.preparation_hash, self.scene_name),
                 &format!(
-                    "{} (scene `{}` being prepared: its particles, contact, integration, preparation or seed differ; {fresh})",
+                    "{} (scene `{}` being prepared: its particles, contact, integration, preparation or seed differ; {FRESH})",
                     scene.preparation_hash(),
                     scene.name
                 ),
             ));
         }
         if self.threads != threads || self.prep.sim.threads != threads {
-            return Err(bad(
-                &format!("checkpoint {at} threads"),
-                &self.threads.to_string(),
-                &format!(
-                    "{threads} (--threads of this run; the pair sums and so the bits depend on it: pass --threads {} or {fresh})",
-                    self.threads
-                ),
-            ));
+            return Err(threads_differ(path, self.threads, threads));
         }
         if !(1..=3).contains(&self.prep.stage) {
             return Err(bad(
@@ -476,6 +459,64 @@ pub struct RunCheckpoint {
     pub stage: Stage,
 }
 
+/// What every refusal of a checkpoint tells the user to do instead.
+const FRESH: &str = "pass --fresh to discard the checkpoint and start over";
+
+/// Refuse a checkpoint written by another engine version.
+fn check_engine_version(path: &Path, saved: &str) -> Result<(), EngineError> {
+    if saved == env!("CARGO_PKG_VERSION") {
+        return Ok(());
+    }
+    Err(bad(
+        &format!("checkpoint {} engine_version", path.display()),
+        saved,
+        &format!(
+            "{} (the engine resuming it; {FRESH})",
+            env!("CARGO_PKG_VERSION")
+        ),
+    ))
+}
+
+/// The refusal of a checkpoint written with `saved` threads when this run has `threads`.
+fn threads_differ(path: &Path, saved: usize, threads: usize) -> EngineError {
+    bad(
+        &format!("checkpoint {} threads", path.display()),
+        &saved.to_string(),
+        &format!(
+            "{threads} (--threads of this run; the pair sums and so the bits depend on it: pass --threads {saved} or {FRESH})"
+        ),
+    )
+}
+
+/// The checkpoint at `path` as `resume` says: deleted (Fresh), read when it exists (Auto), or
+/// read and required (Require: its absence is an error whose allowed value is `what`).
+pub fn load<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    resume: crate::run::Resume,
+    what: &str,
+) -> Result<Option<T>, EngineError> {
+    use crate::run::Resume;
+    if resume == Resume::Fresh {
+        if path.exists() {
+            std::fs::remove_file(path).map_err(|e| {
+                EngineError::Other(format!("cannot discard {}: {e}", path.display()))
+            })?;
+        }
+        return Ok(None);
+    }
+    if path.exists() {
+        return read(path).map(Some);
+    }
+    if resume == Resume::Require {
+        return Err(EngineError::Input {
+            field: "--resume".into(),
+            value: format!("{} (no such file)", path.display()),
+            allowed: what.into(),
+        });
+    }
+    Ok(None)
+}
+
 fn bad(field: &str, value: &str, allowed: &str) -> EngineError {
     EngineError::Input {
         field: field.into(),
@@ -495,38 +536,21 @@ impl RunCheckpoint {
         dump_every: Option<u64>,
         specimen: Option<&SpecimenSource>,
     ) -> Result<(), EngineError> {
-        let fresh = "pass --fresh to discard the checkpoint and start over";
         let at = path.display();
-        if self.engine_version != env!("CARGO_PKG_VERSION") {
-            return Err(bad(
-                &format!("checkpoint {at} engine_version"),
-                &self.engine_version,
-                &format!(
-                    "{} (the engine resuming it; {fresh})",
-                    env!("CARGO_PKG_VERSION")
-                ),
-            ));
-        }
+        check_engine_version(path, &self.engine_version)?;
         if self.scene_hash != scene.hash() {
             return Err(bad(
                 &format!("checkpoint {at} scene_hash"),
                 &format!("{} (scene `{}`)", self.scene_hash, self.scene_name),
                 &format!(
-                    "{} (scene `{}` being run: the scene file changed or is another one; {fresh})",
+                    "{} (scene `{}` being run: the scene file changed or is another one; {FRESH})",
                     scene.hash(),
                     scene.name
                 ),
             ));
         }
         if self.threads != threads {
-            return Err(bad(
-                &format!("checkpoint {at} threads"),
-                &self.threads.to_string(),
-                &format!(
-                    "{threads} (--threads of this run; the pair sums and so the bits depend on it: pass --threads {} or {fresh})",
-                    self.threads
-                ),
-            ));
+            return Err(threads_differ(path, self.threads, threads));
         }
         if self.dump_every != dump_every {
             let show = |d: Option<u64>| match d {
@@ -537,7 +561,7 @@ impl RunCheckpoint {
                 &format!("checkpoint {at} dump"),
                 &show(self.dump_every),
                 &format!(
-                    "{} (this run's --dump / output.dump_interval; {fresh})",
+                    "{} (this run's --dump / output.dump_interval; {FRESH})",
                     show(dump_every)
                 ),
             ));
@@ -560,7 +584,7 @@ impl RunCheckpoint {
             return Err(bad(
                 &format!("checkpoint {at} specimen"),
                 &show(self.specimen_source.as_ref()),
-                &format!("{} (this run; {fresh})", show(specimen)),
+                &format!("{} (this run; {FRESH})", show(specimen)),
             ));
         }
         let n = scene.particles.count;

@@ -30,7 +30,7 @@ use crate::error::EngineError;
 use crate::neighbor::Pair;
 use crate::observe::{Observer, Region};
 use crate::progress::Progress;
-use crate::run::{CheckpointOptions, Resume};
+use crate::run::CheckpointOptions;
 use crate::sim::Sim;
 use crate::state::State;
 use crate::vec3::V3;
@@ -592,30 +592,11 @@ pub fn prepare_resumable(
     if let Some(dir) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         checkpoint::remove_stale_temps(dir);
     }
-    let existing: Option<PrepareFileCheckpoint> = match ck.resume {
-        Resume::Fresh => {
-            if path.exists() {
-                std::fs::remove_file(&path).map_err(|e| {
-                    EngineError::Other(format!("cannot discard {}: {e}", path.display()))
-                })?;
-            }
-            None
-        }
-        Resume::Auto | Resume::Require => {
-            if path.exists() {
-                Some(checkpoint::read(&path)?)
-            } else {
-                None
-            }
-        }
-    };
-    if ck.resume == Resume::Require && existing.is_none() {
-        return Err(EngineError::Input {
-            field: "--resume".into(),
-            value: format!("{} (no such file)", path.display()),
-            allowed: "the checkpoint of an interrupted `granshear prepare --out FILE`".into(),
-        });
-    }
+    let existing: Option<PrepareFileCheckpoint> = checkpoint::load(
+        &path,
+        ck.resume,
+        "the checkpoint of an interrupted `granshear prepare --out FILE`",
+    )?;
     let (start, wall_before, resumes, resumed_from) = match existing {
         Some(c) => {
             c.check(&path, scene, threads)?;

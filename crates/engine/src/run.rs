@@ -618,31 +618,11 @@ pub fn run_resumable(
         }
         None => None,
     };
-    let existing: Option<RunCheckpoint> = match ck.resume {
-        Resume::Fresh => {
-            if ck_path.exists() {
-                std::fs::remove_file(&ck_path).map_err(|e| {
-                    EngineError::Other(format!("cannot discard {}: {e}", ck_path.display()))
-                })?;
-            }
-            None
-        }
-        Resume::Auto | Resume::Require => {
-            if ck_path.exists() {
-                Some(checkpoint::read(&ck_path)?)
-            } else {
-                None
-            }
-        }
-    };
-    if ck.resume == Resume::Require && existing.is_none() {
-        return Err(EngineError::Input {
-            field: "--resume".into(),
-            value: format!("{} (no such file)", ck_path.display()),
-            allowed: "a run directory holding the checkpoint of an interrupted `granshear run`"
-                .into(),
-        });
-    }
+    let existing: Option<RunCheckpoint> = checkpoint::load(
+        &ck_path,
+        ck.resume,
+        "a run directory holding the checkpoint of an interrupted `granshear run`",
+    )?;
     // wall, shear wall and shear CPU seconds of the sessions before this one, and resumes
     let mut before = (0.0, 0.0, Some(0.0), 0u32);
     let mut resumed_from = None;

@@ -81,14 +81,7 @@ impl Sim {
         damp: bool,
     ) -> Result<Sim, EngineError> {
         let threads = threads.max(1);
-        let pool =
-            if threads > 1 {
-                Some(crate::team::Team::new(threads).map_err(|e| {
-                    EngineError::Other(format!("cannot start {threads} threads: {e}"))
-                })?)
-            } else {
-                None
-            };
+        let pool = force_team(threads)?;
         let spec = KernelSpec {
             fric: law.tangential.mu > 0.0,
             damp,
@@ -138,14 +131,7 @@ impl Sim {
         threads: usize,
     ) -> Result<Sim, EngineError> {
         let threads = threads.max(1);
-        let pool =
-            if threads > 1 {
-                Some(crate::team::Team::new(threads).map_err(|e| {
-                    EngineError::Other(format!("cannot start {threads} threads: {e}"))
-                })?)
-            } else {
-                None
-            };
+        let pool = force_team(threads)?;
         let n = st.len();
         let np = nl.pairs.len();
         let bufs = if threads > 1 {
@@ -520,6 +506,16 @@ impl Sim {
         h.sort_unstable_by_key(|p| (p.i, p.j));
         h
     }
+}
+
+/// The force team of a simulation on `threads` threads (none for one thread).
+fn force_team(threads: usize) -> Result<Option<crate::team::Team>, EngineError> {
+    if threads < 2 {
+        return Ok(None);
+    }
+    crate::team::Team::new(threads)
+        .map(Some)
+        .map_err(|e| EngineError::Other(format!("cannot start {threads} threads: {e}")))
 }
 
 /// A raw pointer that may be shared with the force team (each member dereferences a disjoint

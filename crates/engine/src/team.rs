@@ -106,10 +106,6 @@ impl Team {
         })
     }
 
-    pub fn threads(&self) -> usize {
-        self.threads
-    }
-
     /// Run `job(k)` for k in 0..threads (k = 0 here, the rest on the workers) and wait for all.
     pub fn run(&self, job: &(dyn Fn(usize) + Sync)) {
         let sh = &self.shared;

@@ -18,6 +18,27 @@ use granshear_series::{read_meta, sha256_hex};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+/// Move the finished directory `new` to `dst`, replacing an older `dst`: the old one is moved
+/// aside to `.old-<name>` first and removed last, so an interruption leaves one of the two
+/// whole (the report, a stored reference). `new` and `dst` must be on the same file system.
+pub fn replace_dir(new: &Path, dst: &Path) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let into = || format!("renaming {} to {}", new.display(), dst.display());
+    if dst.exists() {
+        let name = dst.file_name().and_then(|n| n.to_str()).unwrap_or("dir");
+        let old = dst.with_file_name(format!(".old-{name}"));
+        if old.exists() {
+            std::fs::remove_dir_all(&old).with_context(|| format!("removing {}", old.display()))?;
+        }
+        std::fs::rename(dst, &old).with_context(|| format!("moving aside {}", dst.display()))?;
+        std::fs::rename(new, dst).with_context(into)?;
+        std::fs::remove_dir_all(&old).with_context(|| format!("removing {}", old.display()))?;
+    } else {
+        std::fs::rename(new, dst).with_context(into)?;
+    }
+    Ok(())
+}
+
 /// The engine's checkpoint file in a run directory.
 pub const CHECKPOINT: &str = "checkpoint.bin";
 

@@ -144,7 +144,7 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
         ),
     );
     write_report(&build, &report)?;
-    swap_into_place(&build, &dir)?;
+    crate::cache::replace_dir(&build, &dir)?;
     if args.write_references {
         let written =
             crate::references::write_references(&suite, &results, &repo, &report.generated)?;
@@ -186,25 +186,4 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
         Status::Fail | Status::Inconclusive => ExitCode::from(1),
         _ => ExitCode::from(2),
     })
-}
-
-/// Move the freshly built report directory `build` to `dir`, replacing an older one.
-fn swap_into_place(build: &Path, dir: &Path) -> anyhow::Result<()> {
-    if dir.exists() {
-        let old = dir.with_file_name(format!(
-            ".old-{}",
-            dir.file_name().and_then(|n| n.to_str()).unwrap_or("report")
-        ));
-        if old.exists() {
-            std::fs::remove_dir_all(&old)?;
-        }
-        std::fs::rename(dir, &old).with_context(|| format!("moving aside {}", dir.display()))?;
-        std::fs::rename(build, dir)
-            .with_context(|| format!("renaming {} to {}", build.display(), dir.display()))?;
-        std::fs::remove_dir_all(&old).with_context(|| format!("removing {}", old.display()))?;
-    } else {
-        std::fs::rename(build, dir)
-            .with_context(|| format!("renaming {} to {}", build.display(), dir.display()))?;
-    }
-    Ok(())
 }

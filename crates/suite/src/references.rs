@@ -109,20 +109,7 @@ pub fn write_references(
         );
         std::fs::write(tmp.join("README.md"), readme)
             .with_context(|| format!("writing {}", tmp.join("README.md").display()))?;
-        if dst.exists() {
-            let old = root.join(format!(".old-{dirname}"));
-            if old.exists() {
-                std::fs::remove_dir_all(&old)?;
-            }
-            std::fs::rename(&dst, &old)
-                .with_context(|| format!("moving aside {}", dst.display()))?;
-            std::fs::rename(&tmp, &dst)
-                .with_context(|| format!("renaming {} into place", tmp.display()))?;
-            std::fs::remove_dir_all(&old)?;
-        } else {
-            std::fs::rename(&tmp, &dst)
-                .with_context(|| format!("renaming {} into place", tmp.display()))?;
-        }
+        crate::cache::replace_dir(&tmp, &dst)?;
         written.push(dst);
     }
     Ok(written)

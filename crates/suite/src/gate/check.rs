@@ -332,30 +332,20 @@ fn run_means(runs: &[Run], q: Quantity, lo: f64, hi: f64) -> Vec<f64> {
         .collect()
 }
 
-/// Seed-paired differences current - other of per-run means over [lo, hi]: mean, standard error
-/// from their spread, df = pairs - 1. None unless both sides hold the same >= 3 distinct seeds.
+/// Seed-paired differences current - other of the per-run means `mc`, `mo` (one per run, in
+/// run order): mean, standard error from their spread, df = pairs - 1. None unless both sides
+/// hold the same >= 3 distinct seeds ([`granshear_compare::seed_pairs`]) and every run has a mean.
 fn paired_estimate(
     current: &[Run],
     other: &[Run],
-    q: Quantity,
-    lo: f64,
-    hi: f64,
+    mc: &[f64],
+    mo: &[f64],
 ) -> Option<(f64, f64, f64)> {
-    let seed = |r: &Run| r.meta.as_ref().map(|m| m.seed);
-    if current.len() != other.len() || current.len() < 3 {
+    if mc.len() != current.len() || mo.len() != other.len() {
         return None;
     }
-    let mut d = Vec::new();
-    for (k, r) in current.iter().enumerate() {
-        let s = seed(r)?;
-        if current[..k].iter().any(|x| seed(x) == Some(s)) {
-            return None;
-        }
-        let o = other.iter().find(|x| seed(x) == Some(s))?;
-        let a = run_means(std::slice::from_ref(r), q, lo, hi);
-        let b = run_means(std::slice::from_ref(o), q, lo, hi);
-        d.push(a.first()? - b.first()?);
-    }
+    let pairs = granshear_compare::seed_pairs(current, other)?;
+    let d: Vec<f64> = pairs.iter().map(|&(i, j)| mc[i] - mo[j]).collect();
     let e = ensemble_estimate(&d)?;
     Some((e.mean, e.se, e.df))
 }
@@ -412,14 +402,12 @@ pub fn judge_quantities(
         let Some(q) = Quantity::from_name(&name) else {
             continue;
         };
-        let (Some(a), Some(b)) = (
-            ensemble_estimate(&run_means(current, q, lo, hi)),
-            ensemble_estimate(&run_means(other, q, lo, hi)),
-        ) else {
+        let (mc, mo) = (run_means(current, q, lo, hi), run_means(other, q, lo, hi));
+        let (Some(a), Some(b)) = (ensemble_estimate(&mc), ensemble_estimate(&mo)) else {
             continue;
         };
         let m = margin.at(0.5 * (a.mean + b.mean));
-        let paired = paired_estimate(current, other, q, lo, hi);
+        let paired = paired_estimate(current, other, &mc, &mo);
         let e = match paired {
             Some((diff, se, df)) => tost_diff(diff, se, df, m, spec.tolerances.alpha),
             None => tost(&a, &b, m, spec.tolerances.alpha),
