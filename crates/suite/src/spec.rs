@@ -32,6 +32,8 @@
 //! nu = [0.58, 0.59, 0.60, 0.61, 0.62]
 //! rates = [1e-3, 1e-4]
 //! codes = ["granshear"]
+//! replicas = 3                          # independent seeds per sweep point (default 1); the
+//!                                       # critical-point estimator averages them per (nu, rate)
 //! critical = true                      # check nu_c, Z_c (default true; needs >= 2 rates)
 //! reference = "../../reference/critical.toml"  # optional; the comparator's embedded default otherwise
 //! ```
@@ -167,6 +169,8 @@ struct RawSweep {
     codes: Vec<String>,
     #[serde(default)]
     steady_from: Option<f64>,
+    #[serde(default)]
+    replicas: Option<usize>,
     #[serde(default = "yes")]
     critical: bool,
     #[serde(default)]
@@ -230,7 +234,8 @@ pub struct SweepSpec {
     pub critical: bool,
     /// Critical reference file (`granshear_compare::CriticalReference`); embedded default if None.
     pub reference: Option<PathBuf>,
-    /// Names of the generated scenes, as (nu, rate, scene name).
+    /// Names of the generated scenes, as (nu, rate, scene name): one entry per replica, so a
+    /// (nu, rate) pair appears `replicas` times with distinct seeds.
     pub points: Vec<(f64, f64, String)>,
 }
 
@@ -391,40 +396,56 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
         }
         let codes = codes_of(&format!("sweep[{i}].codes"), &w.codes)?;
         let steady_from = frac(format!("sweep[{i}].steady_from"), w.steady_from)?;
+        let replicas = w.replicas.unwrap_or(1);
+        if !(1..=64).contains(&replicas) {
+            return Err(range(
+                format!("sweep[{i}].replicas"),
+                replicas.to_string(),
+                "1 ..= 64 (independent seeds per sweep point, averaged per nu and rate)",
+            ));
+        }
         let mut points = Vec::new();
         for &rate in &w.rates {
             for &nu in &w.nu {
-                let mut sc = base.clone();
-                sc.preparation.nu = nu;
-                if sc.preparation.nu0 > nu {
-                    sc.preparation.nu0 = nu;
-                }
-                sc.shear.rate = rate;
-                sc.name = format!("{}_nu{}_r{}", w.name, tag(nu), tag(rate));
-                sc.validate(&format!(
-                    "{} (sweep {} point nu = {nu}, rate = {rate})",
-                    f.display(),
-                    w.name
-                ))
-                .map_err(|source| SpecError::Scene {
-                    file: file.clone(),
-                    field: format!("sweep[{i}]"),
-                    source: Box::new(source),
-                })?;
-                points.push((nu, rate, sc.name.clone()));
-                scenes.push(SuiteScene {
-                    group: sc.name.clone(),
-                    primary: true,
-                    scene: sc,
-                    origin: format!(
-                        "{} (sweep {}: nu = {nu}, rate = {rate})",
+                for k in 0..replicas {
+                    let mut sc = base.clone();
+                    sc.preparation.nu = nu;
+                    if sc.preparation.nu0 > nu {
+                        sc.preparation.nu0 = nu;
+                    }
+                    sc.shear.rate = rate;
+                    sc.name = format!("{}_nu{}_r{}", w.name, tag(nu), tag(rate));
+                    if k > 0 {
+                        sc.seed = base.seed.wrapping_add(k as u64);
+                        sc.name = format!("{}-seed{}", sc.name, sc.seed);
+                    }
+                    sc.validate(&format!(
+                        "{} (sweep {} point nu = {nu}, rate = {rate})",
                         f.display(),
                         w.name
-                    ),
-                    codes: codes.clone(),
-                    steady_from,
-                    sweep: Some(w.name.clone()),
-                });
+                    ))
+                    .map_err(|source| SpecError::Scene {
+                        file: file.clone(),
+                        field: format!("sweep[{i}]"),
+                        source: Box::new(source),
+                    })?;
+                    points.push((nu, rate, sc.name.clone()));
+                    let seed = sc.seed;
+                    scenes.push(SuiteScene {
+                        group: sc.name.clone(),
+                        primary: true,
+                        scene: sc,
+                        origin: format!(
+                            "{} (sweep {}: nu = {nu}, rate = {rate}, seed {})",
+                            f.display(),
+                            w.name,
+                            seed
+                        ),
+                        codes: codes.clone(),
+                        steady_from,
+                        sweep: Some(w.name.clone()),
+                    });
+                }
             }
         }
         if w.critical && w.rates.len() < 2 {
@@ -616,5 +637,46 @@ mod tests {
             seeds.dedup();
             assert_eq!(seeds.len(), n, "{tier}: replicas repeat a seed");
         }
+    }
+
+    /// A sweep's replicas give every (nu, rate) point the same number of runs, with distinct
+    /// seeds and names, and nothing else of the scene changes.
+    #[test]
+    fn sweep_replicas_expand_per_point() {
+        let dir = tempfile::tempdir().unwrap();
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let base = repo.join("decks/suites/scenes/sweep_base_n1000.toml");
+        let suite = dir.path().join("s.toml");
+        let text = format!(
+            "name = \"s\"\n[[sweep]]\nname = \"w\"\nbase = {:?}\nnu = [0.58, 0.6]\nrates = [1e-4, 1e-3]\nreplicas = 3\n",
+            base.display().to_string()
+        );
+        std::fs::write(&suite, &text).unwrap();
+        let s = load(&suite).unwrap();
+        let w = &s.sweeps[0];
+        assert_eq!(w.points.len(), 2 * 2 * 3);
+        for &(nu, rate, _) in &w.points {
+            let same: Vec<&SuiteScene> = w
+                .points
+                .iter()
+                .filter(|p| p.0 == nu && p.1 == rate)
+                .map(|p| s.scene(&p.2).unwrap())
+                .collect();
+            assert_eq!(same.len(), 3);
+            let mut seeds: Vec<u64> = same.iter().map(|x| x.scene.seed).collect();
+            seeds.sort();
+            seeds.dedup();
+            assert_eq!(seeds.len(), 3, "nu {nu} rate {rate}");
+            for x in &same {
+                assert_eq!(x.scene.preparation.nu, nu);
+                assert_eq!(x.scene.shear.rate, rate);
+            }
+        }
+        std::fs::write(&suite, text.replace("replicas = 3", "replicas = 0")).unwrap();
+        let e = load(&suite).unwrap_err().to_string();
+        assert!(
+            e.contains("sweep[0].replicas") && e.contains("1 ..= 64"),
+            "{e}"
+        );
     }
 }
