@@ -288,3 +288,50 @@ fn an_interrupted_suite_resumes_its_run_from_the_checkpoint() {
     assert!(err.contains("resumed from the checkpoint at step"), "{err}");
     assert_eq!(cached_series(&tmp.path().join("cache")), want);
 }
+
+/// A suite's `[performance]` table puts the throughput table (granshear only under
+/// `--no-peers`) and the stored stress outcomes into the report; a bad value is refused by name.
+#[test]
+fn performance_section_is_measured_into_the_report() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = suite(tmp.path(), 4.6, 6.0);
+    let base = std::fs::read_to_string(&s).unwrap();
+    std::fs::write(
+        &s,
+        format!("{base}\n[performance]\nn = [200]\nthreads = [1]\nsteps = 100\n"),
+    )
+    .unwrap();
+    validate(tmp.path(), &s).code(0);
+    let rep = report_dir(tmp.path());
+    let md = std::fs::read_to_string(rep.join("report.md")).unwrap();
+    assert!(
+        md.contains("## Performance: throughput against LAMMPS"),
+        "{md}"
+    );
+    let table = md
+        .lines()
+        .find(|l| l.starts_with("| 200 | 1 |"))
+        .unwrap_or_else(|| panic!("no N = 200 throughput row:\n{md}"));
+    let steps_per_s: f64 = table.split('|').nth(3).unwrap().trim().parse().unwrap();
+    assert!(steps_per_s > 0.0, "{table}");
+    assert!(
+        md.contains("Stability under stress (stored outcomes"),
+        "{md}"
+    );
+    assert!(
+        md.contains("dt/t_c = 0.3 (above the accepted 0.25)"),
+        "{md}"
+    );
+
+    std::fs::write(
+        &s,
+        format!("{base}\n[performance]\nn = [200]\nthreads = [0]\n"),
+    )
+    .unwrap();
+    let out = validate(tmp.path(), &s).code(2);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(
+        err.contains("performance.threads") && err.contains("1 ..= 256"),
+        "{err}"
+    );
+}

@@ -17,7 +17,9 @@ pub mod page;
 pub mod plot;
 
 pub use figures::{CriticalMark, PhasePanel, PhasePoint, SteadyPoint, Trace, WorkPoint};
-pub use page::{write_report, Figure, ProvenanceRow, Report, Section, Status, Tally, VerdictRow};
+pub use page::{
+    write_report, Figure, ProvenanceRow, Report, Section, Status, Table, Tally, VerdictRow,
+};
 pub use plot::{Curve, LegendPos, RefLine, Style, XyPlot};
 
 use std::path::PathBuf;

@@ -88,6 +88,44 @@ pub struct Figure {
     pub caption: String,
 }
 
+/// A plain table of figures (measurements that are not verdicts: throughput, a stored outcome
+/// list), shown after a section's verdicts.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Table {
+    pub caption: String,
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// The first Markdown pipe table in `md` (header row, `|---|` rule, body rows); None when
+    /// there is none. Cells are trimmed; `**bold**` and backticks are kept as text.
+    pub fn from_markdown(caption: &str, md: &str) -> Option<Table> {
+        let cells = |l: &str| -> Vec<String> {
+            let t = l.trim().trim_start_matches('|').trim_end_matches('|');
+            t.split('|').map(|c| c.trim().to_string()).collect()
+        };
+        let lines: Vec<&str> = md.lines().collect();
+        let rule = |l: &str| {
+            let t = l.trim();
+            t.starts_with('|') && t.contains("---") && t.chars().all(|c| "|-: ".contains(c))
+        };
+        let k =
+            (1..lines.len()).find(|&k| rule(lines[k]) && lines[k - 1].trim().starts_with('|'))?;
+        let header = cells(lines[k - 1]);
+        let rows = lines[k + 1..]
+            .iter()
+            .take_while(|l| l.trim().starts_with('|'))
+            .map(|l| cells(l))
+            .collect();
+        Some(Table {
+            caption: caption.into(),
+            header,
+            rows,
+        })
+    }
+}
+
 /// A section of the report: one scene, one sweep or one check, with its verdicts and figures.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Section {
@@ -97,6 +135,8 @@ pub struct Section {
     pub text: Vec<String>,
     #[serde(default)]
     pub verdicts: Vec<VerdictRow>,
+    #[serde(default)]
+    pub tables: Vec<Table>,
     #[serde(default)]
     pub figures: Vec<Figure>,
 }
@@ -370,6 +410,21 @@ pub fn render_html(r: &Report) -> String {
         if !s.verdicts.is_empty() {
             verdict_table_html(&mut o, &s.verdicts, false);
         }
+        for t in &s.tables {
+            let _ = writeln!(o, "<p class=\"muted\">{}</p>\n<table><tr>", esc(&t.caption));
+            for h in &t.header {
+                let _ = write!(o, "<th>{}</th>", esc(h));
+            }
+            o.push_str("</tr>\n");
+            for r in &t.rows {
+                o.push_str("<tr>");
+                for c in r {
+                    let _ = write!(o, "<td>{}</td>", esc(c));
+                }
+                o.push_str("</tr>\n");
+            }
+            o.push_str("</table>\n");
+        }
         if !s.figures.is_empty() {
             o.push_str("<div class=\"figs\">\n");
             for f in &s.figures {
@@ -482,6 +537,27 @@ pub fn render_markdown(r: &Report) -> String {
         if !s.verdicts.is_empty() {
             verdict_table_md(&mut o, &s.verdicts);
         }
+        for t in &s.tables {
+            let _ = writeln!(o, "{}\n", t.caption);
+            let _ = writeln!(
+                o,
+                "| {} |\n|{}",
+                t.header
+                    .iter()
+                    .map(|h| md_cell(h))
+                    .collect::<Vec<_>>()
+                    .join(" | "),
+                "---|".repeat(t.header.len())
+            );
+            for r in &t.rows {
+                let _ = writeln!(
+                    o,
+                    "| {} |",
+                    r.iter().map(|c| md_cell(c)).collect::<Vec<_>>().join(" | ")
+                );
+            }
+            o.push('\n');
+        }
         for f in &s.figures {
             let _ = writeln!(o, "![{}]({})\n", md_cell(&f.caption), f.file);
         }
@@ -566,6 +642,15 @@ mod tests {
         assert_eq!(civil_from_days(0), (1970, 1, 1));
         assert_eq!(civil_from_days(20_800), (2026, 12, 13));
         assert_eq!(civil_from_days(11_016), (2000, 2, 29));
+    }
+
+    #[test]
+    fn markdown_table_parses() {
+        let md = "intro\n\n| a | b |\n|---:|---|\n| 1 | **x** |\n| 2 | y |\n\nafter | not a row\n";
+        let t = Table::from_markdown("cap", md).unwrap();
+        assert_eq!(t.header, vec!["a", "b"]);
+        assert_eq!(t.rows, vec![vec!["1", "**x**"], vec!["2", "y"]]);
+        assert!(Table::from_markdown("cap", "no table here\n| lone |\n").is_none());
     }
 
     #[test]

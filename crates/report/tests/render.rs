@@ -229,6 +229,11 @@ fn report_writes_html_markdown_json_with_verdicts() {
             title: "le_small".into(),
             text: vec!["<script>alert(1)</script>".into()],
             verdicts: vec![row(Status::Pass, "Z"), row(Status::Pass, "p")],
+            tables: vec![granshear_report::Table {
+                caption: "throughput <measured>".into(),
+                header: vec!["N".into(), "steps/s".into()],
+                rows: vec![vec!["2000".into(), "4134".into()]],
+            }],
             figures: vec![Figure {
                 file: "z.svg".into(),
                 caption: "Z against strain".into(),
@@ -242,6 +247,10 @@ fn report_writes_html_markdown_json_with_verdicts() {
     assert!(html.contains("banner pass") && html.contains("<img src=\"z.svg\""));
     assert!(html.contains("[-0.01000, 0.03400]"), "CI missing");
     assert!(!html.contains("<script>"), "text must be escaped");
+    assert!(
+        html.contains("throughput &lt;measured&gt;") && html.contains("<td>4134</td>"),
+        "section table missing or unescaped"
+    );
     r.sections[0].verdicts.push(row(Status::Inconclusive, "T"));
     assert_eq!(r.overall(), Status::Inconclusive);
     write_report(dir.path(), &r).unwrap();
@@ -258,6 +267,7 @@ fn report_writes_html_markdown_json_with_verdicts() {
     );
     let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
     assert!(md.contains("**Overall: FAIL**") && md.contains("| **FAIL** |"));
+    assert!(md.contains("| N | steps/s |\n|---|---|\n| 2000 | 4134 |"), "{md}");
     let back: Report =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap())
             .unwrap();

@@ -134,6 +134,21 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
         require_live_peers: suite.require_live_peers,
     };
     let mut report = build_report(&suite, &results, &build, policy);
+    if let Some(perf) = &suite.performance {
+        let lammps = results
+            .peer_versions
+            .iter()
+            .any(|(c, v)| *c == spec::Code::Lammps && v.is_some());
+        report.sections.push(crate::performance::section(
+            perf,
+            &crate::performance::Where {
+                repo: &repo,
+                cache: &opts.cache,
+                report_dir: &build,
+                lammps,
+            },
+        ));
+    }
     report.generated = generated;
     report.wall_time_s = t0.elapsed().as_secs_f64();
     report.summary.insert(

@@ -11,6 +11,8 @@
 //!   `--write-references`;
 //! * [`steady`]: steady means with confidence intervals for the suite's own checks;
 //! * [`validate`]: the verdicts and the report (`granshear_report` draws and writes it);
+//! * [`performance`]: the report's performance section (throughput against LAMMPS, work against
+//!   precision, stress outcomes) when the suite has a `[performance]` table;
 //! * [`cli`]: the command line;
 //! * [`gate`]: the physics gate (`granshear gate`, `granshear gate accept`), owned by the gate
 //!   engineer.
@@ -22,6 +24,7 @@ pub mod cache;
 pub mod cli;
 pub mod exec;
 pub mod gate;
+pub mod performance;
 pub mod references;
 pub mod spec;
 pub mod steady;

@@ -36,6 +36,13 @@
 //!                                       # critical-point estimator averages them per (nu, rate)
 //! critical = true                      # check nu_c, Z_c (default true; needs >= 2 rates)
 //! reference = "../../reference/critical.toml"  # optional; the comparator's embedded default otherwise
+//!
+//! [performance]                         # optional: measured after the runs, into the report
+//! n = [500, 2000, 8000]                 # throughput against LAMMPS at these N (`granshear bench`)
+//! threads = [1, 2]                      # granshear threads = LAMMPS MPI processes
+//! steps = 2000                          # shear steps per measurement
+//! repeat = 1                            # keep the fastest of this many
+//! precision_n = 2000                    # work-precision study at this N (0 or absent: none)
 //! ```
 //!
 //! Names given on the command line (`quick`, `ci`, `nightly`, `paper`) resolve to
@@ -122,6 +129,32 @@ struct RawSuite {
     expect: Vec<RawExpect>,
     #[serde(default)]
     sweep: Vec<RawSweep>,
+    #[serde(default)]
+    performance: Option<RawPerformance>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPerformance {
+    n: Vec<usize>,
+    #[serde(default = "one_two")]
+    threads: Vec<usize>,
+    #[serde(default = "default_bench_steps")]
+    steps: u64,
+    #[serde(default = "one")]
+    repeat: usize,
+    #[serde(default)]
+    precision_n: usize,
+}
+
+fn one_two() -> Vec<usize> {
+    vec![1, 2]
+}
+fn default_bench_steps() -> u64 {
+    2000
+}
+fn one() -> usize {
+    1
 }
 
 #[derive(Debug, Deserialize)]
@@ -252,6 +285,23 @@ pub struct Suite {
     pub compares: Vec<CompareSpec>,
     pub expects: Vec<ExpectSpec>,
     pub sweeps: Vec<SweepSpec>,
+    /// Measure throughput against LAMMPS and work against precision after the runs.
+    pub performance: Option<PerformanceSpec>,
+}
+
+/// The suite's `[performance]` table: `granshear_bench` measurements put into the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PerformanceSpec {
+    /// Particle counts of the throughput table (the benchmark's N = 2000 nu = 0.60 scene, scaled).
+    pub n: Vec<usize>,
+    /// granshear thread counts, also the LAMMPS MPI process counts.
+    pub threads: Vec<usize>,
+    /// Shear steps per throughput measurement.
+    pub steps: u64,
+    /// Repeats per measurement (the fastest is kept).
+    pub repeat: usize,
+    /// N of the work-precision study (dt/t_c 1/10 .. 1/200, both codes); 0: not run.
+    pub precision_n: usize,
 }
 
 impl Suite {
@@ -595,7 +645,55 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
             "at least one [[scene]] or [[sweep]]",
         ));
     }
+    let performance = match &raw.performance {
+        None => None,
+        Some(p) => {
+            if p.n.is_empty() || p.n.iter().any(|&n| !(2..=1_000_000).contains(&n)) {
+                return Err(range(
+                    "performance.n".into(),
+                    format!("{:?}", p.n),
+                    "a non-empty list of particle counts in 2 ..= 1000000",
+                ));
+            }
+            if p.threads.is_empty() || p.threads.iter().any(|&t| !(1..=256).contains(&t)) {
+                return Err(range(
+                    "performance.threads".into(),
+                    format!("{:?}", p.threads),
+                    "a non-empty list of thread counts in 1 ..= 256",
+                ));
+            }
+            if !(10..=100_000_000).contains(&p.steps) {
+                return Err(range(
+                    "performance.steps".into(),
+                    p.steps.to_string(),
+                    "10 ..= 100000000",
+                ));
+            }
+            if !(1..=20).contains(&p.repeat) {
+                return Err(range(
+                    "performance.repeat".into(),
+                    p.repeat.to_string(),
+                    "1 ..= 20",
+                ));
+            }
+            if p.precision_n != 0 && !(2..=1_000_000).contains(&p.precision_n) {
+                return Err(range(
+                    "performance.precision_n".into(),
+                    p.precision_n.to_string(),
+                    "0 (no study) or 2 ..= 1000000",
+                ));
+            }
+            Some(PerformanceSpec {
+                n: p.n.clone(),
+                threads: p.threads.clone(),
+                steps: p.steps,
+                repeat: p.repeat,
+                precision_n: p.precision_n,
+            })
+        }
+    };
     Ok(Suite {
+        performance,
         name: raw.name,
         description: raw.description,
         budget_s: raw.budget_s,
