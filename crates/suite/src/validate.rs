@@ -513,6 +513,53 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
     }
 }
 
+/// One point per (curve, nu) for the figures: the seeds of a sweep point (`replicas`) averaged.
+/// With m >= 2 seeds the 95 % interval is mean +- t(m-1) sd / sqrt(m) over the seeds' steady
+/// means (each seed is an independent run); a single run keeps its own blocked interval.
+fn average_replicas(points: Vec<SteadyPoint>) -> Vec<SteadyPoint> {
+    let mut out: Vec<SteadyPoint> = Vec::new();
+    let mut done = vec![false; points.len()];
+    for i in 0..points.len() {
+        if done[i] {
+            continue;
+        }
+        let same: Vec<usize> = (i..points.len())
+            .filter(|&j| {
+                !done[j] && points[j].label == points[i].label && points[j].nu == points[i].nu
+            })
+            .collect();
+        for &j in &same {
+            done[j] = true;
+        }
+        if same.len() == 1 {
+            out.push(points[i].clone());
+            continue;
+        }
+        let m = same.len() as f64;
+        let q = granshear_compare::stats::equivalence::t_quantile(0.975, m - 1.0);
+        let stat = |f: &dyn Fn(&SteadyPoint) -> f64| {
+            let mean = same.iter().map(|&j| f(&points[j])).sum::<f64>() / m;
+            let var = same
+                .iter()
+                .map(|&j| (f(&points[j]) - mean).powi(2))
+                .sum::<f64>()
+                / (m - 1.0);
+            let h = q * (var / m).sqrt();
+            (mean, (mean - h, mean + h))
+        };
+        let (z, z_ci) = stat(&|p| p.z);
+        let (p, p_ci) = stat(&|p| p.p);
+        out.push(SteadyPoint {
+            z,
+            z_ci,
+            p,
+            p_ci,
+            ..points[i].clone()
+        });
+    }
+    out
+}
+
 fn sweep_section(
     suite: &Suite,
     sw: &crate::spec::SweepSpec,
@@ -593,6 +640,7 @@ fn sweep_section(
             }
         }
     }
+    let points = average_replicas(points);
     let mut measured: Option<CriticalMark> = None;
     if sw.critical {
         let reference = match &sw.reference {
@@ -692,7 +740,7 @@ fn sweep_section(
     // Fig. 14a draws the scaling with the paper's Z_c; the measured crossing is in the verdicts.
     let z_c_for_plot = 4.6;
     let fig = z_vs_nu_figure(&points, measured);
-    write_fig(dir, &format!("{}-Z-nu.svg", sw.name), &fig, "Steady coordination number against volume fraction, one curve per shear rate; the curves cross at the critical point (paper Fig. 3). Error bars: 95% intervals.".into(), &mut sec.figures, notes);
+    write_fig(dir, &format!("{}-Z-nu.svg", sw.name), &fig, "Steady coordination number against volume fraction, one curve per shear rate; the curves cross at the critical point (paper Fig. 3). A point with several seeds is their mean; error bars: 95% intervals (over the seeds, or of the single run).".into(), &mut sec.figures, notes);
     let (pz, a) = p_vs_z_figure(&points, z_c_for_plot);
     write_fig(dir, &format!("{}-p-Z.svg", sw.name), &pz, format!("Steady p* against Z, log axis; dashed: the solid-regime scaling p* = A (Z - Z_c)^2 of Sun & Sundaresan{} (paper Fig. 14a).", a.map(|a| format!(" with A = {a:.3e} fitted to Z > Z_c + 0.3")).unwrap_or_default()), &mut sec.figures, notes);
     for (panel, tag) in [(PhasePanel::Nu, "phase-nu"), (PhasePanel::Z, "phase-Z")] {
@@ -700,4 +748,44 @@ fn sweep_section(
         write_fig(dir, &format!("{}-{tag}.svg", sw.name), &f, "Prepared specimens against the preparation friction mu0 with the critical lines of steady shear (paper eqs. 2-3, Fig. 6).".into(), &mut sec.figures, notes);
     }
     sec
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pt(label: &str, nu: f64, z: f64) -> SteadyPoint {
+        SteadyPoint {
+            label: label.into(),
+            color: 0,
+            nu,
+            rate: 1e-4,
+            z,
+            z_ci: (z - 0.1, z + 0.1),
+            p: 1e-3 * z,
+            p_ci: (0.0, 1.0),
+        }
+    }
+
+    /// Seeds of one (curve, nu) become one point: the mean, with the t interval over seeds; a
+    /// lone run keeps its own interval; other curves and volume fractions stay apart.
+    #[test]
+    fn replicas_average_per_curve_and_nu() {
+        let pts = vec![
+            pt("a", 0.59, 2.0),
+            pt("a", 0.59, 3.0),
+            pt("a", 0.59, 4.0),
+            pt("a", 0.60, 5.0),
+            pt("b", 0.59, 1.0),
+        ];
+        let out = average_replicas(pts);
+        assert_eq!(out.len(), 3);
+        let a = &out[0];
+        assert_eq!((a.label.as_str(), a.nu, a.z), ("a", 0.59, 3.0));
+        // sd = 1, m = 3: half-width t(0.975, 2) / sqrt(3) = 4.303 / 1.732 = 2.484
+        assert!((a.z_ci.1 - 3.0 - 2.484).abs() < 2e-3, "{:?}", a.z_ci);
+        assert!((a.p - 3e-3).abs() < 1e-15);
+        assert_eq!(out[1].z_ci, (4.9, 5.1));
+        assert_eq!((out[2].label.as_str(), out[2].z), ("b", 1.0));
+    }
 }
