@@ -3,61 +3,181 @@
 //! the half-step velocities, as LAMMPS does), v(t+dt) = v(t+dt/2) + dt/2 f(t+dt)/m; the same for
 //! omega with torques and I = m d^2 / 10. Wall particles move at their prescribed velocity.
 //! Background damping of preparation stage (iii): f += -b m v, torque += -b I omega.
+//!
+//! The per-step O(N) work is written for a [`Span`], a contiguous range of particle slots, so
+//! that the members of the force team (`crate::team`) each integrate their own range; one
+//! thread uses one span of all slots. The first half also zeroes the force and torque it has
+//! consumed (the pair loop accumulates into them next) and measures the largest squared
+//! displacement since the neighbour-list build, fusing three passes over the particles into
+//! one. All quantities in scene units (shipped scenes: d = rho_p = k_n = 1).
 
 use crate::state::State;
+use crate::vec3::V3;
 
-/// Half kick of particle `i`: v += dt/2 f/m and, with `spin`, omega += dt/2 torque/I.
+/// The per-particle arrays of a contiguous range of slots (all slots for one thread).
+pub struct Span<'a> {
+    pub pos: &'a mut [V3],
+    pub vel: &'a mut [V3],
+    pub omega: &'a mut [V3],
+    pub force: &'a mut [V3],
+    pub torque: &'a mut [V3],
+    pub mass: &'a [f64],
+    pub inv_mass: &'a [f64],
+    pub inv_inertia: &'a [f64],
+    pub radius: &'a [f64],
+    pub mobile: &'a [bool],
+}
+
+impl<'a> Span<'a> {
+    /// Every slot of `st`.
+    pub fn all(st: &'a mut State) -> Span<'a> {
+        Span {
+            pos: &mut st.pos,
+            vel: &mut st.vel,
+            omega: &mut st.omega,
+            force: &mut st.force,
+            torque: &mut st.torque,
+            mass: &st.mass,
+            inv_mass: &st.inv_mass,
+            inv_inertia: &st.inv_inertia,
+            radius: &st.radius,
+            mobile: &st.mobile,
+        }
+    }
+}
+
+/// Half kick of slot `i` of a span: v += dt/2 f/m and, with `spin`, omega += dt/2 torque/I.
 #[inline(always)]
-fn half_kick(st: &mut State, i: usize, h: f64, spin: bool) {
-    let a = st.inv_mass[i] * h;
-    let f = st.force[i];
-    let v = &mut st.vel[i];
+fn half_kick(s: &mut Span, i: usize, h: f64, spin: bool) {
+    let a = s.inv_mass[i] * h;
+    let f = s.force[i];
+    let v = &mut s.vel[i];
     v[0] += a * f[0];
     v[1] += a * f[1];
     v[2] += a * f[2];
     if spin {
-        let b = st.inv_inertia[i] * h;
-        let t = st.torque[i];
-        let w = &mut st.omega[i];
+        let b = s.inv_inertia[i] * h;
+        let t = s.torque[i];
+        let w = &mut s.omega[i];
         w[0] += b * t[0];
         w[1] += b * t[1];
         w[2] += b * t[2];
     }
 }
 
-/// First half kick and drift. `spin`: integrate angular velocities (frictional kernels only).
+/// Largest squared displacement and largest radius found by [`first_half_span`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Moved {
+    /// max |x - x_build|^2 over the span (length^2; 0 without a build reference).
+    pub max_disp2: f64,
+    /// Largest radius in the span (length).
+    pub max_radius: f64,
+}
+
+/// First half kick and drift of a span; then force and torque are zeroed (consumed) for the
+/// next accumulation. With `at_build` (the positions at the last list build, the span's
+/// range of them) the largest squared displacement is measured on the drifted positions.
+/// `spin`: integrate angular velocities (frictional kernels only).
+pub fn first_half_span(s: &mut Span, dt: f64, spin: bool, at_build: Option<&[V3]>) -> Moved {
+    let h = 0.5 * dt;
+    let mut m2 = 0.0f64;
+    let mut rmax = 0.0f64;
+    for i in 0..s.pos.len() {
+        if s.mobile[i] {
+            half_kick(s, i, h, spin);
+        }
+        let v = s.vel[i];
+        let p = &mut s.pos[i];
+        p[0] += dt * v[0];
+        p[1] += dt * v[1];
+        p[2] += dt * v[2];
+        s.force[i] = [0.0; 3];
+        s.torque[i] = [0.0; 3];
+        rmax = rmax.max(s.radius[i]);
+        if let Some(q) = at_build {
+            let (p, q) = (s.pos[i], q[i]);
+            let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+            m2 = m2.max(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        }
+    }
+    Moved {
+        max_disp2: m2,
+        max_radius: rmax,
+    }
+}
+
+/// Zero force and torque of a span (before an evaluation outside a step).
+pub fn zero_span(s: &mut Span) {
+    s.force.fill([0.0; 3]);
+    s.torque.fill([0.0; 3]);
+}
+
+/// Add another member's force and torque buffers (the span's range of them) into the span and
+/// zero them for the next accumulation.
+pub fn add_and_clear(s: &mut Span, fb: &mut [V3], tb: &mut [V3]) {
+    for (f, b) in s.force.iter_mut().zip(fb.iter_mut()) {
+        f[0] += b[0];
+        f[1] += b[1];
+        f[2] += b[2];
+        *b = [0.0; 3];
+    }
+    for (t, b) in s.torque.iter_mut().zip(tb.iter_mut()) {
+        t[0] += b[0];
+        t[1] += b[1];
+        t[2] += b[2];
+        *b = [0.0; 3];
+    }
+}
+
+/// Background damping `b` (1/time, 0 = none) of the span, then with `kick` the second half
+/// kick (`spin`: also angular velocities).
+pub fn finish_span(s: &mut Span, b: f64, dt: f64, kick: bool, spin: bool) {
+    if b > 0.0 {
+        background_span(s, b);
+    }
+    if kick {
+        let h = 0.5 * dt;
+        for i in 0..s.pos.len() {
+            if s.mobile[i] {
+                half_kick(s, i, h, spin);
+            }
+        }
+    }
+}
+
+/// First half kick and drift of every particle (force and torque are left as they were).
 pub fn first_half(st: &mut State, dt: f64, spin: bool) {
     let h = 0.5 * dt;
-    for i in 0..st.pos.len() {
-        if st.mobile[i] {
-            half_kick(st, i, h, spin);
+    let mut s = Span::all(st);
+    for i in 0..s.pos.len() {
+        if s.mobile[i] {
+            half_kick(&mut s, i, h, spin);
         }
-        let v = st.vel[i];
-        let p = &mut st.pos[i];
+        let v = s.vel[i];
+        let p = &mut s.pos[i];
         p[0] += dt * v[0];
         p[1] += dt * v[1];
         p[2] += dt * v[2];
     }
 }
 
-/// Second half kick.
+/// Second half kick of every particle.
 pub fn second_half(st: &mut State, dt: f64, spin: bool) {
-    let h = 0.5 * dt;
-    for i in 0..st.pos.len() {
-        if st.mobile[i] {
-            half_kick(st, i, h, spin);
+    finish_span(&mut Span::all(st), 0.0, dt, true, spin);
+}
+
+fn background_span(s: &mut Span, b: f64) {
+    for i in 0..s.pos.len() {
+        let m = s.mass[i];
+        let inertia = 1.0 / s.inv_inertia[i];
+        for k in 0..3 {
+            s.force[i][k] -= b * m * s.vel[i][k];
+            s.torque[i][k] -= b * inertia * s.omega[i][k];
         }
     }
 }
 
 /// Add the background viscous force -b m v and torque -b I omega (b in 1/time).
 pub fn background_damping(st: &mut State, b: f64) {
-    for i in 0..st.pos.len() {
-        let m = st.mass[i];
-        let inertia = 1.0 / st.inv_inertia[i];
-        for k in 0..3 {
-            st.force[i][k] -= b * m * st.vel[i][k];
-            st.torque[i][k] -= b * inertia * st.omega[i][k];
-        }
-    }
+    background_span(&mut Span::all(st), b);
 }

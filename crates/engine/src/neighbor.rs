@@ -62,12 +62,20 @@ impl NeighborList {
         for (p, q) in st.pos.iter().zip(&self.pos_at_build) {
             m2 = m2.max(norm2(sub(*p, *q)));
         }
+        self.rebuild_due(m2, st.max_radius(), bx)
+    }
+
+    /// [`NeighborList::needs_rebuild`] from its two reductions over the particles, taken
+    /// elsewhere (fused into the integration, per member of the force team): `max_disp2` the
+    /// largest squared displacement since the build, `max_radius` the largest radius (both in
+    /// length units). Valid only while `pos_at_build` has one entry per particle.
+    pub fn rebuild_due(&self, max_disp2: f64, max_radius: f64, bx: &SimBox) -> bool {
         let shrink = (1.0 - bx.l[0] / self.l_at_build[0])
             .max(1.0 - bx.l[1] / self.l_at_build[1])
             .max(1.0 - bx.l[2] / self.l_at_build[2])
             .max(0.0);
-        let grow = (2.0 * st.max_radius() - self.dmax_at_build).max(0.0);
-        let used = 2.0 * m2.sqrt()
+        let grow = (2.0 * max_radius - self.dmax_at_build).max(0.0);
+        let used = 2.0 * max_disp2.sqrt()
             + (bx.offset - self.offset_at_build).abs()
             + grow
             + shrink * self.cutoff;

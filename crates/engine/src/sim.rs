@@ -19,10 +19,11 @@ use crate::boundary::SimBox;
 use crate::contact::ContactLaw;
 use crate::error::EngineError;
 use crate::force::{run_kernel, Inputs, KernelSpec, PairObs};
-use crate::integrate;
+use crate::integrate::{self, Span};
 use crate::neighbor::{NeighborList, Pair};
 use crate::state::State;
 use crate::vec3::{norm2, V3};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 pub struct Sim {
     pub st: State,
@@ -50,8 +51,30 @@ pub struct Sim {
     pub sort_min_n: usize,
     threads: usize,
     pool: Option<crate::team::Team>,
+    /// Force and torque buffers of team members 1.. (member 0 accumulates into the state);
+    /// all zero outside a team job.
     bufs: Vec<(Vec<V3>, Vec<V3>)>,
+    /// Scratch: the buffers' data pointers for the current job (no allocation per step).
+    buf_ptrs: Vec<(SyncPtr<V3>, SyncPtr<V3>)>,
+    /// Per member: largest squared displacement and radius of its slot range (f64 bits).
+    slots: Vec<Slot>,
 }
+
+/// What phase 1 of a team job does on each member's particle slots.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Phase1 {
+    /// The first half of a step: kick, drift, zero force and torque, measure displacements.
+    Integrate,
+    /// Zero force and torque only (an evaluation outside a step).
+    Zero,
+    /// Nothing (the forces were zeroed by an `Integrate` job that stopped for a rebuild).
+    None,
+}
+
+/// One member's reduction slot, on a cache line of its own.
+#[repr(align(128))]
+#[derive(Debug, Default)]
+struct Slot(AtomicU64, AtomicU64);
 
 /// Default of [`Sim::sort_every`]: reorder every 10th neighbour-list build.
 pub const SORT_EVERY: u64 = 10;
@@ -104,6 +127,8 @@ impl Sim {
             threads,
             pool,
             bufs: Vec::new(),
+            buf_ptrs: Vec::with_capacity(threads),
+            slots: (0..threads).map(|_| Slot::default()).collect(),
         };
         sim.rebuild();
         sim.compute_forces(false);
@@ -135,7 +160,7 @@ impl Sim {
         let n = st.len();
         let np = nl.pairs.len();
         let bufs = if threads > 1 {
-            (0..threads)
+            (1..threads)
                 .map(|_| (vec![[0.0; 3]; n], vec![[0.0; 3]; n]))
                 .collect()
         } else {
@@ -158,6 +183,8 @@ impl Sim {
             threads,
             pool,
             bufs,
+            buf_ptrs: Vec::with_capacity(threads),
+            slots: (0..threads).map(|_| Slot::default()).collect(),
         })
     }
 
@@ -197,11 +224,16 @@ impl Sim {
         }
         let n = self.st.len();
         if self.threads > 1 {
+            // Buffers stay zero outside a team job; a changed particle count starts afresh.
             self.bufs
-                .resize_with(self.threads, || (Vec::new(), Vec::new()));
+                .resize_with(self.threads - 1, || (Vec::new(), Vec::new()));
             for b in &mut self.bufs {
-                b.0.resize(n, [0.0; 3]);
-                b.1.resize(n, [0.0; 3]);
+                if b.0.len() != n {
+                    b.0.clear();
+                    b.0.resize(n, [0.0; 3]);
+                    b.1.clear();
+                    b.1.resize(n, [0.0; 3]);
+                }
             }
         }
     }
@@ -269,11 +301,17 @@ impl Sim {
 
     /// Evaluate all pair forces (and background damping) at the current positions.
     pub fn compute_forces(&mut self, observe: bool) {
-        self.evaluate(observe, false);
+        if self.pool.is_some() {
+            self.team_job(Phase1::Zero, observe, false);
+        } else {
+            integrate::zero_span(&mut Span::all(&mut self.st));
+            self.evaluate_serial(observe, false);
+        }
     }
 
-    fn evaluate(&mut self, observe: bool, advance_history: bool) {
-        let n = self.st.len();
+    /// The pair loop of one thread into `st.force`/`st.torque` (zeroed by the caller), then
+    /// background damping.
+    fn evaluate_serial(&mut self, observe: bool, advance_history: bool) {
         let inp = Inputs {
             law: &self.law,
             bx: self.bx,
@@ -285,77 +323,16 @@ impl Sim {
             omega: &self.st.omega,
             radius: &self.st.radius,
         };
-        let spec = self.spec;
-        let pairs = &mut self.nl.pairs[..];
-        let np = pairs.len();
-        let obs = &mut self.obs[..np];
-        match &self.pool {
-            None => {
-                for f in self.st.force.iter_mut() {
-                    *f = [0.0; 3];
-                }
-                for t in self.st.torque.iter_mut() {
-                    *t = [0.0; 3];
-                }
-                run_kernel(
-                    spec,
-                    observe,
-                    &inp,
-                    pairs,
-                    obs,
-                    &mut self.st.force,
-                    &mut self.st.torque,
-                );
-            }
-            Some(team) => {
-                // Member k of the team takes pairs [k chunk, (k + 1) chunk) and its own force
-                // and torque buffers; the buffers are summed below in member order, so the bits
-                // depend only on the thread count.
-                let chunk = np.div_ceil(self.threads).max(1);
-                let pp = SyncPtr(pairs.as_mut_ptr());
-                let op = SyncPtr(obs.as_mut_ptr());
-                let bp = SyncPtr(self.bufs.as_mut_ptr());
-                let members = self.bufs.len().min(self.threads);
-                team.run(&|k| {
-                    if k >= members {
-                        return;
-                    }
-                    let lo = (k * chunk).min(np);
-                    let hi = ((k + 1) * chunk).min(np);
-                    // SAFETY: the ranges [lo, hi) of different members are disjoint, buffer k
-                    // is touched by member k only, and `run` returns after every member is done.
-                    let (pc, oc, (fb, tb)) = unsafe {
-                        (
-                            std::slice::from_raw_parts_mut(pp.get().add(lo), hi - lo),
-                            std::slice::from_raw_parts_mut(op.get().add(lo), hi - lo),
-                            &mut *bp.get().add(k),
-                        )
-                    };
-                    for f in fb.iter_mut() {
-                        *f = [0.0; 3];
-                    }
-                    for t in tb.iter_mut() {
-                        *t = [0.0; 3];
-                    }
-                    run_kernel(spec, observe, &inp, pc, oc, fb, tb);
-                });
-                let used = np.div_ceil(chunk).min(self.threads);
-                let force = &mut self.st.force;
-                let torque = &mut self.st.torque;
-                for k in 0..n {
-                    let mut f = [0.0; 3];
-                    let mut t = [0.0; 3];
-                    for b in &self.bufs[..used] {
-                        for a in 0..3 {
-                            f[a] += b.0[k][a];
-                            t[a] += b.1[k][a];
-                        }
-                    }
-                    force[k] = f;
-                    torque[k] = t;
-                }
-            }
-        }
+        let np = self.nl.pairs.len();
+        run_kernel(
+            self.spec,
+            observe,
+            &inp,
+            &mut self.nl.pairs,
+            &mut self.obs[..np],
+            &mut self.st.force,
+            &mut self.st.torque,
+        );
         if self.background > 0.0 {
             integrate::background_damping(&mut self.st, self.background);
         }
@@ -364,19 +341,177 @@ impl Sim {
     /// One velocity-Verlet step; `observe` also stores per-pair forces for the observables.
     pub fn step(&mut self, observe: bool) {
         let spin = self.spec.fric;
-        integrate::first_half(&mut self.st, self.dt, spin);
         if self.spec.le {
             self.bx.offset += self.bx.shear_vel * self.dt;
         }
-        if self.nl.needs_rebuild(&self.st, &self.bx) {
-            if self.sort_due() {
-                self.sort_spatially();
+        if self.pool.is_some() {
+            if !self.team_job(Phase1::Integrate, observe, true) {
+                self.rebuild_for_step();
+                self.team_job(Phase1::None, observe, true);
             }
-            self.rebuild();
+        } else {
+            let have_ref = self.nl.pos_at_build.len() == self.st.len();
+            let at_build = have_ref.then_some(&self.nl.pos_at_build[..]);
+            let m =
+                integrate::first_half_span(&mut Span::all(&mut self.st), self.dt, spin, at_build);
+            if !have_ref || self.nl.rebuild_due(m.max_disp2, m.max_radius, &self.bx) {
+                self.rebuild_for_step();
+            }
+            self.evaluate_serial(observe, true);
+            integrate::second_half(&mut self.st, self.dt, spin);
         }
-        self.evaluate(observe, true);
-        integrate::second_half(&mut self.st, self.dt, spin);
         self.step += 1;
+    }
+
+    /// The list rebuild a step has found due (after the drift), with a spatial reorder first
+    /// when one is due.
+    fn rebuild_for_step(&mut self) {
+        if self.sort_due() {
+            self.sort_spatially();
+        }
+        self.rebuild();
+    }
+
+    /// The parallel part of an evaluation or step on the force team (two or more threads), as
+    /// up to three team jobs; part k of each takes slot range k of the particles and chunk k
+    /// of the pairs:
+    /// 1. `phase1` on its slots: the first half of a step (kick, drift, zero force and torque,
+    ///    largest displacement), or only the zeroing, or nothing (forces already zeroed);
+    /// 2. with `Phase1::Integrate`, here on the caller: whether the list must be rebuilt, from
+    ///    the parts' maxima (the same numbers, hence the same decision, as one thread's); if
+    ///    so this returns false: the caller rebuilds and calls again with `Phase1::None`;
+    /// 3. the pair loop over its chunk: part 0 into `st.force`/`st.torque`, part k > 0 into
+    ///    buffer k - 1 (all buffers are zero outside this function);
+    /// 4. on its slots: the buffers are added in part order (and zeroed), then background
+    ///    damping and, with `kick`, the second half kick.
+    ///
+    /// The bits depend only on the thread count (ranges, chunks and the order of the sums are
+    /// fixed by it), not on which thread runs which part. Allocates nothing.
+    fn team_job(&mut self, phase1: Phase1, observe: bool, kick: bool) -> bool {
+        let team = self.pool.as_ref().expect("team_job needs the force team");
+        let threads = team.threads();
+        let n = self.st.len();
+        let np = self.nl.pairs.len();
+        let st = &mut self.st;
+        let have_ref = self.nl.pos_at_build.len() == n;
+        let raw_parts = Raw {
+            pos: SyncPtr(st.pos.as_mut_ptr()),
+            vel: SyncPtr(st.vel.as_mut_ptr()),
+            omega: SyncPtr(st.omega.as_mut_ptr()),
+            force: SyncPtr(st.force.as_mut_ptr()),
+            torque: SyncPtr(st.torque.as_mut_ptr()),
+            mass: st.mass.as_ptr(),
+            inv_mass: st.inv_mass.as_ptr(),
+            inv_inertia: st.inv_inertia.as_ptr(),
+            radius: st.radius.as_ptr(),
+            mobile: st.mobile.as_ptr(),
+            at_build: self.nl.pos_at_build.as_ptr(),
+            pairs: SyncPtr(self.nl.pairs.as_mut_ptr()),
+            obs: SyncPtr(self.obs.as_mut_ptr()),
+        };
+        if self.obs.len() < np {
+            self.obs.resize(np, PairObs::default());
+        }
+        self.bufs
+            .resize_with(threads - 1, || (Vec::new(), Vec::new()));
+        self.buf_ptrs.clear();
+        for b in &mut self.bufs {
+            if b.0.len() != n || b.1.len() != n {
+                // only if the state was replaced without a rebuild
+                *b = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
+            }
+            self.buf_ptrs
+                .push((SyncPtr(b.0.as_mut_ptr()), SyncPtr(b.1.as_mut_ptr())));
+        }
+        let bufs = &self.buf_ptrs[..];
+        let slots = &self.slots[..threads];
+        let (law, bx, dt, spec, background) =
+            (&self.law, self.bx, self.dt, self.spec, self.background);
+        let (le_vel_shift, spin) = (self.le_vel_shift, self.spec.fric);
+        let nl = &self.nl;
+        // closures capture this reference (Sync), not the raw fields one by one
+        let raw = &raw_parts;
+        let part = n.div_ceil(threads);
+        let chunk = np.div_ceil(threads).max(1);
+        let advance_history = kick;
+        let range = |k: usize| ((k * part).min(n), ((k + 1) * part).min(n));
+        // SAFETY (all three jobs): part k touches particle slots [lo, hi) = range(k) of the
+        // state and of every buffer in jobs 1 and 3, and in job 2 the pairs [k chunk, (k + 1)
+        // chunk) and member 0's force arrays (k = 0) or buffer k - 1; parts of one job are
+        // disjoint, each `run` returns only after all its parts are done, and `self` is
+        // borrowed meanwhile.
+        if phase1 != Phase1::None {
+            team.run(&|k| {
+                let (lo, hi) = range(k);
+                let mut span = unsafe { raw.span(lo, hi) };
+                if phase1 == Phase1::Integrate {
+                    let at = have_ref.then(|| unsafe {
+                        std::slice::from_raw_parts(raw.at_build.add(lo), hi - lo)
+                    });
+                    let m = integrate::first_half_span(&mut span, dt, spin, at);
+                    slots[k].0.store(m.max_disp2.to_bits(), Ordering::Relaxed);
+                    slots[k].1.store(m.max_radius.to_bits(), Ordering::Relaxed);
+                } else {
+                    integrate::zero_span(&mut span);
+                }
+            });
+        }
+        if phase1 == Phase1::Integrate {
+            // the same maxima, hence the same decision, as one thread's
+            let (mut m2, mut rmax) = (0.0f64, 0.0f64);
+            for s in slots {
+                m2 = m2.max(f64::from_bits(s.0.load(Ordering::Relaxed)));
+                rmax = rmax.max(f64::from_bits(s.1.load(Ordering::Relaxed)));
+            }
+            if !have_ref || nl.rebuild_due(m2, rmax, &bx) {
+                return false;
+            }
+        }
+        team.run(&|k| {
+            let (plo, phi) = ((k * chunk).min(np), ((k + 1) * chunk).min(np));
+            let inp = unsafe {
+                Inputs {
+                    law,
+                    bx,
+                    dt,
+                    le_vel_shift,
+                    advance_history,
+                    pos: std::slice::from_raw_parts(raw.pos.get(), n),
+                    vel: std::slice::from_raw_parts(raw.vel.get(), n),
+                    omega: std::slice::from_raw_parts(raw.omega.get(), n),
+                    radius: std::slice::from_raw_parts(raw.radius, n),
+                }
+            };
+            let (fp, tp) = if k == 0 {
+                (raw.force.get(), raw.torque.get())
+            } else {
+                (bufs[k - 1].0.get(), bufs[k - 1].1.get())
+            };
+            let (pc, oc, f, t) = unsafe {
+                (
+                    std::slice::from_raw_parts_mut(raw.pairs.get().add(plo), phi - plo),
+                    std::slice::from_raw_parts_mut(raw.obs.get().add(plo), phi - plo),
+                    std::slice::from_raw_parts_mut(fp, n),
+                    std::slice::from_raw_parts_mut(tp, n),
+                )
+            };
+            run_kernel(spec, observe, &inp, pc, oc, f, t);
+        });
+        team.run(&|k| {
+            let (lo, hi) = range(k);
+            let mut span = unsafe { raw.span(lo, hi) };
+            for b in bufs {
+                let (fb, tb) = unsafe {
+                    (
+                        std::slice::from_raw_parts_mut(b.0.get().add(lo), hi - lo),
+                        std::slice::from_raw_parts_mut(b.1.get().add(lo), hi - lo),
+                    )
+                };
+                integrate::add_and_clear(&mut span, fb, tb);
+            }
+            integrate::finish_span(&mut span, background, dt, kick, spin);
+        });
+        true
     }
 
     /// Affine isotropic rescale of box and positions by `s` (< 1 compresses); velocities are
@@ -518,9 +653,64 @@ fn force_team(threads: usize) -> Result<Option<crate::team::Team>, EngineError> 
         .map_err(|e| EngineError::Other(format!("cannot start {threads} threads: {e}")))
 }
 
+/// Raw views of the state, pair list and observation records for the members of a team job
+/// (see `Sim::team_job` for who touches what when).
+#[derive(Clone, Copy)]
+struct Raw {
+    pos: SyncPtr<V3>,
+    vel: SyncPtr<V3>,
+    omega: SyncPtr<V3>,
+    force: SyncPtr<V3>,
+    torque: SyncPtr<V3>,
+    mass: *const f64,
+    inv_mass: *const f64,
+    inv_inertia: *const f64,
+    radius: *const f64,
+    mobile: *const bool,
+    at_build: *const V3,
+    pairs: SyncPtr<Pair>,
+    obs: SyncPtr<PairObs>,
+}
+
+// SAFETY: shared only with the members of one `Team::run`, each dereferencing its own parts.
+unsafe impl Sync for Raw {}
+unsafe impl Send for Raw {}
+
+impl Raw {
+    /// The slots [lo, hi) as a span.
+    ///
+    /// # Safety
+    /// No other live reference may overlap the slots [lo, hi) of the per-particle arrays.
+    unsafe fn span<'a>(&self, lo: usize, hi: usize) -> Span<'a> {
+        let m = hi - lo;
+        unsafe {
+            Span {
+                pos: std::slice::from_raw_parts_mut(self.pos.get().add(lo), m),
+                vel: std::slice::from_raw_parts_mut(self.vel.get().add(lo), m),
+                omega: std::slice::from_raw_parts_mut(self.omega.get().add(lo), m),
+                force: std::slice::from_raw_parts_mut(self.force.get().add(lo), m),
+                torque: std::slice::from_raw_parts_mut(self.torque.get().add(lo), m),
+                mass: std::slice::from_raw_parts(self.mass.add(lo), m),
+                inv_mass: std::slice::from_raw_parts(self.inv_mass.add(lo), m),
+                inv_inertia: std::slice::from_raw_parts(self.inv_inertia.add(lo), m),
+                radius: std::slice::from_raw_parts(self.radius.add(lo), m),
+                mobile: std::slice::from_raw_parts(self.mobile.add(lo), m),
+            }
+        }
+    }
+}
+
 /// A raw pointer that may be shared with the force team (each member dereferences a disjoint
 /// part; see `Sim::evaluate`).
+#[derive(Debug)]
 struct SyncPtr<T>(*mut T);
+
+impl<T> Clone for SyncPtr<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T> Copy for SyncPtr<T> {}
 
 // SAFETY: only used to hand disjoint sub-slices to the members of a `Team::run`, which does not
 // return before they are done.

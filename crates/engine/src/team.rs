@@ -1,31 +1,50 @@
-//! A persistent team of worker threads for the per-step parallel force loop.
+//! A persistent team of worker threads for the per-step parallel phases of a step.
 //!
 //! Why not a rayon pool: a step lasts about a millisecond, and rayon's workers go to sleep
 //! between parallel sections; waking a sleeping vCPU cost about 0.4 ms of every 1 ms step on
 //! the benchmark machine, so two threads were slower than one (reference/perf/THROUGHPUT.md).
-//! The team's workers instead spin on an epoch counter between jobs, as MPI ranks busy-wait,
-//! and yield the core after a while without work (a run that is between steps for long, e.g.
-//! writing output, does not keep a core hot for ever).
+//! The team's workers instead spin between jobs, as MPI ranks busy-wait, and yield the core
+//! after a while without work (a run that is between steps for long, e.g. writing output, does
+//! not keep a core hot for ever).
 //!
-//! [`Team::run`] calls `job(k)` for every k in 0..threads: k = 0 on the calling thread, the
-//! others on the workers, and returns when all have finished. Which thread runs which k is
-//! fixed, so results that depend only on k are deterministic. A job must not panic (the pair
-//! kernel does not); a panicking worker aborts the process rather than hang the caller.
+//! [`Team::run`] calls `job(k)` exactly once for every *part* k in 0..threads and returns when
+//! all parts are done. Parts are claimed from a shared counter by whichever member is free:
+//! the caller claims first (part 0, usually) and the workers take the rest; a worker that the
+//! operating system has not scheduled (a loaded machine) leaves its part to the caller instead
+//! of making everyone wait for it. Results must therefore depend only on k, never on which
+//! thread ran it: then they are deterministic for a given thread count. A step is a few such
+//! jobs (integrate, pair loop, reduce) with the serial decisions between them on the caller.
+//! A job must not panic (the kernels do not); a panicking worker aborts the process rather than
+//! hang the caller.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
-/// Spins between checks before a waiting thread starts yielding its core.
+/// Spins between checks before a waiting worker starts yielding its core (about 1-4 ms).
 const SPINS_BEFORE_YIELD: u32 = 1 << 16;
+/// Spins of the caller waiting for a part a worker is running, before it yields (tens of us:
+/// a worker that stops running mid-part has been preempted, and the caller's core helps it
+/// only by being given away).
+const CALLER_SPINS_BEFORE_YIELD: u32 = 1 << 10;
+
+/// The low bits of [`Shared::state`] hold the next part to claim, the high bits the job count.
+const PART_BITS: u32 = 16;
+const PART_MASK: u64 = (1 << PART_BITS) - 1;
 
 type Job = dyn Fn(usize) + Sync;
 
+/// A value on a cache line of its own (the counters are written by different threads).
+#[repr(align(128))]
+struct Line<T>(T);
+
 struct Shared {
-    /// Incremented by `run` to start a job; workers wait for it to change.
-    epoch: AtomicU64,
-    /// Workers that finished the current job.
-    done: AtomicUsize,
+    /// (job number << PART_BITS) | next unclaimed part. A new job stores (number + 1, 0); a
+    /// member claims part k by a compare-exchange (number, k) -> (number, k + 1), so a claim can
+    /// only succeed for the job it read the pointer of (numbers never repeat).
+    state: Line<AtomicU64>,
+    /// Parts of the current job that are finished.
+    done: Line<AtomicUsize>,
     stop: AtomicBool,
     /// The current job, valid while a `run` is in progress (a fat pointer stored as two words).
     job: [AtomicUsize; 2],
@@ -46,10 +65,10 @@ impl std::fmt::Debug for Team {
     }
 }
 
-fn wait_until(mut ready: impl FnMut() -> bool) {
+fn wait_until(limit: u32, mut ready: impl FnMut() -> bool) {
     let mut spins = 0u32;
     while !ready() {
-        if spins < SPINS_BEFORE_YIELD {
+        if spins < limit {
             spins += 1;
             std::hint::spin_loop();
         } else {
@@ -58,12 +77,58 @@ fn wait_until(mut ready: impl FnMut() -> bool) {
     }
 }
 
+impl Shared {
+    /// Claim and run parts of the job numbered `number` until none is left; returns how many
+    /// this thread ran.
+    fn work(&self, number: u64, parts: usize) -> usize {
+        let mut ran = 0;
+        let mut s = self.state.0.load(Ordering::Acquire);
+        loop {
+            let k = (s & PART_MASK) as usize;
+            if s >> PART_BITS != number || k >= parts {
+                return ran;
+            }
+            let words = [
+                self.job[0].load(Ordering::Acquire),
+                self.job[1].load(Ordering::Acquire),
+            ];
+            match self
+                .state
+                .0
+                .compare_exchange_weak(s, s + 1, Ordering::AcqRel, Ordering::Acquire)
+            {
+                Ok(_) => {
+                    // SAFETY: the claim succeeded on (number, k), so the job was not replaced
+                    // since `state` read `number` (a new job is published only after every
+                    // part of this one is done, and this part was not); `run` stored a valid
+                    // `&Job` in these words before publishing `number` and does not return
+                    // (so the job outlives this call) until `done` counts every part.
+                    let job: &Job = unsafe { std::mem::transmute::<[usize; 2], &Job>(words) };
+                    let guard = AbortOnPanic;
+                    job(k);
+                    std::mem::forget(guard);
+                    self.done.0.fetch_add(1, Ordering::AcqRel);
+                    ran += 1;
+                    s = self.state.0.load(Ordering::Acquire);
+                }
+                Err(now) => s = now,
+            }
+        }
+    }
+}
+
 impl Team {
-    /// A team of `threads` (>= 2) members: the caller and `threads - 1` workers.
+    /// A team of `threads` (2 ..= 65535) members: the caller and `threads - 1` workers.
     pub fn new(threads: usize) -> std::io::Result<Team> {
+        if !(2..=PART_MASK as usize).contains(&threads) {
+            return Err(std::io::Error::other(format!(
+                "a force team of {threads} threads: allowed 2 ..= {PART_MASK}"
+            )));
+        }
         let shared = Arc::new(Shared {
-            epoch: AtomicU64::new(0),
-            done: AtomicUsize::new(0),
+            // job 0 is "done": no part left to claim
+            state: Line(AtomicU64::new(PART_MASK)),
+            done: Line(AtomicUsize::new(0)),
             stop: AtomicBool::new(false),
             job: [AtomicUsize::new(0), AtomicUsize::new(0)],
         });
@@ -75,26 +140,16 @@ impl Team {
                 .spawn(move || {
                     let mut seen = 0u64;
                     loop {
-                        wait_until(|| {
-                            sh.stop.load(Ordering::Acquire)
-                                || sh.epoch.load(Ordering::Acquire) != seen
+                        let mut s = 0;
+                        wait_until(SPINS_BEFORE_YIELD, || {
+                            s = sh.state.0.load(Ordering::Acquire);
+                            sh.stop.load(Ordering::Acquire) || s >> PART_BITS != seen
                         });
                         if sh.stop.load(Ordering::Acquire) {
                             return;
                         }
-                        seen = sh.epoch.load(Ordering::Acquire);
-                        let words = [
-                            sh.job[0].load(Ordering::Acquire),
-                            sh.job[1].load(Ordering::Acquire),
-                        ];
-                        // SAFETY: `run` stored a valid `&Job` in these two words before it
-                        // advanced the epoch, and does not return (so the job outlives this
-                        // call) until every worker has counted itself in `done`.
-                        let job: &Job = unsafe { std::mem::transmute::<[usize; 2], &Job>(words) };
-                        let guard = AbortOnPanic;
-                        job(k);
-                        std::mem::forget(guard);
-                        sh.done.fetch_add(1, Ordering::AcqRel);
+                        seen = s >> PART_BITS;
+                        sh.work(seen, threads);
                     }
                 })?;
             handles.push(h);
@@ -106,19 +161,29 @@ impl Team {
         })
     }
 
-    /// Run `job(k)` for k in 0..threads (k = 0 here, the rest on the workers) and wait for all.
+    /// Number of parts of a job (= members: the caller and the workers).
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// Run `job(k)` once for every k in 0..threads, on whichever members claim the parts (this
+    /// thread included), and wait for all.
     pub fn run(&self, job: &(dyn Fn(usize) + Sync)) {
         let sh = &self.shared;
         // SAFETY: erasing the lifetime is sound because this function does not return before
-        // every worker has finished with the job (the wait on `done` below).
+        // every part has finished (the wait on `done` below), and no part of this job can be
+        // claimed after that (the next job has a new number).
         let words = unsafe { std::mem::transmute::<&(dyn Fn(usize) + Sync), [usize; 2]>(job) };
+        let number = (sh.state.0.load(Ordering::Relaxed) >> PART_BITS) + 1;
         sh.job[0].store(words[0], Ordering::Release);
         sh.job[1].store(words[1], Ordering::Release);
-        sh.done.store(0, Ordering::Release);
-        sh.epoch.fetch_add(1, Ordering::AcqRel);
-        job(0);
-        let workers = self.threads - 1;
-        wait_until(|| sh.done.load(Ordering::Acquire) == workers);
+        sh.done.0.store(0, Ordering::Release);
+        sh.state.0.store(number << PART_BITS, Ordering::Release);
+        let parts = self.threads;
+        sh.work(number, parts);
+        wait_until(CALLER_SPINS_BEFORE_YIELD, || {
+            sh.done.0.load(Ordering::Acquire) == parts
+        });
     }
 }
 
@@ -148,9 +213,9 @@ mod tests {
     use std::sync::Mutex;
 
     #[test]
-    fn every_member_runs_once_per_job_with_its_index() {
+    fn every_part_runs_once_per_job() {
         let team = Team::new(3).unwrap();
-        for round in 0..1000u64 {
+        for round in 0..2000u64 {
             let seen = Mutex::new(Vec::new());
             team.run(&|k| seen.lock().unwrap().push((k, round)));
             let mut v = seen.into_inner().unwrap();
@@ -164,12 +229,34 @@ mod tests {
         let team = Team::new(2).unwrap();
         let input: Vec<f64> = (0..1000).map(|i| i as f64).collect();
         let out: Vec<AtomicU64> = (0..2).map(|_| AtomicU64::new(0)).collect();
-        team.run(&|k| {
-            let s: f64 = input[k * 500..(k + 1) * 500].iter().sum();
-            out[k].store(s.to_bits(), Ordering::Relaxed);
-        });
-        let a = f64::from_bits(out[0].load(Ordering::Relaxed));
-        let b = f64::from_bits(out[1].load(Ordering::Relaxed));
-        assert_eq!(a + b, 499500.0);
+        for _ in 0..100 {
+            team.run(&|k| {
+                let s: f64 = input[k * 500..(k + 1) * 500].iter().sum();
+                out[k].store(s.to_bits(), Ordering::Relaxed);
+            });
+            let a = f64::from_bits(out[0].load(Ordering::Relaxed));
+            let b = f64::from_bits(out[1].load(Ordering::Relaxed));
+            assert_eq!((a, b), (124750.0, 374750.0));
+        }
+    }
+
+    #[test]
+    fn consecutive_jobs_see_each_others_writes() {
+        // a job's writes are visible to the next job's parts, whoever runs them
+        let team = Team::new(2).unwrap();
+        let cells: Vec<AtomicU64> = (0..2).map(|_| AtomicU64::new(0)).collect();
+        for round in 1..3000u64 {
+            team.run(&|k| cells[k].store(round, Ordering::Relaxed));
+            team.run(&|k| {
+                let other = cells[1 - k].load(Ordering::Relaxed);
+                assert_eq!(other, round);
+            });
+        }
+    }
+
+    #[test]
+    fn too_many_threads_is_an_error() {
+        assert!(Team::new(1).is_err());
+        assert!(Team::new(1 << 20).is_err());
     }
 }
