@@ -23,6 +23,10 @@
 
 use crate::vec3::{axpy, dot, norm2, scale, V3};
 
+/// Below this relative loss of spring length^2 by the tangent-plane projection, the rescale
+/// to the old length uses its series (see [`TangentialLaw::step`]).
+const X_SERIES: f64 = 1e-6;
+
 /// Tangential law coefficients, validated by [`TangentialLaw::new`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TangentialLaw {
@@ -83,11 +87,24 @@ impl TangentialLaw {
         if advance && self.project {
             let old2 = norm2(*shear);
             if old2 > 0.0 {
+                // the reciprocal depends on the stored spring only: it is computed while the
+                // normal is (not after it, on the step's dependency chain)
+                let inv_old2 = 1.0 / old2;
                 let sn = dot(*shear, n);
                 axpy(shear, -sn, n);
-                let new2 = norm2(*shear);
-                if new2 > 0.0 {
-                    *shear = scale(*shear, (old2 / new2).sqrt());
+                // rescale to the old length: f = sqrt(old2 / new2) = (1 - x)^(-1/2) with
+                // x = sn^2 / old2 the relative loss of length^2 (new2 = old2 - sn^2: n is a
+                // unit vector). A contact's normal turns little per step (x ~ 1e-8 here), and
+                // for x < X_SERIES the series 1 + x/2 + 3x^2/8 is exact to rounding (next
+                // term 5x^3/16 < 3e-19): no square root. Otherwise the direct form.
+                let x = sn * sn * inv_old2;
+                if x < X_SERIES {
+                    *shear = scale(*shear, 1.0 + x * (0.5 + 0.375 * x));
+                } else {
+                    let new2 = norm2(*shear);
+                    if new2 > 0.0 {
+                        *shear = scale(*shear, (old2 / new2).sqrt());
+                    }
                 }
             }
         }
@@ -158,6 +175,33 @@ mod tests {
         let mut s = [1e-3, 1e-3, 0.0];
         law(false, false).step::<true>(n, [0.0; 3], &mut s, 1.0, 0.01, true);
         assert!(dot(s, n).abs() > 1e-4);
+    }
+
+    #[test]
+    fn small_rotations_keep_the_length_as_the_direct_rescale_does() {
+        // the normal turns by 1e-6 .. 1e-3 rad (x = sn^2 / |s|^2 from 1e-12 to 1e-6: the
+        // series branch), and once by 0.1 rad (the direct branch)
+        for (k, theta) in [1e-6f64, 1e-5, 1e-4, 5e-4, 9.9e-4, 0.1].iter().enumerate() {
+            let n = [theta.sin(), 0.0, theta.cos()];
+            let s0 = [2.5e-3, -1.5e-3, 0.0];
+            let len0 = norm2(s0).sqrt();
+            let mut s = s0;
+            law(true, false).step::<true>(n, [0.0; 3], &mut s, 1.0, 0.01, true);
+            assert!(dot(s, n).abs() < 1e-18, "case {k}: in plane {}", dot(s, n));
+            let rel = (norm2(s).sqrt() - len0).abs() / len0;
+            assert!(rel < 4e-16, "case {k}: relative length change {rel:e}");
+            // the direct form on the same projection
+            let mut d = s0;
+            let sn = dot(d, n);
+            axpy(&mut d, -sn, n);
+            let d = scale(d, (norm2(s0) / norm2(d)).sqrt());
+            for a in 0..3 {
+                assert!(
+                    (s[a] - d[a]).abs() <= 4.0 * f64::EPSILON * len0,
+                    "case {k}: {s:?} {d:?}"
+                );
+            }
+        }
     }
 
     #[test]
