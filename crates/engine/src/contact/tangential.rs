@@ -25,7 +25,7 @@ use crate::vec3::{axpy, dot, norm2, scale, V3};
 
 /// Below this relative loss of spring length^2 by the tangent-plane projection, the rescale
 /// to the old length uses its series (see [`TangentialLaw::step`]).
-const X_SERIES: f64 = 1e-6;
+pub(crate) const X_SERIES: f64 = 1e-6;
 
 /// Tangential law coefficients, validated by [`TangentialLaw::new`].
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,0 +1,174 @@
+//! The AVX2 pair loop (`force::run_kernel_with(true, ..)`, issue #6) gives the same bits as the
+//! scalar loop: forces, torques, springs, contact flags and observation records, with and
+//! without Lees-Edwards images, observation and spring advance, both Coulomb-cap conventions
+//! and the no-projection fault, on a compressed sheared state with many contacts, sliding ones
+//! among them. On a CPU without AVX2 both calls run the scalar loop (the test then checks
+//! nothing new, and says so).
+
+use granshear_engine::force::{run_kernel_with, Inputs, KernelSpec, PairObs};
+use granshear_engine::neighbor::Pair;
+use granshear_engine::prepare::{random_gas, sim_from_specimen};
+use granshear_engine::sim::Sim;
+use granshear_engine::vec3::V3;
+use granshear_scene::Scene;
+
+fn sheared_dense() -> Sim {
+    let text = r#"
+name = "simd"
+seed = 11
+[particles]
+count = 700
+[preparation]
+nu0 = 0.60
+mu0 = 0.0
+nu = 0.60
+gas_temperature = 1e-3
+[shear]
+rate = 5e-2
+strain = 1.0
+"#;
+    let sc = Scene::from_toml_str(text, "simd.toml").unwrap();
+    let gas = random_gas(&sc).unwrap();
+    let mut s = sim_from_specimen(&sc, &gas, 0.3, 1).unwrap();
+    s.set_shear_rate(sc.derived().rate);
+    for _ in 0..400 {
+        s.step(false);
+    }
+    // press the packing together: many overlaps, with the history the run built
+    s.scale_box(0.985);
+    s.rebuild();
+    for _ in 0..20 {
+        s.step(false);
+    }
+    s
+}
+
+struct Out {
+    force: Vec<V3>,
+    torque: Vec<V3>,
+    pairs: Vec<Pair>,
+    obs: Vec<PairObs>,
+}
+
+fn run(
+    s: &Sim,
+    pairs: &[Pair],
+    simd: bool,
+    spec: KernelSpec,
+    observe: bool,
+    advance: bool,
+    law_mod: impl Fn(&mut granshear_engine::contact::ContactLaw),
+) -> Out {
+    let mut law = s.law;
+    law_mod(&mut law);
+    let n = s.st.len();
+    let inp = Inputs {
+        law: &law,
+        bx: s.bx,
+        dt: s.dt,
+        le_vel_shift: true,
+        advance_history: advance,
+        pos: &s.st.pos,
+        vel: &s.st.vel,
+        omega: &s.st.omega,
+        radius: &s.st.radius,
+    };
+    let mut pairs = pairs.to_vec();
+    let mut obs = vec![PairObs::default(); pairs.len()];
+    let mut force = vec![[0.0; 3]; n];
+    let mut torque = vec![[0.0; 3]; n];
+    run_kernel_with(
+        simd,
+        spec,
+        observe,
+        &inp,
+        &mut pairs,
+        &mut obs,
+        &mut force,
+        &mut torque,
+    );
+    Out {
+        force,
+        torque,
+        pairs,
+        obs,
+    }
+}
+
+/// The same bits, or the first particle that differs.
+fn same(a: &[V3], b: &[V3], what: &str) {
+    assert_eq!(a.len(), b.len());
+    if let Some(k) = (0..a.len()).find(|&k| a[k].map(f64::to_bits) != b[k].map(f64::to_bits)) {
+        panic!("{what}: particle {k}: scalar {:?}, avx2 {:?}", a[k], b[k]);
+    }
+}
+
+#[test]
+fn avx2_matches_scalar_bits() {
+    let s = sheared_dense();
+    let touching = s.nl.pairs.iter().filter(|p| p.touch).count();
+    let springs = s.nl.pairs.iter().filter(|p| p.shear != [0.0; 3]).count();
+    eprintln!(
+        "{} pairs, {touching} touching, {springs} with a spring; avx2 available: {}",
+        s.nl.pairs.len(),
+        std::arch::is_x86_feature_detected!("avx2")
+    );
+    assert!(touching > 1000 && springs > 500, "too few contacts to test");
+    let mut slid = 0;
+    for le in [true, false] {
+        for observe in [false, true] {
+            for advance in [true, false] {
+                for variant in 0..4 {
+                    let spec = KernelSpec {
+                        fric: true,
+                        damp: true,
+                        le,
+                    };
+                    let m = |l: &mut granshear_engine::contact::ContactLaw| match variant {
+                        1 => l.tangential.cap_total = false,
+                        2 => l.tangential.project = false,
+                        _ => {}
+                    };
+                    // variant 3: springs turned well out of the tangent plane (the projection's
+                    // direct rescale instead of its series)
+                    let mut pairs = s.nl.pairs.clone();
+                    if variant == 3 {
+                        for p in pairs.iter_mut().filter(|p| p.touch) {
+                            p.shear[0] += 1e-4;
+                            p.shear[2] -= 2e-4;
+                        }
+                    }
+                    let a = run(&s, &pairs, false, spec, observe, advance, m);
+                    let b = run(&s, &pairs, true, spec, observe, advance, m);
+                    let what =
+                        format!("le {le} observe {observe} advance {advance} variant {variant}");
+                    same(&a.force, &b.force, &format!("force, {what}"));
+                    same(&a.torque, &b.torque, &format!("torque, {what}"));
+                    for (p, q) in a.pairs.iter().zip(&b.pairs) {
+                        assert_eq!(
+                            (p.i, p.j, p.img, p.touch),
+                            (q.i, q.j, q.img, q.touch),
+                            "{what}"
+                        );
+                        assert_eq!(
+                            p.shear.map(f64::to_bits),
+                            q.shear.map(f64::to_bits),
+                            "spring, {what}"
+                        );
+                    }
+                    if observe {
+                        for (p, q) in a.obs.iter().zip(&b.obs) {
+                            assert_eq!(p.f.map(f64::to_bits), q.f.map(f64::to_bits), "{what}");
+                            assert_eq!(p.sliding, q.sliding, "{what}");
+                        }
+                        slid += a.obs.iter().filter(|o| o.sliding).count();
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        slid > 100,
+        "too few sliding contacts to test the cap: {slid}"
+    );
+}
