@@ -31,7 +31,14 @@ fn table_1_specimens_n2000() {
             sp.z0, sp.p0, sp.ke_final, sp.wall_time_s
         );
         match paper {
-            Some(_) => assert!(sp.z0 > 4.0 && sp.p0 > 5e-4, "{name} is not a packing"),
+            // The decks' mu0 is chosen for p0* ~ 2e-3 as the paper did (PROTOCOL.md): p0*
+            // within a factor 2 of the table and Z0 within 0.6 of it (measured +0.18 .. +0.45).
+            Some((z0, p0)) => assert!(
+                sp.p0 > 0.5 * p0 && sp.p0 < 2.0 * p0 && (sp.z0 - z0).abs() < 0.6,
+                "{name}: Z0 {}, p0* {:.3e} not near the table ({z0}, {p0:.3e})",
+                sp.z0,
+                sp.p0
+            ),
             None => assert!(sp.z0 < 0.1 && sp.p0.abs() < 1e-6, "{name} is not a gas"),
         }
     }
