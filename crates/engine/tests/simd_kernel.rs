@@ -1,5 +1,5 @@
-//! The AVX2 pair loop (`force::run_kernel_with(true, ..)`, issue #6) gives the same bits as the
-//! scalar loop: forces, torques, springs, contact flags and observation records, with and
+//! The AVX2 pair loops (`force::run_kernel_with(1 or 2, ..)`, issue #6) give the same bits as
+//! the scalar loop: forces, torques, springs, contact flags and observation records, with and
 //! without Lees-Edwards images, observation and spring advance, both Coulomb-cap conventions
 //! and the no-projection fault, on a compressed sheared state with many contacts, sliding ones
 //! among them. On a CPU without AVX2 both calls run the scalar loop (the test then checks
@@ -53,7 +53,7 @@ struct Out {
 fn run(
     s: &Sim,
     pairs: &[Pair],
-    simd: bool,
+    simd: u8,
     spec: KernelSpec,
     observe: bool,
     advance: bool,
@@ -138,30 +138,31 @@ fn avx2_matches_scalar_bits() {
                             p.shear[2] -= 2e-4;
                         }
                     }
-                    let a = run(&s, &pairs, false, spec, observe, advance, m);
-                    let b = run(&s, &pairs, true, spec, observe, advance, m);
-                    let what =
-                        format!("le {le} observe {observe} advance {advance} variant {variant}");
-                    same(&a.force, &b.force, &format!("force, {what}"));
-                    same(&a.torque, &b.torque, &format!("torque, {what}"));
-                    for (p, q) in a.pairs.iter().zip(&b.pairs) {
-                        assert_eq!(
-                            (p.i, p.j, p.img, p.touch),
-                            (q.i, q.j, q.img, q.touch),
-                            "{what}"
-                        );
-                        assert_eq!(
-                            p.shear.map(f64::to_bits),
-                            q.shear.map(f64::to_bits),
-                            "spring, {what}"
-                        );
-                    }
-                    if observe {
-                        for (p, q) in a.obs.iter().zip(&b.obs) {
-                            assert_eq!(p.f.map(f64::to_bits), q.f.map(f64::to_bits), "{what}");
-                            assert_eq!(p.sliding, q.sliding, "{what}");
+                    let a = run(&s, &pairs, 0, spec, observe, advance, m);
+                    for level in [1u8, 2] {
+                        let b = run(&s, &pairs, level, spec, observe, advance, m);
+                        let what = format!("level {level} le {le} observe {observe} advance {advance} variant {variant}");
+                        same(&a.force, &b.force, &format!("force, {what}"));
+                        same(&a.torque, &b.torque, &format!("torque, {what}"));
+                        for (p, q) in a.pairs.iter().zip(&b.pairs) {
+                            assert_eq!(
+                                (p.i, p.j, p.img, p.touch),
+                                (q.i, q.j, q.img, q.touch),
+                                "{what}"
+                            );
+                            assert_eq!(
+                                p.shear.map(f64::to_bits),
+                                q.shear.map(f64::to_bits),
+                                "spring, {what}"
+                            );
                         }
-                        slid += a.obs.iter().filter(|o| o.sliding).count();
+                        if observe {
+                            for (p, q) in a.obs.iter().zip(&b.obs) {
+                                assert_eq!(p.f.map(f64::to_bits), q.f.map(f64::to_bits), "{what}");
+                                assert_eq!(p.sliding, q.sliding, "{what}");
+                            }
+                            slid += a.obs.iter().filter(|o| o.sliding).count();
+                        }
                     }
                 }
             }
