@@ -80,8 +80,11 @@ pub struct Moved {
 /// `spin`: integrate angular velocities (frictional kernels only).
 pub fn first_half_span(s: &mut Span, dt: f64, spin: bool, at_build: Option<&[V3]>) -> Moved {
     let h = 0.5 * dt;
-    let mut m2 = 0.0f64;
-    let mut rmax = 0.0f64;
+    // Four running maxima each (slot i goes to lane i % 4), combined at the end: max is exact
+    // and order-free (NaN is skipped either way), so this is the one-chain result, without a
+    // chain of dependent max operations through every particle.
+    let mut m2 = [0.0f64; 4];
+    let mut rmax = [0.0f64; 4];
     for i in 0..s.pos.len() {
         if s.mobile[i] {
             half_kick(s, i, h, spin);
@@ -93,16 +96,17 @@ pub fn first_half_span(s: &mut Span, dt: f64, spin: bool, at_build: Option<&[V3]
         p[2] += dt * v[2];
         s.force[i] = [0.0; 3];
         s.torque[i] = [0.0; 3];
-        rmax = rmax.max(s.radius[i]);
+        let lane = i % 4;
+        rmax[lane] = rmax[lane].max(s.radius[i]);
         if let Some(q) = at_build {
             let (p, q) = (s.pos[i], q[i]);
             let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-            m2 = m2.max(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            m2[lane] = m2[lane].max(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
         }
     }
     Moved {
-        max_disp2: m2,
-        max_radius: rmax,
+        max_disp2: m2[0].max(m2[1]).max(m2[2].max(m2[3])),
+        max_radius: rmax[0].max(rmax[1]).max(rmax[2].max(rmax[3])),
     }
 }
 
