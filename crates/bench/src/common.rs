@@ -25,10 +25,19 @@ pub fn default_cache() -> PathBuf {
     ))
 }
 
+/// Friction during the quick preparation's compression. 0.5 jams the nu = 0.60 packing within
+/// the shortened stages (Z0 = 3.6-4.0, p0* ~ 3e-4..7e-4 for N = 500..32000), as in every
+/// throughput table of reference/perf before 2026-12-13 21:23; the deck's mu0 = 0.25 (chosen
+/// since then for the paper's p0* with the full protocol) leaves it unjammed with the short one
+/// (Z0 = 0.10-0.17, p0* ~ 3e-7), a different benchmark.
+pub const QUICK_MU0: f64 = 0.5;
+
 /// Shorten the preparation so that N = 32000 prepares in about a minute: the benchmark needs a
 /// dense frictional packing at the scene's nu, not the paper's slow protocol (t* = 1.9e4).
-/// Times in t* (dimensionless with sqrt(rho_p d^3 / k_n)).
+/// Times in t* (dimensionless with sqrt(rho_p d^3 / k_n)); the compression friction is
+/// [`QUICK_MU0`].
 pub fn quick_preparation(scene: &mut Scene) {
+    scene.preparation.mu0 = QUICK_MU0;
     let p = &mut scene.preparation;
     p.gas_time = p.gas_time.min(20.0);
     p.compression_time = p.compression_time.min(300.0);
