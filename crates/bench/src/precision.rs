@@ -42,7 +42,8 @@ pub struct Point {
     pub reference: f64,
     /// |value / reference - 1| (or |value - reference| for Z, in contacts per particle).
     pub error: f64,
-    /// Standard error of the mean of `value` (steady shear), NaN otherwise.
+    /// Standard error of the mean of `value` (steady shear), NaN otherwise: relative to
+    /// `reference` for the p* tests (like `error`), absolute (contacts per particle) for Z.
     pub noise: f64,
 }
 

@@ -190,7 +190,9 @@ fn precision_part(sec: &mut Section, base: &Scene, points: &[precision::Point], 
             ));
         }
         if let Some(p) = at("steady_p", code) {
-            let rel_noise = std::f64::consts::SQRT_2 * p.noise / p.reference.abs();
+            // `noise` of a steady_p point is already relative (s.e.m. / reference); both runs
+            // carry it, so the difference has sqrt(2) times that error.
+            let rel_noise = std::f64::consts::SQRT_2 * p.noise;
             let ok = p.error <= NOISE_FACTOR * rel_noise;
             sec.verdicts.push(verdict(
                 &format!("steady p* against dt/t_c = 1/200 ({code})"),
