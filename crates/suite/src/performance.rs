@@ -250,3 +250,56 @@ fn precision_part(sec: &mut Section, base: &Scene, points: &[precision::Point], 
             .push(format!("work-precision plots not written: {e:#}")),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(
+        test: &'static str,
+        code: &'static str,
+        dt: f64,
+        error: f64,
+        noise: f64,
+    ) -> precision::Point {
+        precision::Point {
+            test,
+            code,
+            dt_over_tc: dt,
+            skin: 0.2,
+            seconds: 1.0,
+            value: 1.0 + error,
+            reference: 1.0,
+            error,
+            noise,
+        }
+    }
+
+    /// The accuracy verdicts at the default dt/t_c can fail: each tolerance is crossed once.
+    #[test]
+    fn precision_verdicts_pass_and_fail() {
+        let dir = tempfile::tempdir().unwrap();
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let base = Scene::load(&repo.join("decks/paper/packing_nu060_r1e-3.toml")).unwrap();
+        let dt = base.integration.dt_over_tc;
+        let verdicts = |pts: Vec<precision::Point>| {
+            let mut sec = Section::default();
+            precision_part(&mut sec, &base, &pts, dir.path());
+            sec.verdicts.iter().map(|v| v.status).collect::<Vec<_>>()
+        };
+        let good = vec![
+            point("restitution", "granshear", dt, 0.004, f64::NAN),
+            point("steady_p", "granshear", dt, 0.03, 0.02),
+            point("elastic_gas", "granshear", dt, 5e-4, f64::NAN),
+            point("restitution", "granshear", 0.1, 0.05, f64::NAN),
+        ];
+        assert_eq!(verdicts(good), vec![Status::Pass; 3]);
+        let bad = vec![
+            point("restitution", "granshear", dt, 0.006, f64::NAN),
+            // 3 sqrt(2) x 2 % = 8.5 %: a 9 % gap fails
+            point("steady_p", "granshear", dt, 0.09, 0.02),
+            point("elastic_gas", "granshear", dt, 2e-3, f64::NAN),
+        ];
+        assert_eq!(verdicts(bad), vec![Status::Fail; 3]);
+    }
+}
