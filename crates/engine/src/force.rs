@@ -197,29 +197,17 @@ pub fn run_kernel_with(
         #[cfg(target_arch = "x86_64")]
         // SAFETY: AVX2 is present; the slices are those the scalar loop takes.
         unsafe {
-            match (simd > 1, spec.le, obs_on) {
-                (false, false, false) => {
-                    avx2::pair_loop::<false, false>(inp, pairs, obs, force, torque)
-                }
-                (false, false, true) => {
-                    avx2::pair_loop::<false, true>(inp, pairs, obs, force, torque)
-                }
-                (false, true, false) => {
-                    avx2::pair_loop::<true, false>(inp, pairs, obs, force, torque)
-                }
-                (false, true, true) => {
-                    avx2::pair_loop::<true, true>(inp, pairs, obs, force, torque)
-                }
-                (true, false, false) => {
+            match (spec.le, obs_on) {
+                (false, false) => {
                     avx2::pair_loop_packed::<false, false>(inp, pairs, obs, force, torque)
                 }
-                (true, false, true) => {
+                (false, true) => {
                     avx2::pair_loop_packed::<false, true>(inp, pairs, obs, force, torque)
                 }
-                (true, true, false) => {
+                (true, false) => {
                     avx2::pair_loop_packed::<true, false>(inp, pairs, obs, force, torque)
                 }
-                (true, true, true) => {
+                (true, true) => {
                     avx2::pair_loop_packed::<true, true>(inp, pairs, obs, force, torque)
                 }
             }
@@ -238,10 +226,11 @@ pub fn run_kernel_with(
     }
 }
 
-/// Which pair loop [`run_kernel`] uses for the kernels that have AVX2 versions: 0 scalar,
-/// 1 AVX2, 2 AVX2 with the touching pairs packed (the default where the CPU has AVX2). The
-/// environment variable `GRANSHEAR_SIMD` = 0, 1 or 2 picks one (A/B measurements); decided
-/// once per process. Every choice gives the same bits, so it does not affect results.
+/// Which pair loop [`run_kernel`] uses for the kernels that have an AVX2 version: 0 scalar,
+/// 1 AVX2 with the touching pairs packed (the default where the CPU has AVX2). The environment
+/// variable `GRANSHEAR_SIMD=0` forces the scalar loop (A/B measurements); decided once per
+/// process. Both give the same bits, so the choice does not affect results. (An unpacked AVX2
+/// loop, level 1 of 91725a3, was slower than the packed one and is gone.)
 pub fn simd_level() -> u8 {
     static LEVEL: std::sync::OnceLock<u8> = std::sync::OnceLock::new();
     *LEVEL.get_or_init(|| {
@@ -251,8 +240,7 @@ pub fn simd_level() -> u8 {
             .map(str::trim)
         {
             Some("0") => 0,
-            Some("1") => 1,
-            _ => 2,
+            _ => 1,
         };
         if avx2::available() {
             want
@@ -300,276 +288,6 @@ mod avx2 {
                 _mm256_i64gather_pd::<8>(base.add(2), idx3),
             ]
         }
-    }
-
-    /// [`super::pair_loop`] for FRIC = DAMP = true on AVX2.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2; `force`, `torque`, `inp.pos`, `inp.vel`, `inp.omega` and
-    /// `inp.radius` must hold every particle index of `pairs`; `obs` at least as many entries
-    /// as `pairs` when OBS.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn pair_loop<const LE: bool, const OBS: bool>(
-        inp: &Inputs,
-        pairs: &mut [Pair],
-        obs: &mut [PairObs],
-        force: &mut [V3],
-        torque: &mut [V3],
-    ) {
-        let bx = inp.bx;
-        let law = inp.law;
-        let tl = &law.tangential;
-        let advance = inp.advance_history;
-        let project = advance && tl.project;
-        let shear_vel = if inp.le_vel_shift { bx.shear_vel } else { 0.0 };
-        let np = pairs.len();
-        let main = np - np % 4;
-        let pos = inp.pos.as_ptr() as *const f64;
-        let vel = inp.vel.as_ptr() as *const f64;
-        let omg = inp.omega.as_ptr() as *const f64;
-        let rad = inp.radius.as_ptr();
-        let s = _mm256_set1_pd;
-        let (l0, l1, l2, off, sv) = (
-            s(bx.l[0]),
-            s(bx.l[1]),
-            s(bx.l[2]),
-            s(bx.offset),
-            s(shear_vel),
-        );
-        let (zero, one) = (_mm256_setzero_pd(), s(1.0));
-        let sign = s(-0.0);
-        let (half, c375, xser) = (s(0.5), s(0.375), s(crate::contact::tangential::X_SERIES));
-        let (kn, neg_gn, mu) = (s(law.kn), s(-law.gamma_n), s(tl.mu));
-        let (neg_kt, neg_gt, gt) = (s(-tl.kt), s(-tl.gamma_t), s(tl.gamma_t));
-        let neg_inv_kt = s(-1.0 / tl.kt);
-        let dtv = s(inp.dt);
-        let reset = tl.kt > 0.0;
-        let mut k = 0;
-        while k < main {
-            let q = [pairs[k], pairs[k + 1], pairs[k + 2], pairs[k + 3]];
-            let iv = q.map(|p| p.i as i64);
-            let jv = q.map(|p| p.j as i64);
-            let ii = _mm256_set_epi64x(iv[3], iv[2], iv[1], iv[0]);
-            let jj = _mm256_set_epi64x(jv[3], jv[2], jv[1], jv[0]);
-            let three = _mm256_set1_epi64x(3);
-            // 3 * index without a 64-bit multiply: i + i + i
-            let ii3 = _mm256_add_epi64(_mm256_add_epi64(ii, ii), ii);
-            let jj3 = _mm256_add_epi64(_mm256_add_epi64(jj, jj), jj);
-            let _ = three;
-            let img = |c: usize| {
-                _mm256_set_pd(
-                    q[3].img[c] as f64,
-                    q[2].img[c] as f64,
-                    q[1].img[c] as f64,
-                    q[0].img[c] as f64,
-                )
-            };
-            let (ix, iy, iz) = (img(0), img(1), img(2));
-            let (pi, pj) = unsafe { (gather3(pos, ii3), gather3(pos, jj3)) };
-            let mut sx = _mm256_mul_pd(ix, l0);
-            if LE {
-                sx = _mm256_add_pd(sx, _mm256_mul_pd(iz, off));
-            }
-            let d0 = _mm256_sub_pd(_mm256_sub_pd(pi[0], pj[0]), sx);
-            let d1 = _mm256_sub_pd(_mm256_sub_pd(pi[1], pj[1]), _mm256_mul_pd(iy, l1));
-            let d2 = _mm256_sub_pd(_mm256_sub_pd(pi[2], pj[2]), _mm256_mul_pd(iz, l2));
-            let r2 = _mm256_add_pd(
-                _mm256_add_pd(_mm256_mul_pd(d0, d0), _mm256_mul_pd(d1, d1)),
-                _mm256_mul_pd(d2, d2),
-            );
-            let (ri, rj) = unsafe {
-                (
-                    _mm256_i64gather_pd::<8>(rad, ii),
-                    _mm256_i64gather_pd::<8>(rad, jj),
-                )
-            };
-            let rsum = _mm256_add_pd(ri, rj);
-            // touching unless r2 >= rsum^2 (NaN counts as touching, as in the scalar loop)
-            let touch = _mm256_cmp_pd::<_CMP_NGE_UQ>(r2, _mm256_mul_pd(rsum, rsum));
-            let m = _mm256_movemask_pd(touch);
-            if m == 0 {
-                for (l, p) in pairs[k..k + 4].iter_mut().enumerate() {
-                    if p.touch {
-                        p.touch = false;
-                        p.shear = [0.0; 3];
-                    }
-                    if OBS {
-                        obs[k + l] = PairObs::default();
-                    }
-                }
-                k += 4;
-                continue;
-            }
-            let r = _mm256_sqrt_pd(r2);
-            let inv = _mm256_div_pd(one, r);
-            let n = [
-                _mm256_mul_pd(d0, inv),
-                _mm256_mul_pd(d1, inv),
-                _mm256_mul_pd(d2, inv),
-            ];
-            let overlap = _mm256_sub_pd(rsum, r);
-            let (vi, vj) = unsafe { (gather3(vel, ii3), gather3(vel, jj3)) };
-            let mut vr = [
-                _mm256_sub_pd(vi[0], vj[0]),
-                _mm256_sub_pd(vi[1], vj[1]),
-                _mm256_sub_pd(vi[2], vj[2]),
-            ];
-            if LE {
-                vr[0] = _mm256_sub_pd(vr[0], _mm256_mul_pd(iz, sv));
-            }
-            let dot = |a: &[__m256d; 3], b: &[__m256d; 3]| {
-                _mm256_add_pd(
-                    _mm256_add_pd(_mm256_mul_pd(a[0], b[0]), _mm256_mul_pd(a[1], b[1])),
-                    _mm256_mul_pd(a[2], b[2]),
-                )
-            };
-            let vn = dot(&vr, &n);
-            let (wi, wj) = unsafe { (gather3(omg, ii3), gather3(omg, jj3)) };
-            let w = [
-                _mm256_add_pd(_mm256_mul_pd(ri, wi[0]), _mm256_mul_pd(rj, wj[0])),
-                _mm256_add_pd(_mm256_mul_pd(ri, wi[1]), _mm256_mul_pd(rj, wj[1])),
-                _mm256_add_pd(_mm256_mul_pd(ri, wi[2]), _mm256_mul_pd(rj, wj[2])),
-            ];
-            let cross = |a: &[__m256d; 3], b: &[__m256d; 3]| {
-                [
-                    _mm256_sub_pd(_mm256_mul_pd(a[1], b[2]), _mm256_mul_pd(a[2], b[1])),
-                    _mm256_sub_pd(_mm256_mul_pd(a[2], b[0]), _mm256_mul_pd(a[0], b[2])),
-                    _mm256_sub_pd(_mm256_mul_pd(a[0], b[1]), _mm256_mul_pd(a[1], b[0])),
-                ]
-            };
-            let wxn = cross(&w, &n);
-            let vt = [0, 1, 2]
-                .map(|a| _mm256_sub_pd(_mm256_sub_pd(vr[a], _mm256_mul_pd(vn, n[a])), wxn[a]));
-            // normal force: spring plus dashpot
-            let fel = _mm256_mul_pd(kn, overlap);
-            let fnm = _mm256_add_pd(fel, _mm256_mul_pd(neg_gn, vn));
-            let fnv = [0, 1, 2].map(|a| _mm256_mul_pd(fnm, n[a]));
-            let cap_n = if tl.cap_total {
-                _mm256_andnot_pd(sign, fnm)
-            } else {
-                fel
-            };
-            // tangential spring
-            let sh = |c: usize| {
-                _mm256_set_pd(q[3].shear[c], q[2].shear[c], q[1].shear[c], q[0].shear[c])
-            };
-            let mut sp = [sh(0), sh(1), sh(2)];
-            if project {
-                let old2 = dot(&sp, &sp);
-                let has = _mm256_cmp_pd::<_CMP_GT_OQ>(old2, zero);
-                let inv_old2 = _mm256_div_pd(one, old2);
-                let sn = dot(&sp, &n);
-                let neg_sn = _mm256_xor_pd(sn, sign);
-                let pr = [0, 1, 2].map(|a| _mm256_add_pd(sp[a], _mm256_mul_pd(neg_sn, n[a])));
-                let x = _mm256_mul_pd(_mm256_mul_pd(sn, sn), inv_old2);
-                let series = _mm256_add_pd(
-                    one,
-                    _mm256_mul_pd(x, _mm256_add_pd(half, _mm256_mul_pd(c375, x))),
-                );
-                let use_series = _mm256_cmp_pd::<_CMP_LT_OQ>(x, xser);
-                // the direct form (a division and a square root) only if a touching lane with
-                // a spring needs it: rare (the normal turns far less than 1e-3 rad per step)
-                let need = _mm256_andnot_pd(use_series, _mm256_and_pd(has, touch));
-                let factor = if _mm256_movemask_pd(need) != 0 {
-                    let new2 = dot(&pr, &pr);
-                    let direct = _mm256_sqrt_pd(_mm256_div_pd(old2, new2));
-                    let direct =
-                        _mm256_blendv_pd(one, direct, _mm256_cmp_pd::<_CMP_GT_OQ>(new2, zero));
-                    _mm256_blendv_pd(direct, series, use_series)
-                } else {
-                    series
-                };
-                for a in 0..3 {
-                    sp[a] = _mm256_blendv_pd(sp[a], _mm256_mul_pd(pr[a], factor), has);
-                }
-            }
-            if advance {
-                for a in 0..3 {
-                    sp[a] = _mm256_add_pd(sp[a], _mm256_mul_pd(dtv, vt[a]));
-                }
-            }
-            let cap = _mm256_mul_pd(mu, cap_n);
-            let mut ft = [0, 1, 2]
-                .map(|a| _mm256_add_pd(_mm256_mul_pd(sp[a], neg_kt), _mm256_mul_pd(neg_gt, vt[a])));
-            let f2 = dot(&ft, &ft);
-            let sliding = _mm256_and_pd(
-                _mm256_cmp_pd::<_CMP_GT_OQ>(f2, _mm256_mul_pd(cap, cap)),
-                touch,
-            );
-            // the cap (a square root and a division) only if a touching lane slides
-            if _mm256_movemask_pd(sliding) != 0 {
-                let sc = _mm256_div_pd(cap, _mm256_sqrt_pd(f2));
-                let sc = _mm256_blendv_pd(zero, sc, _mm256_cmp_pd::<_CMP_GT_OQ>(f2, zero));
-                let ftc = [0, 1, 2].map(|a| _mm256_mul_pd(ft[a], sc));
-                if reset {
-                    for a in 0..3 {
-                        let back = _mm256_mul_pd(
-                            _mm256_add_pd(ftc[a], _mm256_mul_pd(gt, vt[a])),
-                            neg_inv_kt,
-                        );
-                        sp[a] = _mm256_blendv_pd(sp[a], back, sliding);
-                    }
-                }
-                for a in 0..3 {
-                    ft[a] = _mm256_blendv_pd(ft[a], ftc[a], sliding);
-                }
-            }
-            let fv = [0, 1, 2].map(|a| _mm256_add_pd(fnv[a], ft[a]));
-            let t = cross(&n, &ft);
-            let ti = [0, 1, 2].map(|a| _mm256_mul_pd(ri, t[a]));
-            let tj = [0, 1, 2].map(|a| _mm256_mul_pd(rj, t[a]));
-            let (fv, ti, tj, sp) = unsafe {
-                (
-                    fv.map(|v| lanes(v)),
-                    ti.map(|v| lanes(v)),
-                    tj.map(|v| lanes(v)),
-                    sp.map(|v| lanes(v)),
-                )
-            };
-            let slide = _mm256_movemask_pd(sliding);
-            for l in 0..4 {
-                let p = &mut pairs[k + l];
-                if m & (1 << l) == 0 {
-                    if p.touch {
-                        p.touch = false;
-                        p.shear = [0.0; 3];
-                    }
-                    if OBS {
-                        obs[k + l] = PairObs::default();
-                    }
-                    continue;
-                }
-                p.touch = true;
-                p.shear = [sp[0][l], sp[1][l], sp[2][l]];
-                let f = [fv[0][l], fv[1][l], fv[2][l]];
-                let (i, j) = (p.i as usize, p.j as usize);
-                let fi = &mut force[i];
-                fi[0] += f[0];
-                fi[1] += f[1];
-                fi[2] += f[2];
-                let fj = &mut force[j];
-                fj[0] -= f[0];
-                fj[1] -= f[1];
-                fj[2] -= f[2];
-                let a = &mut torque[i];
-                a[0] -= ti[0][l];
-                a[1] -= ti[1][l];
-                a[2] -= ti[2][l];
-                let b = &mut torque[j];
-                b[0] -= tj[0][l];
-                b[1] -= tj[1][l];
-                b[2] -= tj[2][l];
-                if OBS {
-                    obs[k + l] = PairObs {
-                        f,
-                        sliding: slide & (1 << l) != 0,
-                    };
-                }
-            }
-            k += 4;
-        }
-        let tail_obs = if OBS { &mut obs[main..] } else { &mut obs[..0] };
-        super::pair_loop::<true, true, LE, OBS>(inp, &mut pairs[main..], tail_obs, force, torque);
     }
 
     /// For each 4-bit lane mask, the 32-bit lane indices that move the selected 64-bit lanes

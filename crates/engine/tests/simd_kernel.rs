@@ -1,8 +1,8 @@
-//! The AVX2 pair loops (`force::run_kernel_with(1 or 2, ..)`, issue #6) give the same bits as
+//! The AVX2 pair loop (`force::run_kernel_with(1, ..)`, packed, issue #6) gives the same bits as
 //! the scalar loop: forces, torques, springs, contact flags and observation records, with and
 //! without Lees-Edwards images, observation and spring advance, both Coulomb-cap conventions
 //! and the no-projection fault, on a compressed sheared state with many contacts, sliding ones
-//! among them. On a CPU without AVX2 both calls run the scalar loop (the test then checks
+//! among them. On a CPU without AVX2 the call runs the scalar loop (the test then checks
 //! nothing new, and says so).
 
 use granshear_engine::force::{run_kernel_with, Inputs, KernelSpec, PairObs};
@@ -139,7 +139,7 @@ fn avx2_matches_scalar_bits() {
                         }
                     }
                     let a = run(&s, &pairs, 0, spec, observe, advance, m);
-                    for level in [1u8, 2] {
+                    for level in [1u8] {
                         let b = run(&s, &pairs, level, spec, observe, advance, m);
                         let what = format!("level {level} le {le} observe {observe} advance {advance} variant {variant}");
                         same(&a.force, &b.force, &format!("force, {what}"));
