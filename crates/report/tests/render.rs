@@ -267,7 +267,10 @@ fn report_writes_html_markdown_json_with_verdicts() {
     );
     let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
     assert!(md.contains("**Overall: FAIL**") && md.contains("| **FAIL** |"));
-    assert!(md.contains("| N | steps/s |\n|---|---|\n| 2000 | 4134 |"), "{md}");
+    assert!(
+        md.contains("| N | steps/s |\n|---|---|\n| 2000 | 4134 |"),
+        "{md}"
+    );
     let back: Report =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap())
             .unwrap();
