@@ -149,22 +149,6 @@ pub fn finish_span(s: &mut Span, b: f64, dt: f64, kick: bool, spin: bool) {
     }
 }
 
-/// First half kick and drift of every particle (force and torque are left as they were).
-pub fn first_half(st: &mut State, dt: f64, spin: bool) {
-    let h = 0.5 * dt;
-    let mut s = Span::all(st);
-    for i in 0..s.pos.len() {
-        if s.mobile[i] {
-            half_kick(&mut s, i, h, spin);
-        }
-        let v = s.vel[i];
-        let p = &mut s.pos[i];
-        p[0] += dt * v[0];
-        p[1] += dt * v[1];
-        p[2] += dt * v[2];
-    }
-}
-
 /// Second half kick of every particle.
 pub fn second_half(st: &mut State, dt: f64, spin: bool) {
     finish_span(&mut Span::all(st), 0.0, dt, true, spin);

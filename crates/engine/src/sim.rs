@@ -157,15 +157,7 @@ impl Sim {
     ) -> Result<Sim, EngineError> {
         let threads = threads.max(1);
         let pool = force_team(threads)?;
-        let n = st.len();
         let np = nl.pairs.len();
-        let bufs = if threads > 1 {
-            (1..threads)
-                .map(|_| (vec![[0.0; 3]; n], vec![[0.0; 3]; n]))
-                .collect()
-        } else {
-            Vec::new()
-        };
         Ok(Sim {
             st,
             bx,
@@ -182,7 +174,7 @@ impl Sim {
             sort_min_n: SORT_MIN_N,
             threads,
             pool,
-            bufs,
+            bufs: Vec::new(),
             buf_ptrs: Vec::with_capacity(threads),
             slots: (0..threads).map(|_| Slot::default()).collect(),
         })
@@ -221,20 +213,6 @@ impl Sim {
         let np = self.nl.pairs.len();
         if self.obs.len() < np {
             self.obs.resize(np, PairObs::default());
-        }
-        let n = self.st.len();
-        if self.threads > 1 {
-            // Buffers stay zero outside a team job; a changed particle count starts afresh.
-            self.bufs
-                .resize_with(self.threads - 1, || (Vec::new(), Vec::new()));
-            for b in &mut self.bufs {
-                if b.0.len() != n {
-                    b.0.clear();
-                    b.0.resize(n, [0.0; 3]);
-                    b.1.clear();
-                    b.1.resize(n, [0.0; 3]);
-                }
-            }
         }
     }
 
@@ -392,6 +370,22 @@ impl Sim {
         let threads = team.threads();
         let n = self.st.len();
         let np = self.nl.pairs.len();
+        // Size the scratch before any pointer into it is taken: the observation records for
+        // every pair, and one zeroed force/torque buffer pair per member 1.. (allocated on the
+        // first job and when the particle count changes, then kept zero between jobs).
+        if self.obs.len() < np {
+            self.obs.resize(np, PairObs::default());
+        }
+        self.bufs
+            .resize_with(threads - 1, || (Vec::new(), Vec::new()));
+        self.buf_ptrs.clear();
+        for b in &mut self.bufs {
+            if b.0.len() != n || b.1.len() != n {
+                *b = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
+            }
+            self.buf_ptrs
+                .push((SyncPtr(b.0.as_mut_ptr()), SyncPtr(b.1.as_mut_ptr())));
+        }
         let st = &mut self.st;
         let have_ref = self.nl.pos_at_build.len() == n;
         let raw_parts = Raw {
@@ -409,20 +403,6 @@ impl Sim {
             pairs: SyncPtr(self.nl.pairs.as_mut_ptr()),
             obs: SyncPtr(self.obs.as_mut_ptr()),
         };
-        if self.obs.len() < np {
-            self.obs.resize(np, PairObs::default());
-        }
-        self.bufs
-            .resize_with(threads - 1, || (Vec::new(), Vec::new()));
-        self.buf_ptrs.clear();
-        for b in &mut self.bufs {
-            if b.0.len() != n || b.1.len() != n {
-                // only if the state was replaced without a rebuild
-                *b = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
-            }
-            self.buf_ptrs
-                .push((SyncPtr(b.0.as_mut_ptr()), SyncPtr(b.1.as_mut_ptr())));
-        }
         let bufs = &self.buf_ptrs[..];
         let slots = &self.slots[..threads];
         let (law, bx, dt, spec, background) =
