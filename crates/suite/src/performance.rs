@@ -14,6 +14,7 @@
 //! All physical quantities are dimensionless (d, rho_p, k_n); times are seconds on this machine.
 
 use crate::spec::PerformanceSpec;
+use crate::validate::row;
 use granshear_bench::{precision, throughput};
 use granshear_report::{Figure, Section, Status, Table, VerdictRow};
 use granshear_scene::Scene;
@@ -36,24 +37,29 @@ pub struct Where<'a> {
     pub lammps: bool,
 }
 
-fn verdict(
+/// An ERROR row: a measurement that could not be made.
+fn error_row(check: &str, quantity: &str, detail: String) -> VerdictRow {
+    row(check, "work-precision", quantity, Status::Error, detail)
+}
+
+/// PASS when `value <= limit` (a NaN on either side fails), with the value and the bound shown.
+fn bound_row(
     check: &str,
     quantity: &str,
-    status: Status,
     value: f64,
+    limit: f64,
     expected: String,
     detail: String,
 ) -> VerdictRow {
-    VerdictRow {
-        check: check.into(),
-        subject: "work-precision".into(),
-        quantity: quantity.into(),
-        value,
-        ci: None,
-        expected,
-        status,
-        detail,
-    }
+    let status = if value <= limit {
+        Status::Pass
+    } else {
+        Status::Fail
+    };
+    let mut r = row(check, "work-precision", quantity, status, detail);
+    r.value = value;
+    r.expected = expected;
+    r
 }
 
 /// Measure and build the section. Errors of a measurement become ERROR verdicts, never a panic.
@@ -66,14 +72,8 @@ pub fn section(spec: &PerformanceSpec, at: &Where) -> Section {
     let base = match Scene::load(&scene_file) {
         Ok(s) => s,
         Err(e) => {
-            sec.verdicts.push(verdict(
-                "performance",
-                "scene",
-                Status::Error,
-                f64::NAN,
-                String::new(),
-                e.to_string(),
-            ));
+            sec.verdicts
+                .push(error_row("performance", "scene", e.to_string()));
             return sec;
         }
     };
@@ -127,14 +127,9 @@ pub fn section(spec: &PerformanceSpec, at: &Where) -> Section {
                 ));
             }
         }
-        Err(e) => sec.verdicts.push(verdict(
-            "throughput",
-            "steps/s",
-            Status::Error,
-            f64::NAN,
-            String::new(),
-            format!("{e:#}"),
-        )),
+        Err(e) => sec
+            .verdicts
+            .push(error_row("throughput", "steps/s", format!("{e:#}"))),
     }
     if spec.precision_n > 0 {
         eprintln!(
@@ -143,14 +138,9 @@ pub fn section(spec: &PerformanceSpec, at: &Where) -> Section {
         );
         match precision::measure(&base, spec.precision_n, at.lammps, &cache, &work) {
             Ok(points) => precision_part(&mut sec, &base, &points, at.report_dir),
-            Err(e) => sec.verdicts.push(verdict(
-                "work-precision",
-                "study",
-                Status::Error,
-                f64::NAN,
-                String::new(),
-                format!("{e:#}"),
-            )),
+            Err(e) => sec
+                .verdicts
+                .push(error_row("work-precision", "study", format!("{e:#}"))),
         }
     }
     let stress = at.repo.join("reference/perf/STRESS.md");
@@ -176,15 +166,11 @@ fn precision_part(sec: &mut Section, base: &Scene, points: &[precision::Point], 
     };
     for code in ["granshear", "lammps"] {
         if let Some(p) = at("restitution", code) {
-            sec.verdicts.push(verdict(
+            sec.verdicts.push(bound_row(
                 &format!("two-sphere restitution ({code})"),
                 "|e/e_analytic - 1|",
-                if p.error <= RESTITUTION_TOL {
-                    Status::Pass
-                } else {
-                    Status::Fail
-                },
                 p.error,
+                RESTITUTION_TOL,
                 format!("<= {RESTITUTION_TOL} at dt/t_c = {dt0}"),
                 format!("e = {:.6} against {:.6}", p.value, p.reference),
             ));
@@ -193,16 +179,11 @@ fn precision_part(sec: &mut Section, base: &Scene, points: &[precision::Point], 
             // `noise` of a steady_p point is already relative (s.e.m. / reference); both runs
             // carry it, so the difference has sqrt(2) times that error.
             let rel_noise = std::f64::consts::SQRT_2 * p.noise;
-            let ok = p.error <= NOISE_FACTOR * rel_noise;
-            sec.verdicts.push(verdict(
+            sec.verdicts.push(bound_row(
                 &format!("steady p* against dt/t_c = 1/200 ({code})"),
                 "|p*/p*_ref - 1|",
-                if rel_noise.is_finite() && ok {
-                    Status::Pass
-                } else {
-                    Status::Fail
-                },
                 p.error,
+                NOISE_FACTOR * rel_noise,
                 format!(
                     "<= {NOISE_FACTOR} combined standard errors ({:.2e})",
                     NOISE_FACTOR * rel_noise
@@ -215,15 +196,11 @@ fn precision_part(sec: &mut Section, base: &Scene, points: &[precision::Point], 
         }
     }
     if let Some(p) = at("elastic_gas", "granshear") {
-        sec.verdicts.push(verdict(
+        sec.verdicts.push(bound_row(
             "elastic frictionless gas energy (granshear)",
             "max |dE/E| over 2000 t*",
-            if p.error <= ENERGY_TOL {
-                Status::Pass
-            } else {
-                Status::Fail
-            },
             p.error,
+            ENERGY_TOL,
             format!("<= {ENERGY_TOL} at dt/t_c = {dt0}"),
             String::new(),
         ));

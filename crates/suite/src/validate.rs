@@ -39,7 +39,14 @@ fn unavailable_status(p: Policy) -> Status {
     }
 }
 
-fn row(check: &str, subject: &str, quantity: &str, status: Status, detail: String) -> VerdictRow {
+/// A verdict row with no measured value (set `value`, `ci`, `expected` after when there is one).
+pub(crate) fn row(
+    check: &str,
+    subject: &str,
+    quantity: &str,
+    status: Status,
+    detail: String,
+) -> VerdictRow {
     VerdictRow {
         check: check.into(),
         subject: subject.into(),
