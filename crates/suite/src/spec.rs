@@ -381,6 +381,15 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
             ))
         }
     };
+    // Independent seeds (seed, seed + 1, ...), default 1; `what` says how they are used.
+    let replicas_of = |field: String, v: Option<usize>, what: &str| -> Result<usize, SpecError> {
+        let v = v.unwrap_or(1);
+        if (1..=64).contains(&v) {
+            Ok(v)
+        } else {
+            Err(range(field, v.to_string(), &format!("1 ..= 64 ({what})")))
+        }
+    };
     let mut scenes: Vec<SuiteScene> = Vec::new();
     for (i, s) in raw.scene.iter().enumerate() {
         let f = dir.join(&s.file);
@@ -397,14 +406,11 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
                 "scenes with distinct names",
             ));
         }
-        let replicas = s.replicas.unwrap_or(1);
-        if !(1..=64).contains(&replicas) {
-            return Err(range(
-                format!("scene[{i}].replicas"),
-                replicas.to_string(),
-                "1 ..= 64 (independent seeds per code; the comparator treats them as an ensemble)",
-            ));
-        }
+        let replicas = replicas_of(
+            format!("scene[{i}].replicas"),
+            s.replicas,
+            "independent seeds per code; the comparator treats them as an ensemble",
+        )?;
         let codes = codes_of(&format!("scene[{i}].codes"), &s.codes)?;
         let steady_from = frac(format!("scene[{i}].steady_from"), s.steady_from)?;
         for k in 0..replicas {
@@ -446,14 +452,11 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
         }
         let codes = codes_of(&format!("sweep[{i}].codes"), &w.codes)?;
         let steady_from = frac(format!("sweep[{i}].steady_from"), w.steady_from)?;
-        let replicas = w.replicas.unwrap_or(1);
-        if !(1..=64).contains(&replicas) {
-            return Err(range(
-                format!("sweep[{i}].replicas"),
-                replicas.to_string(),
-                "1 ..= 64 (independent seeds per sweep point, averaged per nu and rate)",
-            ));
-        }
+        let replicas = replicas_of(
+            format!("sweep[{i}].replicas"),
+            w.replicas,
+            "independent seeds per sweep point, averaged per nu and rate",
+        )?;
         let mut points = Vec::new();
         for &rate in &w.rates {
             for &nu in &w.nu {
