@@ -315,6 +315,11 @@ mod avx2 {
 
     /// Staged contacts after which a block is run (then at most 3 wait for the next block).
     const BLOCK: usize = 60;
+    /// How many pairs ahead the j side is prefetched (six 4-pair iterations).
+    const PF: usize = 24;
+    /// Particle count from which the loop prefetches: N = 8000 and 32 000 gain 10-20 %,
+    /// N = 500 and 2000 gain nothing (measured 2026-12-14, medians of 8 alternations).
+    const PREFETCH_MIN_N: usize = 4096;
     /// Slots of the staging buffer: a block, 3 carried over and 4 written by the last store.
     const SLOTS: usize = BLOCK + 8;
 
@@ -596,7 +601,22 @@ mod avx2 {
             }};
         }
         let mut k = 0;
+        // Large scenes (state beyond a core's L2) prefetch the j side of the pairs PF ahead:
+        // their loads are what the loop waits for there; small scenes would only pay for the
+        // extra instructions (reference/perf/PROFILE.md, 2026-12-14).
+        let prefetch = inp.pos.len() >= PREFETCH_MIN_N;
         while k < main {
+            if prefetch && k + PF + 4 <= np {
+                for p in &pairs[k + PF..k + PF + 4] {
+                    let j = p.j as usize;
+                    unsafe {
+                        _mm_prefetch::<_MM_HINT_T0>(pos.add(3 * j) as *const i8);
+                        _mm_prefetch::<_MM_HINT_T0>(inp.vel.as_ptr().add(j) as *const i8);
+                        _mm_prefetch::<_MM_HINT_T0>(inp.omega.as_ptr().add(j) as *const i8);
+                        _mm_prefetch::<_MM_HINT_T0>(force.as_ptr().add(j) as *const i8);
+                    }
+                }
+            }
             let q = [pairs[k], pairs[k + 1], pairs[k + 2], pairs[k + 3]];
             let iv = q.map(|p| p.i as i64);
             let jv = q.map(|p| p.j as i64);

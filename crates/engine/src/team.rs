@@ -28,9 +28,11 @@ const SPINS_BEFORE_YIELD: u32 = 1 << 16;
 /// only by being given away).
 const CALLER_SPINS_BEFORE_YIELD: u32 = 1 << 10;
 
-/// The low bits of [`Shared::state`] hold the next part to claim, the high bits the job count.
+/// [`Shared::state`] holds the job number in its high 32 bits and the unclaimed parts
+/// `lo..hi` of that job in two 16-bit fields (`lo` in bits 16..32, `hi` in bits 0..16).
 const PART_BITS: u32 = 16;
 const PART_MASK: u64 = (1 << PART_BITS) - 1;
+const NUMBER_SHIFT: u32 = 2 * PART_BITS;
 
 type Job = dyn Fn(usize) + Sync;
 
@@ -39,9 +41,12 @@ type Job = dyn Fn(usize) + Sync;
 struct Line<T>(T);
 
 struct Shared {
-    /// (job number << PART_BITS) | next unclaimed part. A new job stores (number + 1, 0); a
-    /// member claims part k by a compare-exchange (number, k) -> (number, k + 1), so a claim can
-    /// only succeed for the job it read the pointer of (numbers never repeat).
+    /// (job number, lo, hi): parts lo..hi of job `number` are unclaimed. A new job stores
+    /// (number + 1, 0, parts). The caller claims from the bottom, (n, k, hi) -> (n, k + 1, hi),
+    /// and the workers from the top, (n, lo, k + 1) -> (n, lo, k): with two threads each member
+    /// runs its own part every step (and keeps its particles in its own cache), unless one is
+    /// late and the other takes its part. A claim can only succeed for the job it read the
+    /// pointer of (numbers do not repeat within 2^32 jobs).
     state: Line<AtomicU64>,
     /// Parts of the current job that are finished.
     done: Line<AtomicUsize>,
@@ -78,16 +83,21 @@ fn wait_until(limit: u32, mut ready: impl FnMut() -> bool) {
 }
 
 impl Shared {
-    /// Claim and run parts of the job numbered `number` until none is left; returns how many
-    /// this thread ran.
-    fn work(&self, number: u64, parts: usize) -> usize {
+    /// Claim and run parts of the job numbered `number` until none is left, from the bottom
+    /// (the caller) or the top (the workers); returns how many this thread ran.
+    fn work(&self, number: u64, from_top: bool) -> usize {
         let mut ran = 0;
         let mut s = self.state.0.load(Ordering::Acquire);
         loop {
-            let k = (s & PART_MASK) as usize;
-            if s >> PART_BITS != number || k >= parts {
+            let (lo, hi) = ((s >> PART_BITS) & PART_MASK, s & PART_MASK);
+            if s >> NUMBER_SHIFT != number || lo >= hi {
                 return ran;
             }
+            let (k, next) = if from_top {
+                (hi - 1, s - 1)
+            } else {
+                (lo, s + (1 << PART_BITS))
+            };
             let words = [
                 self.job[0].load(Ordering::Acquire),
                 self.job[1].load(Ordering::Acquire),
@@ -95,17 +105,17 @@ impl Shared {
             match self
                 .state
                 .0
-                .compare_exchange_weak(s, s + 1, Ordering::AcqRel, Ordering::Acquire)
+                .compare_exchange_weak(s, next, Ordering::AcqRel, Ordering::Acquire)
             {
                 Ok(_) => {
-                    // SAFETY: the claim succeeded on (number, k), so the job was not replaced
-                    // since `state` read `number` (a new job is published only after every
-                    // part of this one is done, and this part was not); `run` stored a valid
-                    // `&Job` in these words before publishing `number` and does not return
+                    // SAFETY: the claim succeeded on (number, lo, hi), so the job was not
+                    // replaced since `state` read `number` (a new job is published only after
+                    // every part of this one is done, and this part was not); `run` stored a
+                    // valid `&Job` in these words before publishing `number` and does not return
                     // (so the job outlives this call) until `done` counts every part.
                     let job: &Job = unsafe { std::mem::transmute::<[usize; 2], &Job>(words) };
                     let guard = AbortOnPanic;
-                    job(k);
+                    job(k as usize);
                     std::mem::forget(guard);
                     self.done.0.fetch_add(1, Ordering::AcqRel);
                     ran += 1;
@@ -126,8 +136,8 @@ impl Team {
             )));
         }
         let shared = Arc::new(Shared {
-            // job 0 is "done": no part left to claim
-            state: Line(AtomicU64::new(PART_MASK)),
+            // job 0 is "done": no part left to claim (lo = hi = 0)
+            state: Line(AtomicU64::new(0)),
             done: Line(AtomicUsize::new(0)),
             stop: AtomicBool::new(false),
             job: [AtomicUsize::new(0), AtomicUsize::new(0)],
@@ -143,13 +153,13 @@ impl Team {
                         let mut s = 0;
                         wait_until(SPINS_BEFORE_YIELD, || {
                             s = sh.state.0.load(Ordering::Acquire);
-                            sh.stop.load(Ordering::Acquire) || s >> PART_BITS != seen
+                            sh.stop.load(Ordering::Acquire) || s >> NUMBER_SHIFT != seen
                         });
                         if sh.stop.load(Ordering::Acquire) {
                             return;
                         }
-                        seen = s >> PART_BITS;
-                        sh.work(seen, threads);
+                        seen = s >> NUMBER_SHIFT;
+                        sh.work(seen, true);
                     }
                 })?;
             handles.push(h);
@@ -174,13 +184,15 @@ impl Team {
         // every part has finished (the wait on `done` below), and no part of this job can be
         // claimed after that (the next job has a new number).
         let words = unsafe { std::mem::transmute::<&(dyn Fn(usize) + Sync), [usize; 2]>(job) };
-        let number = (sh.state.0.load(Ordering::Relaxed) >> PART_BITS) + 1;
+        let number = ((sh.state.0.load(Ordering::Relaxed) >> NUMBER_SHIFT) + 1) & u32::MAX as u64;
         sh.job[0].store(words[0], Ordering::Release);
         sh.job[1].store(words[1], Ordering::Release);
         sh.done.0.store(0, Ordering::Release);
-        sh.state.0.store(number << PART_BITS, Ordering::Release);
         let parts = self.threads;
-        sh.work(number, parts);
+        sh.state
+            .0
+            .store((number << NUMBER_SHIFT) | parts as u64, Ordering::Release);
+        sh.work(number, false);
         wait_until(CALLER_SPINS_BEFORE_YIELD, || {
             sh.done.0.load(Ordering::Acquire) == parts
         });

@@ -2,7 +2,8 @@
 //! the scalar loop: forces, torques, springs, contact flags and observation records, with and
 //! without Lees-Edwards images, observation and spring advance, both Coulomb-cap conventions
 //! and the no-projection fault, on a compressed sheared state with many contacts, sliding ones
-//! among them. On a CPU without AVX2 the call runs the scalar loop (the test then checks
+//! among them; at 700 particles and at 4800 (where the loop prefetches the j side of the pairs
+//! ahead). On a CPU without AVX2 the call runs the scalar loop (the test then checks
 //! nothing new, and says so).
 
 use granshear_engine::force::{run_kernel_with, Inputs, KernelSpec, PairObs};
@@ -12,12 +13,13 @@ use granshear_engine::sim::Sim;
 use granshear_engine::vec3::V3;
 use granshear_scene::Scene;
 
-fn sheared_dense() -> Sim {
-    let text = r#"
+fn sheared_dense(count: usize) -> Sim {
+    let text = format!(
+        r#"
 name = "simd"
 seed = 11
 [particles]
-count = 700
+count = {count}
 [preparation]
 nu0 = 0.60
 mu0 = 0.0
@@ -26,8 +28,9 @@ gas_temperature = 1e-3
 [shear]
 rate = 5e-2
 strain = 1.0
-"#;
-    let sc = Scene::from_toml_str(text, "simd.toml").unwrap();
+"#
+    );
+    let sc = Scene::from_toml_str(&text, "simd.toml").unwrap();
     let gas = random_gas(&sc).unwrap();
     let mut s = sim_from_specimen(&sc, &gas, 0.3, 1).unwrap();
     s.set_shear_rate(sc.derived().rate);
@@ -105,7 +108,16 @@ fn same(a: &[V3], b: &[V3], what: &str) {
 
 #[test]
 fn avx2_matches_scalar_bits() {
-    let s = sheared_dense();
+    matches_scalar_bits(&sheared_dense(700));
+}
+
+#[test]
+fn avx2_matches_scalar_bits_prefetching() {
+    // above force::avx2::PREFETCH_MIN_N = 4096
+    matches_scalar_bits(&sheared_dense(4800));
+}
+
+fn matches_scalar_bits(s: &Sim) {
     let touching = s.nl.pairs.iter().filter(|p| p.touch).count();
     let springs = s.nl.pairs.iter().filter(|p| p.shear != [0.0; 3]).count();
     eprintln!(
@@ -138,9 +150,9 @@ fn avx2_matches_scalar_bits() {
                             p.shear[2] -= 2e-4;
                         }
                     }
-                    let a = run(&s, &pairs, 0, spec, observe, advance, m);
+                    let a = run(s, &pairs, 0, spec, observe, advance, m);
                     for level in [1u8] {
-                        let b = run(&s, &pairs, level, spec, observe, advance, m);
+                        let b = run(s, &pairs, level, spec, observe, advance, m);
                         let what = format!("level {level} le {le} observe {observe} advance {advance} variant {variant}");
                         same(&a.force, &b.force, &format!("force, {what}"));
                         same(&a.torque, &b.torque, &format!("torque, {what}"));
