@@ -8,10 +8,11 @@
 //! not keep a core hot for ever).
 //!
 //! [`Team::run`] calls `job(k)` exactly once for every *part* k in 0..threads and returns when
-//! all parts are done. Parts are claimed from a shared counter by whichever member is free:
-//! the caller claims first (part 0, usually) and the workers take the rest; a worker that the
-//! operating system has not scheduled (a loaded machine) leaves its part to the caller instead
-//! of making everyone wait for it. Results must therefore depend only on k, never on which
+//! all parts are done. Parts are claimed by whichever member is free, the caller from the
+//! bottom (part 0 first) and the workers from the top, so that with two threads each member
+//! runs the same part every step and keeps that part's particles in its own cache; a worker
+//! that the operating system has not scheduled (a loaded machine) leaves its part to the
+//! caller instead of making everyone wait for it. Results must therefore depend only on k, never on which
 //! thread ran it: then they are deterministic for a given thread count. A step is a few such
 //! jobs (integrate, pair loop, reduce) with the serial decisions between them on the caller.
 //! A job must not panic (the kernels do not); a panicking worker aborts the process rather than
