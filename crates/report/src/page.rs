@@ -191,6 +191,33 @@ impl Report {
     pub fn verdicts(&self) -> impl Iterator<Item = &VerdictRow> {
         self.sections.iter().flat_map(|s| s.verdicts.iter())
     }
+    /// "this invocation: 30 runs live, 4 from the cache" when some runs were not run now, so
+    /// that the wall time is not read as the whole suite's cost; empty when all ran live.
+    pub fn wall_time_scope(&self) -> String {
+        let live = self
+            .provenance
+            .iter()
+            .filter(|p| p.source == "live")
+            .count();
+        let other = self.provenance.len() - live;
+        if other == 0 {
+            return String::new();
+        }
+        let cached = self
+            .provenance
+            .iter()
+            .filter(|p| p.source == "cache")
+            .count();
+        let mut parts = vec![format!("{live} runs live")];
+        if cached > 0 {
+            parts.push(format!("{cached} from the cache"));
+        }
+        if other > cached {
+            parts.push(format!("{} from stored references", other - cached));
+        }
+        format!(" (this invocation: {})", parts.join(", "))
+    }
+
     pub fn tally(&self) -> Tally {
         let mut t = Tally::default();
         for v in self.verdicts() {
@@ -339,10 +366,11 @@ pub fn render_html(r: &Report) -> String {
     let _ = writeln!(o, "<h1>{}</h1>", esc(&r.title));
     let _ = writeln!(
         o,
-        "<p class=\"muted\">suite <code>{}</code> &middot; generated {} &middot; wall time {:.1} s</p>",
+        "<p class=\"muted\">suite <code>{}</code> &middot; generated {} &middot; wall time {:.1} s{}</p>",
         esc(&r.suite),
         esc(&r.generated),
-        r.wall_time_s
+        r.wall_time_s,
+        esc(&r.wall_time_scope())
     );
     let headline = match overall {
         Status::Pass => "PASS: every check agrees within tolerance".to_string(),
@@ -510,8 +538,11 @@ pub fn render_markdown(r: &Report) -> String {
     let _ = writeln!(o, "# {}\n", r.title);
     let _ = writeln!(
         o,
-        "suite `{}`, generated {}, wall time {:.1} s\n",
-        r.suite, r.generated, r.wall_time_s
+        "suite `{}`, generated {}, wall time {:.1} s{}\n",
+        r.suite,
+        r.generated,
+        r.wall_time_s,
+        r.wall_time_scope()
     );
     let _ = writeln!(
         o,
@@ -651,6 +682,35 @@ mod tests {
         assert_eq!(t.header, vec!["a", "b"]);
         assert_eq!(t.rows, vec![vec!["1", "**x**"], vec!["2", "y"]]);
         assert!(Table::from_markdown("cap", "no table here\n| lone |\n").is_none());
+    }
+
+    #[test]
+    fn wall_time_says_what_it_covers() {
+        let row = |source: &str| ProvenanceRow {
+            scene: "s".into(),
+            code: "granshear".into(),
+            code_version: "0".into(),
+            git_commit: "c".into(),
+            scene_hash: "h".into(),
+            particles: 10,
+            steps: 1,
+            wall_time_s: 1.0,
+            steps_per_s: 1.0,
+            complete: true,
+            source: source.into(),
+        };
+        let mut r = Report {
+            provenance: vec![row("live"), row("live")],
+            ..Report::default()
+        };
+        assert_eq!(r.wall_time_scope(), "");
+        r.provenance.push(row("cache"));
+        r.provenance.push(row("stored reference"));
+        assert_eq!(
+            r.wall_time_scope(),
+            " (this invocation: 2 runs live, 1 from the cache, 1 from stored references)"
+        );
+        assert!(render_markdown(&r).contains("2 runs live, 1 from the cache"));
     }
 
     #[test]
