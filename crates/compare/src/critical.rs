@@ -271,6 +271,19 @@ impl CriticalResult {
         self.nu_c.status == CheckStatus::Within && self.z_c.status == CheckStatus::Within
     }
 
+    /// PASS when both values are within tolerance, FAIL when either lies outside it, and
+    /// INCONCLUSIVE when neither is outside but an interval is wider than the tolerance.
+    pub fn result_word(&self) -> &'static str {
+        let st = [self.nu_c.status, self.z_c.status];
+        if self.pass() {
+            "PASS"
+        } else if st.contains(&CheckStatus::Outside) {
+            "FAIL"
+        } else {
+            "INCONCLUSIVE"
+        }
+    }
+
     pub fn render_text(&self) -> String {
         let mut s = String::new();
         let _ = writeln!(
@@ -357,7 +370,7 @@ impl CriticalResult {
         for n in &self.notes {
             let _ = writeln!(s, "note: {n}");
         }
-        let _ = writeln!(s, "RESULT: {}", if self.pass() { "PASS" } else { "FAIL" });
+        let _ = writeln!(s, "RESULT: {}", self.result_word());
         s
     }
 }
@@ -798,4 +811,47 @@ pub fn critical_point(
         solid_fit,
         notes,
     })
+}
+
+#[cfg(test)]
+mod result_word_tests {
+    use super::*;
+
+    fn check(status: CheckStatus) -> Check {
+        Check {
+            estimate: 0.6,
+            ci_lo: 0.59,
+            ci_hi: 0.61,
+            reference: 0.596,
+            tolerance: 0.008,
+            status,
+        }
+    }
+
+    #[test]
+    fn too_uncertain_is_inconclusive_not_fail() {
+        use CheckStatus::*;
+        let mut r = CriticalResult {
+            mu: 0.3,
+            reference_source: String::new(),
+            rates: vec![],
+            runs: vec![],
+            nu_c: check(Within),
+            z_c: check(Within),
+            fit_nu_c: check(Within),
+            fit_z_c: check(Within),
+            candidates: vec![],
+            bootstrap_cross_share: 1.0,
+            bootstrap_reps: 0,
+            confidence: 0.95,
+            solid_fit: None,
+            notes: vec![],
+        };
+        assert_eq!(r.result_word(), "PASS");
+        r.z_c.status = TooUncertain;
+        assert_eq!(r.result_word(), "INCONCLUSIVE");
+        r.nu_c.status = Outside;
+        assert_eq!(r.result_word(), "FAIL");
+        assert!(r.render_text().contains("RESULT: FAIL"));
+    }
 }
