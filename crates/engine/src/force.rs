@@ -4,9 +4,9 @@
 //! spins), `DAMP` (dashpots), `LE` (sheared images) and `OBS` (also store each pair's force for
 //! the observables; only at sampling steps). The caller selects the instance once per step.
 //!
-//! Parallel version: the pair array is cut into as many contiguous chunks as threads, each
-//! chunk accumulates into its own force/torque buffer, and the buffers are summed in chunk
-//! order, so a given thread count always gives the same bits.
+//! Parallel version: the pair array is cut into as many contiguous chunks as threads; chunk 0
+//! accumulates into the state's force/torque, every other chunk into a buffer of its own, and
+//! the buffers are added in chunk order, so a given thread count always gives the same bits.
 
 use crate::boundary::SimBox;
 use crate::contact::ContactLaw;
@@ -18,6 +18,32 @@ use crate::vec3::{cross, dot, V3};
 pub struct PairObs {
     pub f: V3,
     pub sliding: bool,
+}
+
+/// Add a contact's force `f` on i and its opposite on j.
+#[inline(always)]
+fn add_force(force: &mut [V3], i: usize, j: usize, f: V3) {
+    let fi = &mut force[i];
+    fi[0] += f[0];
+    fi[1] += f[1];
+    fi[2] += f[2];
+    let fj = &mut force[j];
+    fj[0] -= f[0];
+    fj[1] -= f[1];
+    fj[2] -= f[2];
+}
+
+/// Subtract a contact's torques `ti` from i and `tj` from j (r n x f_t with each radius).
+#[inline(always)]
+fn sub_torque(torque: &mut [V3], i: usize, j: usize, ti: V3, tj: V3) {
+    let a = &mut torque[i];
+    a[0] -= ti[0];
+    a[1] -= ti[1];
+    a[2] -= ti[2];
+    let b = &mut torque[j];
+    b[0] -= tj[0];
+    b[1] -= tj[1];
+    b[2] -= tj[2];
 }
 
 /// Read-only inputs of the force loop.
@@ -110,28 +136,16 @@ pub fn pair_loop<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: 
         };
         let pf = law.force::<FRIC, DAMP>(overlap, n, vn, vt, &mut p.shear, dt, inp.advance_history);
         let f = pf.f;
-        {
-            let fi = &mut force[i];
-            fi[0] += f[0];
-            fi[1] += f[1];
-            fi[2] += f[2];
-        }
-        {
-            let fj = &mut force[j];
-            fj[0] -= f[0];
-            fj[1] -= f[1];
-            fj[2] -= f[2];
-        }
+        add_force(force, i, j, f);
         if FRIC {
             let t = cross(n, pf.ft);
-            let ti = &mut torque[i];
-            ti[0] -= ri * t[0];
-            ti[1] -= ri * t[1];
-            ti[2] -= ri * t[2];
-            let tj = &mut torque[j];
-            tj[0] -= rj * t[0];
-            tj[1] -= rj * t[1];
-            tj[2] -= rj * t[2];
+            sub_torque(
+                torque,
+                i,
+                j,
+                [ri * t[0], ri * t[1], ri * t[2]],
+                [rj * t[0], rj * t[1], rj * t[2]],
+            );
         }
         if OBS {
             obs[k] = PairObs {
@@ -250,13 +264,12 @@ pub fn simd_level() -> u8 {
     })
 }
 
-/// The AVX2 pair loops. `pair_loop`: four consecutive pairs per iteration in the lanes of
-/// 256-bit vectors (positions, velocities, spins and radii gathered by index), the contact test
-/// and the whole frictional, damped contact law computed lane-wise with selects instead of
-/// branches, then the results accumulated lane by lane in pair order. `pair_loop_packed` (the
-/// default): the contact test as above, the touching lanes left-packed into a staging buffer,
-/// and the contact law run on full vectors of staged contacts once a block of them is ready,
-/// so no lane computes a pair that does not touch (about 60 % of the Verlet pairs). Every lane
+/// The AVX2 pair loop, `pair_loop_packed`: the contact test on four consecutive pairs in the
+/// lanes of 256-bit vectors (positions and radii gathered by index), the touching lanes
+/// left-packed into a staging buffer, and the whole frictional, damped contact law run
+/// lane-wise (selects instead of branches) on full vectors of staged contacts once a block of
+/// them is ready, so no lane computes a pair that does not touch (about 60 % of the Verlet
+/// pairs); the results are accumulated lane by lane in pair order. Every lane
 /// does the scalar loop's operations in the scalar loop's order (no fused multiply-add, exact
 /// negations, IEEE sqrt and division) and contacts are accumulated in pair order, so the bits
 /// are those of [`pair_loop`]; `tests/simd_kernel.rs` checks it. Only for FRIC and DAMP with
@@ -575,22 +588,14 @@ mod avx2 {
                     p.shear = [sp[0][l], sp[1][l], sp[2][l]];
                     let f = [fv[0][l], fv[1][l], fv[2][l]];
                     let (i, j) = (p.i as usize, p.j as usize);
-                    let fi = &mut force[i];
-                    fi[0] += f[0];
-                    fi[1] += f[1];
-                    fi[2] += f[2];
-                    let fj = &mut force[j];
-                    fj[0] -= f[0];
-                    fj[1] -= f[1];
-                    fj[2] -= f[2];
-                    let a = &mut torque[i];
-                    a[0] -= ti[0][l];
-                    a[1] -= ti[1][l];
-                    a[2] -= ti[2][l];
-                    let b = &mut torque[j];
-                    b[0] -= tj[0][l];
-                    b[1] -= tj[1][l];
-                    b[2] -= tj[2][l];
+                    add_force(force, i, j, f);
+                    sub_torque(
+                        torque,
+                        i,
+                        j,
+                        [ti[0][l], ti[1][l], ti[2][l]],
+                        [tj[0][l], tj[1][l], tj[2][l]],
+                    );
                     if OBS {
                         obs[k] = PairObs {
                             f,
@@ -611,8 +616,8 @@ mod avx2 {
                     let j = p.j as usize;
                     unsafe {
                         _mm_prefetch::<_MM_HINT_T0>(pos.add(3 * j) as *const i8);
-                        _mm_prefetch::<_MM_HINT_T0>(inp.vel.as_ptr().add(j) as *const i8);
-                        _mm_prefetch::<_MM_HINT_T0>(inp.omega.as_ptr().add(j) as *const i8);
+                        _mm_prefetch::<_MM_HINT_T0>(vel.add(3 * j) as *const i8);
+                        _mm_prefetch::<_MM_HINT_T0>(omg.add(3 * j) as *const i8);
                         _mm_prefetch::<_MM_HINT_T0>(force.as_ptr().add(j) as *const i8);
                     }
                 }
@@ -622,11 +627,9 @@ mod avx2 {
             let jv = q.map(|p| p.j as i64);
             let ii = _mm256_set_epi64x(iv[3], iv[2], iv[1], iv[0]);
             let jj = _mm256_set_epi64x(jv[3], jv[2], jv[1], jv[0]);
-            let three = _mm256_set1_epi64x(3);
             // 3 * index without a 64-bit multiply: i + i + i
             let ii3 = _mm256_add_epi64(_mm256_add_epi64(ii, ii), ii);
             let jj3 = _mm256_add_epi64(_mm256_add_epi64(jj, jj), jj);
-            let _ = three;
             let img = |c: usize| {
                 _mm256_set_pd(
                     q[3].img[c] as f64,

@@ -12,8 +12,8 @@
 //! bottom (part 0 first) and the workers from the top, so that with two threads each member
 //! runs the same part every step and keeps that part's particles in its own cache; a worker
 //! that the operating system has not scheduled (a loaded machine) leaves its part to the
-//! caller instead of making everyone wait for it. Results must therefore depend only on k, never on which
-//! thread ran it: then they are deterministic for a given thread count. A step is a few such
+//! caller instead of making everyone wait for it. Results must therefore depend only on k,
+//! never on which thread ran it: then they are deterministic for a given thread count. A step is a few such
 //! jobs (integrate, pair loop, reduce) with the serial decisions between them on the caller.
 //! A job must not panic (the kernels do not); a panicking worker aborts the process rather than
 //! hang the caller.
@@ -85,14 +85,13 @@ fn wait_until(limit: u32, mut ready: impl FnMut() -> bool) {
 
 impl Shared {
     /// Claim and run parts of the job numbered `number` until none is left, from the bottom
-    /// (the caller) or the top (the workers); returns how many this thread ran.
-    fn work(&self, number: u64, from_top: bool) -> usize {
-        let mut ran = 0;
+    /// (the caller) or the top (the workers).
+    fn work(&self, number: u64, from_top: bool) {
         let mut s = self.state.0.load(Ordering::Acquire);
         loop {
             let (lo, hi) = ((s >> PART_BITS) & PART_MASK, s & PART_MASK);
             if s >> NUMBER_SHIFT != number || lo >= hi {
-                return ran;
+                return;
             }
             let (k, next) = if from_top {
                 (hi - 1, s - 1)
@@ -119,7 +118,6 @@ impl Shared {
                     job(k as usize);
                     std::mem::forget(guard);
                     self.done.0.fetch_add(1, Ordering::AcqRel);
-                    ran += 1;
                     s = self.state.0.load(Ordering::Acquire);
                 }
                 Err(now) => s = now,
