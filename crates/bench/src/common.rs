@@ -37,8 +37,8 @@ pub const QUICK_MU0: f64 = 0.5;
 /// Times in t* (dimensionless with sqrt(rho_p d^3 / k_n)); the compression friction is
 /// [`QUICK_MU0`].
 pub fn quick_preparation(scene: &mut Scene) {
-    scene.preparation.mu0 = QUICK_MU0;
     let p = &mut scene.preparation;
+    p.mu0 = QUICK_MU0;
     p.gas_time = p.gas_time.min(20.0);
     p.compression_time = p.compression_time.min(300.0);
     p.max_relax_time = p.max_relax_time.min(300.0);

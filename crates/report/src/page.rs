@@ -194,26 +194,23 @@ impl Report {
     /// "this invocation: 30 runs live, 4 from the cache" when some runs were not run now, so
     /// that the wall time is not read as the whole suite's cost; empty when all ran live.
     pub fn wall_time_scope(&self) -> String {
-        let live = self
-            .provenance
-            .iter()
-            .filter(|p| p.source == "live")
-            .count();
-        let other = self.provenance.len() - live;
-        if other == 0 {
+        let count = |source: &str| {
+            self.provenance
+                .iter()
+                .filter(|p| p.source == source)
+                .count()
+        };
+        let (live, cached) = (count("live"), count("cache"));
+        let stored = self.provenance.len() - live - cached;
+        if live == self.provenance.len() {
             return String::new();
         }
-        let cached = self
-            .provenance
-            .iter()
-            .filter(|p| p.source == "cache")
-            .count();
         let mut parts = vec![format!("{live} runs live")];
         if cached > 0 {
             parts.push(format!("{cached} from the cache"));
         }
-        if other > cached {
-            parts.push(format!("{} from stored references", other - cached));
+        if stored > 0 {
+            parts.push(format!("{stored} from stored references"));
         }
         format!(" (this invocation: {})", parts.join(", "))
     }
