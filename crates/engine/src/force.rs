@@ -661,13 +661,25 @@ mod avx2 {
             // touching unless r2 >= rsum^2 (NaN counts as touching, as in the scalar loop)
             let touch = _mm256_cmp_pd::<_CMP_NGE_UQ>(r2, _mm256_mul_pd(rsum, rsum));
             let m = _mm256_movemask_pd(touch);
-            for (l, p) in pairs[k..k + 4].iter_mut().enumerate() {
-                if m & (1 << l) == 0 {
-                    if p.touch {
+            // Lanes that touched at the last evaluation and no longer do lose their spring; a
+            // per-lane branch here mispredicts on the random touch pattern, this one is rarely
+            // taken (separations are few per step). Touching lanes are written by the law.
+            let was = (q[0].touch as i32)
+                | (q[1].touch as i32) << 1
+                | (q[2].touch as i32) << 2
+                | (q[3].touch as i32) << 3;
+            let gone = was & !m;
+            if gone != 0 {
+                for (l, p) in pairs[k..k + 4].iter_mut().enumerate() {
+                    if gone & (1 << l) != 0 {
                         p.touch = false;
                         p.shear = [0.0; 3];
                     }
-                    if OBS {
+                }
+            }
+            if OBS && m != 0b1111 {
+                for l in 0..4 {
+                    if m & (1 << l) == 0 {
                         obs[k + l] = PairObs::default();
                     }
                 }
