@@ -211,19 +211,20 @@ pub fn run_kernel_with(
         #[cfg(target_arch = "x86_64")]
         // SAFETY: AVX2 is present; the slices are those the scalar loop takes.
         unsafe {
+            macro_rules! packed {
+                ($l:expr, $o:expr) => {
+                    if uniform_radius(inp.radius) {
+                        avx2::pair_loop_packed::<$l, $o, true>(inp, pairs, obs, force, torque)
+                    } else {
+                        avx2::pair_loop_packed::<$l, $o, false>(inp, pairs, obs, force, torque)
+                    }
+                };
+            }
             match (spec.le, obs_on) {
-                (false, false) => {
-                    avx2::pair_loop_packed::<false, false>(inp, pairs, obs, force, torque)
-                }
-                (false, true) => {
-                    avx2::pair_loop_packed::<false, true>(inp, pairs, obs, force, torque)
-                }
-                (true, false) => {
-                    avx2::pair_loop_packed::<true, false>(inp, pairs, obs, force, torque)
-                }
-                (true, true) => {
-                    avx2::pair_loop_packed::<true, true>(inp, pairs, obs, force, torque)
-                }
+                (false, false) => packed!(false, false),
+                (false, true) => packed!(false, true),
+                (true, false) => packed!(true, false),
+                (true, true) => packed!(true, true),
             }
             return;
         }
@@ -237,6 +238,16 @@ pub fn run_kernel_with(
         (true, false, true) => go!(true, false, true),
         (true, true, false) => go!(true, true, false),
         (true, true, true) => go!(true, true, true),
+    }
+}
+
+/// Do all particles have the same radius (bit for bit)? Then the AVX2 loop uses it as a
+/// constant instead of gathering radii (the paper's scenes are monodisperse). One pass over
+/// the radii per call, about 0.5 % of a step at N = 2000; the answer cannot go stale.
+fn uniform_radius(radius: &[f64]) -> bool {
+    match radius.first() {
+        Some(r0) => radius.iter().all(|r| r.to_bits() == r0.to_bits()),
+        None => true,
     }
 }
 
@@ -291,14 +302,14 @@ mod avx2 {
         a
     }
 
-    /// Components 0, 1, 2 of `base[idx / 3]` for the four lanes of `idx3` (= 3 * index).
+    /// Components 0, 1, 2 of `base[idx / 3]` for the four lanes of `idx3` (= 3 * index, 32-bit).
     #[inline(always)]
-    unsafe fn gather3(base: *const f64, idx3: __m256i) -> [__m256d; 3] {
+    unsafe fn gather3(base: *const f64, idx3: __m128i) -> [__m256d; 3] {
         unsafe {
             [
-                _mm256_i64gather_pd::<8>(base, idx3),
-                _mm256_i64gather_pd::<8>(base.add(1), idx3),
-                _mm256_i64gather_pd::<8>(base.add(2), idx3),
+                _mm256_i32gather_pd::<8>(base, idx3),
+                _mm256_i32gather_pd::<8>(base.add(1), idx3),
+                _mm256_i32gather_pd::<8>(base.add(2), idx3),
             ]
         }
     }
@@ -326,6 +337,27 @@ mod avx2 {
         t
     };
 
+    /// The same left-pack for two sets of four 32-bit lanes at once (lanes 0..4 and 4..8 of
+    /// a 256-bit vector: the i and j indices), unused slots again copies of lane 0 (and 4).
+    const PACK2: [[i32; 8]; 16] = {
+        let mut t = [[0i32, 0, 0, 0, 4, 4, 4, 4]; 16];
+        let mut m = 0;
+        while m < 16 {
+            let mut o = 0;
+            let mut l = 0;
+            while l < 4 {
+                if m & (1 << l) != 0 {
+                    t[m][o] = l;
+                    t[m][4 + o] = 4 + l;
+                    o += 1;
+                }
+                l += 1;
+            }
+            m += 1;
+        }
+        t
+    };
+
     /// Staged contacts after which a block is run (then at most 3 wait for the next block).
     const BLOCK: usize = 60;
     /// How many pairs ahead the j side is prefetched (six 4-pair iterations).
@@ -335,13 +367,16 @@ mod avx2 {
     const PREFETCH_MIN_N: usize = 4096;
     /// Slots of the staging buffer: a block, 3 carried over and 4 written by the last store.
     const SLOTS: usize = BLOCK + 8;
+    /// Bytes and f64 words per [`Pair`] (its layout is asserted in `neighbor.rs`).
+    const PAIR_BYTES: usize = 40;
+    const PAIR_WORDS: i32 = 5;
 
-    /// Touching pairs waiting for the contact law: pair index, 3 i, 3 j, separation, r^2,
-    /// radii and z image.
+    /// Touching pairs waiting for the contact law: pair index, 3 i, 3 j (32-bit), separation,
+    /// r^2, radii (unless uniform) and z image.
     struct Stage {
-        k: [i64; SLOTS],
-        i3: [i64; SLOTS],
-        j3: [i64; SLOTS],
+        k: [i32; SLOTS],
+        i3: [i32; SLOTS],
+        j3: [i32; SLOTS],
         d0: [f64; SLOTS],
         d1: [f64; SLOTS],
         d2: [f64; SLOTS],
@@ -388,20 +423,29 @@ mod avx2 {
     /// [`super::pair_loop`] for FRIC = DAMP = true on AVX2, with the touching pairs packed:
     /// the contact test runs on four consecutive pairs, the touching ones are moved (in pair
     /// order) into a staging buffer, and the contact law runs on four staged contacts at a
-    /// time, so its lanes are not spent on pairs that do not touch.
+    /// time, so its lanes are not spent on pairs that do not touch. `UNI`: every particle has
+    /// the radius `inp.radius[0]` (no radius gathers).
     ///
     /// # Safety
     /// The CPU must support AVX2; `force`, `torque`, `inp.pos`, `inp.vel`, `inp.omega` and
-    /// `inp.radius` must hold every particle index of `pairs`; `obs` at least as many entries
-    /// as `pairs` when OBS.
+    /// `inp.radius` must hold every particle index of `pairs`, and 3 * index must fit in an
+    /// i32; `obs` at least as many entries as `pairs` when OBS; with UNI all radii equal.
     #[target_feature(enable = "avx2")]
-    pub unsafe fn pair_loop_packed<const LE: bool, const OBS: bool>(
+    pub unsafe fn pair_loop_packed<const LE: bool, const OBS: bool, const UNI: bool>(
         inp: &Inputs,
         pairs: &mut [Pair],
         obs: &mut [PairObs],
         force: &mut [V3],
         torque: &mut [V3],
     ) {
+        assert!(
+            3 * inp.pos.len() < i32::MAX as usize,
+            "particle index beyond 32 bits"
+        );
+        assert!(
+            pairs.len() < (i32::MAX / PAIR_WORDS) as usize,
+            "pair index beyond 32 bits"
+        );
         let bx = inp.bx;
         let law = inp.law;
         let tl = &law.tangential;
@@ -415,6 +459,7 @@ mod avx2 {
         let omg = inp.omega.as_ptr() as *const f64;
         let rad = inp.radius.as_ptr();
         let s = _mm256_set1_pd;
+        let r0 = s(inp.radius.first().copied().unwrap_or(0.0));
         let (l0, l1, l2, off, sv) = (
             s(bx.l[0]),
             s(bx.l[1]),
@@ -430,6 +475,28 @@ mod avx2 {
         let neg_inv_kt = s(-1.0 / tl.kt);
         let dtv = s(inp.dt);
         let reset = tl.kt > 0.0;
+        // byte shuffles taking image component c of the four pairs' image-and-touch words
+        let img_c = |c: i8| {
+            _mm_setr_epi8(
+                c,
+                4 + c,
+                8 + c,
+                12 + c,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+            )
+        };
+        let (sel_x, sel_y, sel_z) = (img_c(0), img_c(1), img_c(2));
         let mut st = Stage::default();
         let mut cnt = 0usize;
         // The contact law on staged lanes 0..4 (those of `$valid` only), accumulated in lane
@@ -439,12 +506,17 @@ mod avx2 {
                 let o: usize = $off;
                 let m: i32 = $valid;
                 let kk = [st.k[o], st.k[o + 1], st.k[o + 2], st.k[o + 3]];
-                let q = kk.map(|k| pairs[k as usize]);
-                let ii3 = unsafe { _mm256_loadu_si256(st.i3.as_ptr().add(o) as *const __m256i) };
-                let jj3 = unsafe { _mm256_loadu_si256(st.j3.as_ptr().add(o) as *const __m256i) };
+                let kv = unsafe { _mm_loadu_si128(st.k.as_ptr().add(o) as *const __m128i) };
+                let ii3 = unsafe { _mm_loadu_si128(st.i3.as_ptr().add(o) as *const __m128i) };
+                let jj3 = unsafe { _mm_loadu_si128(st.j3.as_ptr().add(o) as *const __m128i) };
                 let ld = |a: &[f64; SLOTS]| unsafe { _mm256_loadu_pd(a.as_ptr().add(o)) };
-                let (d0, d1, d2, r2) = (ld(&st.d0), ld(&st.d1), ld(&st.d2), ld(&st.r2));
-                let (ri, rj, iz) = (ld(&st.ri), ld(&st.rj), ld(&st.iz));
+                let (d0, d1, d2, r2, iz) =
+                    (ld(&st.d0), ld(&st.d1), ld(&st.d2), ld(&st.r2), ld(&st.iz));
+                let (ri, rj) = if UNI {
+                    (r0, r0)
+                } else {
+                    (ld(&st.ri), ld(&st.rj))
+                };
                 let rsum = _mm256_add_pd(ri, rj);
                 let touch = _mm256_castsi256_pd(_mm256_cmpgt_epi64(
                     _mm256_set1_epi64x(i64::from(m.count_ones())),
@@ -499,11 +571,10 @@ mod avx2 {
                 } else {
                     fel
                 };
-                // tangential spring
-                let sh = |c: usize| {
-                    _mm256_set_pd(q[3].shear[c], q[2].shear[c], q[1].shear[c], q[0].shear[c])
-                };
-                let mut sp = [sh(0), sh(1), sh(2)];
+                // tangential spring, gathered from the pairs (word 5 k + 2 + c)
+                let k5 = _mm_add_epi32(kv, _mm_slli_epi32::<2>(kv));
+                let shear = unsafe { (pairs.as_ptr() as *const f64).add(2) };
+                let mut sp = unsafe { gather3(shear, k5) };
                 if project {
                     let old2 = dot(&sp, &sp);
                     let has = _mm256_cmp_pd::<_CMP_GT_OQ>(old2, zero);
@@ -611,6 +682,8 @@ mod avx2 {
         // extra instructions (reference/perf/PROFILE.md, 2026-12-14).
         let prefetch = inp.pos.len() >= PREFETCH_MIN_N;
         while k < main {
+            // derived anew after each iteration's writes to `pairs`
+            let base = pairs.as_ptr() as *const u8;
             if prefetch && k + PF + 4 <= np {
                 for p in &pairs[k + PF..k + PF + 4] {
                     let j = p.j as usize;
@@ -622,23 +695,28 @@ mod avx2 {
                     }
                 }
             }
-            let q = [pairs[k], pairs[k + 1], pairs[k + 2], pairs[k + 3]];
-            let iv = q.map(|p| p.i as i64);
-            let jv = q.map(|p| p.j as i64);
-            let ii = _mm256_set_epi64x(iv[3], iv[2], iv[1], iv[0]);
-            let jj = _mm256_set_epi64x(jv[3], jv[2], jv[1], jv[0]);
-            // 3 * index without a 64-bit multiply: i + i + i
-            let ii3 = _mm256_add_epi64(_mm256_add_epi64(ii, ii), ii);
-            let jj3 = _mm256_add_epi64(_mm256_add_epi64(jj, jj), jj);
-            let img = |c: usize| {
-                _mm256_set_pd(
-                    q[3].img[c] as f64,
-                    q[2].img[c] as f64,
-                    q[1].img[c] as f64,
-                    q[0].img[c] as f64,
+            // The headers of pairs k..k + 4 straight from memory: (i, j) as one 8-byte load
+            // each, transposed into four i and four j lanes, and the image-and-touch words.
+            let (ii, jj, words) = unsafe {
+                let hdr = |l: usize| base.add((k + l) * PAIR_BYTES);
+                let ij = |l: usize| _mm_loadl_epi64(hdr(l) as *const __m128i);
+                let w = |l: usize| (hdr(l).add(8) as *const i32).read_unaligned();
+                let t0 = _mm_unpacklo_epi32(ij(0), ij(1));
+                let t1 = _mm_unpacklo_epi32(ij(2), ij(3));
+                (
+                    _mm_unpacklo_epi64(t0, t1),
+                    _mm_unpackhi_epi64(t0, t1),
+                    _mm_setr_epi32(w(0), w(1), w(2), w(3)),
                 )
             };
-            let (ix, iy, iz) = (img(0), img(1), img(2));
+            // 3 * index without a multiply: i + i + i
+            let ii3 = _mm_add_epi32(_mm_add_epi32(ii, ii), ii);
+            let jj3 = _mm_add_epi32(_mm_add_epi32(jj, jj), jj);
+            let img =
+                |sel: __m128i| _mm256_cvtepi32_pd(_mm_cvtepi8_epi32(_mm_shuffle_epi8(words, sel)));
+            let (ix, iy, iz) = (img(sel_x), img(sel_y), img(sel_z));
+            // bit 0 of each word's top byte (touch) to the sign bit
+            let was = _mm_movemask_ps(_mm_castsi128_ps(_mm_slli_epi32::<7>(words)));
             let (pi, pj) = unsafe { (gather3(pos, ii3), gather3(pos, jj3)) };
             let mut sx = _mm256_mul_pd(ix, l0);
             if LE {
@@ -651,11 +729,15 @@ mod avx2 {
                 _mm256_add_pd(_mm256_mul_pd(d0, d0), _mm256_mul_pd(d1, d1)),
                 _mm256_mul_pd(d2, d2),
             );
-            let (ri, rj) = unsafe {
-                (
-                    _mm256_i64gather_pd::<8>(rad, ii),
-                    _mm256_i64gather_pd::<8>(rad, jj),
-                )
+            let (ri, rj) = if UNI {
+                (r0, r0)
+            } else {
+                unsafe {
+                    (
+                        _mm256_i32gather_pd::<8>(rad, ii),
+                        _mm256_i32gather_pd::<8>(rad, jj),
+                    )
+                }
             };
             let rsum = _mm256_add_pd(ri, rj);
             // touching unless r2 >= rsum^2 (NaN counts as touching, as in the scalar loop)
@@ -664,10 +746,6 @@ mod avx2 {
             // Lanes that touched at the last evaluation and no longer do lose their spring; a
             // per-lane branch here mispredicts on the random touch pattern, this one is rarely
             // taken (separations are few per step). Touching lanes are written by the law.
-            let was = (q[0].touch as i32)
-                | (q[1].touch as i32) << 1
-                | (q[2].touch as i32) << 2
-                | (q[3].touch as i32) << 3;
             let gone = was & !m;
             if gone != 0 {
                 for (l, p) in pairs[k..k + 4].iter_mut().enumerate() {
@@ -688,10 +766,15 @@ mod avx2 {
                 // move the touching lanes to staged slots cnt.. (cnt < BLOCK here)
                 let perm =
                     unsafe { _mm256_loadu_si256(PACK[m as usize].as_ptr() as *const __m256i) };
+                let perm2 =
+                    unsafe { _mm256_loadu_si256(PACK2[m as usize].as_ptr() as *const __m256i) };
                 let pk = |v: __m256d| {
                     _mm256_castsi256_pd(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(v), perm))
                 };
-                let kv = _mm256_set_epi64x(k as i64 + 3, k as i64 + 2, k as i64 + 1, k as i64);
+                let k32 = k as i32;
+                let kv = _mm256_setr_epi32(k32, k32 + 1, k32 + 2, k32 + 3, 0, 0, 0, 0);
+                let ij3 = _mm256_permutevar8x32_epi32(_mm256_set_m128i(jj3, ii3), perm2);
+                let kp = _mm256_permutevar8x32_epi32(kv, perm2);
                 unsafe {
                     let put = |a: &mut [f64; SLOTS], v: __m256d| {
                         _mm256_storeu_pd(a.as_mut_ptr().add(cnt), pk(v))
@@ -700,18 +783,17 @@ mod avx2 {
                     put(&mut st.d1, d1);
                     put(&mut st.d2, d2);
                     put(&mut st.r2, r2);
-                    put(&mut st.ri, ri);
-                    put(&mut st.rj, rj);
                     put(&mut st.iz, iz);
-                    let puti = |a: &mut [i64; SLOTS], v: __m256i| {
-                        _mm256_storeu_si256(
-                            a.as_mut_ptr().add(cnt) as *mut __m256i,
-                            _mm256_permutevar8x32_epi32(v, perm),
-                        )
+                    if !UNI {
+                        put(&mut st.ri, ri);
+                        put(&mut st.rj, rj);
+                    }
+                    let put4 = |a: &mut [i32; SLOTS], v: __m128i| {
+                        _mm_storeu_si128(a.as_mut_ptr().add(cnt) as *mut __m128i, v)
                     };
-                    puti(&mut st.k, kv);
-                    puti(&mut st.i3, ii3);
-                    puti(&mut st.j3, jj3);
+                    put4(&mut st.k, _mm256_castsi256_si128(kp));
+                    put4(&mut st.i3, _mm256_castsi256_si128(ij3));
+                    put4(&mut st.j3, _mm256_extracti128_si256::<1>(ij3));
                 }
                 cnt += m.count_ones() as usize;
             }

@@ -13,8 +13,10 @@ use crate::boundary::SimBox;
 use crate::state::State;
 use crate::vec3::{norm2, sub, V3};
 
-/// One neighbour pair with its history.
+/// One neighbour pair with its history. `repr(C)`: the AVX2 force loop reads i, j and the
+/// image-and-touch word at fixed offsets (asserted below) and gathers the spring from them.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C)]
 pub struct Pair {
     pub i: u32,
     pub j: u32,
@@ -25,6 +27,15 @@ pub struct Pair {
     /// Tangential spring delta_t (force on i is -k_t delta_t before the cap).
     pub shear: V3,
 }
+
+// The layout the AVX2 force loop relies on: i at 0, j at 4, img at 8..11, touch at 11, the
+// spring at 16 (two f64 words in), 40 bytes (five f64 words) per pair.
+const _: () = {
+    use std::mem::{offset_of, size_of};
+    assert!(offset_of!(Pair, i) == 0 && offset_of!(Pair, j) == 4);
+    assert!(offset_of!(Pair, img) == 8 && offset_of!(Pair, touch) == 11);
+    assert!(offset_of!(Pair, shear) == 16 && size_of::<Pair>() == 40);
+};
 
 #[derive(Debug, Clone, Default)]
 pub struct NeighborList {
