@@ -420,53 +420,36 @@ mod avx2 {
         }
     }
 
-    /// [`super::pair_loop`] for FRIC = DAMP = true on AVX2, with the touching pairs packed:
-    /// the contact test runs on four consecutive pairs, the touching ones are moved (in pair
-    /// order) into a staging buffer, and the contact law runs on four staged contacts at a
-    /// time, so its lanes are not spent on pairs that do not touch. `UNI`: every particle has
-    /// the radius `inp.radius[0]` (no radius gathers).
+    /// Run staged contacts 0..cnt through the frictional, damped contact law, four at a time:
+    /// whole groups only, or all of them when `last`. Returns how many were run (the caller
+    /// carries the rest over). Each lane does the scalar loop's operations in its order and the
+    /// results are accumulated lane by lane, in staged (= pair) order.
     ///
     /// # Safety
-    /// The CPU must support AVX2; `force`, `torque`, `inp.pos`, `inp.vel`, `inp.omega` and
-    /// `inp.radius` must hold every particle index of `pairs`, and 3 * index must fit in an
-    /// i32; `obs` at least as many entries as `pairs` when OBS; with UNI all radii equal.
+    /// As [`pair_loop_packed`]; the staged indices are valid pairs and particles.
     #[target_feature(enable = "avx2")]
-    pub unsafe fn pair_loop_packed<const LE: bool, const OBS: bool, const UNI: bool>(
+    #[allow(clippy::too_many_arguments)] // the kernel's slices plus the stage
+    unsafe fn run_block<const LE: bool, const OBS: bool, const UNI: bool>(
         inp: &Inputs,
+        st: &Stage,
+        cnt: usize,
+        last: bool,
         pairs: &mut [Pair],
         obs: &mut [PairObs],
         force: &mut [V3],
         torque: &mut [V3],
-    ) {
-        assert!(
-            3 * inp.pos.len() < i32::MAX as usize,
-            "particle index beyond 32 bits"
-        );
-        assert!(
-            pairs.len() < (i32::MAX / PAIR_WORDS) as usize,
-            "pair index beyond 32 bits"
-        );
+    ) -> usize {
         let bx = inp.bx;
         let law = inp.law;
         let tl = &law.tangential;
         let advance = inp.advance_history;
         let project = advance && tl.project;
         let shear_vel = if inp.le_vel_shift { bx.shear_vel } else { 0.0 };
-        let np = pairs.len();
-        let main = np - np % 4;
-        let pos = inp.pos.as_ptr() as *const f64;
         let vel = inp.vel.as_ptr() as *const f64;
         let omg = inp.omega.as_ptr() as *const f64;
-        let rad = inp.radius.as_ptr();
         let s = _mm256_set1_pd;
         let r0 = s(inp.radius.first().copied().unwrap_or(0.0));
-        let (l0, l1, l2, off, sv) = (
-            s(bx.l[0]),
-            s(bx.l[1]),
-            s(bx.l[2]),
-            s(bx.offset),
-            s(shear_vel),
-        );
+        let sv = s(shear_vel);
         let (zero, one) = (_mm256_setzero_pd(), s(1.0));
         let sign = s(-0.0);
         let (half, c375, xser) = (s(0.5), s(0.375), s(crate::contact::tangential::X_SERIES));
@@ -475,32 +458,6 @@ mod avx2 {
         let neg_inv_kt = s(-1.0 / tl.kt);
         let dtv = s(inp.dt);
         let reset = tl.kt > 0.0;
-        // byte shuffles taking image component c of the four pairs' image-and-touch words
-        let img_c = |c: i8| {
-            _mm_setr_epi8(
-                c,
-                4 + c,
-                8 + c,
-                12 + c,
-                -1,
-                -1,
-                -1,
-                -1,
-                -1,
-                -1,
-                -1,
-                -1,
-                -1,
-                -1,
-                -1,
-                -1,
-            )
-        };
-        let (sel_x, sel_y, sel_z) = (img_c(0), img_c(1), img_c(2));
-        let mut st = Stage::default();
-        let mut cnt = 0usize;
-        // The contact law on staged lanes 0..4 (those of `$valid` only), accumulated in lane
-        // (= pair) order.
         macro_rules! contact {
             ($off:expr, $valid:expr) => {{
                 let o: usize = $off;
@@ -676,6 +633,78 @@ mod avx2 {
                 }
             }};
         }
+        let mut o = 0;
+        while o + 4 <= cnt {
+            contact!(o, 0b1111);
+            o += 4;
+        }
+        if last && o < cnt {
+            contact!(o, (1 << (cnt - o)) - 1);
+            o = cnt;
+        }
+        o
+    }
+
+    /// [`super::pair_loop`] for FRIC = DAMP = true on AVX2, with the touching pairs packed:
+    /// the contact test runs on four consecutive pairs, the touching ones are moved (in pair
+    /// order) into a staging buffer, and the contact law runs on four staged contacts at a
+    /// time, so its lanes are not spent on pairs that do not touch. `UNI`: every particle has
+    /// the radius `inp.radius[0]` (no radius gathers).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2; `force`, `torque`, `inp.pos`, `inp.vel`, `inp.omega` and
+    /// `inp.radius` must hold every particle index of `pairs`, and 3 * index must fit in an
+    /// i32; `obs` at least as many entries as `pairs` when OBS; with UNI all radii equal.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn pair_loop_packed<const LE: bool, const OBS: bool, const UNI: bool>(
+        inp: &Inputs,
+        pairs: &mut [Pair],
+        obs: &mut [PairObs],
+        force: &mut [V3],
+        torque: &mut [V3],
+    ) {
+        assert!(
+            3 * inp.pos.len() < i32::MAX as usize,
+            "particle index beyond 32 bits"
+        );
+        assert!(
+            pairs.len() < (i32::MAX / PAIR_WORDS) as usize,
+            "pair index beyond 32 bits"
+        );
+        let bx = inp.bx;
+        let np = pairs.len();
+        let main = np - np % 4;
+        let pos = inp.pos.as_ptr() as *const f64;
+        let vel = inp.vel.as_ptr() as *const f64;
+        let omg = inp.omega.as_ptr() as *const f64;
+        let rad = inp.radius.as_ptr();
+        let s = _mm256_set1_pd;
+        let r0 = s(inp.radius.first().copied().unwrap_or(0.0));
+        let (l0, l1, l2, off) = (s(bx.l[0]), s(bx.l[1]), s(bx.l[2]), s(bx.offset));
+        // byte shuffles taking image component c of the four pairs' image-and-touch words
+        let img_c = |c: i8| {
+            _mm_setr_epi8(
+                c,
+                4 + c,
+                8 + c,
+                12 + c,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+                -1,
+            )
+        };
+        let (sel_x, sel_y, sel_z) = (img_c(0), img_c(1), img_c(2));
+        let mut st = Stage::default();
+        let mut cnt = 0usize;
         let mut k = 0;
         // Large scenes (state beyond a core's L2) prefetch the j side of the pairs PF ahead:
         // their loads are what the loop waits for there; small scenes would only pay for the
@@ -801,15 +830,9 @@ mod avx2 {
             // a block of staged contacts is run long after it was stored (no store-to-load
             // forwarding stalls); up to 3 carry over to the next block, in order
             if cnt >= BLOCK || k >= main {
-                let mut o = 0;
-                while o + 4 <= cnt {
-                    contact!(o, 0b1111);
-                    o += 4;
-                }
-                if k >= main && o < cnt {
-                    contact!(o, (1 << (cnt - o)) - 1);
-                    o = cnt;
-                }
+                let o = unsafe {
+                    run_block::<LE, OBS, UNI>(inp, &st, cnt, k >= main, pairs, obs, force, torque)
+                };
                 st.carry(o, cnt);
                 cnt -= o;
             }
