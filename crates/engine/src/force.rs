@@ -211,12 +211,22 @@ pub fn run_kernel_with(
         #[cfg(target_arch = "x86_64")]
         // SAFETY: AVX2 is present; the slices are those the scalar loop takes.
         unsafe {
+            let wide = simd >= 2 && avx2::available512();
             macro_rules! packed {
                 ($l:expr, $o:expr) => {
-                    if uniform_radius(inp.radius) {
-                        avx2::pair_loop_packed::<$l, $o, true>(inp, pairs, obs, force, torque)
-                    } else {
-                        avx2::pair_loop_packed::<$l, $o, false>(inp, pairs, obs, force, torque)
+                    match (wide, uniform_radius(inp.radius)) {
+                        (true, true) => avx2::pair_loop_packed512::<$l, $o, true>(
+                            inp, pairs, obs, force, torque,
+                        ),
+                        (true, false) => avx2::pair_loop_packed512::<$l, $o, false>(
+                            inp, pairs, obs, force, torque,
+                        ),
+                        (false, true) => {
+                            avx2::pair_loop_packed::<$l, $o, true>(inp, pairs, obs, force, torque)
+                        }
+                        (false, false) => {
+                            avx2::pair_loop_packed::<$l, $o, false>(inp, pairs, obs, force, torque)
+                        }
                     }
                 };
             }
@@ -251,27 +261,31 @@ fn uniform_radius(radius: &[f64]) -> bool {
     }
 }
 
-/// Which pair loop [`run_kernel`] uses for the kernels that have an AVX2 version: 0 scalar,
-/// 1 AVX2 with the touching pairs packed (the default where the CPU has AVX2). The environment
-/// variable `GRANSHEAR_SIMD=0` forces the scalar loop (A/B measurements); decided once per
-/// process. Both give the same bits, so the choice does not affect results. (An unpacked AVX2
-/// loop, level 1 of 91725a3, was slower than the packed one and is gone.)
+/// Which pair loop [`run_kernel`] uses for the kernels that have a SIMD version: 0 scalar,
+/// 1 AVX2 (contact test on four pairs), 2 AVX-512 contact test on eight pairs (the default
+/// where the CPU has AVX-512F and VL; both feed the same AVX2 contact law). The environment
+/// variable `GRANSHEAR_SIMD=0` or `=1` caps the level (A/B measurements); decided once per
+/// process. All levels give the same bits, so the choice does not affect results.
 pub fn simd_level() -> u8 {
     static LEVEL: std::sync::OnceLock<u8> = std::sync::OnceLock::new();
     *LEVEL.get_or_init(|| {
-        let want = match std::env::var("GRANSHEAR_SIMD")
+        let cap = match std::env::var("GRANSHEAR_SIMD")
             .ok()
             .as_deref()
             .map(str::trim)
         {
             Some("0") => 0,
-            _ => 1,
+            Some("1") => 1,
+            _ => 2,
         };
-        if avx2::available() {
-            want
+        let have = if avx2::available512() {
+            2
+        } else if avx2::available() {
+            1
         } else {
             0
-        }
+        };
+        cap.min(have)
     })
 }
 
@@ -365,8 +379,10 @@ mod avx2 {
     /// Particle count from which the loop prefetches: N = 8000 and 32 000 gain 10-20 %,
     /// N = 500 and 2000 gain nothing (measured 2026-12-14, medians of 8 alternations).
     const PREFETCH_MIN_N: usize = 4096;
-    /// Slots of the staging buffer: a block, 3 carried over and 4 written by the last store.
-    const SLOTS: usize = BLOCK + 8;
+    /// Slots of the staging buffer: stores of up to eight lanes start below BLOCK, so at most
+    /// BLOCK + 7 slots are filled, and the last (partial) group of eight reads at most eight
+    /// slots from BLOCK + 7 - 1 on: BLOCK + 16 covers both.
+    const SLOTS: usize = BLOCK + 16;
     /// Bytes and f64 words per [`Pair`] (its layout is asserted in `neighbor.rs`).
     const PAIR_BYTES: usize = 40;
     const PAIR_WORDS: i32 = 5;
@@ -840,11 +856,385 @@ mod avx2 {
         let tail_obs = if OBS { &mut obs[main..] } else { &mut obs[..0] };
         super::pair_loop::<true, true, LE, OBS>(inp, &mut pairs[main..], tail_obs, force, torque);
     }
+
+    /// [`run_block`] eight contacts at a time in 512-bit vectors (masks instead of blends):
+    /// the same operations in the same order in every lane, accumulated in staged order, so
+    /// the same bits.
+    ///
+    /// # Safety
+    /// As [`run_block`], and the CPU must support AVX-512F and AVX-512VL.
+    #[target_feature(enable = "avx2,avx512f,avx512vl")]
+    #[allow(clippy::too_many_arguments)] // the kernel's slices plus the stage
+    unsafe fn run_block512<const LE: bool, const OBS: bool, const UNI: bool>(
+        inp: &Inputs,
+        st: &Stage,
+        cnt: usize,
+        last: bool,
+        pairs: &mut [Pair],
+        obs: &mut [PairObs],
+        force: &mut [V3],
+        torque: &mut [V3],
+    ) -> usize {
+        let bx = inp.bx;
+        let law = inp.law;
+        let tl = &law.tangential;
+        let advance = inp.advance_history;
+        let project = advance && tl.project;
+        let shear_vel = if inp.le_vel_shift { bx.shear_vel } else { 0.0 };
+        let vel = inp.vel.as_ptr() as *const f64;
+        let omg = inp.omega.as_ptr() as *const f64;
+        let s = _mm512_set1_pd;
+        let r0 = s(inp.radius.first().copied().unwrap_or(0.0));
+        let sv = s(shear_vel);
+        let (zero, one) = (_mm512_setzero_pd(), s(1.0));
+        let sign = _mm512_castpd_si512(s(-0.0));
+        let (half, c375, xser) = (s(0.5), s(0.375), s(crate::contact::tangential::X_SERIES));
+        let (kn, neg_gn, mu) = (s(law.kn), s(-law.gamma_n), s(tl.mu));
+        let (neg_kt, neg_gt, gt) = (s(-tl.kt), s(-tl.gamma_t), s(tl.gamma_t));
+        let neg_inv_kt = s(-1.0 / tl.kt);
+        let dtv = s(inp.dt);
+        let reset = tl.kt > 0.0;
+        let (add, sub, mul) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd);
+        let dot = |a: &[__m512d; 3], b: &[__m512d; 3]| {
+            add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]))
+        };
+        let cross = |a: &[__m512d; 3], b: &[__m512d; 3]| {
+            [
+                sub(mul(a[1], b[2]), mul(a[2], b[1])),
+                sub(mul(a[2], b[0]), mul(a[0], b[2])),
+                sub(mul(a[0], b[1]), mul(a[1], b[0])),
+            ]
+        };
+        let g3 = |base: *const f64, idx: __m256i| unsafe {
+            [
+                _mm512_i32gather_pd::<8>(idx, base),
+                _mm512_i32gather_pd::<8>(idx, base.add(1)),
+                _mm512_i32gather_pd::<8>(idx, base.add(2)),
+            ]
+        };
+        let lanes = |v: __m512d| {
+            let mut a = [0.0; 8];
+            unsafe { _mm512_storeu_pd(a.as_mut_ptr(), v) };
+            a
+        };
+        let mut o = 0;
+        while o < cnt && (o + 8 <= cnt || last) {
+            let valid = (cnt - o).min(8);
+            let touch: __mmask8 = ((1u32 << valid) - 1) as __mmask8;
+            let kv = unsafe { _mm256_loadu_si256(st.k.as_ptr().add(o) as *const __m256i) };
+            let ii3 = unsafe { _mm256_loadu_si256(st.i3.as_ptr().add(o) as *const __m256i) };
+            let jj3 = unsafe { _mm256_loadu_si256(st.j3.as_ptr().add(o) as *const __m256i) };
+            let ld = |a: &[f64; SLOTS]| unsafe { _mm512_loadu_pd(a.as_ptr().add(o)) };
+            let (d0, d1, d2, r2, iz) = (ld(&st.d0), ld(&st.d1), ld(&st.d2), ld(&st.r2), ld(&st.iz));
+            let (ri, rj) = if UNI {
+                (r0, r0)
+            } else {
+                (ld(&st.ri), ld(&st.rj))
+            };
+            let rsum = add(ri, rj);
+            let r = _mm512_sqrt_pd(r2);
+            let inv = _mm512_div_pd(one, r);
+            let n = [mul(d0, inv), mul(d1, inv), mul(d2, inv)];
+            let overlap = sub(rsum, r);
+            let (vi, vj) = (g3(vel, ii3), g3(vel, jj3));
+            let mut vr = [sub(vi[0], vj[0]), sub(vi[1], vj[1]), sub(vi[2], vj[2])];
+            if LE {
+                vr[0] = sub(vr[0], mul(iz, sv));
+            }
+            let vn = dot(&vr, &n);
+            let (wi, wj) = (g3(omg, ii3), g3(omg, jj3));
+            let w = [
+                add(mul(ri, wi[0]), mul(rj, wj[0])),
+                add(mul(ri, wi[1]), mul(rj, wj[1])),
+                add(mul(ri, wi[2]), mul(rj, wj[2])),
+            ];
+            let wxn = cross(&w, &n);
+            let vt = [0, 1, 2].map(|a| sub(sub(vr[a], mul(vn, n[a])), wxn[a]));
+            // normal force: spring plus dashpot
+            let fel = mul(kn, overlap);
+            let fnm = add(fel, mul(neg_gn, vn));
+            let fnv = [0, 1, 2].map(|a| mul(fnm, n[a]));
+            let cap_n = if tl.cap_total {
+                _mm512_castsi512_pd(_mm512_andnot_si512(sign, _mm512_castpd_si512(fnm)))
+            } else {
+                fel
+            };
+            // tangential spring, gathered from the pairs (word 5 k + 2 + c)
+            let k5 = _mm256_add_epi32(kv, _mm256_slli_epi32::<2>(kv));
+            let mut sp = g3(unsafe { (pairs.as_ptr() as *const f64).add(2) }, k5);
+            if project {
+                let old2 = dot(&sp, &sp);
+                let has = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(old2, zero);
+                let inv_old2 = _mm512_div_pd(one, old2);
+                let sn = dot(&sp, &n);
+                let neg_sn = _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(sn), sign));
+                let pr = [0, 1, 2].map(|a| add(sp[a], mul(neg_sn, n[a])));
+                let x = mul(mul(sn, sn), inv_old2);
+                let series = add(one, mul(x, add(half, mul(c375, x))));
+                let use_series = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(x, xser);
+                // the direct form only if a touching lane with a spring needs it (rare)
+                let need = !use_series & has & touch;
+                let factor = if need != 0 {
+                    let new2 = dot(&pr, &pr);
+                    let direct = _mm512_sqrt_pd(_mm512_div_pd(old2, new2));
+                    let direct = _mm512_mask_blend_pd(
+                        _mm512_cmp_pd_mask::<_CMP_GT_OQ>(new2, zero),
+                        one,
+                        direct,
+                    );
+                    _mm512_mask_blend_pd(use_series, direct, series)
+                } else {
+                    series
+                };
+                for a in 0..3 {
+                    sp[a] = _mm512_mask_blend_pd(has, sp[a], mul(pr[a], factor));
+                }
+            }
+            if advance {
+                for a in 0..3 {
+                    sp[a] = add(sp[a], mul(dtv, vt[a]));
+                }
+            }
+            let cap = mul(mu, cap_n);
+            let mut ft = [0, 1, 2].map(|a| add(mul(sp[a], neg_kt), mul(neg_gt, vt[a])));
+            let f2 = dot(&ft, &ft);
+            let sliding = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(f2, mul(cap, cap)) & touch;
+            // the cap (a square root and a division) only if a touching lane slides
+            if sliding != 0 {
+                let sc = _mm512_div_pd(cap, _mm512_sqrt_pd(f2));
+                let sc = _mm512_mask_blend_pd(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(f2, zero), zero, sc);
+                let ftc = [0, 1, 2].map(|a| mul(ft[a], sc));
+                if reset {
+                    for a in 0..3 {
+                        let back = mul(add(ftc[a], mul(gt, vt[a])), neg_inv_kt);
+                        sp[a] = _mm512_mask_blend_pd(sliding, sp[a], back);
+                    }
+                }
+                for a in 0..3 {
+                    ft[a] = _mm512_mask_blend_pd(sliding, ft[a], ftc[a]);
+                }
+            }
+            let fv = [0, 1, 2].map(|a| add(fnv[a], ft[a]));
+            let t = cross(&n, &ft);
+            let ti = [0, 1, 2].map(|a| mul(ri, t[a]));
+            let tj = [0, 1, 2].map(|a| mul(rj, t[a]));
+            let (fv, ti, tj, sp) = (fv.map(lanes), ti.map(lanes), tj.map(lanes), sp.map(lanes));
+            for l in 0..valid {
+                let k = st.k[o + l] as usize;
+                let p = &mut pairs[k];
+                p.touch = true;
+                p.shear = [sp[0][l], sp[1][l], sp[2][l]];
+                let f = [fv[0][l], fv[1][l], fv[2][l]];
+                let (i, j) = (p.i as usize, p.j as usize);
+                add_force(force, i, j, f);
+                sub_torque(
+                    torque,
+                    i,
+                    j,
+                    [ti[0][l], ti[1][l], ti[2][l]],
+                    [tj[0][l], tj[1][l], tj[2][l]],
+                );
+                if OBS {
+                    obs[k] = PairObs {
+                        f,
+                        sliding: sliding & (1 << l) != 0,
+                    };
+                }
+            }
+            o += valid;
+        }
+        o
+    }
+
+    /// Is the AVX-512 contact test usable here (AVX-512F and VL for the compress of 32-bit
+    /// lanes)?
+    pub fn available512() -> bool {
+        std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+            && available()
+    }
+
+    /// [`pair_loop_packed`] with the contact test on eight consecutive pairs in the lanes of
+    /// 512-bit vectors: the pair headers by 32-bit gathers, the touching lanes left-packed by
+    /// the native compress instruction into the same staging buffer, and the same contact law
+    /// ([`run_block`], four lanes). Every lane does the scalar loop's operations, so the bits are
+    /// those of the scalar and AVX2 loops (`tests/simd_kernel.rs`).
+    ///
+    /// # Safety
+    /// As [`pair_loop_packed`], and the CPU must support AVX-512F and AVX-512VL.
+    #[target_feature(enable = "avx2,avx512f,avx512vl")]
+    pub unsafe fn pair_loop_packed512<const LE: bool, const OBS: bool, const UNI: bool>(
+        inp: &Inputs,
+        pairs: &mut [Pair],
+        obs: &mut [PairObs],
+        force: &mut [V3],
+        torque: &mut [V3],
+    ) {
+        assert!(
+            3 * inp.pos.len() < i32::MAX as usize,
+            "particle index beyond 32 bits"
+        );
+        assert!(
+            pairs.len() < (i32::MAX / PAIR_WORDS) as usize / 2,
+            "pair index beyond 32 bits"
+        );
+        let bx = inp.bx;
+        let np = pairs.len();
+        let main = np - np % 8;
+        let pos = inp.pos.as_ptr() as *const f64;
+        let vel = inp.vel.as_ptr() as *const f64;
+        let omg = inp.omega.as_ptr() as *const f64;
+        let rad = inp.radius.as_ptr();
+        let s = _mm512_set1_pd;
+        let r0 = s(inp.radius.first().copied().unwrap_or(0.0));
+        let (l0, l1, l2, off) = (s(bx.l[0]), s(bx.l[1]), s(bx.l[2]), s(bx.offset));
+        // 32-bit word offsets of the headers of pairs k..k + 8 from pair k
+        let words10 = _mm256_setr_epi32(0, 10, 20, 30, 40, 50, 60, 70);
+        let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let mut st = Stage::default();
+        let mut cnt = 0usize;
+        let prefetch = inp.pos.len() >= PREFETCH_MIN_N;
+        let mut k = 0;
+        while k < main {
+            if prefetch && k + PF + 8 <= np {
+                for p in &pairs[k + PF..k + PF + 8] {
+                    let j = p.j as usize;
+                    unsafe {
+                        _mm_prefetch::<_MM_HINT_T0>(pos.add(3 * j) as *const i8);
+                        _mm_prefetch::<_MM_HINT_T0>(vel.add(3 * j) as *const i8);
+                        _mm_prefetch::<_MM_HINT_T0>(omg.add(3 * j) as *const i8);
+                        _mm_prefetch::<_MM_HINT_T0>(force.as_ptr().add(j) as *const i8);
+                    }
+                }
+            }
+            // i, j and the image-and-touch word of pairs k..k + 8 (derived anew after each
+            // iteration's writes to `pairs`)
+            let (ii, jj, words) = unsafe {
+                let hdr = (pairs.as_ptr() as *const i32).add(10 * k);
+                (
+                    _mm256_i32gather_epi32::<4>(hdr, words10),
+                    _mm256_i32gather_epi32::<4>(hdr.add(1), words10),
+                    _mm256_i32gather_epi32::<4>(hdr.add(2), words10),
+                )
+            };
+            let ii3 = _mm256_add_epi32(_mm256_add_epi32(ii, ii), ii);
+            let jj3 = _mm256_add_epi32(_mm256_add_epi32(jj, jj), jj);
+            // image bytes 0, 1, 2 of each word, sign-extended, exactly as `i8 as f64`
+            let ix = _mm512_cvtepi32_pd(_mm256_srai_epi32::<24>(_mm256_slli_epi32::<24>(words)));
+            let iy = _mm512_cvtepi32_pd(_mm256_srai_epi32::<24>(_mm256_slli_epi32::<16>(words)));
+            let iz = _mm512_cvtepi32_pd(_mm256_srai_epi32::<24>(_mm256_slli_epi32::<8>(words)));
+            // bit 0 of each word's top byte (touch) to the sign bit
+            let was = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_slli_epi32::<7>(words)));
+            let g3 = |base: *const f64, idx: __m256i| unsafe {
+                [
+                    _mm512_i32gather_pd::<8>(idx, base),
+                    _mm512_i32gather_pd::<8>(idx, base.add(1)),
+                    _mm512_i32gather_pd::<8>(idx, base.add(2)),
+                ]
+            };
+            let (pi, pj) = (g3(pos, ii3), g3(pos, jj3));
+            let mut sx = _mm512_mul_pd(ix, l0);
+            if LE {
+                sx = _mm512_add_pd(sx, _mm512_mul_pd(iz, off));
+            }
+            let d0 = _mm512_sub_pd(_mm512_sub_pd(pi[0], pj[0]), sx);
+            let d1 = _mm512_sub_pd(_mm512_sub_pd(pi[1], pj[1]), _mm512_mul_pd(iy, l1));
+            let d2 = _mm512_sub_pd(_mm512_sub_pd(pi[2], pj[2]), _mm512_mul_pd(iz, l2));
+            let r2 = _mm512_add_pd(
+                _mm512_add_pd(_mm512_mul_pd(d0, d0), _mm512_mul_pd(d1, d1)),
+                _mm512_mul_pd(d2, d2),
+            );
+            let (ri, rj) = if UNI {
+                (r0, r0)
+            } else {
+                unsafe {
+                    (
+                        _mm512_i32gather_pd::<8>(ii, rad),
+                        _mm512_i32gather_pd::<8>(jj, rad),
+                    )
+                }
+            };
+            let rsum = _mm512_add_pd(ri, rj);
+            // touching unless r2 >= rsum^2 (NaN counts as touching, as in the scalar loop)
+            let m = _mm512_cmp_pd_mask::<_CMP_NGE_UQ>(r2, _mm512_mul_pd(rsum, rsum)) as i32;
+            // separated since the last evaluation: rare, one branch per eight pairs
+            let gone = was & !m;
+            if gone != 0 {
+                for (l, p) in pairs[k..k + 8].iter_mut().enumerate() {
+                    if gone & (1 << l) != 0 {
+                        p.touch = false;
+                        p.shear = [0.0; 3];
+                    }
+                }
+            }
+            if OBS && m != 0xff {
+                for l in 0..8 {
+                    if m & (1 << l) == 0 {
+                        obs[k + l] = PairObs::default();
+                    }
+                }
+            }
+            if m != 0 {
+                // compress the touching lanes into staged slots cnt.. (cnt < BLOCK here, so
+                // the eight slots written stay inside SLOTS)
+                let mk = m as __mmask8;
+                unsafe {
+                    let put = |a: &mut [f64; SLOTS], v: __m512d| {
+                        _mm512_storeu_pd(a.as_mut_ptr().add(cnt), _mm512_maskz_compress_pd(mk, v))
+                    };
+                    put(&mut st.d0, d0);
+                    put(&mut st.d1, d1);
+                    put(&mut st.d2, d2);
+                    put(&mut st.r2, r2);
+                    put(&mut st.iz, iz);
+                    if !UNI {
+                        put(&mut st.ri, ri);
+                        put(&mut st.rj, rj);
+                    }
+                    let put8 = |a: &mut [i32; SLOTS], v: __m256i| {
+                        _mm256_storeu_si256(
+                            a.as_mut_ptr().add(cnt) as *mut __m256i,
+                            _mm256_maskz_compress_epi32(mk, v),
+                        )
+                    };
+                    put8(
+                        &mut st.k,
+                        _mm256_add_epi32(_mm256_set1_epi32(k as i32), lane),
+                    );
+                    put8(&mut st.i3, ii3);
+                    put8(&mut st.j3, jj3);
+                }
+                cnt += m.count_ones() as usize;
+            }
+            k += 8;
+            if cnt >= BLOCK || k >= main {
+                let o = unsafe {
+                    run_block512::<LE, OBS, UNI>(
+                        inp,
+                        &st,
+                        cnt,
+                        k >= main,
+                        pairs,
+                        obs,
+                        force,
+                        torque,
+                    )
+                };
+                st.carry(o, cnt);
+                cnt -= o;
+            }
+        }
+        let tail_obs = if OBS { &mut obs[main..] } else { &mut obs[..0] };
+        super::pair_loop::<true, true, LE, OBS>(inp, &mut pairs[main..], tail_obs, force, torque);
+    }
 }
 
 #[cfg(not(target_arch = "x86_64"))]
 mod avx2 {
     pub fn available() -> bool {
+        false
+    }
+    pub fn available512() -> bool {
         false
     }
 }

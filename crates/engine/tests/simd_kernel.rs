@@ -1,10 +1,12 @@
-//! The AVX2 pair loop (`force::run_kernel_with(1, ..)`, packed, issue #6) gives the same bits as
-//! the scalar loop: forces, torques, springs, contact flags and observation records, with and
-//! without Lees-Edwards images, observation and spring advance, both Coulomb-cap conventions
-//! and the no-projection fault, on a compressed sheared state with many contacts, sliding ones
-//! among them; at 700 particles and at 4800 (where the loop prefetches the j side of the pairs
-//! ahead). On a CPU without AVX2 the call runs the scalar loop (the test then checks
-//! nothing new, and says so).
+//! The SIMD pair loops (`force::run_kernel_with(1, ..)`: AVX2, contact test on four pairs;
+//! `run_kernel_with(2, ..)`: AVX-512 test on eight and the contact law eight wide; issue #6)
+//! give the same bits as the scalar loop: forces, torques, springs, contact flags and
+//! observation records, with and without Lees-Edwards images, observation and spring advance,
+//! both Coulomb-cap conventions and the no-projection fault, for equal radii (the
+//! uniform-radius instances) and for unequal ones, on a compressed sheared state with many
+//! contacts, sliding ones among them; at 700 particles and at 4800 (where the loops prefetch
+//! the j side of the pairs ahead). On a CPU without AVX2 (or AVX-512) the call runs the next
+//! lower level (the test then checks nothing new for it, and says so).
 
 use granshear_engine::force::{run_kernel_with, Inputs, KernelSpec, PairObs};
 use granshear_engine::neighbor::Pair;
@@ -53,8 +55,10 @@ struct Out {
     obs: Vec<PairObs>,
 }
 
+#[allow(clippy::too_many_arguments)] // the kernel inputs the comparison varies
 fn run(
     s: &Sim,
+    radius: &[f64],
     pairs: &[Pair],
     simd: u8,
     spec: KernelSpec,
@@ -74,7 +78,7 @@ fn run(
         pos: &s.st.pos,
         vel: &s.st.vel,
         omega: &s.st.omega,
-        radius: &s.st.radius,
+        radius,
     };
     let mut pairs = pairs.to_vec();
     let mut obs = vec![PairObs::default(); pairs.len()];
@@ -121,59 +125,71 @@ fn matches_scalar_bits(s: &Sim) {
     let touching = s.nl.pairs.iter().filter(|p| p.touch).count();
     let springs = s.nl.pairs.iter().filter(|p| p.shear != [0.0; 3]).count();
     eprintln!(
-        "{} pairs, {touching} touching, {springs} with a spring; avx2 available: {}",
+        "{} pairs, {touching} touching, {springs} with a spring; avx2 available: {}, avx512f: {}",
         s.nl.pairs.len(),
-        std::arch::is_x86_feature_detected!("avx2")
+        std::arch::is_x86_feature_detected!("avx2"),
+        std::arch::is_x86_feature_detected!("avx512f")
     );
     assert!(touching > 1000 && springs > 500, "too few contacts to test");
     let mut slid = 0;
-    for le in [true, false] {
-        for observe in [false, true] {
-            for advance in [true, false] {
-                for variant in 0..4 {
-                    let spec = KernelSpec {
-                        fric: true,
-                        damp: true,
-                        le,
-                    };
-                    let m = |l: &mut granshear_engine::contact::ContactLaw| match variant {
-                        1 => l.tangential.cap_total = false,
-                        2 => l.tangential.project = false,
-                        _ => {}
-                    };
-                    // variant 3: springs turned well out of the tangent plane (the projection's
-                    // direct rescale instead of its series)
-                    let mut pairs = s.nl.pairs.clone();
-                    if variant == 3 {
-                        for p in pairs.iter_mut().filter(|p| p.touch) {
-                            p.shear[0] += 1e-4;
-                            p.shear[2] -= 2e-4;
-                        }
-                    }
-                    let a = run(s, &pairs, 0, spec, observe, advance, m);
-                    for level in [1u8] {
-                        let b = run(s, &pairs, level, spec, observe, advance, m);
-                        let what = format!("level {level} le {le} observe {observe} advance {advance} variant {variant}");
-                        same(&a.force, &b.force, &format!("force, {what}"));
-                        same(&a.torque, &b.torque, &format!("torque, {what}"));
-                        for (p, q) in a.pairs.iter().zip(&b.pairs) {
-                            assert_eq!(
-                                (p.i, p.j, p.img, p.touch),
-                                (q.i, q.j, q.img, q.touch),
-                                "{what}"
-                            );
-                            assert_eq!(
-                                p.shear.map(f64::to_bits),
-                                q.shear.map(f64::to_bits),
-                                "spring, {what}"
-                            );
-                        }
-                        if observe {
-                            for (p, q) in a.obs.iter().zip(&b.obs) {
-                                assert_eq!(p.f.map(f64::to_bits), q.f.map(f64::to_bits), "{what}");
-                                assert_eq!(p.sliding, q.sliding, "{what}");
+    // the scene's equal radii (the loops' uniform-radius instances), and every third particle
+    // 3 % larger (the instances that gather radii)
+    let poly: Vec<f64> = (s.st.radius.iter().enumerate())
+        .map(|(i, &r)| if i % 3 == 0 { 1.03 * r } else { r })
+        .collect();
+    for radius in [&s.st.radius[..], &poly[..]] {
+        for le in [true, false] {
+            for observe in [false, true] {
+                for advance in [true, false] {
+                    for variant in 0..4 {
+                        let spec = KernelSpec {
+                            fric: true,
+                            damp: true,
+                            le,
+                        };
+                        let m = |l: &mut granshear_engine::contact::ContactLaw| match variant {
+                            1 => l.tangential.cap_total = false,
+                            2 => l.tangential.project = false,
+                            _ => {}
+                        };
+                        // variant 3: springs turned well out of the tangent plane (the projection's
+                        // direct rescale instead of its series)
+                        let mut pairs = s.nl.pairs.clone();
+                        if variant == 3 {
+                            for p in pairs.iter_mut().filter(|p| p.touch) {
+                                p.shear[0] += 1e-4;
+                                p.shear[2] -= 2e-4;
                             }
-                            slid += a.obs.iter().filter(|o| o.sliding).count();
+                        }
+                        let a = run(s, radius, &pairs, 0, spec, observe, advance, m);
+                        for level in [1u8, 2] {
+                            let b = run(s, radius, &pairs, level, spec, observe, advance, m);
+                            let what = format!("level {level} le {le} observe {observe} advance {advance} variant {variant}");
+                            same(&a.force, &b.force, &format!("force, {what}"));
+                            same(&a.torque, &b.torque, &format!("torque, {what}"));
+                            for (p, q) in a.pairs.iter().zip(&b.pairs) {
+                                assert_eq!(
+                                    (p.i, p.j, p.img, p.touch),
+                                    (q.i, q.j, q.img, q.touch),
+                                    "{what}"
+                                );
+                                assert_eq!(
+                                    p.shear.map(f64::to_bits),
+                                    q.shear.map(f64::to_bits),
+                                    "spring, {what}"
+                                );
+                            }
+                            if observe {
+                                for (p, q) in a.obs.iter().zip(&b.obs) {
+                                    assert_eq!(
+                                        p.f.map(f64::to_bits),
+                                        q.f.map(f64::to_bits),
+                                        "{what}"
+                                    );
+                                    assert_eq!(p.sliding, q.sliding, "{what}");
+                                }
+                                slid += a.obs.iter().filter(|o| o.sliding).count();
+                            }
                         }
                     }
                 }
