@@ -65,6 +65,27 @@ fn half_kick(s: &mut Span, i: usize, h: f64, spin: bool) {
     }
 }
 
+impl Span<'_> {
+    /// Cut every array to the length of `pos` (panics if one is shorter), so that indexing
+    /// below that length needs no bounds checks in the loops.
+    #[inline(always)]
+    fn trimmed(&mut self) -> Span<'_> {
+        let n = self.pos.len();
+        Span {
+            pos: &mut self.pos[..n],
+            vel: &mut self.vel[..n],
+            omega: &mut self.omega[..n],
+            force: &mut self.force[..n],
+            torque: &mut self.torque[..n],
+            mass: &self.mass[..n],
+            inv_mass: &self.inv_mass[..n],
+            inv_inertia: &self.inv_inertia[..n],
+            radius: &self.radius[..n],
+            mobile: &self.mobile[..n],
+        }
+    }
+}
+
 /// Largest squared displacement and largest radius found by [`first_half_span`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Moved {
@@ -79,15 +100,43 @@ pub struct Moved {
 /// range of them) the largest squared displacement is measured on the drifted positions.
 /// `spin`: integrate angular velocities (frictional kernels only).
 pub fn first_half_span(s: &mut Span, dt: f64, spin: bool, at_build: Option<&[V3]>) -> Moved {
+    let mut s = s.trimmed();
+    let n = s.pos.len();
+    let at_build = at_build.map(|q| &q[..n]);
+    match (spin, at_build) {
+        (true, Some(q)) => first_half_impl::<true, true>(&mut s, dt, q),
+        (true, None) => first_half_impl::<true, false>(&mut s, dt, &[]),
+        (false, Some(q)) => first_half_impl::<false, true>(&mut s, dt, q),
+        (false, None) => first_half_impl::<false, false>(&mut s, dt, &[]),
+    }
+}
+
+/// The larger of a running maximum `m` (never NaN) and `x`, skipping a NaN `x` as
+/// `f64::max` does; one `maxsd` instead of `f64::max`'s NaN-handling sequence (3 % of a step
+/// at N = 2000). The running maxima here are of non-negative values.
+#[inline(always)]
+fn above(m: f64, x: f64) -> f64 {
+    if x > m {
+        x
+    } else {
+        m
+    }
+}
+
+/// [`first_half_span`] for a trimmed span, monomorphised over spins and the displacement
+/// measurement (`REF`: `q` holds the build positions of the span).
+#[inline(always)]
+fn first_half_impl<const SPIN: bool, const REF: bool>(s: &mut Span, dt: f64, q: &[V3]) -> Moved {
     let h = 0.5 * dt;
     // Four running maxima each (slot i goes to lane i % 4), combined at the end: max is exact
     // and order-free (NaN is skipped either way), so this is the one-chain result, without a
     // chain of dependent max operations through every particle.
     let mut m2 = [0.0f64; 4];
     let mut rmax = [0.0f64; 4];
-    for i in 0..s.pos.len() {
+    let n = s.pos.len();
+    for i in 0..n {
         if s.mobile[i] {
-            half_kick(s, i, h, spin);
+            half_kick(s, i, h, SPIN);
         }
         let v = s.vel[i];
         let p = &mut s.pos[i];
@@ -97,11 +146,11 @@ pub fn first_half_span(s: &mut Span, dt: f64, spin: bool, at_build: Option<&[V3]
         s.force[i] = [0.0; 3];
         s.torque[i] = [0.0; 3];
         let lane = i % 4;
-        rmax[lane] = rmax[lane].max(s.radius[i]);
-        if let Some(q) = at_build {
+        rmax[lane] = above(rmax[lane], s.radius[i]);
+        if REF {
             let (p, q) = (s.pos[i], q[i]);
             let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-            m2[lane] = m2[lane].max(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            m2[lane] = above(m2[lane], d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
         }
     }
     Moved {
@@ -141,9 +190,19 @@ pub fn finish_span(s: &mut Span, b: f64, dt: f64, kick: bool, spin: bool) {
     }
     if kick {
         let h = 0.5 * dt;
-        for i in 0..s.pos.len() {
-            if s.mobile[i] {
-                half_kick(s, i, h, spin);
+        let mut s = s.trimmed();
+        let n = s.pos.len();
+        if spin {
+            for i in 0..n {
+                if s.mobile[i] {
+                    half_kick(&mut s, i, h, true);
+                }
+            }
+        } else {
+            for i in 0..n {
+                if s.mobile[i] {
+                    half_kick(&mut s, i, h, false);
+                }
             }
         }
     }
