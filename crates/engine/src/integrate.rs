@@ -100,14 +100,30 @@ pub struct Moved {
 /// range of them) the largest squared displacement is measured on the drifted positions.
 /// `spin`: integrate angular velocities (frictional kernels only).
 pub fn first_half_span(s: &mut Span, dt: f64, spin: bool, at_build: Option<&[V3]>) -> Moved {
+    first_half_span_zeroing(s, dt, spin, at_build, true)
+}
+
+/// [`first_half_span`], zeroing force and torque only with `zero` (the force team zeroes them
+/// in the pair loop instead, on the core that accumulates into them).
+pub fn first_half_span_zeroing(
+    s: &mut Span,
+    dt: f64,
+    spin: bool,
+    at_build: Option<&[V3]>,
+    zero: bool,
+) -> Moved {
     let mut s = s.trimmed();
     let n = s.pos.len();
     let at_build = at_build.map(|q| &q[..n]);
-    match (spin, at_build) {
-        (true, Some(q)) => first_half_impl::<true, true>(&mut s, dt, q),
-        (true, None) => first_half_impl::<true, false>(&mut s, dt, &[]),
-        (false, Some(q)) => first_half_impl::<false, true>(&mut s, dt, q),
-        (false, None) => first_half_impl::<false, false>(&mut s, dt, &[]),
+    match (spin, at_build, zero) {
+        (true, Some(q), true) => first_half_impl::<true, true, true>(&mut s, dt, q),
+        (true, None, true) => first_half_impl::<true, false, true>(&mut s, dt, &[]),
+        (false, Some(q), true) => first_half_impl::<false, true, true>(&mut s, dt, q),
+        (false, None, true) => first_half_impl::<false, false, true>(&mut s, dt, &[]),
+        (true, Some(q), false) => first_half_impl::<true, true, false>(&mut s, dt, q),
+        (true, None, false) => first_half_impl::<true, false, false>(&mut s, dt, &[]),
+        (false, Some(q), false) => first_half_impl::<false, true, false>(&mut s, dt, q),
+        (false, None, false) => first_half_impl::<false, false, false>(&mut s, dt, &[]),
     }
 }
 
@@ -126,7 +142,11 @@ fn above(m: f64, x: f64) -> f64 {
 /// [`first_half_span`] for a trimmed span, monomorphised over spins and the displacement
 /// measurement (`REF`: `q` holds the build positions of the span).
 #[inline(always)]
-fn first_half_impl<const SPIN: bool, const REF: bool>(s: &mut Span, dt: f64, q: &[V3]) -> Moved {
+fn first_half_impl<const SPIN: bool, const REF: bool, const ZERO: bool>(
+    s: &mut Span,
+    dt: f64,
+    q: &[V3],
+) -> Moved {
     let h = 0.5 * dt;
     // Four running maxima each (slot i goes to lane i % 4), combined at the end: max is exact
     // and order-free (NaN is skipped either way), so this is the one-chain result, without a
@@ -143,8 +163,10 @@ fn first_half_impl<const SPIN: bool, const REF: bool>(s: &mut Span, dt: f64, q: 
         p[0] += dt * v[0];
         p[1] += dt * v[1];
         p[2] += dt * v[2];
-        s.force[i] = [0.0; 3];
-        s.torque[i] = [0.0; 3];
+        if ZERO {
+            s.force[i] = [0.0; 3];
+            s.torque[i] = [0.0; 3];
+        }
         let lane = i % 4;
         rmax[lane] = above(rmax[lane], s.radius[i]);
         if REF {
@@ -165,20 +187,17 @@ pub fn zero_span(s: &mut Span) {
     s.torque.fill([0.0; 3]);
 }
 
-/// Add another member's force and torque buffers (the span's range of them) into the span and
-/// zero them for the next accumulation.
-pub fn add_and_clear(s: &mut Span, fb: &mut [V3], tb: &mut [V3]) {
-    for (f, b) in s.force.iter_mut().zip(fb.iter_mut()) {
+/// Add another member's force and torque buffers (the span's range of them) into the span.
+pub fn add_buffers(s: &mut Span, fb: &[V3], tb: &[V3]) {
+    for (f, b) in s.force.iter_mut().zip(fb) {
         f[0] += b[0];
         f[1] += b[1];
         f[2] += b[2];
-        *b = [0.0; 3];
     }
-    for (t, b) in s.torque.iter_mut().zip(tb.iter_mut()) {
+    for (t, b) in s.torque.iter_mut().zip(tb) {
         t[0] += b[0];
         t[1] += b[1];
         t[2] += b[2];
-        *b = [0.0; 3];
     }
 }
 

@@ -51,8 +51,8 @@ pub struct Sim {
     pub sort_min_n: usize,
     threads: usize,
     pool: Option<crate::team::Team>,
-    /// Force and torque buffers of team members 1.. (member 0 accumulates into the state);
-    /// all zero outside a team job.
+    /// Force and torque buffers of team members 1.. (member 0 accumulates into the state),
+    /// zeroed by the part that accumulates into them.
     bufs: Vec<(Vec<V3>, Vec<V3>)>,
     /// Scratch: the buffers' data pointers for the current job (no allocation per step).
     buf_ptrs: Vec<(SyncPtr<V3>, SyncPtr<V3>)>,
@@ -65,7 +65,7 @@ pub struct Sim {
 enum Phase1 {
     /// The first half of a step: kick, drift, zero force and torque, measure displacements.
     Integrate,
-    /// Zero force and torque only (an evaluation outside a step).
+    /// No integration (an evaluation outside a step; the pair loop zeroes the forces).
     Zero,
     /// Nothing (the forces were zeroed by an `Integrate` job that stopped for a rebuild).
     None,
@@ -353,15 +353,18 @@ impl Sim {
     /// The parallel part of an evaluation or step on the force team (two or more threads), as
     /// up to three team jobs; part k of each takes slot range k of the particles and chunk k
     /// of the pairs:
-    /// 1. `phase1` on its slots: the first half of a step (kick, drift, zero force and torque,
-    ///    largest displacement), or only the zeroing, or nothing (forces already zeroed);
+    /// 1. with `Phase1::Integrate`, on its slots: the first half of a step (kick, drift,
+    ///    largest displacement; the forces are not zeroed here);
     /// 2. with `Phase1::Integrate`, here on the caller: whether the list must be rebuilt, from
     ///    the parts' maxima (the same numbers, hence the same decision, as one thread's); if
     ///    so this returns false: the caller rebuilds and calls again with `Phase1::None`;
-    /// 3. the pair loop over its chunk: part 0 into `st.force`/`st.torque`, part k > 0 into
-    ///    buffer k - 1 (all buffers are zero outside this function);
-    /// 4. on its slots: the buffers are added in part order (and zeroed), then background
-    ///    damping and, with `kick`, the second half kick.
+    /// 3. the pair loop over its chunk: part 0 zeroes `st.force`/`st.torque` and accumulates
+    ///    into them, part k > 0 the same with buffer k - 1. Zeroing on the member that then
+    ///    accumulates leaves the lines it writes at random in its own cache (zeroed by range
+    ///    in step 1, half of them were the other core's, and every scattered addition paid a
+    ///    transfer between cores, slow on this VM: 200-600 ns a round trip, measured);
+    /// 4. on its slots: the buffers are added in part order, then background damping and, with
+    ///    `kick`, the second half kick.
     ///
     /// The bits depend only on the thread count (ranges, chunks and the order of the sums are
     /// fixed by it), not on which thread runs which part. Allocates nothing.
@@ -371,8 +374,8 @@ impl Sim {
         let n = self.st.len();
         let np = self.nl.pairs.len();
         // Size the scratch before any pointer into it is taken: the observation records for
-        // every pair, and one zeroed force/torque buffer pair per member 1.. (allocated on the
-        // first job and when the particle count changes, then kept zero between jobs).
+        // every pair, and one force/torque buffer pair per member 1.. (allocated on the first
+        // job and when the particle count changes; zeroed by their part in every job).
         if self.obs.len() < np {
             self.obs.resize(np, PairObs::default());
         }
@@ -420,19 +423,17 @@ impl Sim {
         // chunk) and member 0's force arrays (k = 0) or buffer k - 1; parts of one job are
         // disjoint, each `run` returns only after all its parts are done, and `self` is
         // borrowed meanwhile.
-        if phase1 != Phase1::None {
+        if phase1 == Phase1::Integrate {
             team.run(&|k| {
                 let (lo, hi) = range(k);
                 let mut span = unsafe { raw.span(lo, hi) };
-                if phase1 == Phase1::Integrate {
+                {
                     let at = have_ref.then(|| unsafe {
                         std::slice::from_raw_parts(raw.at_build.add(lo), hi - lo)
                     });
-                    let m = integrate::first_half_span(&mut span, dt, spin, at);
+                    let m = integrate::first_half_span_zeroing(&mut span, dt, spin, at, false);
                     slots[k].0.store(m.max_disp2.to_bits(), Ordering::Relaxed);
                     slots[k].1.store(m.max_radius.to_bits(), Ordering::Relaxed);
-                } else {
-                    integrate::zero_span(&mut span);
                 }
             });
         }
@@ -475,6 +476,9 @@ impl Sim {
                     std::slice::from_raw_parts_mut(tp, n),
                 )
             };
+            // zeroed here, by the member that accumulates into them (lines it then owns)
+            f.fill([0.0; 3]);
+            t.fill([0.0; 3]);
             run_kernel(spec, observe, &inp, pc, oc, f, t);
         });
         team.run(&|k| {
@@ -483,11 +487,11 @@ impl Sim {
             for b in bufs {
                 let (fb, tb) = unsafe {
                     (
-                        std::slice::from_raw_parts_mut(b.0.get().add(lo), hi - lo),
-                        std::slice::from_raw_parts_mut(b.1.get().add(lo), hi - lo),
+                        std::slice::from_raw_parts(b.0.get().add(lo), hi - lo),
+                        std::slice::from_raw_parts(b.1.get().add(lo), hi - lo),
                     )
                 };
-                integrate::add_and_clear(&mut span, fb, tb);
+                integrate::add_buffers(&mut span, fb, tb);
             }
             integrate::finish_span(&mut span, background, dt, kick, spin);
         });
