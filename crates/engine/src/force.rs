@@ -165,7 +165,7 @@ pub struct KernelSpec {
 }
 
 /// Dispatch to the monomorphised instance (once per call, i.e. once per step per chunk), on
-/// AVX2 when [`simd_enabled`].
+/// the widest SIMD loop that [`simd_level`] allows.
 pub fn run_kernel(
     spec: KernelSpec,
     obs_on: bool,
@@ -289,12 +289,14 @@ pub fn simd_level() -> u8 {
     })
 }
 
-/// The AVX2 pair loop, `pair_loop_packed`: the contact test on four consecutive pairs in the
-/// lanes of 256-bit vectors (positions and radii gathered by index), the touching lanes
-/// left-packed into a staging buffer, and the whole frictional, damped contact law run
-/// lane-wise (selects instead of branches) on full vectors of staged contacts once a block of
-/// them is ready, so no lane computes a pair that does not touch (about 60 % of the Verlet
-/// pairs); the results are accumulated lane by lane in pair order. Every lane
+/// The SIMD pair loops. `pair_loop_packed` (AVX2): the contact test on four consecutive pairs
+/// in the lanes of 256-bit vectors (positions, and radii unless all are equal, gathered by
+/// index), the touching lanes left-packed into a staging buffer, and the whole frictional,
+/// damped contact law run lane-wise (selects instead of branches, `run_block`) on full vectors
+/// of staged contacts once a block of them is ready, so no lane computes a pair that does not
+/// touch (about 60 % of the Verlet pairs); the results are accumulated lane by lane in pair
+/// order. `pair_loop_packed512` (AVX-512F/VL) is the same with eight lanes, the native compress
+/// and mask registers (`run_block512`). Every lane
 /// does the scalar loop's operations in the scalar loop's order (no fused multiply-add, exact
 /// negations, IEEE sqrt and division) and contacts are accumulated in pair order, so the bits
 /// are those of [`pair_loop`]; `tests/simd_kernel.rs` checks it. Only for FRIC and DAMP with
