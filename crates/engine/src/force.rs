@@ -438,6 +438,263 @@ mod avx2 {
         }
     }
 
+    /// The contact law's numbers as both widths of the contact law use them (signs folded in,
+    /// as the scalar law's operations have them), derived once from the kernel's inputs.
+    struct LawScalars {
+        /// Advance the springs (a time step), and project them onto the tangent plane first.
+        advance: bool,
+        project: bool,
+        /// Coulomb cap on the total normal force |f_n| (else on the elastic part).
+        cap_total: bool,
+        /// A sliding spring is reset to the capped force (needs k_t > 0).
+        reset: bool,
+        values: [f64; 14],
+    }
+
+    impl LawScalars {
+        fn new(inp: &Inputs) -> LawScalars {
+            let law = inp.law;
+            let tl = &law.tangential;
+            let advance = inp.advance_history;
+            let shear_vel = if inp.le_vel_shift {
+                inp.bx.shear_vel
+            } else {
+                0.0
+            };
+            LawScalars {
+                advance,
+                project: advance && tl.project,
+                cap_total: tl.cap_total,
+                reset: tl.kt > 0.0,
+                values: [
+                    inp.radius.first().copied().unwrap_or(0.0),
+                    shear_vel,
+                    1.0,
+                    0.5,
+                    0.375,
+                    crate::contact::tangential::X_SERIES,
+                    law.kn,
+                    -law.gamma_n,
+                    tl.mu,
+                    -tl.kt,
+                    -tl.gamma_t,
+                    tl.gamma_t,
+                    -1.0 / tl.kt,
+                    inp.dt,
+                ],
+            }
+        }
+
+        /// The uniform radius r0, the Lees-Edwards velocity shift, 1, 1/2, 3/8 (the series of
+        /// the spring's rescale), its bound, k_n, -gamma_n, mu, -k_t, -gamma_t, gamma_t, -1/k_t
+        /// and dt, in this order (the blocks broadcast them into vectors).
+        fn values(&self) -> [f64; 14] {
+            self.values
+        }
+    }
+
+    /// The separation d = x_i - x_j - shift of j's image and its square r^2 (the scalar loop's
+    /// operations, lane-wise), for either width: `$add`, `$sub`, `$mul` are its operations.
+    macro_rules! separation {
+        ($add:ident, $sub:ident, $mul:ident; $pi:ident, $pj:ident, $ix:ident, $iy:ident,
+         $iz:ident, $l0:ident, $l1:ident, $l2:ident, $off:ident, $le:expr) => {{
+            let mut sx = $mul($ix, $l0);
+            if $le {
+                sx = $add(sx, $mul($iz, $off));
+            }
+            let d0 = $sub($sub($pi[0], $pj[0]), sx);
+            let d1 = $sub($sub($pi[1], $pj[1]), $mul($iy, $l1));
+            let d2 = $sub($sub($pi[2], $pj[2]), $mul($iz, $l2));
+            let r2 = $add($add($mul(d0, d0), $mul(d1, d1)), $mul(d2, d2));
+            (d0, d1, d2, r2)
+        }};
+    }
+
+    /// After the contact test of `lanes` pairs from `k`: the pairs that touched at the last
+    /// evaluation (`was`) and no longer do (`m`: bit l set if pair k + l touches) lose their
+    /// spring, one rarely taken branch (a per-lane branch mispredicts on the random touch
+    /// pattern; touching pairs are written by the law); with OBS the pairs that do not touch
+    /// get an empty observation record.
+    #[inline(always)]
+    fn after_test<const OBS: bool>(
+        pairs: &mut [Pair],
+        obs: &mut [PairObs],
+        k: usize,
+        lanes: usize,
+        was: i32,
+        m: i32,
+    ) {
+        let gone = was & !m;
+        if gone != 0 {
+            for (l, p) in pairs[k..k + lanes].iter_mut().enumerate() {
+                if gone & (1 << l) != 0 {
+                    p.touch = false;
+                    p.shear = [0.0; 3];
+                }
+            }
+        }
+        if OBS && m != (1 << lanes) - 1 {
+            for l in 0..lanes {
+                if m & (1 << l) == 0 {
+                    obs[k + l] = PairObs::default();
+                }
+            }
+        }
+    }
+
+    /// The frictional, damped contact law on one vector of staged contacts, written once for
+    /// both widths: `$v` names the width's operations (closures of its function, so that they
+    /// compile with its instruction set) and the broadcast constants, `$x` the staged inputs.
+    /// Every lane does the scalar law's operations in its order (no fused multiply-add, exact
+    /// negations, IEEE square root and division). Evaluates to (f, r_i t, r_j t, spring,
+    /// sliding lanes), t = n x f_t.
+    macro_rules! contact_law {
+        (
+            ops: $add:ident, $sub:ident, $mul:ident, $div:ident, $sqrt:ident, $gt:ident,
+            $lt:ident, $sel:ident, $and:ident, $andnot:ident, $any:ident, $abs:ident,
+            $neg:ident, $g3:ident;
+            consts: $c:ident, $zero:ident, $one:ident, $half:ident, $c375:ident, $xser:ident,
+            $sv:ident, $kn:ident, $neg_gn:ident, $mu:ident, $neg_kt:ident, $neg_gt:ident,
+            $gtv:ident, $neg_inv_kt:ident, $dtv:ident;
+            staged: $d0:ident, $d1:ident, $d2:ident, $r2:ident, $iz:ident, $ri:ident,
+            $rj:ident, $touch:ident, $ii3:ident, $jj3:ident, $k5:ident;
+            state: $vel:ident, $omg:ident, $shear:ident, $le:expr
+        ) => {{
+            let dot = |a: &[_; 3], b: &[_; 3]| {
+                $add($add($mul(a[0], b[0]), $mul(a[1], b[1])), $mul(a[2], b[2]))
+            };
+            let cross = |a: &[_; 3], b: &[_; 3]| {
+                [
+                    $sub($mul(a[1], b[2]), $mul(a[2], b[1])),
+                    $sub($mul(a[2], b[0]), $mul(a[0], b[2])),
+                    $sub($mul(a[0], b[1]), $mul(a[1], b[0])),
+                ]
+            };
+            let rsum = $add($ri, $rj);
+            let r = $sqrt($r2);
+            let inv = $div($one, r);
+            let n = [$mul($d0, inv), $mul($d1, inv), $mul($d2, inv)];
+            let overlap = $sub(rsum, r);
+            let (vi, vj) = ($g3($vel, $ii3), $g3($vel, $jj3));
+            let mut vr = [$sub(vi[0], vj[0]), $sub(vi[1], vj[1]), $sub(vi[2], vj[2])];
+            if $le {
+                vr[0] = $sub(vr[0], $mul($iz, $sv));
+            }
+            let vn = dot(&vr, &n);
+            let (wi, wj) = ($g3($omg, $ii3), $g3($omg, $jj3));
+            let w = [
+                $add($mul($ri, wi[0]), $mul($rj, wj[0])),
+                $add($mul($ri, wi[1]), $mul($rj, wj[1])),
+                $add($mul($ri, wi[2]), $mul($rj, wj[2])),
+            ];
+            let wxn = cross(&w, &n);
+            let vt = [0, 1, 2].map(|a| $sub($sub(vr[a], $mul(vn, n[a])), wxn[a]));
+            // normal force: spring plus dashpot
+            let fel = $mul($kn, overlap);
+            let fnm = $add(fel, $mul($neg_gn, vn));
+            let fnv = [0, 1, 2].map(|a| $mul(fnm, n[a]));
+            let cap_n = if $c.cap_total { $abs(fnm) } else { fel };
+            // tangential spring, gathered from the pairs (word 5 k + 2 + c)
+            let mut sp = $g3($shear, $k5);
+            if $c.project {
+                let old2 = dot(&sp, &sp);
+                let has = $gt(old2, $zero);
+                let inv_old2 = $div($one, old2);
+                let sn = dot(&sp, &n);
+                let neg_sn = $neg(sn);
+                let pr = [0, 1, 2].map(|a| $add(sp[a], $mul(neg_sn, n[a])));
+                let x = $mul($mul(sn, sn), inv_old2);
+                let series = $add($one, $mul(x, $add($half, $mul($c375, x))));
+                let use_series = $lt(x, $xser);
+                // the direct form (a division and a square root) only if a touching lane with
+                // a spring needs it: rare (the normal turns far less than 1e-3 rad per step)
+                let need = $andnot(use_series, $and(has, $touch));
+                let factor = if $any(need) {
+                    let new2 = dot(&pr, &pr);
+                    let direct = $sqrt($div(old2, new2));
+                    let direct = $sel($gt(new2, $zero), $one, direct);
+                    $sel(use_series, direct, series)
+                } else {
+                    series
+                };
+                for a in 0..3 {
+                    sp[a] = $sel(has, sp[a], $mul(pr[a], factor));
+                }
+            }
+            if $c.advance {
+                for a in 0..3 {
+                    sp[a] = $add(sp[a], $mul($dtv, vt[a]));
+                }
+            }
+            let cap = $mul($mu, cap_n);
+            let mut ft = [0, 1, 2].map(|a| $add($mul(sp[a], $neg_kt), $mul($neg_gt, vt[a])));
+            let f2 = dot(&ft, &ft);
+            let sliding = $and($gt(f2, $mul(cap, cap)), $touch);
+            // the cap (a square root and a division) only if a touching lane slides
+            if $any(sliding) {
+                let sc = $div(cap, $sqrt(f2));
+                let sc = $sel($gt(f2, $zero), $zero, sc);
+                let ftc = [0, 1, 2].map(|a| $mul(ft[a], sc));
+                if $c.reset {
+                    for a in 0..3 {
+                        let back = $mul($add(ftc[a], $mul($gtv, vt[a])), $neg_inv_kt);
+                        sp[a] = $sel(sliding, sp[a], back);
+                    }
+                }
+                for a in 0..3 {
+                    ft[a] = $sel(sliding, ft[a], ftc[a]);
+                }
+            }
+            let fv = [0, 1, 2].map(|a| $add(fnv[a], ft[a]));
+            let t = cross(&n, &ft);
+            let ti = [0, 1, 2].map(|a| $mul($ri, t[a]));
+            let tj = [0, 1, 2].map(|a| $mul($rj, t[a]));
+            (fv, ti, tj, sp, sliding)
+        }};
+    }
+
+    /// Write `valid` lanes of a law's results back in lane (= pair) order: the spring and
+    /// contact flag of pair `k[l]`, its force and torques added (as the scalar loop adds
+    /// them), and with OBS its observation record (`slide`: bit l set if lane l slides).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // the lanes' results and the kernel's slices
+    fn write_back<const W: usize, const OBS: bool>(
+        valid: usize,
+        k: &[i32],
+        fv: &[[f64; W]; 3],
+        ti: &[[f64; W]; 3],
+        tj: &[[f64; W]; 3],
+        sp: &[[f64; W]; 3],
+        slide: u32,
+        pairs: &mut [Pair],
+        obs: &mut [PairObs],
+        force: &mut [V3],
+        torque: &mut [V3],
+    ) {
+        for l in 0..valid {
+            let k = k[l] as usize;
+            let p = &mut pairs[k];
+            p.touch = true;
+            p.shear = [sp[0][l], sp[1][l], sp[2][l]];
+            let f = [fv[0][l], fv[1][l], fv[2][l]];
+            let (i, j) = (p.i as usize, p.j as usize);
+            add_force(force, i, j, f);
+            sub_torque(
+                torque,
+                i,
+                j,
+                [ti[0][l], ti[1][l], ti[2][l]],
+                [tj[0][l], tj[1][l], tj[2][l]],
+            );
+            if OBS {
+                obs[k] = PairObs {
+                    f,
+                    sliding: slide & (1 << l) != 0,
+                };
+            }
+        }
+    }
+
     /// Run staged contacts 0..cnt through the frictional, damped contact law, four at a time:
     /// whole groups only, or all of them when `last`. Returns how many were run (the caller
     /// carries the rest over). Each lane does the scalar loop's operations in its order and the
@@ -457,208 +714,66 @@ mod avx2 {
         force: &mut [V3],
         torque: &mut [V3],
     ) -> usize {
-        let bx = inp.bx;
-        let law = inp.law;
-        let tl = &law.tangential;
-        let advance = inp.advance_history;
-        let project = advance && tl.project;
-        let shear_vel = if inp.le_vel_shift { bx.shear_vel } else { 0.0 };
+        let c = LawScalars::new(inp);
         let vel = inp.vel.as_ptr() as *const f64;
         let omg = inp.omega.as_ptr() as *const f64;
-        let s = _mm256_set1_pd;
-        let r0 = s(inp.radius.first().copied().unwrap_or(0.0));
-        let sv = s(shear_vel);
-        let (zero, one) = (_mm256_setzero_pd(), s(1.0));
-        let sign = s(-0.0);
-        let (half, c375, xser) = (s(0.5), s(0.375), s(crate::contact::tangential::X_SERIES));
-        let (kn, neg_gn, mu) = (s(law.kn), s(-law.gamma_n), s(tl.mu));
-        let (neg_kt, neg_gt, gt) = (s(-tl.kt), s(-tl.gamma_t), s(tl.gamma_t));
-        let neg_inv_kt = s(-1.0 / tl.kt);
-        let dtv = s(inp.dt);
-        let reset = tl.kt > 0.0;
-        macro_rules! contact {
-            ($off:expr, $valid:expr) => {{
-                let o: usize = $off;
-                let m: i32 = $valid;
-                let kk = [st.k[o], st.k[o + 1], st.k[o + 2], st.k[o + 3]];
-                let kv = unsafe { _mm_loadu_si128(st.k.as_ptr().add(o) as *const __m128i) };
-                let ii3 = unsafe { _mm_loadu_si128(st.i3.as_ptr().add(o) as *const __m128i) };
-                let jj3 = unsafe { _mm_loadu_si128(st.j3.as_ptr().add(o) as *const __m128i) };
-                let ld = |a: &[f64; SLOTS]| unsafe { _mm256_loadu_pd(a.as_ptr().add(o)) };
-                let (d0, d1, d2, r2, iz) =
-                    (ld(&st.d0), ld(&st.d1), ld(&st.d2), ld(&st.r2), ld(&st.iz));
-                let (ri, rj) = if UNI {
-                    (r0, r0)
-                } else {
-                    (ld(&st.ri), ld(&st.rj))
-                };
-                let rsum = _mm256_add_pd(ri, rj);
-                let touch = _mm256_castsi256_pd(_mm256_cmpgt_epi64(
-                    _mm256_set1_epi64x(i64::from(m.count_ones())),
-                    _mm256_set_epi64x(3, 2, 1, 0),
-                ));
-                let r = _mm256_sqrt_pd(r2);
-                let inv = _mm256_div_pd(one, r);
-                let n = [
-                    _mm256_mul_pd(d0, inv),
-                    _mm256_mul_pd(d1, inv),
-                    _mm256_mul_pd(d2, inv),
-                ];
-                let overlap = _mm256_sub_pd(rsum, r);
-                let (vi, vj) = unsafe { (gather3(vel, ii3), gather3(vel, jj3)) };
-                let mut vr = [
-                    _mm256_sub_pd(vi[0], vj[0]),
-                    _mm256_sub_pd(vi[1], vj[1]),
-                    _mm256_sub_pd(vi[2], vj[2]),
-                ];
-                if LE {
-                    vr[0] = _mm256_sub_pd(vr[0], _mm256_mul_pd(iz, sv));
-                }
-                let dot = |a: &[__m256d; 3], b: &[__m256d; 3]| {
-                    _mm256_add_pd(
-                        _mm256_add_pd(_mm256_mul_pd(a[0], b[0]), _mm256_mul_pd(a[1], b[1])),
-                        _mm256_mul_pd(a[2], b[2]),
-                    )
-                };
-                let vn = dot(&vr, &n);
-                let (wi, wj) = unsafe { (gather3(omg, ii3), gather3(omg, jj3)) };
-                let w = [
-                    _mm256_add_pd(_mm256_mul_pd(ri, wi[0]), _mm256_mul_pd(rj, wj[0])),
-                    _mm256_add_pd(_mm256_mul_pd(ri, wi[1]), _mm256_mul_pd(rj, wj[1])),
-                    _mm256_add_pd(_mm256_mul_pd(ri, wi[2]), _mm256_mul_pd(rj, wj[2])),
-                ];
-                let cross = |a: &[__m256d; 3], b: &[__m256d; 3]| {
-                    [
-                        _mm256_sub_pd(_mm256_mul_pd(a[1], b[2]), _mm256_mul_pd(a[2], b[1])),
-                        _mm256_sub_pd(_mm256_mul_pd(a[2], b[0]), _mm256_mul_pd(a[0], b[2])),
-                        _mm256_sub_pd(_mm256_mul_pd(a[0], b[1]), _mm256_mul_pd(a[1], b[0])),
-                    ]
-                };
-                let wxn = cross(&w, &n);
-                let vt = [0, 1, 2]
-                    .map(|a| _mm256_sub_pd(_mm256_sub_pd(vr[a], _mm256_mul_pd(vn, n[a])), wxn[a]));
-                // normal force: spring plus dashpot
-                let fel = _mm256_mul_pd(kn, overlap);
-                let fnm = _mm256_add_pd(fel, _mm256_mul_pd(neg_gn, vn));
-                let fnv = [0, 1, 2].map(|a| _mm256_mul_pd(fnm, n[a]));
-                let cap_n = if tl.cap_total {
-                    _mm256_andnot_pd(sign, fnm)
-                } else {
-                    fel
-                };
-                // tangential spring, gathered from the pairs (word 5 k + 2 + c)
-                let k5 = _mm_add_epi32(kv, _mm_slli_epi32::<2>(kv));
-                let shear = unsafe { (pairs.as_ptr() as *const f64).add(2) };
-                let mut sp = unsafe { gather3(shear, k5) };
-                if project {
-                    let old2 = dot(&sp, &sp);
-                    let has = _mm256_cmp_pd::<_CMP_GT_OQ>(old2, zero);
-                    let inv_old2 = _mm256_div_pd(one, old2);
-                    let sn = dot(&sp, &n);
-                    let neg_sn = _mm256_xor_pd(sn, sign);
-                    let pr = [0, 1, 2].map(|a| _mm256_add_pd(sp[a], _mm256_mul_pd(neg_sn, n[a])));
-                    let x = _mm256_mul_pd(_mm256_mul_pd(sn, sn), inv_old2);
-                    let series = _mm256_add_pd(
-                        one,
-                        _mm256_mul_pd(x, _mm256_add_pd(half, _mm256_mul_pd(c375, x))),
-                    );
-                    let use_series = _mm256_cmp_pd::<_CMP_LT_OQ>(x, xser);
-                    // the direct form (a division and a square root) only if a touching lane with
-                    // a spring needs it: rare (the normal turns far less than 1e-3 rad per step)
-                    let need = _mm256_andnot_pd(use_series, _mm256_and_pd(has, touch));
-                    let factor = if _mm256_movemask_pd(need) != 0 {
-                        let new2 = dot(&pr, &pr);
-                        let direct = _mm256_sqrt_pd(_mm256_div_pd(old2, new2));
-                        let direct =
-                            _mm256_blendv_pd(one, direct, _mm256_cmp_pd::<_CMP_GT_OQ>(new2, zero));
-                        _mm256_blendv_pd(direct, series, use_series)
-                    } else {
-                        series
-                    };
-                    for a in 0..3 {
-                        sp[a] = _mm256_blendv_pd(sp[a], _mm256_mul_pd(pr[a], factor), has);
-                    }
-                }
-                if advance {
-                    for a in 0..3 {
-                        sp[a] = _mm256_add_pd(sp[a], _mm256_mul_pd(dtv, vt[a]));
-                    }
-                }
-                let cap = _mm256_mul_pd(mu, cap_n);
-                let mut ft = [0, 1, 2].map(|a| {
-                    _mm256_add_pd(_mm256_mul_pd(sp[a], neg_kt), _mm256_mul_pd(neg_gt, vt[a]))
-                });
-                let f2 = dot(&ft, &ft);
-                let sliding = _mm256_and_pd(
-                    _mm256_cmp_pd::<_CMP_GT_OQ>(f2, _mm256_mul_pd(cap, cap)),
-                    touch,
-                );
-                // the cap (a square root and a division) only if a touching lane slides
-                if _mm256_movemask_pd(sliding) != 0 {
-                    let sc = _mm256_div_pd(cap, _mm256_sqrt_pd(f2));
-                    let sc = _mm256_blendv_pd(zero, sc, _mm256_cmp_pd::<_CMP_GT_OQ>(f2, zero));
-                    let ftc = [0, 1, 2].map(|a| _mm256_mul_pd(ft[a], sc));
-                    if reset {
-                        for a in 0..3 {
-                            let back = _mm256_mul_pd(
-                                _mm256_add_pd(ftc[a], _mm256_mul_pd(gt, vt[a])),
-                                neg_inv_kt,
-                            );
-                            sp[a] = _mm256_blendv_pd(sp[a], back, sliding);
-                        }
-                    }
-                    for a in 0..3 {
-                        ft[a] = _mm256_blendv_pd(ft[a], ftc[a], sliding);
-                    }
-                }
-                let fv = [0, 1, 2].map(|a| _mm256_add_pd(fnv[a], ft[a]));
-                let t = cross(&n, &ft);
-                let ti = [0, 1, 2].map(|a| _mm256_mul_pd(ri, t[a]));
-                let tj = [0, 1, 2].map(|a| _mm256_mul_pd(rj, t[a]));
-                let (fv, ti, tj, sp) = unsafe {
-                    (
-                        fv.map(|v| lanes(v)),
-                        ti.map(|v| lanes(v)),
-                        tj.map(|v| lanes(v)),
-                        sp.map(|v| lanes(v)),
-                    )
-                };
-                let slide = _mm256_movemask_pd(sliding);
-                for l in 0..4 {
-                    if m & (1 << l) == 0 {
-                        continue;
-                    }
-                    let k = kk[l] as usize;
-                    let p = &mut pairs[k];
-                    p.touch = true;
-                    p.shear = [sp[0][l], sp[1][l], sp[2][l]];
-                    let f = [fv[0][l], fv[1][l], fv[2][l]];
-                    let (i, j) = (p.i as usize, p.j as usize);
-                    add_force(force, i, j, f);
-                    sub_torque(
-                        torque,
-                        i,
-                        j,
-                        [ti[0][l], ti[1][l], ti[2][l]],
-                        [tj[0][l], tj[1][l], tj[2][l]],
-                    );
-                    if OBS {
-                        obs[k] = PairObs {
-                            f,
-                            sliding: slide & (1 << l) != 0,
-                        };
-                    }
-                }
-            }};
-        }
+        let [r0, sv, one, half, c375, xser, kn, neg_gn, mu, neg_kt, neg_gt, gt, neg_inv_kt, dtv] =
+            c.values().map(|x| _mm256_set1_pd(x));
+        let (zero, sign) = (_mm256_setzero_pd(), _mm256_set1_pd(-0.0));
+        let (add, sub, mul, div) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_div_pd);
+        let sqrt = |a| _mm256_sqrt_pd(a);
+        let gtm = |a, b| _mm256_cmp_pd::<_CMP_GT_OQ>(a, b);
+        let ltm = |a, b| _mm256_cmp_pd::<_CMP_LT_OQ>(a, b);
+        // b where m is set, else a
+        let sel = |m, a, b| _mm256_blendv_pd(a, b, m);
+        let (and, andnot) = (_mm256_and_pd, _mm256_andnot_pd);
+        let any = |m| _mm256_movemask_pd(m) != 0;
+        let abs = |a| _mm256_andnot_pd(sign, a);
+        let neg = |a| _mm256_xor_pd(a, sign);
+        let g3 = |base: *const f64, idx: __m128i| unsafe { gather3(base, idx) };
+        let lanes = |v: __m256d| unsafe { lanes(v) };
+        let shear = unsafe { (pairs.as_ptr() as *const f64).add(2) };
         let mut o = 0;
-        while o + 4 <= cnt {
-            contact!(o, 0b1111);
-            o += 4;
-        }
-        if last && o < cnt {
-            contact!(o, (1 << (cnt - o)) - 1);
-            o = cnt;
+        while o < cnt && (o + 4 <= cnt || last) {
+            let valid = (cnt - o).min(4);
+            let touch = _mm256_castsi256_pd(_mm256_cmpgt_epi64(
+                _mm256_set1_epi64x(valid as i64),
+                _mm256_set_epi64x(3, 2, 1, 0),
+            ));
+            let kv = unsafe { _mm_loadu_si128(st.k.as_ptr().add(o) as *const __m128i) };
+            let ii3 = unsafe { _mm_loadu_si128(st.i3.as_ptr().add(o) as *const __m128i) };
+            let jj3 = unsafe { _mm_loadu_si128(st.j3.as_ptr().add(o) as *const __m128i) };
+            let k5 = _mm_add_epi32(kv, _mm_slli_epi32::<2>(kv));
+            let ld = |a: &[f64; SLOTS]| unsafe { _mm256_loadu_pd(a.as_ptr().add(o)) };
+            let (d0, d1, d2, r2, iz) = (ld(&st.d0), ld(&st.d1), ld(&st.d2), ld(&st.r2), ld(&st.iz));
+            let (ri, rj) = if UNI {
+                (r0, r0)
+            } else {
+                (ld(&st.ri), ld(&st.rj))
+            };
+            let (fv, ti, tj, sp, sliding) = contact_law!(
+                ops: add, sub, mul, div, sqrt, gtm, ltm, sel, and, andnot, any, abs, neg, g3;
+                consts: c, zero, one, half, c375, xser, sv, kn, neg_gn, mu, neg_kt, neg_gt, gt,
+                neg_inv_kt, dtv;
+                staged: d0, d1, d2, r2, iz, ri, rj, touch, ii3, jj3, k5;
+                state: vel, omg, shear, LE
+            );
+            let slide = _mm256_movemask_pd(sliding) as u32;
+            let (fv, ti, tj, sp) = (fv.map(lanes), ti.map(lanes), tj.map(lanes), sp.map(lanes));
+            write_back::<4, OBS>(
+                valid,
+                &st.k[o..o + 4],
+                &fv,
+                &ti,
+                &tj,
+                &sp,
+                slide,
+                pairs,
+                obs,
+                force,
+                torque,
+            );
+            o += valid;
         }
         o
     }
@@ -765,17 +880,9 @@ mod avx2 {
             // bit 0 of each word's top byte (touch) to the sign bit
             let was = _mm_movemask_ps(_mm_castsi128_ps(_mm_slli_epi32::<7>(words)));
             let (pi, pj) = unsafe { (gather3(pos, ii3), gather3(pos, jj3)) };
-            let mut sx = _mm256_mul_pd(ix, l0);
-            if LE {
-                sx = _mm256_add_pd(sx, _mm256_mul_pd(iz, off));
-            }
-            let d0 = _mm256_sub_pd(_mm256_sub_pd(pi[0], pj[0]), sx);
-            let d1 = _mm256_sub_pd(_mm256_sub_pd(pi[1], pj[1]), _mm256_mul_pd(iy, l1));
-            let d2 = _mm256_sub_pd(_mm256_sub_pd(pi[2], pj[2]), _mm256_mul_pd(iz, l2));
-            let r2 = _mm256_add_pd(
-                _mm256_add_pd(_mm256_mul_pd(d0, d0), _mm256_mul_pd(d1, d1)),
-                _mm256_mul_pd(d2, d2),
-            );
+            let (add, sub, mul) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd);
+            let (d0, d1, d2, r2) =
+                separation!(add, sub, mul; pi, pj, ix, iy, iz, l0, l1, l2, off, LE);
             let (ri, rj) = if UNI {
                 (r0, r0)
             } else {
@@ -790,25 +897,7 @@ mod avx2 {
             // touching unless r2 >= rsum^2 (NaN counts as touching, as in the scalar loop)
             let touch = _mm256_cmp_pd::<_CMP_NGE_UQ>(r2, _mm256_mul_pd(rsum, rsum));
             let m = _mm256_movemask_pd(touch);
-            // Lanes that touched at the last evaluation and no longer do lose their spring; a
-            // per-lane branch here mispredicts on the random touch pattern, this one is rarely
-            // taken (separations are few per step). Touching lanes are written by the law.
-            let gone = was & !m;
-            if gone != 0 {
-                for (l, p) in pairs[k..k + 4].iter_mut().enumerate() {
-                    if gone & (1 << l) != 0 {
-                        p.touch = false;
-                        p.shear = [0.0; 3];
-                    }
-                }
-            }
-            if OBS && m != 0b1111 {
-                for l in 0..4 {
-                    if m & (1 << l) == 0 {
-                        obs[k + l] = PairObs::default();
-                    }
-                }
-            }
+            after_test::<OBS>(pairs, obs, k, 4, was, m);
             if m != 0 {
                 // move the touching lanes to staged slots cnt.. (cnt < BLOCK here)
                 let perm =
@@ -860,8 +949,8 @@ mod avx2 {
     }
 
     /// [`run_block`] eight contacts at a time in 512-bit vectors (masks instead of blends):
-    /// the same operations in the same order in every lane, accumulated in staged order, so
-    /// the same bits.
+    /// the same law ([`contact_law`]) in every lane, accumulated in staged order, so the same
+    /// bits.
     ///
     /// # Safety
     /// As [`run_block`], and the CPU must support AVX-512F and AVX-512VL.
@@ -877,36 +966,26 @@ mod avx2 {
         force: &mut [V3],
         torque: &mut [V3],
     ) -> usize {
-        let bx = inp.bx;
-        let law = inp.law;
-        let tl = &law.tangential;
-        let advance = inp.advance_history;
-        let project = advance && tl.project;
-        let shear_vel = if inp.le_vel_shift { bx.shear_vel } else { 0.0 };
+        let c = LawScalars::new(inp);
         let vel = inp.vel.as_ptr() as *const f64;
         let omg = inp.omega.as_ptr() as *const f64;
-        let s = _mm512_set1_pd;
-        let r0 = s(inp.radius.first().copied().unwrap_or(0.0));
-        let sv = s(shear_vel);
-        let (zero, one) = (_mm512_setzero_pd(), s(1.0));
-        let sign = _mm512_castpd_si512(s(-0.0));
-        let (half, c375, xser) = (s(0.5), s(0.375), s(crate::contact::tangential::X_SERIES));
-        let (kn, neg_gn, mu) = (s(law.kn), s(-law.gamma_n), s(tl.mu));
-        let (neg_kt, neg_gt, gt) = (s(-tl.kt), s(-tl.gamma_t), s(tl.gamma_t));
-        let neg_inv_kt = s(-1.0 / tl.kt);
-        let dtv = s(inp.dt);
-        let reset = tl.kt > 0.0;
-        let (add, sub, mul) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd);
-        let dot = |a: &[__m512d; 3], b: &[__m512d; 3]| {
-            add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]))
-        };
-        let cross = |a: &[__m512d; 3], b: &[__m512d; 3]| {
-            [
-                sub(mul(a[1], b[2]), mul(a[2], b[1])),
-                sub(mul(a[2], b[0]), mul(a[0], b[2])),
-                sub(mul(a[0], b[1]), mul(a[1], b[0])),
-            ]
-        };
+        let [r0, sv, one, half, c375, xser, kn, neg_gn, mu, neg_kt, neg_gt, gt, neg_inv_kt, dtv] =
+            c.values().map(|x| _mm512_set1_pd(x));
+        let (zero, sign) = (
+            _mm512_setzero_pd(),
+            _mm512_castpd_si512(_mm512_set1_pd(-0.0)),
+        );
+        let (add, sub, mul, div) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd, _mm512_div_pd);
+        let sqrt = |a| _mm512_sqrt_pd(a);
+        let gtm = |a, b| _mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, b);
+        let ltm = |a, b| _mm512_cmp_pd_mask::<_CMP_LT_OQ>(a, b);
+        // b where m is set, else a
+        let sel = |m, a, b| _mm512_mask_blend_pd(m, a, b);
+        let and = |m: __mmask8, n: __mmask8| m & n;
+        let andnot = |m: __mmask8, n: __mmask8| !m & n;
+        let any = |m: __mmask8| m != 0;
+        let abs = |a| _mm512_castsi512_pd(_mm512_andnot_si512(sign, _mm512_castpd_si512(a)));
+        let neg = |a| _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(a), sign));
         let g3 = |base: *const f64, idx: __m256i| unsafe {
             [
                 _mm512_i32gather_pd::<8>(idx, base),
@@ -919,6 +998,7 @@ mod avx2 {
             unsafe { _mm512_storeu_pd(a.as_mut_ptr(), v) };
             a
         };
+        let shear = unsafe { (pairs.as_ptr() as *const f64).add(2) };
         let mut o = 0;
         while o < cnt && (o + 8 <= cnt || last) {
             let valid = (cnt - o).min(8);
@@ -926,6 +1006,7 @@ mod avx2 {
             let kv = unsafe { _mm256_loadu_si256(st.k.as_ptr().add(o) as *const __m256i) };
             let ii3 = unsafe { _mm256_loadu_si256(st.i3.as_ptr().add(o) as *const __m256i) };
             let jj3 = unsafe { _mm256_loadu_si256(st.j3.as_ptr().add(o) as *const __m256i) };
+            let k5 = _mm256_add_epi32(kv, _mm256_slli_epi32::<2>(kv));
             let ld = |a: &[f64; SLOTS]| unsafe { _mm512_loadu_pd(a.as_ptr().add(o)) };
             let (d0, d1, d2, r2, iz) = (ld(&st.d0), ld(&st.d1), ld(&st.d2), ld(&st.r2), ld(&st.iz));
             let (ri, rj) = if UNI {
@@ -933,116 +1014,27 @@ mod avx2 {
             } else {
                 (ld(&st.ri), ld(&st.rj))
             };
-            let rsum = add(ri, rj);
-            let r = _mm512_sqrt_pd(r2);
-            let inv = _mm512_div_pd(one, r);
-            let n = [mul(d0, inv), mul(d1, inv), mul(d2, inv)];
-            let overlap = sub(rsum, r);
-            let (vi, vj) = (g3(vel, ii3), g3(vel, jj3));
-            let mut vr = [sub(vi[0], vj[0]), sub(vi[1], vj[1]), sub(vi[2], vj[2])];
-            if LE {
-                vr[0] = sub(vr[0], mul(iz, sv));
-            }
-            let vn = dot(&vr, &n);
-            let (wi, wj) = (g3(omg, ii3), g3(omg, jj3));
-            let w = [
-                add(mul(ri, wi[0]), mul(rj, wj[0])),
-                add(mul(ri, wi[1]), mul(rj, wj[1])),
-                add(mul(ri, wi[2]), mul(rj, wj[2])),
-            ];
-            let wxn = cross(&w, &n);
-            let vt = [0, 1, 2].map(|a| sub(sub(vr[a], mul(vn, n[a])), wxn[a]));
-            // normal force: spring plus dashpot
-            let fel = mul(kn, overlap);
-            let fnm = add(fel, mul(neg_gn, vn));
-            let fnv = [0, 1, 2].map(|a| mul(fnm, n[a]));
-            let cap_n = if tl.cap_total {
-                _mm512_castsi512_pd(_mm512_andnot_si512(sign, _mm512_castpd_si512(fnm)))
-            } else {
-                fel
-            };
-            // tangential spring, gathered from the pairs (word 5 k + 2 + c)
-            let k5 = _mm256_add_epi32(kv, _mm256_slli_epi32::<2>(kv));
-            let mut sp = g3(unsafe { (pairs.as_ptr() as *const f64).add(2) }, k5);
-            if project {
-                let old2 = dot(&sp, &sp);
-                let has = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(old2, zero);
-                let inv_old2 = _mm512_div_pd(one, old2);
-                let sn = dot(&sp, &n);
-                let neg_sn = _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(sn), sign));
-                let pr = [0, 1, 2].map(|a| add(sp[a], mul(neg_sn, n[a])));
-                let x = mul(mul(sn, sn), inv_old2);
-                let series = add(one, mul(x, add(half, mul(c375, x))));
-                let use_series = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(x, xser);
-                // the direct form only if a touching lane with a spring needs it (rare)
-                let need = !use_series & has & touch;
-                let factor = if need != 0 {
-                    let new2 = dot(&pr, &pr);
-                    let direct = _mm512_sqrt_pd(_mm512_div_pd(old2, new2));
-                    let direct = _mm512_mask_blend_pd(
-                        _mm512_cmp_pd_mask::<_CMP_GT_OQ>(new2, zero),
-                        one,
-                        direct,
-                    );
-                    _mm512_mask_blend_pd(use_series, direct, series)
-                } else {
-                    series
-                };
-                for a in 0..3 {
-                    sp[a] = _mm512_mask_blend_pd(has, sp[a], mul(pr[a], factor));
-                }
-            }
-            if advance {
-                for a in 0..3 {
-                    sp[a] = add(sp[a], mul(dtv, vt[a]));
-                }
-            }
-            let cap = mul(mu, cap_n);
-            let mut ft = [0, 1, 2].map(|a| add(mul(sp[a], neg_kt), mul(neg_gt, vt[a])));
-            let f2 = dot(&ft, &ft);
-            let sliding = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(f2, mul(cap, cap)) & touch;
-            // the cap (a square root and a division) only if a touching lane slides
-            if sliding != 0 {
-                let sc = _mm512_div_pd(cap, _mm512_sqrt_pd(f2));
-                let sc = _mm512_mask_blend_pd(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(f2, zero), zero, sc);
-                let ftc = [0, 1, 2].map(|a| mul(ft[a], sc));
-                if reset {
-                    for a in 0..3 {
-                        let back = mul(add(ftc[a], mul(gt, vt[a])), neg_inv_kt);
-                        sp[a] = _mm512_mask_blend_pd(sliding, sp[a], back);
-                    }
-                }
-                for a in 0..3 {
-                    ft[a] = _mm512_mask_blend_pd(sliding, ft[a], ftc[a]);
-                }
-            }
-            let fv = [0, 1, 2].map(|a| add(fnv[a], ft[a]));
-            let t = cross(&n, &ft);
-            let ti = [0, 1, 2].map(|a| mul(ri, t[a]));
-            let tj = [0, 1, 2].map(|a| mul(rj, t[a]));
+            let (fv, ti, tj, sp, sliding) = contact_law!(
+                ops: add, sub, mul, div, sqrt, gtm, ltm, sel, and, andnot, any, abs, neg, g3;
+                consts: c, zero, one, half, c375, xser, sv, kn, neg_gn, mu, neg_kt, neg_gt, gt,
+                neg_inv_kt, dtv;
+                staged: d0, d1, d2, r2, iz, ri, rj, touch, ii3, jj3, k5;
+                state: vel, omg, shear, LE
+            );
             let (fv, ti, tj, sp) = (fv.map(lanes), ti.map(lanes), tj.map(lanes), sp.map(lanes));
-            for l in 0..valid {
-                let k = st.k[o + l] as usize;
-                let p = &mut pairs[k];
-                p.touch = true;
-                p.shear = [sp[0][l], sp[1][l], sp[2][l]];
-                let f = [fv[0][l], fv[1][l], fv[2][l]];
-                let (i, j) = (p.i as usize, p.j as usize);
-                add_force(force, i, j, f);
-                sub_torque(
-                    torque,
-                    i,
-                    j,
-                    [ti[0][l], ti[1][l], ti[2][l]],
-                    [tj[0][l], tj[1][l], tj[2][l]],
-                );
-                if OBS {
-                    obs[k] = PairObs {
-                        f,
-                        sliding: sliding & (1 << l) != 0,
-                    };
-                }
-            }
+            write_back::<8, OBS>(
+                valid,
+                &st.k[o..o + 8],
+                &fv,
+                &ti,
+                &tj,
+                &sp,
+                u32::from(sliding),
+                pairs,
+                obs,
+                force,
+                torque,
+            );
             o += valid;
         }
         o
@@ -1135,17 +1127,9 @@ mod avx2 {
                 ]
             };
             let (pi, pj) = (g3(pos, ii3), g3(pos, jj3));
-            let mut sx = _mm512_mul_pd(ix, l0);
-            if LE {
-                sx = _mm512_add_pd(sx, _mm512_mul_pd(iz, off));
-            }
-            let d0 = _mm512_sub_pd(_mm512_sub_pd(pi[0], pj[0]), sx);
-            let d1 = _mm512_sub_pd(_mm512_sub_pd(pi[1], pj[1]), _mm512_mul_pd(iy, l1));
-            let d2 = _mm512_sub_pd(_mm512_sub_pd(pi[2], pj[2]), _mm512_mul_pd(iz, l2));
-            let r2 = _mm512_add_pd(
-                _mm512_add_pd(_mm512_mul_pd(d0, d0), _mm512_mul_pd(d1, d1)),
-                _mm512_mul_pd(d2, d2),
-            );
+            let (add, sub, mul) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd);
+            let (d0, d1, d2, r2) =
+                separation!(add, sub, mul; pi, pj, ix, iy, iz, l0, l1, l2, off, LE);
             let (ri, rj) = if UNI {
                 (r0, r0)
             } else {
@@ -1159,23 +1143,7 @@ mod avx2 {
             let rsum = _mm512_add_pd(ri, rj);
             // touching unless r2 >= rsum^2 (NaN counts as touching, as in the scalar loop)
             let m = _mm512_cmp_pd_mask::<_CMP_NGE_UQ>(r2, _mm512_mul_pd(rsum, rsum)) as i32;
-            // separated since the last evaluation: rare, one branch per eight pairs
-            let gone = was & !m;
-            if gone != 0 {
-                for (l, p) in pairs[k..k + 8].iter_mut().enumerate() {
-                    if gone & (1 << l) != 0 {
-                        p.touch = false;
-                        p.shear = [0.0; 3];
-                    }
-                }
-            }
-            if OBS && m != 0xff {
-                for l in 0..8 {
-                    if m & (1 << l) == 0 {
-                        obs[k + l] = PairObs::default();
-                    }
-                }
-            }
+            after_test::<OBS>(pairs, obs, k, 8, was, m);
             if m != 0 {
                 // compress the touching lanes into staged slots cnt.. (cnt < BLOCK here, so
                 // the eight slots written stay inside SLOTS)
