@@ -493,6 +493,36 @@ mod avx2 {
         }
     }
 
+    /// Rebind each named f64 as a vector of it, broadcast by `$f` (written out, as `tri!`).
+    macro_rules! splat {
+        ($f:ident; $($x:ident),*) => {
+            $(
+                let $x = $f($x);
+            )*
+        };
+    }
+
+    /// `[e(0), e(1), e(2)]` for an expression `e` of the component `a`, written out (an array
+    /// `map` with a closure of SIMD values is not always inlined, and then costs a call).
+    macro_rules! tri {
+        (|$a:ident| $e:expr) => {
+            [
+                {
+                    let $a = 0;
+                    $e
+                },
+                {
+                    let $a = 1;
+                    $e
+                },
+                {
+                    let $a = 2;
+                    $e
+                },
+            ]
+        };
+    }
+
     /// The separation d = x_i - x_j - shift of j's image and its square r^2 (the scalar loop's
     /// operations, lane-wise), for either width: `$add`, `$sub`, `$mul` are its operations.
     macro_rules! separation {
@@ -588,11 +618,11 @@ mod avx2 {
                 $add($mul($ri, wi[2]), $mul($rj, wj[2])),
             ];
             let wxn = cross(&w, &n);
-            let vt = [0, 1, 2].map(|a| $sub($sub(vr[a], $mul(vn, n[a])), wxn[a]));
+            let vt = tri!(|a| $sub($sub(vr[a], $mul(vn, n[a])), wxn[a]));
             // normal force: spring plus dashpot
             let fel = $mul($kn, overlap);
             let fnm = $add(fel, $mul($neg_gn, vn));
-            let fnv = [0, 1, 2].map(|a| $mul(fnm, n[a]));
+            let fnv = tri!(|a| $mul(fnm, n[a]));
             let cap_n = if $c.cap_total { $abs(fnm) } else { fel };
             // tangential spring, gathered from the pairs (word 5 k + 2 + c)
             let mut sp = $g3($shear, $k5);
@@ -602,7 +632,7 @@ mod avx2 {
                 let inv_old2 = $div($one, old2);
                 let sn = dot(&sp, &n);
                 let neg_sn = $neg(sn);
-                let pr = [0, 1, 2].map(|a| $add(sp[a], $mul(neg_sn, n[a])));
+                let pr = tri!(|a| $add(sp[a], $mul(neg_sn, n[a])));
                 let x = $mul($mul(sn, sn), inv_old2);
                 let series = $add($one, $mul(x, $add($half, $mul($c375, x))));
                 let use_series = $lt(x, $xser);
@@ -627,14 +657,14 @@ mod avx2 {
                 }
             }
             let cap = $mul($mu, cap_n);
-            let mut ft = [0, 1, 2].map(|a| $add($mul(sp[a], $neg_kt), $mul($neg_gt, vt[a])));
+            let mut ft = tri!(|a| $add($mul(sp[a], $neg_kt), $mul($neg_gt, vt[a])));
             let f2 = dot(&ft, &ft);
             let sliding = $and($gt(f2, $mul(cap, cap)), $touch);
             // the cap (a square root and a division) only if a touching lane slides
             if $any(sliding) {
                 let sc = $div(cap, $sqrt(f2));
                 let sc = $sel($gt(f2, $zero), $zero, sc);
-                let ftc = [0, 1, 2].map(|a| $mul(ft[a], sc));
+                let ftc = tri!(|a| $mul(ft[a], sc));
                 if $c.reset {
                     for a in 0..3 {
                         let back = $mul($add(ftc[a], $mul($gtv, vt[a])), $neg_inv_kt);
@@ -645,10 +675,10 @@ mod avx2 {
                     ft[a] = $sel(sliding, ft[a], ftc[a]);
                 }
             }
-            let fv = [0, 1, 2].map(|a| $add(fnv[a], ft[a]));
+            let fv = tri!(|a| $add(fnv[a], ft[a]));
             let t = cross(&n, &ft);
-            let ti = [0, 1, 2].map(|a| $mul($ri, t[a]));
-            let tj = [0, 1, 2].map(|a| $mul($rj, t[a]));
+            let ti = tri!(|a| $mul($ri, t[a]));
+            let tj = tri!(|a| $mul($rj, t[a]));
             (fv, ti, tj, sp, sliding)
         }};
     }
@@ -718,7 +748,8 @@ mod avx2 {
         let vel = inp.vel.as_ptr() as *const f64;
         let omg = inp.omega.as_ptr() as *const f64;
         let [r0, sv, one, half, c375, xser, kn, neg_gn, mu, neg_kt, neg_gt, gt, neg_inv_kt, dtv] =
-            c.values().map(|x| _mm256_set1_pd(x));
+            c.values();
+        splat!(_mm256_set1_pd; r0, sv, one, half, c375, xser, kn, neg_gn, mu, neg_kt, neg_gt, gt, neg_inv_kt, dtv);
         let (zero, sign) = (_mm256_setzero_pd(), _mm256_set1_pd(-0.0));
         let (add, sub, mul, div) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_div_pd);
         let sqrt = |a| _mm256_sqrt_pd(a);
@@ -759,7 +790,12 @@ mod avx2 {
                 state: vel, omg, shear, LE
             );
             let slide = _mm256_movemask_pd(sliding) as u32;
-            let (fv, ti, tj, sp) = (fv.map(lanes), ti.map(lanes), tj.map(lanes), sp.map(lanes));
+            let (fv, ti, tj, sp) = (
+                tri!(|a| lanes(fv[a])),
+                tri!(|a| lanes(ti[a])),
+                tri!(|a| lanes(tj[a])),
+                tri!(|a| lanes(sp[a])),
+            );
             write_back::<4, OBS>(
                 valid,
                 &st.k[o..o + 4],
@@ -970,7 +1006,8 @@ mod avx2 {
         let vel = inp.vel.as_ptr() as *const f64;
         let omg = inp.omega.as_ptr() as *const f64;
         let [r0, sv, one, half, c375, xser, kn, neg_gn, mu, neg_kt, neg_gt, gt, neg_inv_kt, dtv] =
-            c.values().map(|x| _mm512_set1_pd(x));
+            c.values();
+        splat!(_mm512_set1_pd; r0, sv, one, half, c375, xser, kn, neg_gn, mu, neg_kt, neg_gt, gt, neg_inv_kt, dtv);
         let (zero, sign) = (
             _mm512_setzero_pd(),
             _mm512_castpd_si512(_mm512_set1_pd(-0.0)),
@@ -1021,7 +1058,12 @@ mod avx2 {
                 staged: d0, d1, d2, r2, iz, ri, rj, touch, ii3, jj3, k5;
                 state: vel, omg, shear, LE
             );
-            let (fv, ti, tj, sp) = (fv.map(lanes), ti.map(lanes), tj.map(lanes), sp.map(lanes));
+            let (fv, ti, tj, sp) = (
+                tri!(|a| lanes(fv[a])),
+                tri!(|a| lanes(ti[a])),
+                tri!(|a| lanes(tj[a])),
+                tri!(|a| lanes(sp[a])),
+            );
             write_back::<8, OBS>(
                 valid,
                 &st.k[o..o + 8],
