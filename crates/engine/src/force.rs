@@ -59,6 +59,9 @@ pub struct Inputs<'a> {
     pub vel: &'a [V3],
     pub omega: &'a [V3],
     pub radius: &'a [f64],
+    /// Every radius is `radius[0]`, bit for bit ([`uniform_radius`]; callers evaluate it once
+    /// per step): the SIMD loops then use it as a constant.
+    pub uniform: bool,
 }
 
 /// Accumulate pair forces of `pairs` into `force`/`torque` (which the caller zeroed).
@@ -178,9 +181,9 @@ pub fn run_kernel(
     run_kernel_with(simd_level(), spec, obs_on, inp, pairs, obs, force, torque);
 }
 
-/// [`run_kernel`] with the pair loop `simd` (see [`simd_level`]; the AVX2 loops are used only
-/// where the CPU has AVX2 and the kernel has an AVX2 version): all give the same bits (tests
-/// compare them).
+/// [`run_kernel`] with the pair loop `simd` (see [`simd_level`]; a SIMD loop is used only where
+/// the CPU has its instructions and the kernel has a SIMD version): all give the same bits
+/// (tests compare them).
 #[allow(clippy::too_many_arguments)] // the kernel's slices, as `run_kernel`, plus the choice
 pub fn run_kernel_with(
     simd: u8,
@@ -212,9 +215,10 @@ pub fn run_kernel_with(
         // SAFETY: AVX2 is present; the slices are those the scalar loop takes.
         unsafe {
             let wide = simd >= 2 && avx2::available512();
+            debug_assert_eq!(inp.uniform, uniform_radius(inp.radius));
             macro_rules! packed {
                 ($l:expr, $o:expr) => {
-                    match (wide, uniform_radius(inp.radius)) {
+                    match (wide, inp.uniform) {
                         (true, true) => avx2::pair_loop_packed512::<$l, $o, true>(
                             inp, pairs, obs, force, torque,
                         ),
@@ -251,10 +255,11 @@ pub fn run_kernel_with(
     }
 }
 
-/// Do all particles have the same radius (bit for bit)? Then the AVX2 loop uses it as a
+/// Do all particles have the same radius (bit for bit)? Then the SIMD loops use it as a
 /// constant instead of gathering radii (the paper's scenes are monodisperse). One pass over
-/// the radii per call, about 0.5 % of a step at N = 2000; the answer cannot go stale.
-fn uniform_radius(radius: &[f64]) -> bool {
+/// the radii, about 0.5 % of a step at N = 2000: [`Inputs::uniform`] is evaluated once per
+/// step, not per thread, so it cannot go stale.
+pub fn uniform_radius(radius: &[f64]) -> bool {
     match radius.first() {
         Some(r0) => radius.iter().all(|r| r.to_bits() == r0.to_bits()),
         None => true,
@@ -262,8 +267,8 @@ fn uniform_radius(radius: &[f64]) -> bool {
 }
 
 /// Which pair loop [`run_kernel`] uses for the kernels that have a SIMD version: 0 scalar,
-/// 1 AVX2 (contact test on four pairs), 2 AVX-512 contact test on eight pairs (the default
-/// where the CPU has AVX-512F and VL; both feed the same AVX2 contact law). The environment
+/// 1 AVX2 (four lanes), 2 AVX-512 (eight lanes; the default where the CPU has AVX-512F and
+/// VL). The environment
 /// variable `GRANSHEAR_SIMD=0` or `=1` caps the level (A/B measurements); decided once per
 /// process. All levels give the same bits, so the choice does not affect results.
 pub fn simd_level() -> u8 {
@@ -330,6 +335,29 @@ mod avx2 {
         }
     }
 
+    /// Components 0, 1, 2 of `base[idx / 3]` for the eight lanes of `idx3` (= 3 * index).
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F; every index in bounds.
+    #[inline(always)]
+    unsafe fn gather3_512(base: *const f64, idx3: __m256i) -> [__m512d; 3] {
+        unsafe {
+            [
+                _mm512_i32gather_pd::<8>(idx3, base),
+                _mm512_i32gather_pd::<8>(idx3, base.add(1)),
+                _mm512_i32gather_pd::<8>(idx3, base.add(2)),
+            ]
+        }
+    }
+
+    /// The lanes of a 512-bit vector, lane 0 first (AVX-512F).
+    #[inline(always)]
+    unsafe fn lanes512(v: __m512d) -> [f64; 8] {
+        let mut a = [0.0; 8];
+        unsafe { _mm512_storeu_pd(a.as_mut_ptr(), v) };
+        a
+    }
+
     /// For each 4-bit lane mask, the 32-bit lane indices that move the selected 64-bit lanes
     /// to the front, in lane order (a left-pack; AVX2 has no compress instruction). The slots
     /// after them get copies of lane 0, so every staged slot holds a valid pair and particle
@@ -385,9 +413,16 @@ mod avx2 {
     /// BLOCK + 7 slots are filled, and the last (partial) group of eight reads at most eight
     /// slots from BLOCK + 7 - 1 on: BLOCK + 16 covers both.
     const SLOTS: usize = BLOCK + 16;
-    /// Bytes and f64 words per [`Pair`] (its layout is asserted in `neighbor.rs`).
-    const PAIR_BYTES: usize = 40;
-    const PAIR_WORDS: i32 = 5;
+    /// The [`Pair`] layout the loops read (asserted in `neighbor.rs`): bytes, 32-bit words and
+    /// f64 words per pair; the 32-bit word of the image-and-touch bytes; the f64 word of the
+    /// spring. The spring gathers compute 5 k as k + 4 k.
+    const PAIR_BYTES: usize = std::mem::size_of::<Pair>();
+    const PAIR_DWORDS: i32 = (PAIR_BYTES / 4) as i32;
+    const PAIR_WORDS: i32 = (PAIR_BYTES / 8) as i32;
+    const IMG_DWORD: usize = std::mem::offset_of!(Pair, img) / 4;
+    const SHEAR_WORD: usize = std::mem::offset_of!(Pair, shear) / 8;
+    const _: () = assert!(PAIR_WORDS == 5 && PAIR_BYTES.is_multiple_of(8));
+    const _: () = assert!(std::mem::offset_of!(Pair, img).is_multiple_of(4));
 
     /// Touching pairs waiting for the contact law: pair index, 3 i, 3 j (32-bit), separation,
     /// r^2, radii (unless uniform) and z image.
@@ -448,6 +483,9 @@ mod avx2 {
         cap_total: bool,
         /// A sliding spring is reset to the capped force (needs k_t > 0).
         reset: bool,
+        /// The uniform radius r0, the Lees-Edwards velocity shift, 1, 1/2, 3/8 (the series of
+        /// the spring's rescale), its bound, k_n, -gamma_n, mu, -k_t, -gamma_t, gamma_t, -1/k_t
+        /// and dt, in this order (the blocks broadcast them into vectors).
         values: [f64; 14],
     }
 
@@ -483,13 +521,6 @@ mod avx2 {
                     inp.dt,
                 ],
             }
-        }
-
-        /// The uniform radius r0, the Lees-Edwards velocity shift, 1, 1/2, 3/8 (the series of
-        /// the spring's rescale), its bound, k_n, -gamma_n, mu, -k_t, -gamma_t, gamma_t, -1/k_t
-        /// and dt, in this order (the blocks broadcast them into vectors).
-        fn values(&self) -> [f64; 14] {
-            self.values
         }
     }
 
@@ -573,8 +604,9 @@ mod avx2 {
     }
 
     /// The frictional, damped contact law on one vector of staged contacts, written once for
-    /// both widths: `$v` names the width's operations (closures of its function, so that they
-    /// compile with its instruction set) and the broadcast constants, `$x` the staged inputs.
+    /// both widths: `ops` names the width's operations (closures of its function, so that they
+    /// compile with its instruction set), `consts` the law's flags and broadcast constants,
+    /// `staged` the staged inputs, `state` the velocity, spin and spring arrays.
     /// Every lane does the scalar law's operations in its order (no fused multiply-add, exact
     /// negations, IEEE square root and division). Evaluates to (f, r_i t, r_j t, spring,
     /// sliding lanes), t = n x f_t.
@@ -748,7 +780,7 @@ mod avx2 {
         let vel = inp.vel.as_ptr() as *const f64;
         let omg = inp.omega.as_ptr() as *const f64;
         let [r0, sv, one, half, c375, xser, kn, neg_gn, mu, neg_kt, neg_gt, gt, neg_inv_kt, dtv] =
-            c.values();
+            c.values;
         splat!(_mm256_set1_pd; r0, sv, one, half, c375, xser, kn, neg_gn, mu, neg_kt, neg_gt, gt, neg_inv_kt, dtv);
         let (zero, sign) = (_mm256_setzero_pd(), _mm256_set1_pd(-0.0));
         let (add, sub, mul, div) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_div_pd);
@@ -763,7 +795,7 @@ mod avx2 {
         let neg = |a| _mm256_xor_pd(a, sign);
         let g3 = |base: *const f64, idx: __m128i| unsafe { gather3(base, idx) };
         let lanes = |v: __m256d| unsafe { lanes(v) };
-        let shear = unsafe { (pairs.as_ptr() as *const f64).add(2) };
+        let shear = unsafe { (pairs.as_ptr() as *const f64).add(SHEAR_WORD) };
         let mut o = 0;
         while o < cnt && (o + 4 <= cnt || last) {
             let valid = (cnt - o).min(4);
@@ -898,7 +930,7 @@ mod avx2 {
             let (ii, jj, words) = unsafe {
                 let hdr = |l: usize| base.add((k + l) * PAIR_BYTES);
                 let ij = |l: usize| _mm_loadl_epi64(hdr(l) as *const __m128i);
-                let w = |l: usize| (hdr(l).add(8) as *const i32).read_unaligned();
+                let w = |l: usize| (hdr(l) as *const i32).add(IMG_DWORD).read_unaligned();
                 let t0 = _mm_unpacklo_epi32(ij(0), ij(1));
                 let t1 = _mm_unpacklo_epi32(ij(2), ij(3));
                 (
@@ -1006,7 +1038,7 @@ mod avx2 {
         let vel = inp.vel.as_ptr() as *const f64;
         let omg = inp.omega.as_ptr() as *const f64;
         let [r0, sv, one, half, c375, xser, kn, neg_gn, mu, neg_kt, neg_gt, gt, neg_inv_kt, dtv] =
-            c.values();
+            c.values;
         splat!(_mm512_set1_pd; r0, sv, one, half, c375, xser, kn, neg_gn, mu, neg_kt, neg_gt, gt, neg_inv_kt, dtv);
         let (zero, sign) = (
             _mm512_setzero_pd(),
@@ -1023,19 +1055,9 @@ mod avx2 {
         let any = |m: __mmask8| m != 0;
         let abs = |a| _mm512_castsi512_pd(_mm512_andnot_si512(sign, _mm512_castpd_si512(a)));
         let neg = |a| _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(a), sign));
-        let g3 = |base: *const f64, idx: __m256i| unsafe {
-            [
-                _mm512_i32gather_pd::<8>(idx, base),
-                _mm512_i32gather_pd::<8>(idx, base.add(1)),
-                _mm512_i32gather_pd::<8>(idx, base.add(2)),
-            ]
-        };
-        let lanes = |v: __m512d| {
-            let mut a = [0.0; 8];
-            unsafe { _mm512_storeu_pd(a.as_mut_ptr(), v) };
-            a
-        };
-        let shear = unsafe { (pairs.as_ptr() as *const f64).add(2) };
+        let g3 = |base: *const f64, idx: __m256i| unsafe { gather3_512(base, idx) };
+        let lanes = |v: __m512d| unsafe { lanes512(v) };
+        let shear = unsafe { (pairs.as_ptr() as *const f64).add(SHEAR_WORD) };
         let mut o = 0;
         while o < cnt && (o + 8 <= cnt || last) {
             let valid = (cnt - o).min(8);
@@ -1093,7 +1115,7 @@ mod avx2 {
     /// [`pair_loop_packed`] with the contact test on eight consecutive pairs in the lanes of
     /// 512-bit vectors: the pair headers by 32-bit gathers, the touching lanes left-packed by
     /// the native compress instruction into the same staging buffer, and the same contact law
-    /// ([`run_block`], four lanes). Every lane does the scalar loop's operations, so the bits are
+    /// eight lanes wide ([`run_block512`]). Every lane does the scalar loop's operations, so the bits are
     /// those of the scalar and AVX2 loops (`tests/simd_kernel.rs`).
     ///
     /// # Safety
@@ -1111,7 +1133,7 @@ mod avx2 {
             "particle index beyond 32 bits"
         );
         assert!(
-            pairs.len() < (i32::MAX / PAIR_WORDS) as usize / 2,
+            pairs.len() < (i32::MAX / PAIR_DWORDS) as usize,
             "pair index beyond 32 bits"
         );
         let bx = inp.bx;
@@ -1125,8 +1147,8 @@ mod avx2 {
         let r0 = s(inp.radius.first().copied().unwrap_or(0.0));
         let (l0, l1, l2, off) = (s(bx.l[0]), s(bx.l[1]), s(bx.l[2]), s(bx.offset));
         // 32-bit word offsets of the headers of pairs k..k + 8 from pair k
-        let words10 = _mm256_setr_epi32(0, 10, 20, 30, 40, 50, 60, 70);
         let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let hdr_off = _mm256_mullo_epi32(lane, _mm256_set1_epi32(PAIR_DWORDS));
         let mut st = Stage::default();
         let mut cnt = 0usize;
         let prefetch = inp.pos.len() >= PREFETCH_MIN_N;
@@ -1146,11 +1168,11 @@ mod avx2 {
             // i, j and the image-and-touch word of pairs k..k + 8 (derived anew after each
             // iteration's writes to `pairs`)
             let (ii, jj, words) = unsafe {
-                let hdr = (pairs.as_ptr() as *const i32).add(10 * k);
+                let hdr = (pairs.as_ptr() as *const i32).add(PAIR_DWORDS as usize * k);
                 (
-                    _mm256_i32gather_epi32::<4>(hdr, words10),
-                    _mm256_i32gather_epi32::<4>(hdr.add(1), words10),
-                    _mm256_i32gather_epi32::<4>(hdr.add(2), words10),
+                    _mm256_i32gather_epi32::<4>(hdr, hdr_off),
+                    _mm256_i32gather_epi32::<4>(hdr.add(1), hdr_off),
+                    _mm256_i32gather_epi32::<4>(hdr.add(IMG_DWORD), hdr_off),
                 )
             };
             let ii3 = _mm256_add_epi32(_mm256_add_epi32(ii, ii), ii);
@@ -1161,14 +1183,7 @@ mod avx2 {
             let iz = _mm512_cvtepi32_pd(_mm256_srai_epi32::<24>(_mm256_slli_epi32::<8>(words)));
             // bit 0 of each word's top byte (touch) to the sign bit
             let was = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_slli_epi32::<7>(words)));
-            let g3 = |base: *const f64, idx: __m256i| unsafe {
-                [
-                    _mm512_i32gather_pd::<8>(idx, base),
-                    _mm512_i32gather_pd::<8>(idx, base.add(1)),
-                    _mm512_i32gather_pd::<8>(idx, base.add(2)),
-                ]
-            };
-            let (pi, pj) = (g3(pos, ii3), g3(pos, jj3));
+            let (pi, pj) = unsafe { (gather3_512(pos, ii3), gather3_512(pos, jj3)) };
             let (add, sub, mul) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd);
             let (d0, d1, d2, r2) =
                 separation!(add, sub, mul; pi, pj, ix, iy, iz, l0, l1, l2, off, LE);

@@ -18,7 +18,7 @@
 use crate::boundary::SimBox;
 use crate::contact::ContactLaw;
 use crate::error::EngineError;
-use crate::force::{run_kernel, Inputs, KernelSpec, PairObs};
+use crate::force::{run_kernel, uniform_radius, Inputs, KernelSpec, PairObs};
 use crate::integrate::{self, Span};
 use crate::neighbor::{NeighborList, Pair};
 use crate::state::State;
@@ -58,17 +58,6 @@ pub struct Sim {
     buf_ptrs: Vec<(SyncPtr<V3>, SyncPtr<V3>)>,
     /// Per member: largest squared displacement and radius of its slot range (f64 bits).
     slots: Vec<Slot>,
-}
-
-/// What phase 1 of a team job does on each member's particle slots.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Phase1 {
-    /// The first half of a step: kick, drift, zero force and torque, measure displacements.
-    Integrate,
-    /// No integration (an evaluation outside a step; the pair loop zeroes the forces).
-    Zero,
-    /// Nothing (the forces were zeroed by an `Integrate` job that stopped for a rebuild).
-    None,
 }
 
 /// One member's reduction slot, on a cache line of its own.
@@ -280,7 +269,7 @@ impl Sim {
     /// Evaluate all pair forces (and background damping) at the current positions.
     pub fn compute_forces(&mut self, observe: bool) {
         if self.pool.is_some() {
-            self.team_job(Phase1::Zero, observe, false);
+            self.team_job(false, observe, false);
         } else {
             integrate::zero_span(&mut Span::all(&mut self.st));
             self.evaluate_serial(observe, false);
@@ -300,6 +289,7 @@ impl Sim {
             vel: &self.st.vel,
             omega: &self.st.omega,
             radius: &self.st.radius,
+            uniform: uniform_radius(&self.st.radius),
         };
         let np = self.nl.pairs.len();
         run_kernel(
@@ -323,9 +313,9 @@ impl Sim {
             self.bx.offset += self.bx.shear_vel * self.dt;
         }
         if self.pool.is_some() {
-            if !self.team_job(Phase1::Integrate, observe, true) {
+            if !self.team_job(true, observe, true) {
                 self.rebuild_for_step();
-                self.team_job(Phase1::None, observe, true);
+                self.team_job(false, observe, true);
             }
         } else {
             let have_ref = self.nl.pos_at_build.len() == self.st.len();
@@ -353,11 +343,12 @@ impl Sim {
     /// The parallel part of an evaluation or step on the force team (two or more threads), as
     /// up to three team jobs; part k of each takes slot range k of the particles and chunk k
     /// of the pairs:
-    /// 1. with `Phase1::Integrate`, on its slots: the first half of a step (kick, drift,
-    ///    largest displacement; the forces are not zeroed here);
-    /// 2. with `Phase1::Integrate`, here on the caller: whether the list must be rebuilt, from
-    ///    the parts' maxima (the same numbers, hence the same decision, as one thread's); if
-    ///    so this returns false: the caller rebuilds and calls again with `Phase1::None`;
+    /// 1. with `first_half`, on its slots: the first half of a step (kick, drift, largest
+    ///    displacement; the forces are not zeroed here). Without it (an evaluation outside a
+    ///    step, or a step's second call after a rebuild) nothing;
+    /// 2. with `first_half`, here on the caller: whether the list must be rebuilt, from the
+    ///    parts' maxima (the same numbers, hence the same decision, as one thread's); if so
+    ///    this returns false: the caller rebuilds and calls again without `first_half`;
     /// 3. the pair loop over its chunk: part 0 zeroes `st.force`/`st.torque` and accumulates
     ///    into them, part k > 0 the same with buffer k - 1. Zeroing on the member that then
     ///    accumulates leaves the lines it writes at random in its own cache (zeroed by range
@@ -368,7 +359,7 @@ impl Sim {
     ///
     /// The bits depend only on the thread count (ranges, chunks and the order of the sums are
     /// fixed by it), not on which thread runs which part. Allocates nothing.
-    fn team_job(&mut self, phase1: Phase1, observe: bool, kick: bool) -> bool {
+    fn team_job(&mut self, first_half: bool, observe: bool, kick: bool) -> bool {
         let team = self.pool.as_ref().expect("team_job needs the force team");
         let threads = team.threads();
         let n = self.st.len();
@@ -411,6 +402,7 @@ impl Sim {
         let (law, bx, dt, spec, background) =
             (&self.law, self.bx, self.dt, self.spec, self.background);
         let (le_vel_shift, spin) = (self.le_vel_shift, self.spec.fric);
+        let uniform = uniform_radius(&st.radius);
         let nl = &self.nl;
         // closures capture this reference (Sync), not the raw fields one by one
         let raw = &raw_parts;
@@ -423,21 +415,16 @@ impl Sim {
         // chunk) and member 0's force arrays (k = 0) or buffer k - 1; parts of one job are
         // disjoint, each `run` returns only after all its parts are done, and `self` is
         // borrowed meanwhile.
-        if phase1 == Phase1::Integrate {
+        if first_half {
             team.run(&|k| {
                 let (lo, hi) = range(k);
                 let mut span = unsafe { raw.span(lo, hi) };
-                {
-                    let at = have_ref.then(|| unsafe {
-                        std::slice::from_raw_parts(raw.at_build.add(lo), hi - lo)
-                    });
-                    let m = integrate::first_half_span_zeroing(&mut span, dt, spin, at, false);
-                    slots[k].0.store(m.max_disp2.to_bits(), Ordering::Relaxed);
-                    slots[k].1.store(m.max_radius.to_bits(), Ordering::Relaxed);
-                }
+                let at = have_ref
+                    .then(|| unsafe { std::slice::from_raw_parts(raw.at_build.add(lo), hi - lo) });
+                let m = integrate::first_half_span_zeroing(&mut span, dt, spin, at, false);
+                slots[k].0.store(m.max_disp2.to_bits(), Ordering::Relaxed);
+                slots[k].1.store(m.max_radius.to_bits(), Ordering::Relaxed);
             });
-        }
-        if phase1 == Phase1::Integrate {
             // the same maxima, hence the same decision, as one thread's
             let (mut m2, mut rmax) = (0.0f64, 0.0f64);
             for s in slots {
@@ -461,6 +448,7 @@ impl Sim {
                     vel: std::slice::from_raw_parts(raw.vel.get(), n),
                     omega: std::slice::from_raw_parts(raw.omega.get(), n),
                     radius: std::slice::from_raw_parts(raw.radius, n),
+                    uniform,
                 }
             };
             let (fp, tp) = if k == 0 {

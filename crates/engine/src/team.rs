@@ -13,8 +13,9 @@
 //! runs the same part every step and keeps that part's particles in its own cache; a worker
 //! that the operating system has not scheduled (a loaded machine) leaves its part to the
 //! caller instead of making everyone wait for it. Results must therefore depend only on k,
-//! never on which thread ran it: then they are deterministic for a given thread count. A step is a few such
-//! jobs (integrate, pair loop, reduce) with the serial decisions between them on the caller.
+//! never on which thread ran it: then they are deterministic for a given thread count. A step
+//! is a few such jobs (integrate, pair loop, reduce) with the serial decisions between them on
+//! the caller.
 //! A job must not panic (the kernels do not); a panicking worker aborts the process rather than
 //! hang the caller.
 

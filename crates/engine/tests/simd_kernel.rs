@@ -79,6 +79,7 @@ fn run(
         vel: &s.st.vel,
         omega: &s.st.omega,
         radius,
+        uniform: granshear_engine::force::uniform_radius(radius),
     };
     let mut pairs = pairs.to_vec();
     let mut obs = vec![PairObs::default(); pairs.len()];
