@@ -554,6 +554,35 @@ mod avx2 {
         };
     }
 
+    /// The loops index with 32-bit lanes: 3 times a particle index, and `per_pair` times a pair
+    /// index (the spring's f64 words, or the AVX-512 headers' 32-bit words), must fit.
+    fn check_32bit(inp: &Inputs, pairs: usize, per_pair: i32) {
+        assert!(
+            3 * inp.pos.len() < i32::MAX as usize,
+            "particle index beyond 32 bits"
+        );
+        assert!(
+            pairs < (i32::MAX / per_pair) as usize,
+            "pair index beyond 32 bits"
+        );
+    }
+
+    /// Prefetch the j side (position, velocity, spin, force) of `ahead`, pairs that the loop
+    /// reaches PF pairs later.
+    #[inline(always)]
+    fn prefetch_j(inp: &Inputs, ahead: &[Pair], force: &[V3]) {
+        for p in ahead {
+            let j = p.j as usize;
+            // SAFETY: prefetches do not fault; the addresses are those of particle j anyway
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(inp.pos.as_ptr().add(j) as *const i8);
+                _mm_prefetch::<_MM_HINT_T0>(inp.vel.as_ptr().add(j) as *const i8);
+                _mm_prefetch::<_MM_HINT_T0>(inp.omega.as_ptr().add(j) as *const i8);
+                _mm_prefetch::<_MM_HINT_T0>(force.as_ptr().add(j) as *const i8);
+            }
+        }
+    }
+
     /// The separation d = x_i - x_j - shift of j's image and its square r^2 (the scalar loop's
     /// operations, lane-wise), for either width: `$add`, `$sub`, `$mul` are its operations.
     macro_rules! separation {
@@ -864,20 +893,11 @@ mod avx2 {
         force: &mut [V3],
         torque: &mut [V3],
     ) {
-        assert!(
-            3 * inp.pos.len() < i32::MAX as usize,
-            "particle index beyond 32 bits"
-        );
-        assert!(
-            pairs.len() < (i32::MAX / PAIR_WORDS) as usize,
-            "pair index beyond 32 bits"
-        );
+        check_32bit(inp, pairs.len(), PAIR_WORDS);
         let bx = inp.bx;
         let np = pairs.len();
         let main = np - np % 4;
         let pos = inp.pos.as_ptr() as *const f64;
-        let vel = inp.vel.as_ptr() as *const f64;
-        let omg = inp.omega.as_ptr() as *const f64;
         let rad = inp.radius.as_ptr();
         let s = _mm256_set1_pd;
         let r0 = s(inp.radius.first().copied().unwrap_or(0.0));
@@ -915,15 +935,7 @@ mod avx2 {
             // derived anew after each iteration's writes to `pairs`
             let base = pairs.as_ptr() as *const u8;
             if prefetch && k + PF + 4 <= np {
-                for p in &pairs[k + PF..k + PF + 4] {
-                    let j = p.j as usize;
-                    unsafe {
-                        _mm_prefetch::<_MM_HINT_T0>(pos.add(3 * j) as *const i8);
-                        _mm_prefetch::<_MM_HINT_T0>(vel.add(3 * j) as *const i8);
-                        _mm_prefetch::<_MM_HINT_T0>(omg.add(3 * j) as *const i8);
-                        _mm_prefetch::<_MM_HINT_T0>(force.as_ptr().add(j) as *const i8);
-                    }
-                }
+                prefetch_j(inp, &pairs[k + PF..k + PF + 4], force);
             }
             // The headers of pairs k..k + 4 straight from memory: (i, j) as one 8-byte load
             // each, transposed into four i and four j lanes, and the image-and-touch words.
@@ -1115,8 +1127,8 @@ mod avx2 {
     /// [`pair_loop_packed`] with the contact test on eight consecutive pairs in the lanes of
     /// 512-bit vectors: the pair headers by 32-bit gathers, the touching lanes left-packed by
     /// the native compress instruction into the same staging buffer, and the same contact law
-    /// eight lanes wide ([`run_block512`]). Every lane does the scalar loop's operations, so the bits are
-    /// those of the scalar and AVX2 loops (`tests/simd_kernel.rs`).
+    /// eight lanes wide ([`run_block512`]). Every lane does the scalar loop's operations, so the
+    /// bits are those of the scalar and AVX2 loops (`tests/simd_kernel.rs`).
     ///
     /// # Safety
     /// As [`pair_loop_packed`], and the CPU must support AVX-512F and AVX-512VL.
@@ -1128,20 +1140,11 @@ mod avx2 {
         force: &mut [V3],
         torque: &mut [V3],
     ) {
-        assert!(
-            3 * inp.pos.len() < i32::MAX as usize,
-            "particle index beyond 32 bits"
-        );
-        assert!(
-            pairs.len() < (i32::MAX / PAIR_DWORDS) as usize,
-            "pair index beyond 32 bits"
-        );
+        check_32bit(inp, pairs.len(), PAIR_DWORDS);
         let bx = inp.bx;
         let np = pairs.len();
         let main = np - np % 8;
         let pos = inp.pos.as_ptr() as *const f64;
-        let vel = inp.vel.as_ptr() as *const f64;
-        let omg = inp.omega.as_ptr() as *const f64;
         let rad = inp.radius.as_ptr();
         let s = _mm512_set1_pd;
         let r0 = s(inp.radius.first().copied().unwrap_or(0.0));
@@ -1155,15 +1158,7 @@ mod avx2 {
         let mut k = 0;
         while k < main {
             if prefetch && k + PF + 8 <= np {
-                for p in &pairs[k + PF..k + PF + 8] {
-                    let j = p.j as usize;
-                    unsafe {
-                        _mm_prefetch::<_MM_HINT_T0>(pos.add(3 * j) as *const i8);
-                        _mm_prefetch::<_MM_HINT_T0>(vel.add(3 * j) as *const i8);
-                        _mm_prefetch::<_MM_HINT_T0>(omg.add(3 * j) as *const i8);
-                        _mm_prefetch::<_MM_HINT_T0>(force.as_ptr().add(j) as *const i8);
-                    }
-                }
+                prefetch_j(inp, &pairs[k + PF..k + PF + 8], force);
             }
             // i, j and the image-and-touch word of pairs k..k + 8 (derived anew after each
             // iteration's writes to `pairs`)
