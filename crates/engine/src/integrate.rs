@@ -187,17 +187,16 @@ pub fn zero_span(s: &mut Span) {
     s.torque.fill([0.0; 3]);
 }
 
-/// Add another member's force and torque buffers (the span's range of them) into the span.
-pub fn add_buffers(s: &mut Span, fb: &[V3], tb: &[V3]) {
-    for (f, b) in s.force.iter_mut().zip(fb) {
-        f[0] += b[0];
-        f[1] += b[1];
-        f[2] += b[2];
-    }
-    for (t, b) in s.torque.iter_mut().zip(tb) {
-        t[0] += b[0];
-        t[1] += b[1];
-        t[2] += b[2];
+/// Add another member's force and torque at the slots `at` (ascending, absolute slot numbers
+/// within the span, whose first slot is `lo`) from its whole-length buffers `fb`, `tb`.
+pub fn add_ghosts(s: &mut Span, lo: usize, fb: &[V3], tb: &[V3], at: &[u32]) {
+    for &g in at {
+        let g = g as usize;
+        let (f, t) = (&mut s.force[g - lo], &mut s.torque[g - lo]);
+        for k in 0..3 {
+            f[k] += fb[g][k];
+            t[k] += tb[g][k];
+        }
     }
 }
 

@@ -51,9 +51,11 @@ pub struct Sim {
     pub sort_min_n: usize,
     threads: usize,
     pool: Option<crate::team::Team>,
-    /// Force and torque buffers of team members 1.. (member 0 accumulates into the state),
-    /// zeroed by the part that accumulates into them.
+    /// Force and torque buffers of team parts 0..threads - 1 (the last part accumulates into
+    /// the state), zeroed where needed by the part that accumulates into them.
     bufs: Vec<(Vec<V3>, Vec<V3>)>,
+    /// How the force team splits particles and pairs for the current list.
+    plan: TeamPlan,
     /// Scratch: the buffers' data pointers for the current job (no allocation per step).
     buf_ptrs: Vec<(SyncPtr<V3>, SyncPtr<V3>)>,
     /// Per member: largest squared displacement and radius of its slot range (f64 bits).
@@ -64,6 +66,102 @@ pub struct Sim {
 #[repr(align(128))]
 #[derive(Debug, Default)]
 struct Slot(AtomicU64, AtomicU64);
+
+/// The force team's split of particles and pairs for one neighbour list (see `Sim::team_job`).
+#[derive(Debug, Default)]
+struct TeamPlan {
+    /// (list builds, particles, pairs) it was made for.
+    key: Option<(u64, usize, usize)>,
+    /// Particle regions: part k owns the slots `bounds[k]..bounds[k + 1]` (threads + 1 entries).
+    bounds: Vec<usize>,
+    /// Part k's pairs are `pair_bounds[k]..pair_bounds[k + 1]`: those whose i is in region k.
+    pair_bounds: Vec<usize>,
+    /// For each part but the last: the distinct j beyond its region of its pairs, ascending.
+    ghosts: Vec<Vec<u32>>,
+}
+
+impl TeamPlan {
+    /// Cut `pairs` (sorted by i) into `t` chunks of about equal pair count, at particle
+    /// boundaries (with no pairs, regions of equal particle count).
+    fn make(&mut self, pairs: &[Pair], n: usize, t: usize) {
+        let np = pairs.len();
+        self.bounds.clear();
+        self.bounds.push(0);
+        for k in 1..t {
+            let b = if np == 0 {
+                k * n / t
+            } else {
+                let at = k * np / t;
+                if at < np {
+                    pairs[at].i as usize
+                } else {
+                    n
+                }
+            };
+            let prev = *self.bounds.last().unwrap();
+            self.bounds.push(b.clamp(prev, n));
+        }
+        self.bounds.push(n);
+        self.pair_bounds.clear();
+        for &b in &self.bounds {
+            self.pair_bounds
+                .push(pairs.partition_point(|p| (p.i as usize) < b));
+        }
+        self.ghosts.resize_with(t - 1, Vec::new);
+        for k in 0..t - 1 {
+            let beyond = self.bounds[k + 1] as u32;
+            let g = &mut self.ghosts[k];
+            g.clear();
+            g.extend(
+                pairs[self.pair_bounds[k]..self.pair_bounds[k + 1]]
+                    .iter()
+                    .map(|p| p.j)
+                    .filter(|&j| j >= beyond),
+            );
+            g.sort_unstable();
+            g.dedup();
+        }
+    }
+}
+
+impl TeamPlan {
+    /// The entries of the ghost list `ghosts` in region `k`.
+    fn within<'a>(&self, ghosts: &'a [u32], k: usize) -> &'a [u32] {
+        let (lo, hi) = (self.bounds[k], self.bounds[k + 1]);
+        let a = ghosts.partition_point(|&g| (g as usize) < lo);
+        let z = ghosts.partition_point(|&g| (g as usize) < hi);
+        &ghosts[a..z]
+    }
+}
+
+/// Ask the caches for the entries `at` of each of `arrays` ahead of a pass that touches them in
+/// a scattered order; `write`: for writing (the line is taken exclusive). The team's ghost
+/// entries are lines another core wrote or read last, 200-600 ns away on this VM: asked for
+/// together their transfers overlap, where the kernel's own prefetch (a few pairs ahead) waits
+/// for them nearly one by one. Two threads, N = 2000: 4693 -> 6472 steps/s (medians of 5).
+#[inline]
+fn prefetch_at<T>(arrays: &[*const T], at: &[u32], write: bool) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_ET0, _MM_HINT_T1};
+        for &g in at {
+            for &a in arrays {
+                // SAFETY: a prefetch does not fault and reads nothing; g is a slot (< n) of
+                // each array, so the address is in bounds anyway
+                unsafe {
+                    let p = a.add(g as usize) as *const i8;
+                    if write {
+                        _mm_prefetch::<_MM_HINT_ET0>(p);
+                    } else {
+                        _mm_prefetch::<_MM_HINT_T1>(p);
+                    }
+                }
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (arrays, at, write);
+}
 
 /// Default of [`Sim::sort_every`]: reorder every 10th neighbour-list build.
 pub const SORT_EVERY: u64 = 10;
@@ -116,6 +214,7 @@ impl Sim {
             threads,
             pool,
             bufs: Vec::new(),
+            plan: TeamPlan::default(),
             buf_ptrs: Vec::with_capacity(threads),
             slots: (0..threads).map(|_| Slot::default()).collect(),
         };
@@ -164,6 +263,7 @@ impl Sim {
             threads,
             pool,
             bufs: Vec::new(),
+            plan: TeamPlan::default(),
             buf_ptrs: Vec::with_capacity(threads),
             slots: (0..threads).map(|_| Slot::default()).collect(),
         })
@@ -264,6 +364,8 @@ impl Sim {
         }
         self.nl.pairs.sort_unstable_by_key(|p| (p.i, p.j));
         self.nl.pos_at_build.clear();
+        // the pairs were renumbered: the team's split must be made again
+        self.plan.key = None;
     }
 
     /// Evaluate all pair forces (and background damping) at the current positions.
@@ -340,33 +442,55 @@ impl Sim {
         self.rebuild();
     }
 
+    /// The work split of the force team for the current neighbour list, made again when the
+    /// list (its build count), the particle count or the pair count changed.
+    fn team_plan(&mut self) {
+        let (n, np, t) = (self.st.len(), self.nl.pairs.len(), self.threads);
+        let key = (self.nl.builds, n, np);
+        if self.plan.key == Some(key) && self.plan.bounds.len() == t + 1 {
+            return;
+        }
+        self.plan.make(&self.nl.pairs, n, t);
+        self.plan.key = Some(key);
+    }
+
     /// The parallel part of an evaluation or step on the force team (two or more threads), as
-    /// up to three team jobs; part k of each takes slot range k of the particles and chunk k
-    /// of the pairs:
-    /// 1. with `first_half`, on its slots: the first half of a step (kick, drift, largest
+    /// up to three team jobs. Part k of each takes particle region k, the slots
+    /// `bounds[k]..bounds[k + 1]` of [`TeamPlan`], and the pairs whose i lies in it (the list
+    /// is sorted by i, so these are one chunk); such a pair's j is in region k or a later one,
+    /// where it is a *ghost* of part k:
+    /// 1. with `first_half`, on its region: the first half of a step (kick, drift, largest
     ///    displacement; the forces are not zeroed here). Without it (an evaluation outside a
     ///    step, or a step's second call after a rebuild) nothing;
     /// 2. with `first_half`, here on the caller: whether the list must be rebuilt, from the
     ///    parts' maxima (the same numbers, hence the same decision, as one thread's); if so
     ///    this returns false: the caller rebuilds and calls again without `first_half`;
-    /// 3. the pair loop over its chunk: part 0 zeroes `st.force`/`st.torque` and accumulates
-    ///    into them, part k > 0 the same with buffer k - 1. Zeroing on the member that then
-    ///    accumulates leaves the lines it writes at random in its own cache (zeroed by range
-    ///    in step 1, half of them were the other core's, and every scattered addition paid a
-    ///    transfer between cores, slow on this VM: 200-600 ns a round trip, measured);
-    /// 4. on its slots: the buffers are added in part order, then background damping and, with
-    ///    `kick`, the second half kick.
+    /// 3. the pair loop over its chunk. The last part touches only its own region and
+    ///    accumulates straight into `st.force`/`st.torque`; part k before it into its buffer
+    ///    k. Each part zeroes what it then accumulates into (its region and its ghosts) and
+    ///    nothing else, so the lines it writes stay in its own core's cache;
+    /// 4. on its region: a buffered part copies its buffer's region into the state, then every
+    ///    part adds the ghost entries that earlier parts hold for its region (in part order),
+    ///    then background damping and, with `kick`, the second half kick.
     ///
-    /// The bits depend only on the thread count (ranges, chunks and the order of the sums are
-    /// fixed by it), not on which thread runs which part. Allocates nothing.
+    /// Between the cores only what must cross does: ghost positions and velocities (read in
+    /// 3) and ghost forces (read in 4). Before this split the pair chunks were cut by pair
+    /// count and every member zeroed and then reduced whole-length buffers, so that half of
+    /// every force array moved between the cores each step (slow on this VM: 200-600 ns a
+    /// round trip, measured) and two threads were slower than one below N = 32 000.
+    ///
+    /// The bits depend only on the thread count (regions, chunks and the order of the sums are
+    /// fixed by it and by the list), not on which thread runs which part. Allocates nothing
+    /// except when the list changed (the plan's ghost lists).
     fn team_job(&mut self, first_half: bool, observe: bool, kick: bool) -> bool {
+        self.team_plan();
         let team = self.pool.as_ref().expect("team_job needs the force team");
         let threads = team.threads();
         let n = self.st.len();
         let np = self.nl.pairs.len();
         // Size the scratch before any pointer into it is taken: the observation records for
-        // every pair, and one force/torque buffer pair per member 1.. (allocated on the first
-        // job and when the particle count changes; zeroed by their part in every job).
+        // every pair, and one force/torque buffer pair per member but the last (allocated on
+        // the first job and when the particle count changes; zeroed by their part as needed).
         if self.obs.len() < np {
             self.obs.resize(np, PairObs::default());
         }
@@ -399,6 +523,7 @@ impl Sim {
         };
         let bufs = &self.buf_ptrs[..];
         let slots = &self.slots[..threads];
+        let plan = &self.plan;
         let (law, bx, dt, spec, background) =
             (&self.law, self.bx, self.dt, self.spec, self.background);
         let (le_vel_shift, spin) = (self.le_vel_shift, self.spec.fric);
@@ -406,18 +531,22 @@ impl Sim {
         let nl = &self.nl;
         // closures capture this reference (Sync), not the raw fields one by one
         let raw = &raw_parts;
-        let part = n.div_ceil(threads);
-        let chunk = np.div_ceil(threads).max(1);
         let advance_history = kick;
-        let range = |k: usize| ((k * part).min(n), ((k + 1) * part).min(n));
-        // SAFETY (all three jobs): part k touches particle slots [lo, hi) = range(k) of the
-        // state and of every buffer in jobs 1 and 3, and in job 2 the pairs [k chunk, (k + 1)
-        // chunk) and member 0's force arrays (k = 0) or buffer k - 1; parts of one job are
-        // disjoint, each `run` returns only after all its parts are done, and `self` is
-        // borrowed meanwhile.
+        let region = |k: usize| (plan.bounds[k], plan.bounds[k + 1]);
+        // SAFETY (all three jobs): part k touches the slots region(k) of the state in jobs 1
+        // and 3; in job 2 its pair chunk, and either (the last part) region(k) of the state's
+        // force arrays or buffer k (region(k) and its ghosts, all later slots); in job 3 it
+        // reads the ghost entries in region(k) of earlier parts' buffers, which nobody writes
+        // in job 3. Parts of one job are disjoint, each `run` returns only after all its parts
+        // are done, and `self` is borrowed meanwhile.
         if first_half {
             team.run(&|k| {
-                let (lo, hi) = range(k);
+                let (lo, hi) = region(k);
+                // the particles of this region that earlier parts read as ghosts last step
+                for ghosts in &plan.ghosts[..k] {
+                    let at = plan.within(ghosts, k);
+                    prefetch_at(&[raw.pos.get(), raw.vel.get(), raw.omega.get()], at, true);
+                }
                 let mut span = unsafe { raw.span(lo, hi) };
                 let at = have_ref
                     .then(|| unsafe { std::slice::from_raw_parts(raw.at_build.add(lo), hi - lo) });
@@ -436,7 +565,7 @@ impl Sim {
             }
         }
         team.run(&|k| {
-            let (plo, phi) = ((k * chunk).min(np), ((k + 1) * chunk).min(np));
+            let (plo, phi) = (plan.pair_bounds[k], plan.pair_bounds[k + 1]);
             let inp = unsafe {
                 Inputs {
                     law,
@@ -451,10 +580,10 @@ impl Sim {
                     uniform,
                 }
             };
-            let (fp, tp) = if k == 0 {
+            let (fp, tp) = if k + 1 == threads {
                 (raw.force.get(), raw.torque.get())
             } else {
-                (bufs[k - 1].0.get(), bufs[k - 1].1.get())
+                (bufs[k].0.get(), bufs[k].1.get())
             };
             let (pc, oc, f, t) = unsafe {
                 (
@@ -465,21 +594,52 @@ impl Sim {
                 )
             };
             // zeroed here, by the member that accumulates into them (lines it then owns)
-            f.fill([0.0; 3]);
-            t.fill([0.0; 3]);
+            let (lo, hi) = region(k);
+            f[lo..hi].fill([0.0; 3]);
+            t[lo..hi].fill([0.0; 3]);
+            if let Some(ghosts) = plan.ghosts.get(k) {
+                // the ghosts' lines were written by their owners in this step's first half
+                // (and its buffer entries read by them in the last step's reduction): ask for
+                // all of them at once, not one by one as the loop reaches them
+                prefetch_at(
+                    &[raw.pos.get(), raw.vel.get(), raw.omega.get()],
+                    ghosts,
+                    false,
+                );
+                prefetch_at(&[f.as_ptr(), t.as_ptr()], ghosts, true);
+                for &g in ghosts {
+                    f[g as usize] = [0.0; 3];
+                    t[g as usize] = [0.0; 3];
+                }
+            }
             run_kernel(spec, observe, &inp, pc, oc, f, t);
         });
         team.run(&|k| {
-            let (lo, hi) = range(k);
+            let (lo, hi) = region(k);
             let mut span = unsafe { raw.span(lo, hi) };
-            for b in bufs {
+            if k + 1 < threads {
                 let (fb, tb) = unsafe {
                     (
-                        std::slice::from_raw_parts(b.0.get().add(lo), hi - lo),
-                        std::slice::from_raw_parts(b.1.get().add(lo), hi - lo),
+                        std::slice::from_raw_parts(bufs[k].0.get().add(lo), hi - lo),
+                        std::slice::from_raw_parts(bufs[k].1.get().add(lo), hi - lo),
                     )
                 };
-                integrate::add_buffers(&mut span, fb, tb);
+                span.force.copy_from_slice(fb);
+                span.torque.copy_from_slice(tb);
+            }
+            for (b, ghosts) in bufs[..k].iter().zip(&plan.ghosts) {
+                let ghosts = plan.within(ghosts, k);
+                prefetch_at(&[b.0.get(), b.1.get()], ghosts, false);
+            }
+            for (b, ghosts) in bufs[..k].iter().zip(&plan.ghosts) {
+                let ghosts = plan.within(ghosts, k);
+                let (fb, tb) = unsafe {
+                    (
+                        std::slice::from_raw_parts(b.0.get(), n),
+                        std::slice::from_raw_parts(b.1.get(), n),
+                    )
+                };
+                integrate::add_ghosts(&mut span, lo, fb, tb, ghosts);
             }
             integrate::finish_span(&mut span, background, dt, kick, spin);
         });

@@ -1,0 +1,129 @@
+//! The force team's split (issue #6, `Sim::team_job`): particle regions with the pairs whose i
+//! lies in them, ghost entries for the j beyond, and the reduction of the ghosts' forces. On
+//! the same state, forces, torques, springs and one step at 2, 3 and 4 threads equal the one
+//! thread's to round-off (only the order of the sums on ghost particles differs), and the
+//! split really has ghosts to reduce (the particles are in Morton order after a sheared run).
+
+use granshear_engine::prepare::{random_gas, sim_from_specimen};
+use granshear_engine::sim::Sim;
+use granshear_scene::Scene;
+
+fn scene(n: usize) -> Scene {
+    let text = format!(
+        r#"
+name = "team"
+seed = 11
+[particles]
+count = {n}
+[preparation]
+nu0 = 0.6
+mu0 = 0.3
+nu = 0.6
+gas_temperature = 1e-5
+[shear]
+rate = 1e-2
+strain = 1.0
+"#
+    );
+    Scene::from_toml_str(&text, "team.toml").unwrap()
+}
+
+/// A copy of `a`'s state, list and history on `threads` threads.
+fn copy_on(a: &Sim, threads: usize) -> Sim {
+    Sim::from_parts(
+        a.st.clone(),
+        a.bx,
+        a.nl.clone(),
+        a.law,
+        a.spec,
+        a.dt,
+        a.background,
+        a.le_vel_shift,
+        a.step,
+        a.momentum_jump,
+        threads,
+    )
+    .unwrap()
+}
+
+fn max_abs(v: &[[f64; 3]]) -> f64 {
+    v.iter().flatten().fold(0.0, |m: f64, x| m.max(x.abs()))
+}
+
+fn max_diff(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    a.iter()
+        .flatten()
+        .zip(b.iter().flatten())
+        .fold(0.0, |m: f64, (x, y)| m.max((x - y).abs()))
+}
+
+#[test]
+fn team_forces_equal_one_thread_forces_to_round_off() {
+    let sc = scene(1500);
+    let gas = random_gas(&sc).unwrap();
+    let mut a = sim_from_specimen(&sc, &gas, 0.3, 1).unwrap();
+    a.set_shear_rate(sc.derived().rate);
+    a.sort_min_n = 0;
+    a.sort_every = 1;
+    for _ in 0..400 {
+        a.step(false);
+    }
+    assert!(!a.st.in_id_order(), "no spatial reorder happened");
+    let touching = a.nl.pairs.iter().filter(|p| p.touch).count();
+    assert!(touching > 1500, "only {touching} contacts");
+    a.compute_forces(false);
+    let (f1, t1) = (a.st.force.clone(), a.st.torque.clone());
+    let (fs, ts) = (max_abs(&f1), max_abs(&t1));
+    for threads in [2, 3, 4] {
+        let mut b = copy_on(&a, threads);
+        b.compute_forces(false);
+        let (df, dt) = (max_diff(&f1, &b.st.force), max_diff(&t1, &b.st.torque));
+        eprintln!("{threads} threads: max |df| = {df:.2e} (max |f| {fs:.2e}), max |dt| = {dt:.2e}");
+        assert!(df <= 1e-12 * fs, "{threads} threads: forces differ by {df}");
+        assert!(
+            dt <= 1e-12 * ts,
+            "{threads} threads: torques differ by {dt}"
+        );
+        // the particles no pair of an earlier part reaches have exactly the serial sum
+        let same = f1.iter().zip(&b.st.force).filter(|(x, y)| x == y).count();
+        assert!(
+            same > f1.len() / 4,
+            "{threads} threads: only {same} forces bit-equal"
+        );
+        assert!(
+            same < f1.len(),
+            "{threads} threads: no ghost sums at all (split untested)"
+        );
+        // one step (kick, drift, forces, kick, springs) from the same state
+        let mut c = copy_on(&a, 1);
+        c.step(false);
+        b.step(false);
+        let dx = max_diff(&c.st.pos, &b.st.pos);
+        let dv = max_diff(&c.st.vel, &b.st.vel);
+        let vs = max_abs(&c.st.vel);
+        assert!(dx <= 1e-12, "{threads} threads: positions differ by {dx} d");
+        assert!(
+            dv <= 1e-10 * vs,
+            "{threads} threads: velocities differ by {dv}"
+        );
+        let ds =
+            c.nl.pairs
+                .iter()
+                .zip(&b.nl.pairs)
+                .map(|(p, q)| {
+                    assert_eq!((p.i, p.j, p.touch), (q.i, q.j, q.touch));
+                    (0..3).fold(0.0f64, |m, k| m.max((p.shear[k] - q.shear[k]).abs()))
+                })
+                .fold(0.0, f64::max);
+        assert!(ds <= 1e-12, "{threads} threads: springs differ by {ds} d");
+        // and the same bits again on a fresh copy that does the same
+        let mut e = copy_on(&a, threads);
+        e.compute_forces(false);
+        e.step(false);
+        assert_eq!(e.st.pos, b.st.pos, "{threads} threads: not reproducible");
+        assert_eq!(
+            e.st.force, b.st.force,
+            "{threads} threads: not reproducible"
+        );
+    }
+}
