@@ -82,7 +82,9 @@ struct TeamPlan {
 
 impl TeamPlan {
     /// Cut `pairs` (sorted by i) into `t` chunks of about equal pair count, at particle
-    /// boundaries (with no pairs, regions of equal particle count).
+    /// boundaries (with no pairs, regions of equal particle count). After a spatial reorder on
+    /// a team the slots go slab by slab (`Sim::sort_spatially`), and these cuts fall near
+    /// the slab planes. Only the list decides them, so a restored checkpoint cuts alike.
     fn make(&mut self, pairs: &[Pair], n: usize, t: usize) {
         let np = pairs.len();
         self.bounds.clear();
@@ -328,7 +330,21 @@ impl Sim {
             nc[k] = ((l[k] / rc).floor() as i64).clamp(1, 1 << 21);
             w[k] = l[k] / nc[k] as f64;
         }
-        let mut keyed: Vec<(u64, u32)> = (0..n)
+        // with a force team of t > 1 threads the slots go slab by slab (t slabs of equal
+        // height across z, the shear gradient, which the flow does not mix), in Morton order
+        // within each: the team's regions are then about the slabs (see `TeamPlan::make`), two
+        // planes apart, with far fewer ghosts than halves of one Morton curve (2000 particles:
+        // 631 ghosts of 1000 for halves of the curve). One thread keeps the plain curve.
+        let t = self.threads;
+        let lz = l[2];
+        let slab_of = |z: f64| -> usize {
+            if t < 2 || !z.is_finite() {
+                0
+            } else {
+                ((z.rem_euclid(lz) / lz * t as f64) as usize).min(t - 1)
+            }
+        };
+        let mut keyed: Vec<(usize, u64, u32)> = (0..n)
             .map(|s| {
                 let p = self.st.pos[s];
                 let mut key = 0u64;
@@ -340,11 +356,11 @@ impl Sim {
                     };
                     key |= spread3(c as u64) << k;
                 }
-                (key, s as u32)
+                (slab_of(p[2]), key, s as u32)
             })
             .collect();
         keyed.sort_unstable();
-        let order: Vec<u32> = keyed.iter().map(|&(_, s)| s).collect();
+        let order: Vec<u32> = keyed.iter().map(|&(_, _, s)| s).collect();
         let mut inv = vec![0u32; n];
         for (new, &old) in order.iter().enumerate() {
             inv[old as usize] = new as u32;
@@ -452,6 +468,22 @@ impl Sim {
         }
         self.plan.make(&self.nl.pairs, n, t);
         self.plan.key = Some(key);
+    }
+
+    /// Diagnostics of the force team's split for the current list: per part, the slots of its
+    /// region and its ghosts (distinct j beyond the region); empty on one thread.
+    pub fn team_split(&mut self) -> Vec<(usize, usize)> {
+        if self.pool.is_none() {
+            return Vec::new();
+        }
+        self.team_plan();
+        let p = &self.plan;
+        (0..self.threads)
+            .map(|k| {
+                let ghosts = p.ghosts.get(k).map_or(0, Vec::len);
+                (p.bounds[k + 1] - p.bounds[k], ghosts)
+            })
+            .collect()
     }
 
     /// The parallel part of an evaluation or step on the force team (two or more threads), as

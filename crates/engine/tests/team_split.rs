@@ -127,3 +127,41 @@ fn team_forces_equal_one_thread_forces_to_round_off() {
         );
     }
 }
+
+/// On a team the spatial reorder puts the slots slab by slab across z, so that the two
+/// regions meet at two planes: far fewer ghosts than halves of one Morton curve (631 of 1000
+/// particles at N = 2000), and fewer every time N grows (surface against volume).
+#[test]
+fn slab_order_keeps_ghosts_to_the_planes() {
+    let mut frac = Vec::new();
+    for n in [2000, 6000] {
+        let sc = scene(n);
+        let gas = random_gas(&sc).unwrap();
+        let mut s = sim_from_specimen(&sc, &gas, 0.3, 2).unwrap();
+        s.set_shear_rate(sc.derived().rate);
+        s.sort_min_n = 0;
+        s.sort_every = 1;
+        for _ in 0..100 {
+            s.step(false);
+        }
+        assert!(!s.st.in_id_order(), "no spatial reorder happened");
+        let split = s.team_split();
+        let ((n0, g0), (n1, g1)) = (split[0], split[1]);
+        eprintln!("N = {n}: regions {n0} + {n1}, ghosts of part 0: {g0}, of part 1: {g1}");
+        assert_eq!(n0 + n1, n);
+        // the cut balances pairs; the half list stores a pair across a plane with its lower
+        // slot, in the first slab, which therefore holds more pairs per particle
+        assert!(n0.abs_diff(n1) < n / 4, "unbalanced regions {n0} and {n1}");
+        assert_eq!(g1, 0, "the last part has no ghosts");
+        frac.push(g0 as f64 / n1 as f64);
+    }
+    assert!(
+        frac[0] < 0.45,
+        "ghosts {:.2} of region 1 at N = 2000",
+        frac[0]
+    );
+    assert!(
+        frac[1] < frac[0],
+        "ghost fraction does not fall with N: {frac:?}"
+    );
+}
