@@ -747,9 +747,15 @@ mod avx2 {
     /// Write `valid` lanes of a law's results back in lane (= pair) order: the spring and
     /// contact flag of pair `k[l]`, its force and torques added (as the scalar loop adds
     /// them), and with OBS its observation record (`slide`: bit l set if lane l slides).
+    /// Unchecked indexing: five bounds checks per contact were a tenth of this loop's
+    /// instructions, on indices the contact test has already used.
+    ///
+    /// # Safety
+    /// `k[..valid]` are pairs of `pairs` (and with OBS of `obs`), whose i and j are slots of
+    /// `force` and `torque`.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)] // the lanes' results and the kernel's slices
-    fn write_back<const W: usize, const OBS: bool>(
+    unsafe fn write_back<const W: usize, const OBS: bool>(
         valid: usize,
         k: &[i32],
         fv: &[[f64; W]; 3],
@@ -762,26 +768,48 @@ mod avx2 {
         force: &mut [V3],
         torque: &mut [V3],
     ) {
+        debug_assert!(valid <= W && valid <= k.len());
         for l in 0..valid {
             let k = k[l] as usize;
-            let p = &mut pairs[k];
+            debug_assert!(k < pairs.len() && (!OBS || k < obs.len()));
+            // SAFETY: the caller's contract
+            let p = unsafe { pairs.get_unchecked_mut(k) };
             p.touch = true;
             p.shear = [sp[0][l], sp[1][l], sp[2][l]];
-            let f = [fv[0][l], fv[1][l], fv[2][l]];
             let (i, j) = (p.i as usize, p.j as usize);
-            add_force(force, i, j, f);
-            sub_torque(
-                torque,
-                i,
-                j,
-                [ti[0][l], ti[1][l], ti[2][l]],
-                [tj[0][l], tj[1][l], tj[2][l]],
-            );
+            debug_assert!(i < force.len() && j < force.len() && force.len() == torque.len());
+            // SAFETY: i and j are slots of both arrays (the caller's contract); i != j
+            let (fi, fj, qi, qj) = unsafe {
+                let (f, q) = (force.as_mut_ptr(), torque.as_mut_ptr());
+                (
+                    &mut *f.add(i),
+                    &mut *f.add(j),
+                    &mut *q.add(i),
+                    &mut *q.add(j),
+                )
+            };
+            // the order of `add_force` and `sub_torque`
+            for a in 0..3 {
+                fi[a] += fv[a][l];
+            }
+            for a in 0..3 {
+                fj[a] -= fv[a][l];
+            }
+            for a in 0..3 {
+                qi[a] -= ti[a][l];
+            }
+            for a in 0..3 {
+                qj[a] -= tj[a][l];
+            }
             if OBS {
-                obs[k] = PairObs {
-                    f,
-                    sliding: slide & (1 << l) != 0,
-                };
+                let f = [fv[0][l], fv[1][l], fv[2][l]];
+                // SAFETY: the caller's contract
+                unsafe {
+                    *obs.get_unchecked_mut(k) = PairObs {
+                        f,
+                        sliding: slide & (1 << l) != 0,
+                    };
+                }
             }
         }
     }
@@ -857,19 +885,22 @@ mod avx2 {
                 tri!(|a| lanes(tj[a])),
                 tri!(|a| lanes(sp[a])),
             );
-            write_back::<4, OBS>(
-                valid,
-                &st.k[o..o + 4],
-                &fv,
-                &ti,
-                &tj,
-                &sp,
-                slide,
-                pairs,
-                obs,
-                force,
-                torque,
-            );
+            // SAFETY: the staged pairs are valid pairs, their i and j valid slots
+            unsafe {
+                write_back::<4, OBS>(
+                    valid,
+                    &st.k[o..o + 4],
+                    &fv,
+                    &ti,
+                    &tj,
+                    &sp,
+                    slide,
+                    pairs,
+                    obs,
+                    force,
+                    torque,
+                )
+            };
             o += valid;
         }
         o
@@ -1098,19 +1129,22 @@ mod avx2 {
                 tri!(|a| lanes(tj[a])),
                 tri!(|a| lanes(sp[a])),
             );
-            write_back::<8, OBS>(
-                valid,
-                &st.k[o..o + 8],
-                &fv,
-                &ti,
-                &tj,
-                &sp,
-                u32::from(sliding),
-                pairs,
-                obs,
-                force,
-                torque,
-            );
+            // SAFETY: the staged pairs are valid pairs, their i and j valid slots
+            unsafe {
+                write_back::<8, OBS>(
+                    valid,
+                    &st.k[o..o + 8],
+                    &fv,
+                    &ti,
+                    &tj,
+                    &sp,
+                    u32::from(sliding),
+                    pairs,
+                    obs,
+                    force,
+                    torque,
+                )
+            };
             o += valid;
         }
         o
