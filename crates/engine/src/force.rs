@@ -457,19 +457,27 @@ mod avx2 {
     }
 
     impl Stage {
-        /// Move slots from..to (the ones not yet run) to the front.
+        /// Move slots from..to (the ones not yet run, fewer than eight: the laws run whole
+        /// groups of four or eight) to the front. Eight slots are always moved, a fixed-size
+        /// copy: the `copy_within` of each array was a `memmove` call, ten per block, about
+        /// 5 % of a contact's cost. `from` + 8 <= BLOCK + 15 < SLOTS.
         #[inline(always)]
         fn carry(&mut self, from: usize, to: usize) {
-            self.k.copy_within(from..to, 0);
-            self.i3.copy_within(from..to, 0);
-            self.j3.copy_within(from..to, 0);
-            self.d0.copy_within(from..to, 0);
-            self.d1.copy_within(from..to, 0);
-            self.d2.copy_within(from..to, 0);
-            self.r2.copy_within(from..to, 0);
-            self.ri.copy_within(from..to, 0);
-            self.rj.copy_within(from..to, 0);
-            self.iz.copy_within(from..to, 0);
+            debug_assert!(from <= to && to - from <= 8 && from + 8 <= SLOTS);
+            fn front<T: Copy>(a: &mut [T; SLOTS], from: usize) {
+                let moved: [T; 8] = a[from..from + 8].try_into().unwrap();
+                a[..8].copy_from_slice(&moved);
+            }
+            front(&mut self.k, from);
+            front(&mut self.i3, from);
+            front(&mut self.j3, from);
+            front(&mut self.d0, from);
+            front(&mut self.d1, from);
+            front(&mut self.d2, from);
+            front(&mut self.r2, from);
+            front(&mut self.ri, from);
+            front(&mut self.rj, from);
+            front(&mut self.iz, from);
         }
     }
 
