@@ -139,6 +139,12 @@ impl NeighborList {
                 let pi = st.pos[i];
                 let ci = self.cell_of[i];
                 self.cand.clear();
+                // the three y layers of the stencil, wrapped once per particle
+                let mut cys = [0i32; 3];
+                let mut iys = [0i8; 3];
+                for (d, dy) in (-1..=1).enumerate() {
+                    (cys[d], iys[d]) = wrap_cell(ci[1] + dy, nc[1]);
+                }
                 for dz in -1..=1 {
                     let mut cz = ci[2] + dz;
                     let mut iz = 0i8;
@@ -165,19 +171,15 @@ impl NeighborList {
                         (ci[0] - 1, ci[0] + 1)
                     };
                     for kx in xlo..=xhi {
-                        let cx = kx.rem_euclid(nc[0]);
-                        let ix = kx.div_euclid(nc[0]) as i8;
-                        for dy in -1..=1 {
-                            let ky = ci[1] + dy;
-                            let cy = ky.rem_euclid(nc[1]);
-                            let iy = ky.div_euclid(nc[1]) as i8;
+                        let (cx, ix) = wrap_cell(kx, nc[0]);
+                        for (&cy, &iy) in cys.iter().zip(&iys) {
+                            let img = [ix, iy, iz];
+                            let s = bx.image_shift(img);
                             let id = ((cz * nc[1] + cy) * nc[0] + cx) as usize;
                             let mut j = self.head[id];
                             while j != NONE {
                                 let ju = j as usize;
                                 if ju > i && (st.mobile[i] || st.mobile[ju]) {
-                                    let img = [ix, iy, iz];
-                                    let s = bx.image_shift(img);
                                     let pj = st.pos[ju];
                                     let d = [
                                         pi[0] - pj[0] - s[0],
@@ -242,6 +244,22 @@ impl NeighborList {
     pub fn import_history(&mut self, mut hist: Vec<Pair>) {
         hist.sort_unstable_by_key(|p| (p.i, p.j));
         merge_history(&mut self.pairs, &hist);
+    }
+}
+
+/// Cell index `k` wrapped into 0..n and the image it lies in (`k.rem_euclid(n)`,
+/// `k.div_euclid(n)`), by one comparison in the usual case of a neighbour cell: the two
+/// integer divisions per visited cell were most of a list build.
+#[inline(always)]
+fn wrap_cell(k: i32, n: i32) -> (i32, i8) {
+    if (0..n).contains(&k) {
+        (k, 0)
+    } else if (-n..0).contains(&k) {
+        (k + n, -1)
+    } else if (n..2 * n).contains(&k) {
+        (k - n, 1)
+    } else {
+        (k.rem_euclid(n), k.div_euclid(n) as i8)
     }
 }
 
