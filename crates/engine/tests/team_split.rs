@@ -28,6 +28,22 @@ strain = 1.0
     Scene::from_toml_str(&text, "team.toml").unwrap()
 }
 
+/// A sheared frictional sim of `n` particles on `threads` threads after `steps` steps,
+/// reordered spatially at every list build.
+fn sheared_sorted(n: usize, threads: usize, steps: usize) -> Sim {
+    let sc = scene(n);
+    let gas = random_gas(&sc).unwrap();
+    let mut s = sim_from_specimen(&sc, &gas, 0.3, threads).unwrap();
+    s.set_shear_rate(sc.derived().rate);
+    s.sort_min_n = 0;
+    s.sort_every = 1;
+    for _ in 0..steps {
+        s.step(false);
+    }
+    assert!(!s.st.in_id_order(), "no spatial reorder happened");
+    s
+}
+
 /// A copy of `a`'s state, list and history on `threads` threads.
 fn copy_on(a: &Sim, threads: usize) -> Sim {
     Sim::from_parts(
@@ -59,16 +75,7 @@ fn max_diff(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
 
 #[test]
 fn team_forces_equal_one_thread_forces_to_round_off() {
-    let sc = scene(1500);
-    let gas = random_gas(&sc).unwrap();
-    let mut a = sim_from_specimen(&sc, &gas, 0.3, 1).unwrap();
-    a.set_shear_rate(sc.derived().rate);
-    a.sort_min_n = 0;
-    a.sort_every = 1;
-    for _ in 0..400 {
-        a.step(false);
-    }
-    assert!(!a.st.in_id_order(), "no spatial reorder happened");
+    let mut a = sheared_sorted(1500, 1, 400);
     let touching = a.nl.pairs.iter().filter(|p| p.touch).count();
     assert!(touching > 1500, "only {touching} contacts");
     a.compute_forces(false);
@@ -135,16 +142,7 @@ fn team_forces_equal_one_thread_forces_to_round_off() {
 fn slab_order_keeps_ghosts_to_the_planes() {
     let mut frac = Vec::new();
     for n in [2000, 6000] {
-        let sc = scene(n);
-        let gas = random_gas(&sc).unwrap();
-        let mut s = sim_from_specimen(&sc, &gas, 0.3, 2).unwrap();
-        s.set_shear_rate(sc.derived().rate);
-        s.sort_min_n = 0;
-        s.sort_every = 1;
-        for _ in 0..100 {
-            s.step(false);
-        }
-        assert!(!s.st.in_id_order(), "no spatial reorder happened");
+        let mut s = sheared_sorted(n, 2, 100);
         let split = s.team_split();
         let ((n0, g0), (n1, g1)) = (split[0], split[1]);
         eprintln!("N = {n}: regions {n0} + {n1}, ghosts of part 0: {g0}, of part 1: {g1}");
