@@ -6,8 +6,9 @@
 //! builds) and its contact history (tangential spring); history survives a rebuild by a linear
 //! merge of the old and new sorted lists, with no hashing.
 //!
-//! Across the Lees-Edwards boundary the cells of the row above/below are found per particle
-//! from the current offset, so the stencil stays 27 cells (3 x-cells per row) at any offset.
+//! The search is a half stencil over compressed cell rows (each pair met once, from the rest of
+//! its own cell or one of the 13 cells ahead); across the Lees-Edwards boundary the cells of the
+//! row above are found per particle from the current offset (3 or 4 x-cells at any offset).
 
 use crate::boundary::SimBox;
 use crate::state::State;
@@ -41,10 +42,15 @@ const _: () = {
 pub struct NeighborList {
     pub pairs: Vec<Pair>,
     scratch: Vec<Pair>,
-    cand: Vec<(u32, [i8; 3])>,
-    head: Vec<u32>,
-    next: Vec<u32>,
+    /// Build scratch: each slot's cell (indices and id), the cells as compressed rows (`start`,
+    /// `items` and their positions), the pairs as found and a counter per cell or slot.
     cell_of: Vec<[i32; 3]>,
+    cell_id: Vec<u32>,
+    start: Vec<u32>,
+    items: Vec<u32>,
+    item_pos: Vec<V3>,
+    found: Vec<Pair>,
+    fill: Vec<u32>,
     pub pos_at_build: Vec<V3>,
     pub offset_at_build: f64,
     pub l_at_build: V3,
@@ -53,8 +59,6 @@ pub struct NeighborList {
     pub skin: f64,
     pub builds: u64,
 }
-
-const NONE: u32 = u32::MAX;
 
 impl NeighborList {
     pub fn new(skin: f64) -> NeighborList {
@@ -118,49 +122,80 @@ impl NeighborList {
                 bx.l[2] / nc[2] as f64,
             ];
             let ncell = (nc[0] * nc[1] * nc[2]) as usize;
-            self.head.clear();
-            self.head.resize(ncell, NONE);
-            self.next.clear();
-            self.next.resize(n, NONE);
+            // cells as compressed rows: the slots of cell c are items[start[c]..start[c + 1]],
+            // ascending, with their positions alongside (contiguous loads in the search)
             self.cell_of.clear();
-            for i in (0..n).rev() {
-                let p = st.pos[i];
+            self.cell_id.clear();
+            self.start.clear();
+            self.start.resize(ncell + 1, 0);
+            for p in &st.pos {
                 let mut c = [0i32; 3];
                 for k in 0..3 {
                     c[k] = ((p[k] / w[k]).floor() as i32).clamp(0, nc[k] - 1);
                 }
+                let id = ((c[2] * nc[1] + c[1]) * nc[0] + c[0]) as u32;
                 self.cell_of.push(c);
-                let id = ((c[2] * nc[1] + c[1]) * nc[0] + c[0]) as usize;
-                self.next[i] = self.head[id];
-                self.head[id] = i as u32;
+                self.cell_id.push(id);
+                self.start[id as usize + 1] += 1;
             }
-            self.cell_of.reverse();
+            for c in 0..ncell {
+                self.start[c + 1] += self.start[c];
+            }
+            self.items.clear();
+            self.items.resize(n, 0);
+            self.item_pos.clear();
+            self.item_pos.resize(n, [0.0; 3]);
+            self.fill.clear();
+            self.fill.extend_from_slice(&self.start[..ncell]);
+            for i in 0..n {
+                let c = self.cell_id[i] as usize;
+                let at = self.fill[c] as usize;
+                self.items[at] = i as u32;
+                self.item_pos[at] = st.pos[i];
+                self.fill[c] += 1;
+            }
+            // Half stencil: each particle looks at the rest of its own cell and at the 13
+            // cells "ahead" of it (x + 1; y + 1 with three x; z + 1 with three y and the x
+            // cells of the row above, shifted by the Lees-Edwards offset when that row is an
+            // image), so each pair is met once. Stored as (lower slot, higher slot) with the
+            // image of the higher; for a pair met from its higher slot the separation is the
+            // exact negation of the one from the lower (IEEE subtraction and the image shift
+            // are odd), so the list is the one a full 27-cell search keeps, bit for bit.
+            self.found.clear();
             for i in 0..n {
                 let pi = st.pos[i];
                 let ci = self.cell_of[i];
-                self.cand.clear();
-                // the three y layers of the stencil, wrapped once per particle
-                let mut cys = [0i32; 3];
-                let mut iys = [0i8; 3];
-                for (d, dy) in (-1..=1).enumerate() {
-                    (cys[d], iys[d]) = wrap_cell(ci[1] + dy, nc[1]);
+                let own = self.cell_id[i] as usize;
+                let mi = st.mobile[i];
+                let (c0, c1) = (self.start[own] as usize, self.start[own + 1] as usize);
+                // the rest of its own cell: higher slots only (the cell is ascending)
+                let me = c0 + self.items[c0..c1].partition_point(|&j| (j as usize) <= i);
+                for k in me..c1 {
+                    let j = self.items[k];
+                    let pj = self.item_pos[k];
+                    let d = [pi[0] - pj[0], pi[1] - pj[1], pi[2] - pj[2]];
+                    if norm2(d) < rc2 && (mi || st.mobile[j as usize]) {
+                        self.found.push(Pair {
+                            i: i as u32,
+                            j,
+                            img: [0; 3],
+                            touch: false,
+                            shear: [0.0; 3],
+                        });
+                    }
                 }
-                for dz in -1..=1 {
+                // the 13 cells ahead, as (z offset, y offset, x range)
+                let mut visit = |dz: i32, dy: i32, xlo: i32, xhi: i32| {
                     let mut cz = ci[2] + dz;
                     let mut iz = 0i8;
-                    if cz < 0 {
+                    if cz >= nc[2] {
                         if !bx.periodic_z {
-                            continue;
-                        }
-                        cz += nc[2];
-                        iz = -1;
-                    } else if cz >= nc[2] {
-                        if !bx.periodic_z {
-                            continue;
+                            return;
                         }
                         cz -= nc[2];
                         iz = 1;
                     }
+                    let (cy, iy) = wrap_cell(ci[1] + dy, nc[1]);
                     let (xlo, xhi) = if iz != 0 && bx.offset != 0.0 {
                         let xc = pi[0] - iz as f64 * bx.offset;
                         (
@@ -168,43 +203,72 @@ impl NeighborList {
                             ((xc + rc) / w[0]).floor() as i32,
                         )
                     } else {
-                        (ci[0] - 1, ci[0] + 1)
+                        (xlo, xhi)
                     };
                     for kx in xlo..=xhi {
                         let (cx, ix) = wrap_cell(kx, nc[0]);
-                        for (&cy, &iy) in cys.iter().zip(&iys) {
-                            let img = [ix, iy, iz];
-                            let s = bx.image_shift(img);
-                            let id = ((cz * nc[1] + cy) * nc[0] + cx) as usize;
-                            let mut j = self.head[id];
-                            while j != NONE {
-                                let ju = j as usize;
-                                if ju > i && (st.mobile[i] || st.mobile[ju]) {
-                                    let pj = st.pos[ju];
-                                    let d = [
-                                        pi[0] - pj[0] - s[0],
-                                        pi[1] - pj[1] - s[1],
-                                        pi[2] - pj[2] - s[2],
-                                    ];
-                                    if norm2(d) < rc2 {
-                                        self.cand.push((j, img));
-                                    }
-                                }
-                                j = self.next[ju];
+                        let img = [ix, iy, iz];
+                        let s = bx.image_shift(img);
+                        let id = ((cz * nc[1] + cy) * nc[0] + cx) as usize;
+                        let (a, b) = (self.start[id] as usize, self.start[id + 1] as usize);
+                        for k in a..b {
+                            let pj = self.item_pos[k];
+                            let d = [
+                                pi[0] - pj[0] - s[0],
+                                pi[1] - pj[1] - s[1],
+                                pi[2] - pj[2] - s[2],
+                            ];
+                            let j = self.items[k];
+                            if norm2(d) < rc2 && (mi || st.mobile[j as usize]) {
+                                let (lo, hi, img) = if (j as usize) > i {
+                                    (i as u32, j, img)
+                                } else {
+                                    (j, i as u32, [-img[0], -img[1], -img[2]])
+                                };
+                                self.found.push(Pair {
+                                    i: lo,
+                                    j: hi,
+                                    img,
+                                    touch: false,
+                                    shear: [0.0; 3],
+                                });
                             }
                         }
                     }
+                };
+                visit(0, 0, ci[0] + 1, ci[0] + 1);
+                visit(0, 1, ci[0] - 1, ci[0] + 1);
+                for dy in -1..=1 {
+                    visit(1, dy, ci[0] - 1, ci[0] + 1);
                 }
-                self.cand.sort_unstable_by_key(|c| c.0);
-                for &(j, img) in &self.cand {
-                    self.pairs.push(Pair {
-                        i: i as u32,
-                        j,
-                        img,
-                        touch: false,
-                        shear: [0.0; 3],
-                    });
-                }
+            }
+            // sorted by (i, j): counted out by i, then each particle's few by j
+            self.fill.clear();
+            self.fill.resize(n + 1, 0);
+            for p in &self.found {
+                self.fill[p.i as usize + 1] += 1;
+            }
+            for i in 0..n {
+                self.fill[i + 1] += self.fill[i];
+            }
+            let none = Pair {
+                i: 0,
+                j: 0,
+                img: [0; 3],
+                touch: false,
+                shear: [0.0; 3],
+            };
+            self.pairs.resize(self.found.len(), none);
+            for p in &self.found {
+                let at = &mut self.fill[p.i as usize];
+                self.pairs[*at as usize] = *p;
+                *at += 1;
+            }
+            let mut a = 0;
+            for i in 0..n {
+                let b = self.fill[i] as usize;
+                self.pairs[a..b].sort_unstable_by_key(|p| p.j);
+                a = b;
             }
         }
         merge_history(&mut self.pairs, &self.scratch);

@@ -261,3 +261,69 @@ fn verlet_list_misses_no_contact_in_a_sheared_fluid() {
     );
     assert!(boundary > 0 && contacts > 10 * checks);
 }
+
+/// The Verlet list is exactly the set of pairs (i < j, image of j) closer than the cutoff, found
+/// by brute force over all pairs and all 27 images with the list's own separation formula, at
+/// Lees-Edwards offsets through a sheared run, with slots in spatial order and a few particles
+/// immobile (pairs of two immobile particles are left out). The list's half-stencil search must
+/// meet each pair once, from either particle, and keep exactly these.
+#[test]
+fn verlet_list_is_exactly_the_pairs_within_the_cutoff() {
+    let sc = scene(700, 0.55, "");
+    let gas = random_gas(&sc).unwrap();
+    let mut s = sim_from_specimen(&sc, &gas, 0.3, 1).unwrap();
+    s.set_shear_rate(sc.derived().rate);
+    s.sort_min_n = 0;
+    s.sort_every = 1;
+    let n = s.st.len();
+    for i in (0..n).step_by(7) {
+        s.st.mobile[i] = false;
+    }
+    let mut offsets = Vec::new();
+    for round in 0..6 {
+        for _ in 0..400 {
+            s.step(false);
+        }
+        s.rebuild();
+        let rc2 = s.nl.cutoff * s.nl.cutoff;
+        let mut brute = Vec::new();
+        for i in 0..n {
+            for j in i + 1..n {
+                if !(s.st.mobile[i] || s.st.mobile[j]) {
+                    continue;
+                }
+                for ix in -1i8..=1 {
+                    for iy in -1i8..=1 {
+                        for iz in -1i8..=1 {
+                            let img = [ix, iy, iz];
+                            let sh = s.bx.image_shift(img);
+                            let (a, b) = (s.st.pos[i], s.st.pos[j]);
+                            let d = [
+                                a[0] - b[0] - sh[0],
+                                a[1] - b[1] - sh[1],
+                                a[2] - b[2] - sh[2],
+                            ];
+                            if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < rc2 {
+                                brute.push((i as u32, j as u32, img));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let listed: Vec<(u32, u32, [i8; 3])> =
+            s.nl.pairs.iter().map(|p| (p.i, p.j, p.img)).collect();
+        assert!(
+            brute.len() > 3 * n,
+            "round {round}: only {} pairs",
+            brute.len()
+        );
+        assert_eq!(listed, brute, "round {round}, offset {}", s.bx.offset);
+        offsets.push(s.bx.offset / s.bx.l[0]);
+    }
+    eprintln!("lists exact at offsets (fractions of L_x) {offsets:.3?}");
+    assert!(
+        offsets.iter().any(|&f| f > 0.05 && f < 0.95),
+        "no offset off the lattice"
+    );
+}
