@@ -29,6 +29,20 @@ pub struct Pair {
     pub shear: V3,
 }
 
+impl Pair {
+    /// A pair as a list build finds it: not touching, no spring.
+    #[inline(always)]
+    pub fn fresh(i: u32, j: u32, img: [i8; 3]) -> Pair {
+        Pair {
+            i,
+            j,
+            img,
+            touch: false,
+            shear: [0.0; 3],
+        }
+    }
+}
+
 // The layout the AVX2 force loop relies on: i at 0, j at 4, img at 8..11, touch at 11, the
 // spring at 16 (two f64 words in), 40 bytes (five f64 words) per pair.
 const _: () = {
@@ -175,13 +189,7 @@ impl NeighborList {
                     let pj = self.item_pos[k];
                     let d = [pi[0] - pj[0], pi[1] - pj[1], pi[2] - pj[2]];
                     if norm2(d) < rc2 && (mi || st.mobile[j as usize]) {
-                        self.found.push(Pair {
-                            i: i as u32,
-                            j,
-                            img: [0; 3],
-                            touch: false,
-                            shear: [0.0; 3],
-                        });
+                        self.found.push(Pair::fresh(i as u32, j, [0; 3]));
                     }
                 }
                 // the 13 cells ahead, as (z offset, y offset, x range)
@@ -225,13 +233,7 @@ impl NeighborList {
                                 } else {
                                     (j, i as u32, [-img[0], -img[1], -img[2]])
                                 };
-                                self.found.push(Pair {
-                                    i: lo,
-                                    j: hi,
-                                    img,
-                                    touch: false,
-                                    shear: [0.0; 3],
-                                });
+                                self.found.push(Pair::fresh(lo, hi, img));
                             }
                         }
                     }
@@ -251,14 +253,8 @@ impl NeighborList {
             for i in 0..n {
                 self.fill[i + 1] += self.fill[i];
             }
-            let none = Pair {
-                i: 0,
-                j: 0,
-                img: [0; 3],
-                touch: false,
-                shear: [0.0; 3],
-            };
-            self.pairs.resize(self.found.len(), none);
+            self.pairs
+                .resize(self.found.len(), Pair::fresh(0, 0, [0; 3]));
             for p in &self.found {
                 let at = &mut self.fill[p.i as usize];
                 self.pairs[*at as usize] = *p;
@@ -291,13 +287,7 @@ impl NeighborList {
                 }
                 let (d, img) = bx.min_image(st.pos[i], st.pos[j]);
                 if norm2(d) < rc2 {
-                    self.pairs.push(Pair {
-                        i: i as u32,
-                        j: j as u32,
-                        img,
-                        touch: false,
-                        shear: [0.0; 3],
-                    });
+                    self.pairs.push(Pair::fresh(i as u32, j as u32, img));
                 }
             }
         }

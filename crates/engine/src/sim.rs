@@ -124,9 +124,7 @@ impl TeamPlan {
             g.dedup();
         }
     }
-}
 
-impl TeamPlan {
     /// The entries of the ghost list `ghosts` in region `k`.
     fn within<'a>(&self, ghosts: &'a [u32], k: usize) -> &'a [u32] {
         let (lo, hi) = (self.bounds[k], self.bounds[k + 1]);
@@ -463,7 +461,7 @@ impl Sim {
     fn team_plan(&mut self) {
         let (n, np, t) = (self.st.len(), self.nl.pairs.len(), self.threads);
         let key = (self.nl.builds, n, np);
-        if self.plan.key == Some(key) && self.plan.bounds.len() == t + 1 {
+        if self.plan.key == Some(key) {
             return;
         }
         self.plan.make(&self.nl.pairs, n, t);
@@ -662,9 +660,6 @@ impl Sim {
             for (b, ghosts) in bufs[..k].iter().zip(&plan.ghosts) {
                 let ghosts = plan.within(ghosts, k);
                 prefetch_at(&[b.0.get(), b.1.get()], ghosts, false);
-            }
-            for (b, ghosts) in bufs[..k].iter().zip(&plan.ghosts) {
-                let ghosts = plan.within(ghosts, k);
                 let (fb, tb) = unsafe {
                     (
                         std::slice::from_raw_parts(b.0.get(), n),
