@@ -81,6 +81,21 @@ pub struct LawRecord {
 /// Everything of a [`Sim`] that its next step reads, in scene units. Scratch space (cell lists,
 /// per-thread force buffers, per-pair observation records) is not stored: it is overwritten
 /// before it is read.
+/// The outer level of a two-level neighbour list: its pairs (no history: the inner list in
+/// [`SimSnapshot::pairs`] holds it) and the references of the last filtering.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OuterRecord {
+    pub inner_skin: f64,
+    pub pairs: Vec<(u32, u32, [i8; 3])>,
+    pub pos_at_refine: Vec<V3>,
+    pub offset_at_refine: f64,
+    pub l_at_refine: V3,
+    pub dmax_at_refine: f64,
+    pub cutoff_inner: f64,
+    pub refines: u64,
+    pub keep_boundary: bool,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimSnapshot {
     pub pos: Vec<V3>,
@@ -111,6 +126,9 @@ pub struct SimSnapshot {
     pub cutoff: f64,
     pub skin: f64,
     pub builds: u64,
+    /// The outer list when the list has two levels (absent: one level, as files before it).
+    #[serde(default)]
+    pub outer: Option<OuterRecord>,
     pub fric: bool,
     pub damp: bool,
     pub le: bool,
@@ -165,6 +183,17 @@ impl SimSnapshot {
             cutoff: nl.cutoff,
             skin: nl.skin,
             builds: nl.builds,
+            outer: nl.two_level().then(|| OuterRecord {
+                inner_skin: nl.inner_skin,
+                pairs: nl.outer.iter().map(|p| (p.i, p.j, p.img)).collect(),
+                pos_at_refine: nl.pos_at_refine.clone(),
+                offset_at_refine: nl.offset_at_refine,
+                l_at_refine: nl.l_at_refine,
+                dmax_at_refine: nl.dmax_at_refine,
+                cutoff_inner: nl.cutoff_inner,
+                refines: nl.refines,
+                keep_boundary: nl.keep_boundary,
+            }),
             fric: sim.spec.fric,
             damp: sim.spec.damp,
             le: sim.spec.le,
@@ -296,6 +325,54 @@ impl SimSnapshot {
         nl.dmax_at_build = self.dmax_at_build;
         nl.cutoff = self.cutoff;
         nl.builds = self.builds;
+        if let Some(o) = &self.outer {
+            if o.pos_at_refine.len() != self.pos.len() && !o.pos_at_refine.is_empty() {
+                return Err(bad(
+                    "checkpoint positions at the inner list's filtering",
+                    &o.pos_at_refine.len().to_string(),
+                    &format!("{} (one per particle) or none", self.pos.len()),
+                ));
+            }
+            let n = self.pos.len() as u32;
+            if let Some(&(i, j, _)) = o
+                .pairs
+                .iter()
+                .find(|&&(i, j, _)| i >= n || j >= n || i >= j)
+            {
+                return Err(bad(
+                    "checkpoint outer neighbour pair",
+                    &format!("({i}, {j})"),
+                    &format!("i < j < {n}"),
+                ));
+            }
+            nl.set_inner_skin(o.inner_skin);
+            nl.outer = o
+                .pairs
+                .iter()
+                .map(|&(i, j, img)| Pair::fresh(i, j, img))
+                .collect();
+            nl.pos_at_refine = o.pos_at_refine.clone();
+            nl.offset_at_refine = o.offset_at_refine;
+            nl.l_at_refine = o.l_at_refine;
+            nl.dmax_at_refine = o.dmax_at_refine;
+            nl.cutoff_inner = o.cutoff_inner;
+            nl.refines = o.refines;
+            nl.keep_boundary = o.keep_boundary;
+            if !nl.two_level() {
+                return Err(bad(
+                    "checkpoint inner skin",
+                    &o.inner_skin.to_string(),
+                    &format!("(0, {}) (below the skin)", self.skin),
+                ));
+            }
+            nl.relink().map_err(|(i, j)| {
+                bad(
+                    "checkpoint inner neighbour pair",
+                    &format!("({i}, {j})"),
+                    "a pair of the outer list",
+                )
+            })?;
+        }
         let l = self.law;
         let law = ContactLaw {
             kn: l.kn,

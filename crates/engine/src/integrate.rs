@@ -86,44 +86,56 @@ impl Span<'_> {
     }
 }
 
-/// Largest squared displacement and largest radius found by [`first_half_span`].
+/// Largest squared displacements and largest radius found by [`first_half_span`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Moved {
     /// max |x - x_build|^2 over the span (length^2; 0 without a build reference).
     pub max_disp2: f64,
+    /// max |x - x_refine|^2 over the span against the inner list's reference (length^2; 0
+    /// without one: one-level lists).
+    pub max_disp2_refine: f64,
     /// Largest radius in the span (length).
     pub max_radius: f64,
 }
 
+/// The reference positions the first half measures displacements against (the span's range
+/// of them): the last list build's and, for a two-level list, the last filtering's.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Refs<'a> {
+    pub build: Option<&'a [V3]>,
+    pub refine: Option<&'a [V3]>,
+}
+
 /// First half kick and drift of a span; then force and torque are zeroed (consumed) for the
-/// next accumulation. With `at_build` (the positions at the last list build, the span's
-/// range of them) the largest squared displacement is measured on the drifted positions.
-/// `spin`: integrate angular velocities (frictional kernels only).
-pub fn first_half_span(s: &mut Span, dt: f64, spin: bool, at_build: Option<&[V3]>) -> Moved {
-    first_half_span_zeroing(s, dt, spin, at_build, true)
+/// next accumulation. The largest squared displacements since the references in `refs` are
+/// measured on the drifted positions. `spin`: integrate angular velocities (frictional
+/// kernels only).
+pub fn first_half_span(s: &mut Span, dt: f64, spin: bool, refs: Refs) -> Moved {
+    first_half_span_zeroing(s, dt, spin, refs, true)
 }
 
 /// [`first_half_span`], zeroing force and torque only with `zero` (the force team zeroes them
 /// in the pair loop instead, on the core that accumulates into them).
-pub fn first_half_span_zeroing(
-    s: &mut Span,
-    dt: f64,
-    spin: bool,
-    at_build: Option<&[V3]>,
-    zero: bool,
-) -> Moved {
+pub fn first_half_span_zeroing(s: &mut Span, dt: f64, spin: bool, refs: Refs, zero: bool) -> Moved {
     let mut s = s.trimmed();
     let n = s.pos.len();
-    let at_build = at_build.map(|q| &q[..n]);
-    match (spin, at_build, zero) {
-        (true, Some(q), true) => first_half_impl::<true, true, true>(&mut s, dt, q),
-        (true, None, true) => first_half_impl::<true, false, true>(&mut s, dt, &[]),
-        (false, Some(q), true) => first_half_impl::<false, true, true>(&mut s, dt, q),
-        (false, None, true) => first_half_impl::<false, false, true>(&mut s, dt, &[]),
-        (true, Some(q), false) => first_half_impl::<true, true, false>(&mut s, dt, q),
-        (true, None, false) => first_half_impl::<true, false, false>(&mut s, dt, &[]),
-        (false, Some(q), false) => first_half_impl::<false, true, false>(&mut s, dt, q),
-        (false, None, false) => first_half_impl::<false, false, false>(&mut s, dt, &[]),
+    let q = refs.build.map(|q| &q[..n]);
+    // without a build reference the list is rebuilt anyway: the inner one is not needed
+    let r = refs.refine.filter(|_| q.is_some()).map(|r| &r[..n]);
+    macro_rules! go {
+        ($spin:literal, $zero:literal) => {
+            match (q, r) {
+                (Some(q), Some(r)) => first_half_impl::<$spin, true, true, $zero>(&mut s, dt, q, r),
+                (Some(q), None) => first_half_impl::<$spin, true, false, $zero>(&mut s, dt, q, &[]),
+                (None, _) => first_half_impl::<$spin, false, false, $zero>(&mut s, dt, &[], &[]),
+            }
+        };
+    }
+    match (spin, zero) {
+        (true, true) => go!(true, true),
+        (false, true) => go!(false, true),
+        (true, false) => go!(true, false),
+        (false, false) => go!(false, false),
     }
 }
 
@@ -140,20 +152,27 @@ fn above(m: f64, x: f64) -> f64 {
 }
 
 /// [`first_half_span`] for a trimmed span, monomorphised over spins and the displacement
-/// measurement (`REF`: `q` holds the build positions of the span).
+/// measurements (`REF`: `q` holds the build positions of the span; `REF2`: `r` the positions
+/// of the last filtering of a two-level list).
 #[inline(always)]
-fn first_half_impl<const SPIN: bool, const REF: bool, const ZERO: bool>(
+fn first_half_impl<const SPIN: bool, const REF: bool, const REF2: bool, const ZERO: bool>(
     s: &mut Span,
     dt: f64,
     q: &[V3],
+    r: &[V3],
 ) -> Moved {
     let h = 0.5 * dt;
     // Four running maxima each (slot i goes to lane i % 4), combined at the end: max is exact
     // and order-free (NaN is skipped either way), so this is the one-chain result, without a
     // chain of dependent max operations through every particle.
     let mut m2 = [0.0f64; 4];
+    let mut m2r = [0.0f64; 4];
     let mut rmax = [0.0f64; 4];
     let n = s.pos.len();
+    let disp2 = |p: V3, q: V3| {
+        let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+        d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+    };
     for i in 0..n {
         if s.mobile[i] {
             half_kick(s, i, h, SPIN);
@@ -170,14 +189,17 @@ fn first_half_impl<const SPIN: bool, const REF: bool, const ZERO: bool>(
         let lane = i % 4;
         rmax[lane] = above(rmax[lane], s.radius[i]);
         if REF {
-            let (p, q) = (s.pos[i], q[i]);
-            let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-            m2[lane] = above(m2[lane], d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            m2[lane] = above(m2[lane], disp2(s.pos[i], q[i]));
+        }
+        if REF2 {
+            m2r[lane] = above(m2r[lane], disp2(s.pos[i], r[i]));
         }
     }
+    let all = |m: [f64; 4]| m[0].max(m[1]).max(m[2].max(m[3]));
     Moved {
-        max_disp2: m2[0].max(m2[1]).max(m2[2].max(m2[3])),
-        max_radius: rmax[0].max(rmax[1]).max(rmax[2].max(rmax[3])),
+        max_disp2: all(m2),
+        max_disp2_refine: all(m2r),
+        max_radius: all(rmax),
     }
 }
 

@@ -6,6 +6,17 @@
 //! builds) and its contact history (tangential spring); history survives a rebuild by a linear
 //! merge of the old and new sorted lists, with no hashing.
 //!
+//! Two levels (when the inner skin is below the skin, [`NeighborList::set_inner_skin`]): the
+//! cell search fills an *outer* list with the scene's skin, and the force loop runs over an
+//! *inner* list, the outer pairs within d_max + inner skin, filtered again (O(pairs), no cell
+//! search) whenever the same criterion with the inner skin, measured since that filtering, is
+//! met. The outer list is rebuilt exactly when a one-level list would be (its criterion and
+//! reference positions are unchanged), so the wraps and reorders that go with a cell build
+//! happen at the same steps. The inner list is a subsequence of the outer one in the same
+//! (i, j) order and holds every touching pair, so the forces, summed in pair order over
+//! touching pairs only, are the same bit for bit on one thread; the force loop just skips the
+//! third of the pairs that are within the skin but far from contact.
+//!
 //! The search is a half stencil over compressed cell rows (each pair met once, from the rest of
 //! its own cell or one of the 13 cells ahead); across the Lees-Edwards boundary the cells of the
 //! row above are found per particle from the current offset (3 or 4 x-cells at any offset).
@@ -72,6 +83,23 @@ pub struct NeighborList {
     pub cutoff: f64,
     pub skin: f64,
     pub builds: u64,
+    /// Two levels: the inner skin (length; 0 = one level), the outer list the cell search
+    /// found (fresh pairs: no history), and the references of the last filtering into `pairs`
+    /// (positions, offset, box, largest diameter, inner cutoff) with their count.
+    pub inner_skin: f64,
+    pub outer: Vec<Pair>,
+    pub pos_at_refine: Vec<V3>,
+    pub offset_at_refine: f64,
+    pub l_at_refine: V3,
+    pub dmax_at_refine: f64,
+    pub cutoff_inner: f64,
+    pub refines: u64,
+    /// The last filtering kept every pair across the Lees-Edwards boundary (a sheared box):
+    /// the inner criterion then leaves out the offset's change, which moves only those pairs.
+    pub keep_boundary: bool,
+    /// The outer index of each inner pair (two levels; made by each filtering, or by
+    /// [`NeighborList::relink`] for a restored list).
+    inner_idx: Vec<u32>,
 }
 
 impl NeighborList {
@@ -80,6 +108,17 @@ impl NeighborList {
             skin,
             ..Default::default()
         }
+    }
+
+    /// Use two levels with inner skin `s` (length; takes effect at the next build). `s` <= 0
+    /// or >= the skin: one level.
+    pub fn set_inner_skin(&mut self, s: f64) {
+        self.inner_skin = if s > 0.0 && s < self.skin { s } else { 0.0 };
+    }
+
+    /// Does the force loop run over an inner list filtered from the outer one?
+    pub fn two_level(&self) -> bool {
+        self.inner_skin > 0.0
     }
 
     /// Does the list have to be rebuilt before the next force evaluation?
@@ -99,16 +138,112 @@ impl NeighborList {
     /// largest squared displacement since the build, `max_radius` the largest radius (both in
     /// length units). Valid only while `pos_at_build` has one entry per particle.
     pub fn rebuild_due(&self, max_disp2: f64, max_radius: f64, bx: &SimBox) -> bool {
-        let shrink = (1.0 - bx.l[0] / self.l_at_build[0])
-            .max(1.0 - bx.l[1] / self.l_at_build[1])
-            .max(1.0 - bx.l[2] / self.l_at_build[2])
-            .max(0.0);
-        let grow = (2.0 * max_radius - self.dmax_at_build).max(0.0);
-        let used = 2.0 * max_disp2.sqrt()
-            + (bx.offset - self.offset_at_build).abs()
-            + grow
-            + shrink * self.cutoff;
-        used >= self.skin || !used.is_finite()
+        let r = Reference {
+            l: self.l_at_build,
+            offset: self.offset_at_build,
+            dmax: self.dmax_at_build,
+            cutoff: self.cutoff,
+        };
+        r.used(max_disp2, max_radius, bx) >= self.skin
+    }
+
+    /// With two levels: must the inner list be filtered again before the next force
+    /// evaluation? `max_disp2` is the largest squared displacement since the last filtering
+    /// (measured against `pos_at_refine`), `max_radius` the largest radius. The criterion of
+    /// [`NeighborList::rebuild_due`] with the inner skin; in a sheared box without the change
+    /// of the offset, as the inner list then holds every pair across the boundary.
+    pub fn refine_due(&self, max_disp2: f64, max_radius: f64, bx: &SimBox) -> bool {
+        let r = Reference {
+            l: self.l_at_refine,
+            offset: self.offset_at_refine,
+            dmax: self.dmax_at_refine,
+            cutoff: self.cutoff_inner,
+        };
+        let mut used = r.used(max_disp2, max_radius, bx);
+        if self.keep_boundary {
+            used -= (bx.offset - r.offset).abs();
+        }
+        used >= self.inner_skin
+    }
+
+    /// Filter the outer list into `pairs` at the current positions (pairs within d_max + inner
+    /// skin, in the outer list's order; NaN separations kept, as the force loop counts them
+    /// touching; in a sheared box every pair across the Lees-Edwards boundary too, about a
+    /// tenth of them, whose separation the moving offset changes: they stay as valid as the
+    /// outer list, and the inner one needs filtering only for what the particles move), with
+    /// their contact history, and renew the inner references. The history is
+    /// first written back from the inner list to the outer pairs it came from; the outer pairs
+    /// outside the inner list have none (they cannot have touched since the last filtering).
+    /// Both passes are branch-free. Only with two levels, after a build.
+    pub fn refine(&mut self, st: &State, bx: &SimBox) {
+        debug_assert!(self.inner_skin > 0.0);
+        debug_assert_eq!(self.inner_idx.len(), self.pairs.len());
+        for (p, &k) in self.pairs.iter().zip(&self.inner_idx) {
+            let o = &mut self.outer[k as usize];
+            o.touch = p.touch;
+            o.shear = p.shear;
+        }
+        self.filter(st, bx);
+    }
+
+    /// The filtering of [`NeighborList::refine`] from outer pairs that hold the history.
+    fn filter(&mut self, st: &State, bx: &SimBox) {
+        let dmax = 2.0 * st.max_radius();
+        let rc = dmax + self.inner_skin;
+        let rc2 = rc * rc;
+        let pos = &st.pos[..];
+        let keep_boundary = bx.periodic_z && bx.shear_vel != 0.0;
+        let m = self.outer.len();
+        self.pairs.clear();
+        self.pairs.resize(m, Pair::fresh(0, 0, [0; 3]));
+        self.inner_idx.clear();
+        self.inner_idx.resize(m, 0);
+        let mut c = 0;
+        for (k, p) in self.outer.iter().enumerate() {
+            let (a, b) = (pos[p.i as usize], pos[p.j as usize]);
+            let s = bx.image_shift(p.img);
+            let d = [a[0] - b[0] - s[0], a[1] - b[1] - s[1], a[2] - b[2] - s[2]];
+            // written always, kept by advancing (no branch on the random outcome)
+            self.pairs[c] = *p;
+            self.inner_idx[c] = k as u32;
+            let r2 = norm2(d);
+            let near = r2 < rc2 || r2.is_nan();
+            c += usize::from(near || keep_boundary && p.img[2] != 0);
+        }
+        self.pairs.truncate(c);
+        self.inner_idx.truncate(c);
+        self.pos_at_refine.clear();
+        self.pos_at_refine.extend_from_slice(&st.pos);
+        self.offset_at_refine = bx.offset;
+        self.l_at_refine = bx.l;
+        self.dmax_at_refine = dmax;
+        self.cutoff_inner = rc;
+        self.keep_boundary = keep_boundary;
+        self.refines += 1;
+    }
+
+    /// Renew the inner list's outer indices (a restored two-level list: the inner pairs must be
+    /// a subsequence of the outer ones, matched by i, j and image in order). Errs with the
+    /// first inner pair that is not in the outer list.
+    pub fn relink(&mut self) -> Result<(), (u32, u32)> {
+        self.inner_idx.clear();
+        let mut k = 0;
+        for p in &self.pairs {
+            let key = (p.i, p.j, p.img);
+            while k < self.outer.len() {
+                let o = &self.outer[k];
+                if (o.i, o.j, o.img) == key {
+                    break;
+                }
+                k += 1;
+            }
+            if k == self.outer.len() {
+                return Err((p.i, p.j));
+            }
+            self.inner_idx.push(k as u32);
+            k += 1;
+        }
+        Ok(())
     }
 
     /// Rebuild from (already wrapped) positions, carrying contact history over. Pairs of two
@@ -267,13 +402,21 @@ impl NeighborList {
                 a = b;
             }
         }
-        merge_history(&mut self.pairs, &self.scratch);
         self.pos_at_build.clear();
         self.pos_at_build.extend_from_slice(&st.pos);
         self.offset_at_build = bx.offset;
         self.l_at_build = bx.l;
         self.dmax_at_build = dmax;
         self.builds += 1;
+        // the history of the old list (one level: all of it; two: the inner one, the only
+        // pairs that have any) carried over to the new one
+        merge_history(&mut self.pairs, &self.scratch);
+        if self.inner_skin > 0.0 {
+            std::mem::swap(&mut self.pairs, &mut self.outer);
+            self.filter(st, bx);
+        } else {
+            self.outer.clear();
+        }
     }
 
     /// O(N^2) fallback for boxes with fewer than 3 cells along a periodic axis (tests with a
@@ -298,6 +441,34 @@ impl NeighborList {
     pub fn import_history(&mut self, mut hist: Vec<Pair>) {
         hist.sort_unstable_by_key(|p| (p.i, p.j));
         merge_history(&mut self.pairs, &hist);
+    }
+}
+
+/// What a list's validity is measured against: the box, the Lees-Edwards offset and the
+/// largest diameter when it was made, and its cutoff (lengths).
+struct Reference {
+    l: V3,
+    offset: f64,
+    dmax: f64,
+    cutoff: f64,
+}
+
+impl Reference {
+    /// How much of a skin is used up: 2 x (largest displacement) + |change of the offset| +
+    /// growth of the largest diameter + shrink of the box x cutoff (infinite if any is NaN).
+    fn used(&self, max_disp2: f64, max_radius: f64, bx: &SimBox) -> f64 {
+        let shrink = (1.0 - bx.l[0] / self.l[0])
+            .max(1.0 - bx.l[1] / self.l[1])
+            .max(1.0 - bx.l[2] / self.l[2])
+            .max(0.0);
+        let grow = (2.0 * max_radius - self.dmax).max(0.0);
+        let used =
+            2.0 * max_disp2.sqrt() + (bx.offset - self.offset).abs() + grow + shrink * self.cutoff;
+        if used.is_finite() {
+            used
+        } else {
+            f64::INFINITY
+        }
     }
 }
 

@@ -58,20 +58,31 @@ pub struct Sim {
     plan: TeamPlan,
     /// Scratch: the buffers' data pointers for the current job (no allocation per step).
     buf_ptrs: Vec<(SyncPtr<V3>, SyncPtr<V3>)>,
-    /// Per member: largest squared displacement and radius of its slot range (f64 bits).
+    /// Per member: largest squared displacement (since the build), radius and squared
+    /// displacement since the last filtering of its slot range (f64 bits).
     slots: Vec<Slot>,
 }
 
 /// One member's reduction slot, on a cache line of its own.
 #[repr(align(128))]
 #[derive(Debug, Default)]
-struct Slot(AtomicU64, AtomicU64);
+struct Slot(AtomicU64, AtomicU64, AtomicU64);
+
+/// What the neighbour list needs before a step's force evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ListDue {
+    Nothing,
+    /// Filter the outer list again (two levels).
+    Refine,
+    /// A cell build (with the wrap and, when due, the spatial reorder).
+    Build,
+}
 
 /// The force team's split of particles and pairs for one neighbour list (see `Sim::team_job`).
 #[derive(Debug, Default)]
 struct TeamPlan {
-    /// (list builds, particles, pairs) it was made for.
-    key: Option<(u64, usize, usize)>,
+    /// (list builds, inner-list filterings, particles, pairs) it was made for.
+    key: Option<(u64, u64, usize, usize)>,
     /// Particle regions: part k owns the slots `bounds[k]..bounds[k + 1]` (threads + 1 entries).
     bounds: Vec<usize>,
     /// Part k's pairs are `pair_bounds[k]..pair_bounds[k + 1]`: those whose i is in region k.
@@ -167,6 +178,20 @@ fn prefetch_at<T>(arrays: &[*const T], at: &[u32], write: bool) {
 pub const SORT_EVERY: u64 = 10;
 /// Default of [`Sim::sort_min_n`].
 pub const SORT_MIN_N: usize = 1024;
+/// The inner skin of the two-level neighbour list as a fraction of the scene's skin (the
+/// environment variable `GRANSHEAR_INNER_SKIN` overrides it, for measurements; 0 or >= 1 gives
+/// a one-level list). Chosen from `reference/perf/INNER_SKIN.md`: at skin 0.2 d, 0.05 d.
+pub const INNER_SKIN_FRACTION: f64 = 0.25;
+
+/// The inner skin fraction in force: [`INNER_SKIN_FRACTION`] unless the environment says
+/// otherwise.
+fn inner_skin_fraction() -> f64 {
+    std::env::var("GRANSHEAR_INNER_SKIN")
+        .ok()
+        .and_then(|v| v.trim().parse::<f64>().ok())
+        .filter(|f| f.is_finite())
+        .unwrap_or(INNER_SKIN_FRACTION)
+}
 
 /// Spread the low 21 bits of `v` to every third bit (Morton interleave).
 fn spread3(v: u64) -> u64 {
@@ -197,10 +222,12 @@ impl Sim {
             damp,
             le: false,
         };
+        let mut nl = NeighborList::new(skin);
+        nl.set_inner_skin(skin * inner_skin_fraction());
         let mut sim = Sim {
             st,
             bx,
-            nl: NeighborList::new(skin),
+            nl,
             law,
             spec,
             dt,
@@ -305,6 +332,39 @@ impl Sim {
         }
     }
 
+    /// Filter the outer list into the inner one (two-level lists; no wrap, no reorder).
+    fn refine(&mut self) {
+        self.nl.refine(&self.st, &self.bx);
+        let np = self.nl.pairs.len();
+        if self.obs.len() < np {
+            self.obs.resize(np, PairObs::default());
+        }
+    }
+
+    /// What the list needs before the next force evaluation, from the first half's maxima.
+    fn list_due(&self, have_ref: bool, m: &integrate::Moved) -> ListDue {
+        if !have_ref || self.nl.rebuild_due(m.max_disp2, m.max_radius, &self.bx) {
+            ListDue::Build
+        } else if self.nl.two_level()
+            && (self.nl.pos_at_refine.len() != self.st.len()
+                || self
+                    .nl
+                    .refine_due(m.max_disp2_refine, m.max_radius, &self.bx))
+        {
+            ListDue::Refine
+        } else {
+            ListDue::Nothing
+        }
+    }
+
+    /// The positions the first half measures displacements against.
+    fn refs(nl: &NeighborList, n: usize) -> integrate::Refs<'_> {
+        let build = (nl.pos_at_build.len() == n).then_some(&nl.pos_at_build[..]);
+        let refine =
+            (nl.two_level() && nl.pos_at_refine.len() == n).then_some(&nl.pos_at_refine[..]);
+        integrate::Refs { build, refine }
+    }
+
     /// Is a spatial reorder due before the next (step-triggered) rebuild?
     fn sort_due(&self) -> bool {
         let k = self.sort_every;
@@ -378,6 +438,7 @@ impl Sim {
         }
         self.nl.pairs.sort_unstable_by_key(|p| (p.i, p.j));
         self.nl.pos_at_build.clear();
+        self.nl.pos_at_refine.clear();
         // the pairs were renumbered: the team's split must be made again
         self.plan.key = None;
     }
@@ -429,22 +490,30 @@ impl Sim {
             self.bx.offset += self.bx.shear_vel * self.dt;
         }
         if self.pool.is_some() {
-            if !self.team_job(true, observe, true) {
-                self.rebuild_for_step();
+            if let Some(due) = self.team_job(true, observe, true) {
+                self.update_list(due);
                 self.team_job(false, observe, true);
             }
         } else {
-            let have_ref = self.nl.pos_at_build.len() == self.st.len();
-            let at_build = have_ref.then_some(&self.nl.pos_at_build[..]);
-            let m =
-                integrate::first_half_span(&mut Span::all(&mut self.st), self.dt, spin, at_build);
-            if !have_ref || self.nl.rebuild_due(m.max_disp2, m.max_radius, &self.bx) {
-                self.rebuild_for_step();
-            }
+            let n = self.st.len();
+            let have_ref = self.nl.pos_at_build.len() == n;
+            let refs = Self::refs(&self.nl, n);
+            let m = integrate::first_half_span(&mut Span::all(&mut self.st), self.dt, spin, refs);
+            let due = self.list_due(have_ref, &m);
+            self.update_list(due);
             self.evaluate_serial(observe, true);
             integrate::second_half(&mut self.st, self.dt, spin);
         }
         self.step += 1;
+    }
+
+    /// Do what a step has found due for the list (after the drift).
+    fn update_list(&mut self, due: ListDue) {
+        match due {
+            ListDue::Build => self.rebuild_for_step(),
+            ListDue::Refine => self.refine(),
+            ListDue::Nothing => {}
+        }
     }
 
     /// The list rebuild a step has found due (after the drift), with a spatial reorder first
@@ -460,7 +529,7 @@ impl Sim {
     /// list (its build count), the particle count or the pair count changed.
     fn team_plan(&mut self) {
         let (n, np, t) = (self.st.len(), self.nl.pairs.len(), self.threads);
-        let key = (self.nl.builds, n, np);
+        let key = (self.nl.builds, self.nl.refines, n, np);
         if self.plan.key == Some(key) {
             return;
         }
@@ -512,7 +581,7 @@ impl Sim {
     /// The bits depend only on the thread count (regions, chunks and the order of the sums are
     /// fixed by it and by the list), not on which thread runs which part. Allocates nothing
     /// except when the list changed (the plan's ghost lists).
-    fn team_job(&mut self, first_half: bool, observe: bool, kick: bool) -> bool {
+    fn team_job(&mut self, first_half: bool, observe: bool, kick: bool) -> Option<ListDue> {
         self.team_plan();
         let team = self.pool.as_ref().expect("team_job needs the force team");
         let threads = team.threads();
@@ -547,7 +616,6 @@ impl Sim {
             inv_inertia: st.inv_inertia.as_ptr(),
             radius: st.radius.as_ptr(),
             mobile: st.mobile.as_ptr(),
-            at_build: self.nl.pos_at_build.as_ptr(),
             pairs: SyncPtr(self.nl.pairs.as_mut_ptr()),
             obs: SyncPtr(self.obs.as_mut_ptr()),
         };
@@ -558,7 +626,7 @@ impl Sim {
             (&self.law, self.bx, self.dt, self.spec, self.background);
         let (le_vel_shift, spin) = (self.le_vel_shift, self.spec.fric);
         let uniform = uniform_radius(&st.radius);
-        let nl = &self.nl;
+        let refs = Self::refs(&self.nl, n);
         // closures capture this reference (Sync), not the raw fields one by one
         let raw = &raw_parts;
         let advance_history = kick;
@@ -578,20 +646,32 @@ impl Sim {
                     prefetch_at(&[raw.pos.get(), raw.vel.get(), raw.omega.get()], at, true);
                 }
                 let mut span = unsafe { raw.span(lo, hi) };
-                let at = have_ref
-                    .then(|| unsafe { std::slice::from_raw_parts(raw.at_build.add(lo), hi - lo) });
-                let m = integrate::first_half_span_zeroing(&mut span, dt, spin, at, false);
+                let part = integrate::Refs {
+                    build: refs.build.map(|q| &q[lo..hi]),
+                    refine: refs.refine.map(|q| &q[lo..hi]),
+                };
+                let m = integrate::first_half_span_zeroing(&mut span, dt, spin, part, false);
                 slots[k].0.store(m.max_disp2.to_bits(), Ordering::Relaxed);
                 slots[k].1.store(m.max_radius.to_bits(), Ordering::Relaxed);
+                slots[k]
+                    .2
+                    .store(m.max_disp2_refine.to_bits(), Ordering::Relaxed);
             });
             // the same maxima, hence the same decision, as one thread's
-            let (mut m2, mut rmax) = (0.0f64, 0.0f64);
+            let mut m = integrate::Moved {
+                max_disp2: 0.0,
+                max_disp2_refine: 0.0,
+                max_radius: 0.0,
+            };
             for s in slots {
-                m2 = m2.max(f64::from_bits(s.0.load(Ordering::Relaxed)));
-                rmax = rmax.max(f64::from_bits(s.1.load(Ordering::Relaxed)));
+                let get = |a: &AtomicU64| f64::from_bits(a.load(Ordering::Relaxed));
+                m.max_disp2 = m.max_disp2.max(get(&s.0));
+                m.max_radius = m.max_radius.max(get(&s.1));
+                m.max_disp2_refine = m.max_disp2_refine.max(get(&s.2));
             }
-            if !have_ref || nl.rebuild_due(m2, rmax, &bx) {
-                return false;
+            let due = self.list_due(have_ref, &m);
+            if due != ListDue::Nothing {
+                return Some(due);
             }
         }
         team.run(&|k| {
@@ -670,7 +750,7 @@ impl Sim {
             }
             integrate::finish_span(&mut span, background, dt, kick, spin);
         });
-        true
+        None
     }
 
     /// Affine isotropic rescale of box and positions by `s` (< 1 compresses); velocities are
@@ -686,6 +766,12 @@ impl Sim {
             p[1] *= s;
             p[2] *= s;
         }
+        for p in self.nl.pos_at_refine.iter_mut() {
+            p[0] *= s;
+            p[1] *= s;
+            p[2] *= s;
+        }
+        self.nl.offset_at_refine *= s;
         self.bx.l = [self.bx.l[0] * s, self.bx.l[1] * s, self.bx.l[2] * s];
         self.bx.offset *= s;
         self.nl.offset_at_build *= s;
@@ -826,7 +912,6 @@ struct Raw {
     inv_inertia: *const f64,
     radius: *const f64,
     mobile: *const bool,
-    at_build: *const V3,
     pairs: SyncPtr<Pair>,
     obs: SyncPtr<PairObs>,
 }

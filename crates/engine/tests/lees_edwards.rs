@@ -266,7 +266,9 @@ fn verlet_list_misses_no_contact_in_a_sheared_fluid() {
 /// by brute force over all pairs and all 27 images with the list's own separation formula, at
 /// Lees-Edwards offsets through a sheared run, with slots in spatial order and a few particles
 /// immobile (pairs of two immobile particles are left out). The list's half-stencil search must
-/// meet each pair once, from either particle, and keep exactly these.
+/// meet each pair once, from either particle, and keep exactly these. The list has two levels
+/// (the default): the outer list is checked against the cutoff, the inner one (what the force
+/// loop runs over) against the inner cutoff, right after a build and again after a filtering.
 #[test]
 fn verlet_list_is_exactly_the_pairs_within_the_cutoff() {
     let sc = scene(700, 0.55, "");
@@ -285,40 +287,44 @@ fn verlet_list_is_exactly_the_pairs_within_the_cutoff() {
             s.step(false);
         }
         s.rebuild();
-        let rc2 = s.nl.cutoff * s.nl.cutoff;
-        let mut brute = Vec::new();
-        for i in 0..n {
-            for j in i + 1..n {
-                if !(s.st.mobile[i] || s.st.mobile[j]) {
-                    continue;
-                }
-                for ix in -1i8..=1 {
-                    for iy in -1i8..=1 {
-                        for iz in -1i8..=1 {
-                            let img = [ix, iy, iz];
-                            let sh = s.bx.image_shift(img);
-                            let (a, b) = (s.st.pos[i], s.st.pos[j]);
-                            let d = [
-                                a[0] - b[0] - sh[0],
-                                a[1] - b[1] - sh[1],
-                                a[2] - b[2] - sh[2],
-                            ];
-                            if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < rc2 {
-                                brute.push((i as u32, j as u32, img));
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        let listed: Vec<(u32, u32, [i8; 3])> =
-            s.nl.pairs.iter().map(|p| (p.i, p.j, p.img)).collect();
+        assert!(s.nl.two_level(), "the default list has two levels");
+        let outer: Vec<(u32, u32, [i8; 3])> =
+            s.nl.outer.iter().map(|p| (p.i, p.j, p.img)).collect();
+        let brute = brute_pairs(&s, s.nl.cutoff);
         assert!(
             brute.len() > 3 * n,
             "round {round}: only {} pairs",
             brute.len()
         );
-        assert_eq!(listed, brute, "round {round}, offset {}", s.bx.offset);
+        same_pairs(&outer, &brute, &format!("outer, round {round}"));
+        let mut last = 0;
+        for _ in 0..3 {
+            let inner: Vec<(u32, u32, [i8; 3])> =
+                s.nl.pairs.iter().map(|p| (p.i, p.j, p.img)).collect();
+            // the pairs within the inner cutoff and, in the sheared box, every boundary pair
+            let near = brute_pairs(&s, s.nl.cutoff_inner);
+            assert!(s.nl.keep_boundary);
+            let want: Vec<(u32, u32, [i8; 3])> = outer
+                .iter()
+                .filter(|p| p.2[2] != 0 || near.contains(p))
+                .copied()
+                .collect();
+            assert!(want.len() < outer.len() && near.len() > n);
+            same_pairs(&inner, &want, &format!("inner, round {round}"));
+            // on to the next filtering (no cell build in between)
+            let (builds, refines) = (s.nl.builds, s.nl.refines);
+            while s.nl.refines == refines && s.nl.builds == builds {
+                s.step(false);
+            }
+            if s.nl.builds != builds {
+                break;
+            }
+            last += 1;
+        }
+        assert!(
+            last > 0,
+            "round {round}: no filtering before the next build"
+        );
         offsets.push(s.bx.offset / s.bx.l[0]);
     }
     eprintln!("lists exact at offsets (fractions of L_x) {offsets:.3?}");
@@ -326,4 +332,115 @@ fn verlet_list_is_exactly_the_pairs_within_the_cutoff() {
         offsets.iter().any(|&f| f > 0.05 && f < 0.95),
         "no offset off the lattice"
     );
+}
+
+/// Every pair (i < j, image of j; not both immobile) closer than `rc`, by brute force over all
+/// pairs and all 27 images, with the list's own separation formula.
+fn brute_pairs(s: &Sim, rc: f64) -> Vec<(u32, u32, [i8; 3])> {
+    let rc2 = rc * rc;
+    let n = s.st.len();
+    let mut brute = Vec::new();
+    for i in 0..n {
+        for j in i + 1..n {
+            if !(s.st.mobile[i] || s.st.mobile[j]) {
+                continue;
+            }
+            for ix in -1i8..=1 {
+                for iy in -1i8..=1 {
+                    for iz in -1i8..=1 {
+                        let img = [ix, iy, iz];
+                        let sh = s.bx.image_shift(img);
+                        let (a, b) = (s.st.pos[i], s.st.pos[j]);
+                        let d = [
+                            a[0] - b[0] - sh[0],
+                            a[1] - b[1] - sh[1],
+                            a[2] - b[2] - sh[2],
+                        ];
+                        if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < rc2 {
+                            brute.push((i as u32, j as u32, img));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    brute
+}
+
+/// The two-level list's guarantee, checked at every step of a fast sheared run: the skin the
+/// inner list has used since its last filtering (2 x the largest displacement, computed here
+/// from the positions) stays below the inner skin; every outer pair across the sheared
+/// boundary is in the inner list, and so is every other outer pair closer than the inner
+/// cutoff minus what is used, so no pair that can touch before the next filtering is missing.
+#[test]
+fn inner_list_holds_every_pair_that_can_touch() {
+    let sc = scene(500, 0.58, "");
+    let gas = random_gas(&sc).unwrap();
+    let mut s = sim_from_specimen(&sc, &gas, 0.3, 1).unwrap();
+    s.set_shear_rate(sc.derived().rate);
+    assert!(s.nl.two_level());
+    let (mut checked, mut tight) = (0usize, 0usize);
+    let refines0 = s.nl.refines;
+    for _ in 0..3000 {
+        s.step(false);
+        let nl = &s.nl;
+        let mut m2 = 0.0f64;
+        for (p, q) in s.st.pos.iter().zip(&nl.pos_at_refine) {
+            let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+            m2 = m2.max(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        }
+        // in a sheared box the inner list holds every boundary pair and its criterion leaves
+        // the offset out (before the first filtering under shear it still counts it)
+        let mut used = 2.0 * m2.sqrt();
+        if !nl.keep_boundary {
+            used += (s.bx.offset - nl.offset_at_refine).abs();
+        }
+        assert!(
+            used < nl.inner_skin,
+            "step {}: inner skin {} used {used}",
+            s.step,
+            nl.inner_skin
+        );
+        let reach = nl.cutoff_inner - used;
+        let inner: std::collections::HashSet<(u32, u32, [i8; 3])> =
+            nl.pairs.iter().map(|p| (p.i, p.j, p.img)).collect();
+        for p in &nl.outer {
+            let sh = s.bx.image_shift(p.img);
+            let (a, b) = (s.st.pos[p.i as usize], s.st.pos[p.j as usize]);
+            let d = [
+                a[0] - b[0] - sh[0],
+                a[1] - b[1] - sh[1],
+                a[2] - b[2] - sh[2],
+            ];
+            let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if nl.keep_boundary && p.img[2] != 0 {
+                assert!(inner.contains(&(p.i, p.j, p.img)), "boundary pair left out");
+            } else if r < reach {
+                checked += 1;
+                if r > reach - 0.1 * nl.inner_skin {
+                    tight += 1;
+                }
+                assert!(
+                    inner.contains(&(p.i, p.j, p.img)),
+                    "step {}: pair ({}, {}) at r = {r} < {reach} not in the inner list",
+                    s.step,
+                    p.i,
+                    p.j
+                );
+            }
+        }
+    }
+    eprintln!(
+        "{checked} pair checks ({tight} within a tenth of the inner skin of the limit), {} filterings",
+        s.nl.refines - refines0
+    );
+    assert!(s.nl.refines - refines0 > 5 && tight > 0 && s.nl.keep_boundary);
+}
+
+/// Assert two pair lists are equal, naming the first difference (not printing thousands).
+fn same_pairs(got: &[(u32, u32, [i8; 3])], want: &[(u32, u32, [i8; 3])], what: &str) {
+    if let Some(k) = (0..got.len().min(want.len())).find(|&k| got[k] != want[k]) {
+        panic!("{what}: entry {k} is {:?}, expected {:?}", got[k], want[k]);
+    }
+    assert_eq!(got.len(), want.len(), "{what}: list lengths");
 }
