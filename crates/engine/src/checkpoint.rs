@@ -141,6 +141,9 @@ pub struct SimSnapshot {
     pub step: u64,
     pub momentum_jump: f64,
     pub threads: usize,
+    /// The last step's second half kick is still to be done (`Sim::step_deferred`).
+    #[serde(default)]
+    pub kick_pending: bool,
 }
 
 impl SimSnapshot {
@@ -213,6 +216,7 @@ impl SimSnapshot {
             step: sim.step,
             momentum_jump: sim.momentum_jump,
             threads: sim.threads(),
+            kick_pending: sim.kick_pending(),
         }
     }
 
@@ -391,7 +395,7 @@ impl SimSnapshot {
             damp: self.damp,
             le: self.le,
         };
-        Sim::from_parts(
+        let mut sim = Sim::from_parts(
             st,
             bx,
             nl,
@@ -403,7 +407,9 @@ impl SimSnapshot {
             self.step,
             self.momentum_jump,
             self.threads,
-        )
+        )?;
+        sim.set_kick_pending(self.kick_pending);
+        Ok(sim)
     }
 }
 

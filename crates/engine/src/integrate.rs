@@ -99,11 +99,14 @@ pub struct Moved {
 }
 
 /// The reference positions the first half measures displacements against (the span's range
-/// of them): the last list build's and, for a two-level list, the last filtering's.
+/// of them): the last list build's and, for a two-level list, the last filtering's; and
+/// whether the last step's second half kick is still to be done (`pending`, a deferred kick:
+/// it is then done first, with the same forces, as [`finish_span`] would have done it).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Refs<'a> {
     pub build: Option<&'a [V3]>,
     pub refine: Option<&'a [V3]>,
+    pub pending: bool,
 }
 
 /// First half kick and drift of a span; then force and torque are zeroed (consumed) for the
@@ -123,19 +126,29 @@ pub fn first_half_span_zeroing(s: &mut Span, dt: f64, spin: bool, refs: Refs, ze
     // without a build reference the list is rebuilt anyway: the inner one is not needed
     let r = refs.refine.filter(|_| q.is_some()).map(|r| &r[..n]);
     macro_rules! go {
-        ($spin:literal, $zero:literal) => {
+        ($spin:literal, $zero:literal, $pend:literal) => {
             match (q, r) {
-                (Some(q), Some(r)) => first_half_impl::<$spin, true, true, $zero>(&mut s, dt, q, r),
-                (Some(q), None) => first_half_impl::<$spin, true, false, $zero>(&mut s, dt, q, &[]),
-                (None, _) => first_half_impl::<$spin, false, false, $zero>(&mut s, dt, &[], &[]),
+                (Some(q), Some(r)) => {
+                    first_half_impl::<$spin, true, true, $zero, $pend>(&mut s, dt, q, r)
+                }
+                (Some(q), None) => {
+                    first_half_impl::<$spin, true, false, $zero, $pend>(&mut s, dt, q, &[])
+                }
+                (None, _) => {
+                    first_half_impl::<$spin, false, false, $zero, $pend>(&mut s, dt, &[], &[])
+                }
             }
         };
     }
-    match (spin, zero) {
-        (true, true) => go!(true, true),
-        (false, true) => go!(false, true),
-        (true, false) => go!(true, false),
-        (false, false) => go!(false, false),
+    match (spin, zero, refs.pending) {
+        (true, true, false) => go!(true, true, false),
+        (false, true, false) => go!(false, true, false),
+        (true, false, false) => go!(true, false, false),
+        (false, false, false) => go!(false, false, false),
+        (true, true, true) => go!(true, true, true),
+        (false, true, true) => go!(false, true, true),
+        (true, false, true) => go!(true, false, true),
+        (false, false, true) => go!(false, false, true),
     }
 }
 
@@ -153,9 +166,15 @@ fn above(m: f64, x: f64) -> f64 {
 
 /// [`first_half_span`] for a trimmed span, monomorphised over spins and the displacement
 /// measurements (`REF`: `q` holds the build positions of the span; `REF2`: `r` the positions
-/// of the last filtering of a two-level list).
+/// of the last filtering of a two-level list) and the deferred kick (`PEND`).
 #[inline(always)]
-fn first_half_impl<const SPIN: bool, const REF: bool, const REF2: bool, const ZERO: bool>(
+fn first_half_impl<
+    const SPIN: bool,
+    const REF: bool,
+    const REF2: bool,
+    const ZERO: bool,
+    const PEND: bool,
+>(
     s: &mut Span,
     dt: f64,
     q: &[V3],
@@ -175,6 +194,11 @@ fn first_half_impl<const SPIN: bool, const REF: bool, const REF2: bool, const ZE
     };
     for i in 0..n {
         if s.mobile[i] {
+            if PEND {
+                // the last step's second half, then this step's first: two roundings, as in
+                // two passes
+                half_kick(s, i, h, SPIN);
+            }
             half_kick(s, i, h, SPIN);
         }
         let v = s.vel[i];

@@ -394,7 +394,11 @@ fn shear_loop(
     let mut error = None;
     for k in r.done + 1..=steps {
         let observe = k % every == 0 || k == steps;
-        r.sim.step(observe);
+        let dump_now = matches!((dump_every, r.dump.as_ref()), (Some(de), Some(_)) if k % de == 0);
+        // the second half kick waits for the next step's first half unless this step's
+        // velocities are read (sample, blow-up check, dump); a checkpoint keeps the flag
+        let defer = !(observe || k % 1000 == 0 || dump_now);
+        r.sim.step_deferred(observe, defer);
         r.done = k;
         if observe {
             let mut s = obs.measure(&r.sim, rate, r.region, &sc);
@@ -416,15 +420,15 @@ fn shear_loop(
             let strain = rate * d.dt * k as f64;
             bar.set(k, || format!("strain {strain:.4}"));
         }
-        if let (Some(de), Some(buf)) = (dump_every, r.dump.as_mut()) {
-            if k % de == 0 {
-                crate::dump::frame(buf, &r.sim, k);
-            }
+        if let (true, Some(buf)) = (dump_now, r.dump.as_mut()) {
+            crate::dump::frame(buf, &r.sim, k);
         }
         if hook(r) == Flow::Stop {
             break;
         }
     }
+    // a loop stopped by its hook may have left the last kick pending
+    r.sim.settle();
     bar.finish();
     error
 }

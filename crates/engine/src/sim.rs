@@ -58,6 +58,9 @@ pub struct Sim {
     plan: TeamPlan,
     /// Scratch: the buffers' data pointers for the current job (no allocation per step).
     buf_ptrs: Vec<(SyncPtr<V3>, SyncPtr<V3>)>,
+    /// The last step's second half kick is deferred to the next step's first half
+    /// ([`Sim::step_deferred`]): velocities and spins are then half a kick behind.
+    kick_pending: bool,
     /// Per member: largest squared displacement (since the build), radius and squared
     /// displacement since the last filtering of its slot range (f64 bits).
     slots: Vec<Slot>,
@@ -244,6 +247,7 @@ impl Sim {
             plan: TeamPlan::default(),
             buf_ptrs: Vec::with_capacity(threads),
             slots: (0..threads).map(|_| Slot::default()).collect(),
+            kick_pending: false,
         };
         sim.rebuild();
         sim.compute_forces(false);
@@ -293,7 +297,26 @@ impl Sim {
             plan: TeamPlan::default(),
             buf_ptrs: Vec::with_capacity(threads),
             slots: (0..threads).map(|_| Slot::default()).collect(),
+            kick_pending: false,
         })
+    }
+
+    /// Is the last step's second half kick still to be done ([`Sim::step_deferred`])?
+    pub fn kick_pending(&self) -> bool {
+        self.kick_pending
+    }
+
+    /// Restore a deferred kick (a checkpoint taken between deferred steps).
+    pub fn set_kick_pending(&mut self, pending: bool) {
+        self.kick_pending = pending;
+    }
+
+    /// Do a deferred second half kick now (velocities and spins at full step again).
+    pub fn settle(&mut self) {
+        if self.kick_pending {
+            integrate::second_half(&mut self.st, self.dt, self.spec.fric);
+            self.kick_pending = false;
+        }
     }
 
     pub fn threads(&self) -> usize {
@@ -357,12 +380,17 @@ impl Sim {
         }
     }
 
-    /// The positions the first half measures displacements against.
-    fn refs(nl: &NeighborList, n: usize) -> integrate::Refs<'_> {
+    /// The positions the first half measures displacements against, and whether it does a
+    /// deferred kick first.
+    fn refs(nl: &NeighborList, n: usize, pending: bool) -> integrate::Refs<'_> {
         let build = (nl.pos_at_build.len() == n).then_some(&nl.pos_at_build[..]);
         let refine =
             (nl.two_level() && nl.pos_at_refine.len() == n).then_some(&nl.pos_at_refine[..]);
-        integrate::Refs { build, refine }
+        integrate::Refs {
+            build,
+            refine,
+            pending,
+        }
     }
 
     /// Is a spatial reorder due before the next (step-triggered) rebuild?
@@ -445,8 +473,10 @@ impl Sim {
 
     /// Evaluate all pair forces (and background damping) at the current positions.
     pub fn compute_forces(&mut self, observe: bool) {
+        // the forces a deferred kick needs are overwritten here
+        self.settle();
         if self.pool.is_some() {
-            self.team_job(false, observe, false);
+            self.team_job(false, observe, false, false);
         } else {
             integrate::zero_span(&mut Span::all(&mut self.st));
             self.evaluate_serial(observe, false);
@@ -485,25 +515,37 @@ impl Sim {
 
     /// One velocity-Verlet step; `observe` also stores per-pair forces for the observables.
     pub fn step(&mut self, observe: bool) {
+        self.step_deferred(observe, false);
+    }
+
+    /// [`Sim::step`], with `defer` leaving its second half kick to the next step's first half
+    /// (or to [`Sim::settle`]): one pass over the particles fewer, the same bits (the same
+    /// operations in the same order). Until then velocities and spins are half a kick behind;
+    /// the caller settles before it reads them (observation, blow-up checks, dumps; a
+    /// checkpoint stores the flag instead). Every step does a pending kick first.
+    pub fn step_deferred(&mut self, observe: bool, defer: bool) {
         let spin = self.spec.fric;
         if self.spec.le {
             self.bx.offset += self.bx.shear_vel * self.dt;
         }
         if self.pool.is_some() {
-            if let Some(due) = self.team_job(true, observe, true) {
+            if let Some(due) = self.team_job(true, observe, true, !defer) {
                 self.update_list(due);
-                self.team_job(false, observe, true);
+                self.team_job(false, observe, true, !defer);
             }
         } else {
             let n = self.st.len();
             let have_ref = self.nl.pos_at_build.len() == n;
-            let refs = Self::refs(&self.nl, n);
+            let refs = Self::refs(&self.nl, n, self.kick_pending);
             let m = integrate::first_half_span(&mut Span::all(&mut self.st), self.dt, spin, refs);
             let due = self.list_due(have_ref, &m);
             self.update_list(due);
             self.evaluate_serial(observe, true);
-            integrate::second_half(&mut self.st, self.dt, spin);
+            if !defer {
+                integrate::second_half(&mut self.st, self.dt, spin);
+            }
         }
+        self.kick_pending = defer;
         self.step += 1;
     }
 
@@ -581,7 +623,13 @@ impl Sim {
     /// The bits depend only on the thread count (regions, chunks and the order of the sums are
     /// fixed by it and by the list), not on which thread runs which part. Allocates nothing
     /// except when the list changed (the plan's ghost lists).
-    fn team_job(&mut self, first_half: bool, observe: bool, kick: bool) -> Option<ListDue> {
+    fn team_job(
+        &mut self,
+        first_half: bool,
+        observe: bool,
+        advance_history: bool,
+        kick: bool,
+    ) -> Option<ListDue> {
         self.team_plan();
         let team = self.pool.as_ref().expect("team_job needs the force team");
         let threads = team.threads();
@@ -626,10 +674,9 @@ impl Sim {
             (&self.law, self.bx, self.dt, self.spec, self.background);
         let (le_vel_shift, spin) = (self.le_vel_shift, self.spec.fric);
         let uniform = uniform_radius(&st.radius);
-        let refs = Self::refs(&self.nl, n);
+        let refs = Self::refs(&self.nl, n, self.kick_pending);
         // closures capture this reference (Sync), not the raw fields one by one
         let raw = &raw_parts;
-        let advance_history = kick;
         let region = |k: usize| (plan.bounds[k], plan.bounds[k + 1]);
         // SAFETY (all three jobs): part k touches the slots region(k) of the state in jobs 1
         // and 3; in job 2 its pair chunk, and either (the last part) region(k) of the state's
@@ -649,6 +696,7 @@ impl Sim {
                 let part = integrate::Refs {
                     build: refs.build.map(|q| &q[lo..hi]),
                     refine: refs.refine.map(|q| &q[lo..hi]),
+                    pending: refs.pending,
                 };
                 let m = integrate::first_half_span_zeroing(&mut span, dt, spin, part, false);
                 slots[k].0.store(m.max_disp2.to_bits(), Ordering::Relaxed);
