@@ -156,8 +156,8 @@ impl SimSnapshot {
             pos: st.pos.clone(),
             vel: st.vel.clone(),
             omega: st.omega.clone(),
-            force: st.force.clone(),
-            torque: st.torque.clone(),
+            force: st.force.iter().map(|f| [f[0], f[1], f[2]]).collect(),
+            torque: st.torque.iter().map(|t| [t[0], t[1], t[2]]).collect(),
             radius: st.radius.clone(),
             mass: st.mass.clone(),
             inv_mass: st.inv_mass.clone(),
@@ -292,8 +292,12 @@ impl SimSnapshot {
             pos: self.pos.clone(),
             vel: self.vel.clone(),
             omega: self.omega.clone(),
-            force: self.force.clone(),
-            torque: self.torque.clone(),
+            force: self.force.iter().map(|f| [f[0], f[1], f[2], 0.0]).collect(),
+            torque: self
+                .torque
+                .iter()
+                .map(|t| [t[0], t[1], t[2], 0.0])
+                .collect(),
             radius: self.radius.clone(),
             mass: self.mass.clone(),
             inv_mass: self.inv_mass.clone(),

@@ -11,7 +11,7 @@
 use crate::boundary::SimBox;
 use crate::contact::ContactLaw;
 use crate::neighbor::Pair;
-use crate::vec3::{cross, dot, V3};
+use crate::vec3::{cross, dot, V3, V4};
 
 /// Per-pair record written at observation steps: force on i and whether the contact slides.
 #[derive(Debug, Clone, Copy, Default)]
@@ -22,7 +22,7 @@ pub struct PairObs {
 
 /// Add a contact's force `f` on i and its opposite on j.
 #[inline(always)]
-fn add_force(force: &mut [V3], i: usize, j: usize, f: V3) {
+fn add_force(force: &mut [V4], i: usize, j: usize, f: V3) {
     let fi = &mut force[i];
     fi[0] += f[0];
     fi[1] += f[1];
@@ -35,7 +35,7 @@ fn add_force(force: &mut [V3], i: usize, j: usize, f: V3) {
 
 /// Subtract a contact's torques `ti` from i and `tj` from j (r n x f_t with each radius).
 #[inline(always)]
-fn sub_torque(torque: &mut [V3], i: usize, j: usize, ti: V3, tj: V3) {
+fn sub_torque(torque: &mut [V4], i: usize, j: usize, ti: V3, tj: V3) {
     let a = &mut torque[i];
     a[0] -= ti[0];
     a[1] -= ti[1];
@@ -70,8 +70,8 @@ pub fn pair_loop<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: 
     inp: &Inputs,
     pairs: &mut [Pair],
     obs: &mut [PairObs],
-    force: &mut [V3],
-    torque: &mut [V3],
+    force: &mut [V4],
+    torque: &mut [V4],
 ) {
     let bx = inp.bx;
     let law = inp.law;
@@ -175,8 +175,8 @@ pub fn run_kernel(
     inp: &Inputs,
     pairs: &mut [Pair],
     obs: &mut [PairObs],
-    force: &mut [V3],
-    torque: &mut [V3],
+    force: &mut [V4],
+    torque: &mut [V4],
 ) {
     run_kernel_with(simd_level(), spec, obs_on, inp, pairs, obs, force, torque);
 }
@@ -192,8 +192,8 @@ pub fn run_kernel_with(
     inp: &Inputs,
     pairs: &mut [Pair],
     obs: &mut [PairObs],
-    force: &mut [V3],
-    torque: &mut [V3],
+    force: &mut [V4],
+    torque: &mut [V4],
 ) {
     assert!(
         !obs_on || obs.len() >= pairs.len(),
@@ -301,7 +301,9 @@ pub fn simd_level() -> u8 {
 /// of staged contacts once a block of them is ready, so no lane computes a pair that does not
 /// touch (about 60 % of the Verlet pairs); the results are accumulated lane by lane in pair
 /// order. `pair_loop_packed512` (AVX-512F/VL) is the same with eight lanes, the native compress
-/// and mask registers (`run_block512`). Every lane
+/// and mask registers (`run_block512`), whose results are transposed into (x, y, z, 0) rows
+/// and added to the padded force and torque accumulators ([`V4`]) one 256-bit operation per
+/// vector (`write_rows`). Every lane
 /// does the scalar loop's operations in the scalar loop's order (no fused multiply-add, exact
 /// negations, IEEE sqrt and division) and contacts are accumulated in pair order, so the bits
 /// are those of [`pair_loop`]; `tests/simd_kernel.rs` checks it. Only for FRIC and DAMP with
@@ -350,12 +352,43 @@ mod avx2 {
         }
     }
 
-    /// The lanes of a 512-bit vector, lane 0 first (AVX-512F).
+    /// The eight lanes' 3-vectors of components `v` (x, y, z of eight lanes) as eight
+    /// (x, y, z, 0) rows, lane l in row l, in registers: the transpose that lets the
+    /// write-back move a contact's vector with one 256-bit operation instead of three scalar
+    /// ones. Eight two-source permutes.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F.
     #[inline(always)]
-    unsafe fn lanes512(v: __m512d) -> [f64; 8] {
-        let mut a = [0.0; 8];
-        unsafe { _mm512_storeu_pd(a.as_mut_ptr(), v) };
-        a
+    unsafe fn rows512(v: &[__m512d; 3]) -> [__m256d; 8] {
+        let zero = _mm512_setzero_pd();
+        let idx = |a: [i64; 8]| _mm512_setr_epi64(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]);
+        // (x0, y0, x1, y1, ..) and (z0, 0, z1, 0, ..) of lanes 0..4, then of lanes 4..8
+        let (lo, hi) = (
+            idx([0, 8, 1, 9, 2, 10, 3, 11]),
+            idx([4, 12, 5, 13, 6, 14, 7, 15]),
+        );
+        // rows 0, 1 (2, 3) of such a pair of vectors
+        let (ra, rb) = (
+            idx([0, 1, 8, 9, 2, 3, 10, 11]),
+            idx([4, 5, 12, 13, 6, 7, 14, 15]),
+        );
+        let half = |sel| {
+            let xy = _mm512_permutex2var_pd(v[0], sel, v[1]);
+            let z0 = _mm512_permutex2var_pd(v[2], sel, zero);
+            let (a, b) = (
+                _mm512_permutex2var_pd(xy, ra, z0),
+                _mm512_permutex2var_pd(xy, rb, z0),
+            );
+            [
+                _mm512_castpd512_pd256(a),
+                _mm512_extractf64x4_pd::<1>(a),
+                _mm512_castpd512_pd256(b),
+                _mm512_extractf64x4_pd::<1>(b),
+            ]
+        };
+        let (a, b) = (half(lo), half(hi));
+        [a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]]
     }
 
     /// For each 4-bit lane mask, the 32-bit lane indices that move the selected 64-bit lanes
@@ -578,7 +611,7 @@ mod avx2 {
     /// Prefetch the j side (position, velocity, spin, force) of `ahead`, pairs that the loop
     /// reaches PF pairs later.
     #[inline(always)]
-    fn prefetch_j(inp: &Inputs, ahead: &[Pair], force: &[V3]) {
+    fn prefetch_j(inp: &Inputs, ahead: &[Pair], force: &[V4]) {
         for p in ahead {
             let j = p.j as usize;
             // SAFETY: prefetches do not fault; the addresses are those of particle j anyway
@@ -773,8 +806,8 @@ mod avx2 {
         slide: u32,
         pairs: &mut [Pair],
         obs: &mut [PairObs],
-        force: &mut [V3],
-        torque: &mut [V3],
+        force: &mut [V4],
+        torque: &mut [V4],
     ) {
         debug_assert!(valid <= W && valid <= k.len());
         for l in 0..valid {
@@ -822,6 +855,70 @@ mod avx2 {
         }
     }
 
+    /// [`write_back`] for the eight lanes of a 512-bit law, from its results as (x, y, z, 0)
+    /// rows ([`rows512`]; force, torque on i, torque on j, spring): a contact's force and
+    /// torques are each one 256-bit load, operation and store on the padded accumulators
+    /// ([`V4`]), whose fourth lane stays 0 (0 + 0, 0 - 0). Each component gets the scalar
+    /// loop's operation in its order, so the bits are the same.
+    ///
+    /// # Safety
+    /// As [`write_back`], and the CPU must support AVX-512F and AVX-512VL.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // the rows and the kernel's slices
+    unsafe fn write_rows<const OBS: bool>(
+        valid: usize,
+        k: &[i32],
+        rows: &[[__m256d; 8]; 4],
+        slide: u32,
+        pairs: &mut [Pair],
+        obs: &mut [PairObs],
+        force: &mut [V4],
+        torque: &mut [V4],
+    ) {
+        debug_assert!(valid <= 8 && valid <= k.len());
+        let [f, ti, tj, sp] = rows;
+        let (fp, qp) = (force.as_mut_ptr(), torque.as_mut_ptr());
+        let base = pairs.as_mut_ptr();
+        for l in 0..valid {
+            let k = k[l] as usize;
+            debug_assert!(k < pairs.len() && (!OBS || k < obs.len()));
+            // SAFETY: the caller's contract: k is a pair, its i and j slots of both arrays
+            unsafe {
+                let p = &mut *base.add(k);
+                p.touch = true;
+                // the spring's three words (the fourth lane is not stored)
+                let mut s4 = [0.0; 4];
+                _mm256_storeu_pd(s4.as_mut_ptr(), sp[l]);
+                p.shear = [s4[0], s4[1], s4[2]];
+                let (i, j) = (p.i as usize, p.j as usize);
+                debug_assert!(i < force.len() && j < force.len() && force.len() == torque.len());
+                let upd = |a: *mut V4, add: bool, v: __m256d| {
+                    let at = a as *mut f64;
+                    let old = _mm256_loadu_pd(at);
+                    let new = if add {
+                        _mm256_add_pd(old, v)
+                    } else {
+                        _mm256_sub_pd(old, v)
+                    };
+                    _mm256_storeu_pd(at, new);
+                };
+                // the order of `add_force` and `sub_torque`
+                upd(fp.add(i), true, f[l]);
+                upd(fp.add(j), false, f[l]);
+                upd(qp.add(i), false, ti[l]);
+                upd(qp.add(j), false, tj[l]);
+                if OBS {
+                    let mut f4 = [0.0; 4];
+                    _mm256_storeu_pd(f4.as_mut_ptr(), f[l]);
+                    *obs.get_unchecked_mut(k) = PairObs {
+                        f: [f4[0], f4[1], f4[2]],
+                        sliding: slide & (1 << l) != 0,
+                    };
+                }
+            }
+        }
+    }
+
     /// Run staged contacts 0..cnt through the frictional, damped contact law, four at a time:
     /// whole groups only, or all of them when `last`. Returns how many were run (the caller
     /// carries the rest over). Each lane does the scalar loop's operations in its order and the
@@ -838,8 +935,8 @@ mod avx2 {
         last: bool,
         pairs: &mut [Pair],
         obs: &mut [PairObs],
-        force: &mut [V3],
-        torque: &mut [V3],
+        force: &mut [V4],
+        torque: &mut [V4],
     ) -> usize {
         let c = LawScalars::new(inp);
         let vel = inp.vel.as_ptr() as *const f64;
@@ -929,8 +1026,8 @@ mod avx2 {
         inp: &Inputs,
         pairs: &mut [Pair],
         obs: &mut [PairObs],
-        force: &mut [V3],
-        torque: &mut [V3],
+        force: &mut [V4],
+        torque: &mut [V4],
     ) {
         check_32bit(inp, pairs.len(), PAIR_WORDS);
         let bx = inp.bx;
@@ -1082,8 +1179,8 @@ mod avx2 {
         last: bool,
         pairs: &mut [Pair],
         obs: &mut [PairObs],
-        force: &mut [V3],
-        torque: &mut [V3],
+        force: &mut [V4],
+        torque: &mut [V4],
     ) -> usize {
         let c = LawScalars::new(inp);
         let vel = inp.vel.as_ptr() as *const f64;
@@ -1107,7 +1204,6 @@ mod avx2 {
         let abs = |a| _mm512_castsi512_pd(_mm512_andnot_si512(sign, _mm512_castpd_si512(a)));
         let neg = |a| _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(a), sign));
         let g3 = |base: *const f64, idx: __m256i| unsafe { gather3_512(base, idx) };
-        let lanes = |v: __m512d| unsafe { lanes512(v) };
         let shear = unsafe { (pairs.as_ptr() as *const f64).add(SHEAR_WORD) };
         let mut o = 0;
         while o < cnt && (o + 8 <= cnt || last) {
@@ -1131,21 +1227,13 @@ mod avx2 {
                 staged: d0, d1, d2, r2, iz, ri, rj, touch, ii3, jj3, k5;
                 state: vel, omg, shear, LE
             );
-            let (fv, ti, tj, sp) = (
-                tri!(|a| lanes(fv[a])),
-                tri!(|a| lanes(ti[a])),
-                tri!(|a| lanes(tj[a])),
-                tri!(|a| lanes(sp[a])),
-            );
-            // SAFETY: the staged pairs are valid pairs, their i and j valid slots
+            // SAFETY: AVX-512F; the staged pairs are valid pairs, their i and j valid slots
             unsafe {
-                write_back::<8, OBS>(
+                let rows = [rows512(&fv), rows512(&ti), rows512(&tj), rows512(&sp)];
+                write_rows::<OBS>(
                     valid,
                     &st.k[o..o + 8],
-                    &fv,
-                    &ti,
-                    &tj,
-                    &sp,
+                    &rows,
                     u32::from(sliding),
                     pairs,
                     obs,
@@ -1179,8 +1267,8 @@ mod avx2 {
         inp: &Inputs,
         pairs: &mut [Pair],
         obs: &mut [PairObs],
-        force: &mut [V3],
-        torque: &mut [V3],
+        force: &mut [V4],
+        torque: &mut [V4],
     ) {
         check_32bit(inp, pairs.len(), PAIR_DWORDS);
         let bx = inp.bx;

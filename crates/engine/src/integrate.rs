@@ -12,15 +12,15 @@
 //! one. All quantities in scene units (shipped scenes: d = rho_p = k_n = 1).
 
 use crate::state::State;
-use crate::vec3::V3;
+use crate::vec3::{V3, V4};
 
 /// The per-particle arrays of a contiguous range of slots (all slots for one thread).
 pub struct Span<'a> {
     pub pos: &'a mut [V3],
     pub vel: &'a mut [V3],
     pub omega: &'a mut [V3],
-    pub force: &'a mut [V3],
-    pub torque: &'a mut [V3],
+    pub force: &'a mut [V4],
+    pub torque: &'a mut [V4],
     pub mass: &'a [f64],
     pub inv_mass: &'a [f64],
     pub inv_inertia: &'a [f64],
@@ -207,8 +207,8 @@ fn first_half_impl<
         p[1] += dt * v[1];
         p[2] += dt * v[2];
         if ZERO {
-            s.force[i] = [0.0; 3];
-            s.torque[i] = [0.0; 3];
+            s.force[i] = [0.0; 4];
+            s.torque[i] = [0.0; 4];
         }
         let lane = i % 4;
         rmax[lane] = above(rmax[lane], s.radius[i]);
@@ -229,13 +229,13 @@ fn first_half_impl<
 
 /// Zero force and torque of a span (before an evaluation outside a step).
 pub fn zero_span(s: &mut Span) {
-    s.force.fill([0.0; 3]);
-    s.torque.fill([0.0; 3]);
+    s.force.fill([0.0; 4]);
+    s.torque.fill([0.0; 4]);
 }
 
 /// Add another member's force and torque at the slots `at` (ascending, absolute slot numbers
 /// within the span, whose first slot is `lo`) from its whole-length buffers `fb`, `tb`.
-pub fn add_ghosts(s: &mut Span, lo: usize, fb: &[V3], tb: &[V3], at: &[u32]) {
+pub fn add_ghosts(s: &mut Span, lo: usize, fb: &[V4], tb: &[V4], at: &[u32]) {
     for &g in at {
         let g = g as usize;
         let (f, t) = (&mut s.force[g - lo], &mut s.torque[g - lo]);

@@ -22,7 +22,7 @@ use crate::force::{run_kernel, uniform_radius, Inputs, KernelSpec, PairObs};
 use crate::integrate::{self, Span};
 use crate::neighbor::{NeighborList, Pair};
 use crate::state::State;
-use crate::vec3::{norm2, V3};
+use crate::vec3::{norm2, V3, V4};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 pub struct Sim {
@@ -53,11 +53,11 @@ pub struct Sim {
     pool: Option<crate::team::Team>,
     /// Force and torque buffers of team parts 0..threads - 1 (the last part accumulates into
     /// the state), zeroed where needed by the part that accumulates into them.
-    bufs: Vec<(Vec<V3>, Vec<V3>)>,
+    bufs: Vec<(Vec<V4>, Vec<V4>)>,
     /// How the force team splits particles and pairs for the current list.
     plan: TeamPlan,
     /// Scratch: the buffers' data pointers for the current job (no allocation per step).
-    buf_ptrs: Vec<(SyncPtr<V3>, SyncPtr<V3>)>,
+    buf_ptrs: Vec<(SyncPtr<V4>, SyncPtr<V4>)>,
     /// The last step's second half kick is deferred to the next step's first half
     /// ([`Sim::step_deferred`]): velocities and spins are then half a kick behind.
     kick_pending: bool,
@@ -646,7 +646,7 @@ impl Sim {
         self.buf_ptrs.clear();
         for b in &mut self.bufs {
             if b.0.len() != n || b.1.len() != n {
-                *b = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
+                *b = (vec![[0.0; 4]; n], vec![[0.0; 4]; n]);
             }
             self.buf_ptrs
                 .push((SyncPtr(b.0.as_mut_ptr()), SyncPtr(b.1.as_mut_ptr())));
@@ -753,8 +753,8 @@ impl Sim {
             };
             // zeroed here, by the member that accumulates into them (lines it then owns)
             let (lo, hi) = region(k);
-            f[lo..hi].fill([0.0; 3]);
-            t[lo..hi].fill([0.0; 3]);
+            f[lo..hi].fill([0.0; 4]);
+            t[lo..hi].fill([0.0; 4]);
             if let Some(ghosts) = plan.ghosts.get(k) {
                 // the ghosts' lines were written by their owners in this step's first half
                 // (and its buffer entries read by them in the last step's reduction): ask for
@@ -766,8 +766,8 @@ impl Sim {
                 );
                 prefetch_at(&[f.as_ptr(), t.as_ptr()], ghosts, true);
                 for &g in ghosts {
-                    f[g as usize] = [0.0; 3];
-                    t[g as usize] = [0.0; 3];
+                    f[g as usize] = [0.0; 4];
+                    t[g as usize] = [0.0; 4];
                 }
             }
             run_kernel(spec, observe, &inp, pc, oc, f, t);
@@ -953,8 +953,8 @@ struct Raw {
     pos: SyncPtr<V3>,
     vel: SyncPtr<V3>,
     omega: SyncPtr<V3>,
-    force: SyncPtr<V3>,
-    torque: SyncPtr<V3>,
+    force: SyncPtr<V4>,
+    torque: SyncPtr<V4>,
     mass: *const f64,
     inv_mass: *const f64,
     inv_inertia: *const f64,

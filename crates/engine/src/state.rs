@@ -9,7 +9,7 @@
 //! that leaves the engine with a particle's identity (specimens, dumps) goes through
 //! [`State::by_id`] / [`State::slot_of_id`]; sums over particles are order-free in meaning.
 
-use crate::vec3::V3;
+use crate::vec3::{V3, V4};
 
 /// Role of a particle: integrated, or a frozen wall particle moving at a prescribed velocity.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -24,8 +24,9 @@ pub struct State {
     pub pos: Vec<V3>,
     pub vel: Vec<V3>,
     pub omega: Vec<V3>,
-    pub force: Vec<V3>,
-    pub torque: Vec<V3>,
+    /// Force and torque of the last evaluation, padded ([`V4`], fourth lane 0).
+    pub force: Vec<V4>,
+    pub torque: Vec<V4>,
     pub radius: Vec<f64>,
     pub mass: Vec<f64>,
     pub inv_mass: Vec<f64>,
@@ -57,8 +58,8 @@ impl State {
             pos,
             vel,
             omega,
-            force: vec![[0.0; 3]; n],
-            torque: vec![[0.0; 3]; n],
+            force: vec![[0.0; 4]; n],
+            torque: vec![[0.0; 4]; n],
             radius,
             mass: mass.to_vec(),
             inv_mass,

@@ -3,6 +3,12 @@
 
 pub type V3 = [f64; 3];
 
+/// A 3-vector padded to four lanes, the fourth always 0: the force and torque accumulators,
+/// each of which the SIMD force loop adds to with one 256-bit load, operation and store (a
+/// 24-byte stride needs three scalar ones, or a masked store that the next load of the same
+/// entry cannot forward from).
+pub type V4 = [f64; 4];
+
 #[inline(always)]
 pub fn add(a: V3, b: V3) -> V3 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]

@@ -41,10 +41,13 @@ strain = 1.0
 /// Everything a step changes, as bits.
 fn state_bits(s: &Sim) -> Vec<u64> {
     let st = &s.st;
-    let mut v: Vec<u64> = [&st.pos, &st.vel, &st.omega, &st.force, &st.torque]
+    let mut v: Vec<u64> = [&st.pos, &st.vel, &st.omega]
         .iter()
         .flat_map(|a| a.iter().flatten().map(|x| x.to_bits()))
         .collect();
+    for a in [&st.force, &st.torque] {
+        v.extend(a.iter().flatten().map(|x| x.to_bits()));
+    }
     let mut touching: Vec<_> = s.nl.pairs.iter().filter(|p| p.touch).collect();
     touching.sort_by_key(|p| (p.i, p.j));
     v.extend(touching.iter().flat_map(|p| p.shear.map(f64::to_bits)));

@@ -12,7 +12,7 @@ use granshear_engine::force::{run_kernel_with, Inputs, KernelSpec, PairObs};
 use granshear_engine::neighbor::Pair;
 use granshear_engine::prepare::{random_gas, sim_from_specimen};
 use granshear_engine::sim::Sim;
-use granshear_engine::vec3::V3;
+use granshear_engine::vec3::V4;
 use granshear_scene::Scene;
 
 fn sheared_dense(count: usize) -> Sim {
@@ -49,8 +49,8 @@ strain = 1.0
 }
 
 struct Out {
-    force: Vec<V3>,
-    torque: Vec<V3>,
+    force: Vec<V4>,
+    torque: Vec<V4>,
     pairs: Vec<Pair>,
     obs: Vec<PairObs>,
 }
@@ -83,8 +83,8 @@ fn run(
     };
     let mut pairs = pairs.to_vec();
     let mut obs = vec![PairObs::default(); pairs.len()];
-    let mut force = vec![[0.0; 3]; n];
-    let mut torque = vec![[0.0; 3]; n];
+    let mut force = vec![[0.0; 4]; n];
+    let mut torque = vec![[0.0; 4]; n];
     run_kernel_with(
         simd,
         spec,
@@ -104,7 +104,7 @@ fn run(
 }
 
 /// The same bits, or the first particle that differs.
-fn same(a: &[V3], b: &[V3], what: &str) {
+fn same<const K: usize>(a: &[[f64; K]], b: &[[f64; K]], what: &str) {
     assert_eq!(a.len(), b.len());
     if let Some(k) = (0..a.len()).find(|&k| a[k].map(f64::to_bits) != b[k].map(f64::to_bits)) {
         panic!("{what}: particle {k}: scalar {:?}, avx2 {:?}", a[k], b[k]);

@@ -62,11 +62,11 @@ fn copy_on(a: &Sim, threads: usize) -> Sim {
     .unwrap()
 }
 
-fn max_abs(v: &[[f64; 3]]) -> f64 {
+fn max_abs<const K: usize>(v: &[[f64; K]]) -> f64 {
     v.iter().flatten().fold(0.0, |m: f64, x| m.max(x.abs()))
 }
 
-fn max_diff(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+fn max_diff<const K: usize>(a: &[[f64; K]], b: &[[f64; K]]) -> f64 {
     a.iter()
         .flatten()
         .zip(b.iter().flatten())
