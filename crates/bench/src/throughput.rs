@@ -5,7 +5,8 @@
 //! the Debian LAMMPS has no OPENMP package). Both sample the observables at the same steps.
 //! Reported: shear-stage wall time (granshear: the step loop; LAMMPS: `Loop time`), steps/s,
 //! particle-steps/s, and the ratios granshear/LAMMPS(1 process) and granshear/LAMMPS(same count).
-//! The best of `repeat` runs is kept (machine shared with builds; the load average is recorded).
+//! The best of `repeat` runs is kept, the repeats being separate passes over the whole table
+//! (host load here comes in bursts of seconds; the load average is recorded).
 
 use crate::common::{
     load_average, process_cpu_seconds, run_lammps, set_steps, specimen, thread_cpu_seconds,
@@ -60,9 +61,14 @@ pub struct Settings<'a> {
     pub work: &'a Path,
 }
 
-/// Measure every configuration; rows are printed as they come.
+/// Measure every configuration. The repeats are whole passes over the table (every N, thread
+/// count and process count once per pass, granshear and LAMMPS alternating within each N), so
+/// that a burst of load from the host, which lasts seconds here, cannot take all the repeats
+/// of one configuration; the fastest of a configuration's repeats is kept. Every measurement
+/// is printed as it comes.
 pub fn measure(s: &Settings) -> Result<Vec<Row>> {
-    let mut rows = Vec::new();
+    // the scenes and specimens once (prepared, or from the cache)
+    let mut scenes = Vec::new();
     for &n in s.ns {
         let mut scene = s.base.clone();
         scene.name = format!("bench_n{n}");
@@ -73,9 +79,28 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
             .validate("bench scene")
             .with_context(|| format!("bench scene for N = {n}"))?;
         let (sp, _) = specimen(&scene, s.cache)?;
-        for &t in s.threads {
-            let mut best: Option<Row> = None;
-            for _ in 0..s.repeat.max(1) {
+        scenes.push((n, scene, sp));
+    }
+    let mut rows: Vec<Row> = Vec::new();
+    let mut keep = |r: Row| {
+        print_row(&r);
+        match rows
+            .iter_mut()
+            .find(|b| (b.n, b.code, b.workers) == (r.n, r.code, r.workers))
+        {
+            Some(b) if r.seconds < b.seconds => *b = r,
+            Some(_) => {}
+            None => rows.push(r),
+        }
+    };
+    let repeat = s.repeat.max(1);
+    for pass in 0..repeat {
+        if repeat > 1 {
+            eprintln!("pass {} of {repeat}", pass + 1);
+        }
+        for (n, scene, sp) in &scenes {
+            let n = *n;
+            for &t in s.threads {
                 let load = load_average();
                 let cpu = |t: usize| {
                     if t == 1 {
@@ -85,10 +110,10 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
                     }
                 };
                 let c0 = cpu(t);
-                let (samples, meta) = granshear_engine::shear(&scene, &sp, t, false)
+                let (samples, meta) = granshear_engine::shear(scene, sp, t, false)
                     .with_context(|| format!("granshear shear, N = {n}, {t} threads"))?;
                 let cpu_s = cpu(t) - c0;
-                let r = Row {
+                keep(Row {
                     n,
                     code: "granshear",
                     workers: t,
@@ -97,23 +122,14 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
                     cpu_s,
                     load,
                     z_end: samples.last().map(|x| x.z).unwrap_or(f64::NAN),
-                };
-                if best.as_ref().is_none_or(|b| r.seconds < b.seconds) {
-                    best = Some(r);
-                }
+                });
             }
-            let r = best.expect("at least one repeat");
-            print_row(&r);
-            rows.push(r);
-        }
-        if s.lammps {
-            for &p in s.procs {
-                let mut best: Option<Row> = None;
-                for _ in 0..s.repeat.max(1) {
+            if s.lammps {
+                for &p in s.procs {
                     let load = load_average();
                     let dir = s.work.join(format!("lammps-n{n}-np{p}"));
-                    let lt = run_lammps(&scene, &sp, p, &dir)?;
-                    let r = Row {
+                    let lt = run_lammps(scene, sp, p, &dir)?;
+                    keep(Row {
                         n,
                         code: "lammps",
                         workers: p,
@@ -122,14 +138,8 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
                         cpu_s: lt.cpu_s,
                         load,
                         z_end: f64::NAN,
-                    };
-                    if best.as_ref().is_none_or(|b| r.seconds < b.seconds) {
-                        best = Some(r);
-                    }
+                    });
                 }
-                let r = best.expect("at least one repeat");
-                print_row(&r);
-                rows.push(r);
             }
         }
     }
