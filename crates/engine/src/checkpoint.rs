@@ -37,7 +37,7 @@ use crate::boundary::SimBox;
 use crate::contact::{ContactLaw, TangentialLaw};
 use crate::error::EngineError;
 use crate::force::KernelSpec;
-use crate::neighbor::{NeighborList, Pair};
+use crate::neighbor::{Filtering, NeighborList, Pair};
 use crate::sim::Sim;
 use crate::state::State;
 use crate::vec3::V3;
@@ -87,13 +87,8 @@ pub struct LawRecord {
 pub struct OuterRecord {
     pub inner_skin: f64,
     pub pairs: Vec<(u32, u32, [i8; 3])>,
-    pub pos_at_refine: Vec<V3>,
-    pub offset_at_refine: f64,
-    pub l_at_refine: V3,
-    pub dmax_at_refine: f64,
-    pub cutoff_inner: f64,
+    pub filtering: Filtering,
     pub refines: u64,
-    pub keep_boundary: bool,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -189,13 +184,8 @@ impl SimSnapshot {
             outer: nl.two_level().then(|| OuterRecord {
                 inner_skin: nl.inner_skin,
                 pairs: nl.outer.iter().map(|p| (p.i, p.j, p.img)).collect(),
-                pos_at_refine: nl.pos_at_refine.clone(),
-                offset_at_refine: nl.offset_at_refine,
-                l_at_refine: nl.l_at_refine,
-                dmax_at_refine: nl.dmax_at_refine,
-                cutoff_inner: nl.cutoff_inner,
+                filtering: nl.filtering.clone(),
                 refines: nl.refines,
-                keep_boundary: nl.keep_boundary,
             }),
             fric: sim.spec.fric,
             damp: sim.spec.damp,
@@ -264,17 +254,11 @@ impl SimSnapshot {
                 ));
             }
         }
-        if let Some(p) = self
-            .pairs
-            .iter()
-            .find(|p| p.i as usize >= n || p.j as usize >= n || p.i >= p.j)
-        {
-            return Err(bad(
-                "checkpoint neighbour pair",
-                &format!("({}, {})", p.i, p.j),
-                &format!("i < j < {n}"),
-            ));
-        }
+        check_pairs(
+            "checkpoint neighbour pair",
+            self.pairs.iter().map(|p| (p.i, p.j)),
+            n,
+        )?;
         if !(self.dt.is_finite() && self.dt > 0.0) {
             return Err(bad(
                 "checkpoint dt",
@@ -334,38 +318,26 @@ impl SimSnapshot {
         nl.cutoff = self.cutoff;
         nl.builds = self.builds;
         if let Some(o) = &self.outer {
-            if o.pos_at_refine.len() != self.pos.len() && !o.pos_at_refine.is_empty() {
+            if o.filtering.pos.len() != self.pos.len() && !o.filtering.pos.is_empty() {
                 return Err(bad(
                     "checkpoint positions at the inner list's filtering",
-                    &o.pos_at_refine.len().to_string(),
+                    &o.filtering.pos.len().to_string(),
                     &format!("{} (one per particle) or none", self.pos.len()),
                 ));
             }
-            let n = self.pos.len() as u32;
-            if let Some(&(i, j, _)) = o
-                .pairs
-                .iter()
-                .find(|&&(i, j, _)| i >= n || j >= n || i >= j)
-            {
-                return Err(bad(
-                    "checkpoint outer neighbour pair",
-                    &format!("({i}, {j})"),
-                    &format!("i < j < {n}"),
-                ));
-            }
+            check_pairs(
+                "checkpoint outer neighbour pair",
+                o.pairs.iter().map(|&(i, j, _)| (i, j)),
+                self.pos.len(),
+            )?;
             nl.set_inner_skin(o.inner_skin);
             nl.outer = o
                 .pairs
                 .iter()
                 .map(|&(i, j, img)| Pair::fresh(i, j, img))
                 .collect();
-            nl.pos_at_refine = o.pos_at_refine.clone();
-            nl.offset_at_refine = o.offset_at_refine;
-            nl.l_at_refine = o.l_at_refine;
-            nl.dmax_at_refine = o.dmax_at_refine;
-            nl.cutoff_inner = o.cutoff_inner;
+            nl.filtering = o.filtering.clone();
             nl.refines = o.refines;
-            nl.keep_boundary = o.keep_boundary;
             if !nl.two_level() {
                 return Err(bad(
                     "checkpoint inner skin",
@@ -602,6 +574,18 @@ pub fn load<T: serde::de::DeserializeOwned>(
         });
     }
     Ok(None)
+}
+
+/// Every pair (i, j) of `pairs` has i < j < n, or the error names the first that does not.
+fn check_pairs(
+    field: &str,
+    mut pairs: impl Iterator<Item = (u32, u32)>,
+    n: usize,
+) -> Result<(), EngineError> {
+    match pairs.find(|&(i, j)| i as usize >= n || j as usize >= n || i >= j) {
+        Some((i, j)) => Err(bad(field, &format!("({i}, {j})"), &format!("i < j < {n}"))),
+        None => Ok(()),
+    }
 }
 
 fn bad(field: &str, value: &str, allowed: &str) -> EngineError {

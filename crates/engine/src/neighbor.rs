@@ -24,6 +24,7 @@
 use crate::boundary::SimBox;
 use crate::state::State;
 use crate::vec3::{norm2, sub, V3};
+use serde::{Deserialize, Serialize};
 
 /// One neighbour pair with its history. `repr(C)`: the AVX2 force loop reads i, j and the
 /// image-and-touch word at fixed offsets (asserted below) and gathers the spring from them.
@@ -63,6 +64,20 @@ const _: () = {
     assert!(offset_of!(Pair, shear) == 16 && size_of::<Pair>() == 40);
 };
 
+/// The references of a two-level list's last filtering (lengths): the positions, the
+/// Lees-Edwards offset, the box and the largest diameter then, the inner cutoff, and whether
+/// every pair across the sheared boundary was kept (the inner criterion then leaves out the
+/// offset's change, which moves only those pairs). Stored as such in checkpoints.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Filtering {
+    pub pos: Vec<V3>,
+    pub offset: f64,
+    pub l: V3,
+    pub dmax: f64,
+    pub cutoff: f64,
+    pub keep_boundary: bool,
+}
+
 #[derive(Debug, Clone, Default)]
 pub struct NeighborList {
     pub pairs: Vec<Pair>,
@@ -85,18 +100,11 @@ pub struct NeighborList {
     pub builds: u64,
     /// Two levels: the inner skin (length; 0 = one level), the outer list the cell search
     /// found (fresh pairs: no history), and the references of the last filtering into `pairs`
-    /// (positions, offset, box, largest diameter, inner cutoff) with their count.
+    /// with their count.
     pub inner_skin: f64,
     pub outer: Vec<Pair>,
-    pub pos_at_refine: Vec<V3>,
-    pub offset_at_refine: f64,
-    pub l_at_refine: V3,
-    pub dmax_at_refine: f64,
-    pub cutoff_inner: f64,
+    pub filtering: Filtering,
     pub refines: u64,
-    /// The last filtering kept every pair across the Lees-Edwards boundary (a sheared box):
-    /// the inner criterion then leaves out the offset's change, which moves only those pairs.
-    pub keep_boundary: bool,
     /// The outer index of each inner pair (two levels; made by each filtering, or by
     /// [`NeighborList::relink`] for a restored list).
     inner_idx: Vec<u32>,
@@ -149,18 +157,18 @@ impl NeighborList {
 
     /// With two levels: must the inner list be filtered again before the next force
     /// evaluation? `max_disp2` is the largest squared displacement since the last filtering
-    /// (measured against `pos_at_refine`), `max_radius` the largest radius. The criterion of
+    /// (measured against `filtering.pos`), `max_radius` the largest radius. The criterion of
     /// [`NeighborList::rebuild_due`] with the inner skin; in a sheared box without the change
     /// of the offset, as the inner list then holds every pair across the boundary.
     pub fn refine_due(&self, max_disp2: f64, max_radius: f64, bx: &SimBox) -> bool {
         let r = Reference {
-            l: self.l_at_refine,
-            offset: self.offset_at_refine,
-            dmax: self.dmax_at_refine,
-            cutoff: self.cutoff_inner,
+            l: self.filtering.l,
+            offset: self.filtering.offset,
+            dmax: self.filtering.dmax,
+            cutoff: self.filtering.cutoff,
         };
         let mut used = r.used(max_disp2, max_radius, bx);
-        if self.keep_boundary {
+        if self.filtering.keep_boundary {
             used -= (bx.offset - r.offset).abs();
         }
         used >= self.inner_skin
@@ -212,13 +220,13 @@ impl NeighborList {
         }
         self.pairs.truncate(c);
         self.inner_idx.truncate(c);
-        self.pos_at_refine.clear();
-        self.pos_at_refine.extend_from_slice(&st.pos);
-        self.offset_at_refine = bx.offset;
-        self.l_at_refine = bx.l;
-        self.dmax_at_refine = dmax;
-        self.cutoff_inner = rc;
-        self.keep_boundary = keep_boundary;
+        self.filtering.pos.clear();
+        self.filtering.pos.extend_from_slice(&st.pos);
+        self.filtering.offset = bx.offset;
+        self.filtering.l = bx.l;
+        self.filtering.dmax = dmax;
+        self.filtering.cutoff = rc;
+        self.filtering.keep_boundary = keep_boundary;
         self.refines += 1;
     }
 

@@ -369,7 +369,7 @@ impl Sim {
         if !have_ref || self.nl.rebuild_due(m.max_disp2, m.max_radius, &self.bx) {
             ListDue::Build
         } else if self.nl.two_level()
-            && (self.nl.pos_at_refine.len() != self.st.len()
+            && (self.nl.filtering.pos.len() != self.st.len()
                 || self
                     .nl
                     .refine_due(m.max_disp2_refine, m.max_radius, &self.bx))
@@ -385,7 +385,7 @@ impl Sim {
     fn refs(nl: &NeighborList, n: usize, pending: bool) -> integrate::Refs<'_> {
         let build = (nl.pos_at_build.len() == n).then_some(&nl.pos_at_build[..]);
         let refine =
-            (nl.two_level() && nl.pos_at_refine.len() == n).then_some(&nl.pos_at_refine[..]);
+            (nl.two_level() && nl.filtering.pos.len() == n).then_some(&nl.filtering.pos[..]);
         integrate::Refs {
             build,
             refine,
@@ -466,7 +466,7 @@ impl Sim {
         }
         self.nl.pairs.sort_unstable_by_key(|p| (p.i, p.j));
         self.nl.pos_at_build.clear();
-        self.nl.pos_at_refine.clear();
+        self.nl.filtering.pos.clear();
         // the pairs were renumbered: the team's split must be made again
         self.plan.key = None;
     }
@@ -814,12 +814,12 @@ impl Sim {
             p[1] *= s;
             p[2] *= s;
         }
-        for p in self.nl.pos_at_refine.iter_mut() {
+        for p in self.nl.filtering.pos.iter_mut() {
             p[0] *= s;
             p[1] *= s;
             p[2] *= s;
         }
-        self.nl.offset_at_refine *= s;
+        self.nl.filtering.offset *= s;
         self.bx.l = [self.bx.l[0] * s, self.bx.l[1] * s, self.bx.l[2] * s];
         self.bx.offset *= s;
         self.nl.offset_at_build *= s;

@@ -302,8 +302,8 @@ fn verlet_list_is_exactly_the_pairs_within_the_cutoff() {
             let inner: Vec<(u32, u32, [i8; 3])> =
                 s.nl.pairs.iter().map(|p| (p.i, p.j, p.img)).collect();
             // the pairs within the inner cutoff and, in the sheared box, every boundary pair
-            let near = brute_pairs(&s, s.nl.cutoff_inner);
-            assert!(s.nl.keep_boundary);
+            let near = brute_pairs(&s, s.nl.filtering.cutoff);
+            assert!(s.nl.filtering.keep_boundary);
             let want: Vec<(u32, u32, [i8; 3])> = outer
                 .iter()
                 .filter(|p| p.2[2] != 0 || near.contains(p))
@@ -385,15 +385,15 @@ fn inner_list_holds_every_pair_that_can_touch() {
         s.step(false);
         let nl = &s.nl;
         let mut m2 = 0.0f64;
-        for (p, q) in s.st.pos.iter().zip(&nl.pos_at_refine) {
+        for (p, q) in s.st.pos.iter().zip(&nl.filtering.pos) {
             let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
             m2 = m2.max(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
         }
         // in a sheared box the inner list holds every boundary pair and its criterion leaves
         // the offset out (before the first filtering under shear it still counts it)
         let mut used = 2.0 * m2.sqrt();
-        if !nl.keep_boundary {
-            used += (s.bx.offset - nl.offset_at_refine).abs();
+        if !nl.filtering.keep_boundary {
+            used += (s.bx.offset - nl.filtering.offset).abs();
         }
         assert!(
             used < nl.inner_skin,
@@ -401,7 +401,7 @@ fn inner_list_holds_every_pair_that_can_touch() {
             s.step,
             nl.inner_skin
         );
-        let reach = nl.cutoff_inner - used;
+        let reach = nl.filtering.cutoff - used;
         let inner: std::collections::HashSet<(u32, u32, [i8; 3])> =
             nl.pairs.iter().map(|p| (p.i, p.j, p.img)).collect();
         for p in &nl.outer {
@@ -413,7 +413,7 @@ fn inner_list_holds_every_pair_that_can_touch() {
                 a[2] - b[2] - sh[2],
             ];
             let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            if nl.keep_boundary && p.img[2] != 0 {
+            if nl.filtering.keep_boundary && p.img[2] != 0 {
                 assert!(inner.contains(&(p.i, p.j, p.img)), "boundary pair left out");
             } else if r < reach {
                 checked += 1;
@@ -434,7 +434,7 @@ fn inner_list_holds_every_pair_that_can_touch() {
         "{checked} pair checks ({tight} within a tenth of the inner skin of the limit), {} filterings",
         s.nl.refines - refines0
     );
-    assert!(s.nl.refines - refines0 > 5 && tight > 0 && s.nl.keep_boundary);
+    assert!(s.nl.refines - refines0 > 5 && tight > 0 && s.nl.filtering.keep_boundary);
 }
 
 /// Assert two pair lists are equal, naming the first difference (not printing thousands).

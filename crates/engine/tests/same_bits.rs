@@ -4,26 +4,13 @@
 //! forces, torques and springs, bit for bit, as the plain step, here over a sheared run with
 //! list builds, filterings and spatial reorders.
 
+mod common;
+
 use granshear_engine::prepare::{random_gas, sim_from_specimen};
 use granshear_engine::sim::Sim;
-use granshear_scene::Scene;
 
 fn sim(threads: usize, inner_skin: bool) -> Sim {
-    let text = r#"
-name = "bits"
-seed = 5
-[particles]
-count = 1500
-[preparation]
-nu0 = 0.6
-mu0 = 0.3
-nu = 0.6
-gas_temperature = 1e-5
-[shear]
-rate = 1e-2
-strain = 1.0
-"#;
-    let sc = Scene::from_toml_str(text, "bits.toml").unwrap();
+    let sc = common::dense_sheared(1500, 5);
     let gas = random_gas(&sc).unwrap();
     let mut s = sim_from_specimen(&sc, &gas, 0.3, threads).unwrap();
     // the same build and evaluation for both, with or without the inner level

@@ -4,28 +4,14 @@
 //! thread's to round-off (only the order of the sums on ghost particles differs), and the
 //! split really has ghosts to reduce (the particles are in Morton order after a sheared run).
 
+mod common;
+
 use granshear_engine::prepare::{random_gas, sim_from_specimen};
 use granshear_engine::sim::Sim;
 use granshear_scene::Scene;
 
 fn scene(n: usize) -> Scene {
-    let text = format!(
-        r#"
-name = "team"
-seed = 11
-[particles]
-count = {n}
-[preparation]
-nu0 = 0.6
-mu0 = 0.3
-nu = 0.6
-gas_temperature = 1e-5
-[shear]
-rate = 1e-2
-strain = 1.0
-"#
-    );
-    Scene::from_toml_str(&text, "team.toml").unwrap()
+    common::dense_sheared(n, 11)
 }
 
 /// A sheared frictional sim of `n` particles on `threads` threads after `steps` steps,
