@@ -61,6 +61,13 @@ pub struct Observer {
     adj_start: Vec<u32>,
     adj: Vec<u32>,
     stack: Vec<u32>,
+    /// The (i, j) of the pairs that overlap, in pair order (found once, for Z and Z_nr).
+    touching: Vec<(u32, u32)>,
+    /// Particles measured (in the region), and the adjacency fill and contact counts of the
+    /// rattler removal.
+    inr: Vec<bool>,
+    fill: Vec<u32>,
+    left: Vec<u32>,
 }
 
 impl Observer {
@@ -70,9 +77,11 @@ impl Observer {
         let st = &sim.st;
         let n = st.len();
         let lz = sim.bx.l[2];
-        let inr: Vec<bool> = (0..n)
-            .map(|i| (!region.mobile_only || st.mobile[i]) && region.contains(st.pos[i][2]))
-            .collect();
+        let mut inr = std::mem::take(&mut self.inr);
+        inr.clear();
+        inr.extend(
+            (0..n).map(|i| (!region.mobile_only || st.mobile[i]) && region.contains(st.pos[i][2])),
+        );
         let nr = inr.iter().filter(|&&b| b).count();
         let vol = if region.whole {
             sim.bx.volume()
@@ -103,6 +112,7 @@ impl Observer {
         // contacts
         self.count.clear();
         self.count.resize(n, 0);
+        self.touching.clear();
         let mut sc_ = [0.0f64; 6];
         // contact and sliding counts, weighted by the per-atom halves (whole numbers in LE)
         let mut contacts = 0.0f64;
@@ -124,6 +134,7 @@ impl Observer {
             if ov <= 0.0 {
                 continue;
             }
+            self.touching.push((i as u32, j as u32));
             self.count[i] += 1;
             self.count[j] += 1;
             // per-atom halves: weight 1 (both inside), 1/2 (one inside) or 0
@@ -150,7 +161,8 @@ impl Observer {
             .map(|i| self.count[i] as u64)
             .sum();
         let z = if nr > 0 { zsum as f64 / nr as f64 } else { 0.0 };
-        let z_nr = self.rattler_free(sim, &inr);
+        let z_nr = self.rattler_free(n, &inr);
+        self.inr = inr;
         let s: Vec<f64> = (0..6).map(|a| (sk[a] + sc_[a]) / vol / sc.stress).collect();
         let nrf = nr.max(1) as f64;
         Sample {
@@ -179,8 +191,8 @@ impl Observer {
 
     /// Z' of the contact network after recursively removing particles with < 2 contacts,
     /// averaged over the surviving measured particles (0 if none survive). Uses `self.count`.
-    fn rattler_free(&mut self, sim: &Sim, inr: &[bool]) -> f64 {
-        let n = sim.st.len();
+    /// `self.touching` holds the overlapping pairs.
+    fn rattler_free(&mut self, n: usize, inr: &[bool]) -> f64 {
         // adjacency (CSR) of touching pairs
         self.adj_start.clear();
         self.adj_start.resize(n + 1, 0);
@@ -189,28 +201,19 @@ impl Observer {
         }
         self.adj.clear();
         self.adj.resize(self.adj_start[n] as usize, 0);
-        let mut fill: Vec<u32> = self.adj_start[..n].to_vec();
-        let st = &sim.st;
-        for p in &sim.nl.pairs {
-            if !p.touch {
-                continue;
-            }
-            let (i, j) = (p.i as usize, p.j as usize);
-            let s = sim.bx.image_shift(p.img);
-            let d = [
-                st.pos[i][0] - st.pos[j][0] - s[0],
-                st.pos[i][1] - st.pos[j][1] - s[1],
-                st.pos[i][2] - st.pos[j][2] - s[2],
-            ];
-            if st.radius[i] + st.radius[j] - norm2(d).sqrt() <= 0.0 {
-                continue;
-            }
+        let fill = &mut self.fill;
+        fill.clear();
+        fill.extend_from_slice(&self.adj_start[..n]);
+        for &(i, j) in &self.touching {
+            let (i, j) = (i as usize, j as usize);
             self.adj[fill[i] as usize] = j as u32;
             fill[i] += 1;
             self.adj[fill[j] as usize] = i as u32;
             fill[j] += 1;
         }
-        let mut c = self.count.clone();
+        let c = &mut self.left;
+        c.clear();
+        c.extend_from_slice(&self.count);
         self.alive.clear();
         self.alive.resize(n, true);
         self.stack.clear();
