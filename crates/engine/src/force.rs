@@ -317,12 +317,26 @@ mod avx2 {
         std::arch::is_x86_feature_detected!("avx2")
     }
 
-    /// The lanes of a vector, lane 0 first.
+    /// The four lanes' 3-vectors of components `v` as four (x, y, z, 0) rows, lane l in row l
+    /// (a 4 x 4 transpose with a zero column: eight shuffles), for [`write_rows`].
     #[inline(always)]
-    unsafe fn lanes(v: __m256d) -> [f64; 4] {
-        let mut a = [0.0; 4];
-        unsafe { _mm256_storeu_pd(a.as_mut_ptr(), v) };
-        a
+    unsafe fn rows256(v: &[__m256d; 3]) -> [__m256d; 4] {
+        let zero = _mm256_setzero_pd();
+        // (x0, y0, x2, y2), (x1, y1, x3, y3), (z0, 0, z2, 0), (z1, 0, z3, 0)
+        let (a, b) = (
+            _mm256_unpacklo_pd(v[0], v[1]),
+            _mm256_unpackhi_pd(v[0], v[1]),
+        );
+        let (c, d) = (
+            _mm256_unpacklo_pd(v[2], zero),
+            _mm256_unpackhi_pd(v[2], zero),
+        );
+        [
+            _mm256_permute2f128_pd::<0x20>(a, c),
+            _mm256_permute2f128_pd::<0x20>(b, d),
+            _mm256_permute2f128_pd::<0x31>(a, c),
+            _mm256_permute2f128_pd::<0x31>(b, d),
+        ]
     }
 
     /// Components 0, 1, 2 of `base[idx / 3]` for the four lanes of `idx3` (= 3 * index, 32-bit).
@@ -785,24 +799,27 @@ mod avx2 {
         }};
     }
 
-    /// Write `valid` lanes of a law's results back in lane (= pair) order: the spring and
-    /// contact flag of pair `k[l]`, its force and torques added (as the scalar loop adds
-    /// them), and with OBS its observation record (`slide`: bit l set if lane l slides).
-    /// Unchecked indexing: five bounds checks per contact were a tenth of this loop's
-    /// instructions, on indices the contact test has already used.
+    /// Write `valid` lanes of a law's results back in lane (= pair) order, `W` lanes a law
+    /// (four: AVX2, eight: AVX-512), from the results as (x, y, z, 0) rows ([`rows256`],
+    /// [`rows512`]; force, torque on i, torque on j, spring): the spring and contact flag of
+    /// pair `k[l]`, with OBS its observation record (`slide`: bit l set if lane l slides), and
+    /// its force and torques added as the scalar loop adds them, each one 256-bit load,
+    /// operation and store on the padded accumulators ([`V4`]), whose fourth lane stays 0
+    /// (0 + 0, 0 - 0). Each component gets the scalar loop's operation in its order, so the
+    /// bits are the same. Unchecked indexing: five bounds checks per contact were a tenth of
+    /// the loop's instructions, on indices the contact test has already used. Exact-size
+    /// stores, not masked ones: a masked store does not forward to the next load of the same
+    /// entry (2200 steps/s instead of 8500 at N = 2000).
     ///
     /// # Safety
     /// `k[..valid]` are pairs of `pairs` (and with OBS of `obs`), whose i and j are slots of
-    /// `force` and `torque`.
+    /// `force` and `torque`; the CPU must support AVX.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)] // the lanes' results and the kernel's slices
-    unsafe fn write_back<const W: usize, const OBS: bool>(
+    #[allow(clippy::too_many_arguments)] // the rows and the kernel's slices
+    unsafe fn write_rows<const W: usize, const OBS: bool>(
         valid: usize,
         k: &[i32],
-        fv: &[[f64; W]; 3],
-        ti: &[[f64; W]; 3],
-        tj: &[[f64; W]; 3],
-        sp: &[[f64; W]; 3],
+        rows: &[[__m256d; W]; 4],
         slide: u32,
         pairs: &mut [Pair],
         obs: &mut [PairObs],
@@ -810,72 +827,6 @@ mod avx2 {
         torque: &mut [V4],
     ) {
         debug_assert!(valid <= W && valid <= k.len());
-        for l in 0..valid {
-            let k = k[l] as usize;
-            debug_assert!(k < pairs.len() && (!OBS || k < obs.len()));
-            // SAFETY: the caller's contract
-            let p = unsafe { pairs.get_unchecked_mut(k) };
-            p.touch = true;
-            p.shear = [sp[0][l], sp[1][l], sp[2][l]];
-            let (i, j) = (p.i as usize, p.j as usize);
-            debug_assert!(i < force.len() && j < force.len() && force.len() == torque.len());
-            // SAFETY: i and j are slots of both arrays (the caller's contract); i != j
-            let (fi, fj, qi, qj) = unsafe {
-                let (f, q) = (force.as_mut_ptr(), torque.as_mut_ptr());
-                (
-                    &mut *f.add(i),
-                    &mut *f.add(j),
-                    &mut *q.add(i),
-                    &mut *q.add(j),
-                )
-            };
-            // the order of `add_force` and `sub_torque`
-            for a in 0..3 {
-                fi[a] += fv[a][l];
-            }
-            for a in 0..3 {
-                fj[a] -= fv[a][l];
-            }
-            for a in 0..3 {
-                qi[a] -= ti[a][l];
-            }
-            for a in 0..3 {
-                qj[a] -= tj[a][l];
-            }
-            if OBS {
-                let f = [fv[0][l], fv[1][l], fv[2][l]];
-                // SAFETY: the caller's contract
-                unsafe {
-                    *obs.get_unchecked_mut(k) = PairObs {
-                        f,
-                        sliding: slide & (1 << l) != 0,
-                    };
-                }
-            }
-        }
-    }
-
-    /// [`write_back`] for the eight lanes of a 512-bit law, from its results as (x, y, z, 0)
-    /// rows ([`rows512`]; force, torque on i, torque on j, spring): a contact's force and
-    /// torques are each one 256-bit load, operation and store on the padded accumulators
-    /// ([`V4`]), whose fourth lane stays 0 (0 + 0, 0 - 0). Each component gets the scalar
-    /// loop's operation in its order, so the bits are the same.
-    ///
-    /// # Safety
-    /// As [`write_back`], and the CPU must support AVX-512F and AVX-512VL.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)] // the rows and the kernel's slices
-    unsafe fn write_rows<const OBS: bool>(
-        valid: usize,
-        k: &[i32],
-        rows: &[[__m256d; 8]; 4],
-        slide: u32,
-        pairs: &mut [Pair],
-        obs: &mut [PairObs],
-        force: &mut [V4],
-        torque: &mut [V4],
-    ) {
-        debug_assert!(valid <= 8 && valid <= k.len());
         let [f, ti, tj, sp] = rows;
         let (fp, qp) = (force.as_mut_ptr(), torque.as_mut_ptr());
         let base = pairs.as_mut_ptr();
@@ -956,7 +907,6 @@ mod avx2 {
         let abs = |a| _mm256_andnot_pd(sign, a);
         let neg = |a| _mm256_xor_pd(a, sign);
         let g3 = |base: *const f64, idx: __m128i| unsafe { gather3(base, idx) };
-        let lanes = |v: __m256d| unsafe { lanes(v) };
         let shear = unsafe { (pairs.as_ptr() as *const f64).add(SHEAR_WORD) };
         let mut o = 0;
         while o < cnt && (o + 4 <= cnt || last) {
@@ -984,21 +934,13 @@ mod avx2 {
                 state: vel, omg, shear, LE
             );
             let slide = _mm256_movemask_pd(sliding) as u32;
-            let (fv, ti, tj, sp) = (
-                tri!(|a| lanes(fv[a])),
-                tri!(|a| lanes(ti[a])),
-                tri!(|a| lanes(tj[a])),
-                tri!(|a| lanes(sp[a])),
-            );
-            // SAFETY: the staged pairs are valid pairs, their i and j valid slots
+            // SAFETY: AVX2; the staged pairs are valid pairs, their i and j valid slots
             unsafe {
-                write_back::<4, OBS>(
+                let rows = [rows256(&fv), rows256(&ti), rows256(&tj), rows256(&sp)];
+                write_rows::<4, OBS>(
                     valid,
                     &st.k[o..o + 4],
-                    &fv,
-                    &ti,
-                    &tj,
-                    &sp,
+                    &rows,
                     slide,
                     pairs,
                     obs,
@@ -1230,7 +1172,7 @@ mod avx2 {
             // SAFETY: AVX-512F; the staged pairs are valid pairs, their i and j valid slots
             unsafe {
                 let rows = [rows512(&fv), rows512(&ti), rows512(&tj), rows512(&sp)];
-                write_rows::<OBS>(
+                write_rows::<8, OBS>(
                     valid,
                     &st.k[o..o + 8],
                     &rows,
