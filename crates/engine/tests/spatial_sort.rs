@@ -6,6 +6,8 @@
 
 #![allow(clippy::needless_range_loop)]
 
+mod common;
+
 use granshear_engine::checkpoint::{self, SimSnapshot};
 use granshear_engine::observe::{Observer, Region};
 use granshear_engine::prepare::{random_gas, sim_from_specimen, specimen_from_sim};
@@ -14,23 +16,7 @@ use granshear_scene::Scene;
 use granshear_series::specimen::Specimen;
 
 fn scene(n: usize) -> Scene {
-    let text = format!(
-        r#"
-name = "sort"
-seed = 5
-[particles]
-count = {n}
-[preparation]
-nu0 = 0.58
-mu0 = 0.0
-nu = 0.58
-gas_temperature = 1e-5
-[shear]
-rate = 1e-2
-strain = 1.0
-"#
-    );
-    Scene::from_toml_str(&text, "sort.toml").unwrap()
+    common::sheared(n, 5, 0.58, 0.0)
 }
 
 /// A sheared frictional sim from `gas`, reordering at every list build (`sort`) or never.
