@@ -78,9 +78,6 @@ pub struct LawRecord {
     pub project: bool,
 }
 
-/// Everything of a [`Sim`] that its next step reads, in scene units. Scratch space (cell lists,
-/// per-thread force buffers, per-pair observation records) is not stored: it is overwritten
-/// before it is read.
 /// The outer level of a two-level neighbour list: its pairs (no history: the inner list in
 /// [`SimSnapshot::pairs`] holds it) and the references of the last filtering.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -91,6 +88,9 @@ pub struct OuterRecord {
     pub refines: u64,
 }
 
+/// Everything of a [`Sim`] that its next step reads, in scene units. Scratch space (cell lists,
+/// per-thread force buffers, per-pair observation records) is not stored: it is overwritten
+/// before it is read.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimSnapshot {
     pub pos: Vec<V3>,
@@ -259,6 +259,20 @@ impl SimSnapshot {
             self.pairs.iter().map(|p| (p.i, p.j)),
             n,
         )?;
+        if let Some(o) = &self.outer {
+            if o.filtering.pos.len() != n && !o.filtering.pos.is_empty() {
+                return Err(bad(
+                    "checkpoint positions at the inner list's filtering",
+                    &o.filtering.pos.len().to_string(),
+                    &format!("{n} (one per particle) or none"),
+                ));
+            }
+            check_pairs(
+                "checkpoint outer neighbour pair",
+                o.pairs.iter().map(|&(i, j, _)| (i, j)),
+                n,
+            )?;
+        }
         if !(self.dt.is_finite() && self.dt > 0.0) {
             return Err(bad(
                 "checkpoint dt",
@@ -318,18 +332,6 @@ impl SimSnapshot {
         nl.cutoff = self.cutoff;
         nl.builds = self.builds;
         if let Some(o) = &self.outer {
-            if o.filtering.pos.len() != self.pos.len() && !o.filtering.pos.is_empty() {
-                return Err(bad(
-                    "checkpoint positions at the inner list's filtering",
-                    &o.filtering.pos.len().to_string(),
-                    &format!("{} (one per particle) or none", self.pos.len()),
-                ));
-            }
-            check_pairs(
-                "checkpoint outer neighbour pair",
-                o.pairs.iter().map(|&(i, j, _)| (i, j)),
-                self.pos.len(),
-            )?;
             nl.set_inner_skin(o.inner_skin);
             nl.outer = o
                 .pairs

@@ -148,7 +148,7 @@ impl NeighborList {
     pub fn rebuild_due(&self, max_disp2: f64, max_radius: f64, bx: &SimBox) -> bool {
         let r = Reference {
             l: self.l_at_build,
-            offset: self.offset_at_build,
+            offset: Some(self.offset_at_build),
             dmax: self.dmax_at_build,
             cutoff: self.cutoff,
         };
@@ -161,17 +161,14 @@ impl NeighborList {
     /// [`NeighborList::rebuild_due`] with the inner skin; in a sheared box without the change
     /// of the offset, as the inner list then holds every pair across the boundary.
     pub fn refine_due(&self, max_disp2: f64, max_radius: f64, bx: &SimBox) -> bool {
+        let f = &self.filtering;
         let r = Reference {
-            l: self.filtering.l,
-            offset: self.filtering.offset,
-            dmax: self.filtering.dmax,
-            cutoff: self.filtering.cutoff,
+            l: f.l,
+            offset: (!f.keep_boundary).then_some(f.offset),
+            dmax: f.dmax,
+            cutoff: f.cutoff,
         };
-        let mut used = r.used(max_disp2, max_radius, bx);
-        if self.filtering.keep_boundary {
-            used -= (bx.offset - r.offset).abs();
-        }
-        used >= self.inner_skin
+        r.used(max_disp2, max_radius, bx) >= self.inner_skin
     }
 
     /// Filter the outer list into `pairs` at the current positions (pairs within d_max + inner
@@ -452,11 +449,12 @@ impl NeighborList {
     }
 }
 
-/// What a list's validity is measured against: the box, the Lees-Edwards offset and the
-/// largest diameter when it was made, and its cutoff (lengths).
+/// What a list's validity is measured against: the box, the Lees-Edwards offset (None: the
+/// offset moves no pair the list can miss) and the largest diameter when it was made, and its
+/// cutoff (lengths).
 struct Reference {
     l: V3,
-    offset: f64,
+    offset: Option<f64>,
     dmax: f64,
     cutoff: f64,
 }
@@ -470,8 +468,8 @@ impl Reference {
             .max(1.0 - bx.l[2] / self.l[2])
             .max(0.0);
         let grow = (2.0 * max_radius - self.dmax).max(0.0);
-        let used =
-            2.0 * max_disp2.sqrt() + (bx.offset - self.offset).abs() + grow + shrink * self.cutoff;
+        let moved = self.offset.map_or(0.0, |o| (bx.offset - o).abs());
+        let used = 2.0 * max_disp2.sqrt() + moved + grow + shrink * self.cutoff;
         if used.is_finite() {
             used
         } else {

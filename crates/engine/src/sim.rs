@@ -349,23 +349,27 @@ impl Sim {
         self.momentum_jump += jump;
         self.bx.offset = self.bx.offset.rem_euclid(self.bx.l[0]);
         self.nl.build(&self.st, &self.bx);
-        let np = self.nl.pairs.len();
-        if self.obs.len() < np {
-            self.obs.resize(np, PairObs::default());
-        }
+        self.fit_obs();
     }
 
     /// Filter the outer list into the inner one (two-level lists; no wrap, no reorder).
     fn refine(&mut self) {
         self.nl.refine(&self.st, &self.bx);
+        self.fit_obs();
+    }
+
+    /// An observation record for every pair of the (new) list.
+    fn fit_obs(&mut self) {
         let np = self.nl.pairs.len();
         if self.obs.len() < np {
             self.obs.resize(np, PairObs::default());
         }
     }
 
-    /// What the list needs before the next force evaluation, from the first half's maxima.
-    fn list_due(&self, have_ref: bool, m: &integrate::Moved) -> ListDue {
+    /// What the list needs before the next force evaluation, from the first half's maxima
+    /// (a build when there is no build reference to measure against).
+    fn list_due(&self, m: &integrate::Moved) -> ListDue {
+        let have_ref = self.nl.pos_at_build.len() == self.st.len();
         if !have_ref || self.nl.rebuild_due(m.max_disp2, m.max_radius, &self.bx) {
             ListDue::Build
         } else if self.nl.two_level()
@@ -534,11 +538,9 @@ impl Sim {
                 self.team_job(false, observe, true, !defer);
             }
         } else {
-            let n = self.st.len();
-            let have_ref = self.nl.pos_at_build.len() == n;
-            let refs = Self::refs(&self.nl, n, self.kick_pending);
+            let refs = Self::refs(&self.nl, self.st.len(), self.kick_pending);
             let m = integrate::first_half_span(&mut Span::all(&mut self.st), self.dt, spin, refs);
-            let due = self.list_due(have_ref, &m);
+            let due = self.list_due(&m);
             self.update_list(due);
             self.evaluate_serial(observe, true);
             if !defer {
@@ -652,7 +654,6 @@ impl Sim {
                 .push((SyncPtr(b.0.as_mut_ptr()), SyncPtr(b.1.as_mut_ptr())));
         }
         let st = &mut self.st;
-        let have_ref = self.nl.pos_at_build.len() == n;
         let raw_parts = Raw {
             pos: SyncPtr(st.pos.as_mut_ptr()),
             vel: SyncPtr(st.vel.as_mut_ptr()),
@@ -717,7 +718,7 @@ impl Sim {
                 m.max_radius = m.max_radius.max(get(&s.1));
                 m.max_disp2_refine = m.max_disp2_refine.max(get(&s.2));
             }
-            let due = self.list_due(have_ref, &m);
+            let due = self.list_due(&m);
             if due != ListDue::Nothing {
                 return Some(due);
             }
@@ -804,20 +805,17 @@ impl Sim {
     /// Affine isotropic rescale of box and positions by `s` (< 1 compresses); velocities are
     /// peculiar and left unchanged.
     pub fn scale_box(&mut self, s: f64) {
-        for p in self.st.pos.iter_mut() {
-            p[0] *= s;
-            p[1] *= s;
-            p[2] *= s;
-        }
-        for p in self.nl.pos_at_build.iter_mut() {
-            p[0] *= s;
-            p[1] *= s;
-            p[2] *= s;
-        }
-        for p in self.nl.filtering.pos.iter_mut() {
-            p[0] *= s;
-            p[1] *= s;
-            p[2] *= s;
+        // the positions and the lists' reference positions alike
+        for a in [
+            &mut self.st.pos,
+            &mut self.nl.pos_at_build,
+            &mut self.nl.filtering.pos,
+        ] {
+            for p in a.iter_mut() {
+                p[0] *= s;
+                p[1] *= s;
+                p[2] *= s;
+            }
         }
         self.nl.filtering.offset *= s;
         self.bx.l = [self.bx.l[0] * s, self.bx.l[1] * s, self.bx.l[2] * s];
