@@ -228,14 +228,7 @@ fn verlet_list_misses_no_contact_in_a_sheared_fluid() {
             s.nl.pairs
                 .iter()
                 .filter(|p| {
-                    let sh = s.bx.image_shift(p.img);
-                    let (a, b) = (s.st.pos[p.i as usize], s.st.pos[p.j as usize]);
-                    let dv = [
-                        a[0] - b[0] - sh[0],
-                        a[1] - b[1] - sh[1],
-                        a[2] - b[2] - sh[2],
-                    ];
-                    let r = (dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2]).sqrt();
+                    let r = dist2(&s, p.i as usize, p.j as usize, p.img).sqrt();
                     r < s.st.radius[p.i as usize] + s.st.radius[p.j as usize]
                 })
                 .map(|p| (p.i, p.j))
@@ -349,14 +342,7 @@ fn brute_pairs(s: &Sim, rc: f64) -> Vec<(u32, u32, [i8; 3])> {
                 for iy in -1i8..=1 {
                     for iz in -1i8..=1 {
                         let img = [ix, iy, iz];
-                        let sh = s.bx.image_shift(img);
-                        let (a, b) = (s.st.pos[i], s.st.pos[j]);
-                        let d = [
-                            a[0] - b[0] - sh[0],
-                            a[1] - b[1] - sh[1],
-                            a[2] - b[2] - sh[2],
-                        ];
-                        if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < rc2 {
+                        if dist2(s, i, j, img) < rc2 {
                             brute.push((i as u32, j as u32, img));
                         }
                     }
@@ -405,14 +391,7 @@ fn inner_list_holds_every_pair_that_can_touch() {
         let inner: std::collections::HashSet<(u32, u32, [i8; 3])> =
             nl.pairs.iter().map(|p| (p.i, p.j, p.img)).collect();
         for p in &nl.outer {
-            let sh = s.bx.image_shift(p.img);
-            let (a, b) = (s.st.pos[p.i as usize], s.st.pos[p.j as usize]);
-            let d = [
-                a[0] - b[0] - sh[0],
-                a[1] - b[1] - sh[1],
-                a[2] - b[2] - sh[2],
-            ];
-            let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            let r = dist2(&s, p.i as usize, p.j as usize, p.img).sqrt();
             if nl.filtering.keep_boundary && p.img[2] != 0 {
                 assert!(inner.contains(&(p.i, p.j, p.img)), "boundary pair left out");
             } else if r < reach {
@@ -443,4 +422,16 @@ fn same_pairs(got: &[(u32, u32, [i8; 3])], want: &[(u32, u32, [i8; 3])], what: &
         panic!("{what}: entry {k} is {:?}, expected {:?}", got[k], want[k]);
     }
     assert_eq!(got.len(), want.len(), "{what}: list lengths");
+}
+
+/// |x_i - x_j - shift of j's image|^2, the list's own separation formula.
+fn dist2(s: &Sim, i: usize, j: usize, img: [i8; 3]) -> f64 {
+    let sh = s.bx.image_shift(img);
+    let (a, b) = (s.st.pos[i], s.st.pos[j]);
+    let d = [
+        a[0] - b[0] - sh[0],
+        a[1] - b[1] - sh[1],
+        a[2] - b[2] - sh[2],
+    ];
+    d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
 }
