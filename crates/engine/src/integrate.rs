@@ -14,6 +14,9 @@
 use crate::state::State;
 use crate::vec3::{V3, V4};
 
+#[cfg(target_arch = "x86_64")]
+mod avx512;
+
 /// The per-particle arrays of a contiguous range of slots (all slots for one thread).
 pub struct Span<'a> {
     pub pos: &'a mut [V3],
@@ -164,9 +167,82 @@ fn above(m: f64, x: f64) -> f64 {
     }
 }
 
+/// The running maxima of the first half: four lanes each (slot i goes to lane i % 4),
+/// combined at the end: max is exact and order-free (NaN is skipped either way), so this is
+/// the one-chain result, without a chain of dependent max operations through every particle.
+#[derive(Default)]
+struct Maxima {
+    m2: [f64; 4],
+    m2r: [f64; 4],
+    rmax: [f64; 4],
+}
+
+impl Maxima {
+    fn moved(&self) -> Moved {
+        let all = |m: [f64; 4]| m[0].max(m[1]).max(m[2].max(m[3]));
+        Moved {
+            max_disp2: all(self.m2),
+            max_disp2_refine: all(self.m2r),
+            max_radius: all(self.rmax),
+        }
+    }
+}
+
+/// The first half of slot `i` of a trimmed span (see [`first_half_impl`]): its deferred kick
+/// (`PEND`), kick, drift, zeroing (`ZERO`) and displacements against `q` (`REF`) and `r`
+/// (`REF2`), folded into the running maxima.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)] // the span, the step and the references of one slot
+fn first_half_one<
+    const SPIN: bool,
+    const REF: bool,
+    const REF2: bool,
+    const ZERO: bool,
+    const PEND: bool,
+>(
+    s: &mut Span,
+    i: usize,
+    dt: f64,
+    q: &[V3],
+    r: &[V3],
+    mx: &mut Maxima,
+) {
+    let h = 0.5 * dt;
+    let disp2 = |p: V3, q: V3| {
+        let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+        d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+    };
+    if s.mobile[i] {
+        if PEND {
+            // the last step's second half, then this step's first: two roundings, as in
+            // two passes
+            half_kick(s, i, h, SPIN);
+        }
+        half_kick(s, i, h, SPIN);
+    }
+    let v = s.vel[i];
+    let p = &mut s.pos[i];
+    p[0] += dt * v[0];
+    p[1] += dt * v[1];
+    p[2] += dt * v[2];
+    if ZERO {
+        s.force[i] = [0.0; 4];
+        s.torque[i] = [0.0; 4];
+    }
+    let lane = i % 4;
+    mx.rmax[lane] = above(mx.rmax[lane], s.radius[i]);
+    if REF {
+        mx.m2[lane] = above(mx.m2[lane], disp2(s.pos[i], q[i]));
+    }
+    if REF2 {
+        mx.m2r[lane] = above(mx.m2r[lane], disp2(s.pos[i], r[i]));
+    }
+}
+
 /// [`first_half_span`] for a trimmed span, monomorphised over spins and the displacement
 /// measurements (`REF`: `q` holds the build positions of the span; `REF2`: `r` the positions
-/// of the last filtering of a two-level list) and the deferred kick (`PEND`).
+/// of the last filtering of a two-level list) and the deferred kick (`PEND`). Eight slots at a
+/// time in AVX-512 vectors where the CPU has it ([`avx512`], the same bits).
 #[inline(always)]
 fn first_half_impl<
     const SPIN: bool,
@@ -180,51 +256,33 @@ fn first_half_impl<
     q: &[V3],
     r: &[V3],
 ) -> Moved {
-    let h = 0.5 * dt;
-    // Four running maxima each (slot i goes to lane i % 4), combined at the end: max is exact
-    // and order-free (NaN is skipped either way), so this is the one-chain result, without a
-    // chain of dependent max operations through every particle.
-    let mut m2 = [0.0f64; 4];
-    let mut m2r = [0.0f64; 4];
-    let mut rmax = [0.0f64; 4];
-    let n = s.pos.len();
-    let disp2 = |p: V3, q: V3| {
-        let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-        d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-    };
-    for i in 0..n {
-        if s.mobile[i] {
-            if PEND {
-                // the last step's second half, then this step's first: two roundings, as in
-                // two passes
-                half_kick(s, i, h, SPIN);
-            }
-            half_kick(s, i, h, SPIN);
-        }
-        let v = s.vel[i];
-        let p = &mut s.pos[i];
-        p[0] += dt * v[0];
-        p[1] += dt * v[1];
-        p[2] += dt * v[2];
-        if ZERO {
-            s.force[i] = [0.0; 4];
-            s.torque[i] = [0.0; 4];
-        }
-        let lane = i % 4;
-        rmax[lane] = above(rmax[lane], s.radius[i]);
-        if REF {
-            m2[lane] = above(m2[lane], disp2(s.pos[i], q[i]));
-        }
-        if REF2 {
-            m2r[lane] = above(m2r[lane], disp2(s.pos[i], r[i]));
-        }
+    #[cfg(target_arch = "x86_64")]
+    if crate::force::simd_level() >= 2 {
+        // SAFETY: AVX-512F is available (simd_level 2); the span is trimmed, q and r (when
+        // used) hold its slots
+        return unsafe { avx512::first_half::<SPIN, REF, REF2, ZERO, PEND>(s, dt, q, r) };
     }
-    let all = |m: [f64; 4]| m[0].max(m[1]).max(m[2].max(m[3]));
-    Moved {
-        max_disp2: all(m2),
-        max_disp2_refine: all(m2r),
-        max_radius: all(rmax),
+    first_half_scalar::<SPIN, REF, REF2, ZERO, PEND>(s, dt, q, r)
+}
+
+/// [`first_half_impl`] one slot at a time (no AVX-512, or `GRANSHEAR_SIMD` below 2).
+fn first_half_scalar<
+    const SPIN: bool,
+    const REF: bool,
+    const REF2: bool,
+    const ZERO: bool,
+    const PEND: bool,
+>(
+    s: &mut Span,
+    dt: f64,
+    q: &[V3],
+    r: &[V3],
+) -> Moved {
+    let mut mx = Maxima::default();
+    for i in 0..s.pos.len() {
+        first_half_one::<SPIN, REF, REF2, ZERO, PEND>(s, i, dt, q, r, &mut mx);
     }
+    mx.moved()
 }
 
 /// Zero force and torque of a span (before an evaluation outside a step).

@@ -1,0 +1,381 @@
+//! The first half of a step ([`super::first_half_impl`]) eight slots at a time in 512-bit
+//! vectors. Eight slots' `[f64; 3]` entries are 24 contiguous f64, three vectors, so
+//! positions, velocities, spins and the references load and store whole; the padded force
+//! and torque rows ([`V4`]) are compacted to the same layout by two-source permutes, and the
+//! per-slot factors (dt/2 / m, dt/2 / I) are repeated three times each by one permute per
+//! vector. Every component gets the scalar loop's operations in its order (products, then
+//! sums; no fused multiply-add), so the bits are the scalar loop's. A block of eight with a
+//! slot that does not move (a wall particle), and the last `n % 8` slots, go through the
+//! scalar body.
+//!
+//! The squared displacement |x - x_ref|^2 of a slot is (dx^2 + dy^2) + dz^2: in the
+//! component layout, lane 3 s of the squares plus the squares shifted down by one and by
+//! two lanes (across the three vectors, `valignq`). Only the lanes where a slot starts enter
+//! the running maxima (masked maxima); `maxpd` keeps its second operand when the first is
+//! NaN, as [`super::above`] does.
+
+use super::{first_half_one, Maxima, Moved, Span};
+use crate::vec3::{V3, V4};
+use std::arch::x86_64::*;
+
+/// Eight `true` bytes: a block of eight slots that all move.
+const ALL_MOBILE: u64 = 0x0101_0101_0101_0101;
+
+/// The three vectors of eight slots' 3-vectors from `p` (24 f64).
+#[inline(always)]
+unsafe fn load3(p: *const f64) -> [__m512d; 3] {
+    unsafe {
+        [
+            _mm512_loadu_pd(p),
+            _mm512_loadu_pd(p.add(8)),
+            _mm512_loadu_pd(p.add(16)),
+        ]
+    }
+}
+
+#[inline(always)]
+unsafe fn store3(p: *mut f64, v: &[__m512d; 3]) {
+    unsafe {
+        _mm512_storeu_pd(p, v[0]);
+        _mm512_storeu_pd(p.add(8), v[1]);
+        _mm512_storeu_pd(p.add(16), v[2]);
+    }
+}
+
+/// Eight padded rows (x, y, z, 0) from `p` (32 f64) as 24 components in slot order.
+#[inline(always)]
+unsafe fn load_rows(p: *const f64, idx: &[__m512i; 3]) -> [__m512d; 3] {
+    unsafe {
+        let r: [__m512d; 4] = [
+            _mm512_loadu_pd(p),
+            _mm512_loadu_pd(p.add(8)),
+            _mm512_loadu_pd(p.add(16)),
+            _mm512_loadu_pd(p.add(24)),
+        ];
+        [
+            _mm512_permutex2var_pd(r[0], idx[0], r[1]),
+            _mm512_permutex2var_pd(r[1], idx[1], r[2]),
+            _mm512_permutex2var_pd(r[2], idx[2], r[3]),
+        ]
+    }
+}
+
+/// Eight per-slot values repeated three times each, in the component layout.
+#[inline(always)]
+unsafe fn repeat3(a: __m512d, idx: &[__m512i; 3]) -> [__m512d; 3] {
+    unsafe {
+        [
+            _mm512_permutexvar_pd(idx[0], a),
+            _mm512_permutexvar_pd(idx[1], a),
+            _mm512_permutexvar_pd(idx[2], a),
+        ]
+    }
+}
+
+/// v + a f, once or (PEND) twice, component-wise.
+#[inline(always)]
+unsafe fn kick<const PEND: bool>(v: &mut [__m512d; 3], a: &[__m512d; 3], f: &[__m512d; 3]) {
+    for c in 0..3 {
+        unsafe {
+            let af = _mm512_mul_pd(a[c], f[c]);
+            if PEND {
+                v[c] = _mm512_add_pd(v[c], af);
+            }
+            v[c] = _mm512_add_pd(v[c], af);
+        }
+    }
+}
+
+/// Fold eight slots' squared displacements between `p` and the reference at `q` into the
+/// three running maxima (one per vector of components).
+#[inline(always)]
+unsafe fn fold_disp2(acc: &mut [__m512d; 3], p: &[__m512d; 3], q: *const f64) {
+    unsafe {
+        let q = load3(q);
+        let (d0, d1, d2) = (
+            _mm512_sub_pd(p[0], q[0]),
+            _mm512_sub_pd(p[1], q[1]),
+            _mm512_sub_pd(p[2], q[2]),
+        );
+        let s = [
+            _mm512_mul_pd(d0, d0),
+            _mm512_mul_pd(d1, d1),
+            _mm512_mul_pd(d2, d2),
+        ];
+        let si = |v: __m512d| _mm512_castpd_si512(v);
+        let pd = |v: __m512i| _mm512_castsi512_pd(v);
+        // component lanes down by one and two, across the vectors
+        let (a1, a2) = (
+            pd(_mm512_alignr_epi64::<1>(si(s[1]), si(s[0]))),
+            pd(_mm512_alignr_epi64::<2>(si(s[1]), si(s[0]))),
+        );
+        let (b1, b2) = (
+            pd(_mm512_alignr_epi64::<1>(si(s[2]), si(s[1]))),
+            pd(_mm512_alignr_epi64::<2>(si(s[2]), si(s[1]))),
+        );
+        let (c1, c2) = (
+            pd(_mm512_alignr_epi64::<1>(si(s[2]), si(s[2]))),
+            pd(_mm512_alignr_epi64::<2>(si(s[2]), si(s[2]))),
+        );
+        let sum0 = _mm512_add_pd(_mm512_add_pd(s[0], a1), a2);
+        let sum1 = _mm512_add_pd(_mm512_add_pd(s[1], b1), b2);
+        let sum2 = _mm512_add_pd(_mm512_add_pd(s[2], c1), c2);
+        // slots start at components 0, 3, 6 | 9, 12, 15 | 18, 21
+        acc[0] = _mm512_mask_max_pd(acc[0], 0b0100_1001, sum0, acc[0]);
+        acc[1] = _mm512_mask_max_pd(acc[1], 0b1001_0010, sum1, acc[1]);
+        acc[2] = _mm512_mask_max_pd(acc[2], 0b0010_0100, sum2, acc[2]);
+    }
+}
+
+/// The largest lane of three accumulators of non-NaN values.
+#[inline(always)]
+unsafe fn max_of(acc: &[__m512d; 3]) -> f64 {
+    unsafe { _mm512_reduce_max_pd(_mm512_max_pd(_mm512_max_pd(acc[0], acc[1]), acc[2])) }
+}
+
+/// [`super::first_half_impl`] with AVX-512F.
+///
+/// # Safety
+/// The CPU must support AVX-512F; `s` is trimmed (every array as long as `pos`); `q` (with
+/// REF) and `r` (with REF2) hold at least as many entries.
+#[target_feature(enable = "avx512f")]
+pub unsafe fn first_half<
+    const SPIN: bool,
+    const REF: bool,
+    const REF2: bool,
+    const ZERO: bool,
+    const PEND: bool,
+>(
+    s: &mut Span,
+    dt: f64,
+    q: &[V3],
+    r: &[V3],
+) -> Moved {
+    let n = s.pos.len();
+    assert!(
+        s.vel.len() == n
+            && s.omega.len() == n
+            && s.force.len() == n
+            && s.torque.len() == n
+            && s.inv_mass.len() == n
+            && s.inv_inertia.len() == n
+            && s.radius.len() == n
+            && s.mobile.len() == n
+            && (!REF || q.len() >= n)
+            && (!REF2 || r.len() >= n)
+    );
+    let _: () = assert!(size_of::<V3>() == 24 && size_of::<V4>() == 32);
+    let (h, dtv) = (_mm512_set1_pd(0.5 * dt), _mm512_set1_pd(dt));
+    let ix = |a: [i64; 8]| _mm512_loadu_si512(a.as_ptr() as *const __m512i);
+    let rows = [
+        ix([0, 1, 2, 4, 5, 6, 8, 9]),
+        ix([2, 4, 5, 6, 8, 9, 10, 12]),
+        ix([5, 6, 8, 9, 10, 12, 13, 14]),
+    ];
+    let rep = [
+        ix([0, 0, 0, 1, 1, 1, 2, 2]),
+        ix([2, 3, 3, 3, 4, 4, 4, 5]),
+        ix([5, 5, 6, 6, 6, 7, 7, 7]),
+    ];
+    let zero = _mm512_setzero_pd();
+    let (mut m2, mut m2r, mut rmax) = ([zero; 3], [zero; 3], zero);
+    let mut mx = Maxima::default();
+    let main = n - n % 8;
+    let mut i = 0;
+    while i < main {
+        let moving = u64::from_ne_bytes(
+            // SAFETY: eight bools of slots i..i + 8 < n, each one byte 0 or 1
+            unsafe { (s.mobile.as_ptr().add(i) as *const [u8; 8]).read_unaligned() },
+        );
+        if moving != ALL_MOBILE {
+            for k in i..i + 8 {
+                first_half_one::<SPIN, REF, REF2, ZERO, PEND>(s, k, dt, q, r, &mut mx);
+            }
+            i += 8;
+            continue;
+        }
+        // SAFETY: slots i..i + 8 of arrays of length n (asserted), 3 or 4 f64 each
+        unsafe {
+            let at3 = |p: *const V3| (p as *const f64).add(3 * i);
+            let at4 = |p: *const V4| (p as *const f64).add(4 * i);
+            let vp = s.vel.as_mut_ptr() as *mut f64;
+            let mut v = load3(at3(vp as *const V3));
+            let a = repeat3(
+                _mm512_mul_pd(_mm512_loadu_pd(s.inv_mass.as_ptr().add(i)), h),
+                &rep,
+            );
+            kick::<PEND>(&mut v, &a, &load_rows(at4(s.force.as_ptr()), &rows));
+            store3(vp.add(3 * i), &v);
+            if SPIN {
+                let wp = s.omega.as_mut_ptr() as *mut f64;
+                let mut w = load3(at3(wp as *const V3));
+                let b = repeat3(
+                    _mm512_mul_pd(_mm512_loadu_pd(s.inv_inertia.as_ptr().add(i)), h),
+                    &rep,
+                );
+                kick::<PEND>(&mut w, &b, &load_rows(at4(s.torque.as_ptr()), &rows));
+                store3(wp.add(3 * i), &w);
+            }
+            let pp = s.pos.as_mut_ptr() as *mut f64;
+            let mut p = load3(at3(pp as *const V3));
+            for c in 0..3 {
+                p[c] = _mm512_add_pd(p[c], _mm512_mul_pd(dtv, v[c]));
+            }
+            store3(pp.add(3 * i), &p);
+            if ZERO {
+                let (fp, tp) = (
+                    s.force.as_mut_ptr() as *mut f64,
+                    s.torque.as_mut_ptr() as *mut f64,
+                );
+                for o in 0..4 {
+                    _mm512_storeu_pd(fp.add(4 * i + 8 * o), zero);
+                    _mm512_storeu_pd(tp.add(4 * i + 8 * o), zero);
+                }
+            }
+            rmax = _mm512_max_pd(_mm512_loadu_pd(s.radius.as_ptr().add(i)), rmax);
+            if REF {
+                fold_disp2(&mut m2, &p, at3(q.as_ptr()));
+            }
+            if REF2 {
+                fold_disp2(&mut m2r, &p, at3(r.as_ptr()));
+            }
+        }
+        i += 8;
+    }
+    for k in main..n {
+        first_half_one::<SPIN, REF, REF2, ZERO, PEND>(s, k, dt, q, r, &mut mx);
+    }
+    let tail = mx.moved();
+    // SAFETY: AVX-512F
+    let (d, dr, rm) = unsafe { (max_of(&m2), max_of(&m2r), _mm512_reduce_max_pd(rmax)) };
+    Moved {
+        max_disp2: tail.max_disp2.max(d),
+        max_disp2_refine: tail.max_disp2_refine.max(dr),
+        max_radius: tail.max_radius.max(rm),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::first_half_scalar;
+    use super::*;
+
+    /// A state of `n` slots with values of every magnitude (xorshift), some slots fixed.
+    struct Arrays {
+        pos: Vec<V3>,
+        vel: Vec<V3>,
+        omega: Vec<V3>,
+        force: Vec<V4>,
+        torque: Vec<V4>,
+        mass: Vec<f64>,
+        inv_mass: Vec<f64>,
+        inv_inertia: Vec<f64>,
+        radius: Vec<f64>,
+        mobile: Vec<bool>,
+        q: Vec<V3>,
+        r: Vec<V3>,
+    }
+
+    impl Arrays {
+        fn new(n: usize, seed: u64) -> Arrays {
+            let mut x = seed | 1;
+            let mut next = move || {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            };
+            let mut v3 = |s: f64| -> Vec<V3> {
+                (0..n)
+                    .map(|_| [s * next(), s * next(), s * next()])
+                    .collect()
+            };
+            let (pos, vel, omega, q, r) = (v3(7.0), v3(0.3), v3(1.1), v3(7.0), v3(7.0));
+            let mut v4 = |s: f64| {
+                (0..n)
+                    .map(|_| [s * next(), s * next(), s * next(), 0.0])
+                    .collect::<Vec<V4>>()
+            };
+            let (force, torque) = (v4(13.0), v4(0.7));
+            let mass: Vec<f64> = (0..n).map(|i| 0.5 + (i % 7) as f64 * 0.1).collect();
+            Arrays {
+                pos,
+                vel,
+                omega,
+                force,
+                torque,
+                inv_mass: mass.iter().map(|m| 1.0 / m).collect(),
+                inv_inertia: mass.iter().map(|m| 10.0 / (m * 0.9)).collect(),
+                radius: (0..n).map(|i| 0.5 + (i % 5) as f64 * 0.01).collect(),
+                mass,
+                // blocks 8..16 and one slot of the tail hold a fixed particle
+                mobile: (0..n).map(|i| i != 11 && i != n - 2).collect(),
+                q,
+                r,
+            }
+        }
+
+        fn span(&mut self) -> Span<'_> {
+            Span {
+                pos: &mut self.pos,
+                vel: &mut self.vel,
+                omega: &mut self.omega,
+                force: &mut self.force,
+                torque: &mut self.torque,
+                mass: &self.mass,
+                inv_mass: &self.inv_mass,
+                inv_inertia: &self.inv_inertia,
+                radius: &self.radius,
+                mobile: &self.mobile,
+            }
+        }
+
+        fn bits(&self) -> Vec<u64> {
+            let rows = self
+                .pos
+                .iter()
+                .chain(&self.vel)
+                .chain(&self.omega)
+                .flatten();
+            let pads = self.force.iter().chain(&self.torque).flatten();
+            rows.chain(pads).map(|v| v.to_bits()).collect()
+        }
+    }
+
+    fn same<
+        const SPIN: bool,
+        const REF: bool,
+        const REF2: bool,
+        const ZERO: bool,
+        const PEND: bool,
+    >() {
+        for n in [0, 5, 8, 37, 64] {
+            let (mut a, mut b) = (Arrays::new(n, 99), Arrays::new(n, 99));
+            let dt = 0.0173;
+            let (qa, ra) = (a.q.clone(), a.r.clone());
+            let ma = first_half_scalar::<SPIN, REF, REF2, ZERO, PEND>(&mut a.span(), dt, &qa, &ra);
+            // SAFETY: checked above
+            let mb =
+                unsafe { first_half::<SPIN, REF, REF2, ZERO, PEND>(&mut b.span(), dt, &qa, &ra) };
+            assert_eq!(a.bits(), b.bits(), "n {n}");
+            assert_eq!(ma, mb, "n {n}");
+            if REF && n > 0 {
+                assert!(ma.max_disp2 > 1.0, "the test's references are far");
+            }
+        }
+    }
+
+    #[test]
+    fn first_half_has_the_scalar_bits() {
+        if !std::arch::is_x86_feature_detected!("avx512f") {
+            eprintln!("no AVX-512F here: nothing to compare");
+            return;
+        }
+        same::<true, true, true, true, true>();
+        same::<true, true, true, true, false>();
+        same::<true, true, false, false, false>();
+        same::<false, true, true, true, true>();
+        same::<false, false, false, false, false>();
+        same::<true, false, false, true, true>();
+    }
+}
