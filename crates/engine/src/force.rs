@@ -655,11 +655,12 @@ mod avx2 {
         }};
     }
 
-    /// After the contact test of `lanes` pairs from `k`: the pairs that touched at the last
-    /// evaluation (`was`) and no longer do (`m`: bit l set if pair k + l touches) lose their
-    /// spring, one rarely taken branch (a per-lane branch mispredicts on the random touch
-    /// pattern; touching pairs are written by the law); with OBS the pairs that do not touch
-    /// get an empty observation record.
+    /// After the contact test of `lanes` pairs from `k`: the pairs whose contact flag changes
+    /// (`was`: bit l set if pair k + l touched at the last evaluation, `m`: if it touches now)
+    /// get the new flag, and the ones that no longer touch lose their spring, one rarely taken
+    /// branch (a per-lane branch mispredicts on the random touch pattern; the springs of
+    /// touching pairs are written by the law); with OBS the pairs that do not touch get an
+    /// empty observation record.
     #[inline(always)]
     fn after_test<const OBS: bool>(
         pairs: &mut [Pair],
@@ -669,12 +670,16 @@ mod avx2 {
         was: i32,
         m: i32,
     ) {
-        let gone = was & !m;
-        if gone != 0 {
+        // both rare: contacts begin and end far less often than once per step
+        let changed = was ^ m;
+        if changed != 0 {
             for (l, p) in pairs[k..k + lanes].iter_mut().enumerate() {
-                if gone & (1 << l) != 0 {
-                    p.touch = false;
-                    p.shear = [0.0; 3];
+                if changed & (1 << l) != 0 {
+                    let now = m & (1 << l) != 0;
+                    p.touch = now;
+                    if !now {
+                        p.shear = [0.0; 3];
+                    }
                 }
             }
         }
@@ -801,7 +806,7 @@ mod avx2 {
 
     /// Write `valid` lanes of a law's results back in lane (= pair) order, `W` lanes a law
     /// (four: AVX2, eight: AVX-512), from the results as (x, y, z, 0) rows ([`rows256`],
-    /// [`rows512`]; force, torque on i, torque on j, spring): the spring and contact flag of
+    /// [`rows512`]; force, torque on i, torque on j, spring): the spring of
     /// pair `k[l]`, with OBS its observation record (`slide`: bit l set if lane l slides), and
     /// its force and torques added as the scalar loop adds them, each one 256-bit load,
     /// operation and store on the padded accumulators ([`V4`]), whose fourth lane stays 0
@@ -836,11 +841,12 @@ mod avx2 {
             // SAFETY: the caller's contract: k is a pair, its i and j slots of both arrays
             unsafe {
                 let p = &mut *base.add(k);
-                p.touch = true;
-                // the spring's three words (the fourth lane is not stored)
-                let mut s4 = [0.0; 4];
-                _mm256_storeu_pd(s4.as_mut_ptr(), sp[l]);
-                p.shear = [s4[0], s4[1], s4[2]];
+                // the spring's three words: x, y as one 128-bit store, z as one 64-bit store
+                // (a masked 256-bit store would cover the next pair's (i, j), which the
+                // next lane loads: it cannot forward, 0.78 times the speed)
+                let at = p.shear.as_mut_ptr();
+                _mm_storeu_pd(at, _mm256_castpd256_pd128(sp[l]));
+                _mm_store_sd(at.add(2), _mm256_extractf128_pd::<1>(sp[l]));
                 let (i, j) = (p.i as usize, p.j as usize);
                 debug_assert!(i < force.len() && j < force.len() && force.len() == torque.len());
                 let upd = |a: *mut V4, add: bool, v: __m256d| {
