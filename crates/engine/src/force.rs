@@ -528,6 +528,27 @@ mod avx2 {
         }
     }
 
+    /// The head results ([`law_head`]) of a block's staged contacts, slot by slot, between the
+    /// two passes of [`run_block512`]: n, the normal force, the tangential force before the
+    /// cap, v_t and the spring (three components each), |f_t|^2 and the cap; and the sliding
+    /// lanes of each group of eight.
+    struct Mid {
+        v: [[f64; SLOTS]; MID_WORDS],
+        slide: [u8; SLOTS / 8 + 1],
+    }
+
+    /// Vectors of [`Mid`] per slot.
+    const MID_WORDS: usize = 17;
+
+    impl Default for Mid {
+        fn default() -> Mid {
+            Mid {
+                v: [[0.0; SLOTS]; MID_WORDS],
+                slide: [0; SLOTS / 8 + 1],
+            }
+        }
+    }
+
     /// The contact law's numbers as both widths of the contact law use them (signs folded in,
     /// as the scalar law's operations have them), derived once from the kernel's inputs.
     struct LawScalars {
@@ -692,14 +713,28 @@ mod avx2 {
         }
     }
 
-    /// The frictional, damped contact law on one vector of staged contacts, written once for
-    /// both widths: `ops` names the width's operations (closures of its function, so that they
-    /// compile with its instruction set), `consts` the law's flags and broadcast constants,
-    /// `staged` the staged inputs, `state` the velocity, spin and spring arrays.
-    /// Every lane does the scalar law's operations in its order (no fused multiply-add, exact
-    /// negations, IEEE square root and division). Evaluates to (f, r_i t, r_j t, spring,
-    /// sliding lanes), t = n x f_t.
-    macro_rules! contact_law {
+    /// The start of the contact law: the unit normal n = d / |d| and the overlap
+    /// r_i + r_j - |d| (a square root and a division), for [`law_head`].
+    macro_rules! law_normal {
+        ($add:ident, $sub:ident, $mul:ident, $div:ident, $sqrt:ident; $one:ident, $d0:ident,
+         $d1:ident, $d2:ident, $r2:ident, $ri:ident, $rj:ident) => {{
+            let rsum = $add($ri, $rj);
+            let r = $sqrt($r2);
+            let inv = $div($one, r);
+            let n = [$mul($d0, inv), $mul($d1, inv), $mul($d2, inv)];
+            (n, $sub(rsum, r))
+        }};
+    }
+
+    /// The frictional, damped contact law on one vector of staged contacts up to the Coulomb
+    /// test, written once for both widths: `ops` names the width's operations (closures of
+    /// its function, so that they compile with its instruction set), `consts` the law's flags
+    /// and broadcast constants, `staged` the staged inputs, `state` the velocity, spin and
+    /// spring arrays. Every lane does the scalar law's operations in its order (no fused
+    /// multiply-add, exact negations, IEEE square root and division). Evaluates to (n, normal
+    /// force, tangential force before the cap, v_t, spring, |f_t|^2, cap, sliding lanes), the
+    /// inputs of [`law_tail`].
+    macro_rules! law_head {
         (
             ops: $add:ident, $sub:ident, $mul:ident, $div:ident, $sqrt:ident, $gt:ident,
             $lt:ident, $sel:ident, $and:ident, $andnot:ident, $any:ident, $abs:ident,
@@ -707,9 +742,9 @@ mod avx2 {
             consts: $c:ident, $zero:ident, $one:ident, $half:ident, $c375:ident, $xser:ident,
             $sv:ident, $kn:ident, $neg_gn:ident, $mu:ident, $neg_kt:ident, $neg_gt:ident,
             $gtv:ident, $neg_inv_kt:ident, $dtv:ident;
-            staged: $d0:ident, $d1:ident, $d2:ident, $r2:ident, $iz:ident, $ri:ident,
-            $rj:ident, $touch:ident, $ii3:ident, $jj3:ident, $k5:ident;
-            state: $vel:ident, $omg:ident, $shear:ident, $le:expr
+            staged: $iz:ident, $ri:ident, $rj:ident, $touch:ident, $ii3:ident, $jj3:ident, $k5:ident;
+            state: $vel:ident, $omg:ident, $shear:ident, $le:expr;
+            normal: $normal:expr
         ) => {{
             let dot = |a: &[_; 3], b: &[_; 3]| {
                 $add($add($mul(a[0], b[0]), $mul(a[1], b[1])), $mul(a[2], b[2]))
@@ -721,11 +756,7 @@ mod avx2 {
                     $sub($mul(a[0], b[1]), $mul(a[1], b[0])),
                 ]
             };
-            let rsum = $add($ri, $rj);
-            let r = $sqrt($r2);
-            let inv = $div($one, r);
-            let n = [$mul($d0, inv), $mul($d1, inv), $mul($d2, inv)];
-            let overlap = $sub(rsum, r);
+            let (n, overlap) = $normal;
             let (vi, vj) = ($g3($vel, $ii3), $g3($vel, $jj3));
             let mut vr = [$sub(vi[0], vj[0]), $sub(vi[1], vj[1]), $sub(vi[2], vj[2])];
             if $le {
@@ -778,10 +809,27 @@ mod avx2 {
                 }
             }
             let cap = $mul($mu, cap_n);
-            let mut ft = tri!(|a| $add($mul(sp[a], $neg_kt), $mul($neg_gt, vt[a])));
+            let ft = tri!(|a| $add($mul(sp[a], $neg_kt), $mul($neg_gt, vt[a])));
             let f2 = dot(&ft, &ft);
             let sliding = $and($gt(f2, $mul(cap, cap)), $touch);
-            // the cap (a square root and a division) only if a touching lane slides
+            (n, fnv, ft, vt, sp, f2, cap, sliding)
+        }};
+    }
+
+    /// The end of the contact law ([`law_head`] computes its inputs): on the sliding lanes
+    /// the Coulomb cap (a square root and a division, only if a lane slides) and with it the
+    /// spring's reset, then the total force and the torques. Evaluates to (f, r_i t, r_j t,
+    /// spring), t = n x f_t.
+    macro_rules! law_tail {
+        (
+            ops: $add:ident, $sub:ident, $mul:ident, $div:ident, $sqrt:ident, $gt:ident,
+            $sel:ident, $any:ident;
+            consts: $c:ident, $zero:ident, $gtv:ident, $neg_inv_kt:ident;
+            head: $n:ident, $fnv:ident, $ft:ident, $vt:ident, $sp:ident, $f2:ident,
+            $cap:ident, $sliding:ident, $ri:ident, $rj:ident
+        ) => {{
+            let (n, fnv, vt, f2, cap, sliding) = ($n, $fnv, $vt, $f2, $cap, $sliding);
+            let (mut ft, mut sp) = ($ft, $sp);
             if $any(sliding) {
                 let sc = $div(cap, $sqrt(f2));
                 let sc = $sel($gt(f2, $zero), $zero, sc);
@@ -797,9 +845,45 @@ mod avx2 {
                 }
             }
             let fv = tri!(|a| $add(fnv[a], ft[a]));
-            let t = cross(&n, &ft);
+            let t = [
+                $sub($mul(n[1], ft[2]), $mul(n[2], ft[1])),
+                $sub($mul(n[2], ft[0]), $mul(n[0], ft[2])),
+                $sub($mul(n[0], ft[1]), $mul(n[1], ft[0])),
+            ];
             let ti = tri!(|a| $mul($ri, t[a]));
             let tj = tri!(|a| $mul($rj, t[a]));
+            (fv, ti, tj, sp)
+        }};
+    }
+
+    /// The whole contact law on one vector of staged contacts: [`law_head`], then
+    /// [`law_tail`]. Evaluates to (f, r_i t, r_j t, spring, sliding lanes).
+    macro_rules! contact_law {
+        (
+            ops: $add:ident, $sub:ident, $mul:ident, $div:ident, $sqrt:ident, $gt:ident,
+            $lt:ident, $sel:ident, $and:ident, $andnot:ident, $any:ident, $abs:ident,
+            $neg:ident, $g3:ident;
+            consts: $c:ident, $zero:ident, $one:ident, $half:ident, $c375:ident, $xser:ident,
+            $sv:ident, $kn:ident, $neg_gn:ident, $mu:ident, $neg_kt:ident, $neg_gt:ident,
+            $gtv:ident, $neg_inv_kt:ident, $dtv:ident;
+            staged: $d0:ident, $d1:ident, $d2:ident, $r2:ident, $iz:ident, $ri:ident,
+            $rj:ident, $touch:ident, $ii3:ident, $jj3:ident, $k5:ident;
+            state: $vel:ident, $omg:ident, $shear:ident, $le:expr
+        ) => {{
+            let (n, fnv, ft, vt, sp, f2, cap, sliding) = law_head!(
+                ops: $add, $sub, $mul, $div, $sqrt, $gt, $lt, $sel, $and, $andnot, $any, $abs,
+                $neg, $g3;
+                consts: $c, $zero, $one, $half, $c375, $xser, $sv, $kn, $neg_gn, $mu, $neg_kt,
+                $neg_gt, $gtv, $neg_inv_kt, $dtv;
+                staged: $iz, $ri, $rj, $touch, $ii3, $jj3, $k5;
+                state: $vel, $omg, $shear, $le;
+                normal: law_normal!($add, $sub, $mul, $div, $sqrt; $one, $d0, $d1, $d2, $r2, $ri, $rj)
+            );
+            let (fv, ti, tj, sp) = law_tail!(
+                ops: $add, $sub, $mul, $div, $sqrt, $gt, $sel, $any;
+                consts: $c, $zero, $gtv, $neg_inv_kt;
+                head: n, fnv, ft, vt, sp, f2, cap, sliding, $ri, $rj
+            );
             (fv, ti, tj, sp, sliding)
         }};
     }
@@ -1113,8 +1197,15 @@ mod avx2 {
     }
 
     /// [`run_block`] eight contacts at a time in 512-bit vectors (masks instead of blends):
-    /// the same law ([`contact_law`]) in every lane, accumulated in staged order, so the same
-    /// bits.
+    /// the same law in every lane, accumulated in staged order, so the same bits. In two
+    /// passes over the block's groups of eight: the law's head ([`law_head`]) of every group
+    /// into [`Mid`], then its tail ([`law_tail`]) and the write-back. The law is one long
+    /// dependency chain (square root, division, then the spring, then the cap's square root
+    /// and division); in one pass the out-of-order window holds little more than one group's
+    /// chain, and waiting for the cap stalled it (the two instructions after it took 12 % of
+    /// the loop's samples). Split, each pass's chains are shorter and the next group's
+    /// overlap them: 1.04-1.07 times the speed at N = 2000 (`par.sh`; a third pass, for the
+    /// normals, or a separate one for the cap, was slower).
     ///
     /// # Safety
     /// As [`run_block`], and the CPU must support AVX-512F and AVX-512VL.
@@ -1123,6 +1214,7 @@ mod avx2 {
     unsafe fn run_block512<const LE: bool, const OBS: bool, const UNI: bool>(
         inp: &Inputs,
         st: &Stage,
+        mid: &mut Mid,
         cnt: usize,
         last: bool,
         pairs: &mut [Pair],
@@ -1153,6 +1245,7 @@ mod avx2 {
         let neg = |a| _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(a), sign));
         let g3 = |base: *const f64, idx: __m256i| unsafe { gather3_512(base, idx) };
         let shear = unsafe { (pairs.as_ptr() as *const f64).add(SHEAR_WORD) };
+        // pass 1: the head of the law on every group, results to `mid`
         let mut o = 0;
         while o < cnt && (o + 8 <= cnt || last) {
             let valid = (cnt - o).min(8);
@@ -1168,12 +1261,44 @@ mod avx2 {
             } else {
                 (ld(&st.ri), ld(&st.rj))
             };
-            let (fv, ti, tj, sp, sliding) = contact_law!(
+            let (n, fnv, ft, vt, sp, f2, cap, sliding) = law_head!(
                 ops: add, sub, mul, div, sqrt, gtm, ltm, sel, and, andnot, any, abs, neg, g3;
                 consts: c, zero, one, half, c375, xser, sv, kn, neg_gn, mu, neg_kt, neg_gt, gt,
                 neg_inv_kt, dtv;
-                staged: d0, d1, d2, r2, iz, ri, rj, touch, ii3, jj3, k5;
-                state: vel, omg, shear, LE
+                staged: iz, ri, rj, touch, ii3, jj3, k5;
+                state: vel, omg, shear, LE;
+                normal: law_normal!(add, sub, mul, div, sqrt; one, d0, d1, d2, r2, ri, rj)
+            );
+            let out = [
+                n[0], n[1], n[2], fnv[0], fnv[1], fnv[2], ft[0], ft[1], ft[2], vt[0], vt[1], vt[2],
+                sp[0], sp[1], sp[2], f2, cap,
+            ];
+            for (w, v) in out.into_iter().enumerate() {
+                // SAFETY: o + 8 <= SLOTS (as the stage's loads)
+                unsafe { _mm512_storeu_pd(mid.v[w].as_mut_ptr().add(o), v) };
+            }
+            mid.slide[o / 8] = sliding;
+            o += valid;
+        }
+        let end = o;
+        // pass 2: the tail on every group, in staged order, and the write-back
+        let mut o = 0;
+        while o < end {
+            let valid = (end - o).min(8);
+            let ld = |a: &[f64; SLOTS]| unsafe { _mm512_loadu_pd(a.as_ptr().add(o)) };
+            let v = |w: usize| ld(&mid.v[w]);
+            let (n, fnv, ft) = ([v(0), v(1), v(2)], [v(3), v(4), v(5)], [v(6), v(7), v(8)]);
+            let (vt, sp, f2, cap) = ([v(9), v(10), v(11)], [v(12), v(13), v(14)], v(15), v(16));
+            let sliding: __mmask8 = mid.slide[o / 8];
+            let (ri, rj) = if UNI {
+                (r0, r0)
+            } else {
+                (ld(&st.ri), ld(&st.rj))
+            };
+            let (fv, ti, tj, sp) = law_tail!(
+                ops: add, sub, mul, div, sqrt, gtm, sel, any;
+                consts: c, zero, gt, neg_inv_kt;
+                head: n, fnv, ft, vt, sp, f2, cap, sliding, ri, rj
             );
             // SAFETY: AVX-512F; the staged pairs are valid pairs, their i and j valid slots
             unsafe {
@@ -1231,6 +1356,7 @@ mod avx2 {
         let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
         let hdr_off = _mm256_mullo_epi32(lane, _mm256_set1_epi32(PAIR_DWORDS));
         let mut st = Stage::default();
+        let mut mid = Mid::default();
         let mut cnt = 0usize;
         let prefetch = inp.pos.len() >= PREFETCH_MIN_N;
         let mut k = 0;
@@ -1312,6 +1438,7 @@ mod avx2 {
                     run_block512::<LE, OBS, UNI>(
                         inp,
                         &st,
+                        &mut mid,
                         cnt,
                         k >= main,
                         pairs,
