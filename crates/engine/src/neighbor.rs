@@ -353,12 +353,21 @@ impl NeighborList {
                     } else {
                         (xlo, xhi)
                     };
-                    for kx in xlo..=xhi {
+                    // runs of x cells with one image: consecutive cells of a row, whose
+                    // slots are contiguous (cells are numbered x first), searched as one
+                    // range, in the order of a cell-by-cell search
+                    let row = ((cz * nc[1] + cy) * nc[0]) as usize;
+                    let mut kx = xlo;
+                    while kx <= xhi {
                         let (cx, ix) = wrap_cell(kx, nc[0]);
+                        let last = (xhi - kx).min(nc[0] - 1 - cx);
+                        kx += last + 1;
                         let img = [ix, iy, iz];
                         let s = bx.image_shift(img);
-                        let id = ((cz * nc[1] + cy) * nc[0] + cx) as usize;
-                        let (a, b) = (self.start[id] as usize, self.start[id + 1] as usize);
+                        let (a, b) = (
+                            self.start[row + cx as usize] as usize,
+                            self.start[row + (cx + last) as usize + 1] as usize,
+                        );
                         for k in a..b {
                             let pj = self.item_pos[k];
                             let d = [
