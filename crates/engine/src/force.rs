@@ -257,11 +257,17 @@ pub fn run_kernel_with(
 
 /// Do all particles have the same radius (bit for bit)? Then the SIMD loops use it as a
 /// constant instead of gathering radii (the paper's scenes are monodisperse). One pass over
-/// the radii, about 0.5 % of a step at N = 2000: [`Inputs::uniform`] is evaluated once per
-/// step, not per thread, so it cannot go stale.
+/// the radii, evaluated once per step, not per thread, so it cannot go stale; a fold without
+/// early exit, which vectorises (the short-circuiting `all` was about 0.5 % of a step at
+/// N = 2000).
 pub fn uniform_radius(radius: &[f64]) -> bool {
     match radius.first() {
-        Some(r0) => radius.iter().all(|r| r.to_bits() == r0.to_bits()),
+        Some(r0) => {
+            let b0 = r0.to_bits();
+            radius
+                .iter()
+                .fold(true, |same, r| same & (r.to_bits() == b0))
+        }
         None => true,
     }
 }
