@@ -862,38 +862,6 @@ mod avx2 {
         }};
     }
 
-    /// The whole contact law on one vector of staged contacts: [`law_head`], then
-    /// [`law_tail`]. Evaluates to (f, r_i t, r_j t, spring, sliding lanes).
-    macro_rules! contact_law {
-        (
-            ops: $add:ident, $sub:ident, $mul:ident, $div:ident, $sqrt:ident, $gt:ident,
-            $lt:ident, $sel:ident, $and:ident, $andnot:ident, $any:ident, $abs:ident,
-            $neg:ident, $g3:ident;
-            consts: $c:ident, $zero:ident, $one:ident, $half:ident, $c375:ident, $xser:ident,
-            $sv:ident, $kn:ident, $neg_gn:ident, $mu:ident, $neg_kt:ident, $neg_gt:ident,
-            $gtv:ident, $neg_inv_kt:ident, $dtv:ident;
-            staged: $d0:ident, $d1:ident, $d2:ident, $r2:ident, $iz:ident, $ri:ident,
-            $rj:ident, $touch:ident, $ii3:ident, $jj3:ident, $k5:ident;
-            state: $vel:ident, $omg:ident, $shear:ident, $le:expr
-        ) => {{
-            let (n, fnv, ft, vt, sp, f2, cap, sliding) = law_head!(
-                ops: $add, $sub, $mul, $div, $sqrt, $gt, $lt, $sel, $and, $andnot, $any, $abs,
-                $neg, $g3;
-                consts: $c, $zero, $one, $half, $c375, $xser, $sv, $kn, $neg_gn, $mu, $neg_kt,
-                $neg_gt, $gtv, $neg_inv_kt, $dtv;
-                staged: $iz, $ri, $rj, $touch, $ii3, $jj3, $k5;
-                state: $vel, $omg, $shear, $le;
-                normal: law_normal!($add, $sub, $mul, $div, $sqrt; $one, $d0, $d1, $d2, $r2, $ri, $rj)
-            );
-            let (fv, ti, tj, sp) = law_tail!(
-                ops: $add, $sub, $mul, $div, $sqrt, $gt, $sel, $any;
-                consts: $c, $zero, $gtv, $neg_inv_kt;
-                head: n, fnv, ft, vt, sp, f2, cap, sliding, $ri, $rj
-            );
-            (fv, ti, tj, sp, sliding)
-        }};
-    }
-
     /// Write `valid` lanes of a law's results back in lane (= pair) order, `W` lanes a law
     /// (four: AVX2, eight: AVX-512), from the results as (x, y, z, 0) rows ([`rows256`],
     /// [`rows512`]; force, torque on i, torque on j, spring): the spring of
@@ -1022,12 +990,19 @@ mod avx2 {
             } else {
                 (ld(&st.ri), ld(&st.rj))
             };
-            let (fv, ti, tj, sp, sliding) = contact_law!(
+            // the whole law in one pass (four lanes leave room for its chains)
+            let (n, fnv, ft, vt, sp, f2, cap, sliding) = law_head!(
                 ops: add, sub, mul, div, sqrt, gtm, ltm, sel, and, andnot, any, abs, neg, g3;
                 consts: c, zero, one, half, c375, xser, sv, kn, neg_gn, mu, neg_kt, neg_gt, gt,
                 neg_inv_kt, dtv;
-                staged: d0, d1, d2, r2, iz, ri, rj, touch, ii3, jj3, k5;
-                state: vel, omg, shear, LE
+                staged: iz, ri, rj, touch, ii3, jj3, k5;
+                state: vel, omg, shear, LE;
+                normal: law_normal!(add, sub, mul, div, sqrt; one, d0, d1, d2, r2, ri, rj)
+            );
+            let (fv, ti, tj, sp) = law_tail!(
+                ops: add, sub, mul, div, sqrt, gtm, sel, any;
+                consts: c, zero, gt, neg_inv_kt;
+                head: n, fnv, ft, vt, sp, f2, cap, sliding, ri, rj
             );
             let slide = _mm256_movemask_pd(sliding) as u32;
             // SAFETY: AVX2; the staged pairs are valid pairs, their i and j valid slots

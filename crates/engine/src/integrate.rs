@@ -132,13 +132,13 @@ pub fn first_half_span_zeroing(s: &mut Span, dt: f64, spin: bool, refs: Refs, ze
         ($spin:literal, $zero:literal, $pend:literal) => {
             match (q, r) {
                 (Some(q), Some(r)) => {
-                    first_half_impl::<$spin, true, true, $zero, $pend>(&mut s, dt, q, r)
+                    first_half_impl::<$spin, true, true, $zero, $pend>(&mut s, dt, q, r, true)
                 }
                 (Some(q), None) => {
-                    first_half_impl::<$spin, true, false, $zero, $pend>(&mut s, dt, q, &[])
+                    first_half_impl::<$spin, true, false, $zero, $pend>(&mut s, dt, q, &[], true)
                 }
                 (None, _) => {
-                    first_half_impl::<$spin, false, false, $zero, $pend>(&mut s, dt, &[], &[])
+                    first_half_impl::<$spin, false, false, $zero, $pend>(&mut s, dt, &[], &[], true)
                 }
             }
         };
@@ -241,8 +241,9 @@ fn first_half_one<
 
 /// [`first_half_span`] for a trimmed span, monomorphised over spins and the displacement
 /// measurements (`REF`: `q` holds the build positions of the span; `REF2`: `r` the positions
-/// of the last filtering of a two-level list) and the deferred kick (`PEND`). Eight slots at a
-/// time in AVX-512 vectors where the CPU has it ([`avx512`], the same bits).
+/// of the last filtering of a two-level list) and the deferred kick (`PEND`). With `simd`
+/// eight slots at a time in AVX-512 vectors where the CPU has it ([`avx512`], the same bits);
+/// otherwise, or without AVX-512 (or with `GRANSHEAR_SIMD` below 2), one slot at a time.
 #[inline(always)]
 fn first_half_impl<
     const SPIN: bool,
@@ -255,29 +256,15 @@ fn first_half_impl<
     dt: f64,
     q: &[V3],
     r: &[V3],
+    simd: bool,
 ) -> Moved {
     #[cfg(target_arch = "x86_64")]
-    if crate::force::simd_level() >= 2 {
+    if simd && crate::force::simd_level() >= 2 {
         // SAFETY: AVX-512F is available (simd_level 2); the span is trimmed, q and r (when
         // used) hold its slots
         return unsafe { avx512::first_half::<SPIN, REF, REF2, ZERO, PEND>(s, dt, q, r) };
     }
-    first_half_scalar::<SPIN, REF, REF2, ZERO, PEND>(s, dt, q, r)
-}
-
-/// [`first_half_impl`] one slot at a time (no AVX-512, or `GRANSHEAR_SIMD` below 2).
-fn first_half_scalar<
-    const SPIN: bool,
-    const REF: bool,
-    const REF2: bool,
-    const ZERO: bool,
-    const PEND: bool,
->(
-    s: &mut Span,
-    dt: f64,
-    q: &[V3],
-    r: &[V3],
-) -> Moved {
+    let _ = simd;
     let mut mx = Maxima::default();
     for i in 0..s.pos.len() {
         first_half_one::<SPIN, REF, REF2, ZERO, PEND>(s, i, dt, q, r, &mut mx);

@@ -257,89 +257,45 @@ pub unsafe fn first_half<
 
 #[cfg(test)]
 mod tests {
-    use super::super::first_half_scalar;
+    use super::super::first_half_impl;
     use super::*;
+    use crate::state::State;
 
-    /// A state of `n` slots with values of every magnitude (xorshift), some slots fixed.
-    struct Arrays {
-        pos: Vec<V3>,
-        vel: Vec<V3>,
-        omega: Vec<V3>,
-        force: Vec<V4>,
-        torque: Vec<V4>,
-        mass: Vec<f64>,
-        inv_mass: Vec<f64>,
-        inv_inertia: Vec<f64>,
-        radius: Vec<f64>,
-        mobile: Vec<bool>,
-        q: Vec<V3>,
-        r: Vec<V3>,
+    /// A state of `n` slots with values of every magnitude (xorshift), two slots fixed (one in
+    /// the second block of eight, one in the tail), and two reference position sets.
+    fn state(n: usize, seed: u64) -> (State, Vec<V3>, Vec<V3>) {
+        let mut x = seed | 1;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut v3 = |s: f64| -> Vec<V3> {
+            (0..n)
+                .map(|_| [s * next(), s * next(), s * next()])
+                .collect()
+        };
+        let (pos, vel, omega, q, r) = (v3(7.0), v3(0.3), v3(1.1), v3(7.0), v3(7.0));
+        let mut v4 = |s: f64| -> Vec<V4> {
+            (0..n)
+                .map(|_| [s * next(), s * next(), s * next(), 0.0])
+                .collect()
+        };
+        let (force, torque) = (v4(13.0), v4(0.7));
+        let diameter: Vec<f64> = (0..n).map(|i| 1.0 + (i % 5) as f64 * 0.02).collect();
+        let mass: Vec<f64> = (0..n).map(|i| 0.5 + (i % 7) as f64 * 0.1).collect();
+        let mut st = State::new(pos, vel, omega, &diameter, &mass);
+        st.force = force;
+        st.torque = torque;
+        st.mobile = (0..n).map(|i| i != 11 && i + 2 != n).collect();
+        (st, q, r)
     }
 
-    impl Arrays {
-        fn new(n: usize, seed: u64) -> Arrays {
-            let mut x = seed | 1;
-            let mut next = move || {
-                x ^= x << 13;
-                x ^= x >> 7;
-                x ^= x << 17;
-                (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-            };
-            let mut v3 = |s: f64| -> Vec<V3> {
-                (0..n)
-                    .map(|_| [s * next(), s * next(), s * next()])
-                    .collect()
-            };
-            let (pos, vel, omega, q, r) = (v3(7.0), v3(0.3), v3(1.1), v3(7.0), v3(7.0));
-            let mut v4 = |s: f64| {
-                (0..n)
-                    .map(|_| [s * next(), s * next(), s * next(), 0.0])
-                    .collect::<Vec<V4>>()
-            };
-            let (force, torque) = (v4(13.0), v4(0.7));
-            let mass: Vec<f64> = (0..n).map(|i| 0.5 + (i % 7) as f64 * 0.1).collect();
-            Arrays {
-                pos,
-                vel,
-                omega,
-                force,
-                torque,
-                inv_mass: mass.iter().map(|m| 1.0 / m).collect(),
-                inv_inertia: mass.iter().map(|m| 10.0 / (m * 0.9)).collect(),
-                radius: (0..n).map(|i| 0.5 + (i % 5) as f64 * 0.01).collect(),
-                mass,
-                // blocks 8..16 and one slot of the tail hold a fixed particle
-                mobile: (0..n).map(|i| i != 11 && i != n - 2).collect(),
-                q,
-                r,
-            }
-        }
-
-        fn span(&mut self) -> Span<'_> {
-            Span {
-                pos: &mut self.pos,
-                vel: &mut self.vel,
-                omega: &mut self.omega,
-                force: &mut self.force,
-                torque: &mut self.torque,
-                mass: &self.mass,
-                inv_mass: &self.inv_mass,
-                inv_inertia: &self.inv_inertia,
-                radius: &self.radius,
-                mobile: &self.mobile,
-            }
-        }
-
-        fn bits(&self) -> Vec<u64> {
-            let rows = self
-                .pos
-                .iter()
-                .chain(&self.vel)
-                .chain(&self.omega)
-                .flatten();
-            let pads = self.force.iter().chain(&self.torque).flatten();
-            rows.chain(pads).map(|v| v.to_bits()).collect()
-        }
+    fn bits(st: &State) -> Vec<u64> {
+        let rows = st.pos.iter().chain(&st.vel).chain(&st.omega).flatten();
+        let pads = st.force.iter().chain(&st.torque).flatten();
+        rows.chain(pads).map(|v| v.to_bits()).collect()
     }
 
     fn same<
@@ -350,14 +306,20 @@ mod tests {
         const PEND: bool,
     >() {
         for n in [0, 5, 8, 37, 64] {
-            let (mut a, mut b) = (Arrays::new(n, 99), Arrays::new(n, 99));
+            let ((mut a, q, r), (mut b, _, _)) = (state(n, 99), state(n, 99));
             let dt = 0.0173;
-            let (qa, ra) = (a.q.clone(), a.r.clone());
-            let ma = first_half_scalar::<SPIN, REF, REF2, ZERO, PEND>(&mut a.span(), dt, &qa, &ra);
-            // SAFETY: checked above
-            let mb =
-                unsafe { first_half::<SPIN, REF, REF2, ZERO, PEND>(&mut b.span(), dt, &qa, &ra) };
-            assert_eq!(a.bits(), b.bits(), "n {n}");
+            let ma = first_half_impl::<SPIN, REF, REF2, ZERO, PEND>(
+                &mut Span::all(&mut a),
+                dt,
+                &q,
+                &r,
+                false,
+            );
+            // SAFETY: the caller checked AVX-512F; the span is whole, q and r as long
+            let mb = unsafe {
+                first_half::<SPIN, REF, REF2, ZERO, PEND>(&mut Span::all(&mut b), dt, &q, &r)
+            };
+            assert_eq!(bits(&a), bits(&b), "n {n}");
             assert_eq!(ma, mb, "n {n}");
             if REF && n > 0 {
                 assert!(ma.max_disp2 > 1.0, "the test's references are far");
