@@ -555,6 +555,65 @@ mod avx2 {
         }
     }
 
+    /// The head results of one group of eight: n, normal force, tangential force, v_t,
+    /// spring, |f_t|^2, cap, sliding lanes.
+    type Head512 = (
+        [__m512d; 3],
+        [__m512d; 3],
+        [__m512d; 3],
+        [__m512d; 3],
+        [__m512d; 3],
+        __m512d,
+        __m512d,
+        __mmask8,
+    );
+
+    impl Mid {
+        /// Keep the head results of the group at slot `o` (a multiple of 8, o + 8 <= SLOTS).
+        ///
+        /// # Safety
+        /// The CPU must support AVX-512F.
+        #[inline(always)]
+        unsafe fn put(&mut self, o: usize, h: Head512) {
+            debug_assert!(o.is_multiple_of(8) && o + 8 <= SLOTS);
+            let (n, fnv, ft, vt, sp, f2, cap, sliding) = h;
+            let words = [
+                n[0], n[1], n[2], fnv[0], fnv[1], fnv[2], ft[0], ft[1], ft[2], vt[0], vt[1], vt[2],
+                sp[0], sp[1], sp[2], f2, cap,
+            ];
+            for (w, v) in words.into_iter().enumerate() {
+                // SAFETY: AVX-512F; o + 8 <= SLOTS
+                unsafe { _mm512_storeu_pd(self.v[w].as_mut_ptr().add(o), v) };
+            }
+            self.slide[o / 8] = sliding;
+        }
+
+        /// The head results kept by [`Mid::put`] for the group at slot `o`.
+        ///
+        /// # Safety
+        /// The CPU must support AVX-512F.
+        #[inline(always)]
+        unsafe fn get(&self, o: usize) -> Head512 {
+            debug_assert!(o.is_multiple_of(8) && o + 8 <= SLOTS);
+            // SAFETY (both blocks): AVX-512F; o + 8 <= SLOTS. A loop, not a closure: a
+            // closure here would be compiled without the target features
+            let mut v = [unsafe { _mm512_setzero_pd() }; MID_WORDS];
+            for (w, x) in v.iter_mut().enumerate() {
+                *x = unsafe { _mm512_loadu_pd(self.v[w].as_ptr().add(o)) };
+            }
+            (
+                [v[0], v[1], v[2]],
+                [v[3], v[4], v[5]],
+                [v[6], v[7], v[8]],
+                [v[9], v[10], v[11]],
+                [v[12], v[13], v[14]],
+                v[15],
+                v[16],
+                self.slide[o / 8],
+            )
+        }
+    }
+
     /// The contact law's numbers as both widths of the contact law use them (signs folded in,
     /// as the scalar law's operations have them), derived once from the kernel's inputs.
     struct LawScalars {
@@ -719,6 +778,18 @@ mod avx2 {
         }
     }
 
+    /// The cross product a x b of two 3-vectors of lanes, `$sub` and `$mul` the width's
+    /// operations (the scalar `vec3::cross`'s operations, lane-wise).
+    macro_rules! cross3 {
+        ($sub:ident, $mul:ident; $a:ident, $b:ident) => {
+            [
+                $sub($mul($a[1], $b[2]), $mul($a[2], $b[1])),
+                $sub($mul($a[2], $b[0]), $mul($a[0], $b[2])),
+                $sub($mul($a[0], $b[1]), $mul($a[1], $b[0])),
+            ]
+        };
+    }
+
     /// The start of the contact law: the unit normal n = d / |d| and the overlap
     /// r_i + r_j - |d| (a square root and a division), for [`law_head`].
     macro_rules! law_normal {
@@ -755,13 +826,6 @@ mod avx2 {
             let dot = |a: &[_; 3], b: &[_; 3]| {
                 $add($add($mul(a[0], b[0]), $mul(a[1], b[1])), $mul(a[2], b[2]))
             };
-            let cross = |a: &[_; 3], b: &[_; 3]| {
-                [
-                    $sub($mul(a[1], b[2]), $mul(a[2], b[1])),
-                    $sub($mul(a[2], b[0]), $mul(a[0], b[2])),
-                    $sub($mul(a[0], b[1]), $mul(a[1], b[0])),
-                ]
-            };
             let (n, overlap) = $normal;
             let (vi, vj) = ($g3($vel, $ii3), $g3($vel, $jj3));
             let mut vr = [$sub(vi[0], vj[0]), $sub(vi[1], vj[1]), $sub(vi[2], vj[2])];
@@ -775,7 +839,7 @@ mod avx2 {
                 $add($mul($ri, wi[1]), $mul($rj, wj[1])),
                 $add($mul($ri, wi[2]), $mul($rj, wj[2])),
             ];
-            let wxn = cross(&w, &n);
+            let wxn = cross3!($sub, $mul; w, n);
             let vt = tri!(|a| $sub($sub(vr[a], $mul(vn, n[a])), wxn[a]));
             // normal force: spring plus dashpot
             let fel = $mul($kn, overlap);
@@ -851,11 +915,7 @@ mod avx2 {
                 }
             }
             let fv = tri!(|a| $add(fnv[a], ft[a]));
-            let t = [
-                $sub($mul(n[1], ft[2]), $mul(n[2], ft[1])),
-                $sub($mul(n[2], ft[0]), $mul(n[0], ft[2])),
-                $sub($mul(n[0], ft[1]), $mul(n[1], ft[0])),
-            ];
+            let t = cross3!($sub, $mul; n, ft);
             let ti = tri!(|a| $mul($ri, t[a]));
             let tj = tri!(|a| $mul($rj, t[a]));
             (fv, ti, tj, sp)
@@ -1250,15 +1310,8 @@ mod avx2 {
                 state: vel, omg, shear, LE;
                 normal: law_normal!(add, sub, mul, div, sqrt; one, d0, d1, d2, r2, ri, rj)
             );
-            let out = [
-                n[0], n[1], n[2], fnv[0], fnv[1], fnv[2], ft[0], ft[1], ft[2], vt[0], vt[1], vt[2],
-                sp[0], sp[1], sp[2], f2, cap,
-            ];
-            for (w, v) in out.into_iter().enumerate() {
-                // SAFETY: o + 8 <= SLOTS (as the stage's loads)
-                unsafe { _mm512_storeu_pd(mid.v[w].as_mut_ptr().add(o), v) };
-            }
-            mid.slide[o / 8] = sliding;
+            // SAFETY: AVX-512F; o + 8 <= SLOTS (as the stage's loads)
+            unsafe { mid.put(o, (n, fnv, ft, vt, sp, f2, cap, sliding)) };
             o += valid;
         }
         let end = o;
@@ -1267,10 +1320,8 @@ mod avx2 {
         while o < end {
             let valid = (end - o).min(8);
             let ld = |a: &[f64; SLOTS]| unsafe { _mm512_loadu_pd(a.as_ptr().add(o)) };
-            let v = |w: usize| ld(&mid.v[w]);
-            let (n, fnv, ft) = ([v(0), v(1), v(2)], [v(3), v(4), v(5)], [v(6), v(7), v(8)]);
-            let (vt, sp, f2, cap) = ([v(9), v(10), v(11)], [v(12), v(13), v(14)], v(15), v(16));
-            let sliding: __mmask8 = mid.slide[o / 8];
+            // SAFETY: AVX-512F; a group pass 1 kept
+            let (n, fnv, ft, vt, sp, f2, cap, sliding) = unsafe { mid.get(o) };
             let (ri, rj) = if UNI {
                 (r0, r0)
             } else {

@@ -199,7 +199,7 @@ pub unsafe fn first_half<
             let at3 = |p: *const V3| (p as *const f64).add(3 * i);
             let at4 = |p: *const V4| (p as *const f64).add(4 * i);
             let vp = s.vel.as_mut_ptr() as *mut f64;
-            let mut v = load3(at3(vp as *const V3));
+            let mut v = load3(vp.add(3 * i));
             let a = repeat3(
                 _mm512_mul_pd(_mm512_loadu_pd(s.inv_mass.as_ptr().add(i)), h),
                 &rep,
@@ -208,7 +208,7 @@ pub unsafe fn first_half<
             store3(vp.add(3 * i), &v);
             if SPIN {
                 let wp = s.omega.as_mut_ptr() as *mut f64;
-                let mut w = load3(at3(wp as *const V3));
+                let mut w = load3(wp.add(3 * i));
                 let b = repeat3(
                     _mm512_mul_pd(_mm512_loadu_pd(s.inv_inertia.as_ptr().add(i)), h),
                     &rep,
@@ -217,7 +217,7 @@ pub unsafe fn first_half<
                 store3(wp.add(3 * i), &w);
             }
             let pp = s.pos.as_mut_ptr() as *mut f64;
-            let mut p = load3(at3(pp as *const V3));
+            let mut p = load3(pp.add(3 * i));
             for c in 0..3 {
                 p[c] = _mm512_add_pd(p[c], _mm512_mul_pd(dtv, v[c]));
             }
