@@ -72,17 +72,31 @@ unsafe fn repeat3(a: __m512d, idx: &[__m512i; 3]) -> [__m512d; 3] {
     }
 }
 
-/// v + a f, once or (PEND) twice, component-wise.
+/// The kick v += (dt/2 / m) f, once or (PEND) twice, of eight slots: `v` their 24 velocity
+/// (or spin) components, `inv` their eight 1/m (or 1/I), `f` their eight padded force (or
+/// torque) rows; `h` holds dt/2. Returns the new components (also stored).
 #[inline(always)]
-unsafe fn kick<const PEND: bool>(v: &mut [__m512d; 3], a: &[__m512d; 3], f: &[__m512d; 3]) {
-    for c in 0..3 {
-        unsafe {
+unsafe fn kick<const PEND: bool>(
+    v: *mut f64,
+    inv: *const f64,
+    f: *const f64,
+    h: __m512d,
+    rep: &[__m512i; 3],
+    rows: &[__m512i; 3],
+) -> [__m512d; 3] {
+    unsafe {
+        let mut x = load3(v);
+        let a = repeat3(_mm512_mul_pd(_mm512_loadu_pd(inv), h), rep);
+        let f = load_rows(f, rows);
+        for c in 0..3 {
             let af = _mm512_mul_pd(a[c], f[c]);
             if PEND {
-                v[c] = _mm512_add_pd(v[c], af);
+                x[c] = _mm512_add_pd(x[c], af);
             }
-            v[c] = _mm512_add_pd(v[c], af);
+            x[c] = _mm512_add_pd(x[c], af);
         }
+        store3(v, &x);
+        x
     }
 }
 
@@ -198,23 +212,19 @@ pub unsafe fn first_half<
         unsafe {
             let at3 = |p: *const V3| (p as *const f64).add(3 * i);
             let at4 = |p: *const V4| (p as *const f64).add(4 * i);
-            let vp = s.vel.as_mut_ptr() as *mut f64;
-            let mut v = load3(vp.add(3 * i));
-            let a = repeat3(
-                _mm512_mul_pd(_mm512_loadu_pd(s.inv_mass.as_ptr().add(i)), h),
+            let vp = (s.vel.as_mut_ptr() as *mut f64).add(3 * i);
+            let v = kick::<PEND>(
+                vp,
+                s.inv_mass.as_ptr().add(i),
+                at4(s.force.as_ptr()),
+                h,
                 &rep,
+                &rows,
             );
-            kick::<PEND>(&mut v, &a, &load_rows(at4(s.force.as_ptr()), &rows));
-            store3(vp.add(3 * i), &v);
             if SPIN {
-                let wp = s.omega.as_mut_ptr() as *mut f64;
-                let mut w = load3(wp.add(3 * i));
-                let b = repeat3(
-                    _mm512_mul_pd(_mm512_loadu_pd(s.inv_inertia.as_ptr().add(i)), h),
-                    &rep,
-                );
-                kick::<PEND>(&mut w, &b, &load_rows(at4(s.torque.as_ptr()), &rows));
-                store3(wp.add(3 * i), &w);
+                let wp = (s.omega.as_mut_ptr() as *mut f64).add(3 * i);
+                let inv = s.inv_inertia.as_ptr().add(i);
+                kick::<PEND>(wp, inv, at4(s.torque.as_ptr()), h, &rep, &rows);
             }
             let pp = s.pos.as_mut_ptr() as *mut f64;
             let mut p = load3(pp.add(3 * i));
