@@ -13,10 +13,16 @@ use crate::contact::ContactLaw;
 use crate::neighbor::Pair;
 use crate::vec3::{cross, dot, V3, V4};
 
-/// Per-pair record written at observation steps: force on i and whether the contact slides.
-#[derive(Debug, Clone, Copy, Default)]
+/// Per-pair record written at observation steps, so that the observables need neither the
+/// positions nor a square root again: the force on i, the separation d = x_i - x_j - shift of
+/// j's image and the overlap r_i + r_j - |d| (both as the contact law computed them, scene
+/// units), and whether the contact slides. All zero for a pair that does not touch. 64 bytes,
+/// one cache line.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PairObs {
     pub f: V3,
+    pub d: V3,
+    pub overlap: f64,
     pub sliding: bool,
 }
 
@@ -153,6 +159,8 @@ pub fn pair_loop<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: 
         if OBS {
             obs[k] = PairObs {
                 f,
+                d,
+                overlap,
                 sliding: pf.sliding,
             };
         }
@@ -934,14 +942,20 @@ mod avx2 {
     /// stores, not masked ones: a masked store does not forward to the next load of the same
     /// entry (2200 steps/s instead of 8500 at N = 2000).
     ///
+    /// With OBS the record also gets the staged separation of slot `o + l` and the overlap
+    /// computed from it as `law_normal!` computes it (r_i + r_j from `radius`, IEEE square
+    /// root), so the observer reads no positions.
+    ///
     /// # Safety
-    /// `k[..valid]` are pairs of `pairs` (and with OBS of `obs`), whose i and j are slots of
-    /// `force` and `torque`; the CPU must support AVX.
+    /// `st.k[o..o + valid]` are pairs of `pairs` (and with OBS of `obs`), whose i and j are
+    /// slots of `force`, `torque` and `radius`; `o + W <= SLOTS`; the CPU must support AVX.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)] // the rows and the kernel's slices
     unsafe fn write_rows<const W: usize, const OBS: bool>(
         valid: usize,
-        k: &[i32],
+        st: &Stage,
+        o: usize,
+        radius: &[f64],
         rows: &[[__m256d; W]; 4],
         slide: u32,
         pairs: &mut [Pair],
@@ -949,7 +963,8 @@ mod avx2 {
         force: &mut [V4],
         torque: &mut [V4],
     ) {
-        debug_assert!(valid <= W && valid <= k.len());
+        let k = &st.k[o..o + W];
+        debug_assert!(valid <= W && o + W <= SLOTS);
         let [f, ti, tj, sp] = rows;
         let (fp, qp) = (force.as_mut_ptr(), torque.as_mut_ptr());
         let base = pairs.as_mut_ptr();
@@ -985,8 +1000,13 @@ mod avx2 {
                 if OBS {
                     let mut f4 = [0.0; 4];
                     _mm256_storeu_pd(f4.as_mut_ptr(), f[l]);
+                    // the staged separation; the overlap by law_normal's operations
+                    let s = o + l;
+                    let rsum = *radius.get_unchecked(i) + *radius.get_unchecked(j);
                     *obs.get_unchecked_mut(k) = PairObs {
                         f: [f4[0], f4[1], f4[2]],
+                        d: [st.d0[s], st.d1[s], st.d2[s]],
+                        overlap: rsum - st.r2[s].sqrt(),
                         sliding: slide & (1 << l) != 0,
                     };
                 }
@@ -1069,14 +1089,7 @@ mod avx2 {
             unsafe {
                 let rows = [rows256(&fv), rows256(&ti), rows256(&tj), rows256(&sp)];
                 write_rows::<4, OBS>(
-                    valid,
-                    &st.k[o..o + 4],
-                    &rows,
-                    slide,
-                    pairs,
-                    obs,
-                    force,
-                    torque,
+                    valid, st, o, inp.radius, &rows, slide, pairs, obs, force, torque,
                 )
             };
             o += valid;
@@ -1337,7 +1350,9 @@ mod avx2 {
                 let rows = [rows512(&fv), rows512(&ti), rows512(&tj), rows512(&sp)];
                 write_rows::<8, OBS>(
                     valid,
-                    &st.k[o..o + 8],
+                    st,
+                    o,
+                    inp.radius,
                     &rows,
                     u32::from(sliding),
                     pairs,

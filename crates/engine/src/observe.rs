@@ -119,18 +119,14 @@ impl Observer {
         let mut sliding = 0.0f64;
         let mut eel = 0.0;
         let mut max_ov = 0.0f64;
-        for (k, p) in sim.nl.pairs.iter().enumerate() {
+        // the separation and overlap as the observation step's contact law computed them
+        // (`PairObs`): no position loads, no square roots
+        for (p, o) in sim.nl.pairs.iter().zip(&sim.obs) {
             if !p.touch {
                 continue;
             }
             let (i, j) = (p.i as usize, p.j as usize);
-            let s = sim.bx.image_shift(p.img);
-            let d = [
-                st.pos[i][0] - st.pos[j][0] - s[0],
-                st.pos[i][1] - st.pos[j][1] - s[1],
-                st.pos[i][2] - st.pos[j][2] - s[2],
-            ];
-            let ov = st.radius[i] + st.radius[j] - norm2(d).sqrt();
+            let (d, ov) = (o.d, o.overlap);
             if ov <= 0.0 {
                 continue;
             }
@@ -142,7 +138,7 @@ impl Observer {
             if w == 0.0 {
                 continue;
             }
-            let f = sim.obs[k].f;
+            let f = o.f;
             sc_[0] += w * (d[0] * f[0]);
             sc_[1] += w * (d[1] * f[1]);
             sc_[2] += w * (d[2] * f[2]);
@@ -150,7 +146,7 @@ impl Observer {
             sc_[4] += w * (0.5 * (d[0] * f[2] + d[2] * f[0]));
             sc_[5] += w * (0.5 * (d[1] * f[2] + d[2] * f[1]));
             contacts += w;
-            if sim.obs[k].sliding {
+            if o.sliding {
                 sliding += w;
             }
             eel += w * sim.law.energy(ov, p.shear);

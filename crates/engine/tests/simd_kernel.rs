@@ -187,6 +187,16 @@ fn matches_scalar_bits(s: &Sim) {
                                         q.f.map(f64::to_bits),
                                         "{what}"
                                     );
+                                    assert_eq!(
+                                        p.d.map(f64::to_bits),
+                                        q.d.map(f64::to_bits),
+                                        "separation, {what}"
+                                    );
+                                    assert_eq!(
+                                        p.overlap.to_bits(),
+                                        q.overlap.to_bits(),
+                                        "overlap, {what}"
+                                    );
                                     assert_eq!(p.sliding, q.sliding, "{what}");
                                 }
                                 slid += a.obs.iter().filter(|o| o.sliding).count();
@@ -201,4 +211,29 @@ fn matches_scalar_bits(s: &Sim) {
         slid > 100,
         "too few sliding contacts to test the cap: {slid}"
     );
+}
+
+/// The observation records carry the geometry the observables need (`observe.rs` reads no
+/// positions): for every touching pair the separation x_i - x_j - shift of j's image and the
+/// overlap r_i + r_j - |d|, bit for bit as computed from the state; all zero for the others.
+#[test]
+fn observation_records_carry_the_contact_geometry() {
+    let s = sheared_dense(700);
+    let spec = s.spec;
+    let o = run(&s, &s.st.radius, &s.nl.pairs, 0, spec, true, false, |_| {});
+    let mut touching = 0;
+    for (p, r) in o.pairs.iter().zip(&o.obs) {
+        if !p.touch {
+            assert_eq!(*r, PairObs::default(), "pair {} {}", p.i, p.j);
+            continue;
+        }
+        touching += 1;
+        let (i, j) = (p.i as usize, p.j as usize);
+        let sh = s.bx.image_shift(p.img);
+        let d: [f64; 3] = std::array::from_fn(|a| s.st.pos[i][a] - s.st.pos[j][a] - sh[a]);
+        let ov = s.st.radius[i] + s.st.radius[j] - granshear_engine::vec3::norm2(d).sqrt();
+        assert_eq!(r.d.map(f64::to_bits), d.map(f64::to_bits), "pair {i} {j}");
+        assert_eq!(r.overlap.to_bits(), ov.to_bits(), "pair {i} {j}");
+    }
+    assert!(touching > 500, "{touching} touching pairs");
 }
