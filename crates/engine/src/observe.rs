@@ -68,6 +68,8 @@ pub struct Observer {
     inr: Vec<bool>,
     fill: Vec<u32>,
     left: Vec<u32>,
+    /// Indices of the pairs flagged as touching.
+    flagged: Vec<u32>,
 }
 
 impl Observer {
@@ -119,12 +121,20 @@ impl Observer {
         let mut sliding = 0.0f64;
         let mut eel = 0.0;
         let mut max_ov = 0.0f64;
-        // the separation and overlap as the observation step's contact law computed them
-        // (`PairObs`): no position loads, no square roots
-        for (p, o) in sim.nl.pairs.iter().zip(&sim.obs) {
-            if !p.touch {
-                continue;
-            }
+        // the touching pairs first, branch-free (a branch on the flag mispredicts on its
+        // random pattern), then the separation and overlap as the observation step's contact
+        // law computed them (`PairObs`): no position loads, no square roots
+        let pairs = &sim.nl.pairs;
+        let flagged = &mut self.flagged;
+        flagged.clear();
+        flagged.resize(pairs.len(), 0);
+        let mut nt = 0;
+        for (k, p) in pairs.iter().enumerate() {
+            flagged[nt] = k as u32;
+            nt += p.touch as usize;
+        }
+        for &k in &flagged[..nt] {
+            let (p, o) = (&pairs[k as usize], &sim.obs[k as usize]);
             let (i, j) = (p.i as usize, p.j as usize);
             let (d, ov) = (o.d, o.overlap);
             if ov <= 0.0 {
