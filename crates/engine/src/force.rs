@@ -16,7 +16,8 @@ use crate::vec3::{cross, dot, V3, V4};
 /// Per-pair record written at observation steps, so that the observables need neither the
 /// positions nor a square root again: the force on i, the separation d = x_i - x_j - shift of
 /// j's image and the overlap r_i + r_j - |d| (both as the contact law computed them, scene
-/// units), and whether the contact slides. All zero for a pair that does not touch. 64 bytes,
+/// units), and whether the contact slides. Written only for the pairs that touch (the others
+/// keep whatever record they had: readers look at the pairs flagged as touching). 64 bytes,
 /// one cache line.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PairObs {
@@ -109,9 +110,7 @@ pub fn pair_loop<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: 
                     p.shear = [0.0; 3];
                 }
             }
-            if OBS {
-                obs[k] = PairObs::default();
-            }
+            // no observation record: the observer reads only the pairs flagged as touching
             continue;
         }
         p.touch = true;
@@ -753,17 +752,10 @@ mod avx2 {
     /// (`was`: bit l set if pair k + l touched at the last evaluation, `m`: if it touches now)
     /// get the new flag, and the ones that no longer touch lose their spring, one rarely taken
     /// branch (a per-lane branch mispredicts on the random touch pattern; the springs of
-    /// touching pairs are written by the law); with OBS the pairs that do not touch get an
-    /// empty observation record.
+    /// touching pairs are written by the law). Pairs that do not touch get no observation
+    /// record (the observer reads only the pairs flagged as touching).
     #[inline(always)]
-    fn after_test<const OBS: bool>(
-        pairs: &mut [Pair],
-        obs: &mut [PairObs],
-        k: usize,
-        lanes: usize,
-        was: i32,
-        m: i32,
-    ) {
+    fn after_test(pairs: &mut [Pair], k: usize, lanes: usize, was: i32, m: i32) {
         // both rare: contacts begin and end far less often than once per step
         let changed = was ^ m;
         if changed != 0 {
@@ -774,13 +766,6 @@ mod avx2 {
                     if !now {
                         p.shear = [0.0; 3];
                     }
-                }
-            }
-        }
-        if OBS && m != (1 << lanes) - 1 {
-            for l in 0..lanes {
-                if m & (1 << l) == 0 {
-                    obs[k + l] = PairObs::default();
                 }
             }
         }
@@ -942,20 +927,19 @@ mod avx2 {
     /// stores, not masked ones: a masked store does not forward to the next load of the same
     /// entry (2200 steps/s instead of 8500 at N = 2000).
     ///
-    /// With OBS the record also gets the staged separation of slot `o + l` and the overlap
-    /// computed from it as `law_normal!` computes it (r_i + r_j from `radius`, IEEE square
-    /// root), so the observer reads no positions.
+    /// With OBS the record also gets the staged separation of slot `o + l` and `overlap[l]`
+    /// (r_i + r_j - sqrt(r^2) of the staged slots, by `law_normal!`'s operations, lane-wise), so the observer reads no positions.
     ///
     /// # Safety
     /// `st.k[o..o + valid]` are pairs of `pairs` (and with OBS of `obs`), whose i and j are
-    /// slots of `force`, `torque` and `radius`; `o + W <= SLOTS`; the CPU must support AVX.
+    /// slots of `force` and `torque`; `o + W <= SLOTS`; the CPU must support AVX.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)] // the rows and the kernel's slices
     unsafe fn write_rows<const W: usize, const OBS: bool>(
         valid: usize,
         st: &Stage,
         o: usize,
-        radius: &[f64],
+        overlap: &[f64; 8],
         rows: &[[__m256d; W]; 4],
         slide: u32,
         pairs: &mut [Pair],
@@ -1000,13 +984,11 @@ mod avx2 {
                 if OBS {
                     let mut f4 = [0.0; 4];
                     _mm256_storeu_pd(f4.as_mut_ptr(), f[l]);
-                    // the staged separation; the overlap by law_normal's operations
                     let s = o + l;
-                    let rsum = *radius.get_unchecked(i) + *radius.get_unchecked(j);
                     *obs.get_unchecked_mut(k) = PairObs {
                         f: [f4[0], f4[1], f4[2]],
                         d: [st.d0[s], st.d1[s], st.d2[s]],
-                        overlap: rsum - st.r2[s].sqrt(),
+                        overlap: overlap[l],
                         sliding: slide & (1 << l) != 0,
                     };
                 }
@@ -1085,11 +1067,16 @@ mod avx2 {
                 head: n, fnv, ft, vt, sp, f2, cap, sliding, ri, rj
             );
             let slide = _mm256_movemask_pd(sliding) as u32;
+            let mut overlap = [0.0; 8];
+            if OBS {
+                // SAFETY: AVX2, eight slots
+                unsafe { _mm256_storeu_pd(overlap.as_mut_ptr(), sub(add(ri, rj), sqrt(r2))) };
+            }
             // SAFETY: AVX2; the staged pairs are valid pairs, their i and j valid slots
             unsafe {
                 let rows = [rows256(&fv), rows256(&ti), rows256(&tj), rows256(&sp)];
                 write_rows::<4, OBS>(
-                    valid, st, o, inp.radius, &rows, slide, pairs, obs, force, torque,
+                    valid, st, o, &overlap, &rows, slide, pairs, obs, force, torque,
                 )
             };
             o += valid;
@@ -1199,7 +1186,7 @@ mod avx2 {
             // touching unless r2 >= rsum^2 (NaN counts as touching, as in the scalar loop)
             let touch = _mm256_cmp_pd::<_CMP_NGE_UQ>(r2, _mm256_mul_pd(rsum, rsum));
             let m = _mm256_movemask_pd(touch);
-            after_test::<OBS>(pairs, obs, k, 4, was, m);
+            after_test(pairs, k, 4, was, m);
             if m != 0 {
                 // move the touching lanes to staged slots cnt.. (cnt < BLOCK here)
                 let perm =
@@ -1345,6 +1332,12 @@ mod avx2 {
                 consts: c, zero, gt, neg_inv_kt;
                 head: n, fnv, ft, vt, sp, f2, cap, sliding, ri, rj
             );
+            let mut overlap = [0.0; 8];
+            if OBS {
+                let r2 = ld(&st.r2);
+                // SAFETY: AVX-512F, eight slots
+                unsafe { _mm512_storeu_pd(overlap.as_mut_ptr(), sub(add(ri, rj), sqrt(r2))) };
+            }
             // SAFETY: AVX-512F; the staged pairs are valid pairs, their i and j valid slots
             unsafe {
                 let rows = [rows512(&fv), rows512(&ti), rows512(&tj), rows512(&sp)];
@@ -1352,7 +1345,7 @@ mod avx2 {
                     valid,
                     st,
                     o,
-                    inp.radius,
+                    &overlap,
                     &rows,
                     u32::from(sliding),
                     pairs,
@@ -1446,7 +1439,7 @@ mod avx2 {
             let rsum = _mm512_add_pd(ri, rj);
             // touching unless r2 >= rsum^2 (NaN counts as touching, as in the scalar loop)
             let m = _mm512_cmp_pd_mask::<_CMP_NGE_UQ>(r2, _mm512_mul_pd(rsum, rsum)) as i32;
-            after_test::<OBS>(pairs, obs, k, 8, was, m);
+            after_test(pairs, k, 8, was, m);
             if m != 0 {
                 // compress the touching lanes into staged slots cnt.. (cnt < BLOCK here, so
                 // the eight slots written stay inside SLOTS)

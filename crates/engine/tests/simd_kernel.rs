@@ -215,7 +215,7 @@ fn matches_scalar_bits(s: &Sim) {
 
 /// The observation records carry the geometry the observables need (`observe.rs` reads no
 /// positions): for every touching pair the separation x_i - x_j - shift of j's image and the
-/// overlap r_i + r_j - |d|, bit for bit as computed from the state; all zero for the others.
+/// overlap r_i + r_j - |d|, bit for bit as computed from the state; the others get no record.
 #[test]
 fn observation_records_carry_the_contact_geometry() {
     let s = sheared_dense(700);
