@@ -108,12 +108,16 @@ pub struct NeighborList {
     /// The outer index of each inner pair (two levels; made by each filtering, or by
     /// [`NeighborList::relink`] for a restored list).
     inner_idx: Vec<u32>,
+    /// Test the cell search's candidates eight at a time (AVX-512, when the CPU has it; the
+    /// same list either way). On by default; off for the comparison in the tests.
+    pub simd_search: bool,
 }
 
 impl NeighborList {
     pub fn new(skin: f64) -> NeighborList {
         NeighborList {
             skin,
+            simd_search: true,
             ..Default::default()
         }
     }
@@ -315,76 +319,24 @@ impl NeighborList {
             // image of the higher; for a pair met from its higher slot the separation is the
             // exact negation of the one from the lower (IEEE subtraction and the image shift
             // are odd), so the list is the one a full 27-cell search keeps, bit for bit.
-            self.found.clear();
-            for i in 0..n {
-                let pi = st.pos[i];
-                let ci = self.cell_of[i];
-                let own = self.cell_id[i] as usize;
-                let mi = st.mobile[i];
-                let (c0, c1) = (self.start[own] as usize, self.start[own + 1] as usize);
-                // the rest of its own cell: higher slots only (the cell is ascending)
-                let me = c0 + self.items[c0..c1].partition_point(|&j| (j as usize) <= i);
-                let cand = Candidates {
-                    items: &self.items[me..c1],
-                    pos: &self.item_pos[me..c1],
-                };
-                cand.append_within(
-                    &mut self.found,
-                    &st.mobile,
-                    (i, pi, mi),
-                    [0.0; 3],
-                    [0; 3],
-                    rc2,
-                );
-                // the 13 cells ahead, as (z offset, y offset, x range)
-                let mut visit = |dz: i32, dy: i32, xlo: i32, xhi: i32| {
-                    let mut cz = ci[2] + dz;
-                    let mut iz = 0i8;
-                    if cz >= nc[2] {
-                        if !bx.periodic_z {
-                            return;
-                        }
-                        cz -= nc[2];
-                        iz = 1;
-                    }
-                    let (cy, iy) = wrap_cell(ci[1] + dy, nc[1]);
-                    let (xlo, xhi) = if iz != 0 && bx.offset != 0.0 {
-                        let xc = pi[0] - iz as f64 * bx.offset;
-                        (
-                            ((xc - rc) / w[0]).floor() as i32,
-                            ((xc + rc) / w[0]).floor() as i32,
-                        )
-                    } else {
-                        (xlo, xhi)
-                    };
-                    // runs of x cells with one image: consecutive cells of a row, whose
-                    // slots are contiguous (cells are numbered x first), searched as one
-                    // range, in the order of a cell-by-cell search
-                    let row = ((cz * nc[1] + cy) * nc[0]) as usize;
-                    let mut kx = xlo;
-                    while kx <= xhi {
-                        let (cx, ix) = wrap_cell(kx, nc[0]);
-                        let last = (xhi - kx).min(nc[0] - 1 - cx);
-                        kx += last + 1;
-                        let img = [ix, iy, iz];
-                        let s = bx.image_shift(img);
-                        let (a, b) = (
-                            self.start[row + cx as usize] as usize,
-                            self.start[row + (cx + last) as usize + 1] as usize,
-                        );
-                        let cand = Candidates {
-                            items: &self.items[a..b],
-                            pos: &self.item_pos[a..b],
-                        };
-                        cand.append_within(&mut self.found, &st.mobile, (i, pi, mi), s, img, rc2);
-                    }
-                };
-                visit(0, 0, ci[0] + 1, ci[0] + 1);
-                visit(0, 1, ci[0] - 1, ci[0] + 1);
-                for dy in -1..=1 {
-                    visit(1, dy, ci[0] - 1, ci[0] + 1);
-                }
-            }
+            let mut found = std::mem::take(&mut self.found);
+            found.clear();
+            let grid = Grid {
+                nc,
+                w,
+                rc,
+                rc2,
+                bx,
+                pos: &st.pos,
+                mobile: &st.mobile,
+                cell_of: &self.cell_of,
+                cell_id: &self.cell_id,
+                start: &self.start,
+                items: &self.items,
+                item_pos: &self.item_pos,
+            };
+            grid.search(&mut found, self.simd_search);
+            self.found = found;
             // sorted by (i, j): counted out by i, then each particle's few by j
             self.fill.clear();
             self.fill.resize(n + 1, 0);
@@ -450,68 +402,340 @@ impl NeighborList {
     }
 }
 
-/// A pair as the cell search finds it (12 bytes: every candidate is written, see
-/// [`Candidates::append_within`]).
+/// The cell grid of one build, borrowed for the search: cells per axis and their edges, the
+/// cutoff and its square, the box, the slots' positions and mobility, each slot's cell, and
+/// the cells as compressed rows (`start`, `items`, `item_pos`).
+struct Grid<'a> {
+    nc: [i32; 3],
+    w: V3,
+    rc: f64,
+    rc2: f64,
+    bx: &'a SimBox,
+    pos: &'a [V3],
+    mobile: &'a [bool],
+    cell_of: &'a [[i32; 3]],
+    cell_id: &'a [u32],
+    start: &'a [u32],
+    items: &'a [u32],
+    item_pos: &'a [V3],
+}
+
+impl Grid<'_> {
+    /// The half-stencil search of every slot into `found` (see [`NeighborList::build`]),
+    /// with the candidate test eight at a time in AVX-512 when `simd` (and the CPU has it).
+    fn search(&self, found: &mut Vec<Found>, simd: bool) {
+        #[cfg(target_arch = "x86_64")]
+        if simd && std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: AVX-512F is available
+            unsafe { self.search_avx512(found) };
+            return;
+        }
+        let _ = simd;
+        self.search_impl::<false>(found);
+    }
+
+    /// [`Grid::search`] compiled for AVX-512F.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn search_avx512(&self, found: &mut Vec<Found>) {
+        self.search_impl::<true>(found);
+    }
+
+    #[inline(always)]
+    fn search_impl<const SIMD: bool>(&self, found: &mut Vec<Found>) {
+        for i in 0..self.pos.len() {
+            let pi = self.pos[i];
+            let ci = self.cell_of[i];
+            let own = self.cell_id[i] as usize;
+            let mi = self.mobile[i];
+            let (c0, c1) = (self.start[own] as usize, self.start[own + 1] as usize);
+            // the rest of its own cell: higher slots only (the cell is ascending)
+            let me = c0 + self.items[c0..c1].partition_point(|&j| (j as usize) <= i);
+            self.within::<SIMD>(found, (i, pi, mi), me, c1, [0.0; 3], [0; 3]);
+            // the 13 cells ahead, as (z offset, y offset, x range)
+            self.visit::<SIMD>(found, (i, pi, mi), ci, 0, 0, ci[0] + 1, ci[0] + 1);
+            self.visit::<SIMD>(found, (i, pi, mi), ci, 0, 1, ci[0] - 1, ci[0] + 1);
+            for dy in -1..=1 {
+                self.visit::<SIMD>(found, (i, pi, mi), ci, 1, dy, ci[0] - 1, ci[0] + 1);
+            }
+        }
+    }
+
+    /// The cells (z + dz, y + dy, x in xlo..=xhi) from slot `me.0`'s cell `ci`, wrapped into
+    /// the box with their images; the x range of the row above a sheared boundary is found
+    /// from the current offset instead.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // the slot, its cell and the cell range
+    fn visit<const SIMD: bool>(
+        &self,
+        found: &mut Vec<Found>,
+        me: (usize, V3, bool),
+        ci: [i32; 3],
+        dz: i32,
+        dy: i32,
+        xlo: i32,
+        xhi: i32,
+    ) {
+        let (nc, bx, w, rc) = (self.nc, self.bx, self.w, self.rc);
+        let pi = me.1;
+        let mut cz = ci[2] + dz;
+        let mut iz = 0i8;
+        if cz >= nc[2] {
+            if !bx.periodic_z {
+                return;
+            }
+            cz -= nc[2];
+            iz = 1;
+        }
+        let (cy, iy) = wrap_cell(ci[1] + dy, nc[1]);
+        let (xlo, xhi) = if iz != 0 && bx.offset != 0.0 {
+            let xc = pi[0] - iz as f64 * bx.offset;
+            (
+                ((xc - rc) / w[0]).floor() as i32,
+                ((xc + rc) / w[0]).floor() as i32,
+            )
+        } else {
+            (xlo, xhi)
+        };
+        // runs of x cells with one image: consecutive cells of a row, whose slots are
+        // contiguous (cells are numbered x first), searched as one range, in the order of a
+        // cell-by-cell search
+        let row = ((cz * nc[1] + cy) * nc[0]) as usize;
+        let mut kx = xlo;
+        while kx <= xhi {
+            let (cx, ix) = wrap_cell(kx, nc[0]);
+            let last = (xhi - kx).min(nc[0] - 1 - cx);
+            kx += last + 1;
+            let img = [ix, iy, iz];
+            let s = bx.image_shift(img);
+            let (a, b) = (
+                self.start[row + cx as usize] as usize,
+                self.start[row + (cx + last) as usize + 1] as usize,
+            );
+            self.within::<SIMD>(found, me, a, b, s, img);
+        }
+    }
+
+    /// Append to `found` the pairs of slot i (`me`: slot, position, mobile) with the
+    /// candidates `items[a..b]` whose image (index `img`, shift `s`) lies within the cutoff
+    /// and of which one moves, as (lower slot, higher slot) with the image of the higher.
+    /// Separation x_i - x_j - s, squared as `vec3::norm2` does: for a pair met from its higher
+    /// slot it is the exact negation of the one from the lower, so the list does not depend on
+    /// which slot met it. The scalar test is branch-free: every candidate is written at the
+    /// end (12 bytes, [`Found`]) and kept by advancing the length (a branch on the ~17 % kept
+    /// mispredicted; with 40-byte pairs written for every candidate the rebuild took 806 us
+    /// instead of 638 us at N = 2000). With SIMD, eight candidates at a time: their positions
+    /// by three loads and six permutes, the same operations lane-wise, and only the kept
+    /// lanes written.
+    #[inline(always)]
+    fn within<const SIMD: bool>(
+        &self,
+        found: &mut Vec<Found>,
+        me: (usize, V3, bool),
+        a: usize,
+        b: usize,
+        s: V3,
+        img: [i8; 3],
+    ) {
+        let (items, pos) = (&self.items[a..b], &self.item_pos[a..b]);
+        // the SIMD test writes up to eight records past the last kept one
+        found.reserve(items.len() + 8);
+        #[cfg(target_arch = "x86_64")]
+        if SIMD && me.2 {
+            // SAFETY: the caller runs with AVX-512F (`search_avx512`); room for every
+            // candidate reserved above
+            unsafe { within512(found, me.0, me.1, items, pos, s, img, self.rc2) };
+            return;
+        }
+        let (i, pi, mi) = me;
+        let mut len = found.len();
+        let out = found.spare_capacity_mut().as_mut_ptr();
+        let start = len;
+        for (&j, pj) in items.iter().zip(pos) {
+            let d = [
+                pi[0] - pj[0] - s[0],
+                pi[1] - pj[1] - s[1],
+                pi[2] - pj[2] - s[2],
+            ];
+            let keep = (norm2(d) < self.rc2) & (mi | self.mobile[j as usize]);
+            // SAFETY: reserved room for every candidate; slot len - start of the spare part
+            unsafe { (*out.add(len - start)).write(Found::of(i, j, img)) };
+            len += keep as usize;
+        }
+        // SAFETY: entries start..len were written above
+        unsafe { found.set_len(len) };
+    }
+}
+
+/// The candidate test of [`Grid::within`] for a mobile slot i, eight candidates at a time.
+///
+/// # Safety
+/// The CPU must support AVX-512F; `found` has room for `items.len() + 8` more entries;
+/// `pos.len() == items.len()`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+#[allow(clippy::too_many_arguments)] // the slot, the candidates and the image
+unsafe fn within512(
+    found: &mut Vec<Found>,
+    i: usize,
+    pi: V3,
+    items: &[u32],
+    pos: &[V3],
+    s: V3,
+    img: [i8; 3],
+    rc2: f64,
+) {
+    use std::arch::x86_64::*;
+    debug_assert!(pos.len() == items.len() && found.capacity() - found.len() >= items.len() + 8);
+    let n = items.len();
+    // x, y, z of eight (x, y, z) records in three vectors: the first six (five) lanes from
+    // the first two vectors, the rest from the third
+    const PERM: [[i64; 8]; 6] = [
+        [0, 3, 6, 9, 12, 15, 0, 0],
+        [0, 1, 2, 3, 4, 5, 10, 13],
+        [1, 4, 7, 10, 13, 0, 0, 0],
+        [0, 1, 2, 3, 4, 8, 11, 14],
+        [2, 5, 8, 11, 14, 0, 0, 0],
+        [0, 1, 2, 3, 4, 9, 12, 15],
+    ];
+    // SAFETY: 64-byte reads of the table's rows
+    let (x01, x2, y01, y2, z01, z2) = unsafe {
+        let t = PERM.as_ptr() as *const __m512i;
+        (
+            _mm512_loadu_si512(t),
+            _mm512_loadu_si512(t.add(1)),
+            _mm512_loadu_si512(t.add(2)),
+            _mm512_loadu_si512(t.add(3)),
+            _mm512_loadu_si512(t.add(4)),
+            _mm512_loadu_si512(t.add(5)),
+        )
+    };
+    let (px, py, pz) = (
+        _mm512_set1_pd(pi[0]),
+        _mm512_set1_pd(pi[1]),
+        _mm512_set1_pd(pi[2]),
+    );
+    let (sx, sy, sz) = (
+        _mm512_set1_pd(s[0]),
+        _mm512_set1_pd(s[1]),
+        _mm512_set1_pd(s[2]),
+    );
+    let cut = _mm512_set1_pd(rc2);
+    // Found records as 32-bit words: (lo, hi, image word); record t takes lo t (lane t of
+    // lohi), hi t (lane 8 + t) and the image word t (lane t of the second source, 16 + t)
+    const REC: [[i32; 16]; 2] = {
+        let mut r = [[0i32; 16]; 2];
+        let mut p = 0;
+        while p < 32 {
+            let (t, c) = ((p / 3) as i32, p % 3);
+            if p < 24 {
+                r[p / 16][p % 16] = [t, 8 + t, 16 + t][c];
+            }
+            p += 1;
+        }
+        r
+    };
+    let word = |m: [i8; 3]| i32::from_le_bytes([m[0] as u8, m[1] as u8, m[2] as u8, 0]);
+    let (w_up, w_dn) = (
+        _mm512_set1_epi32(word(img)),
+        _mm512_set1_epi32(word([-img[0], -img[1], -img[2]])),
+    );
+    let iv = _mm512_set1_epi32(i as i32);
+    // SAFETY: 64-byte reads of the table's rows
+    let (rec0, rec1) = unsafe {
+        let t = REC.as_ptr() as *const __m512i;
+        (_mm512_loadu_si512(t), _mm512_loadu_si512(t.add(1)))
+    };
+    let base = pos.as_ptr() as *const f64;
+    let mut len = found.len();
+    let out = found.as_mut_ptr();
+    let mut k = 0;
+    while k < n {
+        let r = (n - k).min(8);
+        // the 3 r words of candidates k..k + r, masked past the end
+        let words = 3 * r;
+        let m = |from: usize| -> __mmask8 {
+            let c = words.saturating_sub(from).min(8);
+            ((1u32 << c) - 1) as __mmask8
+        };
+        // SAFETY: the masks cover words of pos[k..k + r] only
+        let (v0, v1, v2) = unsafe {
+            let at = base.add(3 * k);
+            (
+                _mm512_maskz_loadu_pd(m(0), at),
+                _mm512_maskz_loadu_pd(m(8), at.add(8)),
+                _mm512_maskz_loadu_pd(m(16), at.add(16)),
+            )
+        };
+        let x = _mm512_permutex2var_pd(_mm512_permutex2var_pd(v0, x01, v1), x2, v2);
+        let y = _mm512_permutex2var_pd(_mm512_permutex2var_pd(v0, y01, v1), y2, v2);
+        let z = _mm512_permutex2var_pd(_mm512_permutex2var_pd(v0, z01, v1), z2, v2);
+        let d0 = _mm512_sub_pd(_mm512_sub_pd(px, x), sx);
+        let d1 = _mm512_sub_pd(_mm512_sub_pd(py, y), sy);
+        let d2 = _mm512_sub_pd(_mm512_sub_pd(pz, z), sz);
+        let r2 = _mm512_add_pd(
+            _mm512_add_pd(_mm512_mul_pd(d0, d0), _mm512_mul_pd(d1, d1)),
+            _mm512_mul_pd(d2, d2),
+        );
+        let keep = (_mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, cut) as u32 & ((1u32 << r) - 1)) as u16;
+        // the kept lanes' records (Found::of lane-wise), left-packed and written as 24 words
+        // whatever their number (a loop over the kept lanes mispredicted its count)
+        // SAFETY: items[k..k + r]; the 96 bytes written lie within the room reserved
+        unsafe {
+            let jv = _mm512_maskz_loadu_epi32(
+                ((1u32 << r) - 1) as u16,
+                items.as_ptr().add(k) as *const i32,
+            );
+            let up = _mm512_cmpgt_epu32_mask(jv, iv);
+            let lo = _mm512_maskz_compress_epi32(keep, _mm512_min_epu32(iv, jv));
+            let hi = _mm512_maskz_compress_epi32(keep, _mm512_max_epu32(iv, jv));
+            let w = _mm512_maskz_compress_epi32(keep, _mm512_mask_blend_epi32(up, w_dn, w_up));
+            let lohi = _mm512_inserti64x4::<1>(lo, _mm512_castsi512_si256(hi));
+            let at = out.add(len) as *mut i32;
+            _mm512_storeu_si512(at as *mut __m512i, _mm512_permutex2var_epi32(lohi, rec0, w));
+            _mm256_storeu_si256(
+                at.add(16) as *mut __m256i,
+                _mm512_castsi512_si256(_mm512_permutex2var_epi32(lohi, rec1, w)),
+            );
+        }
+        len += keep.count_ones() as usize;
+        k += 8;
+    }
+    // SAFETY: entries up to len were written above
+    unsafe { found.set_len(len) };
+}
+
+/// A pair as the cell search finds it (12 bytes: the scalar test writes every candidate, see
+/// [`Grid::within`]).
 #[derive(Debug, Clone, Copy, Default)]
+#[repr(C)]
 struct Found {
     i: u32,
     j: u32,
     img: [i8; 3],
 }
 
-/// A run of the cell search's candidates: slots and their positions (contiguous).
-struct Candidates<'a> {
-    items: &'a [u32],
-    pos: &'a [V3],
-}
-
-impl Candidates<'_> {
-    /// Append to `found` the pairs of slot i (`me`: slot, position, mobile) with the
-    /// candidates whose image (index `img`, shift `s`) lies within the cutoff (`rc2` its
-    /// square) and of which one moves, as (lower slot, higher slot) with the image of the
-    /// higher. Separation x_i - x_j - s: for a pair met from its higher slot it is the exact
-    /// negation of the one from the lower, so the list does not depend on which slot met it.
-    /// Branch-free: every candidate is written at the end (12 bytes, [`Found`]) and kept by
-    /// advancing the length; a branch on the ~17 % kept mispredicted. The rebuild at
-    /// N = 2000 went from 728 to 638 us (criterion `neighbour_rebuild`; with 40-byte pairs
-    /// written for every candidate it was 806 us).
+impl Found {
+    /// The pair of slot i with candidate j seen through image `img`: (lower slot, higher
+    /// slot) with the image of the higher.
     #[inline(always)]
-    fn append_within(
-        &self,
-        found: &mut Vec<Found>,
-        mobile: &[bool],
-        me: (usize, V3, bool),
-        s: V3,
-        img: [i8; 3],
-        rc2: f64,
-    ) {
-        let (i, pi, mi) = me;
-        found.reserve(self.items.len());
-        let mut len = found.len();
-        let out = found.spare_capacity_mut().as_mut_ptr();
-        let start = len;
-        for (&j, pj) in self.items.iter().zip(self.pos) {
-            let d = [
-                pi[0] - pj[0] - s[0],
-                pi[1] - pj[1] - s[1],
-                pi[2] - pj[2] - s[2],
-            ];
-            let keep = (norm2(d) < rc2) & (mi | mobile[j as usize]);
-            let up = j as usize > i;
-            let (lo, hi) = if up { (i as u32, j) } else { (j, i as u32) };
-            let im = if up { img } else { [-img[0], -img[1], -img[2]] };
-            // SAFETY: reserved room for every candidate; slot len - start of the spare part
-            unsafe {
-                (*out.add(len - start)).write(Found {
-                    i: lo,
-                    j: hi,
-                    img: im,
-                })
-            };
-            len += keep as usize;
+    fn of(i: usize, j: u32, img: [i8; 3]) -> Found {
+        if j as usize > i {
+            Found {
+                i: i as u32,
+                j,
+                img,
+            }
+        } else {
+            Found {
+                i: j,
+                j: i as u32,
+                img: [-img[0], -img[1], -img[2]],
+            }
         }
-        // SAFETY: entries start..len were written above
-        unsafe { found.set_len(len) };
     }
 }
 
