@@ -262,8 +262,8 @@ fn verlet_list_misses_no_contact_in_a_sheared_fluid() {
 /// meet each pair once, from either particle, and keep exactly these. The list has two levels
 /// (the default): the outer list is checked against the cutoff, the inner one (what the force
 /// loop runs over) against the inner cutoff, right after a build and again after a filtering.
-/// Both candidate tests of the cell search (AVX-512 where the CPU has it, and scalar) give the
-/// same outer list in the same order.
+/// Both candidate tests of the cell search and of the filtering (AVX-512 where the CPU has it,
+/// and scalar) give the same lists in the same order.
 #[test]
 fn verlet_list_is_exactly_the_pairs_within_the_cutoff() {
     let sc = scene(700, 0.55, "");
@@ -292,13 +292,21 @@ fn verlet_list_is_exactly_the_pairs_within_the_cutoff() {
             brute.len()
         );
         same_pairs(&outer, &brute, &format!("outer, round {round}"));
-        // the scalar candidate test finds the same list, in the same order
+        // the scalar candidate tests find the same lists, in the same order
         let mut scalar = s.nl.clone();
         scalar.simd_search = !s.nl.simd_search;
         scalar.build(&s.st, &s.bx);
         assert_eq!(
             scalar.outer, s.nl.outer,
             "round {round}: SIMD and scalar search"
+        );
+        let key = |l: &[granshear_engine::neighbor::Pair]| -> Vec<(u32, u32, [i8; 3])> {
+            l.iter().map(|p| (p.i, p.j, p.img)).collect()
+        };
+        assert_eq!(
+            key(&scalar.pairs),
+            key(&s.nl.pairs),
+            "round {round}: SIMD and scalar filtering"
         );
         let mut last = 0;
         for _ in 0..3 {
