@@ -56,17 +56,14 @@ impl Region {
 /// Scratch space reused between samples.
 #[derive(Debug, Default)]
 pub struct Observer {
+    /// Per particle: contacts, and the XOR of its contact partners' slots (the peeling of
+    /// [`two_core`] needs no adjacency lists).
     count: Vec<u32>,
+    partners: Vec<u32>,
     alive: Vec<bool>,
-    adj_start: Vec<u32>,
-    adj: Vec<u32>,
     stack: Vec<u32>,
-    /// The (i, j) of the pairs that overlap, in pair order (found once, for Z and Z_nr).
-    touching: Vec<(u32, u32)>,
-    /// Particles measured (in the region), and the adjacency fill and contact counts of the
-    /// rattler removal.
+    /// Particles measured (in the region), and the contact counts of the rattler removal.
     inr: Vec<bool>,
-    fill: Vec<u32>,
     left: Vec<u32>,
     /// Indices of the pairs flagged as touching.
     flagged: Vec<u32>,
@@ -114,7 +111,8 @@ impl Observer {
         // contacts
         self.count.clear();
         self.count.resize(n, 0);
-        self.touching.clear();
+        self.partners.clear();
+        self.partners.resize(n, 0);
         let mut sc_ = [0.0f64; 6];
         // contact and sliding counts, weighted by the per-atom halves (whole numbers in LE)
         let mut contacts = 0.0f64;
@@ -140,9 +138,10 @@ impl Observer {
             if ov <= 0.0 {
                 continue;
             }
-            self.touching.push((i as u32, j as u32));
             self.count[i] += 1;
             self.count[j] += 1;
+            self.partners[i] ^= j as u32;
+            self.partners[j] ^= i as u32;
             // per-atom halves: weight 1 (both inside), 1/2 (one inside) or 0
             let w = 0.5 * (inr[i] as u8 + inr[j] as u8) as f64;
             if w == 0.0 {
@@ -196,52 +195,17 @@ impl Observer {
     }
 
     /// Z' of the contact network after recursively removing particles with < 2 contacts,
-    /// averaged over the surviving measured particles (0 if none survive). Uses `self.count`.
-    /// `self.touching` holds the overlapping pairs.
+    /// averaged over the surviving measured particles (0 if none survive). Uses `self.count`
+    /// and `self.partners` of the overlapping pairs.
     fn rattler_free(&mut self, n: usize, inr: &[bool]) -> f64 {
-        // adjacency (CSR) of touching pairs
-        self.adj_start.clear();
-        self.adj_start.resize(n + 1, 0);
-        for i in 0..n {
-            self.adj_start[i + 1] = self.adj_start[i] + self.count[i];
-        }
-        self.adj.clear();
-        self.adj.resize(self.adj_start[n] as usize, 0);
-        let fill = &mut self.fill;
-        fill.clear();
-        fill.extend_from_slice(&self.adj_start[..n]);
-        for &(i, j) in &self.touching {
-            let (i, j) = (i as usize, j as usize);
-            self.adj[fill[i] as usize] = j as u32;
-            fill[i] += 1;
-            self.adj[fill[j] as usize] = i as u32;
-            fill[j] += 1;
-        }
-        let c = &mut self.left;
-        c.clear();
-        c.extend_from_slice(&self.count);
-        self.alive.clear();
-        self.alive.resize(n, true);
-        self.stack.clear();
-        for (i, &ci) in c.iter().enumerate() {
-            if ci < 2 {
-                self.stack.push(i as u32);
-                self.alive[i] = false;
-            }
-        }
-        while let Some(i) = self.stack.pop() {
-            let i = i as usize;
-            for k in self.adj_start[i]..self.adj_start[i + 1] {
-                let j = self.adj[k as usize] as usize;
-                if self.alive[j] {
-                    c[j] -= 1;
-                    if c[j] < 2 {
-                        self.alive[j] = false;
-                        self.stack.push(j as u32);
-                    }
-                }
-            }
-        }
+        two_core(
+            &self.count[..n],
+            &mut self.partners[..n],
+            &mut self.left,
+            &mut self.alive,
+            &mut self.stack,
+        );
+        let c = &self.left;
         let mut sum = 0u64;
         let mut cnt = 0u64;
         for i in 0..n {
@@ -258,9 +222,135 @@ impl Observer {
     }
 }
 
+/// The 2-core of a contact network (multigraph) given per node its contact count and the XOR
+/// of its partners: nodes with fewer than 2 contacts are removed, recursively. On return
+/// `alive[p]` says whether p survives and `left[p]` is then its number of contacts with
+/// survivors. A removed node has at most one contact left, whose partner is the XOR of the
+/// remaining ones (the peeling of invertible Bloom lookup tables), so no adjacency list is
+/// built (`partners` is used up). The 2-core is unique, so the result does not depend on the
+/// order of removal.
+fn two_core(
+    count: &[u32],
+    partners: &mut [u32],
+    left: &mut Vec<u32>,
+    alive: &mut Vec<bool>,
+    stack: &mut Vec<u32>,
+) {
+    let n = count.len();
+    left.clear();
+    left.extend_from_slice(count);
+    let x = partners;
+    alive.clear();
+    alive.resize(n, true);
+    stack.clear();
+    for (p, &c) in count.iter().enumerate() {
+        if c < 2 {
+            alive[p] = false;
+            stack.push(p as u32);
+        }
+    }
+    while let Some(p) = stack.pop() {
+        let p = p as usize;
+        if left[p] == 1 {
+            // the one contact left: remove it from its partner too
+            let q = x[p] as usize;
+            left[p] = 0;
+            left[q] -= 1;
+            x[q] ^= p as u32;
+            if alive[q] && left[q] < 2 {
+                alive[q] = false;
+                stack.push(q as u32);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The recursive removal done the plain way (adjacency lists, a stack), for comparison.
+    fn two_core_by_lists(n: usize, edges: &[(usize, usize)]) -> (Vec<bool>, Vec<u32>) {
+        let mut adj = vec![Vec::new(); n];
+        for &(i, j) in edges {
+            adj[i].push(j);
+            adj[j].push(i);
+        }
+        let mut c: Vec<u32> = adj.iter().map(|a| a.len() as u32).collect();
+        let mut alive = vec![true; n];
+        let mut stack: Vec<usize> = (0..n).filter(|&i| c[i] < 2).collect();
+        for &i in &stack {
+            alive[i] = false;
+        }
+        while let Some(i) = stack.pop() {
+            for &j in &adj[i] {
+                if alive[j] {
+                    c[j] -= 1;
+                    if c[j] < 2 {
+                        alive[j] = false;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        (alive, c)
+    }
+
+    /// The XOR peeling keeps the same particles with the same contact counts as the plain
+    /// removal, on random contact networks from sparse (mostly peeled away, long chains) to
+    /// dense, with repeated pairs (one pair touching through two images) and isolated nodes.
+    #[test]
+    fn two_core_by_xor_peeling_matches_adjacency_lists() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = |m: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % m as u64) as usize
+        };
+        let (mut left, mut alive, mut stack) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut peeled, mut kept) = (0, 0);
+        for case in 0..300 {
+            let n = 2 + next(60);
+            let m = next(3 * n);
+            let mut edges = Vec::new();
+            for _ in 0..m {
+                let (i, j) = (next(n), next(n));
+                if i != j {
+                    edges.push((i.min(j), i.max(j)));
+                    if next(10) == 0 {
+                        edges.push((i.min(j), i.max(j)));
+                    }
+                }
+            }
+            // a chain through every node, in some cases: removal one end at a time
+            if case % 5 == 0 {
+                edges.extend((1..n).map(|i| (i - 1, i)));
+            }
+            let mut count = vec![0u32; n];
+            let mut partners = vec![0u32; n];
+            for &(i, j) in &edges {
+                count[i] += 1;
+                count[j] += 1;
+                partners[i] ^= j as u32;
+                partners[j] ^= i as u32;
+            }
+            two_core(&count, &mut partners, &mut left, &mut alive, &mut stack);
+            let (want_alive, want_c) = two_core_by_lists(n, &edges);
+            assert_eq!(alive, want_alive, "case {case}: survivors");
+            for p in 0..n {
+                if alive[p] {
+                    assert_eq!(left[p], want_c[p], "case {case}: contacts of {p}");
+                }
+            }
+            peeled += want_alive.iter().filter(|&&a| !a).count();
+            kept += want_alive.iter().filter(|&&a| a).count();
+        }
+        assert!(
+            peeled > 1000 && kept > 1000,
+            "{peeled} removed, {kept} kept"
+        );
+    }
     use crate::prepare::sim_from_specimen;
     use granshear_scene::Scene;
     use granshear_series::Specimen;
