@@ -18,8 +18,10 @@ use crate::vec3::{cross, dot, V3, V4};
 /// j's image and the overlap r_i + r_j - |d| (both as the contact law computed them, scene
 /// units), and whether the contact slides. Written only for the pairs that touch (the others
 /// keep whatever record they had: readers look at the pairs flagged as touching). 64 bytes,
-/// one cache line.
+/// aligned so that each record is one cache line (the writes are sparse: one record written
+/// must not fetch two lines).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[repr(align(64))]
 pub struct PairObs {
     pub f: V3,
     pub d: V3,
