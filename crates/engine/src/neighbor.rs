@@ -83,13 +83,15 @@ pub struct NeighborList {
     pub pairs: Vec<Pair>,
     scratch: Vec<Pair>,
     /// Build scratch: each slot's cell (indices and id), the cells as compressed rows (`start`,
-    /// `items` and their positions), the pairs as found and a counter per cell or slot.
+    /// `items` and their positions), the pairs as found and sorted, and a counter per cell or
+    /// slot.
     cell_of: Vec<[i32; 3]>,
     cell_id: Vec<u32>,
     start: Vec<u32>,
     items: Vec<u32>,
     item_pos: Vec<V3>,
     found: Vec<Found>,
+    sorted: Vec<Found>,
     fill: Vec<u32>,
     pub pos_at_build: Vec<V3>,
     pub offset_at_build: f64,
@@ -292,6 +294,7 @@ impl NeighborList {
         let small = (0..3).any(|k| periodic[k] && nc[k] < 3);
         if small {
             self.build_brute(st, bx, rc2);
+            merge_history(&mut self.pairs, &self.scratch);
         } else {
             let w = [
                 bx.l[0] / nc[0] as f64,
@@ -365,19 +368,23 @@ impl NeighborList {
             for i in 0..n {
                 self.fill[i + 1] += self.fill[i];
             }
-            self.pairs
-                .resize(self.found.len(), Pair::fresh(0, 0, [0; 3]));
+            // the 12-byte records are sorted, not the 40-byte pairs
+            self.sorted.clear();
+            self.sorted.resize(self.found.len(), Found::default());
             for p in &self.found {
                 let at = &mut self.fill[p.i as usize];
-                self.pairs[*at as usize] = Pair::fresh(p.i, p.j, p.img);
+                self.sorted[*at as usize] = *p;
                 *at += 1;
             }
             let mut a = 0;
             for i in 0..n {
                 let b = self.fill[i] as usize;
-                self.pairs[a..b].sort_unstable_by_key(|p| p.j);
+                sort_by_j(&mut self.sorted[a..b]);
                 a = b;
             }
+            // the pairs in that order, with the history of the old list (one level: all of
+            // it; two: the inner one, the only pairs that have any) merged in the same pass
+            expand_with_history(&self.sorted, &self.scratch, &mut self.pairs);
         }
         self.pos_at_build.clear();
         self.pos_at_build.extend_from_slice(&st.pos);
@@ -385,9 +392,6 @@ impl NeighborList {
         self.l_at_build = bx.l;
         self.dmax_at_build = dmax;
         self.builds += 1;
-        // the history of the old list (one level: all of it; two: the inner one, the only
-        // pairs that have any) carried over to the new one
-        merge_history(&mut self.pairs, &self.scratch);
         if self.inner_skin > 0.0 {
             std::mem::swap(&mut self.pairs, &mut self.outer);
             self.filter(st, bx);
@@ -875,6 +879,42 @@ fn wrap_cell(k: i32, n: i32) -> (i32, i8) {
         (k - n, 1)
     } else {
         (k.rem_euclid(n), k.div_euclid(n) as i8)
+    }
+}
+
+/// Insertion sort of one particle's few records by j (a handful: no call into the general
+/// sort per particle).
+#[inline]
+fn sort_by_j(a: &mut [Found]) {
+    for k in 1..a.len() {
+        let x = a[k];
+        let mut m = k;
+        while m > 0 && a[m - 1].j > x.j {
+            a[m] = a[m - 1];
+            m -= 1;
+        }
+        a[m] = x;
+    }
+}
+
+/// The (i, j)-sorted records `found` as pairs into `out`, each with the `touch` and `shear`
+/// of the matching (i, j) pair of the sorted `old` list (as [`merge_history`]), in one pass.
+fn expand_with_history(found: &[Found], old: &[Pair], out: &mut Vec<Pair>) {
+    let key = |i: u32, j: u32| (u64::from(i) << 32) | u64::from(j);
+    out.clear();
+    out.reserve(found.len());
+    let mut k = 0;
+    for f in found {
+        let kf = key(f.i, f.j);
+        while k < old.len() && key(old[k].i, old[k].j) < kf {
+            k += 1;
+        }
+        let mut p = Pair::fresh(f.i, f.j, f.img);
+        if k < old.len() && key(old[k].i, old[k].j) == kf {
+            p.touch = old[k].touch;
+            p.shear = old[k].shear;
+        }
+        out.push(p);
     }
 }
 
