@@ -1,0 +1,78 @@
+//! Timings of the engine's parts as the minimum, median and mean over batches, on the
+//! throughput scene of `granshear bench` (N = 2000, nu = 0.60, mu = 0.3, Lees-Edwards shear at
+//! gamma_dot* = 1e-3, one thread unless `BATCHES_THREADS` says otherwise). On a shared host whose
+//! load comes in bursts of seconds the minimum over many short batches is the stable figure;
+//! alternate two binaries of this example to compare two commits. Timings only: nothing here
+//! asserts a speed.
+//!
+//! Run: `cargo run --release -p granshear-bench --example batches -- WHAT [BATCHES]`, WHAT one of
+//! `kernel` (one force evaluation), `kernel-observe`, `observe` (one sample's observables),
+//! `rebuild`, `refine` (one filtering of the outer list), `step` (a full step), `shear` (the
+//! shear loop: deferred kicks, a sample every 29 steps, 290 steps a batch).
+
+use granshear_bench::common::{default_cache, quick_preparation, specimen, BASE_SCENE};
+use granshear_engine::observe::{Observer, Region};
+use granshear_engine::prepare::sim_from_specimen;
+use granshear_scene::Scene;
+use std::hint::black_box;
+use std::time::Instant;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let what = args.get(1).map(String::as_str).unwrap_or("kernel");
+    let batches: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(100);
+    let threads: usize = std::env::var("BATCHES_THREADS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let mut scene = Scene::load(std::path::Path::new(BASE_SCENE)).expect("base scene");
+    scene.particles.count = 2000;
+    quick_preparation(&mut scene);
+    let (sp, _) = specimen(&scene, &default_cache()).expect("specimen");
+    let mut sim = sim_from_specimen(&scene, &sp, scene.contact.mu, threads).expect("sim");
+    let (rate, sc) = (scene.shear.rate / scene.scales().time, scene.scales());
+    sim.set_shear_rate(rate);
+    // develop some tangential history first
+    for _ in 0..200 {
+        sim.step(false);
+    }
+    sim.compute_forces(true);
+    let mut ob = Observer::default();
+    let per = if what == "shear" { 290 } else { 20 };
+    let mut times = Vec::with_capacity(batches);
+    for _ in 0..batches {
+        let t = Instant::now();
+        for k in 1..=per {
+            match what {
+                "kernel" => sim.compute_forces(black_box(false)),
+                "kernel-observe" => sim.compute_forces(black_box(true)),
+                "observe" => {
+                    black_box(ob.measure(black_box(&sim), rate, Region::whole(), &sc));
+                }
+                "rebuild" => sim.rebuild(),
+                "refine" => sim.nl.refine(&sim.st, &sim.bx),
+                "step" => sim.step(black_box(false)),
+                "shear" => {
+                    let observe = k % 29 == 0;
+                    sim.step_deferred(observe, !observe);
+                    if observe {
+                        black_box(ob.measure(&sim, rate, Region::whole(), &sc));
+                    }
+                }
+                other => {
+                    eprintln!("unknown WHAT {other:?}: kernel, kernel-observe, observe, rebuild, refine, step or shear");
+                    std::process::exit(2);
+                }
+            }
+        }
+        times.push(t.elapsed().as_secs_f64() / per as f64 * 1e6);
+    }
+    let mean = times.iter().sum::<f64>() / times.len() as f64;
+    times.sort_by(f64::total_cmp);
+    println!(
+        "{what}: min {:.2} us, median {:.2} us, mean {:.2} us ({batches} batches of {per})",
+        times[0],
+        times[times.len() / 2],
+        mean
+    );
+}
