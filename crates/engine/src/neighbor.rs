@@ -206,9 +206,9 @@ impl NeighborList {
         let pos = &st.pos[..];
         let keep_boundary = bx.periodic_z && bx.shear_vel != 0.0;
         let m = self.outer.len();
-        self.pairs.clear();
+        // room for every outer pair; whatever the slots hold is overwritten before it is
+        // kept, so only new slots are filled (clearing first filled all m: 385 KB at N = 2000)
         self.pairs.resize(m, Pair::fresh(0, 0, [0; 3]));
-        self.inner_idx.clear();
         self.inner_idx.resize(m, 0);
         let (mut c, mut from) = (0, 0);
         #[cfg(target_arch = "x86_64")]
@@ -369,7 +369,7 @@ impl NeighborList {
                 self.fill[i + 1] += self.fill[i];
             }
             // the 12-byte records are sorted, not the 40-byte pairs
-            self.sorted.clear();
+            // every slot is written below: only new ones are filled
             self.sorted.resize(self.found.len(), Found::default());
             for p in &self.found {
                 let at = &mut self.fill[p.i as usize];
