@@ -10,10 +10,8 @@
 //! `rebuild`, `refine` (one filtering of the outer list), `step` (a full step), `shear` (the
 //! shear loop: deferred kicks, a sample every 29 steps, 290 steps a batch).
 
-use granshear_bench::common::{default_cache, quick_preparation, specimen, BASE_SCENE};
+use granshear_bench::common::sheared_sim;
 use granshear_engine::observe::{Observer, Region};
-use granshear_engine::prepare::sim_from_specimen;
-use granshear_scene::Scene;
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -25,17 +23,8 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(1);
-    let mut scene = Scene::load(std::path::Path::new(BASE_SCENE)).expect("base scene");
-    scene.particles.count = 2000;
-    quick_preparation(&mut scene);
-    let (sp, _) = specimen(&scene, &default_cache()).expect("specimen");
-    let mut sim = sim_from_specimen(&scene, &sp, scene.contact.mu, threads).expect("sim");
+    let (mut sim, scene) = sheared_sim(2000, threads).expect("sheared scene");
     let (rate, sc) = (scene.shear.rate / scene.scales().time, scene.scales());
-    sim.set_shear_rate(rate);
-    // develop some tangential history first
-    for _ in 0..200 {
-        sim.step(false);
-    }
     sim.compute_forces(true);
     let mut ob = Observer::default();
     let per = if what == "shear" { 290 } else { 20 };

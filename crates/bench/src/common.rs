@@ -90,6 +90,24 @@ pub fn specimen(scene: &Scene, cache: &Path) -> Result<(Specimen, PathBuf)> {
     Ok((sp, file))
 }
 
+/// The throughput scene (`BASE_SCENE` with `n` particles and the shortened preparation) as a
+/// sheared simulation on `threads` threads, 200 steps in (so that tangential history has
+/// developed), with the scene: the state the micro-benchmarks time (the criterion benches,
+/// `examples/batches.rs`).
+pub fn sheared_sim(n: usize, threads: usize) -> Result<(granshear_engine::sim::Sim, Scene)> {
+    let mut scene = Scene::load(Path::new(BASE_SCENE))?;
+    scene.particles.count = n;
+    quick_preparation(&mut scene);
+    let (sp, _) = specimen(&scene, &default_cache())?;
+    let mut sim =
+        granshear_engine::prepare::sim_from_specimen(&scene, &sp, scene.contact.mu, threads)?;
+    sim.set_shear_rate(scene.shear.rate / scene.scales().time);
+    for _ in 0..200 {
+        sim.step(false);
+    }
+    Ok((sim, scene))
+}
+
 /// One LAMMPS measurement: shear-stage loop time, its CPU time and steps.
 #[derive(Debug, Clone, Copy)]
 pub struct LammpsTiming {

@@ -930,7 +930,9 @@ mod avx2 {
     /// entry (2200 steps/s instead of 8500 at N = 2000).
     ///
     /// With OBS the record also gets the staged separation of slot `o + l` and `overlap[l]`
-    /// (r_i + r_j - sqrt(r^2) of the staged slots, by `law_normal!`'s operations, lane-wise), so the observer reads no positions.
+    /// (r_i + r_j - sqrt(r^2) of the staged slots, by `law_normal!`'s operations, lane-wise;
+    /// recomputed at observation steps rather than carried through every step's passes), so
+    /// the observer reads no positions.
     ///
     /// # Safety
     /// `st.k[o..o + valid]` are pairs of `pairs` (and with OBS of `obs`), whose i and j are

@@ -368,8 +368,8 @@ impl NeighborList {
             for i in 0..n {
                 self.fill[i + 1] += self.fill[i];
             }
-            // the 12-byte records are sorted, not the 40-byte pairs
-            // every slot is written below: only new ones are filled
+            // the 12-byte records are sorted, not the 40-byte pairs (every slot is written
+            // below, so only new ones are filled)
             self.sorted.resize(self.found.len(), Found::default());
             for p in &self.found {
                 let at = &mut self.fill[p.i as usize];
@@ -897,22 +897,41 @@ fn sort_by_j(a: &mut [Found]) {
     }
 }
 
+/// A sorted list's pairs looked up in (i, j) order, one pass for a whole sorted list: the
+/// contact history a rebuilt list takes over from the old one.
+struct History<'a> {
+    old: &'a [Pair],
+    k: usize,
+}
+
+impl<'a> History<'a> {
+    fn of(old: &'a [Pair]) -> History<'a> {
+        History { old, k: 0 }
+    }
+
+    /// The old pair (i, j), if any; calls must come in ascending (i, j).
+    #[inline(always)]
+    fn find(&mut self, i: u32, j: u32) -> Option<&'a Pair> {
+        let key = |i: u32, j: u32| (u64::from(i) << 32) | u64::from(j);
+        let want = key(i, j);
+        while self.k < self.old.len() && key(self.old[self.k].i, self.old[self.k].j) < want {
+            self.k += 1;
+        }
+        self.old.get(self.k).filter(|o| key(o.i, o.j) == want)
+    }
+}
+
 /// The (i, j)-sorted records `found` as pairs into `out`, each with the `touch` and `shear`
-/// of the matching (i, j) pair of the sorted `old` list (as [`merge_history`]), in one pass.
+/// of the matching pair of the sorted `old` list, in one pass.
 fn expand_with_history(found: &[Found], old: &[Pair], out: &mut Vec<Pair>) {
-    let key = |i: u32, j: u32| (u64::from(i) << 32) | u64::from(j);
     out.clear();
     out.reserve(found.len());
-    let mut k = 0;
+    let mut h = History::of(old);
     for f in found {
-        let kf = key(f.i, f.j);
-        while k < old.len() && key(old[k].i, old[k].j) < kf {
-            k += 1;
-        }
         let mut p = Pair::fresh(f.i, f.j, f.img);
-        if k < old.len() && key(old[k].i, old[k].j) == kf {
-            p.touch = old[k].touch;
-            p.shear = old[k].shear;
+        if let Some(o) = h.find(f.i, f.j) {
+            p.touch = o.touch;
+            p.shear = o.shear;
         }
         out.push(p);
     }
@@ -920,14 +939,11 @@ fn expand_with_history(found: &[Found], old: &[Pair], out: &mut Vec<Pair>) {
 
 /// Copy `touch` and `shear` from `old` to the matching (i, j) pairs of `new`; both sorted.
 fn merge_history(new: &mut [Pair], old: &[Pair]) {
-    let mut k = 0;
+    let mut h = History::of(old);
     for p in new.iter_mut() {
-        while k < old.len() && (old[k].i, old[k].j) < (p.i, p.j) {
-            k += 1;
-        }
-        if k < old.len() && old[k].i == p.i && old[k].j == p.j {
-            p.touch = old[k].touch;
-            p.shear = old[k].shear;
+        if let Some(o) = h.find(p.i, p.j) {
+            p.touch = o.touch;
+            p.shear = o.shear;
         }
     }
 }

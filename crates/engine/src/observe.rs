@@ -124,7 +124,7 @@ impl Observer {
         // law computed them (`PairObs`): no position loads, no square roots
         let pairs = &sim.nl.pairs;
         let flagged = &mut self.flagged;
-        flagged.clear();
+        // slots past the last touching pair are never read: only new ones are filled
         flagged.resize(pairs.len(), 0);
         let mut nt = 0;
         for (k, p) in pairs.iter().enumerate() {
@@ -268,6 +268,9 @@ fn two_core(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::prepare::sim_from_specimen;
+    use granshear_scene::Scene;
+    use granshear_series::Specimen;
 
     /// The recursive removal done the plain way (adjacency lists, a stack), for comparison.
     fn two_core_by_lists(n: usize, edges: &[(usize, usize)]) -> (Vec<bool>, Vec<u32>) {
@@ -351,9 +354,6 @@ mod tests {
             "{peeled} removed, {kept} kept"
         );
     }
-    use crate::prepare::sim_from_specimen;
-    use granshear_scene::Scene;
-    use granshear_series::Specimen;
 
     /// Two resting overlapping pairs along z in a 10 d box: pair A-B straddles the region's
     /// lower face (A below, B and the contact midpoint above), pair C-D lies inside. Per-atom
