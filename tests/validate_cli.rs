@@ -188,11 +188,12 @@ fn bad_suite_exits_2_naming_the_field() {
     );
 }
 
-/// A suite whose one granshear run takes a few seconds: 400 spheres sheared to strain 3.
+/// A suite whose one granshear run lasts well past its first checkpoint (0.2 s): 400 spheres
+/// sheared to strain 8 (strain 3 ended within 0.1 s of it once the lists lasted longer).
 fn long_suite(dir: &Path) -> std::path::PathBuf {
     let scene = SCENE
         .replace("count = 150", "count = 400")
-        .replace("strain = 1.0", "strain = 3.0");
+        .replace("strain = 1.0", "strain = 8.0");
     std::fs::write(dir.join("tiny.toml"), scene).unwrap();
     let f = dir.join("suite.toml");
     std::fs::write(

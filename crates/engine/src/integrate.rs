@@ -8,8 +8,8 @@
 //! that the members of the force team (`crate::team`) each integrate their own range; one
 //! thread uses one span of all slots. The first half also zeroes the force and torque it has
 //! consumed (the pair loop accumulates into them next) and measures the largest squared
-//! displacement since the neighbour-list build, fusing three passes over the particles into
-//! one. All quantities in scene units (shipped scenes: d = rho_p = k_n = 1).
+//! displacement since the neighbour-list build (less the affine shear flow since then,
+//! [`affine_disp2`]), fusing three passes over the particles into one. All quantities in scene units (shipped scenes: d = rho_p = k_n = 1).
 
 use crate::state::State;
 use crate::vec3::{V3, V4};
@@ -105,11 +105,32 @@ pub struct Moved {
 /// of them): the last list build's and, for a two-level list, the last filtering's; and
 /// whether the last step's second half kick is still to be done (`pending`, a deferred kick:
 /// it is then done first, with the same forces, as [`finish_span`] would have done it).
+///
+/// Displacements are measured against the affine shear flow since each reference
+/// ([`affine_disp2`]): `strain` holds the shear strain since the build and since the filtering
+/// (0 outside Lees-Edwards shear, where this is the plain displacement), `center` the height
+/// the flow is measured from.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Refs<'a> {
     pub build: Option<&'a [V3]>,
     pub refine: Option<&'a [V3]>,
+    pub strain: [f64; 2],
+    pub center: f64,
     pub pending: bool,
+}
+
+/// Squared displacement of a particle at `p` from its reference position `q`, less the affine
+/// shear flow since then: u = (p - q) - strain (q_z - center) e_x (length^2; strain 0 gives
+/// |p - q|^2, bit for bit). The neighbour list's criteria ([`crate::neighbor`]) bound how
+/// far a pair's separation can have moved from these and the strain.
+#[inline(always)]
+pub fn affine_disp2(p: V3, q: V3, strain: f64, center: f64) -> f64 {
+    let d = [
+        (p[0] - q[0]) - strain * (q[2] - center),
+        p[1] - q[1],
+        p[2] - q[2],
+    ];
+    d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
 }
 
 /// First half kick and drift of a span; then force and torque are zeroed (consumed) for the
@@ -128,18 +149,32 @@ pub fn first_half_span_zeroing(s: &mut Span, dt: f64, spin: bool, refs: Refs, ze
     let q = refs.build.map(|q| &q[..n]);
     // without a build reference the list is rebuilt anyway: the inner one is not needed
     let r = refs.refine.filter(|_| q.is_some()).map(|r| &r[..n]);
+    let aff = &Affine {
+        strain: refs.strain,
+        center: refs.center,
+    };
     macro_rules! go {
         ($spin:literal, $zero:literal, $pend:literal) => {
             match (q, r) {
                 (Some(q), Some(r)) => {
-                    first_half_impl::<$spin, true, true, $zero, $pend>(&mut s, dt, q, r, true)
+                    first_half_impl::<$spin, true, true, $zero, $pend>(&mut s, dt, q, r, aff, true)
                 }
-                (Some(q), None) => {
-                    first_half_impl::<$spin, true, false, $zero, $pend>(&mut s, dt, q, &[], true)
-                }
-                (None, _) => {
-                    first_half_impl::<$spin, false, false, $zero, $pend>(&mut s, dt, &[], &[], true)
-                }
+                (Some(q), None) => first_half_impl::<$spin, true, false, $zero, $pend>(
+                    &mut s,
+                    dt,
+                    q,
+                    &[],
+                    aff,
+                    true,
+                ),
+                (None, _) => first_half_impl::<$spin, false, false, $zero, $pend>(
+                    &mut s,
+                    dt,
+                    &[],
+                    &[],
+                    aff,
+                    true,
+                ),
             }
         };
     }
@@ -188,6 +223,13 @@ impl Maxima {
     }
 }
 
+/// The affine flow the displacements are measured against (see [`Refs`]).
+#[derive(Debug, Clone, Copy)]
+struct Affine {
+    strain: [f64; 2],
+    center: f64,
+}
+
 /// The first half of slot `i` of a trimmed span (see [`first_half_impl`]): its deferred kick
 /// (`PEND`), kick, drift, zeroing (`ZERO`) and displacements against `q` (`REF`) and `r`
 /// (`REF2`), folded into the running maxima.
@@ -205,13 +247,10 @@ fn first_half_one<
     dt: f64,
     q: &[V3],
     r: &[V3],
+    aff: &Affine,
     mx: &mut Maxima,
 ) {
     let h = 0.5 * dt;
-    let disp2 = |p: V3, q: V3| {
-        let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-        d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-    };
     if s.mobile[i] {
         if PEND {
             // the last step's second half, then this step's first: two roundings, as in
@@ -232,10 +271,12 @@ fn first_half_one<
     let lane = i % 4;
     mx.rmax[lane] = above(mx.rmax[lane], s.radius[i]);
     if REF {
-        mx.m2[lane] = above(mx.m2[lane], disp2(s.pos[i], q[i]));
+        let d2 = affine_disp2(s.pos[i], q[i], aff.strain[0], aff.center);
+        mx.m2[lane] = above(mx.m2[lane], d2);
     }
     if REF2 {
-        mx.m2r[lane] = above(mx.m2r[lane], disp2(s.pos[i], r[i]));
+        let d2 = affine_disp2(s.pos[i], r[i], aff.strain[1], aff.center);
+        mx.m2r[lane] = above(mx.m2r[lane], d2);
     }
 }
 
@@ -256,18 +297,19 @@ fn first_half_impl<
     dt: f64,
     q: &[V3],
     r: &[V3],
+    aff: &Affine,
     simd: bool,
 ) -> Moved {
     #[cfg(target_arch = "x86_64")]
     if simd && crate::force::simd_level() >= 2 {
         // SAFETY: AVX-512F is available (simd_level 2); the span is trimmed, q and r (when
         // used) hold its slots
-        return unsafe { avx512::first_half::<SPIN, REF, REF2, ZERO, PEND>(s, dt, q, r) };
+        return unsafe { avx512::first_half::<SPIN, REF, REF2, ZERO, PEND>(s, dt, q, r, aff) };
     }
     let _ = simd;
     let mut mx = Maxima::default();
     for i in 0..s.pos.len() {
-        first_half_one::<SPIN, REF, REF2, ZERO, PEND>(s, i, dt, q, r, &mut mx);
+        first_half_one::<SPIN, REF, REF2, ZERO, PEND>(s, i, dt, q, r, aff, &mut mx);
     }
     mx.moved()
 }

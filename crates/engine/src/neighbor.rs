@@ -2,7 +2,10 @@
 //! (each pair once, i < j, sorted by (i, j)) with cutoff d_max + skin. The list is rebuilt when
 //! 2 * (largest displacement since the build) + |change of the Lees-Edwards offset| + growth of
 //! the diameter + shrink of the box exceeds the skin, which guarantees that no pair closer than
-//! contact can be missing from the list. Each pair carries its image indices (fixed between
+//! contact can be missing from the list. Under Lees-Edwards shear the displacement is measured
+//! against the affine flow of the strain since the build, and the offset's term becomes
+//! strain x cutoff ([`NeighborList::strains`] derives the bound): the flow's share of the
+//! displacement, most of it, no longer uses up the skin. Each pair carries its image indices (fixed between
 //! builds) and its contact history (tangential spring); history survives a rebuild by a linear
 //! merge of the old and new sorted lists, with no hashing.
 //!
@@ -23,7 +26,7 @@
 
 use crate::boundary::SimBox;
 use crate::state::State;
-use crate::vec3::{norm2, sub, V3};
+use crate::vec3::{norm2, V3};
 use serde::{Deserialize, Serialize};
 
 /// One neighbour pair with its history. `repr(C)`: the AVX2 force loop reads i, j and the
@@ -65,9 +68,10 @@ const _: () = {
 };
 
 /// The references of a two-level list's last filtering (lengths): the positions, the
-/// Lees-Edwards offset, the box and the largest diameter then, the inner cutoff, and whether
-/// every pair across the sheared boundary was kept (the inner criterion then leaves out the
-/// offset's change, which moves only those pairs). Stored as such in checkpoints.
+/// Lees-Edwards offset, the box and the largest diameter then, and the inner cutoff. Stored as
+/// such in checkpoints (those of earlier versions also hold `keep_boundary`, ignored: their
+/// inner lists kept every pair across the sheared boundary, a superset of what the criterion
+/// needs now).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Filtering {
     pub pos: Vec<V3>,
@@ -75,7 +79,6 @@ pub struct Filtering {
     pub l: V3,
     pub dmax: f64,
     pub cutoff: f64,
-    pub keep_boundary: bool,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -141,11 +144,32 @@ impl NeighborList {
         if self.pos_at_build.len() != st.len() {
             return true;
         }
+        let (strain, center) = (self.strains(bx)[0], 0.5 * bx.l[2]);
         let mut m2 = 0.0f64;
         for (p, q) in st.pos.iter().zip(&self.pos_at_build) {
-            m2 = m2.max(norm2(sub(*p, *q)));
+            m2 = m2.max(crate::integrate::affine_disp2(*p, *q, strain, center));
         }
         self.rebuild_due(m2, st.max_radius(), bx)
+    }
+
+    /// The shear strains the displacement criteria subtract (dimensionless): the change of
+    /// the Lees-Edwards offset since the build and since the last filtering over L_z, 0 when
+    /// nothing shears. With strain s since a reference, a particle's displacement is measured
+    /// against the affine flow, u = (x - x_ref) - s (z_ref - L_z / 2) e_x
+    /// ([`crate::integrate::affine_disp2`]). Why that is enough: for a pair whose
+    /// separation was d0 at the reference (z component d0_z, image z index iz), the
+    /// separation now is d0 + (u_i - u_j) + s d0_z e_x + iz (s L_z - change of offset) e_x,
+    /// exactly; with s the offset's change over L_z the last term is zero, so the separation
+    /// has moved by at most 2 max |u| + s |d0|. A pair left out (|d0| >= cutoff) is still
+    /// apart while 2 max |u| + s cutoff + growth of d_max stays below the skin. Under shear
+    /// most of each particle's displacement is the flow's, which this no longer charges: the
+    /// list lasts about twice as many steps.
+    pub fn strains(&self, bx: &SimBox) -> [f64; 2] {
+        if !(bx.periodic_z && bx.shear_vel != 0.0 && bx.l[2] > 0.0) {
+            return [0.0; 2];
+        }
+        let s = |o: f64| (bx.offset - o) / bx.l[2];
+        [s(self.offset_at_build), s(self.filtering.offset)]
     }
 
     /// [`NeighborList::needs_rebuild`] from its two reductions over the particles, taken
@@ -156,6 +180,7 @@ impl NeighborList {
         let r = Reference {
             l: self.l_at_build,
             offset: Some(self.offset_at_build),
+            strain: self.strains(bx)[0],
             dmax: self.dmax_at_build,
             cutoff: self.cutoff,
         };
@@ -164,14 +189,15 @@ impl NeighborList {
 
     /// With two levels: must the inner list be filtered again before the next force
     /// evaluation? `max_disp2` is the largest squared displacement since the last filtering
-    /// (measured against `filtering.pos`), `max_radius` the largest radius. The criterion of
-    /// [`NeighborList::rebuild_due`] with the inner skin; in a sheared box without the change
-    /// of the offset, as the inner list then holds every pair across the boundary.
+    /// less the affine flow (measured against `filtering.pos`, [`NeighborList::strains`]),
+    /// `max_radius` the largest radius. The criterion of [`NeighborList::rebuild_due`] with
+    /// the inner skin and the filtering's references.
     pub fn refine_due(&self, max_disp2: f64, max_radius: f64, bx: &SimBox) -> bool {
         let f = &self.filtering;
         let r = Reference {
             l: f.l,
-            offset: (!f.keep_boundary).then_some(f.offset),
+            offset: Some(f.offset),
+            strain: self.strains(bx)[1],
             dmax: f.dmax,
             cutoff: f.cutoff,
         };
@@ -180,10 +206,7 @@ impl NeighborList {
 
     /// Filter the outer list into `pairs` at the current positions (pairs within d_max + inner
     /// skin, in the outer list's order; NaN separations kept, as the force loop counts them
-    /// touching; in a sheared box every pair across the Lees-Edwards boundary too, about a
-    /// tenth of them, whose separation the moving offset changes: they stay as valid as the
-    /// outer list, and the inner one needs filtering only for what the particles move), with
-    /// their contact history, and renew the inner references. The history is
+    /// touching), with their contact history, and renew the inner references. The history is
     /// first written back from the inner list to the outer pairs it came from; the outer pairs
     /// outside the inner list have none (they cannot have touched since the last filtering).
     /// Both passes are branch-free. Only with two levels, after a build.
@@ -204,7 +227,6 @@ impl NeighborList {
         let rc = dmax + self.inner_skin;
         let rc2 = rc * rc;
         let pos = &st.pos[..];
-        let keep_boundary = bx.periodic_z && bx.shear_vel != 0.0;
         let m = self.outer.len();
         // room for every outer pair; whatever the slots hold is overwritten before it is
         // kept, so only new slots are filled (clearing first filled all m: 385 KB at N = 2000)
@@ -223,7 +245,6 @@ impl NeighborList {
                     pos,
                     bx,
                     rc2,
-                    keep_boundary,
                     &mut self.pairs,
                     &mut self.inner_idx,
                 )
@@ -237,8 +258,7 @@ impl NeighborList {
             self.pairs[c] = *p;
             self.inner_idx[c] = k as u32;
             let r2 = norm2(d);
-            let near = r2 < rc2 || r2.is_nan();
-            c += usize::from(near || keep_boundary && p.img[2] != 0);
+            c += usize::from(r2 < rc2 || r2.is_nan());
         }
         self.pairs.truncate(c);
         self.inner_idx.truncate(c);
@@ -248,7 +268,6 @@ impl NeighborList {
         self.filtering.l = bx.l;
         self.filtering.dmax = dmax;
         self.filtering.cutoff = rc;
-        self.filtering.keep_boundary = keep_boundary;
         self.refines += 1;
     }
 
@@ -747,7 +766,6 @@ unsafe fn filter512(
     pos: &[V3],
     bx: &SimBox,
     rc2: f64,
-    keep_boundary: bool,
     inner: &mut [Pair],
     idx: &mut [u32],
 ) -> (usize, usize) {
@@ -781,8 +799,7 @@ unsafe fn filter512(
         // image bytes 0, 1, 2 of each word, sign-extended, exactly as `i8 as f64`
         let ix = _mm512_cvtepi32_pd(_mm256_srai_epi32::<24>(_mm256_slli_epi32::<24>(words)));
         let iy = _mm512_cvtepi32_pd(_mm256_srai_epi32::<24>(_mm256_slli_epi32::<16>(words)));
-        let izi = _mm256_srai_epi32::<24>(_mm256_slli_epi32::<8>(words));
-        let iz = _mm512_cvtepi32_pd(izi);
+        let iz = _mm512_cvtepi32_pd(_mm256_srai_epi32::<24>(_mm256_slli_epi32::<8>(words)));
         let (add, sub, mul) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd);
         let sx = add(mul(ix, l0), mul(iz, off));
         let d0 = sub(sub(a[0], b[0]), sx);
@@ -790,11 +807,7 @@ unsafe fn filter512(
         let d2 = sub(sub(a[2], b[2]), mul(iz, l2));
         let r2 = add(add(mul(d0, d0), mul(d1, d1)), mul(d2, d2));
         // near unless r2 >= rc2 (NaN counts as near, as in the scalar loop)
-        let mut keep = _mm512_cmp_pd_mask::<_CMP_NGE_UQ>(r2, cut) as u32;
-        if keep_boundary {
-            let cross = _mm256_cmpeq_epi32(izi, _mm256_setzero_si256());
-            keep |= !(_mm256_movemask_ps(_mm256_castsi256_ps(cross)) as u32) & 0xff;
-        }
+        let keep = _mm512_cmp_pd_mask::<_CMP_NGE_UQ>(r2, cut) as u32;
         for l in 0..8 {
             // c <= k + l < m: in bounds
             inner[c] = outer[k + l];
@@ -842,22 +855,31 @@ impl Found {
 /// cutoff (lengths).
 struct Reference {
     l: V3,
+    /// The offset then, when the pairs across the sheared boundary count (None: all of them
+    /// are in the list).
     offset: Option<f64>,
+    /// The strain the displacements were measured against ([`NeighborList::strains`]).
+    strain: f64,
     dmax: f64,
     cutoff: f64,
 }
 
 impl Reference {
-    /// How much of a skin is used up: 2 x (largest displacement) + |change of the offset| +
-    /// growth of the largest diameter + shrink of the box x cutoff (infinite if any is NaN).
+    /// How much of a skin is used up: 2 x (largest displacement less the affine flow of
+    /// `strain`) + |strain| x cutoff + |change of the offset - strain x L_z| + growth of the
+    /// largest diameter + shrink of the box x cutoff (infinite if any is NaN). With strain 0:
+    /// 2 x (largest displacement) + |change of the offset| + growth + shrink.
     fn used(&self, max_disp2: f64, max_radius: f64, bx: &SimBox) -> f64 {
         let shrink = (1.0 - bx.l[0] / self.l[0])
             .max(1.0 - bx.l[1] / self.l[1])
             .max(1.0 - bx.l[2] / self.l[2])
             .max(0.0);
         let grow = (2.0 * max_radius - self.dmax).max(0.0);
-        let moved = self.offset.map_or(0.0, |o| (bx.offset - o).abs());
-        let used = 2.0 * max_disp2.sqrt() + moved + grow + shrink * self.cutoff;
+        let flow = self.strain.abs() * self.cutoff;
+        let moved = self
+            .offset
+            .map_or(0.0, |o| ((bx.offset - o) - self.strain * bx.l[2]).abs());
+        let used = 2.0 * max_disp2.sqrt() + moved + flow + grow + shrink * self.cutoff;
         if used.is_finite() {
             used
         } else {

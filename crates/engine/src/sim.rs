@@ -386,13 +386,15 @@ impl Sim {
 
     /// The positions the first half measures displacements against, and whether it does a
     /// deferred kick first.
-    fn refs(nl: &NeighborList, n: usize, pending: bool) -> integrate::Refs<'_> {
+    fn refs<'a>(nl: &'a NeighborList, bx: &SimBox, n: usize, pending: bool) -> integrate::Refs<'a> {
         let build = (nl.pos_at_build.len() == n).then_some(&nl.pos_at_build[..]);
         let refine =
             (nl.two_level() && nl.filtering.pos.len() == n).then_some(&nl.filtering.pos[..]);
         integrate::Refs {
             build,
             refine,
+            strain: nl.strains(bx),
+            center: 0.5 * bx.l[2],
             pending,
         }
     }
@@ -538,7 +540,7 @@ impl Sim {
                 self.team_job(false, observe, true, !defer);
             }
         } else {
-            let refs = Self::refs(&self.nl, self.st.len(), self.kick_pending);
+            let refs = Self::refs(&self.nl, &self.bx, self.st.len(), self.kick_pending);
             let m = integrate::first_half_span(&mut Span::all(&mut self.st), self.dt, spin, refs);
             let due = self.list_due(&m);
             self.update_list(due);
@@ -675,7 +677,7 @@ impl Sim {
             (&self.law, self.bx, self.dt, self.spec, self.background);
         let (le_vel_shift, spin) = (self.le_vel_shift, self.spec.fric);
         let uniform = uniform_radius(&st.radius);
-        let refs = Self::refs(&self.nl, n, self.kick_pending);
+        let refs = Self::refs(&self.nl, &self.bx, n, self.kick_pending);
         // closures capture this reference (Sync), not the raw fields one by one
         let raw = &raw_parts;
         let region = |k: usize| (plan.bounds[k], plan.bounds[k + 1]);
@@ -697,7 +699,7 @@ impl Sim {
                 let part = integrate::Refs {
                     build: refs.build.map(|q| &q[lo..hi]),
                     refine: refs.refine.map(|q| &q[lo..hi]),
-                    pending: refs.pending,
+                    ..refs
                 };
                 let m = integrate::first_half_span_zeroing(&mut span, dt, spin, part, false);
                 slots[k].0.store(m.max_disp2.to_bits(), Ordering::Relaxed);

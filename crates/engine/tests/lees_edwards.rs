@@ -312,14 +312,10 @@ fn verlet_list_is_exactly_the_pairs_within_the_cutoff() {
         for _ in 0..3 {
             let inner: Vec<(u32, u32, [i8; 3])> =
                 s.nl.pairs.iter().map(|p| (p.i, p.j, p.img)).collect();
-            // the pairs within the inner cutoff and, in the sheared box, every boundary pair
+            // the outer pairs within the inner cutoff
             let near = brute_pairs(&s, s.nl.filtering.cutoff);
-            assert!(s.nl.filtering.keep_boundary);
-            let want: Vec<(u32, u32, [i8; 3])> = outer
-                .iter()
-                .filter(|p| p.2[2] != 0 || near.contains(p))
-                .copied()
-                .collect();
+            let want: Vec<(u32, u32, [i8; 3])> =
+                outer.iter().filter(|p| near.contains(p)).copied().collect();
             assert!(want.len() < outer.len() && near.len() > n);
             same_pairs(&inner, &want, &format!("inner, round {round}"));
             // on to the next filtering (no cell build in between)
@@ -371,54 +367,64 @@ fn brute_pairs(s: &Sim, rc: f64) -> Vec<(u32, u32, [i8; 3])> {
     brute
 }
 
-/// The two-level list's guarantee, checked at every step of a fast sheared run: the skin the
-/// inner list has used since its last filtering (2 x the largest displacement, computed here
-/// from the positions) stays below the inner skin; every outer pair across the sheared
-/// boundary is in the inner list, and so is every other outer pair closer than the inner
-/// cutoff minus what is used, so no pair that can touch before the next filtering is missing.
+/// The lists' guarantee under shear, checked at every step of a fast sheared run with the
+/// bound derived in `NeighborList::strains`, computed here from the positions: with strain s
+/// since a reference (the offset's change over L_z) and U the largest displacement since then
+/// less the affine flow, u = (x - x_ref) - s (z_ref - L_z / 2) e_x, a pair's separation has
+/// moved by at most 2 U + s |d_ref| + |change of offset - s L_z|. So the skin used,
+/// 2 U + |s| cutoff + |change of offset - s L_z|, stays below the inner skin for the inner
+/// list and below the skin for the outer one (else the step would have filtered or rebuilt),
+/// every outer pair closer than the inner cutoff less what is used is in the inner list, and
+/// every pair of the box (brute force over all images, every 10th step) closer than the
+/// cutoff less what is used is in the outer list. Pairs within a tenth of the skin of either
+/// limit are counted: the checks must come close to the bound, not pass by a wide margin.
 #[test]
-fn inner_list_holds_every_pair_that_can_touch() {
+fn lists_hold_every_pair_that_can_touch() {
     let sc = scene(500, 0.58, "");
     let gas = random_gas(&sc).unwrap();
     let mut s = sim_from_specimen(&sc, &gas, 0.3, 1).unwrap();
     s.set_shear_rate(sc.derived().rate);
     assert!(s.nl.two_level());
-    let (mut checked, mut tight) = (0usize, 0usize);
-    let refines0 = s.nl.refines;
-    for _ in 0..3000 {
+    let (mut checked, mut tight, mut outer_checked, mut outer_tight) = (0usize, 0, 0, 0);
+    let (refines0, builds0) = (s.nl.refines, s.nl.builds);
+    // the skin used since a reference (positions, offset), from the definition above
+    let used_since = |s: &Sim, refs: &[[f64; 3]], offset: f64, cutoff: f64| -> f64 {
+        let lz = s.bx.l[2];
+        let strain = (s.bx.offset - offset) / lz;
+        let mut u2 = 0.0f64;
+        for (p, q) in s.st.pos.iter().zip(refs) {
+            let u = [
+                p[0] - q[0] - strain * (q[2] - 0.5 * lz),
+                p[1] - q[1],
+                p[2] - q[2],
+            ];
+            u2 = u2.max(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+        }
+        2.0 * u2.sqrt() + strain.abs() * cutoff + (s.bx.offset - offset - strain * lz).abs()
+    };
+    for step in 0..3000 {
         s.step(false);
         let nl = &s.nl;
-        let mut m2 = 0.0f64;
-        for (p, q) in s.st.pos.iter().zip(&nl.filtering.pos) {
-            let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-            m2 = m2.max(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-        }
-        // in a sheared box the inner list holds every boundary pair and its criterion leaves
-        // the offset out (before the first filtering under shear it still counts it)
-        let mut used = 2.0 * m2.sqrt();
-        if !nl.filtering.keep_boundary {
-            used += (s.bx.offset - nl.filtering.offset).abs();
-        }
+        assert_eq!(nl.dmax_at_build, 2.0 * s.st.max_radius(), "no growth here");
+        let f = &nl.filtering;
+        let used = used_since(&s, &f.pos, f.offset, f.cutoff);
         assert!(
             used < nl.inner_skin,
             "step {}: inner skin {} used {used}",
             s.step,
             nl.inner_skin
         );
-        let reach = nl.filtering.cutoff - used;
+        let reach = f.cutoff - used;
+        let key = |p: &granshear_engine::neighbor::Pair| (p.i, p.j, p.img);
         let inner: std::collections::HashSet<(u32, u32, [i8; 3])> =
-            nl.pairs.iter().map(|p| (p.i, p.j, p.img)).collect();
+            nl.pairs.iter().map(key).collect();
         for p in &nl.outer {
             let r = dist2(&s, p.i as usize, p.j as usize, p.img).sqrt();
-            if nl.filtering.keep_boundary && p.img[2] != 0 {
-                assert!(inner.contains(&(p.i, p.j, p.img)), "boundary pair left out");
-            } else if r < reach {
+            if r < reach {
                 checked += 1;
-                if r > reach - 0.1 * nl.inner_skin {
-                    tight += 1;
-                }
+                tight += usize::from(r > reach - 0.1 * nl.inner_skin);
                 assert!(
-                    inner.contains(&(p.i, p.j, p.img)),
+                    inner.contains(&key(p)),
                     "step {}: pair ({}, {}) at r = {r} < {reach} not in the inner list",
                     s.step,
                     p.i,
@@ -426,12 +432,36 @@ fn inner_list_holds_every_pair_that_can_touch() {
                 );
             }
         }
+        if step % 10 != 0 {
+            continue;
+        }
+        let used = used_since(&s, &nl.pos_at_build, nl.offset_at_build, nl.cutoff);
+        assert!(
+            used < nl.skin,
+            "step {}: skin {} used {used}",
+            s.step,
+            nl.skin
+        );
+        let reach = nl.cutoff - used;
+        let outer: std::collections::HashSet<(u32, u32, [i8; 3])> =
+            nl.outer.iter().map(key).collect();
+        for p in brute_pairs(&s, reach) {
+            let r = dist2(&s, p.0 as usize, p.1 as usize, p.2).sqrt();
+            outer_checked += 1;
+            outer_tight += usize::from(r > reach - 0.1 * nl.skin);
+            assert!(
+                outer.contains(&p),
+                "step {}: pair {p:?} at r = {r} < {reach} not in the outer list",
+                s.step
+            );
+        }
     }
+    let (refines, builds) = (s.nl.refines - refines0, s.nl.builds - builds0);
     eprintln!(
-        "{checked} pair checks ({tight} within a tenth of the inner skin of the limit), {} filterings",
-        s.nl.refines - refines0
+        "inner: {checked} pair checks ({tight} within a tenth of the inner skin of the limit), \
+         {refines} filterings; outer: {outer_checked} checks ({outer_tight} tight), {builds} builds"
     );
-    assert!(s.nl.refines - refines0 > 5 && tight > 0 && s.nl.filtering.keep_boundary);
+    assert!(refines > 5 && builds > 2 && tight > 0 && outer_tight > 0);
 }
 
 /// Assert two pair lists are equal, naming the first difference (not printing thousands).

@@ -14,7 +14,7 @@
 //! the running maxima (masked maxima); `maxpd` keeps its second operand when the first is
 //! NaN, as [`super::above`] does.
 
-use super::{first_half_one, Maxima, Moved, Span};
+use super::{first_half_one, Affine, Maxima, Moved, Span};
 use crate::vec3::{V3, V4};
 use std::arch::x86_64::*;
 
@@ -100,24 +100,44 @@ unsafe fn kick<const PEND: bool>(
     }
 }
 
-/// Fold eight slots' squared displacements between `p` and the reference at `q` into the
+/// Fold eight slots' squared displacements between `p` and the reference at `q`, less the
+/// affine flow (`strain`, `center`: [`super::affine_disp2`], in its operations), into the
 /// three running maxima (one per vector of components).
 #[inline(always)]
-unsafe fn fold_disp2(acc: &mut [__m512d; 3], p: &[__m512d; 3], q: *const f64) {
+unsafe fn fold_disp2(
+    acc: &mut [__m512d; 3],
+    p: &[__m512d; 3],
+    q: *const f64,
+    strain: __m512d,
+    center: __m512d,
+) {
     unsafe {
         let q = load3(q);
-        let (d0, d1, d2) = (
+        let si = |v: __m512d| _mm512_castpd_si512(v);
+        let pd = |v: __m512i| _mm512_castsi512_pd(v);
+        // each slot's reference z at its x component (two components up, across vectors)
+        let qz = [
+            pd(_mm512_alignr_epi64::<2>(si(q[1]), si(q[0]))),
+            pd(_mm512_alignr_epi64::<2>(si(q[2]), si(q[1]))),
+            pd(_mm512_alignr_epi64::<2>(si(q[2]), si(q[2]))),
+        ];
+        // the x components: 0, 3, 6 | 9, 12, 15 | 18, 21
+        let xs: [__mmask8; 3] = [0b0100_1001, 0b1001_0010, 0b0010_0100];
+        let mut d = [
             _mm512_sub_pd(p[0], q[0]),
             _mm512_sub_pd(p[1], q[1]),
             _mm512_sub_pd(p[2], q[2]),
-        );
+        ];
+        for v in 0..3 {
+            let flow = _mm512_mul_pd(strain, _mm512_sub_pd(qz[v], center));
+            d[v] = _mm512_mask_sub_pd(d[v], xs[v], d[v], flow);
+        }
+        let [d0, d1, d2] = d;
         let s = [
             _mm512_mul_pd(d0, d0),
             _mm512_mul_pd(d1, d1),
             _mm512_mul_pd(d2, d2),
         ];
-        let si = |v: __m512d| _mm512_castpd_si512(v);
-        let pd = |v: __m512i| _mm512_castsi512_pd(v);
         // component lanes down by one and two, across the vectors
         let (a1, a2) = (
             pd(_mm512_alignr_epi64::<1>(si(s[1]), si(s[0]))),
@@ -164,6 +184,7 @@ pub unsafe fn first_half<
     dt: f64,
     q: &[V3],
     r: &[V3],
+    aff: &Affine,
 ) -> Moved {
     let n = s.pos.len();
     assert!(
@@ -192,6 +213,8 @@ pub unsafe fn first_half<
         ix([5, 5, 6, 6, 6, 7, 7, 7]),
     ];
     let zero = _mm512_setzero_pd();
+    let strain = aff.strain.map(|e| _mm512_set1_pd(e));
+    let center = _mm512_set1_pd(aff.center);
     let (mut m2, mut m2r, mut rmax) = ([zero; 3], [zero; 3], zero);
     let mut mx = Maxima::default();
     let main = n - n % 8;
@@ -203,7 +226,7 @@ pub unsafe fn first_half<
         );
         if moving != ALL_MOBILE {
             for k in i..i + 8 {
-                first_half_one::<SPIN, REF, REF2, ZERO, PEND>(s, k, dt, q, r, &mut mx);
+                first_half_one::<SPIN, REF, REF2, ZERO, PEND>(s, k, dt, q, r, aff, &mut mx);
             }
             i += 8;
             continue;
@@ -244,16 +267,16 @@ pub unsafe fn first_half<
             }
             rmax = _mm512_max_pd(_mm512_loadu_pd(s.radius.as_ptr().add(i)), rmax);
             if REF {
-                fold_disp2(&mut m2, &p, at3(q.as_ptr()));
+                fold_disp2(&mut m2, &p, at3(q.as_ptr()), strain[0], center);
             }
             if REF2 {
-                fold_disp2(&mut m2r, &p, at3(r.as_ptr()));
+                fold_disp2(&mut m2r, &p, at3(r.as_ptr()), strain[1], center);
             }
         }
         i += 8;
     }
     for k in main..n {
-        first_half_one::<SPIN, REF, REF2, ZERO, PEND>(s, k, dt, q, r, &mut mx);
+        first_half_one::<SPIN, REF, REF2, ZERO, PEND>(s, k, dt, q, r, aff, &mut mx);
     }
     let tail = mx.moved();
     // SAFETY: AVX-512F
@@ -315,7 +338,21 @@ mod tests {
         const ZERO: bool,
         const PEND: bool,
     >() {
-        for n in [0, 5, 8, 37, 64] {
+        // no flow, and the strains since two references against a flow centred in the box
+        let flows = [
+            Affine {
+                strain: [0.0; 2],
+                center: 0.0,
+            },
+            Affine {
+                strain: [0.0137, -0.0291],
+                center: 3.1,
+            },
+        ];
+        for (n, aff) in [0, 5, 8, 37, 64]
+            .into_iter()
+            .flat_map(|n| flows.map(|f| (n, f)))
+        {
             let ((mut a, q, r), (mut b, _, _)) = (state(n, 99), state(n, 99));
             let dt = 0.0173;
             let ma = first_half_impl::<SPIN, REF, REF2, ZERO, PEND>(
@@ -323,11 +360,12 @@ mod tests {
                 dt,
                 &q,
                 &r,
+                &aff,
                 false,
             );
             // SAFETY: the caller checked AVX-512F; the span is whole, q and r as long
             let mb = unsafe {
-                first_half::<SPIN, REF, REF2, ZERO, PEND>(&mut Span::all(&mut b), dt, &q, &r)
+                first_half::<SPIN, REF, REF2, ZERO, PEND>(&mut Span::all(&mut b), dt, &q, &r, &aff)
             };
             assert_eq!(bits(&a), bits(&b), "n {n}");
             assert_eq!(ma, mb, "n {n}");
