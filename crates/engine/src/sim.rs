@@ -183,8 +183,10 @@ pub const SORT_EVERY: u64 = 10;
 pub const SORT_MIN_N: usize = 1024;
 /// The inner skin of the two-level neighbour list as a fraction of the scene's skin (the
 /// environment variable `GRANSHEAR_INNER_SKIN` overrides it, for measurements; 0 or >= 1 gives
-/// a one-level list). Chosen from `reference/perf/INNER_SKIN.md`: at skin 0.2 d, 0.05 d.
-pub const INNER_SKIN_FRACTION: f64 = 0.25;
+/// a one-level list). Chosen from `reference/perf/INNER_SKIN.md`: at skin 0.2 d, 0.02 d (0.05 d
+/// before the displacement criteria subtracted the shear flow, which lets an inner list last
+/// about twice as long).
+pub const INNER_SKIN_FRACTION: f64 = 0.1;
 
 /// The inner skin fraction in force: [`INNER_SKIN_FRACTION`] unless the environment says
 /// otherwise.
