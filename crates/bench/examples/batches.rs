@@ -8,7 +8,9 @@
 //! Run: `cargo run --release -p granshear-bench --example batches -- WHAT [BATCHES]`, WHAT one of
 //! `kernel` (one force evaluation), `kernel-observe`, `observe` (one sample's observables),
 //! `rebuild`, `refine` (one filtering of the outer list), `step` (a full step), `shear` (the
-//! shear loop: deferred kicks, a sample every 29 steps, 290 steps a batch).
+//! shear loop: deferred kicks, a sample every 29 steps, 290 steps a batch). Environment:
+//! `BATCHES_THREADS` (threads), `BATCHES_N` (particles, 2000), `BATCHES_RATE_X` (the shear rate
+//! times this, 1). The last line also gives the list builds, filterings and inner pairs.
 
 use granshear_bench::common::sheared_sim;
 use granshear_engine::observe::{Observer, Region};
@@ -23,12 +25,24 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(1);
-    let (mut sim, scene) = sheared_sim(2000, threads).expect("sheared scene");
-    let (rate, sc) = (scene.shear.rate / scene.scales().time, scene.scales());
+    let n: usize = std::env::var("BATCHES_N")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2000);
+    let (mut sim, scene) = sheared_sim(n, threads).expect("sheared scene");
+    // BATCHES_RATE_X: the shear rate times this (the state stays the one sheared at the
+    // scene's rate)
+    let x: f64 = std::env::var("BATCHES_RATE_X")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1.0);
+    let (rate, sc) = (x * scene.shear.rate / scene.scales().time, scene.scales());
+    sim.set_shear_rate(rate);
     sim.compute_forces(true);
     let mut ob = Observer::default();
     let per = if what == "shear" { 290 } else { 20 };
     let mut times = Vec::with_capacity(batches);
+    let (builds0, refines0, steps0) = (sim.nl.builds, sim.nl.refines, sim.step);
     for _ in 0..batches {
         let t = Instant::now();
         for k in 1..=per {
@@ -59,9 +73,13 @@ fn main() {
     let mean = times.iter().sum::<f64>() / times.len() as f64;
     times.sort_by(f64::total_cmp);
     println!(
-        "{what}: min {:.2} us, median {:.2} us, mean {:.2} us ({batches} batches of {per})",
+        "{what}: min {:.2} us, median {:.2} us, mean {:.2} us ({batches} batches of {per}); {} list builds and {} filterings in {} steps, {} pairs",
         times[0],
         times[times.len() / 2],
-        mean
+        mean,
+        sim.nl.builds - builds0,
+        sim.nl.refines - refines0,
+        sim.step - steps0,
+        sim.nl.pairs.len()
     );
 }
