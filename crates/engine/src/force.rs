@@ -264,19 +264,17 @@ pub fn run_kernel_with(
     }
 }
 
-/// Do all particles have the same radius (bit for bit)? Then the SIMD loops use it as a
-/// constant instead of gathering radii (the paper's scenes are monodisperse). One pass over
-/// the radii, evaluated once per step, not per thread, so it cannot go stale; a fold without
-/// early exit, which vectorises (the short-circuiting `all` was about 0.5 % of a step at
-/// N = 2000).
+/// Do all particles have the same radius? Then the SIMD loops use it as a constant instead of
+/// gathering radii (the paper's scenes are monodisperse). One pass over the radii, evaluated
+/// once per step, not per thread, so it cannot go stale; a fold without early exit, which
+/// vectorises (the short-circuiting `all` was about 0.5 % of a step at N = 2000). Compared as
+/// f64, not as bits: one `cmpeqpd` per two radii, where the 64-bit integer compare took three
+/// instructions on the baseline x86-64 target (0.7 % of a step at N = 2000). Equal f64 are the
+/// same value (a NaN is unequal to everything, so it makes the radii non-uniform; a zero
+/// radius of either sign adds the same to a sum of radii).
 pub fn uniform_radius(radius: &[f64]) -> bool {
     match radius.first() {
-        Some(r0) => {
-            let b0 = r0.to_bits();
-            radius
-                .iter()
-                .fold(true, |same, r| same & (r.to_bits() == b0))
-        }
+        Some(&r0) => radius.iter().fold(true, |same, &r| same & (r == r0)),
         None => true,
     }
 }
