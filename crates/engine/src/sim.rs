@@ -177,8 +177,12 @@ fn prefetch_at<T>(arrays: &[*const T], at: &[u32], write: bool) {
     let _ = (arrays, at, write);
 }
 
-/// Default of [`Sim::sort_every`]: reorder every 10th neighbour-list build.
-pub const SORT_EVERY: u64 = 10;
+/// Default of [`Sim::sort_every`]: reorder every 4th neighbour-list build. It was every 10th
+/// while a build came about every 200 steps of the bench scene; since the criteria subtract the
+/// shear flow a build comes about every 470 steps, and every 4th keeps the reorders about as
+/// far apart in steps (N = 2000, examples/batches shear, 5 runs each: mean step 71.95 -> 70.72
+/// us, minimum 50.08 -> 49.41 us; every 2nd: 70.48 / 49.41).
+pub const SORT_EVERY: u64 = 4;
 /// Default of [`Sim::sort_min_n`].
 pub const SORT_MIN_N: usize = 1024;
 /// The inner skin of the two-level neighbour list as a fraction of the scene's skin (the
