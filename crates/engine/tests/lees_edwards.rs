@@ -387,8 +387,9 @@ fn lists_hold_every_pair_that_can_touch() {
     assert!(s.nl.two_level());
     let (mut checked, mut tight, mut outer_checked, mut outer_tight) = (0usize, 0, 0, 0);
     let (refines0, builds0) = (s.nl.refines, s.nl.builds);
-    // the skin used since a reference (positions, offset), from the definition above
-    let used_since = |s: &Sim, refs: &[[f64; 3]], offset: f64, cutoff: f64| -> f64 {
+    // the skin used since a reference (positions, offset) of a list with this cutoff and skin,
+    // from the definition above, asserted below the skin; returns the reach (cutoff - used)
+    let reach_since = |s: &Sim, refs: &[[f64; 3]], offset: f64, cutoff: f64, skin: f64| -> f64 {
         let lz = s.bx.l[2];
         let strain = (s.bx.offset - offset) / lz;
         let mut u2 = 0.0f64;
@@ -400,21 +401,17 @@ fn lists_hold_every_pair_that_can_touch() {
             ];
             u2 = u2.max(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
         }
-        2.0 * u2.sqrt() + strain.abs() * cutoff + (s.bx.offset - offset - strain * lz).abs()
+        let used =
+            2.0 * u2.sqrt() + strain.abs() * cutoff + (s.bx.offset - offset - strain * lz).abs();
+        assert!(used < skin, "step {}: skin {skin} used {used}", s.step);
+        cutoff - used
     };
     for step in 0..3000 {
         s.step(false);
         let nl = &s.nl;
         assert_eq!(nl.dmax_at_build, 2.0 * s.st.max_radius(), "no growth here");
         let f = &nl.filtering;
-        let used = used_since(&s, &f.pos, f.offset, f.cutoff);
-        assert!(
-            used < nl.inner_skin,
-            "step {}: inner skin {} used {used}",
-            s.step,
-            nl.inner_skin
-        );
-        let reach = f.cutoff - used;
+        let reach = reach_since(&s, &f.pos, f.offset, f.cutoff, nl.inner_skin);
         let key = |p: &granshear_engine::neighbor::Pair| (p.i, p.j, p.img);
         let inner: std::collections::HashSet<(u32, u32, [i8; 3])> =
             nl.pairs.iter().map(key).collect();
@@ -435,14 +432,7 @@ fn lists_hold_every_pair_that_can_touch() {
         if step % 10 != 0 {
             continue;
         }
-        let used = used_since(&s, &nl.pos_at_build, nl.offset_at_build, nl.cutoff);
-        assert!(
-            used < nl.skin,
-            "step {}: skin {} used {used}",
-            s.step,
-            nl.skin
-        );
-        let reach = nl.cutoff - used;
+        let reach = reach_since(&s, &nl.pos_at_build, nl.offset_at_build, nl.cutoff, nl.skin);
         let outer: std::collections::HashSet<(u32, u32, [i8; 3])> =
             nl.outer.iter().map(key).collect();
         for p in brute_pairs(&s, reach) {
