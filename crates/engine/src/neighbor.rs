@@ -5,9 +5,9 @@
 //! contact can be missing from the list. Under Lees-Edwards shear the displacement is measured
 //! against the affine flow of the strain since the build, and the offset's term becomes
 //! strain x cutoff ([`NeighborList::strains`] derives the bound): the flow's share of the
-//! displacement, most of it, no longer uses up the skin. Each pair carries its image indices (fixed between
-//! builds) and its contact history (tangential spring); history survives a rebuild by a linear
-//! merge of the old and new sorted lists, with no hashing.
+//! displacement, most of it, no longer uses up the skin. Each pair carries its image indices
+//! (fixed between builds) and its contact history (tangential spring); history survives a
+//! rebuild by a linear merge of the old and new sorted lists, with no hashing.
 //!
 //! Two levels (when the inner skin is below the skin, [`NeighborList::set_inner_skin`]): the
 //! cell search fills an *outer* list with the scene's skin, and the force loop runs over an
@@ -160,8 +160,9 @@ impl NeighborList {
     /// separation was d0 at the reference (z component d0_z, image z index iz), the
     /// separation now is d0 + (u_i - u_j) + s d0_z e_x + iz (s L_z - change of offset) e_x,
     /// exactly; with s the offset's change over L_z the last term is zero, so the separation
-    /// has moved by at most 2 max |u| + s |d0|. A pair left out (|d0| >= cutoff) is still
-    /// apart while 2 max |u| + s cutoff + growth of d_max stays below the skin. Under shear
+    /// has moved by at most 2 max |u| + |s| |d0|. A pair left out (|d0| >= cutoff) is then at
+    /// least cutoff (1 - |s|) - 2 max |u| apart, so it is still apart while 2 max |u| +
+    /// |s| cutoff + growth of d_max stays below the skin. Under shear
     /// most of each particle's displacement is the flow's, which this no longer charges: the
     /// list lasts about twice as many steps.
     pub fn strains(&self, bx: &SimBox) -> [f64; 2] {
