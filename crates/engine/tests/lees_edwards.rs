@@ -378,11 +378,22 @@ fn brute_pairs(s: &Sim, rc: f64) -> Vec<(u32, u32, [i8; 3])> {
 /// every pair of the box (brute force over all images, every 10th step) closer than the
 /// cutoff less what is used is in the outer list. Pairs within a tenth of the skin of either
 /// limit are counted: the checks must come close to the bound, not pass by a wide margin.
+/// On one thread and on the force team of two (whose members measure the displacements of
+/// their own slots).
 #[test]
 fn lists_hold_every_pair_that_can_touch() {
+    lists_hold_every_pair_that_can_touch_on(1);
+}
+
+#[test]
+fn lists_hold_every_pair_that_can_touch_on_two_threads() {
+    lists_hold_every_pair_that_can_touch_on(2);
+}
+
+fn lists_hold_every_pair_that_can_touch_on(threads: usize) {
     let sc = scene(500, 0.58, "");
     let gas = random_gas(&sc).unwrap();
-    let mut s = sim_from_specimen(&sc, &gas, 0.3, 1).unwrap();
+    let mut s = sim_from_specimen(&sc, &gas, 0.3, threads).unwrap();
     s.set_shear_rate(sc.derived().rate);
     assert!(s.nl.two_level());
     let (mut checked, mut tight, mut outer_checked, mut outer_tight) = (0usize, 0, 0, 0);
