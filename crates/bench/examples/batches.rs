@@ -17,25 +17,25 @@ use granshear_engine::observe::{Observer, Region};
 use std::hint::black_box;
 use std::time::Instant;
 
+/// The environment variable `name` parsed, or `default` when it is unset or does not parse.
+fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
+    std::env::var(name)
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let what = args.get(1).map(String::as_str).unwrap_or("kernel");
     let batches: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(100);
-    let threads: usize = std::env::var("BATCHES_THREADS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1);
-    let n: usize = std::env::var("BATCHES_N")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(2000);
+    let (threads, n) = (
+        env_or("BATCHES_THREADS", 1usize),
+        env_or("BATCHES_N", 2000usize),
+    );
     let (mut sim, scene) = sheared_sim(n, threads).expect("sheared scene");
-    // BATCHES_RATE_X: the shear rate times this (the state stays the one sheared at the
-    // scene's rate)
-    let x: f64 = std::env::var("BATCHES_RATE_X")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1.0);
+    // the shear rate times this (the state stays the one sheared at the scene's rate)
+    let x = env_or("BATCHES_RATE_X", 1.0f64);
     let (rate, sc) = (x * scene.shear.rate / scene.scales().time, scene.scales());
     sim.set_shear_rate(rate);
     sim.compute_forces(true);

@@ -9,7 +9,8 @@
 //! thread uses one span of all slots. The first half also zeroes the force and torque it has
 //! consumed (the pair loop accumulates into them next) and measures the largest squared
 //! displacement since the neighbour-list build (less the affine shear flow since then,
-//! [`affine_disp2`]), fusing three passes over the particles into one. All quantities in scene units (shipped scenes: d = rho_p = k_n = 1).
+//! [`affine_disp2`]), fusing three passes over the particles into one. All quantities in scene
+//! units (shipped scenes: d = rho_p = k_n = 1).
 
 use crate::state::State;
 use crate::vec3::{V3, V4};
@@ -105,18 +106,24 @@ pub struct Moved {
 /// of them): the last list build's and, for a two-level list, the last filtering's; and
 /// whether the last step's second half kick is still to be done (`pending`, a deferred kick:
 /// it is then done first, with the same forces, as [`finish_span`] would have done it).
-///
-/// Displacements are measured against the affine shear flow since each reference
-/// ([`affine_disp2`]): `strain` holds the shear strain since the build and since the filtering
-/// (0 outside Lees-Edwards shear, where this is the plain displacement), `center` the height
-/// the flow is measured from.
+/// Displacements are measured against the affine shear flow since each reference (`flow`,
+/// [`affine_disp2`]).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Refs<'a> {
     pub build: Option<&'a [V3]>,
     pub refine: Option<&'a [V3]>,
+    pub flow: Affine,
+    pub pending: bool,
+}
+
+/// The affine shear flow the displacements are measured against
+/// (`crate::neighbor::NeighborList::flow` makes it): the shear strain since the list build and
+/// since the last filtering (dimensionless; 0 outside Lees-Edwards shear, where the
+/// displacement is the plain one), and the height the flow is measured from (length).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Affine {
     pub strain: [f64; 2],
     pub center: f64,
-    pub pending: bool,
 }
 
 /// Squared displacement of a particle at `p` from its reference position `q`, less the affine
@@ -149,10 +156,7 @@ pub fn first_half_span_zeroing(s: &mut Span, dt: f64, spin: bool, refs: Refs, ze
     let q = refs.build.map(|q| &q[..n]);
     // without a build reference the list is rebuilt anyway: the inner one is not needed
     let r = refs.refine.filter(|_| q.is_some()).map(|r| &r[..n]);
-    let aff = &Affine {
-        strain: refs.strain,
-        center: refs.center,
-    };
+    let aff = &refs.flow;
     macro_rules! go {
         ($spin:literal, $zero:literal, $pend:literal) => {
             match (q, r) {
@@ -221,13 +225,6 @@ impl Maxima {
             max_radius: all(self.rmax),
         }
     }
-}
-
-/// The affine flow the displacements are measured against (see [`Refs`]).
-#[derive(Debug, Clone, Copy)]
-struct Affine {
-    strain: [f64; 2],
-    center: f64,
 }
 
 /// The first half of slot `i` of a trimmed span (see [`first_half_impl`]): its deferred kick

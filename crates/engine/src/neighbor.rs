@@ -4,7 +4,7 @@
 //! the diameter + shrink of the box exceeds the skin, which guarantees that no pair closer than
 //! contact can be missing from the list. Under Lees-Edwards shear the displacement is measured
 //! against the affine flow of the strain since the build, and the offset's term becomes
-//! strain x cutoff ([`NeighborList::strains`] derives the bound): the flow's share of the
+//! strain x cutoff ([`NeighborList::flow`] derives the bound): the flow's share of the
 //! displacement, most of it, no longer uses up the skin. Each pair carries its image indices
 //! (fixed between builds) and its contact history (tangential spring); history survives a
 //! rebuild by a linear merge of the old and new sorted lists, with no hashing.
@@ -25,6 +25,7 @@
 //! row above are found per particle from the current offset (3 or 4 x-cells at any offset).
 
 use crate::boundary::SimBox;
+use crate::integrate::{affine_disp2, Affine};
 use crate::state::State;
 use crate::vec3::{norm2, V3};
 use serde::{Deserialize, Serialize};
@@ -144,19 +145,20 @@ impl NeighborList {
         if self.pos_at_build.len() != st.len() {
             return true;
         }
-        let (strain, center) = (self.strains(bx)[0], 0.5 * bx.l[2]);
+        let flow = self.flow(bx);
         let mut m2 = 0.0f64;
         for (p, q) in st.pos.iter().zip(&self.pos_at_build) {
-            m2 = m2.max(crate::integrate::affine_disp2(*p, *q, strain, center));
+            m2 = m2.max(affine_disp2(*p, *q, flow.strain[0], flow.center));
         }
         self.rebuild_due(m2, st.max_radius(), bx)
     }
 
-    /// The shear strains the displacement criteria subtract (dimensionless): the change of
-    /// the Lees-Edwards offset since the build and since the last filtering over L_z, 0 when
-    /// nothing shears. With strain s since a reference, a particle's displacement is measured
-    /// against the affine flow, u = (x - x_ref) - s (z_ref - L_z / 2) e_x
-    /// ([`crate::integrate::affine_disp2`]). Why that is enough: for a pair whose
+    /// The affine flow the displacement criteria subtract: the shear strains (dimensionless)
+    /// since the build and since the last filtering, the change of the Lees-Edwards offset over
+    /// L_z (0 when nothing shears), measured from the height L_z / 2. With strain s since a
+    /// reference, a particle's displacement is measured against the affine flow,
+    /// u = (x - x_ref) - s (z_ref - L_z / 2) e_x ([`affine_disp2`]). The height is arbitrary
+    /// (it cancels in u_i - u_j); the box's middle keeps u small in a linear velocity profile. Why that is enough: for a pair whose
     /// separation was d0 at the reference (z component d0_z, image z index iz), the
     /// separation now is d0 + (u_i - u_j) + s d0_z e_x + iz (s L_z - change of offset) e_x,
     /// exactly; with s the offset's change over L_z the last term is zero, so the separation
@@ -165,12 +167,19 @@ impl NeighborList {
     /// |s| cutoff + growth of d_max stays below the skin. Under shear
     /// most of each particle's displacement is the flow's, which this no longer charges: the
     /// list lasts about twice as many steps.
-    pub fn strains(&self, bx: &SimBox) -> [f64; 2] {
+    pub fn flow(&self, bx: &SimBox) -> Affine {
+        let center = 0.5 * bx.l[2];
         if !(bx.periodic_z && bx.shear_vel != 0.0 && bx.l[2] > 0.0) {
-            return [0.0; 2];
+            return Affine {
+                strain: [0.0; 2],
+                center,
+            };
         }
         let s = |o: f64| (bx.offset - o) / bx.l[2];
-        [s(self.offset_at_build), s(self.filtering.offset)]
+        Affine {
+            strain: [s(self.offset_at_build), s(self.filtering.offset)],
+            center,
+        }
     }
 
     /// [`NeighborList::needs_rebuild`] from its two reductions over the particles, taken
@@ -181,7 +190,7 @@ impl NeighborList {
         let r = Reference {
             l: self.l_at_build,
             offset: Some(self.offset_at_build),
-            strain: self.strains(bx)[0],
+            strain: self.flow(bx).strain[0],
             dmax: self.dmax_at_build,
             cutoff: self.cutoff,
         };
@@ -190,7 +199,7 @@ impl NeighborList {
 
     /// With two levels: must the inner list be filtered again before the next force
     /// evaluation? `max_disp2` is the largest squared displacement since the last filtering
-    /// less the affine flow (measured against `filtering.pos`, [`NeighborList::strains`]),
+    /// less the affine flow (measured against `filtering.pos`, [`NeighborList::flow`]),
     /// `max_radius` the largest radius. The criterion of [`NeighborList::rebuild_due`] with
     /// the inner skin and the filtering's references.
     pub fn refine_due(&self, max_disp2: f64, max_radius: f64, bx: &SimBox) -> bool {
@@ -198,7 +207,7 @@ impl NeighborList {
         let r = Reference {
             l: f.l,
             offset: Some(f.offset),
-            strain: self.strains(bx)[1],
+            strain: self.flow(bx).strain[1],
             dmax: f.dmax,
             cutoff: f.cutoff,
         };
@@ -859,7 +868,7 @@ struct Reference {
     /// The offset then, when the pairs across the sheared boundary count (None: all of them
     /// are in the list).
     offset: Option<f64>,
-    /// The strain the displacements were measured against ([`NeighborList::strains`]).
+    /// The strain the displacements were measured against ([`NeighborList::flow`]).
     strain: f64,
     dmax: f64,
     cutoff: f64,

@@ -399,8 +399,7 @@ impl Sim {
         integrate::Refs {
             build,
             refine,
-            strain: nl.strains(bx),
-            center: 0.5 * bx.l[2],
+            flow: nl.flow(bx),
             pending,
         }
     }

@@ -368,7 +368,7 @@ fn brute_pairs(s: &Sim, rc: f64) -> Vec<(u32, u32, [i8; 3])> {
 }
 
 /// The lists' guarantee under shear, checked at every step of a fast sheared run with the
-/// bound derived in `NeighborList::strains`, computed here from the positions: with strain s
+/// bound derived in `NeighborList::flow`, computed here from the positions: with strain s
 /// since a reference (the offset's change over L_z) and U the largest displacement since then
 /// less the affine flow, u = (x - x_ref) - s (z_ref - L_z / 2) e_x, a pair's separation has
 /// moved by at most 2 U + s |d_ref| + |change of offset - s L_z|. So the skin used,
