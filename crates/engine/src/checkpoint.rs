@@ -39,7 +39,7 @@ use crate::error::EngineError;
 use crate::force::KernelSpec;
 use crate::neighbor::{Filtering, NeighborList, Pair};
 use crate::sim::Sim;
-use crate::state::State;
+use crate::state::{State, Wrench};
 use crate::vec3::V3;
 use granshear_scene::Scene;
 use granshear_series::{atomic_write, sha256_hex, Sample, Specimen};
@@ -151,8 +151,16 @@ impl SimSnapshot {
             pos: st.pos.clone(),
             vel: st.vel.clone(),
             omega: st.omega.clone(),
-            force: st.force.iter().map(|f| [f[0], f[1], f[2]]).collect(),
-            torque: st.torque.iter().map(|t| [t[0], t[1], t[2]]).collect(),
+            force: st
+                .wrench
+                .iter()
+                .map(|w| [w.force[0], w.force[1], w.force[2]])
+                .collect(),
+            torque: st
+                .wrench
+                .iter()
+                .map(|w| [w.torque[0], w.torque[1], w.torque[2]])
+                .collect(),
             radius: st.radius.clone(),
             mass: st.mass.clone(),
             inv_mass: st.inv_mass.clone(),
@@ -290,11 +298,14 @@ impl SimSnapshot {
             pos: self.pos.clone(),
             vel: self.vel.clone(),
             omega: self.omega.clone(),
-            force: self.force.iter().map(|f| [f[0], f[1], f[2], 0.0]).collect(),
-            torque: self
-                .torque
+            wrench: self
+                .force
                 .iter()
-                .map(|t| [t[0], t[1], t[2], 0.0])
+                .zip(&self.torque)
+                .map(|(f, t)| Wrench {
+                    force: [f[0], f[1], f[2], 0.0],
+                    torque: [t[0], t[1], t[2], 0.0],
+                })
                 .collect(),
             radius: self.radius.clone(),
             mass: self.mass.clone(),

@@ -1,17 +1,19 @@
 //! The force loop over the Verlet half list: pair geometry (image, overlap, normal, relative
 //! velocities with the Lees-Edwards velocity shift) handed to the contact law
-//! ([`crate::contact`]), forces and torques accumulated. Monomorphised over `FRIC` (history and
+//! ([`crate::contact`]), forces and torques accumulated into the particles' wrenches
+//! ([`Wrench`]: force and torque in one cache line). Monomorphised over `FRIC` (history and
 //! spins), `DAMP` (dashpots), `LE` (sheared images) and `OBS` (also store each pair's force for
 //! the observables; only at sampling steps). The caller selects the instance once per step.
 //!
 //! Parallel version: the pair array is cut into as many contiguous chunks as threads; chunk 0
-//! accumulates into the state's force/torque, every other chunk into a buffer of its own, and
+//! accumulates into the state's wrenches, every other chunk into a buffer of its own, and
 //! the buffers are added in chunk order, so a given thread count always gives the same bits.
 
 use crate::boundary::SimBox;
 use crate::contact::ContactLaw;
 use crate::neighbor::Pair;
-use crate::vec3::{cross, dot, V3, V4};
+use crate::state::Wrench;
+use crate::vec3::{cross, dot, V3};
 
 /// Per-pair record written at observation steps, so that the observables need neither the
 /// positions nor a square root again: the force on i, the separation d = x_i - x_j - shift of
@@ -31,12 +33,12 @@ pub struct PairObs {
 
 /// Add a contact's force `f` on i and its opposite on j.
 #[inline(always)]
-fn add_force(force: &mut [V4], i: usize, j: usize, f: V3) {
-    let fi = &mut force[i];
+fn add_force(wrench: &mut [Wrench], i: usize, j: usize, f: V3) {
+    let fi = &mut wrench[i].force;
     fi[0] += f[0];
     fi[1] += f[1];
     fi[2] += f[2];
-    let fj = &mut force[j];
+    let fj = &mut wrench[j].force;
     fj[0] -= f[0];
     fj[1] -= f[1];
     fj[2] -= f[2];
@@ -44,12 +46,12 @@ fn add_force(force: &mut [V4], i: usize, j: usize, f: V3) {
 
 /// Subtract a contact's torques `ti` from i and `tj` from j (r n x f_t with each radius).
 #[inline(always)]
-fn sub_torque(torque: &mut [V4], i: usize, j: usize, ti: V3, tj: V3) {
-    let a = &mut torque[i];
+fn sub_torque(wrench: &mut [Wrench], i: usize, j: usize, ti: V3, tj: V3) {
+    let a = &mut wrench[i].torque;
     a[0] -= ti[0];
     a[1] -= ti[1];
     a[2] -= ti[2];
-    let b = &mut torque[j];
+    let b = &mut wrench[j].torque;
     b[0] -= tj[0];
     b[1] -= tj[1];
     b[2] -= tj[2];
@@ -73,14 +75,13 @@ pub struct Inputs<'a> {
     pub uniform: bool,
 }
 
-/// Accumulate pair forces of `pairs` into `force`/`torque` (which the caller zeroed).
+/// Accumulate pair forces of `pairs` into `wrench` (which the caller zeroed).
 #[inline(never)]
 pub fn pair_loop<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: bool>(
     inp: &Inputs,
     pairs: &mut [Pair],
     obs: &mut [PairObs],
-    force: &mut [V4],
-    torque: &mut [V4],
+    wrench: &mut [Wrench],
 ) {
     let bx = inp.bx;
     let law = inp.law;
@@ -146,11 +147,11 @@ pub fn pair_loop<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: 
         };
         let pf = law.force::<FRIC, DAMP>(overlap, n, vn, vt, &mut p.shear, dt, inp.advance_history);
         let f = pf.f;
-        add_force(force, i, j, f);
+        add_force(wrench, i, j, f);
         if FRIC {
             let t = cross(n, pf.ft);
             sub_torque(
-                torque,
+                wrench,
                 i,
                 j,
                 [ri * t[0], ri * t[1], ri * t[2]],
@@ -184,10 +185,9 @@ pub fn run_kernel(
     inp: &Inputs,
     pairs: &mut [Pair],
     obs: &mut [PairObs],
-    force: &mut [V4],
-    torque: &mut [V4],
+    wrench: &mut [Wrench],
 ) {
-    run_kernel_with(simd_level(), spec, obs_on, inp, pairs, obs, force, torque);
+    run_kernel_with(simd_level(), spec, obs_on, inp, pairs, obs, wrench);
 }
 
 /// [`run_kernel`] with the pair loop `simd` (see [`simd_level`]; a SIMD loop is used only where
@@ -201,8 +201,7 @@ pub fn run_kernel_with(
     inp: &Inputs,
     pairs: &mut [Pair],
     obs: &mut [PairObs],
-    force: &mut [V4],
-    torque: &mut [V4],
+    wrench: &mut [Wrench],
 ) {
     assert!(
         !obs_on || obs.len() >= pairs.len(),
@@ -213,9 +212,9 @@ pub fn run_kernel_with(
     macro_rules! go {
         ($f:expr, $d:expr, $l:expr) => {
             if obs_on {
-                pair_loop::<$f, $d, $l, true>(inp, pairs, obs, force, torque)
+                pair_loop::<$f, $d, $l, true>(inp, pairs, obs, wrench)
             } else {
-                pair_loop::<$f, $d, $l, false>(inp, pairs, obs, force, torque)
+                pair_loop::<$f, $d, $l, false>(inp, pairs, obs, wrench)
             }
         };
     }
@@ -228,17 +227,17 @@ pub fn run_kernel_with(
             macro_rules! packed {
                 ($l:expr, $o:expr) => {
                     match (wide, inp.uniform) {
-                        (true, true) => avx2::pair_loop_packed512::<$l, $o, true>(
-                            inp, pairs, obs, force, torque,
-                        ),
-                        (true, false) => avx2::pair_loop_packed512::<$l, $o, false>(
-                            inp, pairs, obs, force, torque,
-                        ),
+                        (true, true) => {
+                            avx2::pair_loop_packed512::<$l, $o, true>(inp, pairs, obs, wrench)
+                        }
+                        (true, false) => {
+                            avx2::pair_loop_packed512::<$l, $o, false>(inp, pairs, obs, wrench)
+                        }
                         (false, true) => {
-                            avx2::pair_loop_packed::<$l, $o, true>(inp, pairs, obs, force, torque)
+                            avx2::pair_loop_packed::<$l, $o, true>(inp, pairs, obs, wrench)
                         }
                         (false, false) => {
-                            avx2::pair_loop_packed::<$l, $o, false>(inp, pairs, obs, force, torque)
+                            avx2::pair_loop_packed::<$l, $o, false>(inp, pairs, obs, wrench)
                         }
                     }
                 };
@@ -715,10 +714,10 @@ mod avx2 {
         );
     }
 
-    /// Prefetch the j side (position, velocity, spin, force) of `ahead`, pairs that the loop
+    /// Prefetch the j side (position, velocity, spin, wrench) of `ahead`, pairs that the loop
     /// reaches PF pairs later.
     #[inline(always)]
-    fn prefetch_j(inp: &Inputs, ahead: &[Pair], force: &[V4]) {
+    fn prefetch_j(inp: &Inputs, ahead: &[Pair], wrench: &[Wrench]) {
         for p in ahead {
             let j = p.j as usize;
             // SAFETY: prefetches do not fault; the addresses are those of particle j anyway
@@ -726,7 +725,7 @@ mod avx2 {
                 _mm_prefetch::<_MM_HINT_T0>(inp.pos.as_ptr().add(j) as *const i8);
                 _mm_prefetch::<_MM_HINT_T0>(inp.vel.as_ptr().add(j) as *const i8);
                 _mm_prefetch::<_MM_HINT_T0>(inp.omega.as_ptr().add(j) as *const i8);
-                _mm_prefetch::<_MM_HINT_T0>(force.as_ptr().add(j) as *const i8);
+                _mm_prefetch::<_MM_HINT_T0>(wrench.as_ptr().add(j) as *const i8);
             }
         }
     }
@@ -919,9 +918,11 @@ mod avx2 {
     /// (four: AVX2, eight: AVX-512), from the results as (x, y, z, 0) rows ([`rows256`],
     /// [`rows512`]; force, torque on i, torque on j, spring): the spring of
     /// pair `k[l]`, with OBS its observation record (`slide`: bit l set if lane l slides), and
-    /// its force and torques added as the scalar loop adds them, each one 256-bit load,
-    /// operation and store on the padded accumulators ([`V4`]), whose fourth lane stays 0
-    /// (0 + 0, 0 - 0). Each component gets the scalar loop's operation in its order, so the
+    /// its force and torques added to the two particles' wrenches ([`Wrench`]) as the scalar
+    /// loop adds them: with four lanes one 256-bit load, operation and store per padded row,
+    /// with eight one 512-bit load, addition and store per wrench, the rows to subtract negated
+    /// (x - y and x + (-y) are the same IEEE operation); the fourth lanes stay 0 (0 + 0, 0 - 0,
+    /// 0 + -0). Each component gets the scalar loop's operation in its order, so the
     /// bits are the same. Unchecked indexing: five bounds checks per contact were a tenth of
     /// the loop's instructions, on indices the contact test has already used. Exact-size
     /// stores, not masked ones: a masked store does not forward to the next load of the same
@@ -934,7 +935,7 @@ mod avx2 {
     ///
     /// # Safety
     /// `st.k[o..o + valid]` are pairs of `pairs` (and with OBS of `obs`), whose i and j are
-    /// slots of `force` and `torque`; `o + W <= SLOTS`; the CPU must support AVX.
+    /// slots of `wrench`; `o + W <= SLOTS`; the CPU must support AVX, and AVX-512F if W = 8.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)] // the rows and the kernel's slices
     unsafe fn write_rows<const W: usize, const OBS: bool>(
@@ -946,13 +947,12 @@ mod avx2 {
         slide: u32,
         pairs: &mut [Pair],
         obs: &mut [PairObs],
-        force: &mut [V4],
-        torque: &mut [V4],
+        wrench: &mut [Wrench],
     ) {
         let k = &st.k[o..o + W];
         debug_assert!(valid <= W && o + W <= SLOTS);
         let [f, ti, tj, sp] = rows;
-        let (fp, qp) = (force.as_mut_ptr(), torque.as_mut_ptr());
+        let wp = wrench.as_mut_ptr() as *mut f64;
         let base = pairs.as_mut_ptr();
         for l in 0..valid {
             let k = k[l] as usize;
@@ -967,22 +967,37 @@ mod avx2 {
                 _mm_storeu_pd(at, _mm256_castpd256_pd128(sp[l]));
                 _mm_store_sd(at.add(2), _mm256_extractf128_pd::<1>(sp[l]));
                 let (i, j) = (p.i as usize, p.j as usize);
-                debug_assert!(i < force.len() && j < force.len() && force.len() == torque.len());
-                let upd = |a: *mut V4, add: bool, v: __m256d| {
-                    let at = a as *mut f64;
-                    let old = _mm256_loadu_pd(at);
-                    let new = if add {
-                        _mm256_add_pd(old, v)
-                    } else {
-                        _mm256_sub_pd(old, v)
+                debug_assert!(i < wrench.len() && j < wrench.len());
+                // each wrench's force row at 8 f64 a slot, its torque row 4 f64 further
+                let (wi, wj) = (wp.add(8 * i), wp.add(8 * j));
+                if W == 8 {
+                    // [f, -t_i] onto i, [-f, -t_j] onto j (only in the AVX-512 loop)
+                    let sign = _mm256_set1_pd(-0.0);
+                    let (neg_f, neg_ti, neg_tj) = (
+                        _mm256_xor_pd(f[l], sign),
+                        _mm256_xor_pd(ti[l], sign),
+                        _mm256_xor_pd(tj[l], sign),
+                    );
+                    let on_i = _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(f[l]), neg_ti);
+                    let on_j = _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(neg_f), neg_tj);
+                    _mm512_store_pd(wi, _mm512_add_pd(_mm512_load_pd(wi), on_i));
+                    _mm512_store_pd(wj, _mm512_add_pd(_mm512_load_pd(wj), on_j));
+                } else {
+                    let upd = |at: *mut f64, add: bool, v: __m256d| {
+                        let old = _mm256_load_pd(at);
+                        let new = if add {
+                            _mm256_add_pd(old, v)
+                        } else {
+                            _mm256_sub_pd(old, v)
+                        };
+                        _mm256_store_pd(at, new);
                     };
-                    _mm256_storeu_pd(at, new);
-                };
-                // the order of `add_force` and `sub_torque`
-                upd(fp.add(i), true, f[l]);
-                upd(fp.add(j), false, f[l]);
-                upd(qp.add(i), false, ti[l]);
-                upd(qp.add(j), false, tj[l]);
+                    // the order of `add_force` and `sub_torque`
+                    upd(wi, true, f[l]);
+                    upd(wj, false, f[l]);
+                    upd(wi.add(4), false, ti[l]);
+                    upd(wj.add(4), false, tj[l]);
+                }
                 if OBS {
                     let mut f4 = [0.0; 4];
                     _mm256_storeu_pd(f4.as_mut_ptr(), f[l]);
@@ -1014,8 +1029,7 @@ mod avx2 {
         last: bool,
         pairs: &mut [Pair],
         obs: &mut [PairObs],
-        force: &mut [V4],
-        torque: &mut [V4],
+        wrench: &mut [Wrench],
     ) -> usize {
         let c = LawScalars::new(inp);
         let vel = inp.vel.as_ptr() as *const f64;
@@ -1077,9 +1091,7 @@ mod avx2 {
             // SAFETY: AVX2; the staged pairs are valid pairs, their i and j valid slots
             unsafe {
                 let rows = [rows256(&fv), rows256(&ti), rows256(&tj), rows256(&sp)];
-                write_rows::<4, OBS>(
-                    valid, st, o, &overlap, &rows, slide, pairs, obs, force, torque,
-                )
+                write_rows::<4, OBS>(valid, st, o, &overlap, &rows, slide, pairs, obs, wrench)
             };
             o += valid;
         }
@@ -1101,8 +1113,7 @@ mod avx2 {
         inp: &Inputs,
         pairs: &mut [Pair],
         obs: &mut [PairObs],
-        force: &mut [V4],
-        torque: &mut [V4],
+        wrench: &mut [Wrench],
     ) {
         check_32bit(inp, pairs.len(), PAIR_WORDS);
         let bx = inp.bx;
@@ -1146,7 +1157,7 @@ mod avx2 {
             // derived anew after each iteration's writes to `pairs`
             let base = pairs.as_ptr() as *const u8;
             if prefetch && k + PF + 4 <= np {
-                prefetch_j(inp, &pairs[k + PF..k + PF + 4], force);
+                prefetch_j(inp, &pairs[k + PF..k + PF + 4], wrench);
             }
             // The headers of pairs k..k + 4 straight from memory: (i, j) as one 8-byte load
             // each, transposed into four i and four j lanes, and the image-and-touch words.
@@ -1229,14 +1240,14 @@ mod avx2 {
             // forwarding stalls); up to 3 carry over to the next block, in order
             if cnt >= BLOCK || k >= main {
                 let o = unsafe {
-                    run_block::<LE, OBS, UNI>(inp, &st, cnt, k >= main, pairs, obs, force, torque)
+                    run_block::<LE, OBS, UNI>(inp, &st, cnt, k >= main, pairs, obs, wrench)
                 };
                 st.carry(o, cnt);
                 cnt -= o;
             }
         }
         let tail_obs = if OBS { &mut obs[main..] } else { &mut obs[..0] };
-        super::pair_loop::<true, true, LE, OBS>(inp, &mut pairs[main..], tail_obs, force, torque);
+        super::pair_loop::<true, true, LE, OBS>(inp, &mut pairs[main..], tail_obs, wrench);
     }
 
     /// [`run_block`] eight contacts at a time in 512-bit vectors (masks instead of blends):
@@ -1262,8 +1273,7 @@ mod avx2 {
         last: bool,
         pairs: &mut [Pair],
         obs: &mut [PairObs],
-        force: &mut [V4],
-        torque: &mut [V4],
+        wrench: &mut [Wrench],
     ) -> usize {
         let c = LawScalars::new(inp);
         let vel = inp.vel.as_ptr() as *const f64;
@@ -1352,8 +1362,7 @@ mod avx2 {
                     u32::from(sliding),
                     pairs,
                     obs,
-                    force,
-                    torque,
+                    wrench,
                 )
             };
             o += valid;
@@ -1382,8 +1391,7 @@ mod avx2 {
         inp: &Inputs,
         pairs: &mut [Pair],
         obs: &mut [PairObs],
-        force: &mut [V4],
-        torque: &mut [V4],
+        wrench: &mut [Wrench],
     ) {
         check_32bit(inp, pairs.len(), PAIR_DWORDS);
         let bx = inp.bx;
@@ -1404,7 +1412,7 @@ mod avx2 {
         let mut k = 0;
         while k < main {
             if prefetch && k + PF + 8 <= np {
-                prefetch_j(inp, &pairs[k + PF..k + PF + 8], force);
+                prefetch_j(inp, &pairs[k + PF..k + PF + 8], wrench);
             }
             // i, j and the image-and-touch word of pairs k..k + 8 (derived anew after each
             // iteration's writes to `pairs`)
@@ -1485,8 +1493,7 @@ mod avx2 {
                         k >= main,
                         pairs,
                         obs,
-                        force,
-                        torque,
+                        wrench,
                     )
                 };
                 st.carry(o, cnt);
@@ -1494,7 +1501,7 @@ mod avx2 {
             }
         }
         let tail_obs = if OBS { &mut obs[main..] } else { &mut obs[..0] };
-        super::pair_loop::<true, true, LE, OBS>(inp, &mut pairs[main..], tail_obs, force, torque);
+        super::pair_loop::<true, true, LE, OBS>(inp, &mut pairs[main..], tail_obs, wrench);
     }
 }
 

@@ -12,8 +12,8 @@
 //! [`affine_disp2`]), fusing three passes over the particles into one. All quantities in scene
 //! units (shipped scenes: d = rho_p = k_n = 1).
 
-use crate::state::State;
-use crate::vec3::{V3, V4};
+use crate::state::{State, Wrench};
+use crate::vec3::V3;
 
 #[cfg(target_arch = "x86_64")]
 mod avx512;
@@ -23,8 +23,7 @@ pub struct Span<'a> {
     pub pos: &'a mut [V3],
     pub vel: &'a mut [V3],
     pub omega: &'a mut [V3],
-    pub force: &'a mut [V4],
-    pub torque: &'a mut [V4],
+    pub wrench: &'a mut [Wrench],
     pub mass: &'a [f64],
     pub inv_mass: &'a [f64],
     pub inv_inertia: &'a [f64],
@@ -39,8 +38,7 @@ impl<'a> Span<'a> {
             pos: &mut st.pos,
             vel: &mut st.vel,
             omega: &mut st.omega,
-            force: &mut st.force,
-            torque: &mut st.torque,
+            wrench: &mut st.wrench,
             mass: &st.mass,
             inv_mass: &st.inv_mass,
             inv_inertia: &st.inv_inertia,
@@ -54,14 +52,14 @@ impl<'a> Span<'a> {
 #[inline(always)]
 fn half_kick(s: &mut Span, i: usize, h: f64, spin: bool) {
     let a = s.inv_mass[i] * h;
-    let f = s.force[i];
+    let f = s.wrench[i].force;
     let v = &mut s.vel[i];
     v[0] += a * f[0];
     v[1] += a * f[1];
     v[2] += a * f[2];
     if spin {
         let b = s.inv_inertia[i] * h;
-        let t = s.torque[i];
+        let t = s.wrench[i].torque;
         let w = &mut s.omega[i];
         w[0] += b * t[0];
         w[1] += b * t[1];
@@ -79,8 +77,7 @@ impl Span<'_> {
             pos: &mut self.pos[..n],
             vel: &mut self.vel[..n],
             omega: &mut self.omega[..n],
-            force: &mut self.force[..n],
-            torque: &mut self.torque[..n],
+            wrench: &mut self.wrench[..n],
             mass: &self.mass[..n],
             inv_mass: &self.inv_mass[..n],
             inv_inertia: &self.inv_inertia[..n],
@@ -262,8 +259,7 @@ fn first_half_one<
     p[1] += dt * v[1];
     p[2] += dt * v[2];
     if ZERO {
-        s.force[i] = [0.0; 4];
-        s.torque[i] = [0.0; 4];
+        s.wrench[i] = Wrench::default();
     }
     let lane = i % 4;
     mx.rmax[lane] = above(mx.rmax[lane], s.radius[i]);
@@ -313,19 +309,18 @@ fn first_half_impl<
 
 /// Zero force and torque of a span (before an evaluation outside a step).
 pub fn zero_span(s: &mut Span) {
-    s.force.fill([0.0; 4]);
-    s.torque.fill([0.0; 4]);
+    s.wrench.fill(Wrench::default());
 }
 
 /// Add another member's force and torque at the slots `at` (ascending, absolute slot numbers
-/// within the span, whose first slot is `lo`) from its whole-length buffers `fb`, `tb`.
-pub fn add_ghosts(s: &mut Span, lo: usize, fb: &[V4], tb: &[V4], at: &[u32]) {
+/// within the span, whose first slot is `lo`) from its whole-length buffer `wb`.
+pub fn add_ghosts(s: &mut Span, lo: usize, wb: &[Wrench], at: &[u32]) {
     for &g in at {
         let g = g as usize;
-        let (f, t) = (&mut s.force[g - lo], &mut s.torque[g - lo]);
+        let w = &mut s.wrench[g - lo];
         for k in 0..3 {
-            f[k] += fb[g][k];
-            t[k] += tb[g][k];
+            w.force[k] += wb[g].force[k];
+            w.torque[k] += wb[g].torque[k];
         }
     }
 }
@@ -366,8 +361,8 @@ fn background_span(s: &mut Span, b: f64) {
         let m = s.mass[i];
         let inertia = 1.0 / s.inv_inertia[i];
         for k in 0..3 {
-            s.force[i][k] -= b * m * s.vel[i][k];
-            s.torque[i][k] -= b * inertia * s.omega[i][k];
+            s.wrench[i].force[k] -= b * m * s.vel[i][k];
+            s.wrench[i].torque[k] -= b * inertia * s.omega[i][k];
         }
     }
 }

@@ -21,8 +21,8 @@ use crate::error::EngineError;
 use crate::force::{run_kernel, uniform_radius, Inputs, KernelSpec, PairObs};
 use crate::integrate::{self, Span};
 use crate::neighbor::{NeighborList, Pair};
-use crate::state::State;
-use crate::vec3::{norm2, V3, V4};
+use crate::state::{State, Wrench};
+use crate::vec3::{norm2, V3};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 pub struct Sim {
@@ -51,13 +51,13 @@ pub struct Sim {
     pub sort_min_n: usize,
     threads: usize,
     pool: Option<crate::team::Team>,
-    /// Force and torque buffers of team parts 0..threads - 1 (the last part accumulates into
-    /// the state), zeroed where needed by the part that accumulates into them.
-    bufs: Vec<(Vec<V4>, Vec<V4>)>,
+    /// Wrench buffers of team parts 0..threads - 1 (the last part accumulates into the
+    /// state), zeroed where needed by the part that accumulates into them.
+    bufs: Vec<Vec<Wrench>>,
     /// How the force team splits particles and pairs for the current list.
     plan: TeamPlan,
     /// Scratch: the buffers' data pointers for the current job (no allocation per step).
-    buf_ptrs: Vec<(SyncPtr<V4>, SyncPtr<V4>)>,
+    buf_ptrs: Vec<SyncPtr<Wrench>>,
     /// The last step's second half kick is deferred to the next step's first half
     /// ([`Sim::step_deferred`]): velocities and spins are then half a kick behind.
     kick_pending: bool,
@@ -494,7 +494,7 @@ impl Sim {
         }
     }
 
-    /// The pair loop of one thread into `st.force`/`st.torque` (zeroed by the caller), then
+    /// The pair loop of one thread into `st.wrench` (zeroed by the caller), then
     /// background damping.
     fn evaluate_serial(&mut self, observe: bool, advance_history: bool) {
         let inp = Inputs {
@@ -516,8 +516,7 @@ impl Sim {
             &inp,
             &mut self.nl.pairs,
             &mut self.obs[..np],
-            &mut self.st.force,
-            &mut self.st.torque,
+            &mut self.st.wrench,
         );
         if self.background > 0.0 {
             integrate::background_damping(&mut self.st, self.background);
@@ -645,28 +644,25 @@ impl Sim {
         let n = self.st.len();
         let np = self.nl.pairs.len();
         // Size the scratch before any pointer into it is taken: the observation records for
-        // every pair, and one force/torque buffer pair per member but the last (allocated on
+        // every pair, and one wrench buffer per member but the last (allocated on
         // the first job and when the particle count changes; zeroed by their part as needed).
         if self.obs.len() < np {
             self.obs.resize(np, PairObs::default());
         }
-        self.bufs
-            .resize_with(threads - 1, || (Vec::new(), Vec::new()));
+        self.bufs.resize_with(threads - 1, Vec::new);
         self.buf_ptrs.clear();
         for b in &mut self.bufs {
-            if b.0.len() != n || b.1.len() != n {
-                *b = (vec![[0.0; 4]; n], vec![[0.0; 4]; n]);
+            if b.len() != n {
+                *b = vec![Wrench::default(); n];
             }
-            self.buf_ptrs
-                .push((SyncPtr(b.0.as_mut_ptr()), SyncPtr(b.1.as_mut_ptr())));
+            self.buf_ptrs.push(SyncPtr(b.as_mut_ptr()));
         }
         let st = &mut self.st;
         let raw_parts = Raw {
             pos: SyncPtr(st.pos.as_mut_ptr()),
             vel: SyncPtr(st.vel.as_mut_ptr()),
             omega: SyncPtr(st.omega.as_mut_ptr()),
-            force: SyncPtr(st.force.as_mut_ptr()),
-            torque: SyncPtr(st.torque.as_mut_ptr()),
+            wrench: SyncPtr(st.wrench.as_mut_ptr()),
             mass: st.mass.as_ptr(),
             inv_mass: st.inv_mass.as_ptr(),
             inv_inertia: st.inv_inertia.as_ptr(),
@@ -746,23 +742,21 @@ impl Sim {
                     uniform,
                 }
             };
-            let (fp, tp) = if k + 1 == threads {
-                (raw.force.get(), raw.torque.get())
+            let wp = if k + 1 == threads {
+                raw.wrench.get()
             } else {
-                (bufs[k].0.get(), bufs[k].1.get())
+                bufs[k].get()
             };
-            let (pc, oc, f, t) = unsafe {
+            let (pc, oc, w) = unsafe {
                 (
                     std::slice::from_raw_parts_mut(raw.pairs.get().add(plo), phi - plo),
                     std::slice::from_raw_parts_mut(raw.obs.get().add(plo), phi - plo),
-                    std::slice::from_raw_parts_mut(fp, n),
-                    std::slice::from_raw_parts_mut(tp, n),
+                    std::slice::from_raw_parts_mut(wp, n),
                 )
             };
             // zeroed here, by the member that accumulates into them (lines it then owns)
             let (lo, hi) = region(k);
-            f[lo..hi].fill([0.0; 4]);
-            t[lo..hi].fill([0.0; 4]);
+            w[lo..hi].fill(Wrench::default());
             if let Some(ghosts) = plan.ghosts.get(k) {
                 // the ghosts' lines were written by their owners in this step's first half
                 // (and its buffer entries read by them in the last step's reduction): ask for
@@ -772,37 +766,25 @@ impl Sim {
                     ghosts,
                     false,
                 );
-                prefetch_at(&[f.as_ptr(), t.as_ptr()], ghosts, true);
+                prefetch_at(&[w.as_ptr()], ghosts, true);
                 for &g in ghosts {
-                    f[g as usize] = [0.0; 4];
-                    t[g as usize] = [0.0; 4];
+                    w[g as usize] = Wrench::default();
                 }
             }
-            run_kernel(spec, observe, &inp, pc, oc, f, t);
+            run_kernel(spec, observe, &inp, pc, oc, w);
         });
         team.run(&|k| {
             let (lo, hi) = region(k);
             let mut span = unsafe { raw.span(lo, hi) };
             if k + 1 < threads {
-                let (fb, tb) = unsafe {
-                    (
-                        std::slice::from_raw_parts(bufs[k].0.get().add(lo), hi - lo),
-                        std::slice::from_raw_parts(bufs[k].1.get().add(lo), hi - lo),
-                    )
-                };
-                span.force.copy_from_slice(fb);
-                span.torque.copy_from_slice(tb);
+                let wb = unsafe { std::slice::from_raw_parts(bufs[k].get().add(lo), hi - lo) };
+                span.wrench.copy_from_slice(wb);
             }
             for (b, ghosts) in bufs[..k].iter().zip(&plan.ghosts) {
                 let ghosts = plan.within(ghosts, k);
-                prefetch_at(&[b.0.get(), b.1.get()], ghosts, false);
-                let (fb, tb) = unsafe {
-                    (
-                        std::slice::from_raw_parts(b.0.get(), n),
-                        std::slice::from_raw_parts(b.1.get(), n),
-                    )
-                };
-                integrate::add_ghosts(&mut span, lo, fb, tb, ghosts);
+                prefetch_at(&[b.get()], ghosts, false);
+                let wb = unsafe { std::slice::from_raw_parts(b.get(), n) };
+                integrate::add_ghosts(&mut span, lo, wb, ghosts);
             }
             integrate::finish_span(&mut span, background, dt, kick, spin);
         });
@@ -958,8 +940,7 @@ struct Raw {
     pos: SyncPtr<V3>,
     vel: SyncPtr<V3>,
     omega: SyncPtr<V3>,
-    force: SyncPtr<V4>,
-    torque: SyncPtr<V4>,
+    wrench: SyncPtr<Wrench>,
     mass: *const f64,
     inv_mass: *const f64,
     inv_inertia: *const f64,
@@ -985,8 +966,7 @@ impl Raw {
                 pos: std::slice::from_raw_parts_mut(self.pos.get().add(lo), m),
                 vel: std::slice::from_raw_parts_mut(self.vel.get().add(lo), m),
                 omega: std::slice::from_raw_parts_mut(self.omega.get().add(lo), m),
-                force: std::slice::from_raw_parts_mut(self.force.get().add(lo), m),
-                torque: std::slice::from_raw_parts_mut(self.torque.get().add(lo), m),
+                wrench: std::slice::from_raw_parts_mut(self.wrench.get().add(lo), m),
                 mass: std::slice::from_raw_parts(self.mass.add(lo), m),
                 inv_mass: std::slice::from_raw_parts(self.inv_mass.add(lo), m),
                 inv_inertia: std::slice::from_raw_parts(self.inv_inertia.add(lo), m),

@@ -19,14 +19,27 @@ pub enum Role {
     Wall,
 }
 
+/// The force and the torque on one particle, each padded ([`V4`], fourth lane 0), side by
+/// side in one 64-byte cache line (aligned): a contact's update of a particle touches one line
+/// instead of two, and the AVX-512 loop adds both rows in one 512-bit operation
+/// (`reference/perf/PROFILE.md`, session 11).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[repr(C, align(64))]
+pub struct Wrench {
+    pub force: V4,
+    pub torque: V4,
+}
+
+const _: () =
+    assert!(std::mem::size_of::<Wrench>() == 64 && std::mem::offset_of!(Wrench, torque) == 32);
+
 #[derive(Debug, Clone, Default)]
 pub struct State {
     pub pos: Vec<V3>,
     pub vel: Vec<V3>,
     pub omega: Vec<V3>,
-    /// Force and torque of the last evaluation, padded ([`V4`], fourth lane 0).
-    pub force: Vec<V4>,
-    pub torque: Vec<V4>,
+    /// Force and torque of the last evaluation.
+    pub wrench: Vec<Wrench>,
     pub radius: Vec<f64>,
     pub mass: Vec<f64>,
     pub inv_mass: Vec<f64>,
@@ -58,8 +71,7 @@ impl State {
             pos,
             vel,
             omega,
-            force: vec![[0.0; 4]; n],
-            torque: vec![[0.0; 4]; n],
+            wrench: vec![Wrench::default(); n],
             radius,
             mass: mass.to_vec(),
             inv_mass,
@@ -105,6 +117,16 @@ impl State {
         self.id.iter().map(|&i| a[i as usize]).collect()
     }
 
+    /// The forces of the last evaluation, slot by slot (a copy, for checks and reports).
+    pub fn forces(&self) -> Vec<V4> {
+        self.wrench.iter().map(|w| w.force).collect()
+    }
+
+    /// The torques of the last evaluation, slot by slot (a copy).
+    pub fn torques(&self) -> Vec<V4> {
+        self.wrench.iter().map(|w| w.torque).collect()
+    }
+
     /// Reorder every per-particle array: new slot `s` takes what old slot `order[s]` held
     /// (`order` must be a permutation of 0..n).
     pub fn permute(&mut self, order: &[u32]) {
@@ -116,8 +138,7 @@ impl State {
         gather(&mut self.pos, order);
         gather(&mut self.vel, order);
         gather(&mut self.omega, order);
-        gather(&mut self.force, order);
-        gather(&mut self.torque, order);
+        gather(&mut self.wrench, order);
         gather(&mut self.radius, order);
         gather(&mut self.mass, order);
         gather(&mut self.inv_mass, order);

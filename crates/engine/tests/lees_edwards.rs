@@ -76,7 +76,7 @@ fn pair_across_sheared_boundary_sees_the_boundary_velocity() {
     let d = scene(500, 0.3, "").derived();
     // v_t = (+w, 0, 0): the dashpot gamma_t w against it (the spring is still zero)
     let want = -d.gamma_t * w;
-    let f = s.st.force[0];
+    let f = s.st.wrench[0].force;
     eprintln!(
         "force on i: {f:?}, expected f_x = {want:.6e}, f_z = {:.6e}",
         0.05
@@ -90,16 +90,18 @@ fn pair_across_sheared_boundary_sees_the_boundary_velocity() {
     assert!(f[1].abs() < 1e-15);
     // Newton's third law through the boundary
     for k in 0..3 {
-        assert_eq!(s.st.force[0][k], -s.st.force[1][k]);
+        assert_eq!(s.st.wrench[0].force[k], -s.st.wrench[1].force[k]);
     }
     // torques from the tangential force about y
-    assert!(s.st.torque[0][1] != 0.0 && s.st.torque[0][1] == s.st.torque[1][1]);
+    assert!(
+        s.st.wrench[0].torque[1] != 0.0 && s.st.wrench[0].torque[1] == s.st.wrench[1].torque[1]
+    );
     // the deliberate fault removes the shift: no tangential force at all
     let (sf, _) = straddling(true);
     assert!(
-        sf.st.force[0][0].abs() < 1e-15,
+        sf.st.wrench[0].force[0].abs() < 1e-15,
         "fault: {}",
-        sf.st.force[0][0]
+        sf.st.wrench[0].force[0]
     );
 }
 

@@ -32,7 +32,7 @@ fn state_bits(s: &Sim) -> Vec<u64> {
         .iter()
         .flat_map(|a| a.iter().flatten().map(|x| x.to_bits()))
         .collect();
-    for a in [&st.force, &st.torque] {
+    for a in [st.forces(), st.torques()] {
         v.extend(a.iter().flatten().map(|x| x.to_bits()));
     }
     let mut touching: Vec<_> = s.nl.pairs.iter().filter(|p| p.touch).collect();

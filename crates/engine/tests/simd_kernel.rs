@@ -12,6 +12,7 @@ use granshear_engine::force::{run_kernel_with, Inputs, KernelSpec, PairObs};
 use granshear_engine::neighbor::Pair;
 use granshear_engine::prepare::{random_gas, sim_from_specimen};
 use granshear_engine::sim::Sim;
+use granshear_engine::state::Wrench;
 use granshear_engine::vec3::V4;
 use granshear_scene::Scene;
 
@@ -83,21 +84,11 @@ fn run(
     };
     let mut pairs = pairs.to_vec();
     let mut obs = vec![PairObs::default(); pairs.len()];
-    let mut force = vec![[0.0; 4]; n];
-    let mut torque = vec![[0.0; 4]; n];
-    run_kernel_with(
-        simd,
-        spec,
-        observe,
-        &inp,
-        &mut pairs,
-        &mut obs,
-        &mut force,
-        &mut torque,
-    );
+    let mut wrench = vec![Wrench::default(); n];
+    run_kernel_with(simd, spec, observe, &inp, &mut pairs, &mut obs, &mut wrench);
     Out {
-        force,
-        torque,
+        force: wrench.iter().map(|w| w.force).collect(),
+        torque: wrench.iter().map(|w| w.torque).collect(),
         pairs,
         obs,
     }

@@ -65,12 +65,15 @@ fn team_forces_equal_one_thread_forces_to_round_off() {
     let touching = a.nl.pairs.iter().filter(|p| p.touch).count();
     assert!(touching > 1500, "only {touching} contacts");
     a.compute_forces(false);
-    let (f1, t1) = (a.st.force.clone(), a.st.torque.clone());
+    let (f1, t1) = (a.st.forces(), a.st.torques());
     let (fs, ts) = (max_abs(&f1), max_abs(&t1));
     for threads in [2, 3, 4] {
         let mut b = copy_on(&a, threads);
         b.compute_forces(false);
-        let (df, dt) = (max_diff(&f1, &b.st.force), max_diff(&t1, &b.st.torque));
+        let (df, dt) = (
+            max_diff(&f1, &b.st.forces()),
+            max_diff(&t1, &b.st.torques()),
+        );
         eprintln!("{threads} threads: max |df| = {df:.2e} (max |f| {fs:.2e}), max |dt| = {dt:.2e}");
         assert!(df <= 1e-12 * fs, "{threads} threads: forces differ by {df}");
         assert!(
@@ -78,7 +81,11 @@ fn team_forces_equal_one_thread_forces_to_round_off() {
             "{threads} threads: torques differ by {dt}"
         );
         // the particles no pair of an earlier part reaches have exactly the serial sum
-        let same = f1.iter().zip(&b.st.force).filter(|(x, y)| x == y).count();
+        let same = f1
+            .iter()
+            .zip(&b.st.forces())
+            .filter(|(x, y)| x == y)
+            .count();
         assert!(
             same > f1.len() / 4,
             "{threads} threads: only {same} forces bit-equal"
@@ -115,7 +122,7 @@ fn team_forces_equal_one_thread_forces_to_round_off() {
         e.step(false);
         assert_eq!(e.st.pos, b.st.pos, "{threads} threads: not reproducible");
         assert_eq!(
-            e.st.force, b.st.force,
+            e.st.wrench, b.st.wrench,
             "{threads} threads: not reproducible"
         );
     }

@@ -1,7 +1,8 @@
 //! The first half of a step ([`super::first_half_impl`]) eight slots at a time in 512-bit
 //! vectors. Eight slots' `[f64; 3]` entries are 24 contiguous f64, three vectors, so
 //! positions, velocities, spins and the references load and store whole; the padded force
-//! and torque rows ([`V4`]) are compacted to the same layout by two-source permutes, and the
+//! and torque rows of the slots' wrenches ([`crate::state::Wrench`], 64 bytes each) are loaded
+//! two slots to a vector and compacted to the same layout by two-source permutes, and the
 //! per-slot factors (dt/2 / m, dt/2 / I) are repeated three times each by one permute per
 //! vector. Every component gets the scalar loop's operations in its order (products, then
 //! sums; no fused multiply-add), so the bits are the scalar loop's. A block of eight with a
@@ -15,7 +16,8 @@
 //! NaN, as [`super::above`] does.
 
 use super::{first_half_one, Affine, Maxima, Moved, Span};
-use crate::vec3::{V3, V4};
+use crate::state::Wrench;
+use crate::vec3::V3;
 use std::arch::x86_64::*;
 
 /// Eight `true` bytes: a block of eight slots that all move.
@@ -42,16 +44,21 @@ unsafe fn store3(p: *mut f64, v: &[__m512d; 3]) {
     }
 }
 
-/// Eight padded rows (x, y, z, 0) from `p` (32 f64) as 24 components in slot order.
+/// Eight padded rows (x, y, z, 0), one every 8 f64 from `p` (the force or the torque rows of
+/// eight wrenches), as 24 components in slot order.
 #[inline(always)]
 unsafe fn load_rows(p: *const f64, idx: &[__m512i; 3]) -> [__m512d; 3] {
+    // rows k and k + 1 in one vector
+    macro_rules! two {
+        ($k:expr) => {
+            _mm512_insertf64x4::<1>(
+                _mm512_castpd256_pd512(_mm256_loadu_pd(p.add(8 * $k))),
+                _mm256_loadu_pd(p.add(8 * $k + 8)),
+            )
+        };
+    }
     unsafe {
-        let r: [__m512d; 4] = [
-            _mm512_loadu_pd(p),
-            _mm512_loadu_pd(p.add(8)),
-            _mm512_loadu_pd(p.add(16)),
-            _mm512_loadu_pd(p.add(24)),
-        ];
+        let r: [__m512d; 4] = [two!(0), two!(2), two!(4), two!(6)];
         [
             _mm512_permutex2var_pd(r[0], idx[0], r[1]),
             _mm512_permutex2var_pd(r[1], idx[1], r[2]),
@@ -73,8 +80,9 @@ unsafe fn repeat3(a: __m512d, idx: &[__m512i; 3]) -> [__m512d; 3] {
 }
 
 /// The kick v += (dt/2 / m) f, once or (PEND) twice, of eight slots: `v` their 24 velocity
-/// (or spin) components, `inv` their eight 1/m (or 1/I), `f` their eight padded force (or
-/// torque) rows; `h` holds dt/2. Returns the new components (also stored).
+/// (or spin) components, `inv` their eight 1/m (or 1/I), `f` their first padded force (or
+/// torque) row, the next ones 8 f64 apart; `h` holds dt/2. Returns the new components (also
+/// stored).
 #[inline(always)]
 unsafe fn kick<const PEND: bool>(
     v: *mut f64,
@@ -190,8 +198,7 @@ pub unsafe fn first_half<
     assert!(
         s.vel.len() == n
             && s.omega.len() == n
-            && s.force.len() == n
-            && s.torque.len() == n
+            && s.wrench.len() == n
             && s.inv_mass.len() == n
             && s.inv_inertia.len() == n
             && s.radius.len() == n
@@ -199,7 +206,7 @@ pub unsafe fn first_half<
             && (!REF || q.len() >= n)
             && (!REF2 || r.len() >= n)
     );
-    let _: () = assert!(size_of::<V3>() == 24 && size_of::<V4>() == 32);
+    let _: () = assert!(size_of::<V3>() == 24 && size_of::<Wrench>() == 64);
     let (h, dtv) = (_mm512_set1_pd(0.5 * dt), _mm512_set1_pd(dt));
     let ix = |a: [i64; 8]| _mm512_loadu_si512(a.as_ptr() as *const __m512i);
     let rows = [
@@ -234,20 +241,13 @@ pub unsafe fn first_half<
         // SAFETY: slots i..i + 8 of arrays of length n (asserted), 3 or 4 f64 each
         unsafe {
             let at3 = |p: *const V3| (p as *const f64).add(3 * i);
-            let at4 = |p: *const V4| (p as *const f64).add(4 * i);
+            let wr = (s.wrench.as_mut_ptr() as *mut f64).add(8 * i);
             let vp = (s.vel.as_mut_ptr() as *mut f64).add(3 * i);
-            let v = kick::<PEND>(
-                vp,
-                s.inv_mass.as_ptr().add(i),
-                at4(s.force.as_ptr()),
-                h,
-                &rep,
-                &rows,
-            );
+            let v = kick::<PEND>(vp, s.inv_mass.as_ptr().add(i), wr, h, &rep, &rows);
             if SPIN {
                 let wp = (s.omega.as_mut_ptr() as *mut f64).add(3 * i);
                 let inv = s.inv_inertia.as_ptr().add(i);
-                kick::<PEND>(wp, inv, at4(s.torque.as_ptr()), h, &rep, &rows);
+                kick::<PEND>(wp, inv, wr.add(4), h, &rep, &rows);
             }
             let pp = s.pos.as_mut_ptr() as *mut f64;
             let mut p = load3(pp.add(3 * i));
@@ -256,13 +256,8 @@ pub unsafe fn first_half<
             }
             store3(pp.add(3 * i), &p);
             if ZERO {
-                let (fp, tp) = (
-                    s.force.as_mut_ptr() as *mut f64,
-                    s.torque.as_mut_ptr() as *mut f64,
-                );
-                for o in 0..4 {
-                    _mm512_storeu_pd(fp.add(4 * i + 8 * o), zero);
-                    _mm512_storeu_pd(tp.add(4 * i + 8 * o), zero);
+                for o in 0..8 {
+                    _mm512_storeu_pd(wr.add(8 * o), zero);
                 }
             }
             rmax = _mm512_max_pd(_mm512_loadu_pd(s.radius.as_ptr().add(i)), rmax);
@@ -293,6 +288,7 @@ mod tests {
     use super::super::first_half_impl;
     use super::*;
     use crate::state::State;
+    use crate::vec3::V4;
 
     /// A state of `n` slots with values of every magnitude (xorshift), two slots fixed (one in
     /// the second block of eight, one in the tail), and two reference position sets.
@@ -316,18 +312,25 @@ mod tests {
                 .collect()
         };
         let (force, torque) = (v4(13.0), v4(0.7));
+        let wrench = force
+            .into_iter()
+            .zip(torque)
+            .map(|(force, torque)| Wrench { force, torque })
+            .collect();
         let diameter: Vec<f64> = (0..n).map(|i| 1.0 + (i % 5) as f64 * 0.02).collect();
         let mass: Vec<f64> = (0..n).map(|i| 0.5 + (i % 7) as f64 * 0.1).collect();
         let mut st = State::new(pos, vel, omega, &diameter, &mass);
-        st.force = force;
-        st.torque = torque;
+        st.wrench = wrench;
         st.mobile = (0..n).map(|i| i != 11 && i + 2 != n).collect();
         (st, q, r)
     }
 
     fn bits(st: &State) -> Vec<u64> {
         let rows = st.pos.iter().chain(&st.vel).chain(&st.omega).flatten();
-        let pads = st.force.iter().chain(&st.torque).flatten();
+        let pads = st
+            .wrench
+            .iter()
+            .flat_map(|w| w.force.iter().chain(&w.torque));
         rows.chain(pads).map(|v| v.to_bits()).collect()
     }
 
