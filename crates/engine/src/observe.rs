@@ -21,6 +21,9 @@
 //! (Before, a contact counted whole when its midpoint was inside: 0.6 % apart in p from the peer
 //! decks' per-atom estimator on the same state, N = 1000.)
 
+use crate::contact::ContactLaw;
+use crate::force::PairObs;
+use crate::neighbor::Pair;
 use crate::sim::Sim;
 use crate::vec3::norm2;
 use granshear_scene::Scales;
@@ -72,7 +75,39 @@ pub struct Observer {
 impl Observer {
     /// Measure the current state. `rate` in 1/time (scene units); the sim must just have done
     /// an observation step (`Sim::step(true)` or `Sim::compute_forces(true)`).
+    ///
+    /// Compiled for AVX-512 where the CPU has it: the same operations in the same order (no
+    /// fused multiply-add, no reassociation), so the same bits, but with 32 vector registers
+    /// the running sums stay in registers; the baseline target's 16 spilled them to the
+    /// stack, a store and reload in every contact's chain (the observation 0.91-0.93 times
+    /// its time, `reference/perf/PROFILE.md`, session 11).
     pub fn measure(&mut self, sim: &Sim, rate: f64, region: Region, sc: &Scales) -> Sample {
+        #[cfg(target_arch = "x86_64")]
+        if crate::force::simd_level() >= 2 {
+            // SAFETY: simd_level 2 means the CPU has AVX2, AVX-512F and AVX-512VL
+            return unsafe { self.measure_avx512(sim, rate, region, sc) };
+        }
+        self.measure_impl(sim, rate, region, sc)
+    }
+
+    /// [`Observer::measure_impl`] compiled with AVX-512.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, AVX-512F and AVX-512VL.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,avx512f,avx512vl")]
+    unsafe fn measure_avx512(
+        &mut self,
+        sim: &Sim,
+        rate: f64,
+        region: Region,
+        sc: &Scales,
+    ) -> Sample {
+        self.measure_impl(sim, rate, region, sc)
+    }
+
+    #[inline(always)]
+    fn measure_impl(&mut self, sim: &Sim, rate: f64, region: Region, sc: &Scales) -> Sample {
         let st = &sim.st;
         let n = st.len();
         let lz = sim.bx.l[2];
@@ -91,13 +126,16 @@ impl Observer {
         let mut sk = [0.0f64; 6];
         let mut v2sum = 0.0;
         let mut ekin = 0.0;
-        for i in 0..n {
-            if !inr[i] {
+        // zipped slices: no bounds checks in the loop
+        let particles = (st.pos.iter().zip(&st.vel).zip(&st.omega))
+            .zip(st.mass.iter().zip(&st.inv_inertia))
+            .zip(&inr[..n]);
+        for ((((pos, vel), omega), (&m, &inv_i)), &inside) in particles {
+            if !inside {
                 continue;
             }
-            let u = rate * (st.pos[i][2] - 0.5 * lz);
-            let v = [st.vel[i][0] - u, st.vel[i][1], st.vel[i][2]];
-            let m = st.mass[i];
+            let u = rate * (pos[2] - 0.5 * lz);
+            let v = [vel[0] - u, vel[1], vel[2]];
             sk[0] += m * v[0] * v[0];
             sk[1] += m * v[1] * v[1];
             sk[2] += m * v[2] * v[2];
@@ -106,19 +144,13 @@ impl Observer {
             sk[5] += m * v[1] * v[2];
             let v2 = norm2(v);
             v2sum += v2;
-            ekin += 0.5 * m * v2 + 0.5 / st.inv_inertia[i] * norm2(st.omega[i]);
+            ekin += 0.5 * m * v2 + 0.5 / inv_i * norm2(*omega);
         }
         // contacts
         self.count.clear();
         self.count.resize(n, 0);
         self.partners.clear();
         self.partners.resize(n, 0);
-        let mut sc_ = [0.0f64; 6];
-        // contact and sliding counts, weighted by the per-atom halves (whole numbers in LE)
-        let mut contacts = 0.0f64;
-        let mut sliding = 0.0f64;
-        let mut eel = 0.0;
-        let mut max_ov = 0.0f64;
         // the touching pairs first, branch-free (a branch on the flag mispredicts on its
         // random pattern), then the separation and overlap as the observation step's contact
         // law computed them (`PairObs`): no position loads, no square roots
@@ -131,36 +163,21 @@ impl Observer {
             flagged[nt] = k as u32;
             nt += p.touch as usize;
         }
-        for &k in &flagged[..nt] {
-            let (p, o) = (&pairs[k as usize], &sim.obs[k as usize]);
-            let (i, j) = (p.i as usize, p.j as usize);
-            let (d, ov) = (o.d, o.overlap);
-            if ov <= 0.0 {
-                continue;
-            }
-            self.count[i] += 1;
-            self.count[j] += 1;
-            self.partners[i] ^= j as u32;
-            self.partners[j] ^= i as u32;
-            // per-atom halves: weight 1 (both inside), 1/2 (one inside) or 0
-            let w = 0.5 * (inr[i] as u8 + inr[j] as u8) as f64;
-            if w == 0.0 {
-                continue;
-            }
-            let f = o.f;
-            sc_[0] += w * (d[0] * f[0]);
-            sc_[1] += w * (d[1] * f[1]);
-            sc_[2] += w * (d[2] * f[2]);
-            sc_[3] += w * (0.5 * (d[0] * f[1] + d[1] * f[0]));
-            sc_[4] += w * (0.5 * (d[0] * f[2] + d[2] * f[0]));
-            sc_[5] += w * (0.5 * (d[1] * f[2] + d[2] * f[1]));
-            contacts += w;
-            if o.sliding {
-                sliding += w;
-            }
-            eel += w * sim.law.energy(ov, p.shear);
-            max_ov = max_ov.max(ov);
-        }
+        let ContactSums {
+            sc: sc_,
+            contacts,
+            sliding,
+            eel,
+            max_ov,
+        } = contact_sums(
+            &flagged[..nt],
+            pairs,
+            &sim.obs,
+            &inr[..n],
+            &sim.law,
+            &mut self.count[..n],
+            &mut self.partners[..n],
+        );
         let zsum: u64 = (0..n)
             .filter(|&i| inr[i])
             .map(|i| self.count[i] as u64)
@@ -219,6 +236,77 @@ impl Observer {
         } else {
             0.0
         }
+    }
+}
+
+/// The contact sums of one sample ([`Observer::measure`]): the contact stress sum
+/// sum w d (x) f (xx, yy, zz, xy, xz, yz), the weighted contact and sliding counts, the
+/// stored elastic energy and the largest overlap, all in scene units, w the per-atom half
+/// weights (1, 1/2 or 0 by how many of the two particles are measured).
+struct ContactSums {
+    sc: [f64; 6],
+    contacts: f64,
+    sliding: f64,
+    eel: f64,
+    max_ov: f64,
+}
+
+/// [`ContactSums`] of the flagged (touching) pairs, in their order, with each particle's
+/// contact count and partner XOR ([`two_core`]) into `count` and `partners` (zeroed by the
+/// caller).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn contact_sums(
+    flagged: &[u32],
+    pairs: &[Pair],
+    obs: &[PairObs],
+    inr: &[bool],
+    law: &ContactLaw,
+    count: &mut [u32],
+    partners: &mut [u32],
+) -> ContactSums {
+    let mut sc = [0.0f64; 6];
+    // contact and sliding counts, weighted by the per-atom halves (whole numbers in LE)
+    let mut contacts = 0.0f64;
+    let mut sliding = 0.0f64;
+    let mut eel = 0.0;
+    let mut max_ov = 0.0f64;
+    for &k in flagged {
+        let (p, o) = (&pairs[k as usize], &obs[k as usize]);
+        let (i, j) = (p.i as usize, p.j as usize);
+        let (d, ov) = (o.d, o.overlap);
+        if ov <= 0.0 {
+            continue;
+        }
+        count[i] += 1;
+        count[j] += 1;
+        partners[i] ^= j as u32;
+        partners[j] ^= i as u32;
+        // per-atom halves: weight 1 (both inside), 1/2 (one inside) or 0
+        let w = 0.5 * (inr[i] as u8 + inr[j] as u8) as f64;
+        if w == 0.0 {
+            continue;
+        }
+        let f = o.f;
+        sc[0] += w * (d[0] * f[0]);
+        sc[1] += w * (d[1] * f[1]);
+        sc[2] += w * (d[2] * f[2]);
+        sc[3] += w * (0.5 * (d[0] * f[1] + d[1] * f[0]));
+        sc[4] += w * (0.5 * (d[0] * f[2] + d[2] * f[0]));
+        sc[5] += w * (0.5 * (d[1] * f[2] + d[2] * f[1]));
+        contacts += w;
+        // branch-free (sliding contacts come in no pattern); adding +0 to the sum, which
+        // starts at +0, changes no bit
+        sliding += if o.sliding { w } else { 0.0 };
+        eel += w * law.energy(ov, p.shear);
+        max_ov = max_ov.max(ov);
+    }
+    ContactSums {
+        sc,
+        contacts,
+        sliding,
+        eel,
+        max_ov,
     }
 }
 
@@ -416,5 +504,71 @@ mod tests {
         let ratio_e = part.eel * 3.0 / (whole.eel * 4.0);
         assert!((ratio_e - 0.75).abs() < 1e-12, "energy ratio {ratio_e}");
         assert!(part.max_overlap > 0.0);
+    }
+
+    /// The AVX-512 build of the observation gives the baseline build's bits: 400 random,
+    /// overlapping, moving and spinning spheres (a dense gas, most of them touching), the whole
+    /// box and a slab that cuts contacts.
+    #[test]
+    fn observation_gives_the_same_bits_on_every_instruction_set() {
+        let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../decks/small/small_packing_nu060_r1e-3.toml");
+        let scene = Scene::load(&p).unwrap();
+        let dia = scene.particles.diameter;
+        let m = scene.derived().mass;
+        let n = 400;
+        let l = dia * (n as f64 * std::f64::consts::PI / 6.0 / 0.62).cbrt();
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut v3 = |s: f64| -> Vec<[f64; 3]> {
+            (0..n)
+                .map(|_| [s * next(), s * next(), s * next()])
+                .collect()
+        };
+        let (pos, vel, omega) = (v3(l), v3(0.1), v3(0.3));
+        let sp = Specimen {
+            format_version: granshear_series::specimen::SPECIMEN_VERSION,
+            preparation_hash: String::new(),
+            scene_name: "isa".into(),
+            seed: 0,
+            lx: l,
+            ly: l,
+            lz: l,
+            le_offset: 0.0,
+            diameter: vec![dia; n],
+            mass: vec![m; n],
+            pos,
+            vel,
+            omega,
+            contacts: Vec::new(),
+            z0: 0.0,
+            p0: 0.0,
+            ke_final: 0.0,
+            stage_times: [0.0; 3],
+            wall_time_s: 0.0,
+        };
+        let mut sim = sim_from_specimen(&scene, &sp, 0.3, 1).unwrap();
+        for k in 0..5 {
+            sim.step(k == 4);
+        }
+        let sc = scene.scales();
+        let slab = Region {
+            z_lo: 0.3 * l,
+            z_hi: 0.7 * l,
+            mobile_only: false,
+            whole: false,
+        };
+        let mut ob = Observer::default();
+        for region in [Region::whole(), slab] {
+            let a = ob.measure(&sim, 1e-3, region, &sc);
+            let b = ob.measure_impl(&sim, 1e-3, region, &sc);
+            assert!(a.contacts > 100.0 && a.sliding > 0.0, "{a:?}");
+            assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        }
     }
 }
