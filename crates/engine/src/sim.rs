@@ -615,7 +615,7 @@ impl Sim {
     ///    parts' maxima (the same numbers, hence the same decision, as one thread's); if so
     ///    this returns false: the caller rebuilds and calls again without `first_half`;
     /// 3. the pair loop over its chunk. The last part touches only its own region and
-    ///    accumulates straight into `st.force`/`st.torque`; part k before it into its buffer
+    ///    accumulates straight into `st.wrench`; part k before it into its buffer
     ///    k. Each part zeroes what it then accumulates into (its region and its ghosts) and
     ///    nothing else, so the lines it writes stay in its own core's cache;
     /// 4. on its region: a buffered part copies its buffer's region into the state, then every
@@ -684,7 +684,7 @@ impl Sim {
         let region = |k: usize| (plan.bounds[k], plan.bounds[k + 1]);
         // SAFETY (all three jobs): part k touches the slots region(k) of the state in jobs 1
         // and 3; in job 2 its pair chunk, and either (the last part) region(k) of the state's
-        // force arrays or buffer k (region(k) and its ghosts, all later slots); in job 3 it
+        // wrenches or buffer k (region(k) and its ghosts, all later slots); in job 3 it
         // reads the ghost entries in region(k) of earlier parts' buffers, which nobody writes
         // in job 3. Parts of one job are disjoint, each `run` returns only after all its parts
         // are done, and `self` is borrowed meanwhile.

@@ -9,11 +9,10 @@
 //! slot that does not move (a wall particle), and the last `n % 8` slots, go through the
 //! scalar body.
 //!
-//! The squared displacement |x - x_ref|^2 of a slot is (dx^2 + dy^2) + dz^2: in the
-//! component layout, lane 3 s of the squares plus the squares shifted down by one and by
-//! two lanes (across the three vectors, `valignq`). Only the lanes where a slot starts enter
-//! the running maxima (masked maxima); `maxpd` keeps its second operand when the first is
-//! NaN, as [`super::above`] does.
+//! The squared displacement |x - x_ref|^2 of a slot is (dx^2 + dy^2) + dz^2: the squares of
+//! each component are gathered from the component layout into one lane per slot by two
+//! permutes, then added and folded into one running maximum per lane; `maxpd` keeps its
+//! second operand when the first is NaN, as [`super::above`] does.
 
 use super::{first_half_one, Affine, Maxima, Moved, Span};
 use crate::state::Wrench;
@@ -110,10 +109,10 @@ unsafe fn kick<const PEND: bool>(
 
 /// Fold eight slots' squared displacements between `p` and the reference at `q`, less the
 /// affine flow (`strain`, `center`: [`super::affine_disp2`], in its operations), into the
-/// three running maxima (one per vector of components).
+/// running maxima `acc` (one lane per slot of the block).
 #[inline(always)]
 unsafe fn fold_disp2(
-    acc: &mut [__m512d; 3],
+    acc: &mut __m512d,
     p: &[__m512d; 3],
     q: *const f64,
     strain: __m512d,
@@ -146,33 +145,29 @@ unsafe fn fold_disp2(
             _mm512_mul_pd(d1, d1),
             _mm512_mul_pd(d2, d2),
         ];
-        // component lanes down by one and two, across the vectors
-        let (a1, a2) = (
-            pd(_mm512_alignr_epi64::<1>(si(s[1]), si(s[0]))),
-            pd(_mm512_alignr_epi64::<2>(si(s[1]), si(s[0]))),
-        );
-        let (b1, b2) = (
-            pd(_mm512_alignr_epi64::<1>(si(s[2]), si(s[1]))),
-            pd(_mm512_alignr_epi64::<2>(si(s[2]), si(s[1]))),
-        );
-        let (c1, c2) = (
-            pd(_mm512_alignr_epi64::<1>(si(s[2]), si(s[2]))),
-            pd(_mm512_alignr_epi64::<2>(si(s[2]), si(s[2]))),
-        );
-        let sum0 = _mm512_add_pd(_mm512_add_pd(s[0], a1), a2);
-        let sum1 = _mm512_add_pd(_mm512_add_pd(s[1], b1), b2);
-        let sum2 = _mm512_add_pd(_mm512_add_pd(s[2], c1), c2);
-        // slots start at components 0, 3, 6 | 9, 12, 15 | 18, 21
-        acc[0] = _mm512_mask_max_pd(acc[0], 0b0100_1001, sum0, acc[0]);
-        acc[1] = _mm512_mask_max_pd(acc[1], 0b1001_0010, sum1, acc[1]);
-        acc[2] = _mm512_mask_max_pd(acc[2], 0b0010_0100, sum2, acc[2]);
+        // component c of slot k is entry 3 k + c of the 24 (vector (3 k + c) / 8): slots
+        // 0..6 from the first two vectors, slots 6 and 7 from the third. Written out for each
+        // component (a closure of SIMD values is not always inlined)
+        let ix = |a: [i64; 8]| _mm512_loadu_si512(a.as_ptr() as *const __m512i);
+        macro_rules! comp {
+            ($c:expr) => {
+                _mm512_mask_permutexvar_pd(
+                    _mm512_permutex2var_pd(
+                        s[0],
+                        ix([$c, 3 + $c, 6 + $c, 9 + $c, 12 + $c, 15 + $c, 0, 0]),
+                        s[1],
+                    ),
+                    0b1100_0000,
+                    ix([0, 0, 0, 0, 0, 0, 2 + $c, 5 + $c]),
+                    s[2],
+                )
+            };
+        }
+        let sum = _mm512_add_pd(_mm512_add_pd(comp!(0), comp!(1)), comp!(2));
+        // (dx^2 + dy^2) + dz^2 as the scalar loop adds them; maxpd keeps its second operand
+        // when the first is NaN
+        *acc = _mm512_max_pd(sum, *acc);
     }
-}
-
-/// The largest lane of three accumulators of non-NaN values.
-#[inline(always)]
-unsafe fn max_of(acc: &[__m512d; 3]) -> f64 {
-    unsafe { _mm512_reduce_max_pd(_mm512_max_pd(_mm512_max_pd(acc[0], acc[1]), acc[2])) }
 }
 
 /// [`super::first_half_impl`] with AVX-512F.
@@ -222,7 +217,7 @@ pub unsafe fn first_half<
     let zero = _mm512_setzero_pd();
     let strain = aff.strain.map(|e| _mm512_set1_pd(e));
     let center = _mm512_set1_pd(aff.center);
-    let (mut m2, mut m2r, mut rmax) = ([zero; 3], [zero; 3], zero);
+    let (mut m2, mut m2r, mut rmax) = (zero, zero, zero);
     let mut mx = Maxima::default();
     let main = n - n % 8;
     let mut i = 0;
@@ -274,8 +269,11 @@ pub unsafe fn first_half<
         first_half_one::<SPIN, REF, REF2, ZERO, PEND>(s, k, dt, q, r, aff, &mut mx);
     }
     let tail = mx.moved();
-    // SAFETY: AVX-512F
-    let (d, dr, rm) = unsafe { (max_of(&m2), max_of(&m2r), _mm512_reduce_max_pd(rmax)) };
+    let (d, dr, rm) = (
+        _mm512_reduce_max_pd(m2),
+        _mm512_reduce_max_pd(m2r),
+        _mm512_reduce_max_pd(rmax),
+    );
     Moved {
         max_disp2: tail.max_disp2.max(d),
         max_disp2_refine: tail.max_disp2_refine.max(dr),
