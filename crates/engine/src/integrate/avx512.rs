@@ -145,25 +145,37 @@ unsafe fn fold_disp2(
             _mm512_mul_pd(d1, d1),
             _mm512_mul_pd(d2, d2),
         ];
-        // component c of slot k is entry 3 k + c of the 24 (vector (3 k + c) / 8): slots
-        // 0..6 from the first two vectors, slots 6 and 7 from the third. Written out for each
-        // component (a closure of SIMD values is not always inlined)
+        // component c of slot k is entry 3 k + c of the 24, in vector (3 k + c) / 8: of x,
+        // slots 0..6 are in the first two vectors and 6, 7 in the third; of y and z, slots
+        // 0..5 and 5..8. Written out per component (a closure of SIMD values is not always
+        // inlined)
         let ix = |a: [i64; 8]| _mm512_loadu_si512(a.as_ptr() as *const __m512i);
         macro_rules! comp {
-            ($c:expr) => {
+            ($lo:expr, $from_third:expr, $hi:expr) => {
                 _mm512_mask_permutexvar_pd(
-                    _mm512_permutex2var_pd(
-                        s[0],
-                        ix([$c, 3 + $c, 6 + $c, 9 + $c, 12 + $c, 15 + $c, 0, 0]),
-                        s[1],
-                    ),
-                    0b1100_0000,
-                    ix([0, 0, 0, 0, 0, 0, 2 + $c, 5 + $c]),
+                    _mm512_permutex2var_pd(s[0], ix($lo), s[1]),
+                    $from_third,
+                    ix($hi),
                     s[2],
                 )
             };
         }
-        let sum = _mm512_add_pd(_mm512_add_pd(comp!(0), comp!(1)), comp!(2));
+        let dx2 = comp!(
+            [0, 3, 6, 9, 12, 15, 0, 0],
+            0b1100_0000,
+            [0, 0, 0, 0, 0, 0, 2, 5]
+        );
+        let dy2 = comp!(
+            [1, 4, 7, 10, 13, 0, 0, 0],
+            0b1110_0000,
+            [0, 0, 0, 0, 0, 0, 3, 6]
+        );
+        let dz2 = comp!(
+            [2, 5, 8, 11, 14, 0, 0, 0],
+            0b1110_0000,
+            [0, 0, 0, 0, 0, 1, 4, 7]
+        );
+        let sum = _mm512_add_pd(_mm512_add_pd(dx2, dy2), dz2);
         // (dx^2 + dy^2) + dz^2 as the scalar loop adds them; maxpd keeps its second operand
         // when the first is NaN
         *acc = _mm512_max_pd(sum, *acc);
@@ -388,5 +400,52 @@ mod tests {
         same::<false, true, true, true, true>();
         same::<false, false, false, false, false>();
         same::<true, false, false, true, true>();
+    }
+
+    /// Each slot in turn is the one far from its references (every lane of a block of eight,
+    /// and the tail): the largest squared displacements are that slot's, bit for bit as the
+    /// scalar loop finds them. A lane that read another slot's component would show here even
+    /// where random states hide it behind a larger true maximum.
+    #[test]
+    fn every_slot_reaches_the_largest_displacement() {
+        if !std::arch::is_x86_feature_detected!("avx512f") {
+            eprintln!("no AVX-512F here: nothing to compare");
+            return;
+        }
+        let n = 21;
+        let aff = Affine {
+            strain: [0.0137, -0.0291],
+            center: 3.1,
+        };
+        for k in 0..n {
+            let (mut a, _, _) = state(n, 7);
+            let mut q = a.pos.clone();
+            let mut r = a.pos.clone();
+            q[k] = [q[k][0] + 0.3, q[k][1] - 0.7, q[k][2] + 1.1];
+            let m = (k + 5) % n;
+            r[m] = [r[m][0] - 0.9, r[m][1] + 0.2, r[m][2] + 0.4];
+            a.mobile = vec![true; n];
+            let mut b = a.clone();
+            let ma = first_half_impl::<true, true, true, true, false>(
+                &mut Span::all(&mut a),
+                0.0,
+                &q,
+                &r,
+                &aff,
+                false,
+            );
+            // SAFETY: AVX-512F checked above; the span is whole, q and r as long
+            let mb = unsafe {
+                first_half::<true, true, true, true, false>(
+                    &mut Span::all(&mut b),
+                    0.0,
+                    &q,
+                    &r,
+                    &aff,
+                )
+            };
+            assert_eq!(ma, mb, "far slots {k} and {m}");
+            assert!(ma.max_disp2 > 1.0 && ma.max_disp2_refine > 0.5, "{ma:?}");
+        }
     }
 }
