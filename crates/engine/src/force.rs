@@ -271,7 +271,30 @@ pub fn run_kernel_with(
 /// instructions on the baseline x86-64 target (0.7 % of a step at N = 2000). Equal f64 are the
 /// same value (a NaN is unequal to everything, so it makes the radii non-uniform; a zero
 /// radius of either sign adds the same to a sum of radii).
+///
+/// Compiled for AVX-512 where the CPU has it (eight compares per instruction; the result is
+/// the same boolean).
 pub fn uniform_radius(radius: &[f64]) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if simd_level() >= 2 {
+        // SAFETY: simd_level 2 means the CPU has AVX-512F
+        return unsafe { uniform_radius_avx512(radius) };
+    }
+    uniform_radius_impl(radius)
+}
+
+/// [`uniform_radius_impl`] compiled with AVX-512F.
+///
+/// # Safety
+/// The CPU must support AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn uniform_radius_avx512(radius: &[f64]) -> bool {
+    uniform_radius_impl(radius)
+}
+
+#[inline(always)]
+fn uniform_radius_impl(radius: &[f64]) -> bool {
     match radius.first() {
         Some(&r0) => radius.iter().fold(true, |same, &r| same & (r == r0)),
         None => true,
