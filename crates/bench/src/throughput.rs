@@ -6,7 +6,10 @@
 //! Reported: shear-stage wall time (granshear: the step loop; LAMMPS: `Loop time`), steps/s,
 //! particle-steps/s, and the ratios granshear/LAMMPS(1 process) and granshear/LAMMPS(same count).
 //! The best of `repeat` runs is kept, the repeats being separate passes over the whole table
-//! (host load here comes in bursts of seconds; the load average is recorded).
+//! (host load here comes in bursts of seconds; the load average is recorded). Each pass also
+//! gives a paired ratio, granshear's run against the LAMMPS 1-process run of the same N that
+//! follows it within seconds: their median and range are reported beside the best-of ratio
+//! (two best-of figures can come from different states of the host).
 
 use crate::common::{
     load_average, process_cpu_seconds, run_lammps, set_steps, specimen, thread_cpu_seconds,
@@ -31,6 +34,9 @@ pub struct Row {
     pub load: f64,
     /// Coordination number at the end of the run (granshear rows), NaN otherwise.
     pub z_end: f64,
+    /// granshear rows: per pass, its steps/s over LAMMPS's 1-process steps/s in the same pass
+    /// (empty for LAMMPS rows and without LAMMPS).
+    pub pass_ratios: Vec<f64>,
 }
 
 impl Row {
@@ -44,6 +50,21 @@ impl Row {
     /// independent of how much of the machine other processes took.
     pub fn steps_per_cpu_s(&self) -> f64 {
         self.steps as f64 / self.cpu_s
+    }
+    /// Median, smallest and largest of [`Row::pass_ratios`] (None without any).
+    pub fn pass_ratio_summary(&self) -> Option<(f64, f64, f64)> {
+        let mut v = self.pass_ratios.clone();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        let m = v.len();
+        let median = if m % 2 == 1 {
+            v[m / 2]
+        } else {
+            0.5 * (v[m / 2 - 1] + v[m / 2])
+        };
+        Some((median, v[0], v[m - 1]))
     }
 }
 
@@ -93,6 +114,8 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
             None => rows.push(r),
         }
     };
+    // (N, threads, steps/s) of this pass's granshear runs, paired with LAMMPS 1 process below
+    let mut paired: Vec<((usize, usize), f64)> = Vec::new();
     let repeat = s.repeat.max(1);
     for pass in 0..repeat {
         if repeat > 1 {
@@ -100,6 +123,7 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
         }
         for (n, scene, sp) in &scenes {
             let n = *n;
+            let mut this_pass: Vec<(usize, f64)> = Vec::new();
             for &t in s.threads {
                 let load = load_average();
                 let cpu = |t: usize| {
@@ -113,6 +137,7 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
                 let (samples, meta) = granshear_engine::shear(scene, sp, t, false)
                     .with_context(|| format!("granshear shear, N = {n}, {t} threads"))?;
                 let cpu_s = cpu(t) - c0;
+                this_pass.push((t, meta.steps as f64 / meta.shear_wall_time_s));
                 keep(Row {
                     n,
                     code: "granshear",
@@ -122,6 +147,7 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
                     cpu_s,
                     load,
                     z_end: samples.last().map(|x| x.z).unwrap_or(f64::NAN),
+                    pass_ratios: Vec::new(),
                 });
             }
             if s.lammps {
@@ -129,6 +155,12 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
                     let load = load_average();
                     let dir = s.work.join(format!("lammps-n{n}-np{p}"));
                     let lt = run_lammps(scene, sp, p, &dir)?;
+                    if p == 1 {
+                        let l1 = lt.steps as f64 / lt.loop_time_s;
+                        for &(t, g) in &this_pass {
+                            paired.push(((n, t), g / l1));
+                        }
+                    }
                     keep(Row {
                         n,
                         code: "lammps",
@@ -138,10 +170,18 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
                         cpu_s: lt.cpu_s,
                         load,
                         z_end: f64::NAN,
+                        pass_ratios: Vec::new(),
                     });
                 }
             }
         }
+    }
+    for r in rows.iter_mut().filter(|r| r.code == "granshear") {
+        r.pass_ratios = paired
+            .iter()
+            .filter(|(key, _)| *key == (r.n, r.workers))
+            .map(|&(_, x)| x)
+            .collect();
     }
     Ok(rows)
 }
@@ -171,13 +211,13 @@ fn lammps_rate(rows: &[Row], n: usize, p: usize) -> Option<f64> {
 /// CSV of the rows with the ratios (granshear rows only; empty for LAMMPS rows).
 pub fn to_csv(rows: &[Row]) -> String {
     let mut s = String::from(
-        "n,code,workers,steps,seconds,steps_per_s,particle_steps_per_s,ratio_vs_lammps_1,ratio_vs_lammps_same,cpu_s,steps_per_cpu_s,cpu_ratio_same,load1,z_end\n",
+        "n,code,workers,steps,seconds,steps_per_s,particle_steps_per_s,ratio_vs_lammps_1,ratio_vs_lammps_same,cpu_s,steps_per_cpu_s,cpu_ratio_same,load1,z_end,pass_ratio_median,pass_ratio_min,pass_ratio_max\n",
     );
     for r in rows {
         let (a, b) = ratios(rows, r);
         let _ = writeln!(
             s,
-            "{},{},{},{},{:.6},{:.2},{:.6e},{},{},{:.4},{:.1},{},{:.2},{}",
+            "{},{},{},{},{:.6},{:.2},{:.6e},{},{},{:.4},{:.1},{},{:.2},{},{}",
             r.n,
             r.code,
             r.workers,
@@ -197,7 +237,10 @@ pub fn to_csv(rows: &[Row]) -> String {
                 format!("{:.3}", r.z_end)
             } else {
                 String::new()
-            }
+            },
+            r.pass_ratio_summary()
+                .map(|(m, lo, hi)| format!("{m:.3},{lo:.3},{hi:.3}"))
+                .unwrap_or_else(|| ",,".into())
         );
     }
     s
@@ -227,7 +270,7 @@ fn ratios(rows: &[Row], r: &Row) -> (Option<f64>, Option<f64>) {
 /// Markdown table: one line per (N, workers), granshear and LAMMPS side by side.
 pub fn to_markdown(rows: &[Row]) -> String {
     let mut s = String::from(
-        "| N | threads / procs | granshear steps/s | granshear particle-steps/s | LAMMPS steps/s | ratio vs LAMMPS same count | ratio vs LAMMPS 1 proc | granshear / LAMMPS steps per CPU s | load |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| N | threads / procs | granshear steps/s | granshear particle-steps/s | LAMMPS steps/s | ratio vs LAMMPS same count | ratio vs LAMMPS 1 proc | paired per pass vs 1 proc: median (range) | granshear / LAMMPS steps per CPU s | load |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows.iter().filter(|r| r.code == "granshear") {
         let l = lammps_rate(rows, r.n, r.workers);
@@ -235,7 +278,7 @@ pub fn to_markdown(rows: &[Row]) -> String {
         let f = |x: Option<f64>, p: usize| x.map(|v| format!("{v:.*}", p)).unwrap_or("-".into());
         let _ = writeln!(
             s,
-            "| {} | {} | {:.0} | {:.3e} | {} | {} | {} | {} | {:.2} |",
+            "| {} | {} | {:.0} | {:.3e} | {} | {} | {} | {} | {} | {:.2} |",
             r.n,
             r.workers,
             r.steps_per_s(),
@@ -243,9 +286,51 @@ pub fn to_markdown(rows: &[Row]) -> String {
             f(l, 0),
             f(b, 2),
             f(a, 2),
+            r.pass_ratio_summary()
+                .map(|(m, lo, hi)| format!("{m:.2} ({lo:.2}-{hi:.2})"))
+                .unwrap_or("-".into()),
             f(cpu_ratio(rows, r), 2),
             r.load
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(code: &'static str, workers: usize, seconds: f64, pass_ratios: Vec<f64>) -> Row {
+        Row {
+            n: 2000,
+            code,
+            workers,
+            steps: 1000,
+            seconds,
+            cpu_s: seconds,
+            load: 0.5,
+            z_end: f64::NAN,
+            pass_ratios,
+        }
+    }
+
+    /// The paired ratios' median and range, odd and even counts, and in both outputs.
+    #[test]
+    fn paired_pass_ratios_are_summarised() {
+        let g = row("granshear", 1, 0.1, vec![5.5, 4.5, 6.0]);
+        assert_eq!(g.pass_ratio_summary(), Some((5.5, 4.5, 6.0)));
+        let even = row("granshear", 1, 0.1, vec![5.0, 4.0, 6.0, 4.5]);
+        assert_eq!(even.pass_ratio_summary(), Some((4.75, 4.0, 6.0)));
+        assert_eq!(row("lammps", 1, 0.5, Vec::new()).pass_ratio_summary(), None);
+        let rows = vec![g, row("lammps", 1, 0.5, Vec::new())];
+        let md = to_markdown(&rows);
+        assert!(md.contains("| 5.00 | 5.50 (4.50-6.00) |"), "{md}");
+        let csv = to_csv(&rows);
+        let line = csv.lines().nth(1).unwrap();
+        assert!(
+            line.starts_with("2000,granshear,1,") && line.ends_with(",5.500,4.500,6.000"),
+            "{line}"
+        );
+        assert!(csv.lines().nth(2).unwrap().ends_with(",,,"), "{csv}");
+    }
 }
