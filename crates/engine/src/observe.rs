@@ -443,44 +443,31 @@ mod tests {
         );
     }
 
+    /// A scene of `decks/small` with its particle diameter and mass.
+    fn small_scene(file: &str) -> (Scene, f64, f64) {
+        let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../decks/small")
+            .join(file);
+        let scene = Scene::load(&p).unwrap();
+        let (dia, m) = (scene.particles.diameter, scene.derived().mass);
+        (scene, dia, m)
+    }
+
     /// Two resting overlapping pairs along z in a 10 d box: pair A-B straddles the region's
     /// lower face (A below, B and the contact midpoint above), pair C-D lies inside. Per-atom
     /// halves count A-B as one half: region virial x V = 0.75 of the whole-box virial x V.
     #[test]
     fn walls_region_counts_a_straddling_contact_as_one_half() {
-        let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("../../decks/small/small_packing_nu060_r1e-3_walls.toml");
-        let scene = Scene::load(&p).unwrap();
-        let dia = scene.particles.diameter;
-        let m = scene.derived().mass;
+        let (scene, dia, m) = small_scene("small_packing_nu060_r1e-3_walls.toml");
         let l = 10.0 * dia;
         let z = |f: f64| f * dia;
-        let sp = Specimen {
-            format_version: granshear_series::specimen::SPECIMEN_VERSION,
-            preparation_hash: String::new(),
-            scene_name: "halves".into(),
-            seed: 0,
-            lx: l,
-            ly: l,
-            lz: l,
-            le_offset: 0.0,
-            diameter: vec![dia; 4],
-            mass: vec![m; 4],
-            pos: vec![
-                [z(5.0), z(5.0), z(4.9)],
-                [z(5.0), z(5.0), z(5.85)],
-                [z(2.0), z(2.0), z(6.5)],
-                [z(2.0), z(2.0), z(7.45)],
-            ],
-            vel: vec![[0.0; 3]; 4],
-            omega: vec![[0.0; 3]; 4],
-            contacts: Vec::new(),
-            z0: 0.0,
-            p0: 0.0,
-            ke_final: 0.0,
-            stage_times: [0.0; 3],
-            wall_time_s: 0.0,
-        };
+        let mut sp = Specimen::at_rest("halves", 4, [l; 3], dia, m);
+        sp.pos = vec![
+            [z(5.0), z(5.0), z(4.9)],
+            [z(5.0), z(5.0), z(5.85)],
+            [z(2.0), z(2.0), z(6.5)],
+            [z(2.0), z(2.0), z(7.45)],
+        ];
         let mut sim = sim_from_specimen(&scene, &sp, 0.3, 1).unwrap();
         sim.compute_forces(true);
         let sc = scene.scales();
@@ -511,11 +498,7 @@ mod tests {
     /// box and a slab that cuts contacts.
     #[test]
     fn observation_gives_the_same_bits_on_every_instruction_set() {
-        let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("../../decks/small/small_packing_nu060_r1e-3.toml");
-        let scene = Scene::load(&p).unwrap();
-        let dia = scene.particles.diameter;
-        let m = scene.derived().mass;
+        let (scene, dia, m) = small_scene("small_packing_nu060_r1e-3.toml");
         let n = 400;
         let l = dia * (n as f64 * std::f64::consts::PI / 6.0 / 0.62).cbrt();
         let mut x = 0x2545_f491_4f6c_dd1du64;
@@ -531,27 +514,8 @@ mod tests {
                 .collect()
         };
         let (pos, vel, omega) = (v3(l), v3(0.1), v3(0.3));
-        let sp = Specimen {
-            format_version: granshear_series::specimen::SPECIMEN_VERSION,
-            preparation_hash: String::new(),
-            scene_name: "isa".into(),
-            seed: 0,
-            lx: l,
-            ly: l,
-            lz: l,
-            le_offset: 0.0,
-            diameter: vec![dia; n],
-            mass: vec![m; n],
-            pos,
-            vel,
-            omega,
-            contacts: Vec::new(),
-            z0: 0.0,
-            p0: 0.0,
-            ke_final: 0.0,
-            stage_times: [0.0; 3],
-            wall_time_s: 0.0,
-        };
+        let mut sp = Specimen::at_rest("isa", n, [l; 3], dia, m);
+        (sp.pos, sp.vel, sp.omega) = (pos, vel, omega);
         let mut sim = sim_from_specimen(&scene, &sp, 0.3, 1).unwrap();
         for k in 0..5 {
             sim.step(k == 4);

@@ -2,32 +2,19 @@
 //! head-on collision and a jittered cubic lattice. Scene units, like every [`Specimen`].
 
 use granshear_scene::Scene;
-use granshear_series::specimen::SPECIMEN_VERSION;
 use granshear_series::Specimen;
 
 fn base(scene: &Scene, n: usize, l: [f64; 3]) -> Specimen {
-    let der = scene.derived();
-    Specimen {
-        format_version: SPECIMEN_VERSION,
-        preparation_hash: scene.preparation_hash(),
-        scene_name: scene.name.clone(),
-        seed: scene.seed,
-        lx: l[0],
-        ly: l[1],
-        lz: l[2],
-        le_offset: 0.0,
-        diameter: vec![scene.particles.diameter; n],
-        mass: vec![der.mass; n],
-        pos: vec![[0.0; 3]; n],
-        vel: vec![[0.0; 3]; n],
-        omega: vec![[0.0; 3]; n],
-        contacts: Vec::new(),
-        z0: 0.0,
-        p0: 0.0,
-        ke_final: 0.0,
-        stage_times: [0.0; 3],
-        wall_time_s: 0.0,
-    }
+    let mut s = Specimen::at_rest(
+        &scene.name,
+        n,
+        l,
+        scene.particles.diameter,
+        scene.derived().mass,
+    );
+    s.preparation_hash = scene.preparation_hash();
+    s.seed = scene.seed;
+    s
 }
 
 /// Two equal spheres on the x axis of a box of edge `l`, `gap` apart (surface to surface),

@@ -60,6 +60,33 @@ pub struct Specimen {
 }
 
 impl Specimen {
+    /// A hand-built specimen of `n` particles at rest at the origin, of one diameter and mass,
+    /// in a box of edges `l`, with no contact history and no preparation record (tests and
+    /// the peers' conversion checks set the positions and velocities they need).
+    pub fn at_rest(scene_name: &str, n: usize, l: [f64; 3], diameter: f64, mass: f64) -> Specimen {
+        Specimen {
+            format_version: SPECIMEN_VERSION,
+            preparation_hash: String::new(),
+            scene_name: scene_name.into(),
+            seed: 0,
+            lx: l[0],
+            ly: l[1],
+            lz: l[2],
+            le_offset: 0.0,
+            diameter: vec![diameter; n],
+            mass: vec![mass; n],
+            pos: vec![[0.0; 3]; n],
+            vel: vec![[0.0; 3]; n],
+            omega: vec![[0.0; 3]; n],
+            contacts: Vec::new(),
+            z0: 0.0,
+            p0: 0.0,
+            ke_final: 0.0,
+            stage_times: [0.0; 3],
+            wall_time_s: 0.0,
+        }
+    }
+
     pub fn len(&self) -> usize {
         self.pos.len()
     }
