@@ -158,15 +158,17 @@ impl NeighborList {
     /// L_z (0 when nothing shears), measured from the height L_z / 2. With strain s since a
     /// reference, a particle's displacement is measured against the affine flow,
     /// u = (x - x_ref) - s (z_ref - L_z / 2) e_x ([`affine_disp2`]). The height is arbitrary
-    /// (it cancels in u_i - u_j); the box's middle keeps u small in a linear velocity profile. Why that is enough: for a pair whose
-    /// separation was d0 at the reference (z component d0_z, image z index iz), the
-    /// separation now is d0 + (u_i - u_j) + s d0_z e_x + iz (s L_z - change of offset) e_x,
-    /// exactly; with s the offset's change over L_z the last term is zero, so the separation
-    /// has moved by at most 2 max |u| + |s| |d0|. A pair left out (|d0| >= cutoff) is then at
-    /// least cutoff (1 - |s|) - 2 max |u| apart, so it is still apart while 2 max |u| +
-    /// |s| cutoff + growth of d_max stays below the skin. Under shear
-    /// most of each particle's displacement is the flow's, which this no longer charges: the
-    /// list lasts about twice as many steps.
+    /// (it cancels in u_i - u_j); the box's middle keeps u small in a linear velocity profile.
+    ///
+    /// Why that is enough: for a pair whose separation was d0 at the reference (z component
+    /// d0_z, image z index iz), the separation now is
+    /// d0 + (u_i - u_j) + s d0_z e_x + iz (s L_z - change of offset) e_x, exactly; with s the
+    /// offset's change over L_z the last term is zero, so the separation has moved by at most
+    /// 2 max |u| + |s| |d0|. A pair left out (|d0| >= cutoff) is then at least
+    /// cutoff (1 - |s|) - 2 max |u| apart, so it is still apart while
+    /// 2 max |u| + |s| cutoff + growth of d_max stays below the skin. Under shear most of each
+    /// particle's displacement is the flow's, which this no longer charges: the list lasts
+    /// about twice as many steps.
     pub fn flow(&self, bx: &SimBox) -> Affine {
         let center = 0.5 * bx.l[2];
         if !(bx.periodic_z && bx.shear_vel != 0.0 && bx.l[2] > 0.0) {
@@ -189,7 +191,7 @@ impl NeighborList {
     pub fn rebuild_due(&self, max_disp2: f64, max_radius: f64, bx: &SimBox) -> bool {
         let r = Reference {
             l: self.l_at_build,
-            offset: Some(self.offset_at_build),
+            offset: self.offset_at_build,
             strain: self.flow(bx).strain[0],
             dmax: self.dmax_at_build,
             cutoff: self.cutoff,
@@ -206,7 +208,7 @@ impl NeighborList {
         let f = &self.filtering;
         let r = Reference {
             l: f.l,
-            offset: Some(f.offset),
+            offset: f.offset,
             strain: self.flow(bx).strain[1],
             dmax: f.dmax,
             cutoff: f.cutoff,
@@ -865,9 +867,8 @@ impl Found {
 /// cutoff (lengths).
 struct Reference {
     l: V3,
-    /// The offset then, when the pairs across the sheared boundary count (None: all of them
-    /// are in the list).
-    offset: Option<f64>,
+    /// The Lees-Edwards offset then.
+    offset: f64,
     /// The strain the displacements were measured against ([`NeighborList::flow`]).
     strain: f64,
     dmax: f64,
@@ -886,9 +887,7 @@ impl Reference {
             .max(0.0);
         let grow = (2.0 * max_radius - self.dmax).max(0.0);
         let flow = self.strain.abs() * self.cutoff;
-        let moved = self
-            .offset
-            .map_or(0.0, |o| ((bx.offset - o) - self.strain * bx.l[2]).abs());
+        let moved = ((bx.offset - self.offset) - self.strain * bx.l[2]).abs();
         let used = 2.0 * max_disp2.sqrt() + moved + flow + grow + shrink * self.cutoff;
         if used.is_finite() {
             used

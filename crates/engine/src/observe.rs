@@ -79,7 +79,7 @@ impl Observer {
     /// Compiled for AVX-512 where the CPU has it: the same operations in the same order (no
     /// fused multiply-add, no reassociation), so the same bits, but with 32 vector registers
     /// the running sums stay in registers; the baseline target's 16 spilled them to the
-    /// stack, a store and reload in every contact's chain (the observation 0.91-0.93 times
+    /// stack, a store and reload in every contact's chain (the observation 0.84-0.86 times
     /// its time, `reference/perf/PROFILE.md`, session 11).
     pub fn measure(&mut self, sim: &Sim, rate: f64, region: Region, sc: &Scales) -> Sample {
         #[cfg(target_arch = "x86_64")]
@@ -255,7 +255,6 @@ struct ContactSums {
 /// contact count and partner XOR ([`two_core`]) into `count` and `partners` (zeroed by the
 /// caller).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn contact_sums(
     flagged: &[u32],
     pairs: &[Pair],

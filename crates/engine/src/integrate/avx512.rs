@@ -245,7 +245,7 @@ pub unsafe fn first_half<
             i += 8;
             continue;
         }
-        // SAFETY: slots i..i + 8 of arrays of length n (asserted), 3 or 4 f64 each
+        // SAFETY: slots i..i + 8 of arrays of length n (asserted), 3 f64 each or 8 (wrenches)
         unsafe {
             let at3 = |p: *const V3| (p as *const f64).add(3 * i);
             let wr = (s.wrench.as_mut_ptr() as *mut f64).add(8 * i);
