@@ -319,7 +319,15 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
     } else {
         w.line("boundary p p p");
     }
-    w.line("newton off");
+    // LAMMPS: its default, Newton's third law across ghost pairs too (each pair once, forces
+    // sent back): in serial 11 % fewer pairs and 1.08 times the steps/s of `newton off` on the
+    // N = 2000 throughput deck, the same thermo to round-off (reference/perf/THROUGHPUT.md,
+    // session 12). The throughput bench compares against LAMMPS as a user would run it.
+    // LIGGGHTS: `newton off`, as its granular examples; it is not in the throughput bench.
+    match code {
+        Code::Lammps => w.line("newton on"),
+        Code::Liggghts => w.line("newton off"),
+    }
     match code {
         Code::Lammps => w.line("comm_modify vel yes"),
         Code::Liggghts => w.line("communicate single vel yes"),
