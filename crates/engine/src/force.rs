@@ -13,7 +13,7 @@ use crate::boundary::SimBox;
 use crate::contact::ContactLaw;
 use crate::neighbor::Pair;
 use crate::state::Wrench;
-use crate::vec3::{cross, dot, V3};
+use crate::vec3::{fcross, fdot, V3};
 
 /// Per-pair record written at observation steps, so that the observables need neither the
 /// positions nor a square root again: the force on i, the separation d = x_i - x_j - shift of
@@ -75,9 +75,55 @@ pub struct Inputs<'a> {
     pub uniform: bool,
 }
 
-/// Accumulate pair forces of `pairs` into `wrench` (which the caller zeroed).
+/// Accumulate pair forces of `pairs` into `wrench` (which the caller zeroed): the scalar loop,
+/// compiled with FMA instructions where the CPU has them ([`pair_loop_portable`] otherwise;
+/// the same bits, the law's fused multiply-adds being exact either way).
 #[inline(never)]
 pub fn pair_loop<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: bool>(
+    inp: &Inputs,
+    pairs: &mut [Pair],
+    obs: &mut [PairObs],
+    wrench: &mut [Wrench],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU has FMA
+        unsafe { pair_loop_fma::<FRIC, DAMP, LE, OBS>(inp, pairs, obs, wrench) };
+        return;
+    }
+    pair_loop_body::<FRIC, DAMP, LE, OBS>(inp, pairs, obs, wrench)
+}
+
+/// [`pair_loop`] compiled with FMA instructions.
+///
+/// # Safety
+/// The CPU must support FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+unsafe fn pair_loop_fma<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: bool>(
+    inp: &Inputs,
+    pairs: &mut [Pair],
+    obs: &mut [PairObs],
+    wrench: &mut [Wrench],
+) {
+    pair_loop_body::<FRIC, DAMP, LE, OBS>(inp, pairs, obs, wrench)
+}
+
+/// [`pair_loop`] compiled for the baseline target: each fused multiply-add a library call
+/// (what a CPU without FMA runs; the tests compare its bits with the other loops').
+#[inline(never)]
+pub fn pair_loop_portable<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: bool>(
+    inp: &Inputs,
+    pairs: &mut [Pair],
+    obs: &mut [PairObs],
+    wrench: &mut [Wrench],
+) {
+    pair_loop_body::<FRIC, DAMP, LE, OBS>(inp, pairs, obs, wrench)
+}
+
+/// The scalar pair loop's body, compiled into each caller's instruction set.
+#[inline(always)]
+fn pair_loop_body<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: bool>(
     inp: &Inputs,
     pairs: &mut [Pair],
     obs: &mut [PairObs],
@@ -97,12 +143,13 @@ pub fn pair_loop<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: 
         if LE {
             sx += iz * bx.offset;
         }
+        // the separation as `SimBox::image_shift` gives the shift (unfused), its square fused
         let d = [
             pi[0] - pj[0] - sx,
             pi[1] - pj[1] - iy * bx.l[1],
             pi[2] - pj[2] - iz * bx.l[2],
         ];
-        let r2 = dot(d, d);
+        let r2 = fdot(d, d);
         let ri = inp.radius[i];
         let rj = inp.radius[j];
         let rsum = ri + rj;
@@ -125,22 +172,22 @@ pub fn pair_loop<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: 
         let vj = inp.vel[j];
         let mut vr = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
         if LE {
-            vr[0] -= iz * shear_vel;
+            vr[0] = (-iz).mul_add(shear_vel, vr[0]);
         }
-        let vn = dot(vr, n);
+        let vn = fdot(vr, n);
         let vt = if FRIC {
             let wi = inp.omega[i];
             let wj = inp.omega[j];
             let w = [
-                ri * wi[0] + rj * wj[0],
-                ri * wi[1] + rj * wj[1],
-                ri * wi[2] + rj * wj[2],
+                rj.mul_add(wj[0], ri * wi[0]),
+                rj.mul_add(wj[1], ri * wi[1]),
+                rj.mul_add(wj[2], ri * wi[2]),
             ];
-            let wxn = cross(w, n);
+            let wxn = fcross(w, n);
             [
-                vr[0] - vn * n[0] - wxn[0],
-                vr[1] - vn * n[1] - wxn[1],
-                vr[2] - vn * n[2] - wxn[2],
+                (-vn).mul_add(n[0], vr[0]) - wxn[0],
+                (-vn).mul_add(n[1], vr[1]) - wxn[1],
+                (-vn).mul_add(n[2], vr[2]) - wxn[2],
             ]
         } else {
             [0.0; 3]
@@ -149,7 +196,7 @@ pub fn pair_loop<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: 
         let f = pf.f;
         add_force(wrench, i, j, f);
         if FRIC {
-            let t = cross(n, pf.ft);
+            let t = fcross(n, pf.ft);
             sub_torque(
                 wrench,
                 i,
@@ -339,9 +386,11 @@ pub fn simd_level() -> u8 {
 /// and mask registers (`run_block512`), whose results are transposed into (x, y, z, 0) rows
 /// and added to the padded force and torque accumulators ([`V4`]) one 256-bit operation per
 /// vector (`write_rows`). Every lane
-/// does the scalar loop's operations in the scalar loop's order (no fused multiply-add, exact
-/// negations, IEEE sqrt and division) and contacts are accumulated in pair order, so the bits
-/// are those of [`pair_loop`]; `tests/simd_kernel.rs` checks it. Only for FRIC and DAMP with
+/// does the scalar loop's operations in the scalar loop's order (the same fused multiply-adds,
+/// `vec3::fdot` and friends, exact negations, IEEE sqrt and division) and contacts are
+/// accumulated in pair order, so the bits are those of [`pair_loop`]; `tests/simd_kernel.rs`
+/// checks it. The fused forms were worth 0.97 of the shear loop's time at N = 2000
+/// (`reference/perf/PROFILE.md`, session 12): the law is bound by its vector operations. Only for FRIC and DAMP with
 /// the spring-and-dashpot sliding rule (the paper's scenes); other kernels stay scalar.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
@@ -349,7 +398,7 @@ mod avx2 {
     use std::arch::x86_64::*;
 
     pub fn available() -> bool {
-        std::arch::is_x86_feature_detected!("avx2")
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
     }
 
     /// The four lanes' 3-vectors of components `v` as four (x, y, z, 0) rows, lane l in row l
@@ -564,16 +613,16 @@ mod avx2 {
     }
 
     /// The head results ([`law_head`]) of a block's staged contacts, slot by slot, between the
-    /// two passes of [`run_block512`]: n, the normal force, the tangential force before the
-    /// cap, v_t and the spring (three components each), |f_t|^2 and the cap; and the sliding
-    /// lanes of each group of eight.
+    /// two passes of [`run_block512`]: n, the tangential force before the cap, v_t and the
+    /// spring (three components each), the normal force's magnitude, |f_t|^2 and the cap; and
+    /// the sliding lanes of each group of eight.
     struct Mid {
         v: [[f64; SLOTS]; MID_WORDS],
         slide: [u8; SLOTS / 8 + 1],
     }
 
     /// Vectors of [`Mid`] per slot.
-    const MID_WORDS: usize = 17;
+    const MID_WORDS: usize = 15;
 
     impl Default for Mid {
         fn default() -> Mid {
@@ -584,11 +633,11 @@ mod avx2 {
         }
     }
 
-    /// The head results of one group of eight: n, normal force, tangential force, v_t,
-    /// spring, |f_t|^2, cap, sliding lanes.
+    /// The head results of one group of eight: n, normal force magnitude, tangential force,
+    /// v_t, spring, |f_t|^2, cap, sliding lanes.
     type Head512 = (
         [__m512d; 3],
-        [__m512d; 3],
+        __m512d,
         [__m512d; 3],
         [__m512d; 3],
         [__m512d; 3],
@@ -605,10 +654,10 @@ mod avx2 {
         #[inline(always)]
         unsafe fn put(&mut self, o: usize, h: Head512) {
             debug_assert!(o.is_multiple_of(8) && o + 8 <= SLOTS);
-            let (n, fnv, ft, vt, sp, f2, cap, sliding) = h;
+            let (n, fnm, ft, vt, sp, f2, cap, sliding) = h;
             let words = [
-                n[0], n[1], n[2], fnv[0], fnv[1], fnv[2], ft[0], ft[1], ft[2], vt[0], vt[1], vt[2],
-                sp[0], sp[1], sp[2], f2, cap,
+                n[0], n[1], n[2], fnm, ft[0], ft[1], ft[2], vt[0], vt[1], vt[2], sp[0], sp[1],
+                sp[2], f2, cap,
             ];
             for (w, v) in words.into_iter().enumerate() {
                 // SAFETY: AVX-512F; o + 8 <= SLOTS
@@ -632,12 +681,12 @@ mod avx2 {
             }
             (
                 [v[0], v[1], v[2]],
-                [v[3], v[4], v[5]],
-                [v[6], v[7], v[8]],
-                [v[9], v[10], v[11]],
-                [v[12], v[13], v[14]],
-                v[15],
-                v[16],
+                v[3],
+                [v[4], v[5], v[6]],
+                [v[7], v[8], v[9]],
+                [v[10], v[11], v[12]],
+                v[13],
+                v[14],
                 self.slide[o / 8],
             )
         }
@@ -754,10 +803,11 @@ mod avx2 {
     }
 
     /// The separation d = x_i - x_j - shift of j's image and its square r^2 (the scalar loop's
-    /// operations, lane-wise), for either width: `$add`, `$sub`, `$mul` are its operations.
+    /// operations, lane-wise: the shift unfused, r^2 fused), for either width: `$add`, `$sub`,
+    /// `$mul`, `$fma` are its operations.
     macro_rules! separation {
-        ($add:ident, $sub:ident, $mul:ident; $pi:ident, $pj:ident, $ix:ident, $iy:ident,
-         $iz:ident, $l0:ident, $l1:ident, $l2:ident, $off:ident, $le:expr) => {{
+        ($add:ident, $sub:ident, $mul:ident, $fma:ident; $pi:ident, $pj:ident, $ix:ident,
+         $iy:ident, $iz:ident, $l0:ident, $l1:ident, $l2:ident, $off:ident, $le:expr) => {{
             let mut sx = $mul($ix, $l0);
             if $le {
                 sx = $add(sx, $mul($iz, $off));
@@ -765,7 +815,7 @@ mod avx2 {
             let d0 = $sub($sub($pi[0], $pj[0]), sx);
             let d1 = $sub($sub($pi[1], $pj[1]), $mul($iy, $l1));
             let d2 = $sub($sub($pi[2], $pj[2]), $mul($iz, $l2));
-            let r2 = $add($add($mul(d0, d0), $mul(d1, d1)), $mul(d2, d2));
+            let r2 = $fma(d2, d2, $fma(d1, d1, $mul(d0, d0)));
             (d0, d1, d2, r2)
         }};
     }
@@ -796,11 +846,11 @@ mod avx2 {
     /// The cross product a x b of two 3-vectors of lanes, `$sub` and `$mul` the width's
     /// operations (the scalar `vec3::cross`'s operations, lane-wise).
     macro_rules! cross3 {
-        ($sub:ident, $mul:ident; $a:ident, $b:ident) => {
+        ($fms:ident, $mul:ident; $a:ident, $b:ident) => {
             [
-                $sub($mul($a[1], $b[2]), $mul($a[2], $b[1])),
-                $sub($mul($a[2], $b[0]), $mul($a[0], $b[2])),
-                $sub($mul($a[0], $b[1]), $mul($a[1], $b[0])),
+                $fms($a[1], $b[2], $mul($a[2], $b[1])),
+                $fms($a[2], $b[0], $mul($a[0], $b[2])),
+                $fms($a[0], $b[1], $mul($a[1], $b[0])),
             ]
         };
     }
@@ -822,15 +872,15 @@ mod avx2 {
     /// test, written once for both widths: `ops` names the width's operations (closures of
     /// its function, so that they compile with its instruction set), `consts` the law's flags
     /// and broadcast constants, `staged` the staged inputs, `state` the velocity, spin and
-    /// spring arrays. Every lane does the scalar law's operations in its order (no fused
-    /// multiply-add, exact negations, IEEE square root and division). Evaluates to (n, normal
-    /// force, tangential force before the cap, v_t, spring, |f_t|^2, cap, sliding lanes), the
-    /// inputs of [`law_tail`].
+    /// spring arrays. Every lane does the scalar law's operations in its order (the same fused
+    /// multiply-adds, `$fma` a b + c, `$fnma` c - a b, `$fms` a b - c; exact negations, IEEE
+    /// square root and division). Evaluates to (n, normal force's magnitude, tangential force
+    /// before the cap, v_t, spring, |f_t|^2, cap, sliding lanes), the inputs of [`law_tail`].
     macro_rules! law_head {
         (
             ops: $add:ident, $sub:ident, $mul:ident, $div:ident, $sqrt:ident, $gt:ident,
             $lt:ident, $sel:ident, $and:ident, $andnot:ident, $any:ident, $abs:ident,
-            $neg:ident, $g3:ident;
+            $neg:ident, $g3:ident, $fma:ident, $fnma:ident, $fms:ident;
             consts: $c:ident, $zero:ident, $one:ident, $half:ident, $c375:ident, $xser:ident,
             $sv:ident, $kn:ident, $neg_gn:ident, $mu:ident, $neg_kt:ident, $neg_gt:ident,
             $gtv:ident, $neg_inv_kt:ident, $dtv:ident;
@@ -838,28 +888,21 @@ mod avx2 {
             state: $vel:ident, $omg:ident, $shear:ident, $le:expr;
             normal: $normal:expr
         ) => {{
-            let dot = |a: &[_; 3], b: &[_; 3]| {
-                $add($add($mul(a[0], b[0]), $mul(a[1], b[1])), $mul(a[2], b[2]))
-            };
+            let dot = |a: &[_; 3], b: &[_; 3]| $fma(a[2], b[2], $fma(a[1], b[1], $mul(a[0], b[0])));
             let (n, overlap) = $normal;
             let (vi, vj) = ($g3($vel, $ii3), $g3($vel, $jj3));
             let mut vr = [$sub(vi[0], vj[0]), $sub(vi[1], vj[1]), $sub(vi[2], vj[2])];
             if $le {
-                vr[0] = $sub(vr[0], $mul($iz, $sv));
+                vr[0] = $fnma($iz, $sv, vr[0]);
             }
             let vn = dot(&vr, &n);
             let (wi, wj) = ($g3($omg, $ii3), $g3($omg, $jj3));
-            let w = [
-                $add($mul($ri, wi[0]), $mul($rj, wj[0])),
-                $add($mul($ri, wi[1]), $mul($rj, wj[1])),
-                $add($mul($ri, wi[2]), $mul($rj, wj[2])),
-            ];
-            let wxn = cross3!($sub, $mul; w, n);
-            let vt = tri!(|a| $sub($sub(vr[a], $mul(vn, n[a])), wxn[a]));
+            let w = tri!(|a| $fma($rj, wj[a], $mul($ri, wi[a])));
+            let wxn = cross3!($fms, $mul; w, n);
+            let vt = tri!(|a| $sub($fnma(vn, n[a], vr[a]), wxn[a]));
             // normal force: spring plus dashpot
             let fel = $mul($kn, overlap);
-            let fnm = $add(fel, $mul($neg_gn, vn));
-            let fnv = tri!(|a| $mul(fnm, n[a]));
+            let fnm = $fma($neg_gn, vn, fel);
             let cap_n = if $c.cap_total { $abs(fnm) } else { fel };
             // tangential spring, gathered from the pairs (word 5 k + 2 + c)
             let mut sp = $g3($shear, $k5);
@@ -869,9 +912,9 @@ mod avx2 {
                 let inv_old2 = $div($one, old2);
                 let sn = dot(&sp, &n);
                 let neg_sn = $neg(sn);
-                let pr = tri!(|a| $add(sp[a], $mul(neg_sn, n[a])));
+                let pr = tri!(|a| $fma(neg_sn, n[a], sp[a]));
                 let x = $mul($mul(sn, sn), inv_old2);
-                let series = $add($one, $mul(x, $add($half, $mul($c375, x))));
+                let series = $fma(x, $fma($c375, x, $half), $one);
                 let use_series = $lt(x, $xser);
                 // the direct form (a division and a square root) only if a touching lane with
                 // a spring needs it: rare (the normal turns far less than 1e-3 rad per step)
@@ -890,30 +933,30 @@ mod avx2 {
             }
             if $c.advance {
                 for a in 0..3 {
-                    sp[a] = $add(sp[a], $mul($dtv, vt[a]));
+                    sp[a] = $fma($dtv, vt[a], sp[a]);
                 }
             }
             let cap = $mul($mu, cap_n);
-            let ft = tri!(|a| $add($mul(sp[a], $neg_kt), $mul($neg_gt, vt[a])));
+            let ft = tri!(|a| $fma($neg_gt, vt[a], $mul(sp[a], $neg_kt)));
             let f2 = dot(&ft, &ft);
             let sliding = $and($gt(f2, $mul(cap, cap)), $touch);
-            (n, fnv, ft, vt, sp, f2, cap, sliding)
+            (n, fnm, ft, vt, sp, f2, cap, sliding)
         }};
     }
 
     /// The end of the contact law ([`law_head`] computes its inputs): on the sliding lanes
     /// the Coulomb cap (a square root and a division, only if a lane slides) and with it the
-    /// spring's reset, then the total force and the torques. Evaluates to (f, r_i t, r_j t,
-    /// spring), t = n x f_t.
+    /// spring's reset, then the total force f_n n + f_t (fused) and the torques. Evaluates to
+    /// (f, r_i t, r_j t, spring), t = n x f_t.
     macro_rules! law_tail {
         (
-            ops: $add:ident, $sub:ident, $mul:ident, $div:ident, $sqrt:ident, $gt:ident,
-            $sel:ident, $any:ident;
+            ops: $mul:ident, $div:ident, $sqrt:ident, $gt:ident, $sel:ident, $any:ident,
+            $fma:ident, $fms:ident;
             consts: $c:ident, $zero:ident, $gtv:ident, $neg_inv_kt:ident;
-            head: $n:ident, $fnv:ident, $ft:ident, $vt:ident, $sp:ident, $f2:ident,
+            head: $n:ident, $fnm:ident, $ft:ident, $vt:ident, $sp:ident, $f2:ident,
             $cap:ident, $sliding:ident, $ri:ident, $rj:ident
         ) => {{
-            let (n, fnv, vt, f2, cap, sliding) = ($n, $fnv, $vt, $f2, $cap, $sliding);
+            let (n, fnm, vt, f2, cap, sliding) = ($n, $fnm, $vt, $f2, $cap, $sliding);
             let (mut ft, mut sp) = ($ft, $sp);
             if $any(sliding) {
                 let sc = $div(cap, $sqrt(f2));
@@ -921,7 +964,7 @@ mod avx2 {
                 let ftc = tri!(|a| $mul(ft[a], sc));
                 if $c.reset {
                     for a in 0..3 {
-                        let back = $mul($add(ftc[a], $mul($gtv, vt[a])), $neg_inv_kt);
+                        let back = $mul($fma($gtv, vt[a], ftc[a]), $neg_inv_kt);
                         sp[a] = $sel(sliding, sp[a], back);
                     }
                 }
@@ -929,8 +972,8 @@ mod avx2 {
                     ft[a] = $sel(sliding, ft[a], ftc[a]);
                 }
             }
-            let fv = tri!(|a| $add(fnv[a], ft[a]));
-            let t = cross3!($sub, $mul; n, ft);
+            let fv = tri!(|a| $fma(fnm, n[a], ft[a]));
+            let t = cross3!($fms, $mul; n, ft);
             let ti = tri!(|a| $mul($ri, t[a]));
             let tj = tri!(|a| $mul($rj, t[a]));
             (fv, ti, tj, sp)
@@ -1043,7 +1086,7 @@ mod avx2 {
     ///
     /// # Safety
     /// As [`pair_loop_packed`]; the staged indices are valid pairs and particles.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     #[allow(clippy::too_many_arguments)] // the kernel's slices plus the stage
     unsafe fn run_block<const LE: bool, const OBS: bool, const UNI: bool>(
         inp: &Inputs,
@@ -1062,6 +1105,7 @@ mod avx2 {
         splat!(_mm256_set1_pd; r0, sv, one, half, c375, xser, kn, neg_gn, mu, neg_kt, neg_gt, gt, neg_inv_kt, dtv);
         let (zero, sign) = (_mm256_setzero_pd(), _mm256_set1_pd(-0.0));
         let (add, sub, mul, div) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_div_pd);
+        let (fma, fnma, fms) = (_mm256_fmadd_pd, _mm256_fnmadd_pd, _mm256_fmsub_pd);
         let sqrt = |a| _mm256_sqrt_pd(a);
         let gtm = |a, b| _mm256_cmp_pd::<_CMP_GT_OQ>(a, b);
         let ltm = |a, b| _mm256_cmp_pd::<_CMP_LT_OQ>(a, b);
@@ -1092,8 +1136,9 @@ mod avx2 {
                 (ld(&st.ri), ld(&st.rj))
             };
             // the whole law in one pass (four lanes leave room for its chains)
-            let (n, fnv, ft, vt, sp, f2, cap, sliding) = law_head!(
-                ops: add, sub, mul, div, sqrt, gtm, ltm, sel, and, andnot, any, abs, neg, g3;
+            let (n, fnm, ft, vt, sp, f2, cap, sliding) = law_head!(
+                ops: add, sub, mul, div, sqrt, gtm, ltm, sel, and, andnot, any, abs, neg, g3, fma,
+                fnma, fms;
                 consts: c, zero, one, half, c375, xser, sv, kn, neg_gn, mu, neg_kt, neg_gt, gt,
                 neg_inv_kt, dtv;
                 staged: iz, ri, rj, touch, ii3, jj3, k5;
@@ -1101,9 +1146,9 @@ mod avx2 {
                 normal: law_normal!(add, sub, mul, div, sqrt; one, d0, d1, d2, r2, ri, rj)
             );
             let (fv, ti, tj, sp) = law_tail!(
-                ops: add, sub, mul, div, sqrt, gtm, sel, any;
+                ops: mul, div, sqrt, gtm, sel, any, fma, fms;
                 consts: c, zero, gt, neg_inv_kt;
-                head: n, fnv, ft, vt, sp, f2, cap, sliding, ri, rj
+                head: n, fnm, ft, vt, sp, f2, cap, sliding, ri, rj
             );
             let slide = _mm256_movemask_pd(sliding) as u32;
             let mut overlap = [0.0; 8];
@@ -1131,7 +1176,7 @@ mod avx2 {
     /// The CPU must support AVX2; `force`, `torque`, `inp.pos`, `inp.vel`, `inp.omega` and
     /// `inp.radius` must hold every particle index of `pairs`, and 3 * index must fit in an
     /// i32; `obs` at least as many entries as `pairs` when OBS; with UNI all radii equal.
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     pub unsafe fn pair_loop_packed<const LE: bool, const OBS: bool, const UNI: bool>(
         inp: &Inputs,
         pairs: &mut [Pair],
@@ -1205,9 +1250,10 @@ mod avx2 {
             // bit 0 of each word's top byte (touch) to the sign bit
             let was = _mm_movemask_ps(_mm_castsi128_ps(_mm_slli_epi32::<7>(words)));
             let (pi, pj) = unsafe { (gather3(pos, ii3), gather3(pos, jj3)) };
-            let (add, sub, mul) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd);
+            let (add, sub, mul, fma) =
+                (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_fmadd_pd);
             let (d0, d1, d2, r2) =
-                separation!(add, sub, mul; pi, pj, ix, iy, iz, l0, l1, l2, off, LE);
+                separation!(add, sub, mul, fma; pi, pj, ix, iy, iz, l0, l1, l2, off, LE);
             let (ri, rj) = if UNI {
                 (r0, r0)
             } else {
@@ -1286,7 +1332,7 @@ mod avx2 {
     ///
     /// # Safety
     /// As [`run_block`], and the CPU must support AVX-512F and AVX-512VL.
-    #[target_feature(enable = "avx2,avx512f,avx512vl")]
+    #[target_feature(enable = "avx2,fma,avx512f,avx512vl")]
     #[allow(clippy::too_many_arguments)] // the kernel's slices plus the stage
     unsafe fn run_block512<const LE: bool, const OBS: bool, const UNI: bool>(
         inp: &Inputs,
@@ -1309,6 +1355,7 @@ mod avx2 {
             _mm512_castpd_si512(_mm512_set1_pd(-0.0)),
         );
         let (add, sub, mul, div) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd, _mm512_div_pd);
+        let (fma, fnma, fms) = (_mm512_fmadd_pd, _mm512_fnmadd_pd, _mm512_fmsub_pd);
         let sqrt = |a| _mm512_sqrt_pd(a);
         let gtm = |a, b| _mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, b);
         let ltm = |a, b| _mm512_cmp_pd_mask::<_CMP_LT_OQ>(a, b);
@@ -1337,8 +1384,9 @@ mod avx2 {
             } else {
                 (ld(&st.ri), ld(&st.rj))
             };
-            let (n, fnv, ft, vt, sp, f2, cap, sliding) = law_head!(
-                ops: add, sub, mul, div, sqrt, gtm, ltm, sel, and, andnot, any, abs, neg, g3;
+            let (n, fnm, ft, vt, sp, f2, cap, sliding) = law_head!(
+                ops: add, sub, mul, div, sqrt, gtm, ltm, sel, and, andnot, any, abs, neg, g3, fma,
+                fnma, fms;
                 consts: c, zero, one, half, c375, xser, sv, kn, neg_gn, mu, neg_kt, neg_gt, gt,
                 neg_inv_kt, dtv;
                 staged: iz, ri, rj, touch, ii3, jj3, k5;
@@ -1346,7 +1394,7 @@ mod avx2 {
                 normal: law_normal!(add, sub, mul, div, sqrt; one, d0, d1, d2, r2, ri, rj)
             );
             // SAFETY: AVX-512F; o + 8 <= SLOTS (as the stage's loads)
-            unsafe { mid.put(o, (n, fnv, ft, vt, sp, f2, cap, sliding)) };
+            unsafe { mid.put(o, (n, fnm, ft, vt, sp, f2, cap, sliding)) };
             o += valid;
         }
         let end = o;
@@ -1356,16 +1404,16 @@ mod avx2 {
             let valid = (end - o).min(8);
             let ld = |a: &[f64; SLOTS]| unsafe { _mm512_loadu_pd(a.as_ptr().add(o)) };
             // SAFETY: AVX-512F; a group pass 1 kept
-            let (n, fnv, ft, vt, sp, f2, cap, sliding) = unsafe { mid.get(o) };
+            let (n, fnm, ft, vt, sp, f2, cap, sliding) = unsafe { mid.get(o) };
             let (ri, rj) = if UNI {
                 (r0, r0)
             } else {
                 (ld(&st.ri), ld(&st.rj))
             };
             let (fv, ti, tj, sp) = law_tail!(
-                ops: add, sub, mul, div, sqrt, gtm, sel, any;
+                ops: mul, div, sqrt, gtm, sel, any, fma, fms;
                 consts: c, zero, gt, neg_inv_kt;
-                head: n, fnv, ft, vt, sp, f2, cap, sliding, ri, rj
+                head: n, fnm, ft, vt, sp, f2, cap, sliding, ri, rj
             );
             let mut overlap = [0.0; 8];
             if OBS {
@@ -1409,7 +1457,7 @@ mod avx2 {
     ///
     /// # Safety
     /// As [`pair_loop_packed`], and the CPU must support AVX-512F and AVX-512VL.
-    #[target_feature(enable = "avx2,avx512f,avx512vl")]
+    #[target_feature(enable = "avx2,fma,avx512f,avx512vl")]
     pub unsafe fn pair_loop_packed512<const LE: bool, const OBS: bool, const UNI: bool>(
         inp: &Inputs,
         pairs: &mut [Pair],
@@ -1456,9 +1504,10 @@ mod avx2 {
             // bit 0 of each word's top byte (touch) to the sign bit
             let was = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_slli_epi32::<7>(words)));
             let (pi, pj) = unsafe { (gather3_512(pos, ii3), gather3_512(pos, jj3)) };
-            let (add, sub, mul) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd);
+            let (add, sub, mul, fma) =
+                (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd, _mm512_fmadd_pd);
             let (d0, d1, d2, r2) =
-                separation!(add, sub, mul; pi, pj, ix, iy, iz, l0, l1, l2, off, LE);
+                separation!(add, sub, mul, fma; pi, pj, ix, iy, iz, l0, l1, l2, off, LE);
             let (ri, rj) = if UNI {
                 (r0, r0)
             } else {

@@ -43,3 +43,31 @@ pub fn axpy(y: &mut V3, a: f64, x: V3) {
     y[1] += a * x[1];
     y[2] += a * x[2];
 }
+
+// Fused forms for the contact law (`contact/`, `force.rs`): each a * b + c is one fused
+// multiply-add (one rounding instead of two), in the order the SIMD loops use lane-wise, so
+// the scalar and SIMD kernels give the same bits. Compiled to FMA instructions where the
+// caller is (the kernels are dispatched to FMA builds where the CPU has FMA); elsewhere
+// `f64::mul_add` is the correctly rounded library call, the same value.
+
+/// a . b as a2 b2 + (a1 b1 + a0 b0), two fused multiply-adds.
+#[inline(always)]
+pub fn fdot(a: V3, b: V3) -> f64 {
+    a[2].mul_add(b[2], a[1].mul_add(b[1], a[0] * b[0]))
+}
+/// a x b, each component a_i b_j - (a_k b_l) by one fused multiply-subtract.
+#[inline(always)]
+pub fn fcross(a: V3, b: V3) -> V3 {
+    [
+        a[1].mul_add(b[2], -(a[2] * b[1])),
+        a[2].mul_add(b[0], -(a[0] * b[2])),
+        a[0].mul_add(b[1], -(a[1] * b[0])),
+    ]
+}
+/// y <- a x + y, fused.
+#[inline(always)]
+pub fn faxpy(y: &mut V3, a: f64, x: V3) {
+    y[0] = a.mul_add(x[0], y[0]);
+    y[1] = a.mul_add(x[1], y[1]);
+    y[2] = a.mul_add(x[2], y[2]);
+}

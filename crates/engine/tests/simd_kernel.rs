@@ -206,7 +206,8 @@ fn matches_scalar_bits(s: &Sim) {
 
 /// The observation records carry the geometry the observables need (`observe.rs` reads no
 /// positions): for every touching pair the separation x_i - x_j - shift of j's image and the
-/// overlap r_i + r_j - |d|, bit for bit as computed from the state; the others get no record.
+/// overlap r_i + r_j - |d| (|d|^2 by the law's fused dot product), bit for bit as computed
+/// from the state; the others get no record.
 #[test]
 fn observation_records_carry_the_contact_geometry() {
     let s = sheared_dense(700);
@@ -222,9 +223,71 @@ fn observation_records_carry_the_contact_geometry() {
         let (i, j) = (p.i as usize, p.j as usize);
         let sh = s.bx.image_shift(p.img);
         let d: [f64; 3] = std::array::from_fn(|a| s.st.pos[i][a] - s.st.pos[j][a] - sh[a]);
-        let ov = s.st.radius[i] + s.st.radius[j] - granshear_engine::vec3::norm2(d).sqrt();
+        let ov = s.st.radius[i] + s.st.radius[j] - granshear_engine::vec3::fdot(d, d).sqrt();
         assert_eq!(r.d.map(f64::to_bits), d.map(f64::to_bits), "pair {i} {j}");
         assert_eq!(r.overlap.to_bits(), ov.to_bits(), "pair {i} {j}");
     }
     assert!(touching > 500, "{touching} touching pairs");
+}
+
+/// The scalar loop as a CPU without FMA runs it (`pair_loop_portable`: each fused multiply-add
+/// a library call) gives the bits of the dispatched loops (FMA instructions here), for every
+/// kernel instance: the law's fused operations are exactly rounded either way.
+#[test]
+fn portable_scalar_loop_matches_the_fma_loops() {
+    use granshear_engine::force::pair_loop_portable;
+    let s = sheared_dense(700);
+    let n = s.st.len();
+    let inp = Inputs {
+        law: &s.law,
+        bx: s.bx,
+        dt: s.dt,
+        le_vel_shift: true,
+        advance_history: true,
+        pos: &s.st.pos,
+        vel: &s.st.vel,
+        omega: &s.st.omega,
+        radius: &s.st.radius,
+        uniform: granshear_engine::force::uniform_radius(&s.st.radius),
+    };
+    macro_rules! check {
+        ($f:expr, $d:expr, $l:expr) => {{
+            let spec = KernelSpec {
+                fric: $f,
+                damp: $d,
+                le: $l,
+            };
+            let (mut pa, mut pb) = (s.nl.pairs.clone(), s.nl.pairs.clone());
+            let (mut oa, mut ob) = (
+                vec![PairObs::default(); pa.len()],
+                vec![PairObs::default(); pa.len()],
+            );
+            let (mut wa, mut wb) = (vec![Wrench::default(); n], vec![Wrench::default(); n]);
+            pair_loop_portable::<$f, $d, $l, true>(&inp, &mut pa, &mut oa, &mut wa);
+            run_kernel_with(2, spec, true, &inp, &mut pb, &mut ob, &mut wb);
+            let what = format!("fric {} damp {} le {}", $f, $d, $l);
+            let fa: Vec<V4> = wa.iter().map(|w| w.force).collect();
+            let fb: Vec<V4> = wb.iter().map(|w| w.force).collect();
+            same(&fa, &fb, &format!("force, {what}"));
+            let ta: Vec<V4> = wa.iter().map(|w| w.torque).collect();
+            let tb: Vec<V4> = wb.iter().map(|w| w.torque).collect();
+            same(&ta, &tb, &format!("torque, {what}"));
+            for (p, q) in pa.iter().zip(&pb) {
+                assert_eq!(
+                    p.shear.map(f64::to_bits),
+                    q.shear.map(f64::to_bits),
+                    "{what}"
+                );
+            }
+            for (p, q) in oa.iter().zip(&ob) {
+                assert_eq!(p.f.map(f64::to_bits), q.f.map(f64::to_bits), "{what}");
+                assert_eq!(p.overlap.to_bits(), q.overlap.to_bits(), "{what}");
+            }
+        }};
+    }
+    check!(true, true, true);
+    check!(true, true, false);
+    check!(true, false, true);
+    check!(false, true, true);
+    check!(false, false, false);
 }

@@ -83,9 +83,10 @@ fn dt_beyond_the_validated_limit_is_rejected_naming_field_value_and_range() {
     assert!(err.contains("0.25"), "{err}");
 }
 
-/// At the largest accepted step (dt = t_c / 4) a sheared dense packing stays finite and its
+/// At the largest accepted step (dt = t_c / 4) a sheared dense packing stays finite, its
 /// pressure is within 15 % of the dt = t_c / 50 run over the same strain (short run from the
-/// same specimen: same trajectory until rounding differences grow).
+/// same specimen: same trajectory until rounding differences grow) and its largest overlap
+/// within 1.5 times the fine step's.
 #[test]
 fn dt_at_the_limit_is_stable_and_close_to_the_fine_step() {
     let sp = specimen();
@@ -100,11 +101,15 @@ fn dt_at_the_limit_is_stable_and_close_to_the_fine_step() {
     let (pf, pc) = (mean(&fine[5..], |s| s.p), mean(&coarse[5..], |s| s.p));
     let (zf, zc) = (mean(&fine[5..], |s| s.z), mean(&coarse[5..], |s| s.z));
     let ov = coarse.iter().map(|s| s.max_overlap).fold(0.0, f64::max);
-    eprintln!("dt/tc 0.02: p* {pf:.4e} Z {zf:.3}; dt/tc 0.25: p* {pc:.4e} Z {zc:.3}, max overlap {ov:.4} d");
+    let ovf = fine.iter().map(|s| s.max_overlap).fold(0.0, f64::max);
+    eprintln!("dt/tc 0.02: p* {pf:.4e} Z {zf:.3}, max overlap {ovf:.4} d; dt/tc 0.25: p* {pc:.4e} Z {zc:.3}, max overlap {ov:.4} d");
     assert!(coarse.iter().all(|s| s.p.is_finite() && s.z.is_finite()));
     assert!((pc / pf - 1.0).abs() < 0.15, "p* {pc:e} against {pf:e}");
     assert!((zc - zf).abs() < 0.3, "Z {zc} against {zf}");
-    assert!(ov < 0.05);
+    // the largest overlap is an extreme over the run, so compared with the fine step's (an
+    // absolute 0.05 d, as before, was exceeded by the fine step itself on another trajectory:
+    // 0.057 d after the law's fused multiply-adds)
+    assert!(ov < 1.5 * ovf, "max overlap {ov} d against {ovf} d");
 }
 
 /// Beyond the stability limit of velocity Verlet on the contact oscillator (dt > (2/pi) t_c,

@@ -4,11 +4,11 @@
 //! from e_n, e_t with the pair's effective mass m_eff = m/2 (normal) and (2/7) m_eff (tangential).
 //! Background damping of stage (iii) of the preparation is f = -b m v, torque = -b I omega.
 
-/// Normal dashpot force along n: -gamma_n v_n, with v_n = (v_i - v_j) . n (negative when
-/// approaching, so the dashpot then adds repulsion).
+/// The normal force along n with its dashpot: `f_el` - gamma_n v_n, with v_n = (v_i - v_j) . n
+/// (negative when approaching, so the dashpot then adds repulsion); one fused multiply-add.
 #[inline(always)]
-pub fn normal_dashpot(gamma_n: f64, vn: f64) -> f64 {
-    -gamma_n * vn
+pub fn with_normal_dashpot(f_el: f64, gamma_n: f64, vn: f64) -> f64 {
+    (-gamma_n).mul_add(vn, f_el)
 }
 
 /// Check dashpots against the restitution they should produce: gamma >= 0 and finite, and below

@@ -7,6 +7,11 @@
 //! f^n = k_n delta_n n - gamma_n v^n, f^t = -k_t delta_t - gamma_t v^t, |f^t| <= mu |f^n|.
 //! Kernels are chosen once per run from the scene (const generics, monomorphised): `FRIC`
 //! (mu > 0 or tangential spring used: history and spins), `DAMP` (e < 1: dashpots).
+//!
+//! Arithmetic: every a b + c of the law is one fused multiply-add (`vec3::fdot`, `fcross`,
+//! `faxpy`, `f64::mul_add`), one rounding instead of two; the SIMD kernels in `force.rs` repeat
+//! the same operations lane-wise, so all kernels give the same bits. Changing an operation here
+//! means changing it there (`tests/simd_kernel.rs` compares the bits).
 
 pub mod damping;
 pub mod normal;
@@ -82,14 +87,13 @@ impl ContactLaw {
     ) -> PairForce {
         let fel = normal::spring_force(self.kn, overlap);
         let fnm = if DAMP {
-            fel + damping::normal_dashpot(self.gamma_n, vn_scalar)
+            damping::with_normal_dashpot(fel, self.gamma_n, vn_scalar)
         } else {
             fel
         };
-        let mut f = [fnm * n[0], fnm * n[1], fnm * n[2]];
         if !FRIC {
             return PairForce {
-                f,
+                f: [fnm * n[0], fnm * n[1], fnm * n[2]],
                 ft: [0.0; 3],
                 sliding: false,
             };
@@ -102,9 +106,12 @@ impl ContactLaw {
         let (ft, sliding) = self
             .tangential
             .step::<DAMP>(n, vt, shear, cap_n, dt, advance);
-        f[0] += ft[0];
-        f[1] += ft[1];
-        f[2] += ft[2];
+        // f_n n + f_t, fused
+        let f = [
+            fnm.mul_add(n[0], ft[0]),
+            fnm.mul_add(n[1], ft[1]),
+            fnm.mul_add(n[2], ft[2]),
+        ];
         PairForce { f, ft, sliding }
     }
 

@@ -21,7 +21,7 @@
 //! [`SlidingRule::SpringAndDashpot`]: granshear_scene::SlidingRule
 //! [`SlidingRule::SpringOnly`]: granshear_scene::SlidingRule
 
-use crate::vec3::{axpy, dot, norm2, scale, V3};
+use crate::vec3::{faxpy, fdot, norm2, scale, V3};
 
 /// Below this relative loss of spring length^2 by the tangent-plane projection, the rescale
 /// to the old length uses its series (see [`TangentialLaw::step`]).
@@ -85,13 +85,13 @@ impl TangentialLaw {
         advance: bool,
     ) -> (V3, bool) {
         if advance && self.project {
-            let old2 = norm2(*shear);
+            let old2 = fdot(*shear, *shear);
             if old2 > 0.0 {
                 // the reciprocal depends on the stored spring only: it is computed while the
                 // normal is (not after it, on the step's dependency chain)
                 let inv_old2 = 1.0 / old2;
-                let sn = dot(*shear, n);
-                axpy(shear, -sn, n);
+                let sn = fdot(*shear, n);
+                faxpy(shear, -sn, n);
                 // rescale to the old length: f = sqrt(old2 / new2) = (1 - x)^(-1/2) with
                 // x = sn^2 / old2 the relative loss of length^2 (new2 = old2 - sn^2: n is a
                 // unit vector). A contact's normal turns little per step (x ~ 1e-8 here), and
@@ -99,9 +99,9 @@ impl TangentialLaw {
                 // term 5x^3/16 < 3e-19): no square root. Otherwise the direct form.
                 let x = sn * sn * inv_old2;
                 if x < X_SERIES {
-                    *shear = scale(*shear, 1.0 + x * (0.5 + 0.375 * x));
+                    *shear = scale(*shear, x.mul_add(0.375f64.mul_add(x, 0.5), 1.0));
                 } else {
-                    let new2 = norm2(*shear);
+                    let new2 = fdot(*shear, *shear);
                     if new2 > 0.0 {
                         *shear = scale(*shear, (old2 / new2).sqrt());
                     }
@@ -109,12 +109,12 @@ impl TangentialLaw {
             }
         }
         if advance {
-            axpy(shear, dt, vt);
+            faxpy(shear, dt, vt);
         }
         let cap = self.mu * fn_cap;
         let kt = self.kt;
         if self.spring_only {
-            let s2 = kt * kt * norm2(*shear);
+            let s2 = kt * kt * fdot(*shear, *shear);
             if s2 > cap * cap {
                 let f = if s2 > 0.0 { cap / s2.sqrt() } else { 0.0 };
                 *shear = scale(*shear, f);
@@ -122,15 +122,15 @@ impl TangentialLaw {
             }
             let mut ft = scale(*shear, -kt);
             if DAMP {
-                axpy(&mut ft, -self.gamma_t, vt);
+                faxpy(&mut ft, -self.gamma_t, vt);
             }
             return (ft, false);
         }
         let mut ft = scale(*shear, -kt);
         if DAMP {
-            axpy(&mut ft, -self.gamma_t, vt);
+            faxpy(&mut ft, -self.gamma_t, vt);
         }
-        let f2 = norm2(ft);
+        let f2 = fdot(ft, ft);
         if f2 > cap * cap {
             let s = if f2 > 0.0 { cap / f2.sqrt() } else { 0.0 };
             ft = scale(ft, s);
@@ -138,7 +138,7 @@ impl TangentialLaw {
                 // spring such that -kt shear - gamma_t vt = ft
                 let mut sh = ft;
                 if DAMP {
-                    axpy(&mut sh, self.gamma_t, vt);
+                    faxpy(&mut sh, self.gamma_t, vt);
                 }
                 *shear = scale(sh, -1.0 / kt);
             }
@@ -157,6 +157,7 @@ impl TangentialLaw {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::vec3::{axpy, dot};
 
     fn law(project: bool, spring_only: bool) -> TangentialLaw {
         TangentialLaw::new(2.0 / 7.0, 0.033, 0.3, true, spring_only, project).unwrap()
