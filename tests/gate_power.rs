@@ -1,6 +1,6 @@
 //! Power of the physics gate, measured: each injected physics error makes `granshear gate`
-//! fail against the committed baselines (reference/baselines/gate_dense and gate_gas, 8 seeds
-//! of N = 500 each, about 15 CPU-seconds per gate run), and the failing checks are named. Which
+//! fail against the committed baselines (reference/baselines/gate_dense and gate_gas, 8 and 16
+//! seeds of N = 500, about 20 CPU-seconds per gate run), and the failing checks are named. Which
 //! layer catches which fault is asserted: the steady statistics catch k_t x 1.2, e_n = 0.6 and
 //! mu = 0.25 (the collisional gas scene's sliding fraction, and for mu also the dense scene's
 //! p* and sliding fraction) and the missing Lees-Edwards velocity shift; the missing tangent
