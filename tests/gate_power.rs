@@ -3,7 +3,7 @@
 //! seeds of N = 500, about 20 CPU-seconds per gate run), and the failing checks are named. Which
 //! layer catches which fault is asserted: the steady statistics catch k_t x 1.2, e_n = 0.6 and
 //! mu = 0.25 (the collisional gas scene's sliding fraction, and for mu also the dense scene's
-//! p* and sliding fraction) and the missing Lees-Edwards velocity shift; the missing tangent
+//! sliding fraction, its p* at least not judged equal) and the missing Lees-Edwards velocity shift; the missing tangent
 //! projection moves no steady mean beyond what 8 seeds resolve and is caught by the
 //! short-horizon trajectory layer (its steady figures are printed). Every fault also fails the
 //! trajectory layer. The clean engine passes (it reproduces the accepted baselines).
@@ -76,7 +76,14 @@ fn en_0_6_is_caught_by_the_steady_state() {
 fn mu_0_25_is_caught_by_the_steady_state() {
     let r = caught(Injection::Mu(0.25), true);
     let s = statistical(&r);
-    assert!(s.iter().any(|f| f.contains(" p differ")), "{s:?}");
+    // the dense scene's p* moves by about 12 % against a 10 % margin: the gate must not call it
+    // equal, but whether the 90 % interval clears the margin ("differ") or straddles it
+    // ("inconclusive") depends on the trajectories (both seen, on two engine builds)
+    assert!(
+        s.iter()
+            .any(|f| f.contains(" p differ") || f.contains(" p inconclusive")),
+        "{s:?}"
+    );
     assert!(s.iter().any(|f| f.contains("sliding differ")), "{s:?}");
 }
 
