@@ -880,7 +880,7 @@ mod avx2 {
         (
             ops: $add:ident, $sub:ident, $mul:ident, $div:ident, $sqrt:ident, $gt:ident,
             $lt:ident, $sel:ident, $and:ident, $andnot:ident, $any:ident, $abs:ident,
-            $neg:ident, $g3:ident, $fma:ident, $fnma:ident, $fms:ident;
+            $g3:ident, $fma:ident, $fnma:ident, $fms:ident;
             consts: $c:ident, $zero:ident, $one:ident, $half:ident, $c375:ident, $xser:ident,
             $sv:ident, $kn:ident, $neg_gn:ident, $mu:ident, $neg_kt:ident, $neg_gt:ident,
             $gtv:ident, $neg_inv_kt:ident, $dtv:ident;
@@ -911,8 +911,7 @@ mod avx2 {
                 let has = $gt(old2, $zero);
                 let inv_old2 = $div($one, old2);
                 let sn = dot(&sp, &n);
-                let neg_sn = $neg(sn);
-                let pr = tri!(|a| $fma(neg_sn, n[a], sp[a]));
+                let pr = tri!(|a| $fnma(sn, n[a], sp[a]));
                 let x = $mul($mul(sn, sn), inv_old2);
                 let series = $fma(x, $fma($c375, x, $half), $one);
                 let use_series = $lt(x, $xser);
@@ -1114,7 +1113,6 @@ mod avx2 {
         let (and, andnot) = (_mm256_and_pd, _mm256_andnot_pd);
         let any = |m| _mm256_movemask_pd(m) != 0;
         let abs = |a| _mm256_andnot_pd(sign, a);
-        let neg = |a| _mm256_xor_pd(a, sign);
         let g3 = |base: *const f64, idx: __m128i| unsafe { gather3(base, idx) };
         let shear = unsafe { (pairs.as_ptr() as *const f64).add(SHEAR_WORD) };
         let mut o = 0;
@@ -1137,8 +1135,8 @@ mod avx2 {
             };
             // the whole law in one pass (four lanes leave room for its chains)
             let (n, fnm, ft, vt, sp, f2, cap, sliding) = law_head!(
-                ops: add, sub, mul, div, sqrt, gtm, ltm, sel, and, andnot, any, abs, neg, g3, fma,
-                fnma, fms;
+                ops: add, sub, mul, div, sqrt, gtm, ltm, sel, and, andnot, any, abs, g3, fma, fnma,
+                fms;
                 consts: c, zero, one, half, c375, xser, sv, kn, neg_gn, mu, neg_kt, neg_gt, gt,
                 neg_inv_kt, dtv;
                 staged: iz, ri, rj, touch, ii3, jj3, k5;
@@ -1365,7 +1363,6 @@ mod avx2 {
         let andnot = |m: __mmask8, n: __mmask8| !m & n;
         let any = |m: __mmask8| m != 0;
         let abs = |a| _mm512_castsi512_pd(_mm512_andnot_si512(sign, _mm512_castpd_si512(a)));
-        let neg = |a| _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(a), sign));
         let g3 = |base: *const f64, idx: __m256i| unsafe { gather3_512(base, idx) };
         let shear = unsafe { (pairs.as_ptr() as *const f64).add(SHEAR_WORD) };
         // pass 1: the head of the law on every group, results to `mid`
@@ -1385,8 +1382,8 @@ mod avx2 {
                 (ld(&st.ri), ld(&st.rj))
             };
             let (n, fnm, ft, vt, sp, f2, cap, sliding) = law_head!(
-                ops: add, sub, mul, div, sqrt, gtm, ltm, sel, and, andnot, any, abs, neg, g3, fma,
-                fnma, fms;
+                ops: add, sub, mul, div, sqrt, gtm, ltm, sel, and, andnot, any, abs, g3, fma, fnma,
+                fms;
                 consts: c, zero, one, half, c375, xser, sv, kn, neg_gn, mu, neg_kt, neg_gt, gt,
                 neg_inv_kt, dtv;
                 staged: iz, ri, rj, touch, ii3, jj3, k5;
