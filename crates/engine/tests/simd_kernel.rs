@@ -8,6 +8,7 @@
 //! the j side of the pairs ahead). On a CPU without AVX2 (or AVX-512) the call runs the next
 //! lower level (the test then checks nothing new for it, and says so).
 
+use granshear_engine::contact::ContactLaw;
 use granshear_engine::force::{run_kernel_with, Inputs, KernelSpec, PairObs};
 use granshear_engine::neighbor::Pair;
 use granshear_engine::prepare::{random_gas, sim_from_specimen};
@@ -56,22 +57,10 @@ struct Out {
     obs: Vec<PairObs>,
 }
 
-#[allow(clippy::too_many_arguments)] // the kernel inputs the comparison varies
-fn run(
-    s: &Sim,
-    radius: &[f64],
-    pairs: &[Pair],
-    simd: u8,
-    spec: KernelSpec,
-    observe: bool,
-    advance: bool,
-    law_mod: impl Fn(&mut granshear_engine::contact::ContactLaw),
-) -> Out {
-    let mut law = s.law;
-    law_mod(&mut law);
-    let n = s.st.len();
-    let inp = Inputs {
-        law: &law,
+/// The kernel's inputs from the state of `s`, with `law` and `radius`.
+fn inputs<'a>(s: &'a Sim, law: &'a ContactLaw, radius: &'a [f64], advance: bool) -> Inputs<'a> {
+    Inputs {
+        law,
         bx: s.bx,
         dt: s.dt,
         le_vel_shift: true,
@@ -81,7 +70,24 @@ fn run(
         omega: &s.st.omega,
         radius,
         uniform: granshear_engine::force::uniform_radius(radius),
-    };
+    }
+}
+
+#[allow(clippy::too_many_arguments)] // the kernel inputs the comparison varies
+fn run(
+    s: &Sim,
+    radius: &[f64],
+    pairs: &[Pair],
+    simd: u8,
+    spec: KernelSpec,
+    observe: bool,
+    advance: bool,
+    law_mod: impl Fn(&mut ContactLaw),
+) -> Out {
+    let mut law = s.law;
+    law_mod(&mut law);
+    let n = s.st.len();
+    let inp = inputs(s, &law, radius, advance);
     let mut pairs = pairs.to_vec();
     let mut obs = vec![PairObs::default(); pairs.len()];
     let mut wrench = vec![Wrench::default(); n];
@@ -238,18 +244,7 @@ fn portable_scalar_loop_matches_the_fma_loops() {
     use granshear_engine::force::pair_loop_portable;
     let s = sheared_dense(700);
     let n = s.st.len();
-    let inp = Inputs {
-        law: &s.law,
-        bx: s.bx,
-        dt: s.dt,
-        le_vel_shift: true,
-        advance_history: true,
-        pos: &s.st.pos,
-        vel: &s.st.vel,
-        omega: &s.st.omega,
-        radius: &s.st.radius,
-        uniform: granshear_engine::force::uniform_radius(&s.st.radius),
-    };
+    let inp = inputs(&s, &s.law, &s.st.radius, true);
     macro_rules! check {
         ($f:expr, $d:expr, $l:expr) => {{
             let spec = KernelSpec {
