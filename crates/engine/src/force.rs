@@ -91,7 +91,7 @@ pub fn pair_loop<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: 
         unsafe { pair_loop_fma::<FRIC, DAMP, LE, OBS>(inp, pairs, obs, wrench) };
         return;
     }
-    pair_loop_body::<FRIC, DAMP, LE, OBS>(inp, pairs, obs, wrench)
+    pair_loop_portable::<FRIC, DAMP, LE, OBS>(inp, pairs, obs, wrench)
 }
 
 /// [`pair_loop`] compiled with FMA instructions.
@@ -384,14 +384,14 @@ pub fn simd_level() -> u8 {
 /// touch (about 60 % of the Verlet pairs); the results are accumulated lane by lane in pair
 /// order. `pair_loop_packed512` (AVX-512F/VL) is the same with eight lanes, the native compress
 /// and mask registers (`run_block512`), whose results are transposed into (x, y, z, 0) rows
-/// and added to the padded force and torque accumulators ([`V4`]) one 256-bit operation per
-/// vector (`write_rows`). Every lane
+/// and added to the particles' wrenches ([`Wrench`]) by whole rows (`write_rows`). Every lane
 /// does the scalar loop's operations in the scalar loop's order (the same fused multiply-adds,
 /// `vec3::fdot` and friends, exact negations, IEEE sqrt and division) and contacts are
 /// accumulated in pair order, so the bits are those of [`pair_loop`]; `tests/simd_kernel.rs`
 /// checks it. The fused forms were worth 0.97 of the shear loop's time at N = 2000
-/// (`reference/perf/PROFILE.md`, session 12): the law is bound by its vector operations. Only for FRIC and DAMP with
-/// the spring-and-dashpot sliding rule (the paper's scenes); other kernels stay scalar.
+/// (`reference/perf/PROFILE.md`, session 12): the law is bound by its vector operations. Only
+/// for FRIC and DAMP with the spring-and-dashpot sliding rule (the paper's scenes); other
+/// kernels stay scalar.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::*;
@@ -843,8 +843,8 @@ mod avx2 {
         }
     }
 
-    /// The cross product a x b of two 3-vectors of lanes, `$sub` and `$mul` the width's
-    /// operations (the scalar `vec3::cross`'s operations, lane-wise).
+    /// The cross product a x b of two 3-vectors of lanes, `$fms` and `$mul` the width's
+    /// operations (the scalar `vec3::fcross`'s operations, lane-wise).
     macro_rules! cross3 {
         ($fms:ident, $mul:ident; $a:ident, $b:ident) => {
             [
@@ -1171,7 +1171,7 @@ mod avx2 {
     /// the radius `inp.radius[0]` (no radius gathers).
     ///
     /// # Safety
-    /// The CPU must support AVX2; `force`, `torque`, `inp.pos`, `inp.vel`, `inp.omega` and
+    /// The CPU must support AVX2 and FMA; `wrench`, `inp.pos`, `inp.vel`, `inp.omega` and
     /// `inp.radius` must hold every particle index of `pairs`, and 3 * index must fit in an
     /// i32; `obs` at least as many entries as `pairs` when OBS; with UNI all radii equal.
     #[target_feature(enable = "avx2,fma")]

@@ -92,11 +92,18 @@ fn run(
     let mut obs = vec![PairObs::default(); pairs.len()];
     let mut wrench = vec![Wrench::default(); n];
     run_kernel_with(simd, spec, observe, &inp, &mut pairs, &mut obs, &mut wrench);
-    Out {
-        force: wrench.iter().map(|w| w.force).collect(),
-        torque: wrench.iter().map(|w| w.torque).collect(),
-        pairs,
-        obs,
+    Out::new(&wrench, pairs, obs)
+}
+
+impl Out {
+    /// The results of one kernel call: the wrenches split into force and torque rows.
+    fn new(wrench: &[Wrench], pairs: Vec<Pair>, obs: Vec<PairObs>) -> Out {
+        Out {
+            force: wrench.iter().map(|w| w.force).collect(),
+            torque: wrench.iter().map(|w| w.torque).collect(),
+            pairs,
+            obs,
+        }
     }
 }
 
@@ -261,20 +268,17 @@ fn portable_scalar_loop_matches_the_fma_loops() {
             pair_loop_portable::<$f, $d, $l, true>(&inp, &mut pa, &mut oa, &mut wa);
             run_kernel_with(2, spec, true, &inp, &mut pb, &mut ob, &mut wb);
             let what = format!("fric {} damp {} le {}", $f, $d, $l);
-            let fa: Vec<V4> = wa.iter().map(|w| w.force).collect();
-            let fb: Vec<V4> = wb.iter().map(|w| w.force).collect();
-            same(&fa, &fb, &format!("force, {what}"));
-            let ta: Vec<V4> = wa.iter().map(|w| w.torque).collect();
-            let tb: Vec<V4> = wb.iter().map(|w| w.torque).collect();
-            same(&ta, &tb, &format!("torque, {what}"));
-            for (p, q) in pa.iter().zip(&pb) {
+            let (a, b) = (Out::new(&wa, pa, oa), Out::new(&wb, pb, ob));
+            same(&a.force, &b.force, &format!("force, {what}"));
+            same(&a.torque, &b.torque, &format!("torque, {what}"));
+            for (p, q) in a.pairs.iter().zip(&b.pairs) {
                 assert_eq!(
                     p.shear.map(f64::to_bits),
                     q.shear.map(f64::to_bits),
                     "{what}"
                 );
             }
-            for (p, q) in oa.iter().zip(&ob) {
+            for (p, q) in a.obs.iter().zip(&b.obs) {
                 assert_eq!(p.f.map(f64::to_bits), q.f.map(f64::to_bits), "{what}");
                 assert_eq!(p.overlap.to_bits(), q.overlap.to_bits(), "{what}");
             }
