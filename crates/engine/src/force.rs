@@ -803,21 +803,59 @@ mod avx2 {
     }
 
     /// The separation d = x_i - x_j - shift of j's image and its square r^2 (the scalar loop's
-    /// operations, lane-wise: the shift unfused, r^2 fused), for either width: `$add`, `$sub`,
-    /// `$mul`, `$fma` are its operations.
+    /// operations, lane-wise: the shift unfused, r^2 fused) from the differences x_i - x_j
+    /// in lanes (`$dp`), for either width: `$add`, `$sub`, `$mul`, `$fma` are its operations.
     macro_rules! separation {
-        ($add:ident, $sub:ident, $mul:ident, $fma:ident; $pi:ident, $pj:ident, $ix:ident,
+        ($add:ident, $sub:ident, $mul:ident, $fma:ident; $dp:ident, $ix:ident,
          $iy:ident, $iz:ident, $l0:ident, $l1:ident, $l2:ident, $off:ident, $le:expr) => {{
             let mut sx = $mul($ix, $l0);
             if $le {
                 sx = $add(sx, $mul($iz, $off));
             }
-            let d0 = $sub($sub($pi[0], $pj[0]), sx);
-            let d1 = $sub($sub($pi[1], $pj[1]), $mul($iy, $l1));
-            let d2 = $sub($sub($pi[2], $pj[2]), $mul($iz, $l2));
+            let d0 = $sub($dp[0], sx);
+            let d1 = $sub($dp[1], $mul($iy, $l1));
+            let d2 = $sub($dp[2], $mul($iz, $l2));
             let r2 = $fma(d2, d2, $fma(d1, d1, $mul(d0, d0)));
             (d0, d1, d2, r2)
         }};
+    }
+
+    /// x_i - x_j of the eight pairs `p` in lanes, by rows instead of gathers: per pair one
+    /// masked 256-bit load of each position (x, y, z, 0: nothing read past the particle),
+    /// their difference (the scalar loop's first subtraction), two pairs' rows in one 512-bit
+    /// vector, and the four vectors transposed into three (seven shuffles). The six gathers
+    /// this replaces were 48 loads; the kernel takes 0.96-0.97 of its time at N = 2000
+    /// (`reference/perf/PROFILE.md`, session 13).
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F and VL; `pos` must point to the positions, holding the
+    /// particles of `p` (at least eight pairs).
+    #[inline(always)]
+    unsafe fn sep_rows(pos: *const f64, p: &[Pair]) -> [__m512d; 3] {
+        let ld = |q: *const f64| unsafe { _mm256_maskz_loadu_pd(0b0111, q) };
+        let row = |a: &Pair| unsafe {
+            _mm256_sub_pd(ld(pos.add(3 * a.i as usize)), ld(pos.add(3 * a.j as usize)))
+        };
+        let two =
+            |a: &Pair, b: &Pair| _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(row(a)), row(b));
+        // vector m: pair 2m's row (x, y, z, 0), then pair 2m + 1's
+        let c = [
+            two(&p[0], &p[1]),
+            two(&p[2], &p[3]),
+            two(&p[4], &p[5]),
+            two(&p[6], &p[7]),
+        ];
+        let q = |x, y, ix| _mm512_permutex2var_pd(x, ix, y);
+        // pairs 0-3 (from c[0], c[1]) and 4-7: x of the four, then y; z twice
+        let xy = _mm512_set_epi64(13, 9, 5, 1, 12, 8, 4, 0);
+        let zz = _mm512_set_epi64(14, 10, 6, 2, 14, 10, 6, 2);
+        let (a, b) = (q(c[0], c[1], xy), q(c[2], c[3], xy));
+        let (az, bz) = (q(c[0], c[1], zz), q(c[2], c[3], zz));
+        [
+            _mm512_shuffle_f64x2::<0x44>(a, b),
+            _mm512_shuffle_f64x2::<0xEE>(a, b),
+            _mm512_shuffle_f64x2::<0x44>(az, bz),
+        ]
     }
 
     /// After the contact test of `lanes` pairs from `k`: the pairs whose contact flag changes
@@ -868,6 +906,20 @@ mod avx2 {
         }};
     }
 
+    /// The relative velocity v_i - v_j and the radius-weighted spin sum r_j w_j + r_i w_i of
+    /// staged contacts, for [`law_head`], by six gathers of velocities and six of spins (the
+    /// scalar loop's operations, lane-wise).
+    macro_rules! rel_gather {
+        ($g3:ident, $sub:ident, $mul:ident, $fma:ident; $vel:ident, $omg:ident, $ii3:ident,
+         $jj3:ident, $ri:ident, $rj:ident) => {{
+            let (vi, vj) = ($g3($vel, $ii3), $g3($vel, $jj3));
+            let vr = [$sub(vi[0], vj[0]), $sub(vi[1], vj[1]), $sub(vi[2], vj[2])];
+            let (wi, wj) = ($g3($omg, $ii3), $g3($omg, $jj3));
+            let w = tri!(|a| $fma($rj, wj[a], $mul($ri, wi[a])));
+            (vr, w)
+        }};
+    }
+
     /// The frictional, damped contact law on one vector of staged contacts up to the Coulomb
     /// test, written once for both widths: `ops` names the width's operations (closures of
     /// its function, so that they compile with its instruction set), `consts` the law's flags
@@ -884,20 +936,18 @@ mod avx2 {
             consts: $c:ident, $zero:ident, $one:ident, $half:ident, $c375:ident, $xser:ident,
             $sv:ident, $kn:ident, $neg_gn:ident, $mu:ident, $neg_kt:ident, $neg_gt:ident,
             $gtv:ident, $neg_inv_kt:ident, $dtv:ident;
-            staged: $iz:ident, $ri:ident, $rj:ident, $touch:ident, $ii3:ident, $jj3:ident, $k5:ident;
-            state: $vel:ident, $omg:ident, $shear:ident, $le:expr;
-            normal: $normal:expr
+            staged: $iz:ident, $ri:ident, $rj:ident, $touch:ident, $k5:ident;
+            state: $shear:ident, $le:expr;
+            normal: $normal:expr;
+            rel: $rel:expr
         ) => {{
             let dot = |a: &[_; 3], b: &[_; 3]| $fma(a[2], b[2], $fma(a[1], b[1], $mul(a[0], b[0])));
             let (n, overlap) = $normal;
-            let (vi, vj) = ($g3($vel, $ii3), $g3($vel, $jj3));
-            let mut vr = [$sub(vi[0], vj[0]), $sub(vi[1], vj[1]), $sub(vi[2], vj[2])];
+            let (mut vr, w) = $rel;
             if $le {
                 vr[0] = $fnma($iz, $sv, vr[0]);
             }
             let vn = dot(&vr, &n);
-            let (wi, wj) = ($g3($omg, $ii3), $g3($omg, $jj3));
-            let w = tri!(|a| $fma($rj, wj[a], $mul($ri, wi[a])));
             let wxn = cross3!($fms, $mul; w, n);
             let vt = tri!(|a| $sub($fnma(vn, n[a], vr[a]), wxn[a]));
             // normal force: spring plus dashpot
@@ -1139,9 +1189,10 @@ mod avx2 {
                 fms;
                 consts: c, zero, one, half, c375, xser, sv, kn, neg_gn, mu, neg_kt, neg_gt, gt,
                 neg_inv_kt, dtv;
-                staged: iz, ri, rj, touch, ii3, jj3, k5;
-                state: vel, omg, shear, LE;
-                normal: law_normal!(add, sub, mul, div, sqrt; one, d0, d1, d2, r2, ri, rj)
+                staged: iz, ri, rj, touch, k5;
+                state: shear, LE;
+                normal: law_normal!(add, sub, mul, div, sqrt; one, d0, d1, d2, r2, ri, rj);
+                rel: rel_gather!(g3, sub, mul, fma; vel, omg, ii3, jj3, ri, rj)
             );
             let (fv, ti, tj, sp) = law_tail!(
                 ops: mul, div, sqrt, gtm, sel, any, fma, fms;
@@ -1250,8 +1301,9 @@ mod avx2 {
             let (pi, pj) = unsafe { (gather3(pos, ii3), gather3(pos, jj3)) };
             let (add, sub, mul, fma) =
                 (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_fmadd_pd);
+            let dp = [sub(pi[0], pj[0]), sub(pi[1], pj[1]), sub(pi[2], pj[2])];
             let (d0, d1, d2, r2) =
-                separation!(add, sub, mul, fma; pi, pj, ix, iy, iz, l0, l1, l2, off, LE);
+                separation!(add, sub, mul, fma; dp, ix, iy, iz, l0, l1, l2, off, LE);
             let (ri, rj) = if UNI {
                 (r0, r0)
             } else {
@@ -1371,8 +1423,6 @@ mod avx2 {
             let valid = (cnt - o).min(8);
             let touch: __mmask8 = ((1u32 << valid) - 1) as __mmask8;
             let kv = unsafe { _mm256_loadu_si256(st.k.as_ptr().add(o) as *const __m256i) };
-            let ii3 = unsafe { _mm256_loadu_si256(st.i3.as_ptr().add(o) as *const __m256i) };
-            let jj3 = unsafe { _mm256_loadu_si256(st.j3.as_ptr().add(o) as *const __m256i) };
             let k5 = _mm256_add_epi32(kv, _mm256_slli_epi32::<2>(kv));
             let ld = |a: &[f64; SLOTS]| unsafe { _mm512_loadu_pd(a.as_ptr().add(o)) };
             let (d0, d1, d2, r2, iz) = (ld(&st.d0), ld(&st.d1), ld(&st.d2), ld(&st.r2), ld(&st.iz));
@@ -1386,9 +1436,11 @@ mod avx2 {
                 fms;
                 consts: c, zero, one, half, c375, xser, sv, kn, neg_gn, mu, neg_kt, neg_gt, gt,
                 neg_inv_kt, dtv;
-                staged: iz, ri, rj, touch, ii3, jj3, k5;
-                state: vel, omg, shear, LE;
-                normal: law_normal!(add, sub, mul, div, sqrt; one, d0, d1, d2, r2, ri, rj)
+                staged: iz, ri, rj, touch, k5;
+                state: shear, LE;
+                normal: law_normal!(add, sub, mul, div, sqrt; one, d0, d1, d2, r2, ri, rj);
+                // SAFETY: AVX-512F; the staged slots hold valid particle indices
+                rel: unsafe { rel_rows::<UNI>(vel, omg, st, o, r0) }
             );
             // SAFETY: AVX-512F; o + 8 <= SLOTS (as the stage's loads)
             unsafe { mid.put(o, (n, fnm, ft, vt, sp, f2, cap, sliding)) };
@@ -1438,6 +1490,82 @@ mod avx2 {
         o
     }
 
+    /// The relative velocity v_i - v_j and the radius-weighted spin sum r_j w_j + r_i w_i
+    /// of the eight staged contacts from slot `o`, by rows instead of gathers: per contact
+    /// one masked 256-bit load of each particle's velocity and spin (x, y, z, and 0 in the
+    /// fourth lane: the mask reads nothing past the particle, so the last one is safe), the
+    /// scalar loop's operations on the rows (v_i - v_j; r_j w_j + r_i w_i fused), both rows
+    /// in one 512-bit vector, and the eight vectors transposed into lanes (20 shuffles: six
+    /// of the eight components are needed). The twelve gathers this replaces were 96 loads
+    /// a group; the rows are 32 and the same bits (kernel 0.93-0.96 of its time, shear loop
+    /// 0.94-0.97 at N = 2000: `reference/perf/PROFILE.md`, session 13).
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F and VL; `vel` and `omg` must point to the [`V3`] arrays
+    /// of velocities and spins, holding every staged particle (3 i and 3 j are staged);
+    /// o + 8 <= SLOTS.
+    #[inline(always)]
+    unsafe fn rel_rows<const UNI: bool>(
+        vel: *const f64,
+        omg: *const f64,
+        st: &Stage,
+        o: usize,
+        r0: __m512d,
+    ) -> ([__m512d; 3], [__m512d; 3]) {
+        // SAFETY (all blocks): AVX-512F and VL; the indices are the staged ones
+        let mut c = [unsafe { _mm512_setzero_pd() }; 8];
+        let r0 = _mm512_castpd512_pd256(r0);
+        let ld = |p: *const f64| unsafe { _mm256_maskz_loadu_pd(0b0111, p) };
+        for (l, c) in c.iter_mut().enumerate() {
+            let (i, j) = (st.i3[o + l] as usize, st.j3[o + l] as usize);
+            let (vi, vj, wi, wj) = unsafe {
+                (
+                    ld(vel.add(i)),
+                    ld(vel.add(j)),
+                    ld(omg.add(i)),
+                    ld(omg.add(j)),
+                )
+            };
+            let (ri, rj) = if UNI {
+                (r0, r0)
+            } else {
+                (_mm256_set1_pd(st.ri[o + l]), _mm256_set1_pd(st.rj[o + l]))
+            };
+            let vr = _mm256_sub_pd(vi, vj);
+            let w = _mm256_fmadd_pd(rj, wj, _mm256_mul_pd(ri, wi));
+            *c = _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(vr), w);
+        }
+        // rows (vr x, y, z, 0, w x, y, z, 0) to lanes; first the components 0, 2, 4, 6 (lo)
+        // and 1, 3, 5, 7 (hi) of pairs of contacts
+        let lo = |x, y| _mm512_unpacklo_pd(x, y);
+        let hi = |x, y| _mm512_unpackhi_pd(x, y);
+        let t = [
+            lo(c[0], c[1]),
+            lo(c[2], c[3]),
+            lo(c[4], c[5]),
+            lo(c[6], c[7]),
+        ];
+        let u = [
+            hi(c[0], c[1]),
+            hi(c[2], c[3]),
+            hi(c[4], c[5]),
+            hi(c[6], c[7]),
+        ];
+        // then of four contacts: components 0 and 4, 2 and 6, 1 and 5 (in 256-bit halves)
+        let even = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);
+        let odd = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
+        let q = |x, y, p| _mm512_permutex2var_pd(x, p, y);
+        let (a04, a26, a15) = (q(t[0], t[1], even), q(t[0], t[1], odd), q(u[0], u[1], even));
+        let (b04, b26, b15) = (q(t[2], t[3], even), q(t[2], t[3], odd), q(u[2], u[3], even));
+        // and of all eight: the low halves (components 0, 1, 2: v_r) and the high (4, 5, 6: w)
+        let lo4 = |x, y| _mm512_shuffle_f64x2::<0x44>(x, y);
+        let hi4 = |x, y| _mm512_shuffle_f64x2::<0xEE>(x, y);
+        (
+            [lo4(a04, b04), lo4(a15, b15), lo4(a26, b26)],
+            [hi4(a04, b04), hi4(a15, b15), hi4(a26, b26)],
+        )
+    }
+
     /// Is the AVX-512 contact test usable here (AVX-512F and VL for the compress of 32-bit
     /// lanes)?
     pub fn available512() -> bool {
@@ -1447,9 +1575,10 @@ mod avx2 {
     }
 
     /// [`pair_loop_packed`] with the contact test on eight consecutive pairs in the lanes of
-    /// 512-bit vectors: the pair headers by 32-bit gathers, the touching lanes left-packed by
-    /// the native compress instruction into the same staging buffer, and the same contact law
-    /// eight lanes wide ([`run_block512`]). Every lane does the scalar loop's operations, so the
+    /// 512-bit vectors: the pair headers by 32-bit gathers, the positions by rows
+    /// ([`sep_rows`]), the touching lanes left-packed by the native compress instruction into
+    /// the same staging buffer, and the same contact law eight lanes wide ([`run_block512`],
+    /// velocities and spins by rows too: [`rel_rows`]). Every lane does the scalar loop's operations, so the
     /// bits are those of the scalar and AVX2 loops (`tests/simd_kernel.rs`).
     ///
     /// # Safety
@@ -1500,11 +1629,13 @@ mod avx2 {
             let iz = _mm512_cvtepi32_pd(_mm256_srai_epi32::<24>(_mm256_slli_epi32::<8>(words)));
             // bit 0 of each word's top byte (touch) to the sign bit
             let was = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_slli_epi32::<7>(words)));
-            let (pi, pj) = unsafe { (gather3_512(pos, ii3), gather3_512(pos, jj3)) };
             let (add, sub, mul, fma) =
                 (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd, _mm512_fmadd_pd);
+            // SAFETY: AVX-512F and VL; the pairs' particles are slots of `pos` (checked by
+            // the caller's contract, as for the gathers of the AVX2 test)
+            let dp = unsafe { sep_rows(pos, &pairs[k..k + 8]) };
             let (d0, d1, d2, r2) =
-                separation!(add, sub, mul, fma; pi, pj, ix, iy, iz, l0, l1, l2, off, LE);
+                separation!(add, sub, mul, fma; dp, ix, iy, iz, l0, l1, l2, off, LE);
             let (ri, rj) = if UNI {
                 (r0, r0)
             } else {
