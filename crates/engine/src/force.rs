@@ -377,10 +377,12 @@ pub fn simd_level() -> u8 {
 }
 
 /// The SIMD pair loops. `pair_loop_packed` (AVX2): the contact test on four consecutive pairs
-/// in the lanes of 256-bit vectors (positions, and radii unless all are equal, gathered by
-/// index), the touching lanes left-packed into a staging buffer, and the whole frictional,
-/// damped contact law run lane-wise (selects instead of branches, `run_block`) on full vectors
-/// of staged contacts once a block of them is ready, so no lane computes a pair that does not
+/// in the lanes of 256-bit vectors (positions loaded as (x, y, z, 0) rows and transposed into
+/// lanes, radii unless all are equal gathered by index), the touching lanes left-packed into
+/// a staging buffer, and the whole frictional,
+/// damped contact law run lane-wise (selects instead of branches, `run_block`; velocities and
+/// spins again by rows, the springs gathered) on full vectors of staged contacts once a block
+/// of them is ready, so no lane computes a pair that does not
 /// touch (about 60 % of the Verlet pairs); the results are accumulated lane by lane in pair
 /// order. `pair_loop_packed512` (AVX-512F/VL) is the same with eight lanes, the native compress
 /// and mask registers (`run_block512`), whose results are transposed into (x, y, z, 0) rows
@@ -858,6 +860,95 @@ mod avx2 {
         ]
     }
 
+    /// Four (x, y, z, _) rows as three vectors of four lanes (a 4 x 3 transpose: seven
+    /// shuffles), for [`sep_rows256`] and [`rel_rows256`].
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[inline(always)]
+    unsafe fn lanes3_256(r: [__m256d; 4]) -> [__m256d; 3] {
+        // (x0, x1, z0, z1), (y0, y1, _, _), and the same of rows 2 and 3
+        let (a, b) = (
+            _mm256_unpacklo_pd(r[0], r[1]),
+            _mm256_unpackhi_pd(r[0], r[1]),
+        );
+        let (c, d) = (
+            _mm256_unpacklo_pd(r[2], r[3]),
+            _mm256_unpackhi_pd(r[2], r[3]),
+        );
+        [
+            _mm256_permute2f128_pd::<0x20>(a, c),
+            _mm256_permute2f128_pd::<0x20>(b, d),
+            _mm256_permute2f128_pd::<0x31>(a, c),
+        ]
+    }
+
+    /// The mask of a [`V3`] entry's three f64 in a 256-bit masked load (the fourth lane reads
+    /// nothing, so the last entry of an array is safe).
+    #[inline(always)]
+    unsafe fn mask3() -> __m256i {
+        unsafe { _mm256_setr_epi64x(-1, -1, -1, 0) }
+    }
+
+    /// [`sep_rows`] for the AVX2 test: x_i - x_j of the four pairs `p` in lanes, per pair one
+    /// masked load of each position, their difference, and a 4 x 3 transpose (the six
+    /// 4-lane gathers this replaces: `reference/perf/PROFILE.md`, session 13).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2; `pos` must point to the positions, holding the particles of
+    /// `p` (at least four pairs).
+    #[inline(always)]
+    unsafe fn sep_rows256(pos: *const f64, p: &[Pair]) -> [__m256d; 3] {
+        let m = unsafe { mask3() };
+        let ld = |q: *const f64| unsafe { _mm256_maskload_pd(q, m) };
+        let row = |a: &Pair| unsafe {
+            _mm256_sub_pd(ld(pos.add(3 * a.i as usize)), ld(pos.add(3 * a.j as usize)))
+        };
+        unsafe { lanes3_256([row(&p[0]), row(&p[1]), row(&p[2]), row(&p[3])]) }
+    }
+
+    /// [`rel_rows`] for the AVX2 law: v_i - v_j and r_j w_j + r_i w_i of the four staged
+    /// contacts from slot `o`, per contact one masked load of each particle's velocity and
+    /// spin and the scalar loop's operations on the rows, then two 4 x 3 transposes.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA; `vel` and `omg` as for [`rel_rows`]; o + 4 <= SLOTS.
+    #[inline(always)]
+    unsafe fn rel_rows256<const UNI: bool>(
+        vel: *const f64,
+        omg: *const f64,
+        st: &Stage,
+        o: usize,
+        r0: __m256d,
+    ) -> ([__m256d; 3], [__m256d; 3]) {
+        // SAFETY (all blocks): AVX2 and FMA; the indices are the staged ones
+        let m = unsafe { mask3() };
+        let ld = |p: *const f64| unsafe { _mm256_maskload_pd(p, m) };
+        let mut vr = [unsafe { _mm256_setzero_pd() }; 4];
+        let mut w = vr;
+        for l in 0..4 {
+            let (i, j) = (st.i3[o + l] as usize, st.j3[o + l] as usize);
+            let (vi, vj, wi, wj) = unsafe {
+                (
+                    ld(vel.add(i)),
+                    ld(vel.add(j)),
+                    ld(omg.add(i)),
+                    ld(omg.add(j)),
+                )
+            };
+            let (ri, rj) = if UNI {
+                (r0, r0)
+            } else {
+                unsafe { (_mm256_set1_pd(st.ri[o + l]), _mm256_set1_pd(st.rj[o + l])) }
+            };
+            unsafe {
+                vr[l] = _mm256_sub_pd(vi, vj);
+                w[l] = _mm256_fmadd_pd(rj, wj, _mm256_mul_pd(ri, wi));
+            }
+        }
+        unsafe { (lanes3_256(vr), lanes3_256(w)) }
+    }
+
     /// After the contact test of `lanes` pairs from `k`: the pairs whose contact flag changes
     /// (`was`: bit l set if pair k + l touched at the last evaluation, `m`: if it touches now)
     /// get the new flag, and the ones that no longer touch lose their spring, one rarely taken
@@ -903,20 +994,6 @@ mod avx2 {
             let inv = $div($one, r);
             let n = [$mul($d0, inv), $mul($d1, inv), $mul($d2, inv)];
             (n, $sub(rsum, r))
-        }};
-    }
-
-    /// The relative velocity v_i - v_j and the radius-weighted spin sum r_j w_j + r_i w_i of
-    /// staged contacts, for [`law_head`], by six gathers of velocities and six of spins (the
-    /// scalar loop's operations, lane-wise).
-    macro_rules! rel_gather {
-        ($g3:ident, $sub:ident, $mul:ident, $fma:ident; $vel:ident, $omg:ident, $ii3:ident,
-         $jj3:ident, $ri:ident, $rj:ident) => {{
-            let (vi, vj) = ($g3($vel, $ii3), $g3($vel, $jj3));
-            let vr = [$sub(vi[0], vj[0]), $sub(vi[1], vj[1]), $sub(vi[2], vj[2])];
-            let (wi, wj) = ($g3($omg, $ii3), $g3($omg, $jj3));
-            let w = tri!(|a| $fma($rj, wj[a], $mul($ri, wi[a])));
-            (vr, w)
         }};
     }
 
@@ -1173,8 +1250,6 @@ mod avx2 {
                 _mm256_set_epi64x(3, 2, 1, 0),
             ));
             let kv = unsafe { _mm_loadu_si128(st.k.as_ptr().add(o) as *const __m128i) };
-            let ii3 = unsafe { _mm_loadu_si128(st.i3.as_ptr().add(o) as *const __m128i) };
-            let jj3 = unsafe { _mm_loadu_si128(st.j3.as_ptr().add(o) as *const __m128i) };
             let k5 = _mm_add_epi32(kv, _mm_slli_epi32::<2>(kv));
             let ld = |a: &[f64; SLOTS]| unsafe { _mm256_loadu_pd(a.as_ptr().add(o)) };
             let (d0, d1, d2, r2, iz) = (ld(&st.d0), ld(&st.d1), ld(&st.d2), ld(&st.r2), ld(&st.iz));
@@ -1192,7 +1267,8 @@ mod avx2 {
                 staged: iz, ri, rj, touch, k5;
                 state: shear, LE;
                 normal: law_normal!(add, sub, mul, div, sqrt; one, d0, d1, d2, r2, ri, rj);
-                rel: rel_gather!(g3, sub, mul, fma; vel, omg, ii3, jj3, ri, rj)
+                // SAFETY: AVX2; the staged slots hold valid particle indices
+                rel: unsafe { rel_rows256::<UNI>(vel, omg, st, o, r0) }
             );
             let (fv, ti, tj, sp) = law_tail!(
                 ops: mul, div, sqrt, gtm, sel, any, fma, fms;
@@ -1298,10 +1374,10 @@ mod avx2 {
             let (ix, iy, iz) = (img(sel_x), img(sel_y), img(sel_z));
             // bit 0 of each word's top byte (touch) to the sign bit
             let was = _mm_movemask_ps(_mm_castsi128_ps(_mm_slli_epi32::<7>(words)));
-            let (pi, pj) = unsafe { (gather3(pos, ii3), gather3(pos, jj3)) };
             let (add, sub, mul, fma) =
                 (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_fmadd_pd);
-            let dp = [sub(pi[0], pj[0]), sub(pi[1], pj[1]), sub(pi[2], pj[2])];
+            // SAFETY: AVX2; the pairs' particles are slots of `pos` (the caller's contract)
+            let dp = unsafe { sep_rows256(pos, &pairs[k..k + 4]) };
             let (d0, d1, d2, r2) =
                 separation!(add, sub, mul, fma; dp, ix, iy, iz, l0, l1, l2, off, LE);
             let (ri, rj) = if UNI {
