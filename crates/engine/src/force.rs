@@ -617,21 +617,39 @@ mod avx2 {
     /// The head results ([`law_head`]) of a block's staged contacts, slot by slot, between the
     /// two passes of [`run_block512`]: n, the tangential force before the cap, v_t and the
     /// spring (three components each), the normal force's magnitude, |f_t|^2 and the cap; and
-    /// the sliding lanes of each group of eight.
+    /// the sliding lanes of each group of eight. Left uninitialised (9 KB that the kernel
+    /// zeroed at every call: 0.4 % of a step at N = 500): pass 2 reads only the groups pass 1
+    /// wrote, all eight lanes of each.
     struct Mid {
-        v: [[f64; SLOTS]; MID_WORDS],
+        v: std::mem::MaybeUninit<[[f64; SLOTS]; MID_WORDS]>,
         slide: [u8; SLOTS / 8 + 1],
     }
 
     /// Vectors of [`Mid`] per slot.
     const MID_WORDS: usize = 15;
 
-    impl Default for Mid {
-        fn default() -> Mid {
+    impl Mid {
+        fn new() -> Mid {
             Mid {
-                v: [[0.0; SLOTS]; MID_WORDS],
+                v: std::mem::MaybeUninit::uninit(),
                 slide: [0; SLOTS / 8 + 1],
             }
+        }
+
+        /// The first f64 of word `w`.
+        #[inline(always)]
+        fn word(&self, w: usize) -> *const f64 {
+            debug_assert!(w < MID_WORDS);
+            // SAFETY: w < MID_WORDS, inside the array (no read)
+            unsafe { (self.v.as_ptr() as *const f64).add(w * SLOTS) }
+        }
+
+        /// [`Mid::word`], to write.
+        #[inline(always)]
+        fn word_mut(&mut self, w: usize) -> *mut f64 {
+            debug_assert!(w < MID_WORDS);
+            // SAFETY: as `word`
+            unsafe { (self.v.as_mut_ptr() as *mut f64).add(w * SLOTS) }
         }
     }
 
@@ -662,8 +680,8 @@ mod avx2 {
                 sp[2], f2, cap,
             ];
             for (w, v) in words.into_iter().enumerate() {
-                // SAFETY: AVX-512F; o + 8 <= SLOTS
-                unsafe { _mm512_storeu_pd(self.v[w].as_mut_ptr().add(o), v) };
+                // SAFETY: AVX-512F; o + 8 <= SLOTS, w < MID_WORDS
+                unsafe { _mm512_storeu_pd(self.word_mut(w).add(o), v) };
             }
             self.slide[o / 8] = sliding;
         }
@@ -671,7 +689,7 @@ mod avx2 {
         /// The head results kept by [`Mid::put`] for the group at slot `o`.
         ///
         /// # Safety
-        /// The CPU must support AVX-512F.
+        /// The CPU must support AVX-512F; [`Mid::put`] has stored the group at `o`.
         #[inline(always)]
         unsafe fn get(&self, o: usize) -> Head512 {
             debug_assert!(o.is_multiple_of(8) && o + 8 <= SLOTS);
@@ -679,7 +697,7 @@ mod avx2 {
             // closure here would be compiled without the target features
             let mut v = [unsafe { _mm512_setzero_pd() }; MID_WORDS];
             for (w, x) in v.iter_mut().enumerate() {
-                *x = unsafe { _mm512_loadu_pd(self.v[w].as_ptr().add(o)) };
+                *x = unsafe { _mm512_loadu_pd(self.word(w).add(o)) };
             }
             (
                 [v[0], v[1], v[2]],
@@ -1679,7 +1697,7 @@ mod avx2 {
         let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
         let hdr_off = _mm256_mullo_epi32(lane, _mm256_set1_epi32(PAIR_DWORDS));
         let mut st = Stage::default();
-        let mut mid = Mid::default();
+        let mut mid = Mid::new();
         let mut cnt = 0usize;
         let prefetch = inp.pos.len() >= PREFETCH_MIN_N;
         let mut k = 0;
