@@ -1687,7 +1687,6 @@ mod avx2 {
         check_32bit(inp, pairs.len(), PAIR_DWORDS);
         let bx = inp.bx;
         let np = pairs.len();
-        let main = np - np % 8;
         let pos = inp.pos.as_ptr() as *const f64;
         let rad = inp.radius.as_ptr();
         let s = _mm512_set1_pd;
@@ -1701,14 +1700,27 @@ mod avx2 {
         let mut cnt = 0usize;
         let prefetch = inp.pos.len() >= PREFETCH_MIN_N;
         let mut k = 0;
-        while k < main {
+        while k < np {
+            let lanes = (np - k).min(8);
+            // the last np % 8 pairs as eight: copies of the first of them in the lanes after
+            // them (valid indices; those lanes are masked off below), read instead of `pairs`
+            let pad: [Pair; 8];
+            let group: &[Pair] = if lanes == 8 {
+                &pairs[k..k + 8]
+            } else {
+                let mut p = [pairs[k]; 8];
+                p[..lanes].copy_from_slice(&pairs[k..]);
+                pad = p;
+                &pad
+            };
+            let valid = ((1u32 << lanes) - 1) as i32;
             if prefetch && k + PF + 8 <= np {
                 prefetch_j(inp, &pairs[k + PF..k + PF + 8], wrench);
             }
             // i, j and the image-and-touch word of pairs k..k + 8 (derived anew after each
             // iteration's writes to `pairs`)
             let (ii, jj, words) = unsafe {
-                let hdr = (pairs.as_ptr() as *const i32).add(PAIR_DWORDS as usize * k);
+                let hdr = group.as_ptr() as *const i32;
                 (
                     _mm256_i32gather_epi32::<4>(hdr, hdr_off),
                     _mm256_i32gather_epi32::<4>(hdr.add(1), hdr_off),
@@ -1727,7 +1739,7 @@ mod avx2 {
                 (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd, _mm512_fmadd_pd);
             // SAFETY: AVX-512F and VL; the pairs' particles are slots of `pos` (checked by
             // the caller's contract, as for the gathers of the AVX2 test)
-            let dp = unsafe { sep_rows(pos, &pairs[k..k + 8]) };
+            let dp = unsafe { sep_rows(pos, group) };
             let (d0, d1, d2, r2) =
                 separation!(add, sub, mul, fma; dp, ix, iy, iz, l0, l1, l2, off, LE);
             let (ri, rj) = if UNI {
@@ -1742,8 +1754,8 @@ mod avx2 {
             };
             let rsum = _mm512_add_pd(ri, rj);
             // touching unless r2 >= rsum^2 (NaN counts as touching, as in the scalar loop)
-            let m = _mm512_cmp_pd_mask::<_CMP_NGE_UQ>(r2, _mm512_mul_pd(rsum, rsum)) as i32;
-            after_test(pairs, k, 8, was, m);
+            let m = _mm512_cmp_pd_mask::<_CMP_NGE_UQ>(r2, _mm512_mul_pd(rsum, rsum)) as i32 & valid;
+            after_test(pairs, k, lanes, was & valid, m);
             if m != 0 {
                 // compress the touching lanes into staged slots cnt.. (cnt < BLOCK here, so
                 // the eight slots written stay inside SLOTS)
@@ -1776,15 +1788,15 @@ mod avx2 {
                 }
                 cnt += m.count_ones() as usize;
             }
-            k += 8;
-            if cnt >= BLOCK || k >= main {
+            k += lanes;
+            if cnt >= BLOCK || k >= np {
                 let o = unsafe {
                     run_block512::<LE, OBS, UNI>(
                         inp,
                         &st,
                         &mut mid,
                         cnt,
-                        k >= main,
+                        k >= np,
                         pairs,
                         obs,
                         wrench,
@@ -1794,8 +1806,6 @@ mod avx2 {
                 cnt -= o;
             }
         }
-        let tail_obs = if OBS { &mut obs[main..] } else { &mut obs[..0] };
-        super::pair_loop::<true, true, LE, OBS>(inp, &mut pairs[main..], tail_obs, wrench);
     }
 }
 

@@ -217,6 +217,51 @@ fn matches_scalar_bits(s: &Sim) {
     );
 }
 
+/// Short pair lists: from 0 to 17 pairs (every one of them in a group the SIMD loops fill
+/// only partly, the AVX-512 loop's last group read from a padded copy), touching ones and
+/// others, give the scalar loop's wrenches, springs and contact flags bit for bit.
+#[test]
+fn short_pair_lists_match_scalar_bits() {
+    let s = sheared_dense(700);
+    let spec = KernelSpec {
+        fric: true,
+        damp: true,
+        le: true,
+    };
+    // touching pairs and others, interleaved, from the middle of the list
+    let (touch, apart): (Vec<Pair>, Vec<Pair>) = s.nl.pairs.iter().partition(|p| p.touch);
+    assert!(
+        touch.len() > 20 && apart.len() > 20,
+        "too few pairs of either kind"
+    );
+    let mixed: Vec<Pair> = (0..18)
+        .map(|k| if k % 3 == 2 { apart[k] } else { touch[k] })
+        .collect();
+    for len in 0..=17 {
+        for observe in [false, true] {
+            let pairs = &mixed[..len];
+            let a = run(&s, &s.st.radius, pairs, 0, spec, observe, true, |_| {});
+            for level in [1u8, 2] {
+                let b = run(&s, &s.st.radius, pairs, level, spec, observe, true, |_| {});
+                let what = format!("{len} pairs, level {level}, observe {observe}");
+                same(&a.force, &b.force, &format!("force, {what}"));
+                same(&a.torque, &b.torque, &format!("torque, {what}"));
+                for (p, q) in a.pairs.iter().zip(&b.pairs) {
+                    assert_eq!(
+                        (p.touch, p.shear.map(f64::to_bits)),
+                        (q.touch, q.shear.map(f64::to_bits)),
+                        "{what}"
+                    );
+                }
+                if len > 0 {
+                    let moved = a.force.iter().filter(|f| **f != [0.0; 4]).count();
+                    assert!(moved >= 2, "{what}: no force from {len} pairs");
+                }
+            }
+        }
+    }
+}
+
 /// The observation records carry the geometry the observables need (`observe.rs` reads no
 /// positions): for every touching pair the separation x_i - x_j - shift of j's image and the
 /// overlap r_i + r_j - |d| (|d|^2 by the law's fused dot product), bit for bit as computed
