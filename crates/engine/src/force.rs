@@ -379,12 +379,11 @@ pub fn simd_level() -> u8 {
 /// The SIMD pair loops. `pair_loop_packed` (AVX2): the contact test on four consecutive pairs
 /// in the lanes of 256-bit vectors (positions loaded as (x, y, z, 0) rows and transposed into
 /// lanes, radii unless all are equal gathered by index), the touching lanes left-packed into
-/// a staging buffer, and the whole frictional,
-/// damped contact law run lane-wise (selects instead of branches, `run_block`; velocities and
-/// spins again by rows, the springs gathered) on full vectors of staged contacts once a block
-/// of them is ready, so no lane computes a pair that does not
-/// touch (about 60 % of the Verlet pairs); the results are accumulated lane by lane in pair
-/// order. `pair_loop_packed512` (AVX-512F/VL) is the same with eight lanes, the native compress
+/// a staging buffer, and the whole frictional, damped contact law run lane-wise (selects
+/// instead of branches, `run_block`; velocities and spins again by rows, the springs gathered)
+/// on full vectors of staged contacts once a block of them is ready, so no lane computes a
+/// pair that does not touch (about 60 % of the Verlet pairs); the results are accumulated lane
+/// by lane in pair order. `pair_loop_packed512` (AVX-512F/VL) is the same with eight lanes, the native compress
 /// and mask registers (`run_block512`), whose results are transposed into (x, y, z, 0) rows
 /// and added to the particles' wrenches ([`Wrench`]) by whole rows (`write_rows`). Every lane
 /// does the scalar loop's operations in the scalar loop's order (the same fused multiply-adds,
@@ -1672,8 +1671,9 @@ mod avx2 {
     /// 512-bit vectors: the pair headers by 32-bit gathers, the positions by rows
     /// ([`sep_rows`]), the touching lanes left-packed by the native compress instruction into
     /// the same staging buffer, and the same contact law eight lanes wide ([`run_block512`],
-    /// velocities and spins by rows too: [`rel_rows`]). Every lane does the scalar loop's operations, so the
-    /// bits are those of the scalar and AVX2 loops (`tests/simd_kernel.rs`).
+    /// velocities and spins by rows too: [`rel_rows`]); the last `pairs.len() % 8` pairs as
+    /// one more group, from a padded copy. Every lane does the scalar loop's operations, so
+    /// the bits are those of the scalar and AVX2 loops (`tests/simd_kernel.rs`).
     ///
     /// # Safety
     /// As [`pair_loop_packed`], and the CPU must support AVX-512F and AVX-512VL.

@@ -219,7 +219,8 @@ fn matches_scalar_bits(s: &Sim) {
 
 /// Short pair lists: from 0 to 17 pairs (every one of them in a group the SIMD loops fill
 /// only partly, the AVX-512 loop's last group read from a padded copy), touching ones and
-/// others, give the scalar loop's wrenches, springs and contact flags bit for bit.
+/// others, give the scalar loop's wrenches, springs, contact flags and observation records bit
+/// for bit.
 #[test]
 fn short_pair_lists_match_scalar_bits() {
     let s = sheared_dense(700);
@@ -228,7 +229,7 @@ fn short_pair_lists_match_scalar_bits() {
         damp: true,
         le: true,
     };
-    // touching pairs and others, interleaved, from the middle of the list
+    // touching pairs and others, interleaved
     let (touch, apart): (Vec<Pair>, Vec<Pair>) = s.nl.pairs.iter().partition(|p| p.touch);
     assert!(
         touch.len() > 20 && apart.len() > 20,
@@ -246,12 +247,25 @@ fn short_pair_lists_match_scalar_bits() {
                 let what = format!("{len} pairs, level {level}, observe {observe}");
                 same(&a.force, &b.force, &format!("force, {what}"));
                 same(&a.torque, &b.torque, &format!("torque, {what}"));
-                for (p, q) in a.pairs.iter().zip(&b.pairs) {
+                for (k, (p, q)) in a.pairs.iter().zip(&b.pairs).enumerate() {
                     assert_eq!(
                         (p.touch, p.shear.map(f64::to_bits)),
                         (q.touch, q.shear.map(f64::to_bits)),
                         "{what}"
                     );
+                    // the observation record of every touching pair
+                    if observe && p.touch {
+                        let (x, y) = (&a.obs[k], &b.obs[k]);
+                        let bits = |o: &PairObs| {
+                            (
+                                o.f.map(f64::to_bits),
+                                o.d.map(f64::to_bits),
+                                o.overlap.to_bits(),
+                            )
+                        };
+                        assert_eq!(bits(x), bits(y), "record of pair {k}, {what}");
+                        assert_eq!(x.sliding, y.sliding, "{what}");
+                    }
                 }
                 if len > 0 {
                     let moved = a.force.iter().filter(|f| **f != [0.0; 4]).count();
