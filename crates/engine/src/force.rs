@@ -924,6 +924,39 @@ mod avx2 {
         unsafe { lanes3_256([row(&p[0]), row(&p[1]), row(&p[2]), row(&p[3])]) }
     }
 
+    /// v_i - v_j and r_j w_j + r_i w_i of staged slot `s` as two (x, y, z, 0) rows, the
+    /// scalar loop's operations on the rows; `ld` is the width's masked load of a [`V3`]
+    /// (x, y, z and a zero), for [`rel_rows`] and [`rel_rows256`].
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA and what `ld` uses; `vel` and `omg` hold the staged
+    /// particles of slot `s`.
+    #[inline(always)]
+    unsafe fn contact_rows<const UNI: bool, L: Fn(*const f64) -> __m256d>(
+        ld: &L,
+        vel: *const f64,
+        omg: *const f64,
+        st: &Stage,
+        s: usize,
+        r0: __m256d,
+    ) -> (__m256d, __m256d) {
+        let (i, j) = (st.i3[s] as usize, st.j3[s] as usize);
+        // SAFETY: as the caller's contract
+        unsafe {
+            let (vi, vj) = (ld(vel.add(i)), ld(vel.add(j)));
+            let (wi, wj) = (ld(omg.add(i)), ld(omg.add(j)));
+            let (ri, rj) = if UNI {
+                (r0, r0)
+            } else {
+                (_mm256_set1_pd(st.ri[s]), _mm256_set1_pd(st.rj[s]))
+            };
+            (
+                _mm256_sub_pd(vi, vj),
+                _mm256_fmadd_pd(rj, wj, _mm256_mul_pd(ri, wi)),
+            )
+        }
+    }
+
     /// [`rel_rows`] for the AVX2 law: v_i - v_j and r_j w_j + r_i w_i of the four staged
     /// contacts from slot `o`, per contact one masked load of each particle's velocity and
     /// spin and the scalar loop's operations on the rows, then two 4 x 3 transposes.
@@ -944,24 +977,7 @@ mod avx2 {
         let mut vr = [unsafe { _mm256_setzero_pd() }; 4];
         let mut w = vr;
         for l in 0..4 {
-            let (i, j) = (st.i3[o + l] as usize, st.j3[o + l] as usize);
-            let (vi, vj, wi, wj) = unsafe {
-                (
-                    ld(vel.add(i)),
-                    ld(vel.add(j)),
-                    ld(omg.add(i)),
-                    ld(omg.add(j)),
-                )
-            };
-            let (ri, rj) = if UNI {
-                (r0, r0)
-            } else {
-                unsafe { (_mm256_set1_pd(st.ri[o + l]), _mm256_set1_pd(st.rj[o + l])) }
-            };
-            unsafe {
-                vr[l] = _mm256_sub_pd(vi, vj);
-                w[l] = _mm256_fmadd_pd(rj, wj, _mm256_mul_pd(ri, wi));
-            }
+            (vr[l], w[l]) = unsafe { contact_rows::<UNI, _>(&ld, vel, omg, st, o + l, r0) };
         }
         unsafe { (lanes3_256(vr), lanes3_256(w)) }
     }
@@ -1610,22 +1626,7 @@ mod avx2 {
         let r0 = _mm512_castpd512_pd256(r0);
         let ld = |p: *const f64| unsafe { _mm256_maskz_loadu_pd(0b0111, p) };
         for (l, c) in c.iter_mut().enumerate() {
-            let (i, j) = (st.i3[o + l] as usize, st.j3[o + l] as usize);
-            let (vi, vj, wi, wj) = unsafe {
-                (
-                    ld(vel.add(i)),
-                    ld(vel.add(j)),
-                    ld(omg.add(i)),
-                    ld(omg.add(j)),
-                )
-            };
-            let (ri, rj) = if UNI {
-                (r0, r0)
-            } else {
-                (_mm256_set1_pd(st.ri[o + l]), _mm256_set1_pd(st.rj[o + l]))
-            };
-            let vr = _mm256_sub_pd(vi, vj);
-            let w = _mm256_fmadd_pd(rj, wj, _mm256_mul_pd(ri, wi));
+            let (vr, w) = unsafe { contact_rows::<UNI, _>(&ld, vel, omg, st, o + l, r0) };
             *c = _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(vr), w);
         }
         // rows (vr x, y, z, 0, w x, y, z, 0) to lanes; first the components 0, 2, 4, 6 (lo)
