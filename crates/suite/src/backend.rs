@@ -16,10 +16,12 @@ fn peer(code: Code) -> Option<granshear_peers::Code> {
 }
 
 /// Version banner of an installed peer program (`-h` output), None when it is not installed.
+/// With `-log none`: LIGGGHTS otherwise writes `log.liggghts` into the working directory even
+/// for `-h`.
 pub fn peer_version(code: Code) -> Option<String> {
     let program = granshear_peers::run::find_program(peer(code)?).ok()?;
     let out = Command::new(&program)
-        .arg("-h")
+        .args(["-log", "none", "-h"])
         .stdin(Stdio::null())
         .stderr(Stdio::null())
         .output()
@@ -112,6 +114,39 @@ pub fn run(
             granshear_peers::run_external(scene, pc, out, &opts)
                 .map(|_| None)
                 .map_err(|e| e.to_string())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The version probe names each installed peer and leaves no log file in the working
+    /// directory (`liggghts -h` alone writes `log.liggghts` there). The peers are required
+    /// under CI (`.ci/run` installs them); elsewhere a missing one is reported and passed over.
+    #[test]
+    fn peer_version_names_the_program_and_writes_no_log() {
+        for (code, log) in [
+            (Code::Lammps, "log.lammps"),
+            (Code::Liggghts, "log.liggghts"),
+        ] {
+            let found = granshear_peers::run::find_program(peer(code).unwrap());
+            if let Err(e) = &found {
+                assert!(std::env::var_os("CI").is_none(), "{e}");
+                eprintln!("{e}");
+                continue;
+            }
+            let dir = std::env::current_dir().unwrap();
+            let before = dir.join(log).exists();
+            let v = peer_version(code).expect("a banner from an installed peer");
+            assert!(v.starts_with(code.name()), "{v}");
+            assert!(
+                before || !dir.join(log).exists(),
+                "{} -h wrote {log} into {}",
+                code.name(),
+                dir.display()
+            );
         }
     }
 }
