@@ -1,8 +1,9 @@
 //! False alarms of the physics gate, measured: for each gate scene, 10 pairs of independent
 //! ensembles of the scene's seed count (8 for the dense scene, 16 for the gas: 160 and 320 runs
-//! of N = 500, about 1 CPU-second each for the dense scene, 0.3 for the gas) judged by the gate's statistical layer exactly as `granshear gate` judges current
-//! against baseline. The share that passes must be at least 9 in 10 per scene (the design value
-//! is ~95 %; see decks/gate/gate.toml).
+//! of N = 500, about 1 CPU-second each for the dense scene, 0.3 for the gas) judged by the
+//! gate's statistical layer exactly as `granshear gate` judges current against baseline. The
+//! share that passes must be at least 9 in 10 per scene (the design value is ~95 %; see
+//! decks/gate/gate.toml).
 //! Also printed, not asserted: the comparator's own verdict on the same ensemble pairs and on
 //! 10 pairs of single seeds (it cannot claim agreement when MSER-5 lands at its search bound).
 

@@ -3,10 +3,10 @@
 //! seeds of N = 500, about 20 CPU-seconds per gate run), and the failing checks are named. Which
 //! layer catches which fault is asserted: the steady statistics catch k_t x 1.2, e_n = 0.6 and
 //! mu = 0.25 (the collisional gas scene's sliding fraction, and for mu also the dense scene's
-//! sliding fraction, its p* at least not judged equal) and the missing Lees-Edwards velocity shift; the missing tangent
-//! projection moves no steady mean beyond what 8 seeds resolve and is caught by the
-//! short-horizon trajectory layer (its steady figures are printed). Every fault also fails the
-//! trajectory layer. The clean engine passes (it reproduces the accepted baselines).
+//! sliding fraction, its p* at least not judged equal) and the missing Lees-Edwards velocity
+//! shift; the missing tangent projection moves no steady mean beyond what the seeds resolve
+//! and is caught by the short-horizon trajectory layer (its steady figures are printed). Every
+//! fault also fails the trajectory layer. The clean engine passes (it reproduces the accepted baselines).
 
 use granshear_suite::gate::{run_gate, GateOptions, GateReport, GateSpec, Injection};
 use std::path::Path;

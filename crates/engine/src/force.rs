@@ -383,9 +383,10 @@ pub fn simd_level() -> u8 {
 /// instead of branches, `run_block`; velocities and spins again by rows, the springs gathered)
 /// on full vectors of staged contacts once a block of them is ready, so no lane computes a
 /// pair that does not touch (about 60 % of the Verlet pairs); the results are accumulated lane
-/// by lane in pair order. `pair_loop_packed512` (AVX-512F/VL) is the same with eight lanes, the native compress
-/// and mask registers (`run_block512`), whose results are transposed into (x, y, z, 0) rows
-/// and added to the particles' wrenches ([`Wrench`]) by whole rows (`write_rows`). Every lane
+/// by lane in pair order. `pair_loop_packed512` (AVX-512F/VL) is the same with eight lanes,
+/// the native compress and mask registers (`run_block512`), whose results are transposed into
+/// (x, y, z, 0) rows and added to the particles' wrenches ([`Wrench`]) by whole rows
+/// (`write_rows`). Every lane
 /// does the scalar loop's operations in the scalar loop's order (the same fused multiply-adds,
 /// `vec3::fdot` and friends, exact negations, IEEE sqrt and division) and contacts are
 /// accumulated in pair order, so the bits are those of [`pair_loop`]; `tests/simd_kernel.rs`

@@ -115,6 +115,18 @@ fn same<const K: usize>(a: &[[f64; K]], b: &[[f64; K]], what: &str) {
     }
 }
 
+/// The same observation record, bit for bit: force, separation, overlap and the sliding flag.
+fn same_record(p: &PairObs, q: &PairObs, what: &str) {
+    assert_eq!(p.f.map(f64::to_bits), q.f.map(f64::to_bits), "{what}");
+    assert_eq!(
+        p.d.map(f64::to_bits),
+        q.d.map(f64::to_bits),
+        "separation, {what}"
+    );
+    assert_eq!(p.overlap.to_bits(), q.overlap.to_bits(), "overlap, {what}");
+    assert_eq!(p.sliding, q.sliding, "{what}");
+}
+
 #[test]
 fn avx2_matches_scalar_bits() {
     matches_scalar_bits(&sheared_dense(700));
@@ -186,22 +198,7 @@ fn matches_scalar_bits(s: &Sim) {
                             }
                             if observe {
                                 for (p, q) in a.obs.iter().zip(&b.obs) {
-                                    assert_eq!(
-                                        p.f.map(f64::to_bits),
-                                        q.f.map(f64::to_bits),
-                                        "{what}"
-                                    );
-                                    assert_eq!(
-                                        p.d.map(f64::to_bits),
-                                        q.d.map(f64::to_bits),
-                                        "separation, {what}"
-                                    );
-                                    assert_eq!(
-                                        p.overlap.to_bits(),
-                                        q.overlap.to_bits(),
-                                        "overlap, {what}"
-                                    );
-                                    assert_eq!(p.sliding, q.sliding, "{what}");
+                                    same_record(p, q, &what);
                                 }
                                 slid += a.obs.iter().filter(|o| o.sliding).count();
                             }
@@ -255,16 +252,7 @@ fn short_pair_lists_match_scalar_bits() {
                     );
                     // the observation record of every touching pair
                     if observe && p.touch {
-                        let (x, y) = (&a.obs[k], &b.obs[k]);
-                        let bits = |o: &PairObs| {
-                            (
-                                o.f.map(f64::to_bits),
-                                o.d.map(f64::to_bits),
-                                o.overlap.to_bits(),
-                            )
-                        };
-                        assert_eq!(bits(x), bits(y), "record of pair {k}, {what}");
-                        assert_eq!(x.sliding, y.sliding, "{what}");
+                        same_record(&a.obs[k], &b.obs[k], &format!("pair {k}, {what}"));
                     }
                 }
                 if len > 0 {

@@ -324,13 +324,16 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
     // N = 2000 throughput deck, the same thermo to round-off (reference/perf/PROFILE.md,
     // session 12). The throughput bench compares against LAMMPS as a user would run it.
     // LIGGGHTS: `newton off`, as its granular examples; it is not in the throughput bench.
+    // Ghost velocities are communicated in both (the dashpots need them).
     match code {
-        Code::Lammps => w.line("newton on"),
-        Code::Liggghts => w.line("newton off"),
-    }
-    match code {
-        Code::Lammps => w.line("comm_modify vel yes"),
-        Code::Liggghts => w.line("communicate single vel yes"),
+        Code::Lammps => {
+            w.line("newton on");
+            w.line("comm_modify vel yes");
+        }
+        Code::Liggghts => {
+            w.line("newton off");
+            w.line("communicate single vel yes");
+        }
     }
     if code == Code::Lammps && !walls {
         // The data file's tilt is the Lees-Edwards offset reduced into [-L/2, L/2]
