@@ -10,10 +10,11 @@
 //! the buffers are added in chunk order, so a given thread count always gives the same bits.
 
 use crate::boundary::SimBox;
-use crate::contact::ContactLaw;
+use crate::contact::{self, ContactLaw};
+use crate::lanes::Lanes;
 use crate::neighbor::Pair;
 use crate::state::Wrench;
-use crate::vec3::{fcross, fdot, V3};
+use crate::vec3::{fdot, V3};
 
 /// Per-pair record written at observation steps, so that the observables need neither the
 /// positions nor a square root again: the force on i, the separation d = x_i - x_j - shift of
@@ -130,26 +131,17 @@ fn pair_loop_body<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS:
     wrench: &mut [Wrench],
 ) {
     let bx = inp.bx;
-    let law = inp.law;
-    let dt = inp.dt;
+    let law = inp.law.scalar(inp.dt, inp.advance_history);
     let shear_vel = if inp.le_vel_shift { bx.shear_vel } else { 0.0 };
+    let (l, off) = (bx.l, bx.offset);
     for (k, p) in pairs.iter_mut().enumerate() {
         let i = p.i as usize;
         let j = p.j as usize;
         let pi = inp.pos[i];
         let pj = inp.pos[j];
-        let (ix, iy, iz) = (p.img[0] as f64, p.img[1] as f64, p.img[2] as f64);
-        let mut sx = ix * bx.l[0];
-        if LE {
-            sx += iz * bx.offset;
-        }
-        // the separation as `SimBox::image_shift` gives the shift (unfused), its square fused
-        let d = [
-            pi[0] - pj[0] - sx,
-            pi[1] - pj[1] - iy * bx.l[1],
-            pi[2] - pj[2] - iz * bx.l[2],
-        ];
-        let r2 = fdot(d, d);
+        let img = [p.img[0] as f64, p.img[1] as f64, p.img[2] as f64];
+        let dp = [pi[0] - pj[0], pi[1] - pj[1], pi[2] - pj[2]];
+        let (d, r2) = separation::<f64, LE>(dp, img, l, off);
         let ri = inp.radius[i];
         let rj = inp.radius[j];
         let rsum = ri + rj;
@@ -164,46 +156,28 @@ fn pair_loop_body<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS:
             continue;
         }
         p.touch = true;
-        let r = r2.sqrt();
-        let inv = 1.0 / r;
-        let n = [d[0] * inv, d[1] * inv, d[2] * inv];
-        let overlap = rsum - r;
-        let vi = inp.vel[i];
-        let vj = inp.vel[j];
-        let mut vr = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
-        if LE {
-            vr[0] = (-iz).mul_add(shear_vel, vr[0]);
-        }
-        let vn = fdot(vr, n);
-        let vt = if FRIC {
-            let wi = inp.omega[i];
-            let wj = inp.omega[j];
-            let w = [
-                rj.mul_add(wj[0], ri * wi[0]),
-                rj.mul_add(wj[1], ri * wi[1]),
-                rj.mul_add(wj[2], ri * wi[2]),
-            ];
-            let wxn = fcross(w, n);
-            [
-                (-vn).mul_add(n[0], vr[0]) - wxn[0],
-                (-vn).mul_add(n[1], vr[1]) - wxn[1],
-                (-vn).mul_add(n[2], vr[2]) - wxn[2],
-            ]
+        let (n, overlap) = contact::normal_and_overlap(1.0, d, r2, ri, rj);
+        let (vi, vj) = (inp.vel[i], inp.vel[j]);
+        let (wi, wj) = if FRIC {
+            (inp.omega[i], inp.omega[j])
         } else {
-            [0.0; 3]
+            ([0.0; 3], [0.0; 3])
         };
-        let pf = law.force::<FRIC, DAMP>(overlap, n, vn, vt, &mut p.shear, dt, inp.advance_history);
+        let mut vr = [0.0; 3];
+        let mut w = [0.0; 3];
+        for a in 0..3 {
+            (vr[a], w[a]) = contact::relative_velocity(vi[a], vj[a], wi[a], wj[a], ri, rj);
+        }
+        if LE {
+            vr = image_velocity(vr, img[2], shear_vel);
+        }
+        let t = law.trial::<FRIC, DAMP>(n, overlap, vr, w, p.shear, true);
+        let pf = law.finish::<FRIC, DAMP>(t, ri, rj);
         let f = pf.f;
         add_force(wrench, i, j, f);
         if FRIC {
-            let t = fcross(n, pf.ft);
-            sub_torque(
-                wrench,
-                i,
-                j,
-                [ri * t[0], ri * t[1], ri * t[2]],
-                [rj * t[0], rj * t[1], rj * t[2]],
-            );
+            p.shear = pf.spring;
+            sub_torque(wrench, i, j, pf.ti, pf.tj);
         }
         if OBS {
             obs[k] = PairObs {
@@ -214,6 +188,27 @@ fn pair_loop_body<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS:
             };
         }
     }
+}
+
+/// The separation d = dp - shift of j's image (`dp` = x_i - x_j, `img` the image as f64, `l`
+/// the box lengths, `off` the Lees-Edwards offset, with LE) and |d|^2 (the shift unfused, as
+/// [`SimBox::image_shift`] gives it; the square fused), in any lanes: the contact test of every
+/// loop.
+#[inline(always)]
+fn separation<L: Lanes, const LE: bool>(dp: [L; 3], img: [L; 3], l: [L; 3], off: L) -> ([L; 3], L) {
+    let mut sx = img[0] * l[0];
+    if LE {
+        sx = sx + img[2] * off;
+    }
+    let d = [dp[0] - sx, dp[1] - img[1] * l[1], dp[2] - img[2] * l[2]];
+    (d, fdot(d, d))
+}
+
+/// v_i - v_j with the Lees-Edwards velocity shift of j's image (`iz` its z image, `shear_vel`
+/// the shift per image): v_x - iz shear_vel, fused.
+#[inline(always)]
+fn image_velocity<L: Lanes>(vr: [L; 3], iz: L, shear_vel: L) -> [L; 3] {
+    [iz.fnma(shear_vel, vr[0]), vr[1], vr[2]]
 }
 
 /// The kernel instance for a run or stage, chosen once from the scene.

@@ -27,6 +27,7 @@ pub mod dump;
 pub mod error;
 pub mod force;
 pub mod integrate;
+pub mod lanes;
 pub mod neighbor;
 pub mod observe;
 pub mod prepare;

@@ -1,6 +1,8 @@
 //! Tiny 3-vector helpers on `[f64; 3]` (the storage type of every per-particle array), all
 //! `#[inline(always)]` so the force kernel compiles to straight-line arithmetic.
 
+use crate::lanes::Lanes;
+
 pub type V3 = [f64; 3];
 
 /// A 3-vector padded to four lanes, the fourth always 0: the force and torque accumulators,
@@ -36,30 +38,34 @@ pub fn axpy(y: &mut V3, a: f64, x: V3) {
     y[2] += a * x[2];
 }
 
-// Fused forms for the contact law (`contact/`, `force.rs`): each a * b + c is one fused
-// multiply-add (one rounding instead of two), in the order the SIMD loops use lane-wise, so
-// the scalar and SIMD kernels give the same bits. Compiled to FMA instructions where the
-// caller is (the kernels are dispatched to FMA builds where the CPU has FMA); elsewhere
-// `f64::mul_add` is the correctly rounded library call, the same value.
+// Fused forms for the contact law (`contact/`) and the pair loops (`force.rs`), generic over
+// the lane type ([`Lanes`]: one contact in `f64`, or four or eight in SIMD vectors): each
+// a * b + c is one fused multiply-add (one rounding instead of two), in the same order in
+// every width, so every kernel gives the same bits.
 
 /// a . b as a2 b2 + (a1 b1 + a0 b0), two fused multiply-adds.
 #[inline(always)]
-pub fn fdot(a: V3, b: V3) -> f64 {
-    a[2].mul_add(b[2], a[1].mul_add(b[1], a[0] * b[0]))
+pub fn fdot<L: Lanes>(a: [L; 3], b: [L; 3]) -> L {
+    a[2].fma(b[2], a[1].fma(b[1], a[0] * b[0]))
 }
 /// a x b, each component a_i b_j - (a_k b_l) by one fused multiply-subtract.
 #[inline(always)]
-pub fn fcross(a: V3, b: V3) -> V3 {
+pub fn fcross<L: Lanes>(a: [L; 3], b: [L; 3]) -> [L; 3] {
     [
-        a[1].mul_add(b[2], -(a[2] * b[1])),
-        a[2].mul_add(b[0], -(a[0] * b[2])),
-        a[0].mul_add(b[1], -(a[1] * b[0])),
+        a[1].fms(b[2], a[2] * b[1]),
+        a[2].fms(b[0], a[0] * b[2]),
+        a[0].fms(b[1], a[1] * b[0]),
     ]
 }
 /// y <- a x + y, fused.
 #[inline(always)]
-pub fn faxpy(y: &mut V3, a: f64, x: V3) {
-    y[0] = a.mul_add(x[0], y[0]);
-    y[1] = a.mul_add(x[1], y[1]);
-    y[2] = a.mul_add(x[2], y[2]);
+pub fn faxpy<L: Lanes>(y: &mut [L; 3], a: L, x: [L; 3]) {
+    for k in 0..3 {
+        y[k] = a.fma(x[k], y[k]);
+    }
+}
+/// a s, component by component.
+#[inline(always)]
+pub fn lscale<L: Lanes>(a: [L; 3], s: L) -> [L; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
 }

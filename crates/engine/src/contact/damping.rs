@@ -4,11 +4,14 @@
 //! from e_n, e_t with the pair's effective mass m_eff = m/2 (normal) and (2/7) m_eff (tangential).
 //! Background damping of stage (iii) of the preparation is f = -b m v, torque = -b I omega.
 
+use crate::lanes::Lanes;
+
 /// The normal force along n with its dashpot: `f_el` - gamma_n v_n, with v_n = (v_i - v_j) . n
-/// (negative when approaching, so the dashpot then adds repulsion); one fused multiply-add.
+/// (negative when approaching, so the dashpot then adds repulsion); one fused multiply-add, in
+/// any lanes.
 #[inline(always)]
-pub fn with_normal_dashpot(f_el: f64, gamma_n: f64, vn: f64) -> f64 {
-    (-gamma_n).mul_add(vn, f_el)
+pub fn with_normal_dashpot<L: Lanes>(f_el: L, gamma_n: L, vn: L) -> L {
+    gamma_n.fnma(vn, f_el)
 }
 
 /// Check dashpots against the restitution they should produce: gamma >= 0 and finite, and below

@@ -17,9 +17,10 @@ pub mod damping;
 pub mod normal;
 pub mod tangential;
 
-use crate::vec3::V3;
+use crate::lanes::Lanes;
+use crate::vec3::{fcross, fdot, lscale, V3};
 use granshear_scene::{CoulombNormal, Scene, SlidingRule};
-pub use tangential::TangentialLaw;
+pub use tangential::{TangentialLanes, TangentialLaw, TangentialTrial};
 
 /// All coefficients of the pair law, in the scene's units, validated on construction.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -27,16 +28,6 @@ pub struct ContactLaw {
     pub kn: f64,
     pub gamma_n: f64,
     pub tangential: TangentialLaw,
-}
-
-/// What one contact produced.
-#[derive(Debug, Clone, Copy)]
-pub struct PairForce {
-    /// Force on i (on j it is the opposite).
-    pub f: V3,
-    /// Tangential part of f (for torques).
-    pub ft: V3,
-    pub sliding: bool,
 }
 
 impl ContactLaw {
@@ -68,56 +59,187 @@ impl ContactLaw {
         })
     }
 
-    /// The pair force for overlap `overlap` > 0, unit normal n (j to i), relative velocity of
-    /// the centres `vn_scalar` = (v_i - v_j) . n and tangential relative velocity of the
-    /// contact points `vt`; `shear` is the contact's stored spring, advanced by `vt dt` (and
-    /// kept in the tangent plane) only when `advance` is true: a time step, not a set-up
-    /// evaluation.
+    /// The law's coefficients in lanes `L` for a kernel call with time step `dt`; `advance`: a
+    /// time step (springs rotated and advanced), not a set-up evaluation.
+    ///
+    /// # Safety
+    /// As [`Lanes::splat`]: the CPU has `L`'s instructions.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)] // the hot pair kernel: plain values, no struct to build
-    pub fn force<const FRIC: bool, const DAMP: bool>(
-        &self,
-        overlap: f64,
-        n: V3,
-        vn_scalar: f64,
-        vt: V3,
-        shear: &mut V3,
-        dt: f64,
-        advance: bool,
-    ) -> PairForce {
-        let fel = normal::spring_force(self.kn, overlap);
-        let fnm = if DAMP {
-            damping::with_normal_dashpot(fel, self.gamma_n, vn_scalar)
-        } else {
-            fel
-        };
-        if !FRIC {
-            return PairForce {
-                f: [fnm * n[0], fnm * n[1], fnm * n[2]],
-                ft: [0.0; 3],
-                sliding: false,
-            };
+    pub unsafe fn lanes<L: Lanes>(&self, dt: f64, advance: bool) -> LawLanes<L> {
+        // SAFETY: the caller's
+        unsafe {
+            LawLanes {
+                kn: L::splat(self.kn),
+                gamma_n: L::splat(self.gamma_n),
+                zero: L::splat(0.0),
+                one: L::splat(1.0),
+                tangential: self.tangential.lanes(dt, advance),
+            }
         }
-        let cap_n = if self.tangential.cap_total {
-            fnm.abs()
-        } else {
-            fel
-        };
-        let (ft, sliding) = self
-            .tangential
-            .step::<DAMP>(n, vt, shear, cap_n, dt, advance);
-        // f_n n + f_t, fused
-        let f = [
-            fnm.mul_add(n[0], ft[0]),
-            fnm.mul_add(n[1], ft[1]),
-            fnm.mul_add(n[2], ft[2]),
-        ];
-        PairForce { f, ft, sliding }
+    }
+
+    /// [`ContactLaw::lanes`] for one contact at a time (the scalar loop).
+    #[inline(always)]
+    pub fn scalar(&self, dt: f64, advance: bool) -> LawLanes<f64> {
+        // SAFETY: f64 lanes need no instruction set
+        unsafe { self.lanes(dt, advance) }
     }
 
     /// Stored elastic energy of a contact (normal + tangential springs).
     #[inline(always)]
     pub fn energy(&self, overlap: f64, shear: V3) -> f64 {
         normal::spring_energy(self.kn, overlap) + self.tangential.energy(shear)
+    }
+}
+
+/// The unit normal n = d / |d| and the overlap r_i + r_j - |d| of contacts with separation `d`
+/// (j's image to i) and |d|^2 = `r2`, radii `ri`, `rj` (a square root and a division).
+#[inline(always)]
+pub fn normal_and_overlap<L: Lanes>(one: L, d: [L; 3], r2: L, ri: L, rj: L) -> ([L; 3], L) {
+    let rsum = ri + rj;
+    let r = r2.sqrt();
+    let inv = one / r;
+    ([d[0] * inv, d[1] * inv, d[2] * inv], rsum - r)
+}
+
+/// One component of a contact's velocity inputs from its two particles: v_i - v_j and the
+/// radius-weighted spin sum r_j w_j + r_i w_i (fused). Component by component, so the SIMD
+/// loops also apply it to (x, y, z, 0) rows of one contact before transposing them.
+#[inline(always)]
+pub fn relative_velocity<L: Lanes>(vi: L, vj: L, wi: L, wj: L, ri: L, rj: L) -> (L, L) {
+    (vi - vj, rj.fma(wj, ri * wi))
+}
+
+/// [`ContactLaw`]'s coefficients in lanes `L` ([`ContactLaw::lanes`]), the form every kernel
+/// runs the law in.
+#[derive(Debug, Clone, Copy)]
+pub struct LawLanes<L> {
+    pub kn: L,
+    pub gamma_n: L,
+    pub zero: L,
+    pub one: L,
+    pub tangential: TangentialLanes<L>,
+}
+
+/// The law up to the Coulomb test ([`LawLanes::trial`]), the input of [`LawLanes::finish`]. The
+/// AVX-512 loop keeps it between its two passes.
+#[derive(Debug, Clone, Copy)]
+pub struct Trial<L: Lanes> {
+    /// Unit normal, j to i.
+    pub n: [L; 3],
+    /// Normal force's magnitude (spring plus dashpot).
+    pub fnm: L,
+    /// Tangential relative velocity of the contact points.
+    pub vt: [L; 3],
+    pub tangential: TangentialTrial<L>,
+}
+
+/// What the law gives for contacts: force on i (on j the opposite), the torques r_i n x f_t and
+/// r_j n x f_t (subtracted from i and j), the spring to store, the sliding lanes.
+#[derive(Debug, Clone, Copy)]
+pub struct PairForce<L: Lanes> {
+    pub f: [L; 3],
+    pub ti: [L; 3],
+    pub tj: [L; 3],
+    pub spring: [L; 3],
+    pub sliding: L::Mask,
+}
+
+impl<L: Lanes> LawLanes<L> {
+    /// The composition's first half, on the lanes of `active`: normal force ([`normal`], with
+    /// its dashpot from [`damping`] under DAMP), then with FRIC the tangential kinematics and
+    /// the tangential trial force with the Coulomb test ([`tangential`]). Inputs: unit normal
+    /// `n` and `overlap` ([`normal_and_overlap`]), `vr` = v_i - v_j (with the image's velocity
+    /// shift), `w` = r_j w_j + r_i w_i ([`relative_velocity`]), the stored `spring`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // the contact's geometry and state, plain values
+    pub fn trial<const FRIC: bool, const DAMP: bool>(
+        &self,
+        n: [L; 3],
+        overlap: L,
+        vr: [L; 3],
+        w: [L; 3],
+        spring: [L; 3],
+        active: <L as Lanes>::Mask,
+    ) -> Trial<L> {
+        let vn = fdot(vr, n);
+        let fel = normal::spring_force(self.kn, overlap);
+        let fnm = if DAMP {
+            damping::with_normal_dashpot(fel, self.gamma_n, vn)
+        } else {
+            fel
+        };
+        let zero = self.zero;
+        if !FRIC {
+            return Trial {
+                n,
+                fnm,
+                vt: [zero; 3],
+                tangential: TangentialTrial {
+                    ft: [zero; 3],
+                    spring,
+                    f2: zero,
+                    cap: zero,
+                    sliding: zero.lt(zero),
+                },
+            };
+        }
+        // v_t = v_r - v_n n - w x n
+        let wxn = fcross(w, n);
+        let vt = [
+            vn.fnma(n[0], vr[0]) - wxn[0],
+            vn.fnma(n[1], vr[1]) - wxn[1],
+            vn.fnma(n[2], vr[2]) - wxn[2],
+        ];
+        let cap_n = if self.tangential.cap_total {
+            fnm.abs()
+        } else {
+            fel
+        };
+        let tangential = self.tangential.trial::<DAMP>(n, vt, spring, cap_n, active);
+        Trial {
+            n,
+            fnm,
+            vt,
+            tangential,
+        }
+    }
+
+    /// The composition's second half: the Coulomb cap ([`tangential`]), the total force
+    /// f_n n + f_t (fused) and the torques with the radii `ri`, `rj`. Without FRIC the force
+    /// is f_n n alone.
+    #[inline(always)]
+    pub fn finish<const FRIC: bool, const DAMP: bool>(
+        &self,
+        t: Trial<L>,
+        ri: L,
+        rj: L,
+    ) -> PairForce<L> {
+        let n = t.n;
+        let zero = self.zero;
+        if !FRIC {
+            return PairForce {
+                f: lscale(n, t.fnm),
+                ti: [zero; 3],
+                tj: [zero; 3],
+                spring: t.tangential.spring,
+                sliding: t.tangential.sliding,
+            };
+        }
+        let sliding = t.tangential.sliding;
+        let (ft, spring) = self.tangential.cap::<DAMP>(t.vt, t.tangential);
+        let f = [
+            t.fnm.fma(n[0], ft[0]),
+            t.fnm.fma(n[1], ft[1]),
+            t.fnm.fma(n[2], ft[2]),
+        ];
+        let tq = fcross(n, ft);
+        PairForce {
+            f,
+            ti: lscale(tq, ri),
+            tj: lscale(tq, rj),
+            spring,
+            sliding,
+        }
     }
 }

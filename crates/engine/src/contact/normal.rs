@@ -2,9 +2,11 @@
 //! f^n = k_n delta_n n - gamma_n v^n): the elastic part k_n delta_n and its stored energy.
 //! delta_n = R_i + R_j - |x_i - x_j| > 0 is the overlap.
 
-/// Elastic normal force magnitude k_n delta_n (repulsive for delta_n > 0).
+use crate::lanes::Lanes;
+
+/// Elastic normal force magnitude k_n delta_n (repulsive for delta_n > 0), in any lanes.
 #[inline(always)]
-pub fn spring_force(kn: f64, overlap: f64) -> f64 {
+pub fn spring_force<L: Lanes>(kn: L, overlap: L) -> L {
     kn * overlap
 }
 

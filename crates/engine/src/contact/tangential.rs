@@ -21,7 +21,8 @@
 //! [`SlidingRule::SpringAndDashpot`]: granshear_scene::SlidingRule
 //! [`SlidingRule::SpringOnly`]: granshear_scene::SlidingRule
 
-use crate::vec3::{faxpy, fdot, norm2, scale, V3};
+use crate::lanes::{Lanes, Mask};
+use crate::vec3::{faxpy, fdot, lscale, norm2, V3};
 
 /// Below this relative loss of spring length^2 by the tangent-plane projection, the rescale
 /// to the old length uses its series (see [`TangentialLaw::step`]).
@@ -70,10 +71,40 @@ impl TangentialLaw {
         })
     }
 
-    /// One step of the tangential law. `fn_cap` is |f_n| by the scene's convention. With
-    /// `advance` (a time step) the stored spring is rotated into the tangent plane and advanced
-    /// by `vt dt`; without it (a set-up evaluation) it is only read, and truncated to the
-    /// Coulomb cap when sliding. Returns (force on i, sliding?).
+    /// The coefficients in lanes `L` for a kernel call with time step `dt`; `advance`: a time
+    /// step (the spring is rotated and advanced), not a set-up evaluation.
+    ///
+    /// # Safety
+    /// As [`Lanes::splat`]: the CPU has `L`'s instructions.
+    #[inline(always)]
+    pub unsafe fn lanes<L: Lanes>(&self, dt: f64, advance: bool) -> TangentialLanes<L> {
+        // SAFETY: the caller's
+        let s = |x: f64| unsafe { L::splat(x) };
+        TangentialLanes {
+            mu: s(self.mu),
+            neg_kt: s(-self.kt),
+            kt2: s(self.kt * self.kt),
+            gamma_t: s(self.gamma_t),
+            neg_inv_kt: s(-1.0 / self.kt),
+            dt: s(dt),
+            zero: s(0.0),
+            one: s(1.0),
+            half: s(0.5),
+            three_eighths: s(0.375),
+            x_series: s(X_SERIES),
+            cap_total: self.cap_total,
+            spring_only: self.spring_only,
+            advance,
+            project: advance && self.project,
+            reset: self.kt > 0.0,
+        }
+    }
+
+    /// One step of the tangential law on one contact (the scalar form of
+    /// [`TangentialLanes::trial`] and [`TangentialLanes::cap`]). `fn_cap` is |f_n| by the
+    /// scene's convention. With `advance` (a time step) the stored spring is rotated into the
+    /// tangent plane and advanced by `vt dt`; without it (a set-up evaluation) it is only read,
+    /// and truncated to the Coulomb cap when sliding. Returns (force on i, sliding?).
     #[inline(always)]
     pub fn step<const DAMP: bool>(
         &self,
@@ -84,67 +115,13 @@ impl TangentialLaw {
         dt: f64,
         advance: bool,
     ) -> (V3, bool) {
-        if advance && self.project {
-            let old2 = fdot(*shear, *shear);
-            if old2 > 0.0 {
-                // the reciprocal depends on the stored spring only: it is computed while the
-                // normal is (not after it, on the step's dependency chain)
-                let inv_old2 = 1.0 / old2;
-                let sn = fdot(*shear, n);
-                faxpy(shear, -sn, n);
-                // rescale to the old length: f = sqrt(old2 / new2) = (1 - x)^(-1/2) with
-                // x = sn^2 / old2 the relative loss of length^2 (new2 = old2 - sn^2: n is a
-                // unit vector). A contact's normal turns little per step (x ~ 1e-8 here), and
-                // for x < X_SERIES the series 1 + x/2 + 3x^2/8 is exact to rounding (next
-                // term 5x^3/16 < 3e-19): no square root. Otherwise the direct form.
-                let x = sn * sn * inv_old2;
-                if x < X_SERIES {
-                    *shear = scale(*shear, x.mul_add(0.375f64.mul_add(x, 0.5), 1.0));
-                } else {
-                    let new2 = fdot(*shear, *shear);
-                    if new2 > 0.0 {
-                        *shear = scale(*shear, (old2 / new2).sqrt());
-                    }
-                }
-            }
-        }
-        if advance {
-            faxpy(shear, dt, vt);
-        }
-        let cap = self.mu * fn_cap;
-        let kt = self.kt;
-        if self.spring_only {
-            let s2 = kt * kt * fdot(*shear, *shear);
-            if s2 > cap * cap {
-                let f = if s2 > 0.0 { cap / s2.sqrt() } else { 0.0 };
-                *shear = scale(*shear, f);
-                return (scale(*shear, -kt), true);
-            }
-            let mut ft = scale(*shear, -kt);
-            if DAMP {
-                faxpy(&mut ft, -self.gamma_t, vt);
-            }
-            return (ft, false);
-        }
-        let mut ft = scale(*shear, -kt);
-        if DAMP {
-            faxpy(&mut ft, -self.gamma_t, vt);
-        }
-        let f2 = fdot(ft, ft);
-        if f2 > cap * cap {
-            let s = if f2 > 0.0 { cap / f2.sqrt() } else { 0.0 };
-            ft = scale(ft, s);
-            if kt > 0.0 {
-                // spring such that -kt shear - gamma_t vt = ft
-                let mut sh = ft;
-                if DAMP {
-                    faxpy(&mut sh, self.gamma_t, vt);
-                }
-                *shear = scale(sh, -1.0 / kt);
-            }
-            return (ft, true);
-        }
-        (ft, false)
+        // SAFETY: f64 lanes need no instruction set
+        let tl = unsafe { self.lanes::<f64>(dt, advance) };
+        let t = tl.trial::<DAMP>(n, vt, *shear, fn_cap, true);
+        let sliding = t.sliding;
+        let (ft, spring) = tl.cap::<DAMP>(vt, t);
+        *shear = spring;
+        (ft, sliding)
     }
 
     /// Energy stored in the tangential spring, k_t |delta_t|^2 / 2.
@@ -154,10 +131,156 @@ impl TangentialLaw {
     }
 }
 
+/// The tangential law's coefficients in lanes `L` ([`TangentialLaw::lanes`]: each broadcast
+/// once per kernel call), with the scene's conventions as flags.
+#[derive(Debug, Clone, Copy)]
+pub struct TangentialLanes<L> {
+    pub mu: L,
+    pub neg_kt: L,
+    pub kt2: L,
+    pub gamma_t: L,
+    pub neg_inv_kt: L,
+    pub dt: L,
+    pub zero: L,
+    pub one: L,
+    pub half: L,
+    pub three_eighths: L,
+    pub x_series: L,
+    /// Cap with spring plus dashpot normal force (true) or spring only (false).
+    pub cap_total: bool,
+    /// The sliding rule of [`TangentialLaw::spring_only`].
+    pub spring_only: bool,
+    /// Advance the spring by `vt dt` (a time step).
+    pub advance: bool,
+    /// Rotate the spring into the tangent plane first (a time step, without the fault).
+    pub project: bool,
+    /// A sliding spring is reset to the capped force (needs k_t > 0).
+    pub reset: bool,
+}
+
+/// The tangential law up to the Coulomb test ([`TangentialLanes::trial`]), the input of the
+/// cap ([`TangentialLanes::cap`]).
+#[derive(Debug, Clone, Copy)]
+pub struct TangentialTrial<L: Lanes> {
+    /// Trial force -k_t delta_t - gamma_t v_t (the dashpot only with DAMP).
+    pub ft: [L; 3],
+    /// The spring, rotated and advanced.
+    pub spring: [L; 3],
+    /// The squared force the cap bounds: |f_t|^2, or |k_t delta_t|^2 under the spring-only rule.
+    pub f2: L,
+    /// mu |f_n|.
+    pub cap: L,
+    /// Lanes over the cap (only `active` ones).
+    pub sliding: L::Mask,
+}
+
+impl<L: Lanes> TangentialLanes<L> {
+    /// Steps 1-3 of the module doc and the Coulomb test, on the lanes of `active` (the others
+    /// never slide and never take the rare branch below): unit normal `n`, tangential relative
+    /// velocity `vt`, the stored `spring`, `fn_cap` = |f_n| by the scene's convention. Branches
+    /// become selects; the projection's direct rescale (a division and a square root) runs only
+    /// if an active lane with a spring needs it.
+    #[inline(always)]
+    pub fn trial<const DAMP: bool>(
+        &self,
+        n: [L; 3],
+        vt: [L; 3],
+        spring: [L; 3],
+        fn_cap: L,
+        active: L::Mask,
+    ) -> TangentialTrial<L> {
+        let (zero, one) = (self.zero, self.one);
+        let mut sp = spring;
+        if self.project {
+            let old2 = fdot(sp, sp);
+            let has = old2.gt(zero);
+            // the reciprocal depends on the stored spring only: it is computed while the
+            // normal is (not after it, on the step's dependency chain)
+            let inv_old2 = one / old2;
+            let sn = fdot(sp, n);
+            let pr = [
+                sn.fnma(n[0], sp[0]),
+                sn.fnma(n[1], sp[1]),
+                sn.fnma(n[2], sp[2]),
+            ];
+            // rescale to the old length: f = sqrt(old2 / new2) = (1 - x)^(-1/2) with
+            // x = sn^2 / old2 the relative loss of length^2 (new2 = old2 - sn^2: n is a
+            // unit vector). A contact's normal turns little per step (x ~ 1e-8 here), and
+            // for x < X_SERIES the series 1 + x/2 + 3x^2/8 is exact to rounding (next
+            // term 5x^3/16 < 3e-19): no square root. Otherwise the direct form (the
+            // projection alone if new2 = 0).
+            let x = (sn * sn) * inv_old2;
+            let series = x.fma(self.three_eighths.fma(x, self.half), one);
+            let use_series = x.lt(self.x_series);
+            let need = (has & active).and_not(use_series);
+            let factor = if need.any() {
+                let new2 = fdot(pr, pr);
+                let direct = L::select(new2.gt(zero), (old2 / new2).sqrt(), one);
+                L::select(use_series, series, direct)
+            } else {
+                series
+            };
+            sp = L::select_3(has, lscale(pr, factor), sp);
+        }
+        if self.advance {
+            faxpy(&mut sp, self.dt, vt);
+        }
+        let cap = self.mu * fn_cap;
+        let mut ft = lscale(sp, self.neg_kt);
+        if DAMP {
+            for a in 0..3 {
+                ft[a] = self.gamma_t.fnma(vt[a], ft[a]);
+            }
+        }
+        let f2 = if self.spring_only {
+            self.kt2 * fdot(sp, sp)
+        } else {
+            fdot(ft, ft)
+        };
+        TangentialTrial {
+            ft,
+            spring: sp,
+            f2,
+            cap,
+            sliding: f2.gt(cap * cap) & active,
+        }
+    }
+
+    /// Step 4 of the module doc on the sliding lanes of `t` (a square root and a division, only
+    /// if a lane slides): under the spring-only rule the spring is truncated to the cap and the
+    /// force is the spring's alone; otherwise the force is scaled to the cap and the spring
+    /// reset so that -k_t delta_t - gamma_t v_t equals it. Returns (force on i, spring).
+    #[inline(always)]
+    pub fn cap<const DAMP: bool>(&self, vt: [L; 3], t: TangentialTrial<L>) -> ([L; 3], [L; 3]) {
+        let (mut ft, mut sp, sliding) = (t.ft, t.spring, t.sliding);
+        if sliding.any() {
+            let zero = self.zero;
+            let sc = L::select(t.f2.gt(zero), t.cap / t.f2.sqrt(), zero);
+            if self.spring_only {
+                let spc = lscale(sp, sc);
+                ft = L::select_3(sliding, lscale(spc, self.neg_kt), ft);
+                sp = L::select_3(sliding, spc, sp);
+            } else {
+                let ftc = lscale(ft, sc);
+                if self.reset {
+                    // the spring such that -kt spring - gamma_t vt = ftc
+                    let mut back = ftc;
+                    if DAMP {
+                        faxpy(&mut back, self.gamma_t, vt);
+                    }
+                    sp = L::select_3(sliding, lscale(back, self.neg_inv_kt), sp);
+                }
+                ft = L::select_3(sliding, ftc, ft);
+            }
+        }
+        (ft, sp)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vec3::{axpy, dot};
+    use crate::vec3::{axpy, dot, scale};
 
     fn law(project: bool, spring_only: bool) -> TangentialLaw {
         TangentialLaw::new(2.0 / 7.0, 0.033, 0.3, true, spring_only, project).unwrap()
