@@ -392,6 +392,8 @@ pub fn simd_level() -> u8 {
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::*;
+    use crate::contact::{LawLanes, Trial};
+    use crate::lanes::{F64x4, F64x8, M4, M8};
     use std::arch::x86_64::*;
 
     pub fn available() -> bool {
@@ -609,183 +611,41 @@ mod avx2 {
         }
     }
 
-    /// The head results ([`law_head`]) of a block's staged contacts, slot by slot, between the
-    /// two passes of [`run_block512`]: n, the tangential force before the cap, v_t and the
-    /// spring (three components each), the normal force's magnitude, |f_t|^2 and the cap; and
-    /// the sliding lanes of each group of eight. Left uninitialised (9 KB that the kernel
-    /// zeroed at every call: 0.4 % of a step at N = 500): pass 2 reads only the groups pass 1
-    /// wrote, all eight lanes of each.
+    /// The law's first halves ([`Trial`], [`LawLanes::trial`]) of a block's staged contacts,
+    /// one per group of eight slots, between the two passes of [`run_block512`]. Left
+    /// uninitialised (the kernel would otherwise zero 10 KB at every call): pass 2 reads only
+    /// the groups pass 1 wrote.
     struct Mid {
-        v: std::mem::MaybeUninit<[[f64; SLOTS]; MID_WORDS]>,
-        slide: [u8; SLOTS / 8 + 1],
+        t: [std::mem::MaybeUninit<Trial<F64x8>>; SLOTS / 8 + 1],
     }
-
-    /// Vectors of [`Mid`] per slot.
-    const MID_WORDS: usize = 15;
 
     impl Mid {
         fn new() -> Mid {
             Mid {
-                v: std::mem::MaybeUninit::uninit(),
-                slide: [0; SLOTS / 8 + 1],
+                t: [const { std::mem::MaybeUninit::uninit() }; SLOTS / 8 + 1],
             }
-        }
-
-        /// The first f64 of word `w`.
-        #[inline(always)]
-        fn word(&self, w: usize) -> *const f64 {
-            debug_assert!(w < MID_WORDS);
-            // SAFETY: w < MID_WORDS, inside the array (no read)
-            unsafe { (self.v.as_ptr() as *const f64).add(w * SLOTS) }
-        }
-
-        /// [`Mid::word`], to write.
-        #[inline(always)]
-        fn word_mut(&mut self, w: usize) -> *mut f64 {
-            debug_assert!(w < MID_WORDS);
-            // SAFETY: as `word`
-            unsafe { (self.v.as_mut_ptr() as *mut f64).add(w * SLOTS) }
         }
     }
 
-    /// The head results of one group of eight: n, normal force magnitude, tangential force,
-    /// v_t, spring, |f_t|^2, cap, sliding lanes.
-    type Head512 = (
-        [__m512d; 3],
-        __m512d,
-        [__m512d; 3],
-        [__m512d; 3],
-        [__m512d; 3],
-        __m512d,
-        __m512d,
-        __mmask8,
-    );
-
-    impl Mid {
-        /// Keep the head results of the group at slot `o` (a multiple of 8, o + 8 <= SLOTS).
-        ///
-        /// # Safety
-        /// The CPU must support AVX-512F.
-        #[inline(always)]
-        unsafe fn put(&mut self, o: usize, h: Head512) {
-            debug_assert!(o.is_multiple_of(8) && o + 8 <= SLOTS);
-            let (n, fnm, ft, vt, sp, f2, cap, sliding) = h;
-            let words = [
-                n[0], n[1], n[2], fnm, ft[0], ft[1], ft[2], vt[0], vt[1], vt[2], sp[0], sp[1],
-                sp[2], f2, cap,
-            ];
-            for (w, v) in words.into_iter().enumerate() {
-                // SAFETY: AVX-512F; o + 8 <= SLOTS, w < MID_WORDS
-                unsafe { _mm512_storeu_pd(self.word_mut(w).add(o), v) };
-            }
-            self.slide[o / 8] = sliding;
-        }
-
-        /// The head results kept by [`Mid::put`] for the group at slot `o`.
-        ///
-        /// # Safety
-        /// The CPU must support AVX-512F; [`Mid::put`] has stored the group at `o`.
-        #[inline(always)]
-        unsafe fn get(&self, o: usize) -> Head512 {
-            debug_assert!(o.is_multiple_of(8) && o + 8 <= SLOTS);
-            // SAFETY (both blocks): AVX-512F; o + 8 <= SLOTS. A loop, not a closure: a
-            // closure here would be compiled without the target features
-            let mut v = [unsafe { _mm512_setzero_pd() }; MID_WORDS];
-            for (w, x) in v.iter_mut().enumerate() {
-                *x = unsafe { _mm512_loadu_pd(self.word(w).add(o)) };
-            }
+    /// The law's coefficients in lanes `L` for the loops' inputs, and the Lees-Edwards velocity
+    /// shift (0 under the fault).
+    ///
+    /// # Safety
+    /// As [`Lanes::splat`].
+    #[inline(always)]
+    unsafe fn law_lanes<L: Lanes>(inp: &Inputs) -> (LawLanes<L>, L) {
+        let shear_vel = if inp.le_vel_shift {
+            inp.bx.shear_vel
+        } else {
+            0.0
+        };
+        // SAFETY: the caller's
+        unsafe {
             (
-                [v[0], v[1], v[2]],
-                v[3],
-                [v[4], v[5], v[6]],
-                [v[7], v[8], v[9]],
-                [v[10], v[11], v[12]],
-                v[13],
-                v[14],
-                self.slide[o / 8],
+                inp.law.lanes(inp.dt, inp.advance_history),
+                L::splat(shear_vel),
             )
         }
-    }
-
-    /// The contact law's numbers as both widths of the contact law use them (signs folded in,
-    /// as the scalar law's operations have them), derived once from the kernel's inputs.
-    struct LawScalars {
-        /// Advance the springs (a time step), and project them onto the tangent plane first.
-        advance: bool,
-        project: bool,
-        /// Coulomb cap on the total normal force |f_n| (else on the elastic part).
-        cap_total: bool,
-        /// A sliding spring is reset to the capped force (needs k_t > 0).
-        reset: bool,
-        /// The uniform radius r0, the Lees-Edwards velocity shift, 1, 1/2, 3/8 (the series of
-        /// the spring's rescale), its bound, k_n, -gamma_n, mu, -k_t, -gamma_t, gamma_t, -1/k_t
-        /// and dt, in this order (the blocks broadcast them into vectors).
-        values: [f64; 14],
-    }
-
-    impl LawScalars {
-        fn new(inp: &Inputs) -> LawScalars {
-            let law = inp.law;
-            let tl = &law.tangential;
-            let advance = inp.advance_history;
-            let shear_vel = if inp.le_vel_shift {
-                inp.bx.shear_vel
-            } else {
-                0.0
-            };
-            LawScalars {
-                advance,
-                project: advance && tl.project,
-                cap_total: tl.cap_total,
-                reset: tl.kt > 0.0,
-                values: [
-                    inp.radius.first().copied().unwrap_or(0.0),
-                    shear_vel,
-                    1.0,
-                    0.5,
-                    0.375,
-                    crate::contact::tangential::X_SERIES,
-                    law.kn,
-                    -law.gamma_n,
-                    tl.mu,
-                    -tl.kt,
-                    -tl.gamma_t,
-                    tl.gamma_t,
-                    -1.0 / tl.kt,
-                    inp.dt,
-                ],
-            }
-        }
-    }
-
-    /// Rebind each named f64 as a vector of it, broadcast by `$f` (written out, as `tri!`).
-    macro_rules! splat {
-        ($f:ident; $($x:ident),*) => {
-            $(
-                let $x = $f($x);
-            )*
-        };
-    }
-
-    /// `[e(0), e(1), e(2)]` for an expression `e` of the component `a`, written out (an array
-    /// `map` with a closure of SIMD values is not always inlined, and then costs a call).
-    macro_rules! tri {
-        (|$a:ident| $e:expr) => {
-            [
-                {
-                    let $a = 0;
-                    $e
-                },
-                {
-                    let $a = 1;
-                    $e
-                },
-                {
-                    let $a = 2;
-                    $e
-                },
-            ]
-        };
     }
 
     /// The loops index with 32-bit lanes: 3 times a particle index, and `per_pair` times a pair
@@ -815,24 +675,6 @@ mod avx2 {
                 _mm_prefetch::<_MM_HINT_T0>(wrench.as_ptr().add(j) as *const i8);
             }
         }
-    }
-
-    /// The separation d = x_i - x_j - shift of j's image and its square r^2 (the scalar loop's
-    /// operations, lane-wise: the shift unfused, r^2 fused) from the differences x_i - x_j
-    /// in lanes (`$dp`), for either width: `$add`, `$sub`, `$mul`, `$fma` are its operations.
-    macro_rules! separation {
-        ($add:ident, $sub:ident, $mul:ident, $fma:ident; $dp:ident, $ix:ident,
-         $iy:ident, $iz:ident, $l0:ident, $l1:ident, $l2:ident, $off:ident, $le:expr) => {{
-            let mut sx = $mul($ix, $l0);
-            if $le {
-                sx = $add(sx, $mul($iz, $off));
-            }
-            let d0 = $sub($dp[0], sx);
-            let d1 = $sub($dp[1], $mul($iy, $l1));
-            let d2 = $sub($dp[2], $mul($iz, $l2));
-            let r2 = $fma(d2, d2, $fma(d1, d1, $mul(d0, d0)));
-            (d0, d1, d2, r2)
-        }};
     }
 
     /// x_i - x_j of the eight pairs `p` in lanes, by rows instead of gathers: per pair one
@@ -946,10 +788,15 @@ mod avx2 {
             } else {
                 (_mm256_set1_pd(st.ri[s]), _mm256_set1_pd(st.rj[s]))
             };
-            (
-                _mm256_sub_pd(vi, vj),
-                _mm256_fmadd_pd(rj, wj, _mm256_mul_pd(ri, wi)),
-            )
+            let (vr, w) = contact::relative_velocity(
+                F64x4(vi),
+                F64x4(vj),
+                F64x4(wi),
+                F64x4(wj),
+                F64x4(ri),
+                F64x4(rj),
+            );
+            (vr.0, w.0)
         }
     }
 
@@ -1001,140 +848,6 @@ mod avx2 {
         }
     }
 
-    /// The cross product a x b of two 3-vectors of lanes, `$fms` and `$mul` the width's
-    /// operations (the scalar `vec3::fcross`'s operations, lane-wise).
-    macro_rules! cross3 {
-        ($fms:ident, $mul:ident; $a:ident, $b:ident) => {
-            [
-                $fms($a[1], $b[2], $mul($a[2], $b[1])),
-                $fms($a[2], $b[0], $mul($a[0], $b[2])),
-                $fms($a[0], $b[1], $mul($a[1], $b[0])),
-            ]
-        };
-    }
-
-    /// The start of the contact law: the unit normal n = d / |d| and the overlap
-    /// r_i + r_j - |d| (a square root and a division), for [`law_head`].
-    macro_rules! law_normal {
-        ($add:ident, $sub:ident, $mul:ident, $div:ident, $sqrt:ident; $one:ident, $d0:ident,
-         $d1:ident, $d2:ident, $r2:ident, $ri:ident, $rj:ident) => {{
-            let rsum = $add($ri, $rj);
-            let r = $sqrt($r2);
-            let inv = $div($one, r);
-            let n = [$mul($d0, inv), $mul($d1, inv), $mul($d2, inv)];
-            (n, $sub(rsum, r))
-        }};
-    }
-
-    /// The frictional, damped contact law on one vector of staged contacts up to the Coulomb
-    /// test, written once for both widths: `ops` names the width's operations (closures of
-    /// its function, so that they compile with its instruction set), `consts` the law's flags
-    /// and broadcast constants, `staged` the staged inputs, `state` the velocity, spin and
-    /// spring arrays. Every lane does the scalar law's operations in its order (the same fused
-    /// multiply-adds, `$fma` a b + c, `$fnma` c - a b, `$fms` a b - c; exact negations, IEEE
-    /// square root and division). Evaluates to (n, normal force's magnitude, tangential force
-    /// before the cap, v_t, spring, |f_t|^2, cap, sliding lanes), the inputs of [`law_tail`].
-    macro_rules! law_head {
-        (
-            ops: $add:ident, $sub:ident, $mul:ident, $div:ident, $sqrt:ident, $gt:ident,
-            $lt:ident, $sel:ident, $and:ident, $andnot:ident, $any:ident, $abs:ident,
-            $g3:ident, $fma:ident, $fnma:ident, $fms:ident;
-            consts: $c:ident, $zero:ident, $one:ident, $half:ident, $c375:ident, $xser:ident,
-            $sv:ident, $kn:ident, $neg_gn:ident, $mu:ident, $neg_kt:ident, $neg_gt:ident,
-            $gtv:ident, $neg_inv_kt:ident, $dtv:ident;
-            staged: $iz:ident, $ri:ident, $rj:ident, $touch:ident, $k5:ident;
-            state: $shear:ident, $le:expr;
-            normal: $normal:expr;
-            rel: $rel:expr
-        ) => {{
-            let dot = |a: &[_; 3], b: &[_; 3]| $fma(a[2], b[2], $fma(a[1], b[1], $mul(a[0], b[0])));
-            let (n, overlap) = $normal;
-            let (mut vr, w) = $rel;
-            if $le {
-                vr[0] = $fnma($iz, $sv, vr[0]);
-            }
-            let vn = dot(&vr, &n);
-            let wxn = cross3!($fms, $mul; w, n);
-            let vt = tri!(|a| $sub($fnma(vn, n[a], vr[a]), wxn[a]));
-            // normal force: spring plus dashpot
-            let fel = $mul($kn, overlap);
-            let fnm = $fma($neg_gn, vn, fel);
-            let cap_n = if $c.cap_total { $abs(fnm) } else { fel };
-            // tangential spring, gathered from the pairs (word 5 k + 2 + c)
-            let mut sp = $g3($shear, $k5);
-            if $c.project {
-                let old2 = dot(&sp, &sp);
-                let has = $gt(old2, $zero);
-                let inv_old2 = $div($one, old2);
-                let sn = dot(&sp, &n);
-                let pr = tri!(|a| $fnma(sn, n[a], sp[a]));
-                let x = $mul($mul(sn, sn), inv_old2);
-                let series = $fma(x, $fma($c375, x, $half), $one);
-                let use_series = $lt(x, $xser);
-                // the direct form (a division and a square root) only if a touching lane with
-                // a spring needs it: rare (the normal turns far less than 1e-3 rad per step)
-                let need = $andnot(use_series, $and(has, $touch));
-                let factor = if $any(need) {
-                    let new2 = dot(&pr, &pr);
-                    let direct = $sqrt($div(old2, new2));
-                    let direct = $sel($gt(new2, $zero), $one, direct);
-                    $sel(use_series, direct, series)
-                } else {
-                    series
-                };
-                for a in 0..3 {
-                    sp[a] = $sel(has, sp[a], $mul(pr[a], factor));
-                }
-            }
-            if $c.advance {
-                for a in 0..3 {
-                    sp[a] = $fma($dtv, vt[a], sp[a]);
-                }
-            }
-            let cap = $mul($mu, cap_n);
-            let ft = tri!(|a| $fma($neg_gt, vt[a], $mul(sp[a], $neg_kt)));
-            let f2 = dot(&ft, &ft);
-            let sliding = $and($gt(f2, $mul(cap, cap)), $touch);
-            (n, fnm, ft, vt, sp, f2, cap, sliding)
-        }};
-    }
-
-    /// The end of the contact law ([`law_head`] computes its inputs): on the sliding lanes
-    /// the Coulomb cap (a square root and a division, only if a lane slides) and with it the
-    /// spring's reset, then the total force f_n n + f_t (fused) and the torques. Evaluates to
-    /// (f, r_i t, r_j t, spring), t = n x f_t.
-    macro_rules! law_tail {
-        (
-            ops: $mul:ident, $div:ident, $sqrt:ident, $gt:ident, $sel:ident, $any:ident,
-            $fma:ident, $fms:ident;
-            consts: $c:ident, $zero:ident, $gtv:ident, $neg_inv_kt:ident;
-            head: $n:ident, $fnm:ident, $ft:ident, $vt:ident, $sp:ident, $f2:ident,
-            $cap:ident, $sliding:ident, $ri:ident, $rj:ident
-        ) => {{
-            let (n, fnm, vt, f2, cap, sliding) = ($n, $fnm, $vt, $f2, $cap, $sliding);
-            let (mut ft, mut sp) = ($ft, $sp);
-            if $any(sliding) {
-                let sc = $div(cap, $sqrt(f2));
-                let sc = $sel($gt(f2, $zero), $zero, sc);
-                let ftc = tri!(|a| $mul(ft[a], sc));
-                if $c.reset {
-                    for a in 0..3 {
-                        let back = $mul($fma($gtv, vt[a], ftc[a]), $neg_inv_kt);
-                        sp[a] = $sel(sliding, sp[a], back);
-                    }
-                }
-                for a in 0..3 {
-                    ft[a] = $sel(sliding, ft[a], ftc[a]);
-                }
-            }
-            let fv = tri!(|a| $fma(fnm, n[a], ft[a]));
-            let t = cross3!($fms, $mul; n, ft);
-            let ti = tri!(|a| $mul($ri, t[a]));
-            let tj = tri!(|a| $mul($rj, t[a]));
-            (fv, ti, tj, sp)
-        }};
-    }
-
     /// Write `valid` lanes of a law's results back in lane (= pair) order, `W` lanes a law
     /// (four: AVX2, eight: AVX-512), from the results as (x, y, z, 0) rows ([`rows256`],
     /// [`rows512`]; force, torque on i, torque on j, spring): the spring of
@@ -1150,7 +863,7 @@ mod avx2 {
     /// entry (2200 steps/s instead of 8500 at N = 2000).
     ///
     /// With OBS the record also gets the staged separation of slot `o + l` and `overlap[l]`
-    /// (r_i + r_j - sqrt(r^2) of the staged slots, by `law_normal!`'s operations, lane-wise;
+    /// (r_i + r_j - sqrt(r^2) of the staged slots, by [`contact::normal_and_overlap`], lane-wise;
     /// recomputed at observation steps rather than carried through every step's passes), so
     /// the observer reads no positions.
     ///
@@ -1252,68 +965,50 @@ mod avx2 {
         obs: &mut [PairObs],
         wrench: &mut [Wrench],
     ) -> usize {
-        let c = LawScalars::new(inp);
+        // SAFETY: AVX2 and FMA, this function's target
+        let (law, sv) = unsafe { law_lanes::<F64x4>(inp) };
         let vel = inp.vel.as_ptr() as *const f64;
         let omg = inp.omega.as_ptr() as *const f64;
-        let [r0, sv, one, half, c375, xser, kn, neg_gn, mu, neg_kt, neg_gt, gt, neg_inv_kt, dtv] =
-            c.values;
-        splat!(_mm256_set1_pd; r0, sv, one, half, c375, xser, kn, neg_gn, mu, neg_kt, neg_gt, gt, neg_inv_kt, dtv);
-        let (zero, sign) = (_mm256_setzero_pd(), _mm256_set1_pd(-0.0));
-        let (add, sub, mul, div) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_div_pd);
-        let (fma, fnma, fms) = (_mm256_fmadd_pd, _mm256_fnmadd_pd, _mm256_fmsub_pd);
-        let sqrt = |a| _mm256_sqrt_pd(a);
-        let gtm = |a, b| _mm256_cmp_pd::<_CMP_GT_OQ>(a, b);
-        let ltm = |a, b| _mm256_cmp_pd::<_CMP_LT_OQ>(a, b);
-        // b where m is set, else a
-        let sel = |m, a, b| _mm256_blendv_pd(a, b, m);
-        let (and, andnot) = (_mm256_and_pd, _mm256_andnot_pd);
-        let any = |m| _mm256_movemask_pd(m) != 0;
-        let abs = |a| _mm256_andnot_pd(sign, a);
-        let g3 = |base: *const f64, idx: __m128i| unsafe { gather3(base, idx) };
+        let r0 = _mm256_set1_pd(inp.radius.first().copied().unwrap_or(0.0));
         let shear = unsafe { (pairs.as_ptr() as *const f64).add(SHEAR_WORD) };
         let mut o = 0;
         while o < cnt && (o + 4 <= cnt || last) {
             let valid = (cnt - o).min(4);
-            let touch = _mm256_castsi256_pd(_mm256_cmpgt_epi64(
+            let touch = M4(_mm256_castsi256_pd(_mm256_cmpgt_epi64(
                 _mm256_set1_epi64x(valid as i64),
                 _mm256_set_epi64x(3, 2, 1, 0),
-            ));
+            )));
             let kv = unsafe { _mm_loadu_si128(st.k.as_ptr().add(o) as *const __m128i) };
             let k5 = _mm_add_epi32(kv, _mm_slli_epi32::<2>(kv));
-            let ld = |a: &[f64; SLOTS]| unsafe { _mm256_loadu_pd(a.as_ptr().add(o)) };
-            let (d0, d1, d2, r2, iz) = (ld(&st.d0), ld(&st.d1), ld(&st.d2), ld(&st.r2), ld(&st.iz));
+            let ld = |a: &[f64; SLOTS]| F64x4(unsafe { _mm256_loadu_pd(a.as_ptr().add(o)) });
+            let (d, r2, iz) = ([ld(&st.d0), ld(&st.d1), ld(&st.d2)], ld(&st.r2), ld(&st.iz));
             let (ri, rj) = if UNI {
-                (r0, r0)
+                (F64x4(r0), F64x4(r0))
             } else {
                 (ld(&st.ri), ld(&st.rj))
             };
             // the whole law in one pass (four lanes leave room for its chains)
-            let (n, fnm, ft, vt, sp, f2, cap, sliding) = law_head!(
-                ops: add, sub, mul, div, sqrt, gtm, ltm, sel, and, andnot, any, abs, g3, fma, fnma,
-                fms;
-                consts: c, zero, one, half, c375, xser, sv, kn, neg_gn, mu, neg_kt, neg_gt, gt,
-                neg_inv_kt, dtv;
-                staged: iz, ri, rj, touch, k5;
-                state: shear, LE;
-                normal: law_normal!(add, sub, mul, div, sqrt; one, d0, d1, d2, r2, ri, rj);
-                // SAFETY: AVX2; the staged slots hold valid particle indices
-                rel: unsafe { rel_rows256::<UNI>(vel, omg, st, o, r0) }
-            );
-            let (fv, ti, tj, sp) = law_tail!(
-                ops: mul, div, sqrt, gtm, sel, any, fma, fms;
-                consts: c, zero, gt, neg_inv_kt;
-                head: n, fnm, ft, vt, sp, f2, cap, sliding, ri, rj
-            );
-            let slide = _mm256_movemask_pd(sliding) as u32;
-            let mut overlap = [0.0; 8];
+            let (n, overlap) = contact::normal_and_overlap(law.one, d, r2, ri, rj);
+            // SAFETY: AVX2; the staged slots hold valid particle indices and pairs
+            let (vr, w) = unsafe { rel_rows256::<UNI>(vel, omg, st, o, r0) };
+            let mut vr = F64x4::wrap3(vr);
+            if LE {
+                vr = image_velocity(vr, iz, sv);
+            }
+            let sp = F64x4::wrap3(unsafe { gather3(shear, k5) });
+            let t = law.trial::<true, true>(n, overlap, vr, F64x4::wrap3(w), sp, touch);
+            let pf = law.finish::<true, true>(t, ri, rj);
+            let slide = pf.sliding.bits();
+            let mut overlap8 = [0.0; 8];
             if OBS {
                 // SAFETY: AVX2, eight slots
-                unsafe { _mm256_storeu_pd(overlap.as_mut_ptr(), sub(add(ri, rj), sqrt(r2))) };
+                unsafe { _mm256_storeu_pd(overlap8.as_mut_ptr(), overlap.0) };
             }
             // SAFETY: AVX2; the staged pairs are valid pairs, their i and j valid slots
             unsafe {
-                let rows = [rows256(&fv), rows256(&ti), rows256(&tj), rows256(&sp)];
-                write_rows::<4, OBS>(valid, st, o, &overlap, &rows, slide, pairs, obs, wrench)
+                let r = |v| rows256(&F64x4::raw3(v));
+                let rows = [r(pf.f), r(pf.ti), r(pf.tj), r(pf.spring)];
+                write_rows::<4, OBS>(valid, st, o, &overlap8, &rows, slide, pairs, obs, wrench)
             };
             o += valid;
         }
@@ -1403,12 +1098,16 @@ mod avx2 {
             let (ix, iy, iz) = (img(sel_x), img(sel_y), img(sel_z));
             // bit 0 of each word's top byte (touch) to the sign bit
             let was = _mm_movemask_ps(_mm_castsi128_ps(_mm_slli_epi32::<7>(words)));
-            let (add, sub, mul, fma) =
-                (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_fmadd_pd);
             // SAFETY: AVX2; the pairs' particles are slots of `pos` (the caller's contract)
             let dp = unsafe { sep_rows256(pos, &pairs[k..k + 4]) };
-            let (d0, d1, d2, r2) =
-                separation!(add, sub, mul, fma; dp, ix, iy, iz, l0, l1, l2, off, LE);
+            let w = F64x4;
+            let (d, r2) = separation::<F64x4, LE>(
+                F64x4::wrap3(dp),
+                [w(ix), w(iy), w(iz)],
+                [w(l0), w(l1), w(l2)],
+                w(off),
+            );
+            let ([d0, d1, d2], r2) = (F64x4::raw3(d), r2.0);
             let (ri, rj) = if UNI {
                 (r0, r0)
             } else {
@@ -1476,10 +1175,10 @@ mod avx2 {
 
     /// [`run_block`] eight contacts at a time in 512-bit vectors (masks instead of blends):
     /// the same law in every lane, accumulated in staged order, so the same bits. In two
-    /// passes over the block's groups of eight: the law's head ([`law_head`]) of every group
-    /// into [`Mid`], then its tail ([`law_tail`]) and the write-back. The law is one long
-    /// dependency chain (square root, division, then the spring, then the cap's square root
-    /// and division); in one pass the out-of-order window holds little more than one group's
+    /// passes over the block's groups of eight: the law's first half ([`LawLanes::trial`]) of
+    /// every group into [`Mid`], then its second half ([`LawLanes::finish`]) and the
+    /// write-back. The law is one long dependency chain (square root, division, then the
+    /// spring, then the cap's square root and division); in one pass the out-of-order window holds little more than one group's
     /// chain, and waiting for the cap stalled it (the two instructions after it took 12 % of
     /// the loop's samples). Split, each pass's chains are shorter and the next group's
     /// overlap them: 1.04-1.07 times the speed at N = 2000 (`par.sh`; a third pass, for the
@@ -1499,92 +1198,72 @@ mod avx2 {
         obs: &mut [PairObs],
         wrench: &mut [Wrench],
     ) -> usize {
-        let c = LawScalars::new(inp);
+        // SAFETY: AVX-512F, this function's target
+        let (law, sv) = unsafe { law_lanes::<F64x8>(inp) };
         let vel = inp.vel.as_ptr() as *const f64;
         let omg = inp.omega.as_ptr() as *const f64;
-        let [r0, sv, one, half, c375, xser, kn, neg_gn, mu, neg_kt, neg_gt, gt, neg_inv_kt, dtv] =
-            c.values;
-        splat!(_mm512_set1_pd; r0, sv, one, half, c375, xser, kn, neg_gn, mu, neg_kt, neg_gt, gt, neg_inv_kt, dtv);
-        let (zero, sign) = (
-            _mm512_setzero_pd(),
-            _mm512_castpd_si512(_mm512_set1_pd(-0.0)),
-        );
-        let (add, sub, mul, div) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd, _mm512_div_pd);
-        let (fma, fnma, fms) = (_mm512_fmadd_pd, _mm512_fnmadd_pd, _mm512_fmsub_pd);
-        let sqrt = |a| _mm512_sqrt_pd(a);
-        let gtm = |a, b| _mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, b);
-        let ltm = |a, b| _mm512_cmp_pd_mask::<_CMP_LT_OQ>(a, b);
-        // b where m is set, else a
-        let sel = |m, a, b| _mm512_mask_blend_pd(m, a, b);
-        let and = |m: __mmask8, n: __mmask8| m & n;
-        let andnot = |m: __mmask8, n: __mmask8| !m & n;
-        let any = |m: __mmask8| m != 0;
-        let abs = |a| _mm512_castsi512_pd(_mm512_andnot_si512(sign, _mm512_castpd_si512(a)));
-        let g3 = |base: *const f64, idx: __m256i| unsafe { gather3_512(base, idx) };
+        let r0 = _mm512_set1_pd(inp.radius.first().copied().unwrap_or(0.0));
         let shear = unsafe { (pairs.as_ptr() as *const f64).add(SHEAR_WORD) };
-        // pass 1: the head of the law on every group, results to `mid`
+        let ld = |a: &[f64; SLOTS], o: usize| F64x8(unsafe { _mm512_loadu_pd(a.as_ptr().add(o)) });
+        let radii = |o| {
+            if UNI {
+                (F64x8(r0), F64x8(r0))
+            } else {
+                (ld(&st.ri, o), ld(&st.rj, o))
+            }
+        };
+        // pass 1: the law's first half on every group, kept in `mid`
         let mut o = 0;
         while o < cnt && (o + 8 <= cnt || last) {
             let valid = (cnt - o).min(8);
-            let touch: __mmask8 = ((1u32 << valid) - 1) as __mmask8;
+            let touch = M8(((1u32 << valid) - 1) as __mmask8);
             let kv = unsafe { _mm256_loadu_si256(st.k.as_ptr().add(o) as *const __m256i) };
             let k5 = _mm256_add_epi32(kv, _mm256_slli_epi32::<2>(kv));
-            let ld = |a: &[f64; SLOTS]| unsafe { _mm512_loadu_pd(a.as_ptr().add(o)) };
-            let (d0, d1, d2, r2, iz) = (ld(&st.d0), ld(&st.d1), ld(&st.d2), ld(&st.r2), ld(&st.iz));
-            let (ri, rj) = if UNI {
-                (r0, r0)
-            } else {
-                (ld(&st.ri), ld(&st.rj))
-            };
-            let (n, fnm, ft, vt, sp, f2, cap, sliding) = law_head!(
-                ops: add, sub, mul, div, sqrt, gtm, ltm, sel, and, andnot, any, abs, g3, fma, fnma,
-                fms;
-                consts: c, zero, one, half, c375, xser, sv, kn, neg_gn, mu, neg_kt, neg_gt, gt,
-                neg_inv_kt, dtv;
-                staged: iz, ri, rj, touch, k5;
-                state: shear, LE;
-                normal: law_normal!(add, sub, mul, div, sqrt; one, d0, d1, d2, r2, ri, rj);
-                // SAFETY: AVX-512F; the staged slots hold valid particle indices
-                rel: unsafe { rel_rows::<UNI>(vel, omg, st, o, r0) }
+            let (d, r2, iz) = (
+                [ld(&st.d0, o), ld(&st.d1, o), ld(&st.d2, o)],
+                ld(&st.r2, o),
+                ld(&st.iz, o),
             );
-            // SAFETY: AVX-512F; o + 8 <= SLOTS (as the stage's loads)
-            unsafe { mid.put(o, (n, fnm, ft, vt, sp, f2, cap, sliding)) };
+            let (ri, rj) = radii(o);
+            let (n, overlap) = contact::normal_and_overlap(law.one, d, r2, ri, rj);
+            // SAFETY: AVX-512F and VL; the staged slots hold valid particle indices and pairs
+            let (vr, w) = unsafe { rel_rows::<UNI>(vel, omg, st, o, r0) };
+            let mut vr = F64x8::wrap3(vr);
+            if LE {
+                vr = image_velocity(vr, iz, sv);
+            }
+            let sp = F64x8::wrap3(unsafe { gather3_512(shear, k5) });
+            mid.t[o / 8].write(law.trial::<true, true>(n, overlap, vr, F64x8::wrap3(w), sp, touch));
             o += valid;
         }
         let end = o;
-        // pass 2: the tail on every group, in staged order, and the write-back
+        // pass 2: the second half on every group, in staged order, and the write-back
         let mut o = 0;
         while o < end {
             let valid = (end - o).min(8);
-            let ld = |a: &[f64; SLOTS]| unsafe { _mm512_loadu_pd(a.as_ptr().add(o)) };
-            // SAFETY: AVX-512F; a group pass 1 kept
-            let (n, fnm, ft, vt, sp, f2, cap, sliding) = unsafe { mid.get(o) };
-            let (ri, rj) = if UNI {
-                (r0, r0)
-            } else {
-                (ld(&st.ri), ld(&st.rj))
-            };
-            let (fv, ti, tj, sp) = law_tail!(
-                ops: mul, div, sqrt, gtm, sel, any, fma, fms;
-                consts: c, zero, gt, neg_inv_kt;
-                head: n, fnm, ft, vt, sp, f2, cap, sliding, ri, rj
-            );
-            let mut overlap = [0.0; 8];
+            // SAFETY: a group pass 1 wrote
+            let t = unsafe { mid.t[o / 8].assume_init_read() };
+            let (ri, rj) = radii(o);
+            let pf = law.finish::<true, true>(t, ri, rj);
+            let mut overlap8 = [0.0; 8];
             if OBS {
-                let r2 = ld(&st.r2);
+                // the first pass's overlap, by the same operations (its normal is not used)
+                let zero = [law.zero; 3];
+                let (_, ov) = contact::normal_and_overlap(law.one, zero, ld(&st.r2, o), ri, rj);
                 // SAFETY: AVX-512F, eight slots
-                unsafe { _mm512_storeu_pd(overlap.as_mut_ptr(), sub(add(ri, rj), sqrt(r2))) };
+                unsafe { _mm512_storeu_pd(overlap8.as_mut_ptr(), ov.0) };
             }
             // SAFETY: AVX-512F; the staged pairs are valid pairs, their i and j valid slots
             unsafe {
-                let rows = [rows512(&fv), rows512(&ti), rows512(&tj), rows512(&sp)];
+                let r = |v| rows512(&F64x8::raw3(v));
+                let rows = [r(pf.f), r(pf.ti), r(pf.tj), r(pf.spring)];
                 write_rows::<8, OBS>(
                     valid,
                     st,
                     o,
-                    &overlap,
+                    &overlap8,
                     &rows,
-                    u32::from(sliding),
+                    pf.sliding.bits(),
                     pairs,
                     obs,
                     wrench,
@@ -1732,13 +1411,17 @@ mod avx2 {
             let iz = _mm512_cvtepi32_pd(_mm256_srai_epi32::<24>(_mm256_slli_epi32::<8>(words)));
             // bit 0 of each word's top byte (touch) to the sign bit
             let was = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_slli_epi32::<7>(words)));
-            let (add, sub, mul, fma) =
-                (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd, _mm512_fmadd_pd);
             // SAFETY: AVX-512F and VL; the pairs' particles are slots of `pos` (checked by
             // the caller's contract, as for the gathers of the AVX2 test)
             let dp = unsafe { sep_rows(pos, group) };
-            let (d0, d1, d2, r2) =
-                separation!(add, sub, mul, fma; dp, ix, iy, iz, l0, l1, l2, off, LE);
+            let w = F64x8;
+            let (d, r2) = separation::<F64x8, LE>(
+                F64x8::wrap3(dp),
+                [w(ix), w(iy), w(iz)],
+                [w(l0), w(l1), w(l2)],
+                w(off),
+            );
+            let ([d0, d1, d2], r2) = (F64x8::raw3(d), r2.0);
             let (ri, rj) = if UNI {
                 (r0, r0)
             } else {

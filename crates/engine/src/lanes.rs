@@ -153,6 +153,25 @@ mod x86 {
     #[repr(transparent)]
     pub struct M8(pub __mmask8);
 
+    macro_rules! arrays {
+        ($t:ident, $raw:ty) => {
+            impl $t {
+                /// Three raw vectors (the components of a 3-vector) as lanes.
+                #[inline(always)]
+                pub fn wrap3(v: [$raw; 3]) -> [$t; 3] {
+                    [$t(v[0]), $t(v[1]), $t(v[2])]
+                }
+                /// A 3-vector of lanes as three raw vectors.
+                #[inline(always)]
+                pub fn raw3(v: [$t; 3]) -> [$raw; 3] {
+                    [v[0].0, v[1].0, v[2].0]
+                }
+            }
+        };
+    }
+    arrays!(F64x4, __m256d);
+    arrays!(F64x8, __m512d);
+
     impl M4 {
         /// Bit l set for each set lane l.
         #[inline(always)]
