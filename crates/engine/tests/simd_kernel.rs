@@ -1,19 +1,30 @@
-//! The SIMD pair loops (`force::run_kernel_with(1, ..)`: AVX2, contact test on four pairs;
-//! `run_kernel_with(2, ..)`: AVX-512 test on eight and the contact law eight wide; issue #6)
-//! give the same bits as the scalar loop: forces, torques, springs, contact flags and
-//! observation records, with and without Lees-Edwards images, observation and spring advance,
-//! both Coulomb-cap conventions and the no-projection fault, for equal radii (the
-//! uniform-radius instances) and for unequal ones, on a compressed sheared state with many
-//! contacts, sliding ones among them; at 700 particles and at 4800 (where the loops prefetch
-//! the j side of the pairs ahead). On a CPU without AVX2 (or AVX-512) the call runs the next
-//! lower level (the test then checks nothing new for it, and says so).
+//! Every pair loop runs the one contact law of `contact/` (generic over `lanes::Lanes`), so
+//! these tests check two things apart:
+//! * the law in every lane width: on random contacts its f64, four-lane (AVX2) and eight-lane
+//!   (AVX-512) instances give the same bits (`law_lanes_match_scalar_bits_on_random_contacts`);
+//! * the loops' work around it, packing (the contact test, staging of touching pairs, the
+//!   AVX-512 compress), gathers, transposes and the write-back in pair order: the SIMD pair
+//!   loops (`force::run_kernel_with(1, ..)`: AVX2, four lanes; `run_kernel_with(2, ..)`:
+//!   AVX-512, eight) give the scalar loop's bits: forces, torques, springs, contact flags and
+//!   observation records, with and without Lees-Edwards images, observation and spring
+//!   advance, both Coulomb-cap conventions and the no-projection fault, for equal radii (the
+//!   uniform-radius instances) and for unequal ones, on a compressed sheared state with many
+//!   contacts, sliding ones among them; at 700 particles and at 4800 (where the loops prefetch
+//!   the j side of the pairs ahead), and on short pair lists (partly filled groups).
+//!
+//! On a CPU without AVX2 (or AVX-512) the call runs the next lower level (the test then checks
+//! nothing new for it, and says so).
 
-use granshear_engine::contact::ContactLaw;
+use granshear_engine::contact::{
+    normal_and_overlap, ContactLaw, LawLanes, PairForce, TangentialLaw,
+};
 use granshear_engine::force::{run_kernel_with, Inputs, KernelSpec, PairObs};
+use granshear_engine::lanes::Lanes;
 use granshear_engine::neighbor::Pair;
 use granshear_engine::prepare::{random_gas, sim_from_specimen};
 use granshear_engine::sim::Sim;
 use granshear_engine::state::Wrench;
+use granshear_engine::vec3::fdot;
 use granshear_engine::vec3::V4;
 use granshear_scene::Scene;
 
@@ -336,4 +347,256 @@ fn portable_scalar_loop_matches_the_fma_loops() {
     check!(true, false, true);
     check!(false, true, true);
     check!(false, false, false);
+}
+
+/// Random contacts, component by component (slot k of every array is contact k).
+struct Contacts {
+    d: [Vec<f64>; 3],
+    ri: Vec<f64>,
+    rj: Vec<f64>,
+    vr: [Vec<f64>; 3],
+    w: [Vec<f64>; 3],
+    spring: [Vec<f64>; 3],
+}
+
+/// The law's results for the contacts of [`Contacts`], as bits.
+#[derive(Debug, PartialEq)]
+struct LawOut {
+    f: Vec<[u64; 3]>,
+    ti: Vec<[u64; 3]>,
+    tj: Vec<[u64; 3]>,
+    spring: Vec<[u64; 3]>,
+    sliding: Vec<bool>,
+}
+
+/// `count` contacts with separations of 0.9-1.0 (radii 0.45-0.55 each, so most overlap),
+/// velocities and spins of either sign, and springs: none (every fifth), in the tangent plane
+/// with a tiny normal part (the projection's series), or turned well out of it (its direct
+/// rescale), of lengths that slide under the Coulomb cap for some and not for others.
+fn random_contacts(count: usize, seed: u64) -> Contacts {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut c = Contacts {
+        d: Default::default(),
+        ri: vec![],
+        rj: vec![],
+        vr: Default::default(),
+        w: Default::default(),
+        spring: Default::default(),
+    };
+    for k in 0..count {
+        let mut u: [f64; 3] = std::array::from_fn(|_| rng.gen_range(-1.0..1.0));
+        let norm = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt().max(1e-3);
+        u = u.map(|x| x / norm);
+        let r = rng.gen_range(0.9..1.0);
+        // a tangent direction: u x e (e the axis least along u)
+        let e = if u[0].abs() < 0.5 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        let t = [
+            u[1] * e[2] - u[2] * e[1],
+            u[2] * e[0] - u[0] * e[2],
+            u[0] * e[1] - u[1] * e[0],
+        ];
+        let len = rng.gen_range(0.0..0.08);
+        let off = if k % 3 == 0 { 0.3 } else { 1e-5 };
+        for a in 0..3 {
+            c.d[a].push(r * u[a]);
+            c.vr[a].push(rng.gen_range(-0.05..0.05));
+            c.w[a].push(rng.gen_range(-0.05..0.05));
+            let s = if k % 5 == 0 {
+                0.0
+            } else {
+                len * (t[a] + off * u[a])
+            };
+            c.spring[a].push(s);
+        }
+        c.ri.push(rng.gen_range(0.45..0.55));
+        c.rj.push(rng.gen_range(0.45..0.55));
+    }
+    c
+}
+
+/// The composed law (`contact::normal_and_overlap`, `LawLanes::trial`, `LawLanes::finish`) on
+/// the contacts from slot `k` in lanes `L`, `ld` the width's load of lanes from a slice.
+#[inline(always)]
+fn law_at<L: Lanes, const FRIC: bool, const DAMP: bool>(
+    law: &LawLanes<L>,
+    ld: impl Fn(&[f64]) -> L,
+    active: L::Mask,
+    c: &Contacts,
+    k: usize,
+) -> PairForce<L> {
+    let v3 = |a: &[Vec<f64>; 3]| [ld(&a[0][k..]), ld(&a[1][k..]), ld(&a[2][k..])];
+    let (d, ri, rj) = (v3(&c.d), ld(&c.ri[k..]), ld(&c.rj[k..]));
+    let (n, overlap) = normal_and_overlap(law.one, d, fdot(d, d), ri, rj);
+    let t = law.trial::<FRIC, DAMP>(n, overlap, v3(&c.vr), v3(&c.w), v3(&c.spring), active);
+    law.finish::<FRIC, DAMP>(t, ri, rj)
+}
+
+impl LawOut {
+    fn new() -> LawOut {
+        LawOut {
+            f: vec![],
+            ti: vec![],
+            tj: vec![],
+            spring: vec![],
+            sliding: vec![],
+        }
+    }
+
+    /// Append `lanes` contacts' results, `get(v, l)` lane l of a vector of lanes.
+    fn push<L: Lanes>(
+        &mut self,
+        pf: &PairForce<L>,
+        lanes: usize,
+        get: impl Fn(L, usize) -> f64,
+        slide: u32,
+    ) {
+        for l in 0..lanes {
+            let b = |v: &[L; 3]| std::array::from_fn(|a| get(v[a], l).to_bits());
+            self.f.push(b(&pf.f));
+            self.ti.push(b(&pf.ti));
+            self.tj.push(b(&pf.tj));
+            self.spring.push(b(&pf.spring));
+            self.sliding.push(slide & (1 << l) != 0);
+        }
+    }
+}
+
+fn law_scalar<const FRIC: bool, const DAMP: bool>(
+    law: &ContactLaw,
+    c: &Contacts,
+    adv: bool,
+) -> LawOut {
+    let lw = law.scalar(0.01, adv);
+    let mut out = LawOut::new();
+    for k in 0..c.ri.len() {
+        let pf = law_at::<f64, FRIC, DAMP>(&lw, |s| s[0], true, c, k);
+        out.push(&pf, 1, |v, _| v, pf.sliding as u32);
+    }
+    out
+}
+
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn law_avx2<const FRIC: bool, const DAMP: bool>(
+    law: &ContactLaw,
+    c: &Contacts,
+    adv: bool,
+) -> LawOut {
+    use granshear_engine::lanes::{F64x4, M4};
+    use std::arch::x86_64::*;
+    let lw = unsafe { law.lanes::<F64x4>(0.01, adv) };
+    let all = M4(_mm256_castsi256_pd(_mm256_set1_epi64x(-1)));
+    let ld = |s: &[f64]| F64x4(unsafe { _mm256_loadu_pd(s.as_ptr()) });
+    let get = |v: F64x4, l: usize| {
+        let mut a = [0.0; 4];
+        unsafe { _mm256_storeu_pd(a.as_mut_ptr(), v.0) };
+        a[l]
+    };
+    let mut out = LawOut::new();
+    for k in (0..c.ri.len()).step_by(4) {
+        let pf = law_at::<F64x4, FRIC, DAMP>(&lw, ld, all, c, k);
+        out.push(&pf, 4, get, pf.sliding.bits());
+    }
+    out
+}
+
+/// # Safety
+/// The CPU must support AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,avx512f")]
+unsafe fn law_avx512<const FRIC: bool, const DAMP: bool>(
+    law: &ContactLaw,
+    c: &Contacts,
+    adv: bool,
+) -> LawOut {
+    use granshear_engine::lanes::{F64x8, M8};
+    use std::arch::x86_64::*;
+    let lw = unsafe { law.lanes::<F64x8>(0.01, adv) };
+    let ld = |s: &[f64]| F64x8(unsafe { _mm512_loadu_pd(s.as_ptr()) });
+    let get = |v: F64x8, l: usize| {
+        let mut a = [0.0; 8];
+        unsafe { _mm512_storeu_pd(a.as_mut_ptr(), v.0) };
+        a[l]
+    };
+    let mut out = LawOut::new();
+    for k in (0..c.ri.len()).step_by(8) {
+        let pf = law_at::<F64x8, FRIC, DAMP>(&lw, ld, M8(0xff), c, k);
+        out.push(&pf, 8, get, pf.sliding.bits());
+    }
+    out
+}
+
+/// The law itself, apart from the loops' packing: on random contacts the f64, four-lane and
+/// eight-lane instances of the one generic definition give the same bits (force, torques,
+/// spring, sliding), for both Coulomb-cap conventions, both sliding rules, with and without
+/// the projection and the spring's advance, with and without friction and dashpots. Where
+/// the CPU lacks AVX2 or AVX-512F that width is skipped (and said).
+#[test]
+fn law_lanes_match_scalar_bits_on_random_contacts() {
+    let c = random_contacts(4096, 5);
+    let mut slid = 0;
+    for cap_total in [true, false] {
+        for spring_only in [false, true] {
+            for project in [true, false] {
+                for adv in [true, false] {
+                    let law = ContactLaw {
+                        kn: 1.0,
+                        gamma_n: 0.4,
+                        tangential: TangentialLaw::new(
+                            2.0 / 7.0,
+                            0.15,
+                            0.3,
+                            cap_total,
+                            spring_only,
+                            project,
+                        )
+                        .unwrap(),
+                    };
+                    let what = format!("cap_total {cap_total} spring_only {spring_only} project {project} advance {adv}");
+                    macro_rules! widths {
+                        ($f:expr, $d:expr) => {{
+                            let a = law_scalar::<$f, $d>(&law, &c, adv);
+                            #[cfg(target_arch = "x86_64")]
+                            {
+                                if std::arch::is_x86_feature_detected!("avx2")
+                                    && std::arch::is_x86_feature_detected!("fma")
+                                {
+                                    // SAFETY: the CPU has AVX2 and FMA
+                                    let b = unsafe { law_avx2::<$f, $d>(&law, &c, adv) };
+                                    assert!(a == b, "AVX2 lanes, fric {} damp {}, {what}", $f, $d);
+                                } else {
+                                    eprintln!("no AVX2: four lanes not checked");
+                                }
+                                if std::arch::is_x86_feature_detected!("avx512f") {
+                                    // SAFETY: the CPU has AVX-512F (and AVX2, FMA)
+                                    let b = unsafe { law_avx512::<$f, $d>(&law, &c, adv) };
+                                    assert!(
+                                        a == b,
+                                        "AVX-512 lanes, fric {} damp {}, {what}",
+                                        $f,
+                                        $d
+                                    );
+                                } else {
+                                    eprintln!("no AVX-512F: eight lanes not checked");
+                                }
+                            }
+                            a
+                        }};
+                    }
+                    let a = widths!(true, true);
+                    slid += a.sliding.iter().filter(|&&s| s).count();
+                    widths!(true, false);
+                    widths!(false, true);
+                }
+            }
+        }
+    }
+    assert!(slid > 10_000, "too few sliding contacts: {slid}");
 }

@@ -1,17 +1,30 @@
 //! The contact law, composed from its parts: [`normal`] (linear spring), [`damping`] (absolute
 //! dashpots), [`tangential`] (spring with history, tangent-plane rotation, Coulomb cap). This is
-//! the only place the pair force is written; the neighbour loop in `force.rs` only supplies the
-//! geometry (overlap, unit normal, relative velocities) and accumulates the result.
+//! the only place the pair force is written: every pair loop in `force.rs` (scalar, AVX2,
+//! AVX-512) runs this one definition, and only supplies the inputs (separation, radii, relative
+//! velocities, the stored spring) and accumulates the results.
 //!
 //! The law is the paper's (section 2, eq. 1; Silbert et al. 2001):
 //! f^n = k_n delta_n n - gamma_n v^n, f^t = -k_t delta_t - gamma_t v^t, |f^t| <= mu |f^n|.
 //! Kernels are chosen once per run from the scene (const generics, monomorphised): `FRIC`
 //! (mu > 0 or tangential spring used: history and spins), `DAMP` (e < 1: dashpots).
 //!
+//! Generic over lanes ([`crate::lanes::Lanes`]): `f64` for one contact, four or eight contacts
+//! in a SIMD vector. The law's coefficients are broadcast once per kernel call
+//! ([`ContactLaw::lanes`] -> [`LawLanes`]); branches are selects with lane masks (a rare
+//! branch, such as the spring's direct rescale or the Coulomb cap, runs only if a lane needs it).
+//! The composition is [`normal_and_overlap`] (geometry), [`LawLanes::trial`] (normal force,
+//! tangential kinematics, trial tangential force, Coulomb test) and [`LawLanes::finish`] (cap,
+//! total force, torques); the AVX-512 loop keeps the [`Trial`] between two passes.
+//!
 //! Arithmetic: every a b + c of the law is one fused multiply-add (`vec3::fdot`, `fcross`,
-//! `faxpy`, `f64::mul_add`), one rounding instead of two; the SIMD kernels in `force.rs` repeat
-//! the same operations lane-wise, so all kernels give the same bits. Changing an operation here
-//! means changing it there (`tests/simd_kernel.rs` compares the bits).
+//! `faxpy`, [`Lanes::fma`]), one rounding instead of two, and every other operation one IEEE
+//! operation, the same in every lane width: all kernels give the same bits
+//! (`tests/simd_kernel.rs` checks the law on random contacts in every width, and the loops'
+//! packing around it).
+//!
+//! A new sub-model is written here once, in [`Lanes`] operations, and called from
+//! [`LawLanes::trial`] or [`LawLanes::finish`]; its coefficients go into [`LawLanes`].
 
 pub mod damping;
 pub mod normal;
