@@ -260,7 +260,7 @@ pub fn run_kernel_with(
             }
         };
     }
-    if simd > 0 && spec.fric && spec.damp && !inp.law.tangential.spring_only && avx2::available() {
+    if simd > 0 && spec.fric && spec.damp && avx2::available() {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: AVX2 is present; the slices are those the scalar loop takes.
         unsafe {
@@ -371,24 +371,21 @@ pub fn simd_level() -> u8 {
     })
 }
 
-/// The SIMD pair loops. `pair_loop_packed` (AVX2): the contact test on four consecutive pairs
-/// in the lanes of 256-bit vectors (positions loaded as (x, y, z, 0) rows and transposed into
-/// lanes, radii unless all are equal gathered by index), the touching lanes left-packed into
-/// a staging buffer, and the whole frictional, damped contact law run lane-wise (selects
-/// instead of branches, `run_block`; velocities and spins again by rows, the springs gathered)
-/// on full vectors of staged contacts once a block of them is ready, so no lane computes a
-/// pair that does not touch (about 60 % of the Verlet pairs); the results are accumulated lane
-/// by lane in pair order. `pair_loop_packed512` (AVX-512F/VL) is the same with eight lanes,
-/// the native compress and mask registers (`run_block512`), whose results are transposed into
-/// (x, y, z, 0) rows and added to the particles' wrenches ([`Wrench`]) by whole rows
-/// (`write_rows`). Every lane
-/// does the scalar loop's operations in the scalar loop's order (the same fused multiply-adds,
-/// `vec3::fdot` and friends, exact negations, IEEE sqrt and division) and contacts are
-/// accumulated in pair order, so the bits are those of [`pair_loop`]; `tests/simd_kernel.rs`
-/// checks it. The fused forms were worth 0.97 of the shear loop's time at N = 2000
-/// (`reference/perf/PROFILE.md`, session 12): the law is bound by its vector operations. Only
-/// for FRIC and DAMP with the spring-and-dashpot sliding rule (the paper's scenes); other
-/// kernels stay scalar.
+/// The SIMD pair loops: gather, pack, transpose and write back; the contact law itself is
+/// [`crate::contact`]'s, instantiated in four lanes ([`crate::lanes::F64x4`]) and eight
+/// ([`crate::lanes::F64x8`]). `pair_loop_packed` (AVX2): the contact test on four consecutive
+/// pairs in the lanes of 256-bit vectors (positions loaded as (x, y, z, 0) rows and transposed
+/// into lanes, radii unless all are equal gathered by index), the touching lanes left-packed
+/// into a staging buffer, and the frictional, damped contact law run on full vectors of staged
+/// contacts once a block of them is ready (`run_block`; velocities and spins again by rows,
+/// the springs gathered), so no lane computes a pair that does not touch (about 60 % of the
+/// Verlet pairs); the results are accumulated lane by lane in pair order.
+/// `pair_loop_packed512` (AVX-512F/VL) is the same with eight lanes, the native compress and
+/// mask registers (`run_block512`), whose results are transposed into (x, y, z, 0) rows and
+/// added to the particles' wrenches ([`Wrench`]) by whole rows (`write_rows`). The law is the
+/// scalar loop's, operation for operation, and contacts are accumulated in pair order, so the
+/// bits are those of [`pair_loop`]; `tests/simd_kernel.rs` checks it. Only for FRIC and DAMP
+/// (the paper's scenes, either sliding rule); other kernels stay scalar.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::*;

@@ -7,9 +7,9 @@
 //!   loops (`force::run_kernel_with(1, ..)`: AVX2, four lanes; `run_kernel_with(2, ..)`:
 //!   AVX-512, eight) give the scalar loop's bits: forces, torques, springs, contact flags and
 //!   observation records, with and without Lees-Edwards images, observation and spring
-//!   advance, both Coulomb-cap conventions and the no-projection fault, for equal radii (the
-//!   uniform-radius instances) and for unequal ones, on a compressed sheared state with many
-//!   contacts, sliding ones among them; at 700 particles and at 4800 (where the loops prefetch
+//!   advance, both Coulomb-cap conventions, both sliding rules and the no-projection fault,
+//!   for equal radii (the uniform-radius instances) and for unequal ones, on a compressed
+//!   sheared state with many contacts, sliding ones among them; at 700 particles and at 4800 (where the loops prefetch
 //!   the j side of the pairs ahead), and on short pair lists (partly filled groups).
 //!
 //! On a CPU without AVX2 (or AVX-512) the call runs the next lower level (the test then checks
@@ -169,7 +169,7 @@ fn matches_scalar_bits(s: &Sim) {
         for le in [true, false] {
             for observe in [false, true] {
                 for advance in [true, false] {
-                    for variant in 0..4 {
+                    for variant in 0..5 {
                         let spec = KernelSpec {
                             fric: true,
                             damp: true,
@@ -178,6 +178,7 @@ fn matches_scalar_bits(s: &Sim) {
                         let m = |l: &mut granshear_engine::contact::ContactLaw| match variant {
                             1 => l.tangential.cap_total = false,
                             2 => l.tangential.project = false,
+                            4 => l.tangential.spring_only = true,
                             _ => {}
                         };
                         // variant 3: springs turned well out of the tangent plane (the projection's
