@@ -50,6 +50,9 @@ pub struct RunArgs {
     /// Discard a checkpoint in DIR and start over.
     #[arg(long)]
     pub fresh: bool,
+    /// Replace the results of another run (another code, scene or seed) found in DIR.
+    #[arg(long)]
+    pub force: bool,
     /// Testing hook: stop after this shear step with a checkpoint written (exit 0).
     #[arg(long, hide = true, value_name = "STEP")]
     pub stop_after: Option<u64>,
@@ -68,6 +71,56 @@ fn resume_mode(resume: bool, fresh: bool) -> Resume {
     }
 }
 
+/// A warning when `threads` exceeds the cores this process may use: the threads then share
+/// cores, and the force loop's threads wait for each other at every step.
+pub fn oversubscription_warning(threads: usize) -> Option<String> {
+    let cores = std::thread::available_parallelism().ok()?.get();
+    (threads > cores).then(|| {
+        format!(
+            "warning: {threads} threads on {cores} available core(s): the threads will share cores and the run will be much slower than with --threads {cores} or fewer"
+        )
+    })
+}
+
+/// Everything `run` can refuse, refused before any work: thread count, checkpoint interval,
+/// the specimen, and the output directory (writable, not holding another run).
+fn check_run_inputs(scene: &Scene, a: &RunArgs, ck: &CheckpointOptions) -> Result<()> {
+    let threads = a.threads.unwrap_or(scene.integration.threads);
+    if threads == 0 || threads > 256 {
+        anyhow::bail!("--threads = {threads} is invalid: allowed 1 ..= 256");
+    }
+    ck.validate()?;
+    if let Some(p) = &a.specimen {
+        let sp = granshear_series::Specimen::read(p)?;
+        crate::run::check_specimen(scene, &sp)
+            .with_context(|| format!("--specimen {}", p.display()))?;
+    }
+    if let Some(w) = oversubscription_warning(threads) {
+        eprintln!("{w}");
+    }
+    use granshear_series::outdir;
+    outdir::check_dir(&a.out)?;
+    let resuming = !a.fresh && a.out.join(crate::checkpoint::CHECKPOINT_FILE).is_file();
+    let me = outdir::RunIdentity {
+        code: "granshear".into(),
+        scene_name: scene.name.clone(),
+        seed: scene.seed,
+        scene_hash: scene.hash(),
+    };
+    let mut will_write = vec![
+        "series.csv",
+        "run.json",
+        "windows.csv",
+        "specimen.json",
+        crate::checkpoint::CHECKPOINT_FILE,
+    ];
+    if a.dump || scene.output.dump_interval > 0.0 {
+        will_write.push("dump.lammpstrj");
+    }
+    outdir::claim_run_dir(&a.out, &me, a.force, resuming, &will_write)?;
+    Ok(())
+}
+
 pub fn main(a: RunArgs) -> Result<ExitCode> {
     let scene = Scene::load(&a.scene)?;
     let opts = RunOptions {
@@ -84,6 +137,7 @@ pub fn main(a: RunArgs) -> Result<ExitCode> {
         stop_after: a.stop_after,
         stop_in_preparation: a.stop_in_preparation,
     };
+    check_run_inputs(&scene, &a, &ck)?;
     let status = run_resumable(&scene, &opts, &ck)
         .with_context(|| format!("run of {}", a.scene.display()))?;
     let meta = match status {
@@ -158,6 +212,9 @@ pub struct PrepareArgs {
     /// Discard FILE.checkpoint.bin and start over.
     #[arg(long)]
     pub fresh: bool,
+    /// Replace a file that is not a specimen of this preparation and seed.
+    #[arg(long)]
+    pub force: bool,
     /// Testing hook: stop after this preparation step with a checkpoint written (exit 0).
     #[arg(long, hide = true, value_name = "STEP")]
     pub stop_after: Option<u64>,
@@ -176,6 +233,18 @@ pub fn prepare_main(a: PrepareArgs) -> Result<ExitCode> {
         stop_after: a.stop_after,
         stop_in_preparation: None,
     };
+    ck.validate()?;
+    if let Some(w) = oversubscription_warning(threads) {
+        eprintln!("{w}");
+    }
+    granshear_series::outdir::check_file(&a.out)?;
+    granshear_series::outdir::claim_specimen_file(
+        &a.out,
+        &scene.name,
+        &scene.preparation_hash(),
+        scene.seed,
+        a.force,
+    )?;
     let status = prepare_resumable(&scene, threads, !a.quiet, &a.out, &ck)
         .with_context(|| format!("preparation of {}", a.scene.display()))?;
     let sp = match status {

@@ -128,6 +128,11 @@ pub struct CheckpointOptions {
 /// Default wall-clock interval of `granshear run` checkpoints, seconds.
 pub const DEFAULT_CHECKPOINT_EVERY_S: f64 = 60.0;
 
+/// Shortest wall-clock interval between checkpoints, seconds: a checkpoint of a small run
+/// (series, run.json, checkpoint file, each synced to disk) takes milliseconds, so shorter
+/// intervals would make checkpointing the run's main work.
+pub const MIN_CHECKPOINT_EVERY_S: f64 = 0.01;
+
 impl CheckpointOptions {
     /// No checkpoints and any existing one discarded: what [`run`] does.
     pub fn disabled() -> CheckpointOptions {
@@ -163,14 +168,17 @@ impl CheckpointOptions {
                 .every_s
                 .is_some_and(|s| s > 0.0 && last.elapsed().as_secs_f64() >= s)
     }
-    /// Check the intervals: a clear error for a negative or non-finite interval.
-    pub(crate) fn validate(&self) -> Result<(), EngineError> {
+    /// Check the intervals: a clear error for a negative, non-finite or too short interval
+    /// (below [`MIN_CHECKPOINT_EVERY_S`] a run would spend its time writing checkpoints).
+    pub fn validate(&self) -> Result<(), EngineError> {
         if let Some(s) = self.every_s {
-            if !(s.is_finite() && s >= 0.0) {
+            if !(s == 0.0 || (s.is_finite() && (MIN_CHECKPOINT_EVERY_S..=1e9).contains(&s))) {
                 return Err(EngineError::Input {
                     field: "--checkpoint-every".into(),
                     value: s.to_string(),
-                    allowed: "a finite number of seconds >= 0 (0 disables checkpoints)".into(),
+                    allowed: format!(
+                        "0 (no checkpoints) or {MIN_CHECKPOINT_EVERY_S} ..= 1e9 seconds"
+                    ),
                 });
             }
         }
@@ -235,7 +243,8 @@ pub(crate) struct ShearRun {
     done: u64,
 }
 
-fn check_specimen(scene: &Scene, sp: &Specimen) -> Result<(), EngineError> {
+/// Check that a specimen fits the scene (particle count, box edges).
+pub fn check_specimen(scene: &Scene, sp: &Specimen) -> Result<(), EngineError> {
     let n = scene.particles.count;
     if sp.len() != n {
         return Err(EngineError::Input {

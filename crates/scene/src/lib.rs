@@ -432,6 +432,22 @@ pub fn contact_duration(m: f64, k: f64, e: f64) -> f64 {
     (m * (PI * PI + l * l) / k).sqrt()
 }
 
+/// Most integration steps of one stage (each preparation stage, the shear): 1e9, days of a
+/// small packing on one core; more is a typo (a rate of 1e-300), not a run.
+pub const MAX_STAGE_STEPS: u64 = 1_000_000_000;
+
+/// Most samples of a series (rows of `series.csv`).
+pub const MAX_SAMPLES: u64 = 10_000_000;
+
+/// Most particle rows of a dump (frames times particles), held in memory until written.
+pub const MAX_DUMP_ROWS: u64 = 100_000_000;
+
+/// A number as an error message shows it: shortest round-trip form, with an exponent when very
+/// large or small (`1e-300`, not 300 zeros).
+fn num(v: f64) -> String {
+    format!("{v:?}")
+}
+
 fn range(file: &str, field: &str, value: impl std::fmt::Display, allowed: &str) -> SceneError {
     SceneError::Range {
         file: file.to_string(),
@@ -468,14 +484,14 @@ impl Scene {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(range(file, field, v, "a finite number > 0"))
+                Err(range(file, field, num(v), "a finite number > 0"))
             }
         };
         let nonneg = |field: &str, v: f64| -> Result<(), SceneError> {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err(range(file, field, v, "a finite number >= 0"))
+                Err(range(file, field, num(v), "a finite number >= 0"))
             }
         };
         if self.name.is_empty()
@@ -507,7 +523,7 @@ impl Scene {
             if v.is_finite() && v > 0.0 && v <= 1.0 {
                 Ok(())
             } else {
-                Err(range(file, field, v, "(0, 1]"))
+                Err(range(file, field, num(v), "(0, 1]"))
             }
         };
         unit("contact.en", c.en)?;
@@ -523,7 +539,7 @@ impl Scene {
             if v.is_finite() && (0.0..=10.0).contains(&v) {
                 Ok(())
             } else {
-                Err(range(file, field, v, "[0, 10]"))
+                Err(range(file, field, num(v), "[0, 10]"))
             }
         };
         mu_ok("contact.mu", c.mu)?;
@@ -549,7 +565,7 @@ impl Scene {
             if v.is_finite() && v > 0.0 && v < NU_MAX {
                 Ok(())
             } else {
-                Err(range(file, field, v, &format!("(0, {NU_MAX})")))
+                Err(range(file, field, num(v), &format!("(0, {NU_MAX})")))
             }
         };
         nu_ok("preparation.nu0", p.nu0)?;
@@ -574,12 +590,12 @@ impl Scene {
             return Err(range(
                 file,
                 "shear.rate",
-                s.rate,
+                num(s.rate),
                 "[0, 1] (dimensionless gamma_dot*)",
             ));
         }
         if !(s.strain.is_finite() && s.strain >= 0.0 && s.strain <= 1000.0) {
-            return Err(range(file, "shear.strain", s.strain, "[0, 1000]"));
+            return Err(range(file, "shear.strain", num(s.strain), "[0, 1000]"));
         }
         pos("shear.window", s.window)?;
         if let Some(si) = s.sample_interval {
@@ -611,6 +627,7 @@ impl Scene {
                 ),
             ));
         }
+        self.validate_step_counts(file)?;
         if s.driver == Driver::Walls {
             let need_w = 2.0 * (s.wall_thickness + s.wall_exclusion) * d + d;
             if l < need_w {
@@ -619,6 +636,82 @@ impl Scene {
                     "particles.count",
                     self.particles.count,
                     &format!("a count that gives L >= 2 (wall_thickness + wall_exclusion) d + d = {need_w:.3} for the walls driver; this count gives L = {l:.3}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Every stage must end in at most [`MAX_STAGE_STEPS`] steps, and the series and dump must
+    /// fit in memory ([`MAX_SAMPLES`], [`MAX_DUMP_ROWS`]): a scene that passes finishes.
+    fn validate_step_counts(&self, file: &str) -> Result<(), SceneError> {
+        let d = self.derived();
+        let t = self.scales().time;
+        let max = MAX_STAGE_STEPS as f64;
+        let s = &self.shear;
+        let p = &self.preparation;
+        let steps_of = |duration: f64| duration * t / d.dt;
+        for (field, v) in [
+            ("preparation.gas_time", p.gas_time),
+            ("preparation.compression_time", p.compression_time),
+            ("preparation.max_relax_time", p.max_relax_time),
+        ] {
+            let n = steps_of(v);
+            if n.is_nan() || n > max {
+                return Err(range(
+                    file,
+                    field,
+                    num(v),
+                    &format!(
+                        "[0, {:.4e}] t* (at most {MAX_STAGE_STEPS:.0e} steps per stage at dt = {:.4e} t*; this value gives {n:.3e} steps)",
+                        max * d.dt / t,
+                        d.dt / t
+                    ),
+                ));
+            }
+        }
+        let shear_steps = if d.rate > 0.0 {
+            s.strain / (d.rate * d.dt)
+        } else {
+            s.strain * 1e3
+        };
+        if shear_steps.is_nan() || shear_steps > max {
+            return Err(range(
+                file,
+                "shear.rate",
+                num(s.rate),
+                &format!(
+                    "[{:.4e}, 1] with shear.strain = {} (at most {MAX_STAGE_STEPS:.0e} shear steps at dt = {:.4e} t*; this rate gives {shear_steps:.3e} steps)",
+                    s.strain / (max * d.dt / t),
+                    s.strain,
+                    d.dt / t
+                ),
+            ));
+        }
+        let samples = d.shear_steps as f64 / d.sample_every as f64;
+        if samples > MAX_SAMPLES as f64 {
+            return Err(range(
+                file,
+                "shear.sample_interval",
+                num(d.sample_interval),
+                &format!(
+                    "a sample interval that gives at most {MAX_SAMPLES:.0e} samples over shear.strain = {}; this one gives {samples:.3e}",
+                    s.strain
+                ),
+            ));
+        }
+        let dump = self.output.dump_interval;
+        if dump > 0.0 {
+            let rows = (s.strain / dump).ceil() * self.particles.count as f64;
+            if rows > MAX_DUMP_ROWS as f64 {
+                return Err(range(
+                    file,
+                    "output.dump_interval",
+                    num(dump),
+                    &format!(
+                        "0 (no dump) or an interval that gives at most {MAX_DUMP_ROWS:.0e} particle rows ({} particles) over shear.strain = {}; this one gives {rows:.3e}",
+                        self.particles.count, s.strain
+                    ),
                 ));
             }
         }
@@ -783,6 +876,25 @@ strain = 0.1
         assert_eq!(e.field(), Some("particles.count"));
         let e = err_of(&MIN.replace("mu0 = 0.0", "mu0 = 0.0\ncolour = 3"));
         assert!(e.to_string().contains("colour"), "{e}");
+    }
+
+    /// A scene whose stages cannot finish is refused with the field, the value and the range.
+    #[test]
+    fn stages_that_cannot_finish_are_refused() {
+        let e = err_of(&MIN.replace("rate = 1e-3", "rate = 1e-300"));
+        assert_eq!(e.field(), Some("shear.rate"), "{e}");
+        let t = e.to_string();
+        assert!(
+            t.contains("1e-300") && t.contains("at most 1e9 shear steps"),
+            "{t}"
+        );
+        let e = err_of(&MIN.replace("mu0 = 0.0", "mu0 = 0.0\ngas_time = 1e300"));
+        assert_eq!(e.field(), Some("preparation.gas_time"), "{e}");
+        assert!(e.to_string().contains("1e300"), "{e}");
+        let e = err_of(&MIN.replace("mu0 = 0.0", "mu0 = 0.0\ncompression_time = 1e12"));
+        assert_eq!(e.field(), Some("preparation.compression_time"), "{e}");
+        let e = err_of(&MIN.replace("[shear]", "[output]\ndump_interval = 1e-9\n[shear]"));
+        assert_eq!(e.field(), Some("output.dump_interval"), "{e}");
     }
 
     #[test]

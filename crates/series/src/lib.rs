@@ -38,6 +38,7 @@
 //! Files are written atomically ([`atomic_write`]): a temporary file in the same directory, then a
 //! rename, so a reader never sees half a file and an interrupted write loses nothing already there.
 
+pub mod outdir;
 pub mod specimen;
 pub use specimen::{ContactHistory, Specimen};
 
@@ -75,11 +76,12 @@ pub const FORMAT_VERSION: u32 = 1;
 /// line) so a user can open it and look.
 #[derive(Debug, thiserror::Error)]
 pub enum SeriesError {
-    #[error("{path}: {source}")]
+    /// The I/O error is part of the message (not a `source`), so a report of the error chain
+    /// does not say it twice.
+    #[error("{path}: {error}")]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("{path}: the file is empty (no header, no rows)")]
     Empty { path: PathBuf },
@@ -99,6 +101,8 @@ pub enum SeriesError {
     NoRows { path: PathBuf },
     #[error("{path}: invalid run metadata: {message}")]
     Meta { path: PathBuf, message: String },
+    #[error("{path}: invalid specimen file: {message}")]
+    Specimen { path: PathBuf, message: String },
 }
 
 /// One sample of the measured state, all dimensionless (see the crate docs for each column).
@@ -286,9 +290,9 @@ pub struct RunMeta {
 /// Write `bytes` to `path` atomically: write a temporary file beside it, flush and sync it, then
 /// rename over the target. Parent directories are created. On error the target is untouched.
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), SeriesError> {
-    let io = |source| SeriesError::Io {
+    let io = |error| SeriesError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     let dir = path
         .parent()
@@ -368,9 +372,9 @@ pub fn write_series(path: &Path, samples: &[Sample]) -> Result<(), SeriesError> 
 /// Read a `series.csv`, checking the header against [`COLUMNS`], that every row parses, that the
 /// required columns (`step`, `t`, `strain`, `Z`, `p`) are finite, and that strain does not decrease.
 pub fn read_series(path: &Path) -> Result<Vec<Sample>, SeriesError> {
-    let text = fs::read_to_string(path).map_err(|source| SeriesError::Io {
+    let text = fs::read_to_string(path).map_err(|error| SeriesError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     parse_series(path, &text)
 }
@@ -482,9 +486,9 @@ pub fn write_meta(path: &Path, meta: &RunMeta) -> Result<(), SeriesError> {
 
 /// Read and check `DIR/run.json`.
 pub fn read_meta(path: &Path) -> Result<RunMeta, SeriesError> {
-    let text = fs::read_to_string(path).map_err(|source| SeriesError::Io {
+    let text = fs::read_to_string(path).map_err(|error| SeriesError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     let meta: RunMeta = serde_json::from_str(&text).map_err(|e| SeriesError::Meta {
         path: path.to_path_buf(),

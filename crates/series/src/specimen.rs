@@ -105,13 +105,13 @@ impl Specimen {
 
     /// Read and check consistency (array lengths, version).
     pub fn read(path: &Path) -> Result<Specimen, SeriesError> {
-        let err = |message: String| SeriesError::Meta {
+        let err = |message: String| SeriesError::Specimen {
             path: path.to_path_buf(),
             message,
         };
-        let text = std::fs::read_to_string(path).map_err(|source| SeriesError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| SeriesError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         let s: Specimen = serde_json::from_str(&text).map_err(|e| err(e.to_string()))?;
         if s.format_version != SPECIMEN_VERSION {
