@@ -45,6 +45,11 @@ enum Cmd {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Peer programs run in process groups of their own: Ctrl-C and SIGTERM reach them through
+    // granshear, which ends their groups before it exits.
+    if let Err(e) = granshear_peers::launch::install_signal_forwarding() {
+        eprintln!("warning: signals will not be forwarded to peer programs: {e}");
+    }
     let result = match cli.cmd {
         Cmd::Validate(a) => granshear_suite::cli::main(a),
         Cmd::Scene(a) => scene_cmd::main(a),

@@ -217,17 +217,24 @@ pub fn run_lammps(
         .env("OMP_NUM_THREADS", "1")
         .stdin(Stdio::null())
         .stdout(Stdio::null())
-        .stderr(Stdio::piped());
-    let out = cmd
-        .output()
+        .stderr(
+            std::fs::File::create(dir.join("stderr.txt"))
+                .with_context(|| format!("creating {}", dir.join("stderr.txt").display()))?,
+        );
+    let limit = granshear_peers::run::time_limit(scene, granshear_peers::StartMode::Specimen);
+    let outcome = granshear_peers::launch::launch(&mut cmd, limit, &mut || {})
         .with_context(|| format!("starting {}", program.display()))?;
+    if let Some(why) = outcome.stopped {
+        bail!("LAMMPS ({procs} procs) {why}");
+    }
+    let stderr = std::fs::read_to_string(dir.join("stderr.txt")).unwrap_or_default();
     let text = std::fs::read_to_string(&log).unwrap_or_default();
     let dl = granshear_peers::units::dimless(scene);
     let parsed = granshear_peers::log::parse_log(&log, &text, dl.dt, dl.rate, true);
     if let Some(p) = parsed.problem {
         bail!(
             "LAMMPS ({procs} procs) failed: {p}; stderr: {}",
-            String::from_utf8_lossy(&out.stderr).trim()
+            stderr.trim()
         );
     }
     match (parsed.loop_time_s, parsed.loop_steps) {

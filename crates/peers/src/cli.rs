@@ -108,6 +108,25 @@ pub struct ExternalArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Wall-time limit of the program in seconds (default: the expected steps at a conservative
+    /// throughput, see `granshear_peers::run::time_limit`). Past it the program and its process
+    /// group are killed and the run is an error.
+    #[arg(long, value_name = "SECONDS")]
+    pub peer_timeout: Option<f64>,
+    /// Replace the results of another run (another code, scene or seed) found in --out.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `--peer-timeout` as a duration: a finite number of seconds in [1, 1e7].
+pub fn peer_timeout(s: Option<f64>) -> Result<Option<std::time::Duration>> {
+    match s {
+        None => Ok(None),
+        Some(v) if v.is_finite() && (1.0..=1e7).contains(&v) => {
+            Ok(Some(std::time::Duration::from_secs_f64(v)))
+        }
+        Some(v) => bail!("--peer-timeout {v} is invalid: allowed 1 ..= 1e7 seconds"),
+    }
 }
 
 pub fn external_main(args: ExternalArgs) -> Result<ExitCode> {
@@ -118,7 +137,36 @@ pub fn external_main(args: ExternalArgs) -> Result<ExitCode> {
         from: start_from(a.from, &a.specimen)?,
         progress: !args.quiet,
         threads: args.threads,
+        timeout: peer_timeout(args.peer_timeout)?,
     };
+    // Everything that can be refused is refused before the program starts.
+    crate::deck::input_script(&scene, code, crate::deck::StartMode::Gas)?;
+    crate::run::find_program(code)?;
+    if let StartFrom::Specimen(p) = &opts.from {
+        granshear_series::Specimen::read(p)?;
+    }
+    use granshear_series::outdir;
+    outdir::check_dir(&a.out)?;
+    let me = outdir::RunIdentity {
+        code: code.name().into(),
+        scene_name: scene.name.clone(),
+        seed: scene.seed,
+        scene_hash: scene.hash(),
+    };
+    outdir::claim_run_dir(
+        &a.out,
+        &me,
+        args.force,
+        false,
+        &[
+            "series.csv",
+            "run.json",
+            code.log_name(),
+            "screen.txt",
+            INPUT_NAME,
+            DATA_NAME,
+        ],
+    )?;
     let meta = run_external(&scene, code, &a.out, &opts)
         .with_context(|| format!("{code} run of scene `{}`", scene.name))?;
     println!(

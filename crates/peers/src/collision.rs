@@ -130,8 +130,8 @@ pub fn run(scene: &Scene, code: Code, dir: &Path) -> Result<Collision, PeerError
     let data = data_file(scene, &sp, BoxShape::Orthogonal, "two spheres head-on");
     granshear_series::atomic_write(&dir.join(DATA_NAME), data.as_bytes())?;
     granshear_series::atomic_write(&dir.join(INPUT_NAME), script(scene, code)?.as_bytes())?;
-    let status = Command::new(&program)
-        .current_dir(dir)
+    let mut cmd = Command::new(&program);
+    cmd.current_dir(dir)
         .args([
             "-in",
             INPUT_NAME,
@@ -142,23 +142,39 @@ pub fn run(scene: &Scene, code: Code, dir: &Path) -> Result<Collision, PeerError
         ])
         .stdin(Stdio::null())
         .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .map_err(|e| io(&program, e))?;
+        .stderr(Stdio::null());
+    // a few thousand steps of two particles: seconds, bounded like any peer run
+    let limit = std::time::Duration::from_secs_f64(
+        crate::run::STARTUP_S
+            + 2.0 * steps(scene) as f64 / crate::run::CONSERVATIVE_PARTICLE_STEPS_PER_S,
+    );
+    let outcome =
+        crate::launch::launch(&mut cmd, limit, &mut || {}).map_err(|e| io(&program, e))?;
+    let status = outcome.status;
     let log = dir.join(code.log_name());
-    let text = std::fs::read_to_string(&log).map_err(|e| io(&log, e))?;
-    if !status.success() {
+    let text = match std::fs::read_to_string(&log) {
+        Ok(t) => t,
+        Err(e) if outcome.success() => return Err(io(&log, e)),
+        Err(_) => String::new(),
+    };
+    if !outcome.success() {
         let err = text
             .lines()
             .enumerate()
             .find(|(_, l)| l.starts_with("ERROR"))
             .map(|(i, l)| format!("{}:{}: {l}", log.display(), i + 1))
-            .unwrap_or_else(|| format!("{} exited with {status}", program.display()));
+            .unwrap_or_else(|| match outcome.stopped {
+                Some(why) => format!("{} {why}", program.display()),
+                None => format!("{} exited with {status}", program.display()),
+            });
         return Err(PeerError::Run {
             code,
             problem: err,
             rows: 0,
             dir: dir.to_path_buf(),
+            tail: crate::launch::tail(&log, 8)
+                .map(|t| format!("\nlast lines of {}:\n{t}", log.display()))
+                .unwrap_or_default(),
         });
     }
     let dl = dimless(scene);
@@ -170,6 +186,7 @@ pub fn run(scene: &Scene, code: Code, dir: &Path) -> Result<Collision, PeerError
         ),
         rows: 0,
         dir: dir.to_path_buf(),
+        tail: String::new(),
     })
 }
 

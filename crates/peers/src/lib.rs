@@ -15,6 +15,7 @@ pub mod data;
 pub mod deck;
 pub mod gas;
 pub mod golden;
+pub mod launch;
 pub mod log;
 pub mod run;
 pub mod specimens;
@@ -102,12 +103,14 @@ pub enum PeerError {
     },
     #[error("{0}")]
     Input(String),
-    #[error("{code} run failed: {problem} (partial series with {rows} rows written to {dir}, marked complete = false)")]
+    #[error("{code} run failed: {problem} (partial series with {rows} rows written to {dir}, marked complete = false){tail}")]
     Run {
         code: Code,
         problem: String,
         rows: usize,
         dir: PathBuf,
+        /// The last lines of the program's log and screen output (each on its own line), or "".
+        tail: String,
     },
     #[error("{path}: {message}")]
     Io { path: PathBuf, message: String },

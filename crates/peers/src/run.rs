@@ -2,7 +2,12 @@
 //! `GRANSHEAR_LAMMPS` / `GRANSHEAR_LIGGGHTS`), follow its log with a progress bar, and write
 //! `DIR/series.csv` and `DIR/run.json` in granshear's format (code, banner version, deck hash in
 //! the notes, wall time, steps/s). A crash or truncated log keeps the partial series with
-//! `complete = false` and returns an error naming the log file and line.
+//! `complete = false` and returns an error naming the log file and line, the program's exit
+//! status and the last lines of its log and screen output.
+//!
+//! The program runs through [`crate::launch::launch`]: in a process group of its own, bounded by
+//! [`time_limit`] (the expected steps at a conservative throughput, or the caller's limit), and
+//! ended with its whole group on timeout or on a signal to granshear.
 
 use crate::deck::{generate, Start, DATA_NAME, INPUT_NAME};
 use crate::log::{parse_log, ParsedLog};
@@ -12,7 +17,16 @@ use granshear_scene::{Driver, Scene};
 use granshear_series::{RunMeta, Specimen, FORMAT_VERSION};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+/// Particle-steps per second a peer is assumed to reach at least when its time limit is derived:
+/// about 30 times below what LAMMPS and LIGGGHTS run at on this project's 2-core machine with
+/// every core busy (`reference/perf/THROUGHPUT.md`), so a loaded host does not trip it.
+pub const CONSERVATIVE_PARTICLE_STEPS_PER_S: f64 = 1e5;
+
+/// Seconds added to every derived time limit (program start, reading the data file, the
+/// neighbour lists of the first step).
+pub const STARTUP_S: f64 = 60.0;
 
 /// Where a peer run starts.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,6 +47,8 @@ pub struct ExternalOptions {
     /// and both programs parallelise with MPI, which granshear does not drive); a request for more
     /// is recorded in run.json's notes.
     pub threads: Option<usize>,
+    /// Wall-time limit of the program; None: [`time_limit`] of the scene.
+    pub timeout: Option<Duration>,
 }
 
 impl Default for ExternalOptions {
@@ -41,7 +57,43 @@ impl Default for ExternalOptions {
             from: StartFrom::Gas,
             progress: false,
             threads: None,
+            timeout: None,
         }
+    }
+}
+
+/// Steps the deck of `scene` runs from `mode`: the shear, and from the gas also the stages of
+/// the preparation at their longest.
+pub fn expected_steps(scene: &Scene, mode: crate::StartMode) -> u64 {
+    let dl = dimless(scene);
+    let shear = scene.derived().shear_steps;
+    match mode {
+        crate::StartMode::Specimen => shear,
+        crate::StartMode::Gas => {
+            let p = &scene.preparation;
+            let prep = (p.gas_time + p.compression_time + p.max_relax_time) / dl.dt;
+            shear.saturating_add(prep.ceil().min(u64::MAX as f64) as u64)
+        }
+    }
+}
+
+/// Default wall-time limit of a peer run: [`STARTUP_S`] plus the expected particle-steps at
+/// [`CONSERVATIVE_PARTICLE_STEPS_PER_S`].
+pub fn time_limit(scene: &Scene, mode: crate::StartMode) -> Duration {
+    let work = expected_steps(scene, mode) as f64 * scene.particles.count as f64;
+    Duration::from_secs_f64((STARTUP_S + work / CONSERVATIVE_PARTICLE_STEPS_PER_S).min(1e9))
+}
+
+/// The time limit as said in a message: where it came from.
+fn limit_origin(scene: &Scene, mode: crate::StartMode, given: Option<Duration>) -> String {
+    match given {
+        Some(_) => "the limit given (--peer-timeout or the suite's peer_timeout_s)".into(),
+        None => format!(
+            "the limit derived from {} steps of {} particles at a conservative {:.0e} particle-steps/s plus {STARTUP_S:.0} s; --peer-timeout SECONDS sets another",
+            expected_steps(scene, mode),
+            scene.particles.count,
+            CONSERVATIVE_PARTICLE_STEPS_PER_S
+        ),
     }
 }
 
@@ -140,7 +192,18 @@ pub fn run_external(
             f.display()
         ),
     };
-    run_deck(scene, code, &deck, &note, out, opts.progress, opts.threads)
+    let program = find_program(code)?;
+    run_deck_bounded(
+        &program,
+        scene,
+        code,
+        &deck,
+        &note,
+        out,
+        opts.progress,
+        opts.threads,
+        opts.timeout,
+    )
 }
 
 /// Run an already generated deck in `out` (see [`run_external`]); `start_note` goes into the
@@ -171,6 +234,24 @@ pub fn run_deck_with(
     out: &Path,
     progress: bool,
     threads: Option<usize>,
+) -> Result<RunMeta, PeerError> {
+    run_deck_bounded(
+        program, scene, code, deck, start_note, out, progress, threads, None,
+    )
+}
+
+/// [`run_deck_with`] with a time limit (None: [`time_limit`]).
+#[allow(clippy::too_many_arguments)]
+pub fn run_deck_bounded(
+    program: &Path,
+    scene: &Scene,
+    code: Code,
+    deck: &crate::Deck,
+    start_note: &str,
+    out: &Path,
+    progress: bool,
+    threads: Option<usize>,
+    timeout: Option<Duration>,
 ) -> Result<RunMeta, PeerError> {
     let program = program.to_path_buf();
     std::fs::create_dir_all(out).map_err(|e| PeerError::Io {
@@ -214,24 +295,9 @@ pub fn run_deck_with(
         .stderr(screen);
     let der = scene.derived();
     let dl = dimless(scene);
-    let t0 = Instant::now();
-    let mut child = cmd.spawn().map_err(|e| PeerError::Io {
-        path: program.clone(),
-        message: format!("cannot start: {e}"),
-    })?;
+    let limit = timeout.unwrap_or_else(|| time_limit(scene, deck.mode));
     let bar = crate::cli::progress_bar(progress, der.shear_steps, code);
-    let status = loop {
-        match child.try_wait() {
-            Ok(Some(st)) => break st,
-            Ok(None) => {}
-            Err(e) => {
-                return Err(PeerError::Io {
-                    path: program.clone(),
-                    message: e.to_string(),
-                })
-            }
-        }
-        std::thread::sleep(Duration::from_millis(200));
+    let mut poll = || {
         if let Some(b) = &bar {
             if let Ok(text) = std::fs::read_to_string(&log_path) {
                 let p = parse_log(&log_path, &text, dl.dt, dl.rate, false);
@@ -244,7 +310,11 @@ pub fn run_deck_with(
             }
         }
     };
-    let wall = t0.elapsed().as_secs_f64();
+    let outcome = crate::launch::launch(&mut cmd, limit, &mut poll).map_err(|e| PeerError::Io {
+        path: program.clone(),
+        message: format!("cannot start: {e}"),
+    })?;
+    let wall = outcome.wall.as_secs_f64();
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -254,11 +324,27 @@ pub fn run_deck_with(
     parsed
         .samples
         .retain(|s| s.step % der.sample_every == 0 || s.step == der.shear_steps);
-    if !status.success() && parsed.problem.is_none() {
+    if !outcome.success() {
+        // what granshear saw first, then what the log says, then the program's last words
+        let mut message = match outcome.stopped {
+            Some(why) => format!(
+                "{} {why}; {}",
+                program.display(),
+                limit_origin(scene, deck.mode, timeout)
+            ),
+            None => format!("{} exited with {}", program.display(), outcome.status),
+        };
+        let line = match &parsed.problem {
+            Some(p) => {
+                message.push_str(&format!("; {}", p.message));
+                p.line
+            }
+            None => text.lines().count(),
+        };
         parsed.problem = Some(crate::log::LogProblem {
             path: log_path.clone(),
-            line: text.lines().count(),
-            message: format!("{} exited with {status}", program.display()),
+            line,
+            message,
         });
     }
     let meta = meta_for(
@@ -278,6 +364,7 @@ pub fn run_deck_with(
             problem: p.to_string(),
             rows: parsed.samples.len(),
             dir: out.to_path_buf(),
+            tail: output_tails(out, &log_path),
         });
     }
     if parsed.samples.is_empty() {
@@ -289,9 +376,22 @@ pub fn run_deck_with(
             ),
             rows: 0,
             dir: out.to_path_buf(),
+            tail: output_tails(out, &log_path),
         });
     }
     Ok(meta)
+}
+
+/// The last lines of the program's log and screen output, for an error message.
+fn output_tails(out: &Path, log_path: &Path) -> String {
+    let mut t = String::new();
+    for f in [log_path.to_path_buf(), out.join("screen.txt")] {
+        match crate::launch::tail(&f, 8) {
+            Some(lines) => t.push_str(&format!("\nlast lines of {}:\n{lines}", f.display())),
+            None => t.push_str(&format!("\n{}: empty or missing", f.display())),
+        }
+    }
+    t
 }
 
 fn meta_for(

@@ -71,6 +71,7 @@ fn cross_check(scene_file: &str, code: Code) {
         from: StartFrom::Specimen(spec),
         progress: false,
         threads: None,
+        timeout: None,
     };
     let pmeta =
         granshear_peers::run_external(&s, code, &dir.path().join(code.name()), &opts).unwrap();
@@ -163,6 +164,7 @@ fn debug_first_steps() {
         from: StartFrom::Specimen(spec),
         progress: false,
         threads: None,
+        timeout: None,
     };
     granshear_peers::run_external(&s, code, &dir.join("peer"), &opts).unwrap();
     let peer = granshear_series::read_run(&dir.join("peer"))

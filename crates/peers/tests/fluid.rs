@@ -33,6 +33,7 @@ fn lammps_samples(scene: &Scene, sp: &Specimen, dir: &Path) -> Vec<Sample> {
         from: StartFrom::Specimen(spec),
         progress: false,
         threads: None,
+        timeout: None,
     };
     granshear_peers::run_external(scene, Code::Lammps, &dir.join("lammps"), &opts).unwrap();
     granshear_series::read_run(&dir.join("lammps"))

@@ -167,6 +167,7 @@ fn run_lattice(
         progress: false,
         // more than one thread is asked for: the peer runs serially and says so
         threads: Some(2),
+        timeout: None,
     };
     let meta = granshear_peers::run_external(&s, code, &out, &opts).unwrap();
     assert_eq!(meta.threads, 1);

@@ -39,6 +39,7 @@ fn write_reference_series() {
             from: StartFrom::Specimen(spec),
             progress: false,
             threads: None,
+            timeout: None,
         };
         let meta = granshear_peers::run_external(&s, code, &run, &opts).unwrap();
         let out = root().join("reference/peers").join(name);

@@ -57,6 +57,7 @@ fn throughput_same_specimen() {
                     from: StartFrom::Specimen(spec.clone()),
                     progress: false,
                     threads: None,
+                    timeout: None,
                 };
                 let m = granshear_peers::run_external(
                     scene,

@@ -5,7 +5,7 @@
 use crate::spec::Code;
 use granshear_scene::Scene;
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 fn peer(code: Code) -> Option<granshear_peers::Code> {
     match code {
@@ -15,18 +15,26 @@ fn peer(code: Code) -> Option<granshear_peers::Code> {
     }
 }
 
+/// Wall-time limit of the version probe `PROGRAM -h`.
+const PROBE_LIMIT: std::time::Duration = std::time::Duration::from_secs(30);
+
 /// Version banner of an installed peer program (`-h` output), None when it is not installed.
 /// With `-log none`: LIGGGHTS otherwise writes `log.liggghts` into the working directory even
 /// for `-h`.
 pub fn peer_version(code: Code) -> Option<String> {
     let program = granshear_peers::run::find_program(peer(code)?).ok()?;
-    let out = Command::new(&program)
-        .args(["-log", "none", "-h"])
-        .stdin(Stdio::null())
-        .stderr(Stdio::null())
-        .output()
-        .ok()?;
-    let text = String::from_utf8_lossy(&out.stdout);
+    let mut cmd = Command::new(&program);
+    cmd.args(["-log", "none", "-h"]);
+    // bounded like every peer launch: a program that hangs on `-h` is taken as absent
+    let (outcome, text) = granshear_peers::launch::capture_stdout(&mut cmd, PROBE_LIMIT).ok()?;
+    if outcome.stopped.is_some() {
+        eprintln!(
+            "warning: {} -h {}; taken as not installed",
+            program.display(),
+            outcome.stopped?
+        );
+        return None;
+    }
     let line = text
         .lines()
         .map(str::trim)
@@ -70,6 +78,7 @@ pub fn run(
     out: &Path,
     threads: usize,
     checkpoint_every_s: f64,
+    peer_timeout: Option<std::time::Duration>,
 ) -> Result<Option<u64>, String> {
     match peer(code) {
         None => {
@@ -110,6 +119,7 @@ pub fn run(
                 from: granshear_peers::StartFrom::Specimen(specimen.to_path_buf()),
                 progress: false,
                 threads: Some(threads),
+                timeout: peer_timeout,
             };
             granshear_peers::run_external(scene, pc, out, &opts)
                 .map(|_| None)

@@ -41,6 +41,11 @@ pub struct ValidateArgs {
     /// resumes its runs from them, to the same series.
     #[arg(long, default_value_t = 60.0)]
     pub checkpoint_every: f64,
+    /// Wall-time limit of each peer program run, seconds (default: the suite's peer_timeout_s,
+    /// else derived from each scene's steps at a conservative throughput). Past it the program
+    /// and its process group are killed and that run is an ERROR.
+    #[arg(long, value_name = "SECONDS")]
+    pub peer_timeout: Option<f64>,
     /// Only re-render DIR/index.html and DIR/report.md from DIR/report.json (no runs).
     #[arg(long, value_name = "DIR")]
     pub rerender: Option<PathBuf>,
@@ -100,10 +105,13 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
         jobs,
         no_peers: args.no_peers,
         checkpoint_every_s: args.checkpoint_every,
+        peer_timeout_s: granshear_peers::cli::peer_timeout(args.peer_timeout)?
+            .map(|d| d.as_secs_f64()),
     };
-    if !(args.checkpoint_every.is_finite() && args.checkpoint_every > 0.0) {
+    let min_ck = granshear_engine::run::MIN_CHECKPOINT_EVERY_S;
+    if !(args.checkpoint_every.is_finite() && (min_ck..=1e9).contains(&args.checkpoint_every)) {
         anyhow::bail!(
-            "--checkpoint-every {}: allowed (0, inf) seconds",
+            "--checkpoint-every {} is invalid: allowed {min_ck} ..= 1e9 seconds",
             args.checkpoint_every
         );
     }

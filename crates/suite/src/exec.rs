@@ -78,6 +78,9 @@ pub struct ExecOptions {
     pub no_peers: bool,
     /// Wall-clock seconds between checkpoints of a granshear run (> 0).
     pub checkpoint_every_s: f64,
+    /// Wall-time limit of each peer program run, seconds (`--peer-timeout`); None: the suite's
+    /// `peer_timeout_s`, else the limit derived from the scene (`granshear_peers::run::time_limit`).
+    pub peer_timeout_s: Option<f64>,
 }
 
 /// One planned run.
@@ -408,6 +411,9 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
                 &part,
                 run_threads,
                 opts.checkpoint_every_s,
+                opts.peer_timeout_s
+                    .or(suite.peer_timeout_s)
+                    .map(std::time::Duration::from_secs_f64),
             )?;
             cache.commit_run(&part, &j.dir)?;
             read_run(&j.dir).map_err(|e| e.to_string())

@@ -5,6 +5,8 @@
 //! description = "README default: ..."
 //! budget_s = 120                        # expected wall time on 2 cores (reported, not enforced)
 //! require_live_peers = false            # true: an absent peer program is an error
+//! peer_timeout_s = 600                  # optional: wall-time limit of each peer run (default:
+//!                                       # the scene's steps at a conservative throughput)
 //!
 //! [[scene]]                             # a scene run by several codes
 //! file = "../small/le_nu060.toml"       # relative to this suite file
@@ -102,12 +104,13 @@ pub enum SpecError {
         value: String,
         allowed: String,
     },
-    #[error("suite {file}: {field}: {source}")]
+    /// The scene's error is part of the message (not a `source`), so a report of the error
+    /// chain does not say it twice.
+    #[error("suite {file}: {field}: {error}")]
     Scene {
         file: String,
         field: String,
-        #[source]
-        source: Box<granshear_scene::SceneError>,
+        error: Box<granshear_scene::SceneError>,
     },
 }
 
@@ -121,6 +124,8 @@ struct RawSuite {
     budget_s: Option<f64>,
     #[serde(default)]
     require_live_peers: bool,
+    #[serde(default)]
+    peer_timeout_s: Option<f64>,
     #[serde(default)]
     scene: Vec<RawScene>,
     #[serde(default)]
@@ -280,6 +285,8 @@ pub struct Suite {
     pub budget_s: Option<f64>,
     /// Peers must run live: an absent peer program is an error (not a skip) unless `--no-peers`.
     pub require_live_peers: bool,
+    /// Wall-time limit of each peer program run, seconds; None: derived from each scene.
+    pub peer_timeout_s: Option<f64>,
     pub file: PathBuf,
     pub scenes: Vec<SuiteScene>,
     pub compares: Vec<CompareSpec>,
@@ -335,9 +342,25 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
         file: file.clone(),
         message: e.to_string(),
     })?;
-    let raw: RawSuite = toml::from_str(&text).map_err(|e| SpecError::Parse {
-        file: file.clone(),
-        message: e.to_string().trim_end().to_string(),
+    // The parser's message and position, without its quote of the offending line: a path
+    // given by mistake (a system file) is not echoed.
+    let raw: RawSuite = toml::from_str(&text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|sp| {
+                let before = &text[..sp.start.min(text.len())];
+                let line = before.matches('\n').count() + 1;
+                let col = before.len() - before.rfind('\n').map(|k| k + 1).unwrap_or(0) + 1;
+                format!("line {line}, column {col}: ")
+            })
+            .unwrap_or_default();
+        SpecError::Parse {
+            file: file.clone(),
+            message: format!(
+                "not a suite file: {at}{} (a suite is TOML with `name` and [[scene]] / [[sweep]] tables, see crates/suite/src/spec.rs)",
+                e.message().trim_end()
+            ),
+        }
     })?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let range = |field: String, value: String, allowed: &str| SpecError::Range {
@@ -395,7 +418,7 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
         let f = dir.join(&s.file);
         let f = f.canonicalize().unwrap_or(f);
         let scene = Scene::load(&f).map_err(|source| SpecError::Scene {
-            source: Box::new(source),
+            error: Box::new(source),
             file: file.clone(),
             field: format!("scene[{i}].file"),
         })?;
@@ -439,7 +462,7 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
         let f = dir.join(&w.base);
         let f = f.canonicalize().unwrap_or(f);
         let base = Scene::load(&f).map_err(|source| SpecError::Scene {
-            source: Box::new(source),
+            error: Box::new(source),
             file: file.clone(),
             field: format!("sweep[{i}].base"),
         })?;
@@ -480,7 +503,7 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
                     .map_err(|source| SpecError::Scene {
                         file: file.clone(),
                         field: format!("sweep[{i}]"),
-                        source: Box::new(source),
+                        error: Box::new(source),
                     })?;
                     points.push((nu, rate, sc.name.clone()));
                     let seed = sc.seed;
@@ -648,6 +671,22 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
             "at least one [[scene]] or [[sweep]]",
         ));
     }
+    if compares.is_empty() && expects.is_empty() && !sweeps.iter().any(|w| w.critical) {
+        return Err(range(
+            "compare/expect/sweep".into(),
+            "no checks".into(),
+            "at least one [[compare]], [[expect]] or [[sweep]] with critical = true: a suite without checks decides nothing",
+        ));
+    }
+    if let Some(t) = raw.peer_timeout_s {
+        if !(t.is_finite() && (1.0..=1e7).contains(&t)) {
+            return Err(range(
+                "peer_timeout_s".into(),
+                t.to_string(),
+                "1 ..= 1e7 seconds",
+            ));
+        }
+    }
     let performance = match &raw.performance {
         None => None,
         Some(p) => {
@@ -701,6 +740,7 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
         description: raw.description,
         budget_s: raw.budget_s,
         require_live_peers: raw.require_live_peers,
+        peer_timeout_s: raw.peer_timeout_s,
         file: path.to_path_buf(),
         scenes,
         compares,

@@ -911,6 +911,7 @@ pub fn accept(
                             from: granshear_peers::StartFrom::Specimen(gdir.join("specimen.json")),
                             progress: false,
                             threads: None,
+                            timeout: None,
                         },
                     )?;
                     version = m.code_version.clone();
