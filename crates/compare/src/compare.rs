@@ -27,9 +27,11 @@
 //!    minimum sits at its search bound is "not detected"; the steady verdicts cannot be "agree"
 //!    when that happens to a single run, or to a majority of an ensemble (>= 3 seeds) or of a
 //!    side under a declared start. Per run: block-averaged (Flyvbjerg-Petersen)
-//!    mean and standard error, df = ESS - 1. Per side: the average of the run means, standard
-//!    error from the runs' errors, replaced by the between-run spread when that is larger and
-//!    there are at least 3 runs. Fluctuation levels sigma/mean are the per-window values over
+//!    mean and standard error, df = blocks at the chosen blocking level - 1. Per side: the
+//!    average of the run means (the seed is the unit), standard error from the runs' errors,
+//!    replaced by the between-run spread of the run means / sqrt(runs), df = runs - 1, when that
+//!    is larger and there are at least 2 runs (the spread of the run means holds both the
+//!    specimen-to-specimen scatter and each run's own error). Fluctuation levels sigma/mean are the per-window values over
 //!    the steady windows, treated the same way.
 //! 4. **Decision** per quantity by TOST at the tolerances' alpha with margin
 //!    max(abs, rel * |mean of the two means|) (see [`crate::stats::equivalence`]). When both
@@ -531,7 +533,7 @@ fn run_estimate(x: &[f64]) -> Option<RunEst> {
         est: MeanEstimate {
             mean: b.mean,
             se: b.se,
-            df: (b.ess - 1.0).max(1.0),
+            df: b.df(),
             sd: b.variance.sqrt(),
         },
         n: b.n,
@@ -556,7 +558,7 @@ fn combine(runs: &[RunEst]) -> SideEstimate {
         runs.iter().map(|r| r.est.df).sum()
     };
     let mut between_runs = false;
-    if runs.len() >= 3 {
+    if runs.len() >= 2 {
         let var_means = runs
             .iter()
             .map(|r| (r.est.mean - mean).powi(2))

@@ -54,6 +54,14 @@ pub struct Blocking {
     pub levels: Vec<BlockingLevel>,
 }
 
+impl Blocking {
+    /// Degrees of freedom of `se`: the number of blocks at the chosen level minus one (the
+    /// variance of the block means is estimated from that many independent blocks).
+    pub fn df(&self) -> f64 {
+        (self.levels[self.level].n_blocks as f64 - 1.0).max(1.0)
+    }
+}
+
 fn mean_var(x: &[f64]) -> (f64, f64) {
     let n = x.len() as f64;
     let m = x.iter().sum::<f64>() / n;

@@ -1,7 +1,7 @@
 //! Equivalence of two means by two one-sided tests (TOST; Schuirmann, J. Pharmacokin. Biopharm.
-//! 15, 657, 1987) with a stated margin, Welch-Satterthwaite degrees of freedom built from the
-//! effective sample sizes of each side (so that autocorrelation widens the test, not only the
-//! standard errors).
+//! 15, 657, 1987) with a stated margin, Welch-Satterthwaite degrees of freedom built from each
+//! side's degrees of freedom (for a blocked series, the number of blocks at the chosen level
+//! minus one, so that autocorrelation widens the test, not only the standard errors).
 //!
 //! Three-way verdict from the (1 - 2 alpha) confidence interval of the difference a - b, which is
 //! the TOST decision at level alpha:
@@ -18,7 +18,7 @@ use statrs::distribution::{ContinuousCDF, StudentsT};
 pub struct MeanEstimate {
     pub mean: f64,
     pub se: f64,
-    /// Degrees of freedom of `se` (effective sample size - 1 for one series).
+    /// Degrees of freedom of `se` (for one series: blocks at the chosen blocking level - 1).
     pub df: f64,
     /// Sample standard deviation of the underlying values (for effect sizes).
     pub sd: f64,

@@ -22,14 +22,15 @@ pub use crossing::{crossings, first_upward_crossing, interp, Crossing};
 pub use equivalence::{tost, tost_diff, welch_df, Equivalence, MeanEstimate, Verdict};
 pub use mser::{mser5, Mser};
 
-/// Mean estimate of a series for [`tost`]: block-averaged mean, its standard error, df = ESS - 1.
-/// `None` for fewer than 2 (finite) samples.
+/// Mean estimate of a series for [`tost`]: block-averaged mean, its standard error, df = number
+/// of blocks at the chosen blocking level - 1 ([`Blocking::df`]). `None` for fewer than 2
+/// (finite) samples.
 pub fn mean_estimate(x: &[f64]) -> Option<MeanEstimate> {
     let b = block_average(x)?;
     Some(MeanEstimate {
         mean: b.mean,
         se: b.se,
-        df: (b.ess - 1.0).max(1.0),
+        df: b.df(),
         sd: b.variance.sqrt(),
     })
 }
