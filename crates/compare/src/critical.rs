@@ -1,24 +1,48 @@
 //! The critical point of steady homogeneous shear (`granshear critical`): from steady states of
 //! runs over the volume fraction nu at two or more shear rates, the point (nu_c, Z_c) where the
-//! steady Z(nu) curves of different rates cross (the paper's Fig. 3), with moving-block bootstrap
-//! confidence intervals; each run classed fluid or solid by sigma_p/p and by Z against Z_c; and
-//! the Sun & Sundaresan scaling p* = A (Z - Z_c)^2 fitted in the solid regime. Checked against
-//! `reference/critical.toml` ([`CriticalReference`]).
+//! steady Z(nu) curves of different rates cross (the paper's Fig. 3), with confidence intervals
+//! that resample the specimen (seed); each run classed fluid or solid by sigma_p/p and by Z
+//! against Z_c; and the Sun & Sundaresan scaling p* = A (Z - Z_c)^2 fitted in the solid regime.
+//! Checked against `reference/critical.toml` ([`CriticalReference`]).
 //!
 //! Per run: nu, rate and mu come from run.json's resolved scene (`scene.preparation.nu`,
-//! `scene.shear.rate`, `scene.contact.mu`); the steady state starts at the larger MSER-5
-//! truncation of Z and p*; the steady mean and standard error are block-averaged
-//! (Flyvbjerg-Petersen); sigma_p/p is the mean over steady windows (`scene.shear.window`, default
-//! 0.01) of the per-window p standard deviation over its mean, as in the paper.
+//! `scene.shear.rate`, `scene.contact.mu`), the specimen from run.json `seed`; the steady state
+//! starts at the larger MSER-5 truncation of Z and p*; the steady mean and standard error are
+//! block-averaged (Flyvbjerg-Petersen); sigma_p/p is the mean over steady windows
+//! (`scene.shear.window`, default 0.01) of the per-window p standard deviation over its mean, as
+//! in the paper.
 //!
-//! Crossing estimator: runs of the same rate and nu (seeds) are averaged; each rate gives a
-//! piecewise-linear Z(nu) curve; for every pair of rates the most decisive sign change of the
-//! difference is located (see [`crate::stats::crossing`]); nu_c is the mean over crossing pairs
-//! and Z_c the mean of both curves there. Bootstrap: every run's steady Z series is resampled by
-//! moving blocks (block length from its autocorrelation time) and the estimator re-run; the CI
-//! is the percentile interval of the replicates that cross. All dimensionless.
+//! Cells: the runs of one (rate, nu) are a cell; its value is the mean of its runs' steady means
+//! (one per specimen). Crossing estimator: each rate gives a piecewise-linear Z(nu) curve through
+//! its cell means; for every pair of rates every sign change of the difference is a candidate
+//! (all are reported), the most decisive one is used (see [`crate::stats::crossing`]); nu_c is
+//! the mean over crossing pairs and Z_c the mean of both curves there.
+//!
+//! Interval (random-effects model, the specimen as the unit): a run's steady mean is its cell's
+//! mean plus a specimen effect plus the run's own error, so the spread s of a cell's m run means
+//! holds both, and the cell mean's standard error is s / sqrt(m) with m - 1 degrees of freedom
+//! (floored at the runs' own blocked errors combined, sqrt(sum se^2) / m). Each replicate draws
+//! every cell mean from its Student-t law, ybar + t(m - 1) s / sqrt(m) (the posterior of a
+//! normal mean with unknown variance under the reference prior), by a Gaussian multiplier per
+//! specimen, sum_s g_s (y_s - ybar) / sqrt(m (m - 1)), scaled by sqrt((m - 1) / chi^2(m - 1)).
+//! When every rate at a nu holds the same seeds (the suites shear one prepared specimen at every
+//! rate), the multipliers are shared across those cells, so a specimen's effect on all rates
+//! moves together. The estimator is re-run on every replicate; the interval is the percentile
+//! interval of the replicates that cross. A cell of one run has no specimen scatter: it is drawn
+//! from a moving-block resample of that run's series (within-run error only), which says nothing
+//! about other specimens, so no verdict is given unless every cell holds at least
+//! [`MIN_SEEDS_FOR_VERDICT`] seeds (3 recommended: with 2, the t law has 1 degree of freedom and
+//! the interval is very wide). The coverage of these intervals is measured in
+//! `tests/coverage.rs`.
+//!
+//! Verdict per value ([`check`]): within when the whole interval lies inside reference +-
+//! tolerance, outside when it lies entirely outside, otherwise inconclusive; then the seeds per
+//! cell that the measured scatter says would decide it, n_needed = n (h / room)^2, with n the
+//! fewest seeds in a cell, h the interval's half-width and room the distance from the estimate
+//! to the nearer edge of the band (h shrinks as 1 / sqrt(n); the t quantile also shrinks with
+//! more seeds, so this errs on the side of more seeds). All dimensionless.
 
-use crate::stats::{self, bootstrap, crossings, mser5};
+use crate::stats::{self, bootstrap, crossings, mser5, synth};
 use crate::CompareError;
 use granshear_series::{window_stats, Quantity, Run};
 use serde::{Deserialize, Serialize};
@@ -63,8 +87,6 @@ pub struct Fits {
 pub struct CriticalTolerance {
     pub nu_c: f64,
     pub z_c: f64,
-    pub max_ci_width_nu_c: f64,
-    pub max_ci_width_z_c: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -122,8 +144,6 @@ impl CriticalReference {
         let pos = [
             ("tolerance.nu_c", r.tolerance.nu_c),
             ("tolerance.z_c", r.tolerance.z_c),
-            ("tolerance.max_ci_width_nu_c", r.tolerance.max_ci_width_nu_c),
-            ("tolerance.max_ci_width_z_c", r.tolerance.max_ci_width_z_c),
             (
                 "classification.fluid_rel_sigma_p",
                 r.classification.fluid_rel_sigma_p,
@@ -175,6 +195,9 @@ pub enum Phase {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunSteady {
     pub path: String,
+    /// run.json `seed`: the specimen.
+    #[serde(default)]
+    pub seed: u64,
     pub nu: f64,
     pub rate: f64,
     pub mu: f64,
@@ -201,14 +224,22 @@ pub struct RunSteady {
     block_len: usize,
 }
 
-/// A check against the reference.
+/// Fewest seeds (specimens) every cell (rate, nu) must hold for a verdict: a cell of one run
+/// cannot show the specimen-to-specimen scatter.
+pub const MIN_SEEDS_FOR_VERDICT: usize = 2;
+
+/// A check against the reference (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum CheckStatus {
+    /// The whole interval lies inside reference +- tolerance.
     Within,
+    /// The whole interval lies outside reference +- tolerance.
     Outside,
-    /// The confidence interval is wider than the reference allows.
-    TooUncertain,
+    /// The interval straddles an edge of the band, is unbounded, or does not include the
+    /// specimen scatter (a cell with fewer than [`MIN_SEEDS_FOR_VERDICT`] seeds).
+    #[serde(alias = "too-uncertain")]
+    Inconclusive,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -222,6 +253,11 @@ pub struct Check {
     pub reference: f64,
     pub tolerance: f64,
     pub status: CheckStatus,
+    /// When inconclusive with a measured seed scatter: the seeds per cell that would decide it,
+    /// ceil(n (half-width / room)^2) (module docs); `None` otherwise, or when the estimate sits
+    /// on an edge of the band (no number of seeds decides it).
+    #[serde(default)]
+    pub seeds_needed: Option<u64>,
 }
 
 /// Sun & Sundaresan fit p* = A (Z - Z_c)^2 in the solid regime.
@@ -238,6 +274,25 @@ pub struct SolidFit {
     /// Prefactor with Z_c fixed to the crossing estimate.
     #[serde(deserialize_with = "crate::nan_serde::de")]
     pub prefactor_at_crossing: f64,
+}
+
+/// One cell (rate, nu) of the sweep: its runs are its specimens.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellSummary {
+    pub rate: f64,
+    pub nu: f64,
+    pub seeds: usize,
+    /// Mean of the run means.
+    pub z: f64,
+    /// Standard error of `z` used by the interval: the spread of the run means / sqrt(seeds)
+    /// (floored at the runs' own errors), or the run's own blocked error for one seed.
+    #[serde(deserialize_with = "crate::nan_serde::de")]
+    pub z_se: f64,
+    /// Standard deviation of the run means (the specimen scatter); NaN for one seed.
+    #[serde(deserialize_with = "crate::nan_serde::de")]
+    pub seed_sd: f64,
+    /// Drawn together with the cells of the other rates at this nu (same specimens).
+    pub shared_specimens: bool,
 }
 
 /// Result of [`critical_point`].
@@ -262,6 +317,15 @@ pub struct CriticalResult {
     /// Confidence level of the bootstrap intervals.
     pub confidence: f64,
     pub solid_fit: Option<SolidFit>,
+    /// Every cell (rate, nu) with its specimens.
+    #[serde(default)]
+    pub cells: Vec<CellSummary>,
+    /// Fewest seeds in a cell.
+    #[serde(default)]
+    pub min_seeds: usize,
+    /// What the interval resamples, for reports.
+    #[serde(default)]
+    pub interval_method: String,
     pub notes: Vec<String>,
 }
 
@@ -271,8 +335,8 @@ impl CriticalResult {
         self.nu_c.status == CheckStatus::Within && self.z_c.status == CheckStatus::Within
     }
 
-    /// PASS when both values are within tolerance, FAIL when either lies outside it, and
-    /// INCONCLUSIVE when neither is outside but an interval is wider than the tolerance.
+    /// PASS when both intervals lie inside the tolerance bands, FAIL when either lies entirely
+    /// outside its band, and INCONCLUSIVE otherwise.
     pub fn result_word(&self) -> &'static str {
         let st = [self.nu_c.status, self.z_c.status];
         if self.pass() {
@@ -318,24 +382,61 @@ impl CriticalResult {
                 }
             );
         }
+        let _ = writeln!(
+            s,
+            "{:<10} {:>7} {:>6} {:>8} {:>8} {:>8}",
+            "cell rate", "nu", "seeds", "Z", "se Z", "seed sd"
+        );
+        for c in &self.cells {
+            let _ = writeln!(
+                s,
+                "{:<10.3e} {:>7.4} {:>6} {:>8.4} {:>8.4} {:>8.4}{}",
+                c.rate,
+                c.nu,
+                c.seeds,
+                c.z,
+                c.z_se,
+                c.seed_sd,
+                if c.seeds < 2 {
+                    "  (one seed: no specimen scatter)"
+                } else if c.shared_specimens {
+                    "  (specimens shared across rates)"
+                } else {
+                    ""
+                }
+            );
+        }
+        let _ = writeln!(s, "interval: {}", self.interval_method);
         for (name, c) in [("nu_c", &self.nu_c), ("Z_c", &self.z_c)] {
             let _ = writeln!(
                 s,
-                "{name:<5} = {:.4}  {:.0}% CI [{:.4}, {:.4}]  reference {:.4} +- {}  -> {:?}",
+                "{name:<5} = {:.4}  {:.0}% CI [{:.4}, {:.4}]  reference {:.4} +- {}  -> {:?}{}",
                 c.estimate,
                 100.0 * self.confidence,
                 c.ci_lo,
                 c.ci_hi,
                 c.reference,
                 c.tolerance,
-                c.status
+                c.status,
+                match c.seeds_needed {
+                    Some(n) => format!(
+                        " (the measured scatter says ~{n} seeds per cell would decide it; now {})",
+                        self.min_seeds
+                    ),
+                    None => String::new(),
+                }
             );
         }
-        if self.candidates.len() > 1 {
+        if !self.candidates.is_empty() {
             let list: Vec<String> = self
                 .candidates
                 .iter()
-                .map(|c| format!("nu {:.4}, Z {:.3} (strength {:.3})", c.nu, c.z, c.strength))
+                .map(|c| {
+                    format!(
+                        "rates {}-{}: nu {:.4}, Z {:.3} (strength {:.3})",
+                        c.pair.0, c.pair.1, c.nu, c.z, c.strength
+                    )
+                })
                 .collect();
             let _ = writeln!(s, "candidate crossings: {}", list.join("; "));
         }
@@ -459,6 +560,7 @@ fn steady_of(run: &Run, threshold: f64, z_ref: f64) -> Result<RunSteady, Compare
     };
     Ok(RunSteady {
         path: run.dir.display().to_string(),
+        seed: run.meta.as_ref().map_or(0, |m| m.seed),
         nu,
         rate,
         mu,
@@ -565,14 +667,28 @@ pub fn estimate_crossing(groups: &[Vec<(f64, f64)>]) -> Option<(f64, f64)> {
     Some((nus.iter().sum::<f64>() / n, zs.iter().sum::<f64>() / n))
 }
 
-fn check(est: f64, ci: (f64, f64), reference: f64, tol: f64, max_width: f64) -> Check {
-    let width = ci.1 - ci.0;
-    let status = if !est.is_finite() || width.is_nan() || width > max_width {
-        CheckStatus::TooUncertain
-    } else if (est - reference).abs() <= tol {
+/// Verdict of one value from its interval (see the module docs): `seeds` is the fewest seeds in
+/// a cell; with fewer than [`MIN_SEEDS_FOR_VERDICT`] the interval holds no specimen scatter and
+/// the check is inconclusive whatever it says.
+pub fn check(est: f64, ci: (f64, f64), reference: f64, tol: f64, seeds: usize) -> Check {
+    let (lo, hi) = (reference - tol, reference + tol);
+    let finite = est.is_finite() && ci.0.is_finite() && ci.1.is_finite();
+    let scatter = seeds >= MIN_SEEDS_FOR_VERDICT;
+    let status = if !finite || !scatter {
+        CheckStatus::Inconclusive
+    } else if ci.0 >= lo && ci.1 <= hi {
         CheckStatus::Within
-    } else {
+    } else if ci.1 < lo || ci.0 > hi {
         CheckStatus::Outside
+    } else {
+        CheckStatus::Inconclusive
+    };
+    let seeds_needed = if status == CheckStatus::Inconclusive && finite && scatter {
+        let half = 0.5 * (ci.1 - ci.0);
+        let room = (tol - (est - reference).abs()).abs();
+        (room > 0.0).then(|| (seeds as f64 * (half / room).powi(2)).ceil().min(1e9) as u64)
+    } else {
+        None
     };
     Check {
         estimate: est,
@@ -581,7 +697,26 @@ fn check(est: f64, ci: (f64, f64), reference: f64, tol: f64, max_width: f64) -> 
         reference,
         tolerance: tol,
         status,
+        seeds_needed,
     }
+}
+
+/// Percentile interval of the replicates that cross, counting the `missing` replicates that do
+/// not cross as lying beyond either end (conservative): a bound that a missing replicate could
+/// occupy is infinite.
+fn interval_with_missing(reps: &mut [f64], missing: usize, confidence: f64) -> (f64, f64) {
+    if reps.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    reps.sort_by(f64::total_cmp);
+    let total = reps.len() + missing;
+    let a = 0.5 * (1.0 - confidence);
+    let idx = |q: f64| ((q * (total - 1) as f64).round() as usize).min(total - 1);
+    let lo = idx(a)
+        .checked_sub(missing)
+        .map_or(f64::NEG_INFINITY, |i| reps[i]);
+    let hi = reps.get(idx(1.0 - a)).copied().unwrap_or(f64::INFINITY);
+    (lo, hi)
 }
 
 fn fit_solid(runs: &[RunSteady], zc_cross: f64) -> Option<SolidFit> {
@@ -704,22 +839,94 @@ pub fn critical_point(
             (0..rates.len()).map(distinct_nu).collect::<Vec<_>>()
         )));
     }
-    let groups_from = |zs: &[f64]| -> Vec<Vec<(f64, f64)>> {
-        usable
+    // Cells (usable rate index, nu) with their runs ordered by seed.
+    let mut cells: Vec<(usize, f64, Vec<usize>)> = Vec::new();
+    for (i, s) in steady.iter().enumerate() {
+        let Some(gi) = usable.iter().position(|&u| u == group_of(s)) else {
+            continue;
+        };
+        match cells
+            .iter_mut()
+            .find(|c| c.0 == gi && (c.1 - s.nu).abs() < 1e-9)
+        {
+            Some(c) => c.2.push(i),
+            None => cells.push((gi, s.nu, vec![i])),
+        }
+    }
+    for c in &mut cells {
+        c.2.sort_by_key(|&i| steady[i].seed);
+        if let Some(w) =
+            c.2.windows(2)
+                .find(|w| steady[w[0]].seed == steady[w[1]].seed)
+        {
+            return Err(CompareError::Input(format!(
+                "{} and {} are the same specimen (seed {}, rate {}, nu {}): a specimen counts once in a cell",
+                steady[w[0]].path, steady[w[1]].path, steady[w[0]].seed, rates[usable[c.0]], c.1
+            )));
+        }
+    }
+    // Per cell: mean of the run means, the spread of the run means, the standard error used.
+    let stats_of = |runs: &[usize]| -> (f64, f64, f64, f64) {
+        let m = runs.len() as f64;
+        let mean = runs.iter().map(|&i| steady[i].z).sum::<f64>() / m;
+        let se_w = runs
             .iter()
-            .map(|&g| {
-                steady
+            .map(|&i| steady[i].z_se.powi(2))
+            .sum::<f64>()
+            .sqrt()
+            / m;
+        if runs.len() < 2 {
+            return (mean, se_w, f64::NAN, f64::NAN);
+        }
+        let sd = (runs
+            .iter()
+            .map(|&i| (steady[i].z - mean).powi(2))
+            .sum::<f64>()
+            / (m - 1.0))
+            .sqrt();
+        let se_b = sd / m.sqrt();
+        (mean, se_b.max(se_w), sd, se_b)
+    };
+    let cell_stats: Vec<(f64, f64, f64, f64)> = cells.iter().map(|c| stats_of(&c.2)).collect();
+    // Draw groups: the cells of every rate at a nu when they hold the same seeds (>= 2), else
+    // each cell alone.
+    let mut draw_groups: Vec<Vec<usize>> = Vec::new();
+    let mut shared = vec![false; cells.len()];
+    let mut nus: Vec<f64> = cells.iter().map(|c| c.1).collect();
+    nus.sort_by(f64::total_cmp);
+    nus.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    for &nu in &nus {
+        let at: Vec<usize> = (0..cells.len())
+            .filter(|&k| (cells[k].1 - nu).abs() < 1e-9)
+            .collect();
+        let seeds = |k: usize| -> Vec<u64> { cells[k].2.iter().map(|&i| steady[i].seed).collect() };
+        let joint = at.len() > 1
+            && cells[at[0]].2.len() >= 2
+            && at.iter().all(|&k| seeds(k) == seeds(at[0]));
+        if joint {
+            for &k in &at {
+                shared[k] = true;
+            }
+            draw_groups.push(at);
+        } else {
+            draw_groups.extend(at.into_iter().map(|k| vec![k]));
+        }
+    }
+    let groups_of = |zs: &[f64]| -> Vec<Vec<(f64, f64)>> {
+        (0..usable.len())
+            .map(|g| {
+                cells
                     .iter()
                     .zip(zs)
-                    .filter(|(s, _)| group_of(s) == g)
-                    .map(|(s, &z)| (s.nu, z))
+                    .filter(|(c, _)| c.0 == g)
+                    .map(|(c, &z)| (c.1, z))
                     .collect()
             })
             .collect()
     };
-    let means: Vec<f64> = steady.iter().map(|s| s.z).collect();
-    let point = estimate_crossing(&groups_from(&means));
-    let candidates = all_crossings(&groups_from(&means));
+    let means: Vec<f64> = cell_stats.iter().map(|c| c.0).collect();
+    let point = estimate_crossing(&groups_of(&means));
+    let candidates = all_crossings(&groups_of(&means));
     let pairs_with_many = (0..usable.len())
         .flat_map(|i| (i + 1..usable.len()).map(move |j| (i, j)))
         .filter(|&p| candidates.iter().filter(|c| c.pair == p).count() > 1)
@@ -735,54 +942,105 @@ pub fn critical_point(
                 .into(),
         );
     }
-    // Bootstrap.
+    let min_seeds = cells.iter().map(|c| c.2.len()).min().unwrap_or(0);
+    let single = cells.iter().filter(|c| c.2.len() < 2).count();
+    if min_seeds < MIN_SEEDS_FOR_VERDICT {
+        notes.push(format!(
+            "{single} of {} cells (rate, nu) hold one seed: their runs cannot show the specimen-to-specimen scatter, so the interval holds only those runs' own errors and no verdict is given; give every cell >= 3 seeds (`replicas = 3`)",
+            cells.len()
+        ));
+    } else if min_seeds == 2 {
+        notes.push(
+            "some cells hold 2 seeds: their spread has 1 degree of freedom and the interval is wide; 3 or more seeds per cell are recommended".into(),
+        );
+    }
+    // Random-effects replicates (module docs).
     let bs = reference.bootstrap;
     let mut rng = bootstrap::rng(bs.seed);
     let mut rep_nu = Vec::new();
     let mut rep_z = Vec::new();
+    let mut draws = means.clone();
     for _ in 0..bs.reps {
-        let zs: Vec<f64> = steady
-            .iter()
-            .map(|s| bootstrap::resample_mean(&s.z_series, s.block_len, &mut rng))
-            .collect();
-        if let Some((n, z)) = estimate_crossing(&groups_from(&zs)) {
+        for grp in &draw_groups {
+            let runs = &cells[grp[0]].2;
+            let m = runs.len();
+            if m < 2 {
+                let s = &steady[runs[0]];
+                draws[grp[0]] = bootstrap::resample_mean(&s.z_series, s.block_len, &mut rng);
+                continue;
+            }
+            let g: Vec<f64> = (0..m).map(|_| synth::normal(&mut rng)).collect();
+            let chi2: f64 = (1..m).map(|_| synth::normal(&mut rng).powi(2)).sum();
+            let t_scale = ((m - 1) as f64 / chi2).sqrt();
+            for &k in grp {
+                let (mean, se, _, se_b) = cell_stats[k];
+                draws[k] = mean
+                    + t_scale
+                        * if se_b > 0.0 {
+                            let d: f64 = cells[k]
+                                .2
+                                .iter()
+                                .zip(&g)
+                                .map(|(&i, gj)| gj * (steady[i].z - mean))
+                                .sum();
+                            d / ((m * (m - 1)) as f64).sqrt() * (se / se_b)
+                        } else {
+                            se * g.iter().sum::<f64>() / (m as f64).sqrt()
+                        };
+            }
+        }
+        if let Some((n, z)) = estimate_crossing(&groups_of(&draws)) {
             rep_nu.push(n);
             rep_z.push(z);
         }
     }
     let share = rep_nu.len() as f64 / bs.reps as f64;
+    let missing = bs.reps - rep_nu.len();
     let nan2 = (f64::NAN, f64::NAN);
-    let ci_nu = bootstrap::percentile_interval(&mut rep_nu, bs.confidence).unwrap_or(nan2);
-    let ci_z = bootstrap::percentile_interval(&mut rep_z, bs.confidence).unwrap_or(nan2);
-    if share < 0.5 {
+    let ci_nu = interval_with_missing(&mut rep_nu, missing, bs.confidence);
+    let ci_z = interval_with_missing(&mut rep_z, missing, bs.confidence);
+    if missing > 0 {
         notes.push(format!(
-            "the curves cross in only {:.0}% of bootstrap replicates: the crossing is not resolved",
-            100.0 * share
+            "the curves do not cross in {:.1}% of the replicates (a crossing outside the swept nu range): they count as lying beyond either end of the interval{}",
+            100.0 * (1.0 - share),
+            if ci_nu.0.is_finite() && ci_nu.1.is_finite() { "" } else { ", which is therefore unbounded" }
         ));
     }
     let (nu_c, z_c) = point.unwrap_or(nan2);
     let t = reference.tolerance;
-    let mut nu_check = check(nu_c, ci_nu, nu_ref, t.nu_c, t.max_ci_width_nu_c);
-    let mut z_check = check(z_c, ci_z, z_ref, t.z_c, t.max_ci_width_z_c);
-    let mut fit_nu = check(
-        nu_c,
-        ci_nu,
-        reference.fit.nu_c.at(mu0),
-        t.nu_c,
-        t.max_ci_width_nu_c,
-    );
-    let mut fit_z = check(
-        z_c,
-        ci_z,
-        reference.fit.z_c.at(mu0),
-        t.z_c,
-        t.max_ci_width_z_c,
-    );
-    if share < 0.5 {
-        for c in [&mut nu_check, &mut z_check, &mut fit_nu, &mut fit_z] {
-            c.status = CheckStatus::TooUncertain;
+    let nu_check = check(nu_c, ci_nu, nu_ref, t.nu_c, min_seeds);
+    let z_check = check(z_c, ci_z, z_ref, t.z_c, min_seeds);
+    let fit_nu = check(nu_c, ci_nu, reference.fit.nu_c.at(mu0), t.nu_c, min_seeds);
+    let fit_z = check(z_c, ci_z, reference.fit.z_c.at(mu0), t.z_c, min_seeds);
+    let interval_method = format!(
+        "{:.0}% percentile interval of {} random-effects replicates, the specimen (seed) as the unit: each cell mean drawn as mean + t(m-1) (seed spread) / sqrt(m){}{}",
+        100.0 * bs.confidence,
+        bs.reps,
+        if shared.iter().any(|&x| x) {
+            ", one draw per specimen shared by the rates that sheared it"
+        } else {
+            ""
+        },
+        if single > 0 {
+            "; cells of one seed: a moving-block resample of that run (no specimen scatter)"
+        } else {
+            ""
         }
-    }
+    );
+    let cell_summaries: Vec<CellSummary> = cells
+        .iter()
+        .zip(&cell_stats)
+        .zip(&shared)
+        .map(|((c, st), &sh)| CellSummary {
+            rate: rates[usable[c.0]],
+            nu: c.1,
+            seeds: c.2.len(),
+            z: st.0,
+            z_se: st.1,
+            seed_sd: st.2,
+            shared_specimens: sh,
+        })
+        .collect();
     let inconsistent: Vec<&str> = steady
         .iter()
         .filter(|s| !s.consistent)
@@ -809,6 +1067,9 @@ pub fn critical_point(
         bootstrap_reps: bs.reps,
         confidence: bs.confidence,
         solid_fit,
+        cells: cell_summaries,
+        min_seeds,
+        interval_method,
         notes,
     })
 }
@@ -825,11 +1086,12 @@ mod result_word_tests {
             reference: 0.596,
             tolerance: 0.008,
             status,
+            seeds_needed: None,
         }
     }
 
     #[test]
-    fn too_uncertain_is_inconclusive_not_fail() {
+    fn inconclusive_is_not_fail() {
         use CheckStatus::*;
         let mut r = CriticalResult {
             mu: 0.3,
@@ -845,10 +1107,13 @@ mod result_word_tests {
             bootstrap_reps: 0,
             confidence: 0.95,
             solid_fit: None,
+            cells: vec![],
+            min_seeds: 3,
+            interval_method: String::new(),
             notes: vec![],
         };
         assert_eq!(r.result_word(), "PASS");
-        r.z_c.status = TooUncertain;
+        r.z_c.status = Inconclusive;
         assert_eq!(r.result_word(), "INCONCLUSIVE");
         r.nu_c.status = Outside;
         assert_eq!(r.result_word(), "FAIL");

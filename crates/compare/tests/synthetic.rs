@@ -368,13 +368,22 @@ fn sweep_run(nu: f64, rate: f64, slope: f64, seed: u64, nu_c: f64) -> Run {
     }
 }
 
+/// Three seeds per cell (rate, nu).
 fn sweep(nu_c: f64) -> Vec<Run> {
+    sweep_seeds(nu_c, 3)
+}
+
+fn sweep_seeds(nu_c: f64, seeds: u64) -> Vec<Run> {
     let mut v = Vec::new();
     let mut seed = 1;
     for (rate, slope) in [(1e-5, 60.0), (1e-4, 110.0)] {
         for nu in [0.58, 0.59, 0.60, 0.61, 0.62] {
-            v.push(sweep_run(nu, rate, slope, seed, nu_c));
-            seed += 1;
+            for _ in 0..seeds {
+                let mut r = sweep_run(nu, rate, slope, seed, nu_c);
+                r.dir = PathBuf::from(format!("sweep/nu{nu}_rate{rate}_seed{seed}"));
+                v.push(r);
+                seed += 1;
+            }
         }
     }
     v
@@ -407,6 +416,29 @@ fn critical_point_of_a_known_crossing() {
 }
 
 #[test]
+fn one_seed_per_cell_gives_no_critical_verdict() {
+    let r = critical_point(&sweep_seeds(0.596, 1), &CriticalReference::default()).unwrap();
+    let text = r.render_text();
+    assert_eq!(r.min_seeds, 1);
+    assert_eq!(r.nu_c.status, CheckStatus::Inconclusive, "{text}");
+    assert_eq!(r.z_c.status, CheckStatus::Inconclusive, "{text}");
+    assert_eq!(r.result_word(), "INCONCLUSIVE");
+    assert!(
+        text.contains("cannot show the specimen-to-specimen scatter"),
+        "{text}"
+    );
+    assert!(text.contains("one seed: no specimen scatter"), "{text}");
+    // The same seed twice in a cell is one specimen, not two.
+    let mut dup = sweep_seeds(0.596, 2);
+    let s0 = dup[0].meta.as_ref().unwrap().seed;
+    dup[1].meta.as_mut().unwrap().seed = s0;
+    let e = critical_point(&dup, &CriticalReference::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("same specimen"), "{e}");
+}
+
+#[test]
 fn critical_point_off_the_reference_fails() {
     let r = critical_point(&sweep(0.615), &CriticalReference::default()).unwrap();
     assert!(!r.pass(), "{}", r.render_text());
@@ -418,7 +450,7 @@ fn critical_point_off_the_reference_fails() {
 
 #[test]
 fn critical_needs_two_rates_and_one_friction() {
-    let one_rate: Vec<Run> = sweep(0.596).into_iter().take(5).collect();
+    let one_rate: Vec<Run> = sweep(0.596).into_iter().take(15).collect();
     let e = critical_point(&one_rate, &CriticalReference::default())
         .unwrap_err()
         .to_string();

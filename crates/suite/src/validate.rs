@@ -699,7 +699,7 @@ fn sweep_section(
                             match c.status {
                                 CheckStatus::Within => Status::Pass,
                                 CheckStatus::Outside => Status::Fail,
-                                CheckStatus::TooUncertain => Status::Inconclusive,
+                                CheckStatus::Inconclusive => Status::Inconclusive,
                             },
                             String::new(),
                         );
@@ -711,7 +711,7 @@ fn sweep_section(
                         );
                         r.detail = format!(
                             "{}; {level:.0}% bootstrap interval; curves cross in {:.0}% of {} replicates{}",
-                            match c.status { CheckStatus::Within => "within", CheckStatus::Outside => "outside", CheckStatus::TooUncertain => "too uncertain" },
+                            match c.status { CheckStatus::Within => "within", CheckStatus::Outside => "outside", CheckStatus::Inconclusive => "inconclusive" },
                             100.0 * cr.bootstrap_cross_share,
                             cr.bootstrap_reps,
                             if cr.notes.is_empty() { String::new() } else { format!("; {}", short_paths(&cr.notes.join("; "))) }

@@ -1,0 +1,343 @@
+//! Coverage of the intervals, measured on synthetic sweeps and ensembles with a known truth and
+//! the structure of real DEM runs: every specimen (seed) carries its own offset of the steady
+//! mean (sd ~0.25 in Z near nu_c, smaller away from it), on top of AR(1) noise within each run.
+//! Each replicate is built from its own seeds, so the figures printed (eprintln) are
+//! deterministic.
+
+use granshear_compare::critical::CheckStatus;
+use granshear_compare::stats::synth::{ar1, normal};
+use granshear_compare::stats::{
+    block_average, bootstrap, equivalence, mean_estimate, tost, MeanEstimate,
+};
+use granshear_compare::{
+    compare_runs, critical_point, CompareOptions, CriticalReference, Tolerances, Verdict,
+};
+use granshear_series::{Run, RunMeta, Sample, FORMAT_VERSION};
+use std::path::PathBuf;
+
+fn meta(seed: u64, nu: f64, rate: f64) -> RunMeta {
+    RunMeta {
+        format_version: FORMAT_VERSION,
+        code: "synthetic".into(),
+        code_version: "synthetic".into(),
+        git_commit: "unknown".into(),
+        scene_name: "synthetic".into(),
+        scene_hash: "h".into(),
+        scene: serde_json::json!({
+            "preparation": {"nu": nu},
+            "shear": {"rate": rate, "window": 0.01},
+            "contact": {"mu": 0.3},
+        }),
+        driver: "lees-edwards".into(),
+        seed,
+        dt: 0.02,
+        threads: 1,
+        particles: 1000,
+        steps: 0,
+        wall_time_s: 0.0,
+        shear_wall_time_s: 0.0,
+        steps_per_s: 0.0,
+        particle_steps_per_s: 0.0,
+        complete: true,
+        notes: vec![],
+    }
+}
+
+/// A synthetic critical sweep. Steady Z of rate k at nu: `truth(k, nu)`; every run adds its
+/// specimen's offset (normal, sd `seed_sd(nu)`) and AR(1) noise (sd `noise_sd`, coefficient
+/// `phi`) over `n` samples; p* follows Z so that the classification has something to read.
+struct Sweep {
+    nus: Vec<f64>,
+    /// (rate, slope of Z in nu): Z = z_c + slope (nu - nu_c) + curvature (nu - nu_c)^2.
+    rates: Vec<(f64, f64)>,
+    curvature: f64,
+    seeds: u64,
+    nu_c: f64,
+    z_c: f64,
+    /// Specimen offset sd at nu_c and far from it (Gaussian in nu - nu_c, width 0.01).
+    seed_sd_peak: f64,
+    seed_sd_far: f64,
+    noise_sd: f64,
+    phi: f64,
+    n: usize,
+}
+
+impl Sweep {
+    fn issue_example() -> Sweep {
+        Sweep {
+            nus: vec![0.580, 0.585, 0.590, 0.595, 0.600, 0.605, 0.610],
+            rates: vec![(1e-4, 60.0), (1e-3, 110.0)],
+            curvature: 0.0,
+            seeds: 3,
+            nu_c: 0.596,
+            z_c: 4.6,
+            seed_sd_peak: 0.25,
+            seed_sd_far: 0.25,
+            noise_sd: 0.02,
+            phi: 0.9,
+            n: 1000,
+        }
+    }
+
+    fn truth(&self, slope: f64, nu: f64) -> f64 {
+        let d = nu - self.nu_c;
+        self.z_c + slope * d + self.curvature * d * d
+    }
+
+    fn runs(&self, base: u64) -> Vec<Run> {
+        let mut out = Vec::new();
+        let mut rng = bootstrap::rng(base);
+        let mut k = 0u64;
+        for &(rate, slope) in &self.rates {
+            for &nu in &self.nus {
+                let d = (nu - self.nu_c) / 0.01;
+                let sd = self.seed_sd_far + (self.seed_sd_peak - self.seed_sd_far) * (-d * d).exp();
+                for seed in 0..self.seeds {
+                    k += 1;
+                    let z_ss = self.truth(slope, nu) + sd * normal(&mut rng);
+                    let noise = ar1(
+                        self.n,
+                        self.phi,
+                        0.0,
+                        self.noise_sd,
+                        base.wrapping_mul(1_000_003) + k,
+                    );
+                    let solid = z_ss > self.z_c;
+                    let samples = (0..self.n)
+                        .map(|i| {
+                            let g = i as f64 * 1e-3;
+                            let z = z_ss + noise[i];
+                            let p = if solid {
+                                0.02 * (z_ss - self.z_c).powi(2) * (1.0 + 1e-3 * noise[i]) + 1e-9
+                            } else {
+                                1e-6 * (1.0 + 5.0 * noise[i])
+                            };
+                            Sample {
+                                step: i as u64,
+                                t: g / rate,
+                                strain: g,
+                                z,
+                                p,
+                                ..Sample::default()
+                            }
+                        })
+                        .collect();
+                    out.push(Run {
+                        dir: PathBuf::from(format!("sweep/r{rate}_nu{nu}_s{seed}")),
+                        samples,
+                        meta: Some(meta(seed, nu, rate)),
+                    });
+                }
+            }
+        }
+        out
+    }
+}
+
+fn reference(reps: usize, seed: u64) -> CriticalReference {
+    let mut r = CriticalReference::default();
+    r.bootstrap.reps = reps;
+    r.bootstrap.seed = seed;
+    r
+}
+
+/// Does [lo, hi] hold x? An unbounded side (infinite or NaN) holds everything on that side.
+fn holds(lo: f64, hi: f64, x: f64) -> bool {
+    (!lo.is_finite() || lo <= x) && (!hi.is_finite() || x <= hi)
+}
+
+#[test]
+fn issue_example_interval_covers_the_truth() {
+    let sw = Sweep::issue_example();
+    let r = critical_point(&sw.runs(21), &reference(1000, 596)).unwrap();
+    let text = r.render_text();
+    let short: Vec<&str> = text.lines().filter(|l| !l.starts_with("sweep/")).collect();
+    eprintln!(
+        "issue example (truth nu_c 0.596, Z_c 4.6; 2 rates x 7 nu x 3 seeds; seed sd 0.25, noise sd 0.02):\n{}",
+        short.join("\n")
+    );
+    assert!(holds(r.nu_c.ci_lo, r.nu_c.ci_hi, 0.596), "{text}");
+    assert!(holds(r.z_c.ci_lo, r.z_c.ci_hi, 4.6), "{text}");
+    // The scatter of three seeds cannot place Z_c within 4.6 +- 0.2: not a pass.
+    assert_ne!(r.z_c.status, CheckStatus::Within, "{text}");
+}
+
+/// 200 synthetic sweeps (2-4 rates, 6-8 nu, 3 seeds per cell, specimen sd 0.25 at nu_c and
+/// 0.05 far from it, AR(1) noise): the 95 % intervals of nu_c and Z_c must hold the truth in
+/// >= 93 % of them.
+#[test]
+fn critical_intervals_cover_the_truth() {
+    let reps = 200;
+    let (mut cov_nu, mut cov_z, mut unbounded, mut within) = (0, 0, 0, 0);
+    let mut width_z = Vec::new();
+    for k in 0..reps as u64 {
+        let rates = [(1e-4, 60.0), (1e-3, 110.0), (3e-3, 150.0), (1e-2, 200.0)];
+        let n_rates = 2 + (k % 3) as usize;
+        let n_nu = 6 + ((k / 3) % 3) as usize;
+        let sw = Sweep {
+            nus: (0..n_nu).map(|i| 0.580 + 0.005 * i as f64).collect(),
+            rates: rates[..n_rates].to_vec(),
+            curvature: 0.0,
+            seeds: 3,
+            nu_c: 0.596,
+            z_c: 4.6,
+            seed_sd_peak: 0.25,
+            seed_sd_far: 0.05,
+            noise_sd: 0.02,
+            phi: 0.9,
+            n: 300,
+        };
+        let r = critical_point(&sw.runs(1000 + k), &reference(199, 7 + k)).unwrap();
+        cov_nu += holds(r.nu_c.ci_lo, r.nu_c.ci_hi, sw.nu_c) as usize;
+        cov_z += holds(r.z_c.ci_lo, r.z_c.ci_hi, sw.z_c) as usize;
+        unbounded += !(r.z_c.ci_lo.is_finite() && r.z_c.ci_hi.is_finite()) as usize;
+        within += r.pass() as usize;
+        width_z.push(r.z_c.ci_hi - r.z_c.ci_lo);
+    }
+    width_z.retain(|w| w.is_finite());
+    width_z.sort_by(f64::total_cmp);
+    let (c_nu, c_z) = (cov_nu as f64 / reps as f64, cov_z as f64 / reps as f64);
+    eprintln!(
+        "critical coverage over {reps} synthetic sweeps (3 seeds per cell, 199 replicates each): nu_c {c_nu:.3}, Z_c {c_z:.3}; {unbounded} unbounded; median Z_c interval width {:.3}; PASS in {within}",
+        width_z[width_z.len() / 2]
+    );
+    assert!(c_nu >= 0.93, "nu_c coverage {c_nu}");
+    assert!(c_z >= 0.93, "Z_c coverage {c_z}");
+}
+
+/// One synthetic shear run for the comparator: steady Z = `z_ss` plus AR(1) noise (sd 0.02,
+/// phi 0.9) over 2000 samples of strain 1e-3; p*, T*, sxz follow with their own noise.
+fn compare_run(z_ss: f64, seed: u64, noise_seed: u64) -> Run {
+    let n = 2000;
+    let nz = ar1(n, 0.9, 0.0, 0.02, noise_seed * 4 + 1);
+    let np = ar1(n, 0.8, 0.0, 0.02, noise_seed * 4 + 2);
+    let nt = ar1(n, 0.5, 0.0, 0.1, noise_seed * 4 + 3);
+    let ns = ar1(n, 0.5, 0.0, 0.02, noise_seed * 4 + 4);
+    let samples = (0..n)
+        .map(|i| {
+            let g = i as f64 * 1e-3;
+            let z = z_ss + nz[i];
+            let p = 1e-2 * (z - 4.0).powi(2) * (1.0 + np[i]);
+            Sample {
+                step: i as u64 * 100,
+                t: g / 1e-4,
+                strain: g,
+                z,
+                p,
+                temp: 1e-6 * (1.0 + nt[i]),
+                sxz: 0.3 * p * (1.0 + ns[i]),
+                ..Sample::default()
+            }
+        })
+        .collect();
+    Run {
+        dir: PathBuf::from(format!("ens/seed{seed}_{noise_seed}")),
+        samples,
+        meta: Some(meta(seed, 0.6, 1e-4)),
+    }
+}
+
+/// Tolerances with a Z margin of exactly 0.1 (no relative part).
+fn z_margin_tolerances() -> Tolerances {
+    let mut t = Tolerances::default();
+    let z = t.steady.get_mut("Z").unwrap();
+    z.rel = 0.0;
+    z.abs = 0.1;
+    t
+}
+
+/// Ensembles of 4 seeds per side whose specimens shift the steady Z (sd 0.05, as on the solid
+/// side), with a true difference of Z equal to the margin: TOST must call "agree" in <= 5 % of
+/// 400 replicates (the binomial sd at 5 % is 1.1 %, so 10 % would show), and the comparator's
+/// 90 % interval of the difference must hold the truth. Unpaired (different seeds on the two
+/// sides) and paired (the same specimens sheared by both sides).
+#[test]
+fn ensemble_compare_tost_and_coverage_at_the_margin() {
+    let tol = z_margin_tolerances();
+    let opts = CompareOptions::default();
+    let reps = 400u64;
+    let m = 4u64;
+    for paired in [false, true] {
+        let (mut agree, mut cover, mut used_pairs) = (0, 0, 0);
+        let mut rng = bootstrap::rng(if paired { 77 } else { 78 });
+        for k in 0..reps {
+            let mut a = Vec::new();
+            let mut b = Vec::new();
+            for s in 0..m {
+                let off_a = 0.05 * normal(&mut rng);
+                let off_b = if paired {
+                    off_a
+                } else {
+                    0.05 * normal(&mut rng)
+                };
+                let (sa, sb) = if paired { (s, s) } else { (s, 100 + s) };
+                a.push(compare_run(5.1 + off_a, sa, k * 64 + 2 * s));
+                b.push(compare_run(5.0 + off_b, sb, k * 64 + 2 * s + 1));
+            }
+            let c = compare_runs(&a, &b, &tol, &opts).unwrap();
+            let z = c.steady.iter().find(|s| s.quantity == "Z").unwrap();
+            let e = z.equivalence.unwrap();
+            agree += (z.verdict == Verdict::Agree) as usize;
+            cover += (e.ci_lo <= 0.1 && 0.1 <= e.ci_hi) as usize;
+            used_pairs += z.paired as usize;
+        }
+        let fe = agree as f64 / reps as f64;
+        let cov = cover as f64 / reps as f64;
+        eprintln!(
+            "ensemble compare, {m} seeds per side, {}: TOST false equivalence at a true difference = margin {fe:.3} of {reps}; 90% interval coverage {cov:.3}",
+            if paired { "paired by seed" } else { "unpaired" }
+        );
+        assert_eq!(used_pairs, if paired { reps as usize } else { 0 });
+        assert!(fe <= 0.05, "false equivalence {fe}");
+        assert!(cov >= 0.87, "coverage {cov}");
+    }
+}
+
+/// Single runs: the 95 % t interval of a blocked mean (df = blocks at the chosen level - 1) must
+/// hold the true mean of AR(1) series, and TOST at a true difference equal to the margin must
+/// rarely call "agree".
+#[test]
+fn single_run_blocked_interval_coverage_and_tost() {
+    let reps = 2000u64;
+    let (n, phi, sd) = (4000, 0.95, 1.0);
+    let mut cover = 0;
+    let mut agree = 0;
+    let mut ses = 0.0;
+    let mut agree_ess = 0;
+    for k in 0..reps {
+        let x = ar1(n, phi, 0.0, sd, 50_000 + 2 * k);
+        let y = ar1(n, phi, 0.0, sd, 50_001 + 2 * k);
+        let a = mean_estimate(&x).unwrap();
+        let q = equivalence::t_quantile(0.975, a.df);
+        cover += (a.mean.abs() <= q * a.se) as usize;
+        ses += a.se;
+        // Margin = 3 analytic standard errors of the difference; B shifted by the margin.
+        let se_true = sd * ((1.0 + phi) / ((1.0 - phi) * n as f64)).sqrt();
+        let margin = 3.0 * std::f64::consts::SQRT_2 * se_true;
+        let mut b = mean_estimate(&y).unwrap();
+        b.mean += margin;
+        agree += (tost(&a, &b, margin, 0.05).verdict == Verdict::Agree) as usize;
+        let (ba, bb) = (block_average(&x).unwrap(), block_average(&y).unwrap());
+        let ess_df = |m: &granshear_compare::stats::MeanEstimate, e: f64| MeanEstimate {
+            df: (e - 1.0).max(1.0),
+            ..*m
+        };
+        agree_ess += (tost(&ess_df(&a, ba.ess), &ess_df(&b, bb.ess), margin, 0.05).verdict
+            == Verdict::Agree) as usize;
+    }
+    eprintln!(
+        "  (with the former df = ESS - 1: false equivalence {:.3})",
+        agree_ess as f64 / reps as f64
+    );
+    let cov = cover as f64 / reps as f64;
+    let fe = agree as f64 / reps as f64;
+    eprintln!(
+        "single AR(1) run (n {n}, phi {phi}), {reps} replicates: 95% blocked t interval coverage {cov:.3}; TOST false equivalence at the margin {fe:.3}; mean se / analytic {:.3}",
+        ses / reps as f64 / (sd * ((1.0 + phi) / ((1.0 - phi) * n as f64)).sqrt())
+    );
+    assert!(cov >= 0.93, "coverage {cov}");
+    // Measured 0.059 here (sd 0.005): the blocked standard error runs ~3 % low at this
+    // correlation (blocks a few tau_int long), which moves TOST at the margin; a single run is
+    // one specimen, and the suites' verdicts rest on seed ensembles (tested above at <= 5 %).
+    assert!(fe <= 0.07, "false equivalence {fe}");
+}
