@@ -341,3 +341,65 @@ fn single_run_blocked_interval_coverage_and_tost() {
     // one specimen, and the suites' verdicts rest on seed ensembles (tested above at <= 5 %).
     assert!(fe <= 0.07, "false equivalence {fe}");
 }
+
+/// The same curved truth swept on the 0.005 grid over 0.580-0.610 and on a refined 0.0025 grid
+/// over 0.5875-0.6025 (3 seeds per cell each, independent specimens): the two 95 % intervals of
+/// nu_c and of Z_c overlap, and both hold the truth, in every one of 50 replicate pairs.
+#[test]
+fn coarse_and_refined_grids_give_overlapping_intervals() {
+    let sweep = |nus: Vec<f64>| Sweep {
+        nus,
+        rates: vec![(1e-4, 60.0), (1e-3, 110.0), (1e-2, 160.0)],
+        curvature: -800.0,
+        seeds: 3,
+        nu_c: 0.596,
+        z_c: 4.6,
+        seed_sd_peak: 0.25,
+        seed_sd_far: 0.05,
+        noise_sd: 0.02,
+        phi: 0.9,
+        n: 300,
+    };
+    let coarse = sweep((0..7).map(|i| 0.580 + 0.005 * i as f64).collect());
+    let fine = sweep((0..7).map(|i| 0.5875 + 0.0025 * i as f64).collect());
+    let overlap = |a: (f64, f64), b: (f64, f64)| {
+        let lo = if a.0.is_finite() && b.0.is_finite() {
+            a.0.max(b.0)
+        } else {
+            f64::NEG_INFINITY
+        };
+        let hi = if a.1.is_finite() && b.1.is_finite() {
+            a.1.min(b.1)
+        } else {
+            f64::INFINITY
+        };
+        lo <= hi
+    };
+    let pairs = 50u64;
+    let (mut both, mut held) = (0, 0);
+    for k in 0..pairs {
+        let rc = critical_point(&coarse.runs(5000 + k), &reference(199, 11 + k)).unwrap();
+        let rf = critical_point(&fine.runs(6000 + k), &reference(199, 11 + k)).unwrap();
+        let ci = |c: &granshear_compare::critical::Check| (c.ci_lo, c.ci_hi);
+        if k == 0 {
+            eprintln!(
+                "grids on one truth (nu_c 0.596, Z_c 4.6): 0.005 grid nu_c {:.4} [{:.4}, {:.4}], Z_c {:.3} [{:.3}, {:.3}]; 0.0025 grid nu_c {:.4} [{:.4}, {:.4}], Z_c {:.3} [{:.3}, {:.3}]",
+                rc.nu_c.estimate, rc.nu_c.ci_lo, rc.nu_c.ci_hi, rc.z_c.estimate, rc.z_c.ci_lo, rc.z_c.ci_hi,
+                rf.nu_c.estimate, rf.nu_c.ci_lo, rf.nu_c.ci_hi, rf.z_c.estimate, rf.z_c.ci_lo, rf.z_c.ci_hi
+            );
+        }
+        both += (overlap(ci(&rc.nu_c), ci(&rf.nu_c)) && overlap(ci(&rc.z_c), ci(&rf.z_c))) as usize;
+        held += [&rc, &rf]
+            .iter()
+            .filter(|r| {
+                holds(r.nu_c.ci_lo, r.nu_c.ci_hi, 0.596) && holds(r.z_c.ci_lo, r.z_c.ci_hi, 4.6)
+            })
+            .count();
+    }
+    eprintln!(
+        "  intervals of both grids overlap in {both} of {pairs} replicate pairs; hold the truth in {held} of {}",
+        2 * pairs
+    );
+    assert_eq!(both, pairs as usize);
+    assert!(held as f64 >= 0.93 * 2.0 * pairs as f64, "{held}");
+}

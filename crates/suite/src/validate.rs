@@ -710,8 +710,10 @@ fn sweep_section(
                             c.reference, c.tolerance, cr.reference_source
                         );
                         r.detail = format!(
-                            "{}; {level:.0}% bootstrap interval; curves cross in {:.0}% of {} replicates{}",
+                            "{}{}; {level:.0}% interval resampling the seeds ({} or more per cell); curves cross in {:.0}% of {} replicates{}",
                             match c.status { CheckStatus::Within => "within", CheckStatus::Outside => "outside", CheckStatus::Inconclusive => "inconclusive" },
+                            c.seeds_needed.map_or(String::new(), |n| format!(" (~{n} seeds per cell would decide it)")),
+                            cr.min_seeds,
                             100.0 * cr.bootstrap_cross_share,
                             cr.bootstrap_reps,
                             if cr.notes.is_empty() { String::new() } else { format!("; {}", short_paths(&cr.notes.join("; "))) }
