@@ -345,37 +345,40 @@ fn bad_arguments_exit_2() {
     }
 }
 
-/// Steady sweep with a known crossing at (nu_c, 4.6): slopes 60 and 110 for two rates.
+/// Steady sweep with a known crossing at (nu_c, 4.6): slopes 60 and 110 for two rates, 3 seeds
+/// per (rate, nu) (a critical verdict needs the specimen scatter).
 fn sweep(dir: &Path, nu_c: f64, rates: &[f64]) -> Vec<PathBuf> {
     let mut out = Vec::new();
     let mut seed = 1;
     for (&rate, slope) in rates.iter().zip([60.0, 110.0]) {
         for nu in [0.58, 0.59, 0.60, 0.61, 0.62] {
-            let z_ss = 4.6 + slope * (nu - nu_c);
-            let solid = z_ss > 4.6;
-            let nz = ar1(1500, 0.7, 0.0, if solid { 0.005 } else { 0.05 }, seed * 2);
-            let np = ar1(1500, 0.3, 0.0, if solid { 1e-3 } else { 0.3 }, seed * 2 + 1);
-            let s: Vec<Sample> = (0..1500)
-                .map(|i| Sample {
-                    step: i as u64,
-                    t: i as f64 * 1e-3 / rate,
-                    strain: i as f64 * 1e-3,
-                    z: z_ss + nz[i],
-                    p: if solid {
-                        0.02 * (z_ss - 4.6).powi(2) * (1.0 + np[i])
-                    } else {
-                        1e-6 * (1.0 + np[i])
-                    },
-                    ..Sample::default()
-                })
-                .collect();
-            out.push(write_run(
-                dir,
-                &format!("nu{nu}_r{rate}"),
-                &s,
-                &meta(seed, nu, rate),
-            ));
-            seed += 1;
+            for _ in 0..3 {
+                let z_ss = 4.6 + slope * (nu - nu_c);
+                let solid = z_ss > 4.6;
+                let nz = ar1(1500, 0.7, 0.0, if solid { 0.005 } else { 0.05 }, seed * 2);
+                let np = ar1(1500, 0.3, 0.0, if solid { 1e-3 } else { 0.3 }, seed * 2 + 1);
+                let s: Vec<Sample> = (0..1500)
+                    .map(|i| Sample {
+                        step: i as u64,
+                        t: i as f64 * 1e-3 / rate,
+                        strain: i as f64 * 1e-3,
+                        z: z_ss + nz[i],
+                        p: if solid {
+                            0.02 * (z_ss - 4.6).powi(2) * (1.0 + np[i])
+                        } else {
+                            1e-6 * (1.0 + np[i])
+                        },
+                        ..Sample::default()
+                    })
+                    .collect();
+                out.push(write_run(
+                    dir,
+                    &format!("nu{nu}_r{rate}_s{seed}"),
+                    &s,
+                    &meta(seed, nu, rate),
+                ));
+                seed += 1;
+            }
         }
     }
     out
