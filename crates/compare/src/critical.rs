@@ -12,36 +12,40 @@
 //! (`scene.shear.window`, default 0.01) of the per-window p standard deviation over its mean, as
 //! in the paper.
 //!
-//! Cells: the runs of one (rate, nu) are a cell; its value is the mean of its runs' steady means
-//! (one per specimen). Crossing estimator: each rate gives a piecewise-linear Z(nu) curve through
-//! its cell means; for every pair of rates every sign change of the difference is a candidate
-//! (all are reported), the most decisive one is used (see [`crate::stats::crossing`]); nu_c is
-//! the mean over crossing pairs and Z_c the mean of both curves there.
+//! Cells: the runs of one (rate, nu) are a cell, its runs the specimens (seeds) there.
 //!
-//! Interval (random-effects model, the specimen as the unit): a run's steady mean is its cell's
-//! mean plus a specimen effect plus the run's own error, so the spread s of a cell's m run means
-//! holds both, and the cell mean's standard error is s / sqrt(m) with m - 1 degrees of freedom
-//! (floored at the runs' own blocked errors combined, sqrt(sum se^2) / m). Each replicate draws
-//! every cell mean from its Student-t law, ybar + t(m - 1) s / sqrt(m) (the posterior of a
-//! normal mean with unknown variance under the reference prior), by a Gaussian multiplier per
-//! specimen, sum_s g_s (y_s - ybar) / sqrt(m (m - 1)), scaled by sqrt((m - 1) / chi^2(m - 1)).
-//! When every rate at a nu holds the same seeds (the suites shear one prepared specimen at every
-//! rate), the multipliers are shared across those cells, so a specimen's effect on all rates
-//! moves together. The estimator is re-run on every replicate; the interval is the percentile
-//! interval of the replicates that cross. A cell of one run has no specimen scatter: it is drawn
-//! from a moving-block resample of that run's series (within-run error only), which says nothing
-//! about other specimens, so no verdict is given unless every cell holds at least
-//! [`MIN_SEEDS_FOR_VERDICT`] seeds (3 recommended: with 2, the t law has 1 degree of freedom and
-//! the interval is very wide). The coverage of these intervals is measured in
-//! `tests/coverage.rs`.
+//! Crossing estimator (grid-free, [`crate::stats::local_linear`]): each rate's steady Z(nu) is
+//! fitted by a least-squares line through its run means (every run one point) within
+//! [`LOCAL_HALF_WIDTH`] of the current estimate; every pair of lines is intersected; nu_c is the
+//! mean of the intersections and Z_c the mean of the lines there; the window is re-centred until
+//! nu_c settles, starting from the piecewise-linear crossing of the cell means. A finer grid adds
+//! points to the same fits rather than moving the estimate to another pair of grid points. Every
+//! sign change of every pair of piecewise-linear cell-mean curves is also reported as a candidate
+//! (`candidates`), with the piecewise-linear estimate in the notes.
+//!
+//! Interval (wild bootstrap, the specimen as the unit): a run's steady mean is its rate's line
+//! plus a specimen effect plus the run's own error; its residual about the fitted line holds
+//! both. Each replicate moves every run mean in the windows to fitted + t g_u r / (1 - h) (r the
+//! residual, h its leverage: the HC3 correction), with one standard normal multiplier g_u per
+//! specimen u, shared by the rates at a nu when every rate there holds the same seeds (the
+//! suites shear one prepared specimen at every rate, so its effect moves all rates together),
+//! and one t = sqrt(df / chi^2(df)) per replicate, df = the fewest distinct nu in a window minus
+//! 2 (the specimen scatter changes with nu, so the cells, not the runs, bound what the residuals
+//! can tell); the lines are refitted over the same windows and intersected. The interval is the
+//! percentile interval of the replicates, counting replicates whose lines do not meet inside the
+//! swept range as lying beyond either end. A cell of one run shows no spread at its own nu (the
+//! residuals about the lines then mix specimen scatter with any curvature of Z(nu)), so no
+//! verdict is given unless every cell holds at least [`MIN_SEEDS_FOR_VERDICT`] seeds (3
+//! recommended). The coverage of these intervals is measured in `tests/coverage.rs`.
 //!
 //! Verdict per value ([`check`]): within when the whole interval lies inside reference +-
 //! tolerance, outside when it lies entirely outside, otherwise inconclusive; then the seeds per
 //! cell that the measured scatter says would decide it, n_needed = n (h / room)^2, with n the
 //! fewest seeds in a cell, h the interval's half-width and room the distance from the estimate
-//! to the nearer edge of the band (h shrinks as 1 / sqrt(n); the t quantile also shrinks with
-//! more seeds, so this errs on the side of more seeds). All dimensionless.
+//! to the nearer edge of the band (at a fixed grid h shrinks as 1 / sqrt(n); more nu in a
+//! window would also lower the t quantile). All dimensionless.
 
+use crate::stats::local_linear::{self, local_linear_crossing};
 use crate::stats::{self, bootstrap, crossings, mser5, synth};
 use crate::CompareError;
 use granshear_series::{window_stats, Quantity, Run};
@@ -218,10 +222,6 @@ pub struct RunSteady {
     pub phase_by_z: Phase,
     /// The two classifications agree.
     pub consistent: bool,
-    #[serde(skip)]
-    z_series: Vec<f64>,
-    #[serde(skip)]
-    block_len: usize,
 }
 
 /// Fewest seeds (specimens) every cell (rate, nu) must hold for a verdict: a cell of one run
@@ -284,8 +284,8 @@ pub struct CellSummary {
     pub seeds: usize,
     /// Mean of the run means.
     pub z: f64,
-    /// Standard error of `z` used by the interval: the spread of the run means / sqrt(seeds)
-    /// (floored at the runs' own errors), or the run's own blocked error for one seed.
+    /// Standard error of `z`, for reading: the spread of the run means / sqrt(seeds) (floored at
+    /// the runs' own errors combined), or the run's own blocked error for one seed.
     #[serde(deserialize_with = "crate::nan_serde::de")]
     pub z_se: f64,
     /// Standard deviation of the run means (the specimen scatter); NaN for one seed.
@@ -543,11 +543,6 @@ fn steady_of(run: &Run, threshold: f64, z_ref: f64) -> Result<RunSteady, Compare
         }
     };
     let rel_sigma_p = rel(Quantity::P);
-    // Bootstrap block length from the larger of Sokal's tau_int and the blocking estimate
-    // n / (2 ESS), so a poorly resolved correlation time widens rather than narrows the CI.
-    let tau = stats::integrated_autocorr(&z_series)
-        .map_or(0.5, |a| a.tau_int)
-        .max(bz.n as f64 / (2.0 * bz.ess));
     let phase_by_fluctuation = if rel_sigma_p > threshold {
         Phase::Fluid
     } else {
@@ -576,8 +571,6 @@ fn steady_of(run: &Run, threshold: f64, z_ref: f64) -> Result<RunSteady, Compare
         phase_by_fluctuation,
         phase_by_z,
         consistent: phase_by_fluctuation == phase_by_z,
-        block_len: bootstrap::block_length(z_series.len(), tau),
-        z_series,
     })
 }
 
@@ -643,7 +636,11 @@ pub struct CrossingCandidate {
     pub strength: f64,
 }
 
-/// The crossing estimator (see the module docs): `None` when no pair of rate curves crosses.
+/// Half-width in nu of the window of the local lines (see the module docs).
+pub const LOCAL_HALF_WIDTH: f64 = 0.015;
+
+/// The piecewise-linear crossing of the cell means (see the module docs): the start of the
+/// local lines, and reported beside them. `None` when no pair of rate curves crosses.
 pub fn estimate_crossing(groups: &[Vec<(f64, f64)>]) -> Option<(f64, f64)> {
     let c = curves(groups);
     let mut nus = Vec::new();
@@ -888,9 +885,7 @@ pub fn critical_point(
         (mean, se_b.max(se_w), sd, se_b)
     };
     let cell_stats: Vec<(f64, f64, f64, f64)> = cells.iter().map(|c| stats_of(&c.2)).collect();
-    // Draw groups: the cells of every rate at a nu when they hold the same seeds (>= 2), else
-    // each cell alone.
-    let mut draw_groups: Vec<Vec<usize>> = Vec::new();
+    // Specimens shared across rates: every rate's cell at a nu holds the same seeds.
     let mut shared = vec![false; cells.len()];
     let mut nus: Vec<f64> = cells.iter().map(|c| c.1).collect();
     nus.sort_by(f64::total_cmp);
@@ -900,16 +895,10 @@ pub fn critical_point(
             .filter(|&k| (cells[k].1 - nu).abs() < 1e-9)
             .collect();
         let seeds = |k: usize| -> Vec<u64> { cells[k].2.iter().map(|&i| steady[i].seed).collect() };
-        let joint = at.len() > 1
-            && cells[at[0]].2.len() >= 2
-            && at.iter().all(|&k| seeds(k) == seeds(at[0]));
-        if joint {
+        if at.len() > 1 && at.iter().all(|&k| seeds(k) == seeds(at[0])) {
             for &k in &at {
                 shared[k] = true;
             }
-            draw_groups.push(at);
-        } else {
-            draw_groups.extend(at.into_iter().map(|k| vec![k]));
         }
     }
     let groups_of = |zs: &[f64]| -> Vec<Vec<(f64, f64)>> {
@@ -925,8 +914,51 @@ pub fn critical_point(
             .collect()
     };
     let means: Vec<f64> = cell_stats.iter().map(|c| c.0).collect();
-    let point = estimate_crossing(&groups_of(&means));
+    let grid_point = estimate_crossing(&groups_of(&means));
     let candidates = all_crossings(&groups_of(&means));
+    // Run means per rate (every run a point) and the specimen unit of each run: one unit per
+    // (nu, seed) where the rates at that nu share their specimens, else one per run.
+    let mut curve_runs: Vec<Vec<usize>> = vec![Vec::new(); usable.len()];
+    let mut unit_of = vec![usize::MAX; steady.len()];
+    let mut unit_keys: Vec<(u64, u64)> = Vec::new();
+    for (k, c) in cells.iter().enumerate() {
+        for &i in &c.2 {
+            curve_runs[c.0].push(i);
+            let key = if shared[k] {
+                (c.1.to_bits(), steady[i].seed)
+            } else {
+                (u64::MAX, i as u64)
+            };
+            unit_of[i] = unit_keys.iter().position(|&u| u == key).unwrap_or_else(|| {
+                unit_keys.push(key);
+                unit_keys.len() - 1
+            });
+        }
+    }
+    let curves_of = |ys: &dyn Fn(usize) -> f64| -> Vec<Vec<(f64, f64)>> {
+        curve_runs
+            .iter()
+            .map(|rs| rs.iter().map(|&i| (steady[i].nu, ys(i))).collect())
+            .collect()
+    };
+    let run_curves = curves_of(&|i| steady[i].z);
+    let start = grid_point.map_or_else(
+        || {
+            let (a, b) = nus
+                .first()
+                .zip(nus.last())
+                .map_or((0.0, 0.0), |(a, b)| (*a, *b));
+            0.5 * (a + b)
+        },
+        |p| p.0,
+    );
+    let fitted = local_linear_crossing(&run_curves, start, LOCAL_HALF_WIDTH);
+    let point = fitted.as_ref().map(|f| f.0);
+    if let Some((gn, gz)) = grid_point {
+        notes.push(format!(
+            "piecewise-linear crossing of the cell means (depends on the grid, for comparison): nu {gn:.4}, Z {gz:.3}"
+        ));
+    }
     let pairs_with_many = (0..usable.len())
         .flat_map(|i| (i + 1..usable.len()).map(move |j| (i, j)))
         .filter(|&p| candidates.iter().filter(|c| c.pair == p).count() > 1)
@@ -954,44 +986,80 @@ pub fn critical_point(
             "some cells hold 2 seeds: their spread has 1 degree of freedom and the interval is wide; 3 or more seeds per cell are recommended".into(),
         );
     }
-    // Random-effects replicates (module docs).
+    // Wild-bootstrap replicates of the local lines (module docs).
     let bs = reference.bootstrap;
     let mut rng = bootstrap::rng(bs.seed);
     let mut rep_nu = Vec::new();
     let mut rep_z = Vec::new();
-    let mut draws = means.clone();
-    for _ in 0..bs.reps {
-        for grp in &draw_groups {
-            let runs = &cells[grp[0]].2;
-            let m = runs.len();
-            if m < 2 {
-                let s = &steady[runs[0]];
-                draws[grp[0]] = bootstrap::resample_mean(&s.z_series, s.block_len, &mut rng);
-                continue;
-            }
-            let g: Vec<f64> = (0..m).map(|_| synth::normal(&mut rng)).collect();
-            let chi2: f64 = (1..m).map(|_| synth::normal(&mut rng).powi(2)).sum();
-            let t_scale = ((m - 1) as f64 / chi2).sqrt();
-            for &k in grp {
-                let (mean, se, _, se_b) = cell_stats[k];
-                draws[k] = mean
-                    + t_scale
-                        * if se_b > 0.0 {
-                            let d: f64 = cells[k]
-                                .2
-                                .iter()
-                                .zip(&g)
-                                .map(|(&i, gj)| gj * (steady[i].z - mean))
-                                .sum();
-                            d / ((m * (m - 1)) as f64).sqrt() * (se / se_b)
+    let residual_df = fitted.as_ref().map_or(0, |(_, lines)| {
+        lines
+            .iter()
+            .enumerate()
+            .map(|(g, l)| {
+                let mut xs: Vec<u64> = l
+                    .idx
+                    .iter()
+                    .map(|&j| run_curves[g][j].0.to_bits())
+                    .collect();
+                xs.sort_unstable();
+                xs.dedup();
+                xs.len().saturating_sub(2)
+            })
+            .min()
+            .unwrap_or(0)
+            .max(1)
+    });
+    if let Some((_, lines)) = &fitted {
+        let range = local_linear::common_range(&run_curves);
+        // (rate, point index, fitted value, leverage-corrected residual, unit).
+        let terms: Vec<Vec<(usize, f64, f64, usize)>> = lines
+            .iter()
+            .enumerate()
+            .map(|(g, l)| {
+                l.idx
+                    .iter()
+                    .zip(&l.leverage)
+                    .map(|(&j, &h)| {
+                        let (x, y) = run_curves[g][j];
+                        let f = l.a + l.b * x;
+                        let e = if h < 1.0 - 1e-9 {
+                            (y - f) / (1.0 - h)
                         } else {
-                            se * g.iter().sum::<f64>() / (m as f64).sqrt()
+                            0.0
                         };
+                        (j, f, e, unit_of[curve_runs[g][j]])
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut g = vec![0.0; unit_keys.len()];
+        for _ in 0..bs.reps {
+            for v in g.iter_mut() {
+                *v = synth::normal(&mut rng);
             }
-        }
-        if let Some((n, z)) = estimate_crossing(&groups_of(&draws)) {
-            rep_nu.push(n);
-            rep_z.push(z);
+            let chi2: f64 = (0..residual_df)
+                .map(|_| synth::normal(&mut rng).powi(2))
+                .sum();
+            let t_scale = (residual_df as f64 / chi2).sqrt();
+            let rep_lines: Option<Vec<local_linear::Line>> = terms
+                .iter()
+                .enumerate()
+                .map(|(k, tt)| {
+                    let mut pts = run_curves[k].clone();
+                    for &(j, f, e, u) in tt {
+                        pts[j].1 = f + t_scale * g[u] * e;
+                    }
+                    local_linear::fit(&pts, lines[k].idx.clone())
+                })
+                .collect();
+            let est = rep_lines
+                .as_deref()
+                .and_then(local_linear::intersect)
+                .filter(|p| range.is_some_and(|(lo, hi)| p.0 >= lo && p.0 <= hi));
+            if let Some((n, z)) = est {
+                rep_nu.push(n);
+                rep_z.push(z);
+            }
         }
     }
     let share = rep_nu.len() as f64 / bs.reps as f64;
@@ -1013,19 +1081,14 @@ pub fn critical_point(
     let fit_nu = check(nu_c, ci_nu, reference.fit.nu_c.at(mu0), t.nu_c, min_seeds);
     let fit_z = check(z_c, ci_z, reference.fit.z_c.at(mu0), t.z_c, min_seeds);
     let interval_method = format!(
-        "{:.0}% percentile interval of {} random-effects replicates, the specimen (seed) as the unit: each cell mean drawn as mean + t(m-1) (seed spread) / sqrt(m){}{}",
+        "{:.0}% percentile interval of {} wild-bootstrap replicates of the local lines (half-width {LOCAL_HALF_WIDTH} in nu), the specimen (seed) as the unit: every run mean moves by its leverage-corrected residual times a normal multiplier drawn per specimen{}, scaled by sqrt(df / chi2(df)), df = {residual_df}",
         100.0 * bs.confidence,
         bs.reps,
         if shared.iter().any(|&x| x) {
-            ", one draw per specimen shared by the rates that sheared it"
+            " (shared by the rates that sheared it)"
         } else {
             ""
         },
-        if single > 0 {
-            "; cells of one seed: a moving-block resample of that run (no specimen scatter)"
-        } else {
-            ""
-        }
     );
     let cell_summaries: Vec<CellSummary> = cells
         .iter()

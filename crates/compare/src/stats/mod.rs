@@ -7,6 +7,7 @@
 //! * [`equivalence`]: TOST equivalence with Welch-Satterthwaite degrees of freedom;
 //! * [`bootstrap`]: seeded moving-block bootstrap;
 //! * [`crossing`]: crossings of piecewise-linear curves;
+//! * [`local_linear`]: crossings of curves by local least-squares lines (grid-free);
 //! * [`synth`]: seeded synthetic AR(1) series with known statistics (tests, power studies).
 
 pub mod autocorr;
@@ -14,6 +15,7 @@ pub mod blocking;
 pub mod bootstrap;
 pub mod crossing;
 pub mod equivalence;
+pub mod local_linear;
 pub mod mser;
 
 pub use autocorr::{integrated_autocorr, Autocorr};

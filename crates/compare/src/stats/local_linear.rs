@@ -1,0 +1,156 @@
+//! Crossing of curves by local straight lines, free of the grid's placement: each curve y(x) is
+//! given as scattered points (several may share an x), fitted by ordinary least squares over
+//! the points whose x lies within a half-width of the current estimate (the 3 nearest distinct
+//! x when fewer lie inside), and every pair of lines is intersected; the estimate x is the mean
+//! of the intersections and y the mean of the lines there, repeated from a start until x moves
+//! by less than 1e-9 (at most 50 times). Refining the grid adds points to the same fits instead
+//! of moving the estimate to another pair of grid points.
+
+/// A least-squares line y = a + b x over `idx` (indices into the curve's points).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Line {
+    pub a: f64,
+    pub b: f64,
+    pub idx: Vec<usize>,
+    /// Leverage of each point of `idx`: 1/n + (x - mean x)^2 / Sxx.
+    pub leverage: Vec<f64>,
+}
+
+/// Indices of the points of `pts` in the window around `x0` (see the module docs).
+pub fn window(pts: &[(f64, f64)], x0: f64, half_width: f64) -> Vec<usize> {
+    let mut xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    xs.sort_by(f64::total_cmp);
+    xs.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+    let inside = xs
+        .iter()
+        .filter(|&&x| (x - x0).abs() <= half_width + 1e-12)
+        .count();
+    let keep: Vec<f64> = if inside >= 3 {
+        xs.into_iter()
+            .filter(|&x| (x - x0).abs() <= half_width + 1e-12)
+            .collect()
+    } else {
+        xs.sort_by(|a, b| (a - x0).abs().total_cmp(&(b - x0).abs()));
+        xs.truncate(3);
+        xs
+    };
+    (0..pts.len())
+        .filter(|&i| keep.iter().any(|&x| (pts[i].0 - x).abs() < 1e-12))
+        .collect()
+}
+
+/// Least-squares line through `pts[idx]`; `None` with fewer than 2 distinct x.
+pub fn fit(pts: &[(f64, f64)], idx: Vec<usize>) -> Option<Line> {
+    let n = idx.len() as f64;
+    let mx = idx.iter().map(|&i| pts[i].0).sum::<f64>() / n;
+    let my = idx.iter().map(|&i| pts[i].1).sum::<f64>() / n;
+    let sxx: f64 = idx.iter().map(|&i| (pts[i].0 - mx).powi(2)).sum();
+    let sxy: f64 = idx.iter().map(|&i| (pts[i].0 - mx) * (pts[i].1 - my)).sum();
+    if sxx.is_nan() || sxx <= 0.0 {
+        return None;
+    }
+    let b = sxy / sxx;
+    let leverage = idx
+        .iter()
+        .map(|&i| 1.0 / n + (pts[i].0 - mx).powi(2) / sxx)
+        .collect();
+    Some(Line {
+        a: my - b * mx,
+        b,
+        idx,
+        leverage,
+    })
+}
+
+/// Mean of the pairwise intersections of `lines` and the mean of the lines there; `None` when
+/// every pair is parallel.
+pub fn intersect(lines: &[Line]) -> Option<(f64, f64)> {
+    let (mut xs, mut ys) = (0.0, 0.0);
+    let mut k = 0usize;
+    for i in 0..lines.len() {
+        for j in i + 1..lines.len() {
+            let (l1, l2) = (&lines[i], &lines[j]);
+            if (l1.b - l2.b).abs() > 1e-12 {
+                let x = (l2.a - l1.a) / (l1.b - l2.b);
+                xs += x;
+                ys += 0.5 * (l1.a + l1.b * x + l2.a + l2.b * x);
+                k += 1;
+            }
+        }
+    }
+    (k > 0).then(|| (xs / k as f64, ys / k as f64))
+}
+
+/// The crossing of the curves `curves[g]` (points (x, y)) by local lines (module docs), with
+/// the final lines. `None` when a curve has fewer than 2 distinct x in its window, the lines are
+/// parallel, or the estimate leaves the common x range of the curves.
+pub fn local_linear_crossing(
+    curves: &[Vec<(f64, f64)>],
+    start: f64,
+    half_width: f64,
+) -> Option<((f64, f64), Vec<Line>)> {
+    let (lo, hi) = common_range(curves)?;
+    let mut x = start.clamp(lo, hi);
+    for _ in 0..50 {
+        let lines: Vec<Line> = curves
+            .iter()
+            .map(|c| fit(c, window(c, x, half_width)))
+            .collect::<Option<_>>()?;
+        let (nx, ny) = intersect(&lines)?;
+        if !(nx >= lo && nx <= hi) {
+            return None;
+        }
+        let moved = (nx - x).abs();
+        x = nx;
+        if moved < 1e-9 {
+            return Some(((nx, ny), lines));
+        }
+    }
+    let lines: Vec<Line> = curves
+        .iter()
+        .map(|c| fit(c, window(c, x, half_width)))
+        .collect::<Option<_>>()?;
+    intersect(&lines).map(|p| (p, lines))
+}
+
+/// [min over curves of the largest x, ...]: the x range every curve covers.
+pub fn common_range(curves: &[Vec<(f64, f64)>]) -> Option<(f64, f64)> {
+    let lo = curves
+        .iter()
+        .map(|c| c.iter().map(|p| p.0).fold(f64::INFINITY, f64::min))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let hi = curves
+        .iter()
+        .map(|c| c.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max))
+        .fold(f64::INFINITY, f64::min);
+    (hi > lo).then_some((lo, hi))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crossing_of_known_lines_on_any_grid() {
+        // y = 1 + 2x and y = 3 - x cross at x = 2/3, y = 7/3, whatever the grid.
+        for step in [0.1, 0.05, 0.013] {
+            let xs: Vec<f64> = (0..=(1.0 / step) as usize)
+                .map(|i| i as f64 * step)
+                .collect();
+            let c1: Vec<(f64, f64)> = xs.iter().map(|&x| (x, 1.0 + 2.0 * x)).collect();
+            let c2: Vec<(f64, f64)> = xs.iter().map(|&x| (x, 3.0 - x)).collect();
+            let ((x, y), lines) = local_linear_crossing(&[c1, c2], 0.1, 0.2).unwrap();
+            assert!((x - 2.0 / 3.0).abs() < 1e-9 && (y - 7.0 / 3.0).abs() < 1e-9);
+            assert_eq!(lines.len(), 2);
+        }
+        // Parallel lines never cross; a crossing outside the common range is not reported.
+        let c1: Vec<(f64, f64)> = (0..5).map(|i| (i as f64, i as f64)).collect();
+        let c2: Vec<(f64, f64)> = (0..5).map(|i| (i as f64, i as f64 + 1.0)).collect();
+        assert!(local_linear_crossing(&[c1.clone(), c2], 2.0, 1.5).is_none());
+        let c3: Vec<(f64, f64)> = (0..5).map(|i| (i as f64, 0.5 * i as f64 - 10.0)).collect();
+        assert!(local_linear_crossing(&[c1, c3], 2.0, 1.5).is_none());
+        // Repeated x (seeds) count as points; the window keeps the 3 nearest distinct x.
+        let pts = [(0.0, 1.0), (0.0, 1.2), (1.0, 2.0), (2.0, 3.0), (3.0, 4.0)];
+        assert_eq!(window(&pts, 0.0, 0.1), vec![0, 1, 2, 3]);
+    }
+}
