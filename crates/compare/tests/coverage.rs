@@ -162,9 +162,10 @@ fn issue_example_interval_covers_the_truth() {
     assert_ne!(r.z_c.status, CheckStatus::Within, "{text}");
 }
 
-/// 200 synthetic sweeps (2-4 rates, 6-8 nu, 3 seeds per cell, specimen sd 0.25 at nu_c and
-/// 0.05 far from it, AR(1) noise): the 95 % intervals of nu_c and Z_c must hold the truth in
-/// >= 93 % of them.
+/// 200 synthetic sweeps (2-4 rates, 6-8 nu on a 0.005 grid from 0.580, 3 seeds per cell,
+/// specimen sd 0.25 at nu_c and 0.05 far from it, AR(1) noise; straight or curved Z(nu), the
+/// curvature 800 per unit nu^2 bending Z by 0.18 at 0.015 from nu_c): the 95 % intervals of nu_c
+/// and Z_c must hold the truth in >= 93 % of them.
 #[test]
 fn critical_intervals_cover_the_truth() {
     let reps = 200;
@@ -177,7 +178,7 @@ fn critical_intervals_cover_the_truth() {
         let sw = Sweep {
             nus: (0..n_nu).map(|i| 0.580 + 0.005 * i as f64).collect(),
             rates: rates[..n_rates].to_vec(),
-            curvature: 0.0,
+            curvature: [0.0, -800.0, 800.0][((k / 9) % 3) as usize],
             seeds: 3,
             nu_c: 0.596,
             z_c: 4.6,
