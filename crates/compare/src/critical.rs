@@ -308,7 +308,8 @@ pub struct CriticalResult {
     /// paper's own values are the reference; identical to `nu_c`, `z_c` otherwise).
     pub fit_nu_c: Check,
     pub fit_z_c: Check,
-    /// Every candidate crossing of the point estimate (the most decisive per pair is used).
+    /// Every sign change of every pair of piecewise-linear cell-mean curves (the most decisive
+    /// per pair starts the local lines).
     pub candidates: Vec<CrossingCandidate>,
     /// Share of bootstrap replicates in which the curves cross.
     #[serde(deserialize_with = "crate::nan_serde::de")]
@@ -965,7 +966,7 @@ pub fn critical_point(
         .count();
     if pairs_with_many > 0 {
         notes.push(format!(
-            "{pairs_with_many} pair(s) of rate curves cross more than once (noise where the curves run together): the most decisive crossing is used; see `candidates`"
+            "{pairs_with_many} pair(s) of piecewise-linear rate curves cross more than once (noise where the curves run together): the local lines start from the most decisive crossing; see `candidates`"
         ));
     }
     if point.is_none() {
@@ -1069,7 +1070,7 @@ pub fn critical_point(
     let ci_z = interval_with_missing(&mut rep_z, missing, bs.confidence);
     if missing > 0 {
         notes.push(format!(
-            "the curves do not cross in {:.1}% of the replicates (a crossing outside the swept nu range): they count as lying beyond either end of the interval{}",
+            "the local lines do not meet inside the swept nu range in {:.1}% of the replicates: they count as lying beyond either end of the interval{}",
             100.0 * (1.0 - share),
             if ci_nu.0.is_finite() && ci_nu.1.is_finite() { "" } else { ", which is therefore unbounded" }
         ));
