@@ -1,24 +1,52 @@
 //! The critical point of steady homogeneous shear (`granshear critical`): from steady states of
 //! runs over the volume fraction nu at two or more shear rates, the point (nu_c, Z_c) where the
-//! steady Z(nu) curves of different rates cross (the paper's Fig. 3), with moving-block bootstrap
-//! confidence intervals; each run classed fluid or solid by sigma_p/p and by Z against Z_c; and
-//! the Sun & Sundaresan scaling p* = A (Z - Z_c)^2 fitted in the solid regime. Checked against
-//! `reference/critical.toml` ([`CriticalReference`]).
+//! steady Z(nu) curves of different rates cross (the paper's Fig. 3), with confidence intervals
+//! that resample the specimen (seed); each run classed fluid or solid by sigma_p/p and by Z
+//! against Z_c; and the Sun & Sundaresan scaling p* = A (Z - Z_c)^2 fitted in the solid regime.
+//! Checked against `reference/critical.toml` ([`CriticalReference`]).
 //!
 //! Per run: nu, rate and mu come from run.json's resolved scene (`scene.preparation.nu`,
-//! `scene.shear.rate`, `scene.contact.mu`); the steady state starts at the larger MSER-5
-//! truncation of Z and p*; the steady mean and standard error are block-averaged
-//! (Flyvbjerg-Petersen); sigma_p/p is the mean over steady windows (`scene.shear.window`, default
-//! 0.01) of the per-window p standard deviation over its mean, as in the paper.
+//! `scene.shear.rate`, `scene.contact.mu`), the specimen from run.json `seed`; the steady state
+//! starts at the larger MSER-5 truncation of Z and p*; the steady mean and standard error are
+//! block-averaged (Flyvbjerg-Petersen); sigma_p/p is the mean over steady windows
+//! (`scene.shear.window`, default 0.01) of the per-window p standard deviation over its mean, as
+//! in the paper.
 //!
-//! Crossing estimator: runs of the same rate and nu (seeds) are averaged; each rate gives a
-//! piecewise-linear Z(nu) curve; for every pair of rates the most decisive sign change of the
-//! difference is located (see [`crate::stats::crossing`]); nu_c is the mean over crossing pairs
-//! and Z_c the mean of both curves there. Bootstrap: every run's steady Z series is resampled by
-//! moving blocks (block length from its autocorrelation time) and the estimator re-run; the CI
-//! is the percentile interval of the replicates that cross. All dimensionless.
+//! Cells: the runs of one (rate, nu) are a cell, its runs the specimens (seeds) there.
+//!
+//! Crossing estimator (grid-free, [`crate::stats::local_linear`]): each rate's steady Z(nu) is
+//! fitted by a least-squares line through its run means (every run one point) within
+//! [`LOCAL_HALF_WIDTH`] of the current estimate; every pair of lines is intersected; nu_c is the
+//! mean of the intersections and Z_c the mean of the lines there; the window is re-centred until
+//! nu_c settles, starting from the piecewise-linear crossing of the cell means. A finer grid adds
+//! points to the same fits rather than moving the estimate to another pair of grid points. Every
+//! sign change of every pair of piecewise-linear cell-mean curves is also reported as a candidate
+//! (`candidates`), with the piecewise-linear estimate in the notes.
+//!
+//! Interval (wild bootstrap, the specimen as the unit): a run's steady mean is its rate's line
+//! plus a specimen effect plus the run's own error; its residual about the fitted line holds
+//! both. Each replicate moves every run mean in the windows to fitted + t g_u r / (1 - h) (r the
+//! residual, h its leverage: the HC3 correction), with one standard normal multiplier g_u per
+//! specimen u, shared by the rates at a nu when every rate there holds the same seeds (the
+//! suites shear one prepared specimen at every rate, so its effect moves all rates together),
+//! and one t = sqrt(df / chi^2(df)) per replicate, df = the fewest distinct nu in a window minus
+//! 2 (the specimen scatter changes with nu, so the cells, not the runs, bound what the residuals
+//! can tell); the lines are refitted over the same windows and intersected. The interval is the
+//! percentile interval of the replicates, counting replicates whose lines do not meet inside the
+//! swept range as lying beyond either end. A cell of one run shows no spread at its own nu (the
+//! residuals about the lines then mix specimen scatter with any curvature of Z(nu)), so no
+//! verdict is given unless every cell holds at least [`MIN_SEEDS_FOR_VERDICT`] seeds (3
+//! recommended). The coverage of these intervals is measured in `tests/coverage.rs`.
+//!
+//! Verdict per value ([`check`]): within when the whole interval lies inside reference +-
+//! tolerance, outside when it lies entirely outside, otherwise inconclusive; then the seeds per
+//! cell that the measured scatter says would decide it, n_needed = n (h / room)^2, with n the
+//! fewest seeds in a cell, h the interval's half-width and room the distance from the estimate
+//! to the nearer edge of the band (at a fixed grid h shrinks as 1 / sqrt(n); more nu in a
+//! window would also lower the t quantile). All dimensionless.
 
-use crate::stats::{self, bootstrap, crossings, mser5};
+use crate::stats::local_linear::{self, local_linear_crossing};
+use crate::stats::{self, bootstrap, crossings, mser5, synth};
 use crate::CompareError;
 use granshear_series::{window_stats, Quantity, Run};
 use serde::{Deserialize, Serialize};
@@ -63,8 +91,6 @@ pub struct Fits {
 pub struct CriticalTolerance {
     pub nu_c: f64,
     pub z_c: f64,
-    pub max_ci_width_nu_c: f64,
-    pub max_ci_width_z_c: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -122,8 +148,6 @@ impl CriticalReference {
         let pos = [
             ("tolerance.nu_c", r.tolerance.nu_c),
             ("tolerance.z_c", r.tolerance.z_c),
-            ("tolerance.max_ci_width_nu_c", r.tolerance.max_ci_width_nu_c),
-            ("tolerance.max_ci_width_z_c", r.tolerance.max_ci_width_z_c),
             (
                 "classification.fluid_rel_sigma_p",
                 r.classification.fluid_rel_sigma_p,
@@ -175,6 +199,9 @@ pub enum Phase {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunSteady {
     pub path: String,
+    /// run.json `seed`: the specimen.
+    #[serde(default)]
+    pub seed: u64,
     pub nu: f64,
     pub rate: f64,
     pub mu: f64,
@@ -195,20 +222,24 @@ pub struct RunSteady {
     pub phase_by_z: Phase,
     /// The two classifications agree.
     pub consistent: bool,
-    #[serde(skip)]
-    z_series: Vec<f64>,
-    #[serde(skip)]
-    block_len: usize,
 }
 
-/// A check against the reference.
+/// Fewest seeds (specimens) every cell (rate, nu) must hold for a verdict: a cell of one run
+/// cannot show the specimen-to-specimen scatter.
+pub const MIN_SEEDS_FOR_VERDICT: usize = 2;
+
+/// A check against the reference (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum CheckStatus {
+    /// The whole interval lies inside reference +- tolerance.
     Within,
+    /// The whole interval lies outside reference +- tolerance.
     Outside,
-    /// The confidence interval is wider than the reference allows.
-    TooUncertain,
+    /// The interval straddles an edge of the band, is unbounded, or does not include the
+    /// specimen scatter (a cell with fewer than [`MIN_SEEDS_FOR_VERDICT`] seeds).
+    #[serde(alias = "too-uncertain")]
+    Inconclusive,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -222,6 +253,11 @@ pub struct Check {
     pub reference: f64,
     pub tolerance: f64,
     pub status: CheckStatus,
+    /// When inconclusive with a measured seed scatter: the seeds per cell that would decide it,
+    /// ceil(n (half-width / room)^2) (module docs); `None` otherwise, or when the estimate sits
+    /// on an edge of the band (no number of seeds decides it).
+    #[serde(default)]
+    pub seeds_needed: Option<u64>,
 }
 
 /// Sun & Sundaresan fit p* = A (Z - Z_c)^2 in the solid regime.
@@ -240,6 +276,25 @@ pub struct SolidFit {
     pub prefactor_at_crossing: f64,
 }
 
+/// One cell (rate, nu) of the sweep: its runs are its specimens.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellSummary {
+    pub rate: f64,
+    pub nu: f64,
+    pub seeds: usize,
+    /// Mean of the run means.
+    pub z: f64,
+    /// Standard error of `z`, for reading: the spread of the run means / sqrt(seeds) (floored at
+    /// the runs' own errors combined), or the run's own blocked error for one seed.
+    #[serde(deserialize_with = "crate::nan_serde::de")]
+    pub z_se: f64,
+    /// Standard deviation of the run means (the specimen scatter); NaN for one seed.
+    #[serde(deserialize_with = "crate::nan_serde::de")]
+    pub seed_sd: f64,
+    /// Drawn together with the cells of the other rates at this nu (same specimens).
+    pub shared_specimens: bool,
+}
+
 /// Result of [`critical_point`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CriticalResult {
@@ -253,7 +308,8 @@ pub struct CriticalResult {
     /// paper's own values are the reference; identical to `nu_c`, `z_c` otherwise).
     pub fit_nu_c: Check,
     pub fit_z_c: Check,
-    /// Every candidate crossing of the point estimate (the most decisive per pair is used).
+    /// Every sign change of every pair of piecewise-linear cell-mean curves (the most decisive
+    /// per pair starts the local lines).
     pub candidates: Vec<CrossingCandidate>,
     /// Share of bootstrap replicates in which the curves cross.
     #[serde(deserialize_with = "crate::nan_serde::de")]
@@ -262,6 +318,15 @@ pub struct CriticalResult {
     /// Confidence level of the bootstrap intervals.
     pub confidence: f64,
     pub solid_fit: Option<SolidFit>,
+    /// Every cell (rate, nu) with its specimens.
+    #[serde(default)]
+    pub cells: Vec<CellSummary>,
+    /// Fewest seeds in a cell.
+    #[serde(default)]
+    pub min_seeds: usize,
+    /// What the interval resamples, for reports.
+    #[serde(default)]
+    pub interval_method: String,
     pub notes: Vec<String>,
 }
 
@@ -271,8 +336,8 @@ impl CriticalResult {
         self.nu_c.status == CheckStatus::Within && self.z_c.status == CheckStatus::Within
     }
 
-    /// PASS when both values are within tolerance, FAIL when either lies outside it, and
-    /// INCONCLUSIVE when neither is outside but an interval is wider than the tolerance.
+    /// PASS when both intervals lie inside the tolerance bands, FAIL when either lies entirely
+    /// outside its band, and INCONCLUSIVE otherwise.
     pub fn result_word(&self) -> &'static str {
         let st = [self.nu_c.status, self.z_c.status];
         if self.pass() {
@@ -318,24 +383,61 @@ impl CriticalResult {
                 }
             );
         }
+        let _ = writeln!(
+            s,
+            "{:<10} {:>7} {:>6} {:>8} {:>8} {:>8}",
+            "cell rate", "nu", "seeds", "Z", "se Z", "seed sd"
+        );
+        for c in &self.cells {
+            let _ = writeln!(
+                s,
+                "{:<10.3e} {:>7.4} {:>6} {:>8.4} {:>8.4} {:>8.4}{}",
+                c.rate,
+                c.nu,
+                c.seeds,
+                c.z,
+                c.z_se,
+                c.seed_sd,
+                if c.seeds < 2 {
+                    "  (one seed: no specimen scatter)"
+                } else if c.shared_specimens {
+                    "  (specimens shared across rates)"
+                } else {
+                    ""
+                }
+            );
+        }
+        let _ = writeln!(s, "interval: {}", self.interval_method);
         for (name, c) in [("nu_c", &self.nu_c), ("Z_c", &self.z_c)] {
             let _ = writeln!(
                 s,
-                "{name:<5} = {:.4}  {:.0}% CI [{:.4}, {:.4}]  reference {:.4} +- {}  -> {:?}",
+                "{name:<5} = {:.4}  {:.0}% CI [{:.4}, {:.4}]  reference {:.4} +- {}  -> {:?}{}",
                 c.estimate,
                 100.0 * self.confidence,
                 c.ci_lo,
                 c.ci_hi,
                 c.reference,
                 c.tolerance,
-                c.status
+                c.status,
+                match c.seeds_needed {
+                    Some(n) => format!(
+                        " (the measured scatter says ~{n} seeds per cell would decide it; now {})",
+                        self.min_seeds
+                    ),
+                    None => String::new(),
+                }
             );
         }
-        if self.candidates.len() > 1 {
+        if !self.candidates.is_empty() {
             let list: Vec<String> = self
                 .candidates
                 .iter()
-                .map(|c| format!("nu {:.4}, Z {:.3} (strength {:.3})", c.nu, c.z, c.strength))
+                .map(|c| {
+                    format!(
+                        "rates {}-{}: nu {:.4}, Z {:.3} (strength {:.3})",
+                        c.pair.0, c.pair.1, c.nu, c.z, c.strength
+                    )
+                })
                 .collect();
             let _ = writeln!(s, "candidate crossings: {}", list.join("; "));
         }
@@ -442,11 +544,6 @@ fn steady_of(run: &Run, threshold: f64, z_ref: f64) -> Result<RunSteady, Compare
         }
     };
     let rel_sigma_p = rel(Quantity::P);
-    // Bootstrap block length from the larger of Sokal's tau_int and the blocking estimate
-    // n / (2 ESS), so a poorly resolved correlation time widens rather than narrows the CI.
-    let tau = stats::integrated_autocorr(&z_series)
-        .map_or(0.5, |a| a.tau_int)
-        .max(bz.n as f64 / (2.0 * bz.ess));
     let phase_by_fluctuation = if rel_sigma_p > threshold {
         Phase::Fluid
     } else {
@@ -459,6 +556,7 @@ fn steady_of(run: &Run, threshold: f64, z_ref: f64) -> Result<RunSteady, Compare
     };
     Ok(RunSteady {
         path: run.dir.display().to_string(),
+        seed: run.meta.as_ref().map_or(0, |m| m.seed),
         nu,
         rate,
         mu,
@@ -474,8 +572,6 @@ fn steady_of(run: &Run, threshold: f64, z_ref: f64) -> Result<RunSteady, Compare
         phase_by_fluctuation,
         phase_by_z,
         consistent: phase_by_fluctuation == phase_by_z,
-        block_len: bootstrap::block_length(z_series.len(), tau),
-        z_series,
     })
 }
 
@@ -541,7 +637,11 @@ pub struct CrossingCandidate {
     pub strength: f64,
 }
 
-/// The crossing estimator (see the module docs): `None` when no pair of rate curves crosses.
+/// Half-width in nu of the window of the local lines (see the module docs).
+pub const LOCAL_HALF_WIDTH: f64 = 0.015;
+
+/// The piecewise-linear crossing of the cell means (see the module docs): the start of the
+/// local lines, and reported beside them. `None` when no pair of rate curves crosses.
 pub fn estimate_crossing(groups: &[Vec<(f64, f64)>]) -> Option<(f64, f64)> {
     let c = curves(groups);
     let mut nus = Vec::new();
@@ -565,14 +665,28 @@ pub fn estimate_crossing(groups: &[Vec<(f64, f64)>]) -> Option<(f64, f64)> {
     Some((nus.iter().sum::<f64>() / n, zs.iter().sum::<f64>() / n))
 }
 
-fn check(est: f64, ci: (f64, f64), reference: f64, tol: f64, max_width: f64) -> Check {
-    let width = ci.1 - ci.0;
-    let status = if !est.is_finite() || width.is_nan() || width > max_width {
-        CheckStatus::TooUncertain
-    } else if (est - reference).abs() <= tol {
+/// Verdict of one value from its interval (see the module docs): `seeds` is the fewest seeds in
+/// a cell; with fewer than [`MIN_SEEDS_FOR_VERDICT`] the interval holds no specimen scatter and
+/// the check is inconclusive whatever it says.
+pub fn check(est: f64, ci: (f64, f64), reference: f64, tol: f64, seeds: usize) -> Check {
+    let (lo, hi) = (reference - tol, reference + tol);
+    let finite = est.is_finite() && ci.0.is_finite() && ci.1.is_finite();
+    let scatter = seeds >= MIN_SEEDS_FOR_VERDICT;
+    let status = if !finite || !scatter {
+        CheckStatus::Inconclusive
+    } else if ci.0 >= lo && ci.1 <= hi {
         CheckStatus::Within
-    } else {
+    } else if ci.1 < lo || ci.0 > hi {
         CheckStatus::Outside
+    } else {
+        CheckStatus::Inconclusive
+    };
+    let seeds_needed = if status == CheckStatus::Inconclusive && finite && scatter {
+        let half = 0.5 * (ci.1 - ci.0);
+        let room = (tol - (est - reference).abs()).abs();
+        (room > 0.0).then(|| (seeds as f64 * (half / room).powi(2)).ceil().min(1e9) as u64)
+    } else {
+        None
     };
     Check {
         estimate: est,
@@ -581,7 +695,26 @@ fn check(est: f64, ci: (f64, f64), reference: f64, tol: f64, max_width: f64) -> 
         reference,
         tolerance: tol,
         status,
+        seeds_needed,
     }
+}
+
+/// Percentile interval of the replicates that cross, counting the `missing` replicates that do
+/// not cross as lying beyond either end (conservative): a bound that a missing replicate could
+/// occupy is infinite.
+fn interval_with_missing(reps: &mut [f64], missing: usize, confidence: f64) -> (f64, f64) {
+    if reps.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    reps.sort_by(f64::total_cmp);
+    let total = reps.len() + missing;
+    let a = 0.5 * (1.0 - confidence);
+    let idx = |q: f64| ((q * (total - 1) as f64).round() as usize).min(total - 1);
+    let lo = idx(a)
+        .checked_sub(missing)
+        .map_or(f64::NEG_INFINITY, |i| reps[i]);
+    let hi = reps.get(idx(1.0 - a)).copied().unwrap_or(f64::INFINITY);
+    (lo, hi)
 }
 
 fn fit_solid(runs: &[RunSteady], zc_cross: f64) -> Option<SolidFit> {
@@ -704,29 +837,136 @@ pub fn critical_point(
             (0..rates.len()).map(distinct_nu).collect::<Vec<_>>()
         )));
     }
-    let groups_from = |zs: &[f64]| -> Vec<Vec<(f64, f64)>> {
-        usable
+    // Cells (usable rate index, nu) with their runs ordered by seed.
+    let mut cells: Vec<(usize, f64, Vec<usize>)> = Vec::new();
+    for (i, s) in steady.iter().enumerate() {
+        let Some(gi) = usable.iter().position(|&u| u == group_of(s)) else {
+            continue;
+        };
+        match cells
+            .iter_mut()
+            .find(|c| c.0 == gi && (c.1 - s.nu).abs() < 1e-9)
+        {
+            Some(c) => c.2.push(i),
+            None => cells.push((gi, s.nu, vec![i])),
+        }
+    }
+    for c in &mut cells {
+        c.2.sort_by_key(|&i| steady[i].seed);
+        if let Some(w) =
+            c.2.windows(2)
+                .find(|w| steady[w[0]].seed == steady[w[1]].seed)
+        {
+            return Err(CompareError::Input(format!(
+                "{} and {} are the same specimen (seed {}, rate {}, nu {}): a specimen counts once in a cell",
+                steady[w[0]].path, steady[w[1]].path, steady[w[0]].seed, rates[usable[c.0]], c.1
+            )));
+        }
+    }
+    // Per cell: mean of the run means, the spread of the run means, the standard error used.
+    let stats_of = |runs: &[usize]| -> (f64, f64, f64, f64) {
+        let m = runs.len() as f64;
+        let mean = runs.iter().map(|&i| steady[i].z).sum::<f64>() / m;
+        let se_w = runs
             .iter()
-            .map(|&g| {
-                steady
+            .map(|&i| steady[i].z_se.powi(2))
+            .sum::<f64>()
+            .sqrt()
+            / m;
+        if runs.len() < 2 {
+            return (mean, se_w, f64::NAN, f64::NAN);
+        }
+        let sd = (runs
+            .iter()
+            .map(|&i| (steady[i].z - mean).powi(2))
+            .sum::<f64>()
+            / (m - 1.0))
+            .sqrt();
+        let se_b = sd / m.sqrt();
+        (mean, se_b.max(se_w), sd, se_b)
+    };
+    let cell_stats: Vec<(f64, f64, f64, f64)> = cells.iter().map(|c| stats_of(&c.2)).collect();
+    // Specimens shared across rates: every rate's cell at a nu holds the same seeds.
+    let mut shared = vec![false; cells.len()];
+    let mut nus: Vec<f64> = cells.iter().map(|c| c.1).collect();
+    nus.sort_by(f64::total_cmp);
+    nus.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    for &nu in &nus {
+        let at: Vec<usize> = (0..cells.len())
+            .filter(|&k| (cells[k].1 - nu).abs() < 1e-9)
+            .collect();
+        let seeds = |k: usize| -> Vec<u64> { cells[k].2.iter().map(|&i| steady[i].seed).collect() };
+        if at.len() > 1 && at.iter().all(|&k| seeds(k) == seeds(at[0])) {
+            for &k in &at {
+                shared[k] = true;
+            }
+        }
+    }
+    let groups_of = |zs: &[f64]| -> Vec<Vec<(f64, f64)>> {
+        (0..usable.len())
+            .map(|g| {
+                cells
                     .iter()
                     .zip(zs)
-                    .filter(|(s, _)| group_of(s) == g)
-                    .map(|(s, &z)| (s.nu, z))
+                    .filter(|(c, _)| c.0 == g)
+                    .map(|(c, &z)| (c.1, z))
                     .collect()
             })
             .collect()
     };
-    let means: Vec<f64> = steady.iter().map(|s| s.z).collect();
-    let point = estimate_crossing(&groups_from(&means));
-    let candidates = all_crossings(&groups_from(&means));
+    let means: Vec<f64> = cell_stats.iter().map(|c| c.0).collect();
+    let grid_point = estimate_crossing(&groups_of(&means));
+    let candidates = all_crossings(&groups_of(&means));
+    // Run means per rate (every run a point) and the specimen unit of each run: one unit per
+    // (nu, seed) where the rates at that nu share their specimens, else one per run.
+    let mut curve_runs: Vec<Vec<usize>> = vec![Vec::new(); usable.len()];
+    let mut unit_of = vec![usize::MAX; steady.len()];
+    let mut unit_keys: Vec<(u64, u64)> = Vec::new();
+    for (k, c) in cells.iter().enumerate() {
+        for &i in &c.2 {
+            curve_runs[c.0].push(i);
+            let key = if shared[k] {
+                (c.1.to_bits(), steady[i].seed)
+            } else {
+                (u64::MAX, i as u64)
+            };
+            unit_of[i] = unit_keys.iter().position(|&u| u == key).unwrap_or_else(|| {
+                unit_keys.push(key);
+                unit_keys.len() - 1
+            });
+        }
+    }
+    let curves_of = |ys: &dyn Fn(usize) -> f64| -> Vec<Vec<(f64, f64)>> {
+        curve_runs
+            .iter()
+            .map(|rs| rs.iter().map(|&i| (steady[i].nu, ys(i))).collect())
+            .collect()
+    };
+    let run_curves = curves_of(&|i| steady[i].z);
+    let start = grid_point.map_or_else(
+        || {
+            let (a, b) = nus
+                .first()
+                .zip(nus.last())
+                .map_or((0.0, 0.0), |(a, b)| (*a, *b));
+            0.5 * (a + b)
+        },
+        |p| p.0,
+    );
+    let fitted = local_linear_crossing(&run_curves, start, LOCAL_HALF_WIDTH);
+    let point = fitted.as_ref().map(|f| f.0);
+    if let Some((gn, gz)) = grid_point {
+        notes.push(format!(
+            "piecewise-linear crossing of the cell means (depends on the grid, for comparison): nu {gn:.4}, Z {gz:.3}"
+        ));
+    }
     let pairs_with_many = (0..usable.len())
         .flat_map(|i| (i + 1..usable.len()).map(move |j| (i, j)))
         .filter(|&p| candidates.iter().filter(|c| c.pair == p).count() > 1)
         .count();
     if pairs_with_many > 0 {
         notes.push(format!(
-            "{pairs_with_many} pair(s) of rate curves cross more than once (noise where the curves run together): the most decisive crossing is used; see `candidates`"
+            "{pairs_with_many} pair(s) of piecewise-linear rate curves cross more than once (noise where the curves run together): the local lines start from the most decisive crossing; see `candidates`"
         ));
     }
     if point.is_none() {
@@ -735,54 +975,136 @@ pub fn critical_point(
                 .into(),
         );
     }
-    // Bootstrap.
+    let min_seeds = cells.iter().map(|c| c.2.len()).min().unwrap_or(0);
+    let single = cells.iter().filter(|c| c.2.len() < 2).count();
+    if min_seeds < MIN_SEEDS_FOR_VERDICT {
+        notes.push(format!(
+            "{single} of {} cells (rate, nu) hold one seed: their runs cannot show the specimen-to-specimen scatter, so the interval holds only those runs' own errors and no verdict is given; give every cell >= 3 seeds (`replicas = 3`)",
+            cells.len()
+        ));
+    } else if min_seeds == 2 {
+        notes.push(
+            "some cells hold 2 seeds: their spread has 1 degree of freedom and the interval is wide; 3 or more seeds per cell are recommended".into(),
+        );
+    }
+    // Wild-bootstrap replicates of the local lines (module docs).
     let bs = reference.bootstrap;
     let mut rng = bootstrap::rng(bs.seed);
     let mut rep_nu = Vec::new();
     let mut rep_z = Vec::new();
-    for _ in 0..bs.reps {
-        let zs: Vec<f64> = steady
+    let residual_df = fitted.as_ref().map_or(0, |(_, lines)| {
+        lines
             .iter()
-            .map(|s| bootstrap::resample_mean(&s.z_series, s.block_len, &mut rng))
+            .enumerate()
+            .map(|(g, l)| {
+                let mut xs: Vec<u64> = l
+                    .idx
+                    .iter()
+                    .map(|&j| run_curves[g][j].0.to_bits())
+                    .collect();
+                xs.sort_unstable();
+                xs.dedup();
+                xs.len().saturating_sub(2)
+            })
+            .min()
+            .unwrap_or(0)
+            .max(1)
+    });
+    if let Some((_, lines)) = &fitted {
+        let range = local_linear::common_range(&run_curves);
+        // (rate, point index, fitted value, leverage-corrected residual, unit).
+        let terms: Vec<Vec<(usize, f64, f64, usize)>> = lines
+            .iter()
+            .enumerate()
+            .map(|(g, l)| {
+                l.idx
+                    .iter()
+                    .zip(&l.leverage)
+                    .map(|(&j, &h)| {
+                        let (x, y) = run_curves[g][j];
+                        let f = l.a + l.b * x;
+                        let e = if h < 1.0 - 1e-9 {
+                            (y - f) / (1.0 - h)
+                        } else {
+                            0.0
+                        };
+                        (j, f, e, unit_of[curve_runs[g][j]])
+                    })
+                    .collect()
+            })
             .collect();
-        if let Some((n, z)) = estimate_crossing(&groups_from(&zs)) {
-            rep_nu.push(n);
-            rep_z.push(z);
+        let mut g = vec![0.0; unit_keys.len()];
+        for _ in 0..bs.reps {
+            for v in g.iter_mut() {
+                *v = synth::normal(&mut rng);
+            }
+            let chi2: f64 = (0..residual_df)
+                .map(|_| synth::normal(&mut rng).powi(2))
+                .sum();
+            let t_scale = (residual_df as f64 / chi2).sqrt();
+            let rep_lines: Option<Vec<local_linear::Line>> = terms
+                .iter()
+                .enumerate()
+                .map(|(k, tt)| {
+                    let mut pts = run_curves[k].clone();
+                    for &(j, f, e, u) in tt {
+                        pts[j].1 = f + t_scale * g[u] * e;
+                    }
+                    local_linear::fit(&pts, lines[k].idx.clone())
+                })
+                .collect();
+            let est = rep_lines
+                .as_deref()
+                .and_then(local_linear::intersect)
+                .filter(|p| range.is_some_and(|(lo, hi)| p.0 >= lo && p.0 <= hi));
+            if let Some((n, z)) = est {
+                rep_nu.push(n);
+                rep_z.push(z);
+            }
         }
     }
     let share = rep_nu.len() as f64 / bs.reps as f64;
+    let missing = bs.reps - rep_nu.len();
     let nan2 = (f64::NAN, f64::NAN);
-    let ci_nu = bootstrap::percentile_interval(&mut rep_nu, bs.confidence).unwrap_or(nan2);
-    let ci_z = bootstrap::percentile_interval(&mut rep_z, bs.confidence).unwrap_or(nan2);
-    if share < 0.5 {
+    let ci_nu = interval_with_missing(&mut rep_nu, missing, bs.confidence);
+    let ci_z = interval_with_missing(&mut rep_z, missing, bs.confidence);
+    if missing > 0 {
         notes.push(format!(
-            "the curves cross in only {:.0}% of bootstrap replicates: the crossing is not resolved",
-            100.0 * share
+            "the local lines do not meet inside the swept nu range in {:.1}% of the replicates: they count as lying beyond either end of the interval{}",
+            100.0 * (1.0 - share),
+            if ci_nu.0.is_finite() && ci_nu.1.is_finite() { "" } else { ", which is therefore unbounded" }
         ));
     }
     let (nu_c, z_c) = point.unwrap_or(nan2);
     let t = reference.tolerance;
-    let mut nu_check = check(nu_c, ci_nu, nu_ref, t.nu_c, t.max_ci_width_nu_c);
-    let mut z_check = check(z_c, ci_z, z_ref, t.z_c, t.max_ci_width_z_c);
-    let mut fit_nu = check(
-        nu_c,
-        ci_nu,
-        reference.fit.nu_c.at(mu0),
-        t.nu_c,
-        t.max_ci_width_nu_c,
+    let nu_check = check(nu_c, ci_nu, nu_ref, t.nu_c, min_seeds);
+    let z_check = check(z_c, ci_z, z_ref, t.z_c, min_seeds);
+    let fit_nu = check(nu_c, ci_nu, reference.fit.nu_c.at(mu0), t.nu_c, min_seeds);
+    let fit_z = check(z_c, ci_z, reference.fit.z_c.at(mu0), t.z_c, min_seeds);
+    let interval_method = format!(
+        "{:.0}% percentile interval of {} wild-bootstrap replicates of the local lines (half-width {LOCAL_HALF_WIDTH} in nu), the specimen (seed) as the unit: every run mean moves by its leverage-corrected residual times a normal multiplier drawn per specimen{}, scaled by sqrt(df / chi2(df)), df = {residual_df}",
+        100.0 * bs.confidence,
+        bs.reps,
+        if shared.iter().any(|&x| x) {
+            " (shared by the rates that sheared it)"
+        } else {
+            ""
+        },
     );
-    let mut fit_z = check(
-        z_c,
-        ci_z,
-        reference.fit.z_c.at(mu0),
-        t.z_c,
-        t.max_ci_width_z_c,
-    );
-    if share < 0.5 {
-        for c in [&mut nu_check, &mut z_check, &mut fit_nu, &mut fit_z] {
-            c.status = CheckStatus::TooUncertain;
-        }
-    }
+    let cell_summaries: Vec<CellSummary> = cells
+        .iter()
+        .zip(&cell_stats)
+        .zip(&shared)
+        .map(|((c, st), &sh)| CellSummary {
+            rate: rates[usable[c.0]],
+            nu: c.1,
+            seeds: c.2.len(),
+            z: st.0,
+            z_se: st.1,
+            seed_sd: st.2,
+            shared_specimens: sh,
+        })
+        .collect();
     let inconsistent: Vec<&str> = steady
         .iter()
         .filter(|s| !s.consistent)
@@ -809,6 +1131,9 @@ pub fn critical_point(
         bootstrap_reps: bs.reps,
         confidence: bs.confidence,
         solid_fit,
+        cells: cell_summaries,
+        min_seeds,
+        interval_method,
         notes,
     })
 }
@@ -825,11 +1150,12 @@ mod result_word_tests {
             reference: 0.596,
             tolerance: 0.008,
             status,
+            seeds_needed: None,
         }
     }
 
     #[test]
-    fn too_uncertain_is_inconclusive_not_fail() {
+    fn inconclusive_is_not_fail() {
         use CheckStatus::*;
         let mut r = CriticalResult {
             mu: 0.3,
@@ -845,10 +1171,13 @@ mod result_word_tests {
             bootstrap_reps: 0,
             confidence: 0.95,
             solid_fit: None,
+            cells: vec![],
+            min_seeds: 3,
+            interval_method: String::new(),
             notes: vec![],
         };
         assert_eq!(r.result_word(), "PASS");
-        r.z_c.status = TooUncertain;
+        r.z_c.status = Inconclusive;
         assert_eq!(r.result_word(), "INCONCLUSIVE");
         r.nu_c.status = Outside;
         assert_eq!(r.result_word(), "FAIL");

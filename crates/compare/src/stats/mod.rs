@@ -7,6 +7,7 @@
 //! * [`equivalence`]: TOST equivalence with Welch-Satterthwaite degrees of freedom;
 //! * [`bootstrap`]: seeded moving-block bootstrap;
 //! * [`crossing`]: crossings of piecewise-linear curves;
+//! * [`local_linear`]: crossings of curves by local least-squares lines (grid-free);
 //! * [`synth`]: seeded synthetic AR(1) series with known statistics (tests, power studies).
 
 pub mod autocorr;
@@ -14,6 +15,7 @@ pub mod blocking;
 pub mod bootstrap;
 pub mod crossing;
 pub mod equivalence;
+pub mod local_linear;
 pub mod mser;
 
 pub use autocorr::{integrated_autocorr, Autocorr};
@@ -22,14 +24,15 @@ pub use crossing::{crossings, first_upward_crossing, interp, Crossing};
 pub use equivalence::{tost, tost_diff, welch_df, Equivalence, MeanEstimate, Verdict};
 pub use mser::{mser5, Mser};
 
-/// Mean estimate of a series for [`tost`]: block-averaged mean, its standard error, df = ESS - 1.
-/// `None` for fewer than 2 (finite) samples.
+/// Mean estimate of a series for [`tost`]: block-averaged mean, its standard error, df = number
+/// of blocks at the chosen blocking level - 1 ([`Blocking::df`]). `None` for fewer than 2
+/// (finite) samples.
 pub fn mean_estimate(x: &[f64]) -> Option<MeanEstimate> {
     let b = block_average(x)?;
     Some(MeanEstimate {
         mean: b.mean,
         se: b.se,
-        df: (b.ess - 1.0).max(1.0),
+        df: b.df(),
         sd: b.variance.sqrt(),
     })
 }
