@@ -294,13 +294,19 @@ fn bad_arguments_exit_2() {
         &samples(1, 5.0, 0.0, 2000),
         &meta(1, 0.6, 1e-4),
     );
+    let b = write_run(
+        t.path(),
+        "b",
+        &samples(2, 5.0, 0.0, 2000),
+        &meta(2, 0.6, 1e-4),
+    );
     let out = bin().args(["compare"]).arg(&a).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr_of(&out).contains("exactly two inputs"));
     let out = bin()
         .args(["compare", "--window", "0"])
         .arg(&a)
-        .arg(&a)
+        .arg(&b)
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
@@ -315,7 +321,7 @@ fn bad_arguments_exit_2() {
         .args(["compare", "--tolerances"])
         .arg(&tol)
         .arg(&a)
-        .arg(&a)
+        .arg(&b)
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
@@ -324,7 +330,7 @@ fn bad_arguments_exit_2() {
     let out = bin()
         .args(["compare", "--steady-start", "0.8"])
         .arg(&a)
-        .arg(&a)
+        .arg(&b)
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
@@ -337,7 +343,7 @@ fn bad_arguments_exit_2() {
         let out = bin()
             .args(["compare", "--steady-start", bad])
             .arg(&a)
-            .arg(&a)
+            .arg(&b)
             .output()
             .unwrap();
         assert_eq!(out.status.code(), Some(2), "{bad}");
@@ -409,4 +415,131 @@ fn critical_exit_codes() {
         "{}",
         stderr_of(&out)
     );
+}
+
+/// Inputs that would fake independent seeds are refused with exit 2 naming the paths: one run
+/// given twice (also as its series.csv), a copy of a run (same scene hash and seed), and a
+/// byte-identical series under other metadata; a copy on the other side is only noted.
+#[test]
+fn duplicated_inputs_exit_2() {
+    let t = tempfile::tempdir().unwrap();
+    let run = |name: &str, seed: u64| {
+        write_run(
+            t.path(),
+            name,
+            &samples(seed, 5.0, 0.0, 2000),
+            &meta(seed, 0.6, 1e-4),
+        )
+    };
+    let (g1, g2, l1, l2) = (run("g1", 1), run("g2", 2), run("l1", 11), run("l2", 12));
+    let code_err = |args: &[&Path]| {
+        let mut c = bin();
+        c.arg("compare");
+        let out = c.args(args).output().unwrap();
+        (out.status.code(), stderr_of(&out), out)
+    };
+    let (a, b) = (Path::new("--a"), Path::new("--b"));
+    // The same directory six times on each side.
+    let (code, err, _) = code_err(&[a, &g1, &g1, &g1, b, &l1, &l1, &l1]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("seed 1") && err.contains("g1") && err.contains("not independent"),
+        "{err}"
+    );
+    // One run as a directory and as its series.csv, on two sides.
+    let g1csv = g1.join("series.csv");
+    let (code, err, _) = code_err(&[&g1, &g1csv]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("more than once") && err.contains("g1"),
+        "{err}"
+    );
+    // A copied run directory.
+    let copy = t.path().join("g1copy");
+    std::fs::create_dir_all(&copy).unwrap();
+    for f in ["series.csv", "run.json"] {
+        std::fs::copy(g1.join(f), copy.join(f)).unwrap();
+    }
+    let (code, err, _) = code_err(&[a, &g1, &g2, &copy, b, &l1, &l2]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("g1copy") && err.contains("seed 1"), "{err}");
+    // The same series bytes under another seed in run.json.
+    write_meta(&copy.join("run.json"), &meta(7, 0.6, 1e-4)).unwrap();
+    let (code, err, _) = code_err(&[a, &g1, &g2, &copy, b, &l1, &l2]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("byte-identical") && err.contains("g1copy"),
+        "{err}"
+    );
+    // Distinct runs pass; a copy on the other side is only a note.
+    let (code, err, out) = code_err(&[&g1, &copy]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(code, Some(0), "{err}{text}");
+    assert!(text.contains("byte-identical"), "{text}");
+    // critical: a run twice in the sweep.
+    let sw = sweep(&t.path().join("sweep"), 0.596, &[1e-5, 1e-4]);
+    let out = bin()
+        .arg("critical")
+        .args(&sw)
+        .arg(&sw[3])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr_of(&out));
+    assert!(stderr_of(&out).contains("seed 4"), "{}", stderr_of(&out));
+}
+
+/// Incomplete runs and series without run.json are refused with exit 2 unless
+/// `--allow-incomplete`, which names each of them in a note.
+#[test]
+fn incomplete_or_anonymous_runs_need_a_flag() {
+    let t = tempfile::tempdir().unwrap();
+    let a = write_run(
+        t.path(),
+        "a",
+        &samples(1, 5.0, 0.0, 2000),
+        &meta(1, 0.6, 1e-4),
+    );
+    let bare = t.path().join("bare");
+    write_series(&bare.join("series.csv"), &samples(2, 5.0, 0.0, 2000)).unwrap();
+    let out = bin().arg("compare").arg(&a).arg(&bare).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr_of(&out));
+    assert!(
+        stderr_of(&out).contains("no run.json") && stderr_of(&out).contains("bare"),
+        "{}",
+        stderr_of(&out)
+    );
+    let out = bin()
+        .args(["compare", "--allow-incomplete"])
+        .arg(&a)
+        .arg(&bare)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}{}", stderr_of(&out));
+    assert!(
+        text.contains("used by --allow-incomplete") && text.contains("bare"),
+        "{text}"
+    );
+    // critical: one run of the sweep killed before the end.
+    let sw = sweep(&t.path().join("sweep"), 0.596, &[1e-5, 1e-4]);
+    let mut m: RunMeta =
+        serde_json::from_str(&std::fs::read_to_string(sw[2].join("run.json")).unwrap()).unwrap();
+    m.complete = false;
+    m.notes.push("killed at step 900".into());
+    write_meta(&sw[2].join("run.json"), &m).unwrap();
+    let out = bin().arg("critical").args(&sw).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr_of(&out));
+    assert!(
+        stderr_of(&out).contains("incomplete") && stderr_of(&out).contains("killed"),
+        "{}",
+        stderr_of(&out)
+    );
+    let out = bin()
+        .args(["critical", "--allow-incomplete"])
+        .args(&sw)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}{}", stderr_of(&out));
+    assert!(text.contains("used by --allow-incomplete"), "{text}");
 }

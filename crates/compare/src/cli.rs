@@ -5,7 +5,10 @@
 
 /// `granshear compare`.
 pub mod compare {
-    use crate::{compare_runs, read_runs, CompareError, CompareOptions, Tolerances};
+    use crate::{
+        check_complete, check_independence, compare_runs, read_runs, CompareError, CompareOptions,
+        Tolerances,
+    };
     use std::path::PathBuf;
     use std::process::ExitCode;
 
@@ -34,7 +37,8 @@ pub mod compare {
         /// Critical coordination number for the onset (default: the tolerances' onset.zc).
         #[arg(long)]
         pub zc: Option<f64>,
-        /// Compare series whose run.json says complete = false.
+        /// Compare series whose run.json says complete = false, or that have no run.json; each
+        /// such run is named in a note of the output.
         #[arg(long)]
         pub allow_incomplete: bool,
         /// Where the steady state starts: `per-run` (each run from its own MSER-5 truncation),
@@ -99,7 +103,14 @@ pub mod compare {
         }
         let a = read_runs(&pa)?;
         let b = read_runs(&pb)?;
-        let c = compare_runs(&a, &b, &tol, &opts)?;
+        let mut notes = check_complete(&a, args.allow_incomplete, false)?;
+        notes.extend(check_complete(&b, args.allow_incomplete, false)?);
+        notes.extend(check_independence(&[
+            ("side A", &pa, &a),
+            ("side B", &pb, &b),
+        ])?);
+        let mut c = compare_runs(&a, &b, &tol, &opts)?;
+        c.notes.extend(notes);
         if args.json {
             println!("{}", serde_json::to_string_pretty(&c)?);
         } else {
@@ -115,7 +126,7 @@ pub mod compare {
 
 /// `granshear critical`.
 pub mod critical {
-    use crate::{critical_point, read_runs, CriticalReference};
+    use crate::{check_complete, check_independence, critical_point, read_runs, CriticalReference};
     use std::path::PathBuf;
     use std::process::ExitCode;
 
@@ -133,6 +144,9 @@ pub mod critical {
         /// Print the result as JSON instead of text.
         #[arg(long)]
         pub json: bool,
+        /// Use runs whose run.json says complete = false; each is named in a note of the output.
+        #[arg(long)]
+        pub allow_incomplete: bool,
     }
 
     pub fn main(args: CriticalArgs) -> anyhow::Result<ExitCode> {
@@ -141,7 +155,10 @@ pub mod critical {
             None => CriticalReference::default(),
         };
         let runs = read_runs(&args.runs)?;
-        let r = critical_point(&runs, &reference)?;
+        let mut notes = check_complete(&runs, args.allow_incomplete, true)?;
+        notes.extend(check_independence(&[("the sweep", &args.runs, &runs)])?);
+        let mut r = critical_point(&runs, &reference)?;
+        r.notes.extend(notes);
         if args.json {
             println!("{}", serde_json::to_string_pretty(&r)?);
         } else {

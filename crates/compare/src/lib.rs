@@ -60,3 +60,153 @@ pub fn read_runs(paths: &[PathBuf]) -> Result<Vec<Run>, CompareError> {
         .map(|p| granshear_series::read_run(Path::new(p)).map_err(CompareError::from))
         .collect()
 }
+
+/// The `series.csv` an input names, canonicalised: a run directory and its `series.csv`, or two
+/// spellings of one path (`a`, `./a`, a symbolic link), are the same input.
+fn canonical_series(path: &Path) -> Result<PathBuf, CompareError> {
+    let file = if path.is_dir() {
+        path.join("series.csv")
+    } else {
+        path.to_path_buf()
+    };
+    file.canonicalize().map_err(|source| {
+        CompareError::Series(SeriesError::Io {
+            path: file.clone(),
+            source,
+        })
+    })
+}
+
+/// Refuse inputs that would fake independence. The independent unit is the specimen (seed): an
+/// input given twice (the same canonical path, anywhere in `groups`), two runs of one ensemble
+/// with the same (scene hash, seed), or two byte-identical series in one ensemble would be
+/// counted as independent seeds and shrink every interval. Each group is `(label, paths, runs)`,
+/// one ensemble, with `runs[i]` read from `paths[i]`. Returns notes for what passes but is worth
+/// saying: byte-identical series on two sides (a run compared with a copy of itself).
+pub fn check_independence(
+    groups: &[(&str, &[PathBuf], &[Run])],
+) -> Result<Vec<String>, CompareError> {
+    use std::collections::BTreeMap;
+    let mut by_path: BTreeMap<PathBuf, Vec<String>> = BTreeMap::new();
+    // Series bytes per group: hash -> the inputs with those bytes.
+    let mut by_bytes: Vec<BTreeMap<String, Vec<String>>> = Vec::new();
+    for (label, paths, runs) in groups {
+        let mut bytes: BTreeMap<String, Vec<String>> = BTreeMap::new();
+        let mut by_seed: BTreeMap<(String, u64), Vec<String>> = BTreeMap::new();
+        for (p, r) in paths.iter().zip(runs.iter()) {
+            let shown = format!("{} ({label})", p.display());
+            let canon = canonical_series(p)?;
+            let text = std::fs::read(&canon).map_err(|source| {
+                CompareError::Series(SeriesError::Io {
+                    path: canon.clone(),
+                    source,
+                })
+            })?;
+            bytes
+                .entry(granshear_series::sha256_hex(&text))
+                .or_default()
+                .push(p.display().to_string());
+            by_path.entry(canon).or_default().push(shown);
+            if let Some(m) = &r.meta {
+                by_seed
+                    .entry((m.scene_hash.clone(), m.seed))
+                    .or_default()
+                    .push(p.display().to_string());
+            }
+        }
+        let dup_seed: Vec<String> = by_seed
+            .iter()
+            .filter(|(_, v)| v.len() > 1)
+            .map(|((h, seed), v)| {
+                format!(
+                    "seed {seed} of scene hash {} in {}",
+                    &h[..h.len().min(12)],
+                    v.join(", ")
+                )
+            })
+            .collect();
+        if !dup_seed.is_empty() {
+            return Err(CompareError::Input(format!(
+                "{label}: runs of the same scene and seed are one specimen, not independent seeds: {}; give each seed once",
+                dup_seed.join("; ")
+            )));
+        }
+        let dup_bytes: Vec<String> = bytes
+            .values()
+            .filter(|v| v.len() > 1)
+            .map(|v| v.join(", "))
+            .collect();
+        if !dup_bytes.is_empty() {
+            return Err(CompareError::Input(format!(
+                "{label}: byte-identical series are one run, not independent seeds: {}; give each run once",
+                dup_bytes.join("; ")
+            )));
+        }
+        by_bytes.push(bytes);
+    }
+    let dup_path: Vec<String> = by_path
+        .iter()
+        .filter(|(_, v)| v.len() > 1)
+        .map(|(c, v)| format!("{} given as {}", c.display(), v.join(" and ")))
+        .collect();
+    if !dup_path.is_empty() {
+        return Err(CompareError::Input(format!(
+            "the same run is given more than once: {}; give each run once",
+            dup_path.join("; ")
+        )));
+    }
+    let mut notes = Vec::new();
+    for (i, gi) in by_bytes.iter().enumerate() {
+        for gj in &by_bytes[i + 1..] {
+            for (h, pi) in gi {
+                if let Some(pj) = gj.get(h) {
+                    notes.push(format!(
+                        "{} and {} are byte-identical series: this shows only that they are the same run",
+                        pi.join(", "),
+                        pj.join(", ")
+                    ));
+                }
+            }
+        }
+    }
+    Ok(notes)
+}
+
+/// Refuse runs whose run.json says `complete = false`, and series with no run.json (whose code,
+/// scene and seed are unknown), unless `allow` (`--allow-incomplete`); then return one note per
+/// such run, to be shown with the result. With `needs_meta` (a consumer that reads the scene from
+/// run.json) a series without run.json is refused whatever `allow`.
+pub fn check_complete(
+    runs: &[Run],
+    allow: bool,
+    needs_meta: bool,
+) -> Result<Vec<String>, CompareError> {
+    let mut notes = Vec::new();
+    for r in runs {
+        let problem = match &r.meta {
+            None if needs_meta => {
+                return Err(CompareError::Input(format!(
+                    "{}: no run.json beside the series; it is needed for the scene (nu, shear rate, mu) and the seed",
+                    r.dir.display()
+                )))
+            }
+            None => format!(
+                "{}: no run.json beside the series: its code, scene and seed are unknown (and duplicated seeds cannot be detected)",
+                r.dir.display()
+            ),
+            Some(m) if !m.complete => format!(
+                "{}: run.json says the run is incomplete (complete = false; notes: {}): the series is truncated",
+                r.dir.display(),
+                m.notes.join("; ")
+            ),
+            Some(_) => continue,
+        };
+        if !allow {
+            return Err(CompareError::Input(format!(
+                "{problem}; pass --allow-incomplete to use it anyway"
+            )));
+        }
+        notes.push(format!("used by --allow-incomplete: {problem}"));
+    }
+    Ok(notes)
+}
