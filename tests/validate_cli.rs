@@ -59,7 +59,14 @@ fn validate(dir: &Path, suite: &Path) -> assert_cmd::assert::Assert {
     Command::cargo_bin("granshear")
         .unwrap()
         .current_dir(dir)
-        .args(["validate", "--no-peers", "--jobs", "2", "--suite"])
+        .args([
+            "validate",
+            "--no-peers",
+            "--allow-skips",
+            "--jobs",
+            "2",
+            "--suite",
+        ])
         .arg(suite)
         .arg("--out")
         .arg(dir.join("reports"))
@@ -138,6 +145,39 @@ fn tiny_suite_passes_writes_report_and_reuses_cache() {
         stderr.contains("1 runs planned, 1 found in the cache, 0 to run"),
         "{stderr}"
     );
+}
+
+/// The tiny suite's LAMMPS comparison is SKIPPED under `--no-peers` (no stored reference):
+/// without `--allow-skips` that is not a pass, and the output says how to show it.
+#[test]
+fn a_skipped_check_exits_1_unless_allowed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = suite(tmp.path(), 4.6, 6.0);
+    let out = Command::cargo_bin("granshear")
+        .unwrap()
+        .current_dir(tmp.path())
+        .args(["validate", "--no-peers", "--jobs", "2", "--suite"])
+        .arg(&s)
+        .arg("--out")
+        .arg(tmp.path().join("reports"))
+        .arg("--cache")
+        .arg(tmp.path().join("cache"))
+        .arg("--repo")
+        .arg(env!("CARGO_MANIFEST_DIR"))
+        .assert()
+        .code(1);
+    let stdout = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    assert!(
+        stdout.starts_with("SKIPPED: suite tiny - 1 passed, 0 failed")
+            && stdout.contains("SKIPPED granshear vs lammps [tiny] Z")
+            && stdout.contains("not shown is not a pass")
+            && stdout.contains("apt-get install -y lammps liggghts")
+            && stdout.contains("--write-references")
+            && stdout.contains("--allow-skips"),
+        "{stdout}"
+    );
+    let md = std::fs::read_to_string(report_dir(tmp.path()).join("report.md")).unwrap();
+    assert!(md.contains("not shown is not a pass"), "{md}");
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! `granshear validate`: run a suite (default `quick`), compare the codes, check the critical
 //! values, write `reports/<suite>-<date>/index.html` (+ `report.md`, `report.json`, figures) and
-//! exit 0 when every verdict passes, 1 when the physics is off, 2 for errors (bad input, failed
-//! or missing runs).
+//! exit 0 when every verdict passes, 1 when the physics is off or a check was skipped (unless
+//! `--allow-skips`), 2 for errors (bad input, failed or missing runs).
 
 use crate::exec::{execute, ExecOptions};
 use crate::spec;
@@ -41,6 +41,10 @@ pub struct ValidateArgs {
     /// resumes its runs from them, to the same series.
     #[arg(long, default_value_t = 60.0)]
     pub checkpoint_every: f64,
+    /// Accept SKIPPED checks (a peer neither run nor stored): without this flag a suite with any
+    /// skipped check exits 1, since what was not shown did not pass.
+    #[arg(long)]
+    pub allow_skips: bool,
     /// Only re-render DIR/index.html and DIR/report.md from DIR/report.json (no runs).
     #[arg(long, value_name = "DIR")]
     pub rerender: Option<PathBuf>,
@@ -158,6 +162,20 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
             opts.cache.display()
         ),
     );
+    let skipped = report.tally().skipped;
+    let skips_fail = skipped > 0 && !args.allow_skips;
+    let skip_note = format!(
+        "{skipped} check(s) SKIPPED: not shown is not a pass{}. Install the peers (`apt-get install -y lammps liggghts`) and run without --no-peers, or store their runs as references with `granshear validate --suite {} --write-references` (needs the program); `--allow-skips` accepts the skips",
+        if skips_fail {
+            ", so the suite exits 1"
+        } else {
+            " (accepted by --allow-skips)"
+        },
+        args.suite
+    );
+    if skipped > 0 {
+        report.summary.push(skip_note.clone());
+    }
     write_report(&build, &report)?;
     crate::cache::replace_dir(&build, &dir)?;
     if args.write_references {
@@ -171,7 +189,11 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
     let overall = report.overall();
     println!(
         "{}: suite {} - {} passed, {} failed, {} inconclusive, {} errors, {} skipped in {:.1} s",
-        overall.word(),
+        if overall == Status::Pass && skips_fail {
+            Status::Skipped.word()
+        } else {
+            overall.word()
+        },
         suite.name,
         t.pass,
         t.fail,
@@ -195,8 +217,18 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
             v.detail
         );
     }
+    if skipped > 0 {
+        for v in report.verdicts().filter(|v| v.status == Status::Skipped) {
+            println!(
+                "  SKIPPED {} [{}] {}: {}",
+                v.check, v.subject, v.quantity, v.detail
+            );
+        }
+        println!("{skip_note}");
+    }
     println!("report: {}", dir.join("index.html").display());
     Ok(match overall {
+        Status::Pass if skips_fail => ExitCode::from(1),
         Status::Pass => ExitCode::SUCCESS,
         Status::Fail | Status::Inconclusive => ExitCode::from(1),
         _ => ExitCode::from(2),
