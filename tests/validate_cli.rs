@@ -246,13 +246,17 @@ fn long_suite(dir: &Path) -> std::path::PathBuf {
 }
 
 fn validate_cmd(dir: &Path, suite: &Path, cache: &str) -> std::process::Command {
+    validate_jobs(dir, suite, cache, 1)
+}
+
+fn validate_jobs(dir: &Path, suite: &Path, cache: &str, jobs: usize) -> std::process::Command {
     let mut c = std::process::Command::new(assert_cmd::cargo::cargo_bin("granshear"));
     c.current_dir(dir)
         .args([
             "validate",
             "--no-peers",
             "--jobs",
-            "1",
+            &jobs.to_string(),
             "--checkpoint-every",
             "0.2",
             "--suite",
@@ -280,9 +284,9 @@ fn cached_series(cache: &Path) -> Vec<u8> {
     std::fs::read(runs[0].join("series.csv")).unwrap()
 }
 
-/// Kill -9 a suite in the middle of its granshear run, after a checkpoint was written; the next
-/// `validate` adopts the interrupted run, resumes it from the checkpoint and caches the series an
-/// uninterrupted suite writes, byte for byte.
+/// Kill -9 a suite (`--jobs 1`) in the middle of its granshear run, after a checkpoint was
+/// written; the next `validate`, with `--jobs 2`, adopts the interrupted run, resumes it from the
+/// checkpoint and caches the series an uninterrupted suite writes, byte for byte.
 #[test]
 fn an_interrupted_suite_resumes_its_run_from_the_checkpoint() {
     let tmp = tempfile::tempdir().unwrap();
@@ -322,12 +326,92 @@ fn an_interrupted_suite_resumes_its_run_from_the_checkpoint() {
         killed,
         "the run finished before a shear checkpoint appeared"
     );
-    // Resume.
-    let out = validate_cmd(tmp.path(), &s, "cache").output().unwrap();
+    // Resume, with another --jobs.
+    let out = validate_jobs(tmp.path(), &s, "cache", 2).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success(), "{err}");
     assert!(err.contains("resumed from the checkpoint at step"), "{err}");
     assert_eq!(cached_series(&tmp.path().join("cache")), want);
+}
+
+/// Every finished granshear series of a cache, by run directory name.
+fn all_series(cache: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(cache.join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| !p.file_name().unwrap().to_string_lossy().starts_with('.'))
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(p.join("series.csv")).unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// The series and verdicts of a suite do not depend on `--jobs` or on the cache's state: two
+/// seeds of the tiny scene run with `--jobs 2` (two specimens prepared at once), with `--jobs 1`,
+/// and with `--jobs 2` after one seed's specimen and run were deleted from the cache (so its
+/// specimen is the only one to prepare) give the same bytes and the same summary.
+#[test]
+fn series_do_not_depend_on_jobs_or_the_cache_state() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("tiny.toml"), SCENE).unwrap();
+    let s = tmp.path().join("suite.toml");
+    std::fs::write(
+        &s,
+        "name = \"tiny\"\ndescription = \"jobs test\"\n[[scene]]\nfile = \"tiny.toml\"\ncodes = [\"granshear\"]\nreplicas = 2\n\
+         [[expect]]\nscene = \"tiny\"\ncode = \"granshear\"\nquantity = \"Z\"\nmin = 4.6\nmax = 6.0\n",
+    )
+    .unwrap();
+    let summary = |out: &std::process::Output| {
+        assert!(
+            out.status.success(),
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        // The verdict line without its wall time.
+        text.lines()
+            .next()
+            .unwrap()
+            .split(" in ")
+            .next()
+            .unwrap()
+            .to_string()
+    };
+    let want_line = summary(
+        &validate_jobs(tmp.path(), &s, "cache-ref", 2)
+            .output()
+            .unwrap(),
+    );
+    let want = all_series(&tmp.path().join("cache-ref"));
+    assert_eq!(want.len(), 2, "{want:?}");
+    let line = summary(&validate_jobs(tmp.path(), &s, "cache", 1).output().unwrap());
+    assert_eq!(line, want_line);
+    assert!(all_series(&tmp.path().join("cache")) == want, "--jobs 1");
+    // Delete one seed's specimen and run: the rerun prepares that specimen alone.
+    let cache = tmp.path().join("cache");
+    let victim = want.keys().next().unwrap().clone();
+    std::fs::remove_dir_all(cache.join("runs").join(&victim)).unwrap();
+    let scene = victim.split("-granshear-").next().unwrap().to_string();
+    let spec: Vec<_> = std::fs::read_dir(cache.join("specimens"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            let n = p.file_name().unwrap().to_string_lossy().into_owned();
+            n.strip_prefix(&scene)
+                .is_some_and(|rest| rest.starts_with('-') && !rest[1..].contains('-'))
+        })
+        .collect();
+    assert_eq!(spec.len(), 1, "{scene}: {spec:?}");
+    std::fs::remove_dir_all(&spec[0]).unwrap();
+    let out = validate_jobs(tmp.path(), &s, "cache", 2).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(err.contains("1 found in the cache, 1 to run"), "{err}");
+    assert_eq!(summary(&out), want_line);
+    assert!(all_series(&cache) == want, "resumed with --jobs 2");
 }
 
 /// A suite's `[performance]` table puts the throughput table (granshear only under

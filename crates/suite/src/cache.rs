@@ -2,10 +2,11 @@
 //! determines them, so that a suite never redoes work and an interrupted suite resumes where it
 //! stopped:
 //!
-//! * `cache/specimens/<scene>-<key>/specimen.json`, key = hash of the scene's preparation hash and
-//!   the engine's identity (version, commit, hash of uncommitted engine changes);
+//! * `cache/specimens/<scene>-<key>/specimen.json`, key = hash of the scene's preparation hash,
+//!   the engine's identity (version, commit, hash of uncommitted engine changes) and the suite's
+//!   thread count;
 //! * `cache/runs/<scene>-<code>-<key>/{series.csv,run.json,...}`, key = hash of the resolved scene,
-//!   the code, the code's identity and the specimen key it started from.
+//!   the code, the code's identity, the specimen key it started from and the thread count.
 //!
 //! A run is produced in a scratch directory `cache/runs/.partial-<name>-<pid>` and renamed into
 //! place only when its `run.json` says `complete = true`, so an entry that exists is finished and

@@ -20,8 +20,8 @@ pub struct ValidateArgs {
     /// Directory under which the report directory <suite>-<date>/ is written.
     #[arg(long, default_value = "reports")]
     pub out: PathBuf,
-    /// Runs at once (default: the number of cores). Each engine run uses one thread when several
-    /// run at once.
+    /// Runs at once (default: the number of cores). Every granshear run uses the suite's
+    /// `threads` (default 1) whatever --jobs, so the series do not depend on it.
     #[arg(long)]
     pub jobs: Option<usize>,
     /// Never run LAMMPS/LIGGGHTS; use the stored references in reference/peers/ where present.

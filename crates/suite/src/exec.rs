@@ -1,7 +1,9 @@
 //! **Execution** of a suite's runs: plans every (scene, code) run, finds what is already in the
 //! cache or among the stored peer references, prepares the specimens that are missing, then runs
-//! the rest in parallel on `jobs` worker threads (each engine run single-threaded when several run
-//! at once, all cores when only one does), printing one progress line per event on stderr.
+//! the rest in parallel on `jobs` worker threads, printing one progress line per event on stderr.
+//! Every engine preparation and run uses the suite's `threads` (default 1) whatever `jobs` and
+//! whatever is already cached: the series' bits depend on the thread count, which is therefore
+//! part of the cache keys, so a suite resumed with another `--jobs` gives the same series.
 //!
 //! Peers start from the specimen granshear prepared for the same scene (like-for-like initial
 //! state). When a peer program is absent, or with `--no-peers`, its run is taken from the stored
@@ -72,7 +74,7 @@ pub struct ExecOptions {
     /// Repository root (for `reference/` and the source identity).
     pub repo: PathBuf,
     pub cache: PathBuf,
-    /// Worker threads (runs at once).
+    /// Worker threads (runs at once); each run's own thread count is the suite's `threads`.
     pub jobs: usize,
     /// Never run the peer programs (stored references are still used).
     pub no_peers: bool,
@@ -237,11 +239,13 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
     let mut jobs: Vec<Job> = Vec::new();
     let mut specimens: Vec<(String, Scene, PathBuf)> = Vec::new(); // (spec key, scene, file)
     let mut scene_specimen: Vec<(String, String)> = Vec::new(); // (scene name, spec key)
+    let threads_key = format!("threads={}", suite.threads);
     for ss in &suite.scenes {
         let sk = key(&[
             &ss.scene.preparation_hash(),
             &engine_id,
             backend::SPECIMEN_KIND,
+            &threads_key,
         ]);
         let file = cache
             .specimen_dir(&ss.scene.name, &sk)
@@ -277,7 +281,7 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
                 },
             };
             let scene_json = serde_json::to_string(&ss.scene).unwrap_or_default();
-            let rk = key(&[&scene_json, code.name(), &code_id, &sk]);
+            let rk = key(&[&scene_json, code.name(), &code_id, &sk, &threads_key]);
             jobs.push(Job {
                 scene: ss.scene.clone(),
                 code,
@@ -333,14 +337,7 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
         .iter()
         .filter(|(k, _, f)| !f.is_file() && todo.iter().any(|j| j.specimen_key == *k))
         .collect();
-    let threads_each = |n: usize| {
-        if n > 1 && opts.jobs > 1 {
-            1
-        } else {
-            opts.jobs.max(1)
-        }
-    };
-    let prep_threads = threads_each(needed.len());
+    let prep_threads = suite.threads;
     let done_prep = AtomicUsize::new(0);
     let prep_results: Vec<(String, Result<(), String>)> =
         parallel(&needed, opts.jobs, |(k, scene, file)| {
@@ -382,7 +379,7 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
     }
 
     // Runs.
-    let run_threads = threads_each(todo.len());
+    let run_threads = suite.threads;
     let total = todo.len();
     let finished = AtomicUsize::new(0);
     let outcomes = parallel(&todo, opts.jobs, |j| {

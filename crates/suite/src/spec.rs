@@ -5,6 +5,7 @@
 //! description = "README default: ..."
 //! budget_s = 120                        # expected wall time on 2 cores (reported, not enforced)
 //! require_live_peers = false            # true: an absent peer program is an error
+//! threads = 1                           # threads of every granshear preparation and run (default 1)
 //!
 //! [[scene]]                             # a scene run by several codes
 //! file = "../small/le_nu060.toml"       # relative to this suite file
@@ -121,6 +122,8 @@ struct RawSuite {
     budget_s: Option<f64>,
     #[serde(default)]
     require_live_peers: bool,
+    #[serde(default = "one")]
+    threads: usize,
     #[serde(default)]
     scene: Vec<RawScene>,
     #[serde(default)]
@@ -280,6 +283,10 @@ pub struct Suite {
     pub budget_s: Option<f64>,
     /// Peers must run live: an absent peer program is an error (not a skip) unless `--no-peers`.
     pub require_live_peers: bool,
+    /// Threads of every granshear preparation and run of the suite. The series' bits depend on
+    /// the thread count, so it is fixed by the suite (and in the cache keys), never taken from
+    /// `--jobs` or from how many runs are left to do.
+    pub threads: usize,
     pub file: PathBuf,
     pub scenes: Vec<SuiteScene>,
     pub compares: Vec<CompareSpec>,
@@ -648,6 +655,13 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
             "at least one [[scene]] or [[sweep]]",
         ));
     }
+    if !(1..=256).contains(&raw.threads) {
+        return Err(range(
+            "threads".into(),
+            raw.threads.to_string(),
+            "1 ..= 256 (threads of every granshear run of the suite)",
+        ));
+    }
     let performance = match &raw.performance {
         None => None,
         Some(p) => {
@@ -701,6 +715,7 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
         description: raw.description,
         budget_s: raw.budget_s,
         require_live_peers: raw.require_live_peers,
+        threads: raw.threads,
         file: path.to_path_buf(),
         scenes,
         compares,
@@ -777,6 +792,14 @@ mod tests {
         let e = load(&suite).unwrap_err().to_string();
         assert!(
             e.contains("sweep[0].replicas") && e.contains("1 ..= 64"),
+            "{e}"
+        );
+        // The suite's thread count: 1 unless given, 0 refused by name.
+        assert_eq!(s.threads, 1);
+        std::fs::write(&suite, format!("threads = 0\n{text}")).unwrap();
+        let e = load(&suite).unwrap_err().to_string();
+        assert!(
+            e.contains("`threads` = 0") && e.contains("1 ..= 256"),
             "{e}"
         );
     }
