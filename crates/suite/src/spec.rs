@@ -7,6 +7,7 @@
 //! require_live_peers = false            # true: an absent peer program is an error
 //! peer_timeout_s = 600                  # optional: wall-time limit of each peer run (default:
 //!                                       # the scene's steps at a conservative throughput)
+//! threads = 1                           # threads of every granshear preparation and run (default 1)
 //!
 //! [[scene]]                             # a scene run by several codes
 //! file = "../small/le_nu060.toml"       # relative to this suite file
@@ -124,6 +125,8 @@ struct RawSuite {
     budget_s: Option<f64>,
     #[serde(default)]
     require_live_peers: bool,
+    #[serde(default = "one")]
+    threads: usize,
     #[serde(default)]
     peer_timeout_s: Option<f64>,
     #[serde(default)]
@@ -287,6 +290,10 @@ pub struct Suite {
     pub require_live_peers: bool,
     /// Wall-time limit of each peer program run, seconds; None: derived from each scene.
     pub peer_timeout_s: Option<f64>,
+    /// Threads of every granshear preparation and run of the suite. The series' bits depend on
+    /// the thread count, so it is fixed by the suite (and in the cache keys), never taken from
+    /// `--jobs` or from how many runs are left to do.
+    pub threads: usize,
     pub file: PathBuf,
     pub scenes: Vec<SuiteScene>,
     pub compares: Vec<CompareSpec>,
@@ -687,6 +694,13 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
             ));
         }
     }
+    if !(1..=256).contains(&raw.threads) {
+        return Err(range(
+            "threads".into(),
+            raw.threads.to_string(),
+            "1 ..= 256 (threads of every granshear run of the suite)",
+        ));
+    }
     let performance = match &raw.performance {
         None => None,
         Some(p) => {
@@ -741,6 +755,7 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
         budget_s: raw.budget_s,
         require_live_peers: raw.require_live_peers,
         peer_timeout_s: raw.peer_timeout_s,
+        threads: raw.threads,
         file: path.to_path_buf(),
         scenes,
         compares,
@@ -817,6 +832,14 @@ mod tests {
         let e = load(&suite).unwrap_err().to_string();
         assert!(
             e.contains("sweep[0].replicas") && e.contains("1 ..= 64"),
+            "{e}"
+        );
+        // The suite's thread count: 1 unless given, 0 refused by name.
+        assert_eq!(s.threads, 1);
+        std::fs::write(&suite, format!("threads = 0\n{text}")).unwrap();
+        let e = load(&suite).unwrap_err().to_string();
+        assert!(
+            e.contains("`threads` = 0") && e.contains("1 ..= 256"),
             "{e}"
         );
     }
