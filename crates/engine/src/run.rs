@@ -231,6 +231,9 @@ pub(crate) struct ShearRun {
     region: Region,
     samples: Vec<Sample>,
     dump: Option<String>,
+    /// The dump's frames streamed to the run directory as they are made (a run with a
+    /// directory); None also when writing to it failed (the dump is then written at the end).
+    stream: Option<crate::dump::Stream>,
     /// Steps done.
     done: u64,
 }
@@ -360,6 +363,7 @@ fn shear_start(
         region,
         samples,
         dump,
+        stream: None,
         done: 0,
     })
 }
@@ -421,7 +425,12 @@ fn shear_loop(
             bar.set(k, || format!("strain {strain:.4}"));
         }
         if let (true, Some(buf)) = (dump_now, r.dump.as_mut()) {
+            let at = buf.len();
             crate::dump::frame(buf, &r.sim, k);
+            if let Some(Err(e)) = r.stream.as_mut().map(|s| s.append(&buf[at..])) {
+                eprintln!("warning: dump frame at step {k} not streamed ({e}); the dump is written when the run ends");
+                r.stream = None;
+            }
         }
         if hook(r) == Flow::Stop {
             break;
@@ -523,7 +532,9 @@ fn setup_walls(sim: &mut Sim, scene: &Scene, rate: f64) {
 }
 
 /// Steps between dump frames: every `output.dump_interval` of strain, or every window when the
-/// run was asked for a dump without an interval; None without a dump.
+/// run was asked for a dump without an interval; None without a dump. An interval of at least
+/// the sample interval is rounded to a whole number of samples, so every frame has its row in
+/// the series.
 fn dump_interval(scene: &Scene, dump: bool) -> Option<u64> {
     if !(dump || scene.output.dump_interval > 0.0) {
         return None;
@@ -534,10 +545,12 @@ fn dump_interval(scene: &Scene, dump: bool) -> Option<u64> {
     } else {
         scene.shear.window
     };
-    let steps = if d.rate > 0.0 {
-        (interval / (d.rate * d.dt)).round() as u64
-    } else {
+    let steps = if d.rate <= 0.0 {
         d.sample_every * 10
+    } else if interval >= d.sample_interval {
+        (interval / d.sample_interval).round() as u64 * d.sample_every
+    } else {
+        (interval / (d.rate * d.dt)).round() as u64
     };
     Some(steps.max(1))
 }
@@ -646,6 +659,7 @@ pub fn run_resumable(
                     region,
                     samples: s.samples,
                     dump: s.dump,
+                    stream: None,
                     done: s.done,
                 };
                 let sp = c.specimen.ok_or_else(|| {
@@ -741,6 +755,17 @@ pub fn run_resumable(
             (specimen, prep_time, r)
         }
     };
+    if let Some(text) = &r.dump {
+        std::fs::create_dir_all(dir)
+            .and_then(|_| crate::dump::Stream::create(dir, text))
+            .map(|s| r.stream = Some(s))
+            .unwrap_or_else(|e| {
+                eprintln!(
+                    "warning: dump not streamed to {} ({e}); it is written when the run ends",
+                    dir.display()
+                )
+            });
+    }
     let (wall0, shear_wall0, cpu_before, resumes) = before;
     let notes = specimen_notes(scene, &specimen, source.as_ref(), prep_time);
     let s0 = Instant::now();
@@ -845,7 +870,11 @@ pub fn run_resumable(
         windows_to_csv(&r.samples, scene.shear.window).as_bytes(),
     )?;
     if let Some(text) = &r.dump {
-        atomic_write(&dir.join("dump.lammpstrj"), text.as_bytes())?;
+        let streamed = r.stream.take().map(|s| s.finish());
+        if !matches!(streamed, Some(Ok(_))) {
+            atomic_write(&dir.join(crate::dump::DUMP_FILE), text.as_bytes())?;
+            let _ = std::fs::remove_file(dir.join(crate::dump::PART_FILE));
+        }
     }
     write_meta(&dir.join("run.json"), &meta)?;
     // the outputs are final: the checkpoint is spent (a kill before this line resumes and
