@@ -21,7 +21,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Run a validation suite (default quick) in granshear and the peers, compare, check the critical values, write reports/<suite>-<date>/index.html (exit 0 pass, 1 physics off, 2 error).
+    /// Run a validation suite (default quick) in granshear and the peers, compare, check the critical values, write a new reports/<suite>-<date>T<time>Z/ (index.html, report.json, junit.xml) and reports/index.html (exit 0 pass, 1 physics off, 2 error).
     Validate(granshear_suite::cli::ValidateArgs),
     /// Validate a scene file and print it resolved, with its derived parameters.
     Scene(scene_cmd::SceneArgs),

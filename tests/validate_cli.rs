@@ -70,21 +70,29 @@ fn validate(dir: &Path, suite: &Path) -> assert_cmd::assert::Assert {
         .assert()
 }
 
+/// The latest report directory, through the `tiny-latest` link.
 fn report_dir(dir: &Path) -> std::path::PathBuf {
     let reports = dir.join("reports");
-    let mut entries: Vec<_> = std::fs::read_dir(&reports)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    entries.sort();
-    assert_eq!(entries.len(), 1, "one report directory: {entries:?}");
-    let d = entries.pop().unwrap();
-    let name = d.file_name().unwrap().to_string_lossy().into_owned();
+    let name = std::fs::read_link(reports.join("tiny-latest")).unwrap();
+    let name = name.to_string_lossy().into_owned();
     assert!(
-        name.starts_with("tiny-20"),
-        "report directory named <suite>-<date>: {name}"
+        name.starts_with("tiny-20") && name.contains('T') && name.ends_with('Z'),
+        "report directory named <suite>-<date>T<time>Z: {name}"
     );
-    d
+    reports.join(name)
+}
+
+/// The report directories under DIR/reports (not the link, the index or the trends).
+fn report_dirs(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir.join("reports"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_type().unwrap().is_dir())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("tiny-20"))
+        .collect();
+    v.sort();
+    v
 }
 
 #[test]
@@ -130,13 +138,81 @@ fn tiny_suite_passes_writes_report_and_reuses_cache() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(rep.join("report.json")).unwrap()).unwrap();
     assert_eq!(json["suite"], "tiny");
+    assert_eq!(
+        (json["status"].as_str(), json["exit_code"].as_u64()),
+        (Some("pass"), Some(0))
+    );
+    assert_eq!(json["counts"]["skipped"], 2);
+    let xml = std::fs::read_to_string(rep.join("junit.xml")).unwrap();
+    assert!(
+        xml.contains("tests=\"3\" failures=\"0\" errors=\"0\" skipped=\"2\""),
+        "{xml}"
+    );
 
-    // Second run: everything comes from the cache, same verdicts.
+    // Second run: everything comes from the cache, same verdicts, in a new directory that says
+    // nothing changed; the index lists both.
+    let first = rep.file_name().unwrap().to_owned();
+    std::thread::sleep(std::time::Duration::from_millis(1100));
     let again = validate(tmp.path(), &s).code(0);
     let stderr = String::from_utf8_lossy(&again.get_output().stderr).into_owned();
     assert!(
         stderr.contains("1 runs planned, 1 found in the cache, 0 to run"),
         "{stderr}"
+    );
+    let dirs = report_dirs(tmp.path());
+    assert_eq!(dirs.len(), 2, "{dirs:?}");
+    let rep2 = report_dir(tmp.path());
+    assert_ne!(rep2.file_name().unwrap(), first);
+    let md = std::fs::read_to_string(rep2.join("report.md")).unwrap();
+    assert!(
+        md.contains("## Changed since the last run")
+            && md.contains("0 check(s) changed status, 0 changed value only, 3 unchanged"),
+        "{md}"
+    );
+    let index = std::fs::read_to_string(tmp.path().join("reports/index.html")).unwrap();
+    for d in &dirs {
+        assert!(
+            index.contains(&format!("{d}/index.html")),
+            "{d} in the index"
+        );
+    }
+    assert!(
+        index.contains("0 status change(s)")
+            && index.contains("trends/tiny-tiny-steady_bound_granshear_-Z.svg"),
+        "{index}"
+    );
+    // --json: report.json on stdout, --quiet: nothing on stderr
+    let out = Command::cargo_bin("granshear")
+        .unwrap()
+        .current_dir(tmp.path())
+        .args([
+            "validate",
+            "--no-peers",
+            "--json",
+            "--quiet",
+            "--workers",
+            "1",
+            "--suite",
+        ])
+        .arg(&s)
+        .arg("--out")
+        .arg(tmp.path().join("reports"))
+        .arg("--cache")
+        .arg(tmp.path().join("cache"))
+        .arg("--repo")
+        .arg(env!("CARGO_MANIFEST_DIR"))
+        .assert()
+        .code(0);
+    let o = out.get_output();
+    assert!(
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        (j["schema_version"].as_u64(), j["status"].as_str()),
+        (Some(2), Some("pass"))
     );
 }
 

@@ -6,13 +6,15 @@
 //!   sigma/mean against strain, steady Z against nu with the crossing at nu_c, the phase diagram
 //!   against mu0 with the fits, p* against Z with the (Z - Z_c)^2 scaling, work-precision).
 //! * [`page`]: the [`Report`] model (verdicts with confidence intervals, figures, provenance) and
-//!   its writers, `index.html` + `report.md` + `report.json`, all written atomically.
+//!   its writers, `index.html` + `report.md` + `report.json` + `junit.xml`, all written atomically.
+//! * [`junit`]: JUnit XML of a report's verdicts (and of the gate's), for CI dashboards.
 //!
 //! Nothing here runs a simulation or decides a verdict: the suite (`granshear-suite`) does, and
 //! hands this crate the numbers. Every quantity plotted is dimensionless, scaled by the particle
 //! diameter d, density rho_p and normal stiffness k_n, and every axis label says so.
 
 pub mod figures;
+pub mod junit;
 pub mod page;
 pub mod plot;
 

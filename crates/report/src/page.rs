@@ -68,6 +68,17 @@ pub struct VerdictRow {
     /// Further detail (reason of an error, the two means, ...).
     #[serde(default)]
     pub detail: String,
+    /// Half-width of the tolerance band in the unit of `value` (a comparison's equivalence
+    /// margin, a critical value's tolerance), when the check has one.
+    #[serde(default)]
+    pub margin: Option<f64>,
+    /// `margin` relative to the reference value the band is centred on or scaled by (the mean
+    /// of the two codes, the paper's value), e.g. 0.02 for a 2 % band.
+    #[serde(default)]
+    pub margin_rel: Option<f64>,
+    /// `value` relative to the same reference (a comparison's (a - b) / mean).
+    #[serde(default)]
+    pub value_rel: Option<f64>,
 }
 
 /// serde_json writes NaN as null; read null back as NaN.
@@ -227,6 +238,15 @@ impl Report {
             }
         }
         t
+    }
+    /// Exit code of the command that made this report: 0 when it passes, 1 when the physics
+    /// is off or agreement is not shown (FAIL, INCONCLUSIVE), 2 on an error.
+    pub fn exit_code(&self) -> u8 {
+        match self.overall() {
+            Status::Pass => 0,
+            Status::Fail | Status::Inconclusive => 1,
+            _ => 2,
+        }
     }
     /// The suite's overall status: Error if any check errored, else Fail if any failed, else
     /// Inconclusive if any was, else Pass (a report with no evaluated check at all is an Error: it
@@ -615,16 +635,79 @@ pub fn render_markdown(r: &Report) -> String {
     o
 }
 
-/// Write `index.html`, `report.md` and `report.json` into `dir` atomically (figures are written
-/// by the caller into the same directory beforehand).
+/// Version of the layout of `report.json` ([`report_json`]).
+pub const REPORT_SCHEMA_VERSION: u32 = 2;
+
+/// The versions of one code in a report: every distinct (version, commit) of its runs.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct CodeVersion {
+    pub version: String,
+    pub commit: String,
+}
+
+/// `report.json`: the [`Report`] (its fields at the top level, so `--rerender` reads it back)
+/// with what a dashboard reads first.
+#[derive(Debug, Serialize)]
+struct ReportJson<'a> {
+    schema_version: u32,
+    /// pass, fail, inconclusive, error
+    status: Status,
+    exit_code: u8,
+    counts: Tally,
+    /// RFC 3339 UTC time the report was made, e.g. "2026-12-20T16:02:11Z".
+    generated_at: String,
+    /// Every code's versions, from the runs' provenance.
+    versions: std::collections::BTreeMap<String, Vec<CodeVersion>>,
+    #[serde(flatten)]
+    report: &'a Report,
+}
+
+/// The report as `report.json` text (schema [`REPORT_SCHEMA_VERSION`]).
+pub fn report_json(r: &Report) -> serde_json::Result<String> {
+    let mut versions: std::collections::BTreeMap<String, Vec<CodeVersion>> = Default::default();
+    for p in &r.provenance {
+        let v = versions.entry(p.code.clone()).or_default();
+        let cv = CodeVersion {
+            version: p.code_version.clone(),
+            commit: p.git_commit.clone(),
+        };
+        if !v.contains(&cv) {
+            v.push(cv);
+        }
+    }
+    for v in versions.values_mut() {
+        v.sort();
+    }
+    serde_json::to_string_pretty(&ReportJson {
+        schema_version: REPORT_SCHEMA_VERSION,
+        status: r.overall(),
+        exit_code: r.exit_code(),
+        counts: r.tally(),
+        generated_at: rfc3339(&r.generated).unwrap_or_default(),
+        versions,
+        report: r,
+    })
+}
+
+/// "YYYY-MM-DD HH:MM:SS UTC" (the report's `generated`) as RFC 3339 "YYYY-MM-DDTHH:MM:SSZ".
+pub fn rfc3339(generated: &str) -> Option<String> {
+    let t = generated.strip_suffix(" UTC")?;
+    let (d, h) = t.split_once(' ')?;
+    let ok = d.len() == 10 && h.len() == 8 && d.as_bytes()[4] == b'-' && h.as_bytes()[2] == b':';
+    ok.then(|| format!("{d}T{h}Z"))
+}
+
+/// Write `index.html`, `report.md`, `report.json` and `junit.xml` into `dir` atomically
+/// (figures are written by the caller into the same directory beforehand).
 pub fn write_report(dir: &Path, r: &Report) -> Result<(), ReportError> {
     granshear_series::atomic_write(&dir.join("index.html"), render_html(r).as_bytes())?;
     granshear_series::atomic_write(&dir.join("report.md"), render_markdown(r).as_bytes())?;
-    let json = serde_json::to_string_pretty(r).map_err(|e| ReportError::Io {
+    let json = report_json(r).map_err(|e| ReportError::Io {
         path: dir.join("report.json"),
         message: e.to_string(),
     })?;
     granshear_series::atomic_write(&dir.join("report.json"), json.as_bytes())?;
+    granshear_series::atomic_write(&dir.join("junit.xml"), r.to_junit().as_bytes())?;
     Ok(())
 }
 

@@ -199,6 +199,9 @@ fn row(status: Status, q: &str) -> VerdictRow {
         expected: "|rel diff| <= 0.05".into(),
         status,
         detail: String::new(),
+        margin: None,
+        margin_rel: None,
+        value_rel: None,
     }
 }
 

@@ -1,7 +1,9 @@
 //! `granshear validate`: run a suite (default `quick`), compare the codes, check the critical
-//! values, write `reports/<suite>-<date>/index.html` (+ `report.md`, `report.json`, figures) and
-//! exit 0 when every verdict passes, 1 when the physics is off, 2 for errors (bad input, failed
-//! or missing runs).
+//! values, write `reports/<suite>-<YYYY-MM-DD>T<HHMMSS>Z/index.html` (+ `report.md`,
+//! `report.json`, `junit.xml`, figures; a new directory every time, `reports/<suite>-latest`
+//! pointing at it, `reports/index.html` listing them all, see [`crate::history`]) and exit 0
+//! when every verdict passes, 1 when the physics is off, 2 for errors (bad input, failed or
+//! missing runs).
 
 use crate::exec::{execute, ExecOptions};
 use crate::spec;
@@ -17,12 +19,13 @@ pub struct ValidateArgs {
     /// Suite: quick, ci, nightly, paper (decks/suites/NAME.toml), or a suite file.
     #[arg(long, default_value = "quick")]
     pub suite: String,
-    /// Directory under which the report directory <suite>-<date>/ is written.
+    /// Directory under which the report directory <suite>-<date>T<time>Z/ is written (with
+    /// <suite>-latest pointing at it and index.html listing every report there).
     #[arg(long, default_value = "reports")]
     pub out: PathBuf,
     /// Runs at once (default: the number of cores). Each engine run uses one thread when several
     /// run at once.
-    #[arg(long)]
+    #[arg(long, alias = "workers")]
     pub jobs: Option<usize>,
     /// Never run LAMMPS/LIGGGHTS; use the stored references in reference/peers/ where present.
     #[arg(long)]
@@ -44,6 +47,12 @@ pub struct ValidateArgs {
     /// Only re-render DIR/index.html and DIR/report.md from DIR/report.json (no runs).
     #[arg(long, value_name = "DIR")]
     pub rerender: Option<PathBuf>,
+    /// Print report.json on stdout instead of the summary lines.
+    #[arg(long)]
+    pub json: bool,
+    /// No progress lines on stderr.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// The repository root: the first ancestor of the current directory with `decks/suites/`, else
@@ -107,23 +116,28 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
             args.checkpoint_every
         );
     }
-    eprintln!(
-        "granshear validate: suite {} ({}), {} scenes, {jobs} worker(s) on {cores} core(s){}",
-        suite.name,
-        file.display(),
-        suite.scenes.len(),
-        suite
-            .budget_s
-            .map(|b| format!(", budget ~{b:.0} s"))
-            .unwrap_or_default()
-    );
+    crate::exec::QUIET.store(args.quiet, std::sync::atomic::Ordering::Relaxed);
+    if !args.quiet {
+        eprintln!(
+            "granshear validate: suite {} ({}), {} scenes, {jobs} worker(s) on {cores} core(s){}",
+            suite.name,
+            file.display(),
+            suite.scenes.len(),
+            suite
+                .budget_s
+                .map(|b| format!(", budget ~{b:.0} s"))
+                .unwrap_or_default()
+        );
+    }
     let results = execute(&suite, &opts);
-    let (generated, date) = granshear_report::page::utc_now();
-    // The report is built in a temporary sibling and swapped in at the end: a report of the same
-    // suite and day is replaced whole (no stale figures from an earlier run), and an interrupted
-    // build leaves the previous report intact.
-    let dir = args.out.join(format!("{}-{date}", suite.name));
-    let build = args.out.join(format!(".tmp-{}-{date}", suite.name));
+    let (generated, _) = granshear_report::page::utc_now();
+    // A new directory per report (never an earlier one overwritten), built in a temporary
+    // sibling and renamed at the end: an interrupted build leaves no half report.
+    let dir = crate::history::new_dir(&args.out, &suite.name, &generated);
+    let build = args.out.join(format!(
+        ".tmp-{}",
+        dir.file_name().unwrap_or_default().to_string_lossy()
+    ));
     if build.exists() {
         std::fs::remove_dir_all(&build)
             .with_context(|| format!("removing the leftover {}", build.display()))?;
@@ -158,8 +172,23 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
             opts.cache.display()
         ),
     );
+    if let Some(prev) = crate::history::previous(&args.out, &suite.name) {
+        report
+            .sections
+            .insert(0, crate::history::changes(&prev, &report));
+    }
     write_report(&build, &report)?;
     crate::cache::replace_dir(&build, &dir)?;
+    if let Err(e) = crate::history::set_latest(&args.out, &suite.name, &dir) {
+        eprintln!("warning: {}-latest not updated: {e}", suite.name);
+    }
+    let index = crate::history::write_index(&args.out);
+    if let Err(e) = &index {
+        eprintln!(
+            "warning: {} not written: {e:#}",
+            args.out.join("index.html").display()
+        );
+    }
     if args.write_references {
         let written =
             crate::references::write_references(&suite, &results, &repo, &report.generated)?;
@@ -169,6 +198,11 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
     }
     let t = report.tally();
     let overall = report.overall();
+    let code = report.exit_code();
+    if args.json {
+        println!("{}", granshear_report::page::report_json(&report)?);
+        return Ok(ExitCode::from(code));
+    }
     println!(
         "{}: suite {} - {} passed, {} failed, {} inconclusive, {} errors, {} skipped in {:.1} s",
         overall.word(),
@@ -196,9 +230,8 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
         );
     }
     println!("report: {}", dir.join("index.html").display());
-    Ok(match overall {
-        Status::Pass => ExitCode::SUCCESS,
-        Status::Fail | Status::Inconclusive => ExitCode::from(1),
-        _ => ExitCode::from(2),
-    })
+    if let Ok(index) = index {
+        println!("all reports: {}", index.display());
+    }
+    Ok(ExitCode::from(code))
 }

@@ -164,8 +164,13 @@ fn stored_reference(repo: &Path, scene: &Scene, code: Code) -> Result<Run, Strin
     }
 }
 
+/// No progress lines on stderr (`validate --quiet`).
+pub static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 fn log(start: Instant, msg: &str) {
-    eprintln!("[{:>7.1} s] {msg}", start.elapsed().as_secs_f64());
+    if !QUIET.load(Ordering::Relaxed) {
+        eprintln!("[{:>7.1} s] {msg}", start.elapsed().as_secs_f64());
+    }
 }
 
 /// Run `f` on every item on `jobs` threads; results in input order.

@@ -23,6 +23,7 @@
 pub mod baseline;
 pub mod check;
 pub mod cli;
+pub mod junit;
 pub mod spec;
 
 pub use check::{accept, run_gate, GateOptions, GateReport, Injection};

@@ -13,6 +13,8 @@
 //! * [`validate`]: the verdicts and the report (`granshear_report` draws and writes it);
 //! * [`performance`]: the report's performance section (throughput against LAMMPS, work against
 //!   precision, stress outcomes) when the suite has a `[performance]` table;
+//! * [`history`]: report directories that are never overwritten, the `latest` pointer, the
+//!   index of all reports with trend figures, and what changed since the last run;
 //! * [`cli`]: the command line;
 //! * [`gate`]: the physics gate (`granshear gate`, `granshear gate accept`), owned by the gate
 //!   engineer.
@@ -24,6 +26,7 @@ pub mod cache;
 pub mod cli;
 pub mod exec;
 pub mod gate;
+pub mod history;
 pub mod performance;
 pub mod references;
 pub mod spec;

@@ -56,6 +56,9 @@ pub(crate) fn row(
         expected: String::new(),
         status,
         detail,
+        margin: None,
+        margin_rel: None,
+        value_rel: None,
     }
 }
 
@@ -132,6 +135,13 @@ fn comparison_rows(
                 "|a - b| < {} ({level:.0}%)",
                 granshear_report::page::num(e.margin)
             );
+            r.margin = Some(e.margin).filter(|m| m.is_finite());
+            // relative to the mean of the two sides' means, as rel_diff is
+            if let (Some(a), Some(b)) = (&s.a, &s.b) {
+                let centre = (0.5 * (a.mean + b.mean)).abs();
+                r.margin_rel = Some(e.margin / centre).filter(|m| m.is_finite());
+                r.value_rel = Some(s.rel_diff).filter(|m| m.is_finite());
+            }
         }
         let means = match (&s.a, &s.b) {
             (Some(a), Some(b)) => format!(
@@ -393,6 +403,14 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
                         Some(s) => {
                             r.value = s.mean;
                             r.ci = Some((s.lo, s.hi));
+                            if e.min.is_finite() && e.max.is_finite() {
+                                let (half, centre) = (0.5 * (e.max - e.min), 0.5 * (e.max + e.min));
+                                r.margin = Some(half);
+                                if centre != 0.0 {
+                                    r.margin_rel = Some(half / centre.abs());
+                                    r.value_rel = Some((s.mean - centre) / centre.abs());
+                                }
+                            }
                             r.status = if s.mean >= e.min && s.mean <= e.max {
                                 Status::Pass
                             } else {
@@ -705,6 +723,12 @@ fn sweep_section(
                         );
                         r.value = c.estimate;
                         r.ci = Some((c.ci_lo, c.ci_hi));
+                        r.margin = Some(c.tolerance);
+                        if c.reference != 0.0 {
+                            r.margin_rel = Some(c.tolerance / c.reference.abs());
+                            r.value_rel = Some((c.estimate - c.reference) / c.reference.abs())
+                                .filter(|v| v.is_finite());
+                        }
                         r.expected = format!(
                             "{} +- {} ({})",
                             c.reference, c.tolerance, cr.reference_source

@@ -1,4 +1,4 @@
-//! `granshear gate [--gate FILE] [--inject FAULT] [--json]` and
+//! `granshear gate [--gate FILE] [--inject FAULT] [--json] [--junit FILE]` and
 //! `granshear gate accept --why TEXT [--peers]`. Exit codes: 0 pass, 1 fail, 2 unusable input
 //! or an error (returned to the root, which prints `error: ...`).
 
@@ -19,8 +19,8 @@ pub struct GateArgs {
     /// Directory for the current runs (default: <tmp>/granshear-gate).
     #[arg(long, global = true)]
     pub work: Option<PathBuf>,
-    /// Runs at the same time (default: the gate file's `workers`).
-    #[arg(long, global = true)]
+    /// Runs at the same time (default: the gate file's `workers`); `--workers` is an alias.
+    #[arg(long = "jobs", alias = "workers", global = true)]
     pub workers: Option<usize>,
     /// No progress lines on stderr.
     #[arg(long, global = true)]
@@ -32,6 +32,9 @@ pub struct GateArgs {
     /// Print the report as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Also write the result as JUnit XML to FILE (a test case per check, for CI dashboards).
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
 }
 
 #[derive(Debug, clap::Subcommand)]
@@ -89,6 +92,18 @@ pub fn main(a: GateArgs) -> anyhow::Result<ExitCode> {
         }
         None => {
             let r = run_gate(&spec, &opts)?;
+            if let Some(f) = &a.junit {
+                let (generated, _) = granshear_report::page::utc_now();
+                let ts = granshear_report::page::rfc3339(&generated).unwrap_or_default();
+                let required = |name: &str| {
+                    spec.scenes
+                        .iter()
+                        .zip(&spec.file.scene)
+                        .find(|(s, _)| s.name == name)
+                        .is_none_or(|(_, g)| g.peers_required)
+                };
+                granshear_series::atomic_write(f, r.to_junit(&ts, &required).as_bytes())?;
+            }
             if a.json {
                 println!("{}", serde_json::to_string_pretty(&r)?);
             } else {
