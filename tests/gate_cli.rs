@@ -85,17 +85,34 @@ fn gate_cli_exit_codes_accept_and_history() {
     assert!(prov["granshear"]["git_commit"].as_str().unwrap().len() >= 7);
     assert!(sdir.join("granshear/seed-1/specimen.json").is_file());
     // the same engine passes against it
+    let junit = t.path().join("gate.xml");
+    let junit_arg = junit.display().to_string();
     granshear()
-        .args(args(&[]))
+        .args(args(&["--junit", &junit_arg]))
         .assert()
         .code(0)
         .stdout(contains("GATE: PASS").and(contains("byte-identical to the baseline: 5/5")));
-    // a deliberate fault fails, and the table names what failed
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    assert!(
+        xml.contains("failures=\"0\" errors=\"0\"") && xml.contains("name=\"gate verdict\""),
+        "{xml}"
+    );
+    // a deliberate fault fails, and the table and the JUnit file name what failed
     granshear()
-        .args(args(&["--inject", "no-le-velocity-shift"]))
+        .args(args(&[
+            "--inject",
+            "no-le-velocity-shift",
+            "--junit",
+            &junit_arg,
+        ]))
         .assert()
         .code(1)
         .stdout(contains("GATE: FAIL").and(contains("vs baseline: T differ")));
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    assert!(
+        xml.contains("name=\"steady T vs baseline\" time=\"0.000\"><failure type=\"FAIL\" message=\"T: differ vs baseline"),
+        "{xml}"
+    );
     // a second acceptance appends to the history and records what the gate said before
     granshear()
         .args(args(&[
