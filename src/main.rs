@@ -8,10 +8,26 @@ use std::process::ExitCode;
 
 mod scene_cmd;
 
+/// `--version`: the package version and the git commit, from the build
+/// (`GRANSHEAR_GIT_COMMIT` at compile time, when the build sets it) or else read from the
+/// source tree at run time.
+fn version() -> &'static str {
+    // git runs only when the version is asked for
+    if !std::env::args().any(|a| a == "--version" || a == "-V") {
+        return env!("CARGO_PKG_VERSION");
+    }
+    let commit = match option_env!("GRANSHEAR_GIT_COMMIT") {
+        Some(c) if !c.is_empty() => c.to_string(),
+        _ => granshear_engine::run::git_commit(),
+    };
+    let v = format!("{} (commit {commit})", env!("CARGO_PKG_VERSION"));
+    Box::leak(v.into_boxed_str())
+}
+
 #[derive(Parser)]
 #[command(
     name = "granshear",
-    version,
+    version = version(),
     about = "DEM engine and cross-code validation harness for unsteady homogeneous granular shear"
 )]
 struct Cli {

@@ -100,4 +100,52 @@ fn tiny_run_writes_series_and_metadata() {
     assert_eq!(meta["code"], "granshear");
     assert_eq!(meta["complete"], true);
     assert!(meta["git_commit"].as_str().unwrap().len() >= 7);
+    // the same run, reused, with --json: one JSON object on stdout, "1 thread" in the text
+    let a = Command::cargo_bin("granshear")
+        .unwrap()
+        .args([
+            "run",
+            dir.path().join("scene.toml").to_str().unwrap(),
+            "--out",
+        ])
+        .arg(dir.path().join("again"))
+        .args([
+            "--specimen",
+            out.join("specimen.json").to_str().unwrap(),
+            "--quiet",
+            "--json",
+        ])
+        .assert()
+        .success();
+    let j: serde_json::Value = serde_json::from_slice(&a.get_output().stdout).unwrap();
+    assert_eq!(
+        (j["run"]["code"].as_str(), j["run"]["threads"].as_u64()),
+        (Some("granshear"), Some(1))
+    );
+    assert!(j["final"]["Z"].is_number(), "{j}");
+    let text = Command::cargo_bin("granshear")
+        .unwrap()
+        .args([
+            "run",
+            dir.path().join("scene.toml").to_str().unwrap(),
+            "--out",
+        ])
+        .arg(dir.path().join("third"))
+        .args([
+            "--specimen",
+            out.join("specimen.json").to_str().unwrap(),
+            "--quiet",
+        ])
+        .assert()
+        .success();
+    let stdout = String::from_utf8_lossy(&text.get_output().stdout).into_owned();
+    assert!(stdout.contains(" 1 thread, "), "{stdout}");
+    // --version names the commit
+    let v = Command::cargo_bin("granshear")
+        .unwrap()
+        .arg("--version")
+        .assert()
+        .success();
+    let v = String::from_utf8_lossy(&v.get_output().stdout).into_owned();
+    assert!(v.starts_with("granshear ") && v.contains("(commit "), "{v}");
 }

@@ -38,6 +38,10 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Print the run's metadata (run.json), its last sample and its directory as one JSON
+    /// object on stdout instead of the summary lines.
+    #[arg(long)]
+    pub json: bool,
     /// Write DIR/checkpoint.bin every S seconds of wall time during the run's own preparation
     /// and the shear stage (with the partial series.csv and run.json); 0 disables. Running
     /// again into DIR resumes from it.
@@ -88,7 +92,7 @@ pub fn main(a: RunArgs) -> Result<ExitCode> {
         .with_context(|| format!("run of {}", a.scene.display()))?;
     let meta = match status {
         RunStatus::Complete { meta, resumed_from } => {
-            if let Some(k) = resumed_from {
+            if let (Some(k), false) = (resumed_from, a.json) {
                 out!("resumed from the checkpoint at shear step {k}");
             }
             meta
@@ -109,12 +113,22 @@ pub fn main(a: RunArgs) -> Result<ExitCode> {
     };
     let samples = granshear_series::read_series(&a.out.join("series.csv"))?;
     let last = samples.last().copied().unwrap_or_default();
+    if a.json {
+        let j = serde_json::json!({
+            "out": a.out.display().to_string(),
+            "run": meta,
+            "final": last,
+        });
+        out!("{}", serde_json::to_string_pretty(&j)?);
+        return Ok(ExitCode::SUCCESS);
+    }
     out!(
-        "{}: {} steps, {} particles, {} threads, {:.1} s ({:.0} steps/s, {:.3e} particle-steps/s)",
+        "{}: {} steps, {} particles, {} thread{}, {:.1} s ({:.0} steps/s, {:.3e} particle-steps/s)",
         scene.name,
         meta.steps,
         meta.particles,
         meta.threads,
+        if meta.threads == 1 { "" } else { "s" },
         meta.shear_wall_time_s,
         meta.steps_per_s,
         meta.particle_steps_per_s

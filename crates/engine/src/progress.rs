@@ -1,5 +1,5 @@
-//! Progress reporting for long stages (indicatif): fraction done, steps/s and time left on
-//! stderr, and nothing at all when stderr is not a terminal or progress is off.
+//! Progress reporting for long stages (indicatif): fraction done, integration steps per second
+//! and time left on stderr, and nothing at all when stderr is not a terminal or progress is off.
 
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -16,9 +16,15 @@ impl Progress {
         }
         let bar = ProgressBar::new(total);
         let style = ProgressStyle::with_template(
-            "{prefix:>12} [{bar:30}] {percent:>3}% {msg} {per_sec} ETA {eta}",
+            "{prefix:>12} [{bar:30}] {percent:>3}% {msg} {rate} ETA {eta}",
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .with_key(
+            "rate",
+            |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let _ = write!(w, "{:.0} steps/s", s.per_sec());
+            },
+        )
         .progress_chars("=> ");
         bar.set_style(style);
         bar.set_prefix(label.to_string());

@@ -173,9 +173,11 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
         ),
     );
     if let Some(prev) = crate::history::previous(&args.out, &suite.name) {
-        report
-            .sections
-            .insert(0, crate::history::changes(&prev, &report));
+        let changes = crate::history::changes(&prev, &report);
+        if let Some(line) = changes.text.first() {
+            report.summary.push(format!("Since the last run: {line}"));
+        }
+        report.sections.insert(0, changes);
     }
     write_report(&build, &report)?;
     crate::cache::replace_dir(&build, &dir)?;

@@ -273,8 +273,8 @@ fn trend_plot(key: &(String, String, String), nights: &[Night]) -> Option<XyPlot
     )
     .curve(Curve::new("measured, with interval", pts, Style::LinePoints, 0).with_errors(errs));
     p.x_range = Some((0.5, nights.len() as f64 + 0.5));
-    p.width = 560;
-    p.height = 360;
+    p.width = 600;
+    p.height = 380;
     if let Some((lo, hi)) = band {
         p = p.hline(lo, "tolerance").hline(hi, "tolerance");
     }
@@ -300,7 +300,7 @@ th,td{border:1px solid #d6d6d6;padding:4px 8px;text-align:left} th{background:#f
 td.n{text-align:right;font-variant-numeric:tabular-nums} td.st{font-weight:700;text-align:center}\n\
 tr.pass td.st{background:#d4f1dc;color:#0d5223} tr.fail td.st{background:#f9d2d0;color:#7a1210}\n\
 tr.error td.st{background:#ffe2b8;color:#6b3600} tr.inconclusive td.st{background:#fff4c2;color:#5c4a00}\n\
-.figs{display:flex;flex-wrap:wrap;gap:14px} figure{margin:0;flex:1 1 360px;max-width:560px}\n\
+.figs{display:flex;flex-wrap:wrap;gap:14px} figure{margin:0;flex:1 1 520px;max-width:580px}\n\
 figure img{width:100%;border:1px solid #e3e3e3} figcaption{font-size:.85em;color:#444} .muted{color:#666;font-size:.9em}\n\
 </style></head><body>\n<h1>granshear reports</h1>\n",
     );

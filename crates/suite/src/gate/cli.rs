@@ -20,7 +20,7 @@ pub struct GateArgs {
     #[arg(long, global = true)]
     pub work: Option<PathBuf>,
     /// Runs at the same time (default: the gate file's `workers`); `--workers` is an alias.
-    #[arg(long = "jobs", alias = "workers", global = true)]
+    #[arg(long = "jobs", alias = "workers", value_name = "N", global = true)]
     pub workers: Option<usize>,
     /// No progress lines on stderr.
     #[arg(long, global = true)]
