@@ -53,6 +53,8 @@ enum Cmd {
     Compare(granshear_compare::cli::compare::CompareArgs),
     /// Critical point nu_c, Z_c of a sweep over nu at several shear rates, checked against the paper.
     Critical(granshear_compare::cli::critical::CriticalArgs),
+    /// Plot runs without a suite: Z, p*, T* and sigma/mean against strain, runs overlaid, in DIR/index.html.
+    Plot(granshear_report::cli::PlotArgs),
     /// Physics gate: run the gate scenes with the current engine against the stored baselines (exit 0 pass, 1 fail, 2 error); `gate accept --why` stores new baselines.
     Gate(granshear_suite::gate::cli::GateArgs),
     /// Throughput against LAMMPS (steps/s, ratio), work-precision and skipping studies.
@@ -70,6 +72,7 @@ fn main() -> ExitCode {
         Cmd::External(a) => granshear_peers::cli::external_main(a),
         Cmd::Compare(a) => granshear_compare::cli::compare::main(a),
         Cmd::Critical(a) => granshear_compare::cli::critical::main(a),
+        Cmd::Plot(a) => granshear_report::cli::main(a),
         Cmd::Gate(a) => granshear_suite::gate::cli::main(a),
         Cmd::Bench(a) => granshear_bench::cli::main(a),
     };

@@ -140,6 +140,35 @@ fn tiny_run_writes_series_and_metadata() {
         .success();
     let stdout = String::from_utf8_lossy(&text.get_output().stdout).into_owned();
     assert!(stdout.contains(" 1 thread, "), "{stdout}");
+    // granshear plot overlays the runs in one page; an unreadable run writes nothing
+    let page = dir.path().join("plot");
+    Command::cargo_bin("granshear")
+        .unwrap()
+        .arg("plot")
+        .arg(&out)
+        .arg(dir.path().join("again"))
+        .arg("--out")
+        .arg(&page)
+        .assert()
+        .success();
+    let html = std::fs::read_to_string(page.join("index.html")).unwrap();
+    assert!(
+        html.contains("2 run(s)") && html.contains("<img src=\"Z.svg\""),
+        "{html}"
+    );
+    assert!(std::fs::read_to_string(page.join("Z.svg"))
+        .unwrap()
+        .contains("again (granshear, seed 5)"));
+    let bad = dir.path().join("plot-bad");
+    Command::cargo_bin("granshear")
+        .unwrap()
+        .arg("plot")
+        .arg(dir.path().join("no-such-run"))
+        .arg("--out")
+        .arg(&bad)
+        .assert()
+        .code(2);
+    assert!(!bad.exists());
     // --version names the commit
     let v = Command::cargo_bin("granshear")
         .unwrap()

@@ -7,12 +7,14 @@
 //!   against mu0 with the fits, p* against Z with the (Z - Z_c)^2 scaling, work-precision).
 //! * [`page`]: the [`Report`] model (verdicts with confidence intervals, figures, provenance) and
 //!   its writers, `index.html` + `report.md` + `report.json` + `junit.xml`, all written atomically.
+//! * [`cli`]: `granshear plot RUN...`, the series figures of any runs without a suite.
 //! * [`junit`]: JUnit XML of a report's verdicts (and of the gate's), for CI dashboards.
 //!
 //! Nothing here runs a simulation or decides a verdict: the suite (`granshear-suite`) does, and
 //! hands this crate the numbers. Every quantity plotted is dimensionless, scaled by the particle
 //! diameter d, density rho_p and normal stiffness k_n, and every axis label says so.
 
+pub mod cli;
 pub mod figures;
 pub mod junit;
 pub mod page;
