@@ -8,10 +8,26 @@ use std::process::ExitCode;
 
 mod scene_cmd;
 
+/// `--version`: the package version and the git commit, from the build
+/// (`GRANSHEAR_GIT_COMMIT` at compile time, when the build sets it) or else read from the
+/// source tree at run time.
+fn version() -> &'static str {
+    // git runs only when the version is asked for
+    if !std::env::args().any(|a| a == "--version" || a == "-V") {
+        return env!("CARGO_PKG_VERSION");
+    }
+    let commit = match option_env!("GRANSHEAR_GIT_COMMIT") {
+        Some(c) if !c.is_empty() => c.to_string(),
+        _ => granshear_engine::run::git_commit(),
+    };
+    let v = format!("{} (commit {commit})", env!("CARGO_PKG_VERSION"));
+    Box::leak(v.into_boxed_str())
+}
+
 #[derive(Parser)]
 #[command(
     name = "granshear",
-    version,
+    version = version(),
     about = "DEM engine and cross-code validation harness for unsteady homogeneous granular shear"
 )]
 struct Cli {
@@ -21,7 +37,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Run a validation suite (default quick) in granshear and the peers, compare, check the critical values, write reports/<suite>-<date>/index.html (exit 0 pass, 1 physics off, 2 error).
+    /// Run a validation suite (default quick) in granshear and the peers, compare, check the critical values, write a new reports/<suite>-<date>T<time>Z/ (index.html, report.json, junit.xml) and reports/index.html (exit 0 pass, 1 physics off, 2 error).
     Validate(granshear_suite::cli::ValidateArgs),
     /// Validate a scene file and print it resolved, with its derived parameters.
     Scene(scene_cmd::SceneArgs),
@@ -37,6 +53,8 @@ enum Cmd {
     Compare(granshear_compare::cli::compare::CompareArgs),
     /// Critical point nu_c, Z_c of a sweep over nu at several shear rates, checked against the paper.
     Critical(granshear_compare::cli::critical::CriticalArgs),
+    /// Plot runs without a suite: Z, p*, T* and sigma/mean against strain, runs overlaid, in DIR/index.html.
+    Plot(granshear_report::cli::PlotArgs),
     /// Physics gate: run the gate scenes with the current engine against the stored baselines (exit 0 pass, 1 fail, 2 error); `gate accept --why` stores new baselines.
     Gate(granshear_suite::gate::cli::GateArgs),
     /// Throughput against LAMMPS (steps/s, ratio), work-precision and skipping studies.
@@ -59,6 +77,7 @@ fn main() -> ExitCode {
         Cmd::External(a) => granshear_peers::cli::external_main(a),
         Cmd::Compare(a) => granshear_compare::cli::compare::main(a),
         Cmd::Critical(a) => granshear_compare::cli::critical::main(a),
+        Cmd::Plot(a) => granshear_report::cli::main(a),
         Cmd::Gate(a) => granshear_suite::gate::cli::main(a),
         Cmd::Bench(a) => granshear_bench::cli::main(a),
     };

@@ -100,4 +100,81 @@ fn tiny_run_writes_series_and_metadata() {
     assert_eq!(meta["code"], "granshear");
     assert_eq!(meta["complete"], true);
     assert!(meta["git_commit"].as_str().unwrap().len() >= 7);
+    // the same run, reused, with --json: one JSON object on stdout, "1 thread" in the text
+    let a = Command::cargo_bin("granshear")
+        .unwrap()
+        .args([
+            "run",
+            dir.path().join("scene.toml").to_str().unwrap(),
+            "--out",
+        ])
+        .arg(dir.path().join("again"))
+        .args([
+            "--specimen",
+            out.join("specimen.json").to_str().unwrap(),
+            "--quiet",
+            "--json",
+        ])
+        .assert()
+        .success();
+    let j: serde_json::Value = serde_json::from_slice(&a.get_output().stdout).unwrap();
+    assert_eq!(
+        (j["run"]["code"].as_str(), j["run"]["threads"].as_u64()),
+        (Some("granshear"), Some(1))
+    );
+    assert!(j["final"]["Z"].is_number(), "{j}");
+    let text = Command::cargo_bin("granshear")
+        .unwrap()
+        .args([
+            "run",
+            dir.path().join("scene.toml").to_str().unwrap(),
+            "--out",
+        ])
+        .arg(dir.path().join("third"))
+        .args([
+            "--specimen",
+            out.join("specimen.json").to_str().unwrap(),
+            "--quiet",
+        ])
+        .assert()
+        .success();
+    let stdout = String::from_utf8_lossy(&text.get_output().stdout).into_owned();
+    assert!(stdout.contains(" 1 thread, "), "{stdout}");
+    // granshear plot overlays the runs in one page; an unreadable run writes nothing
+    let page = dir.path().join("plot");
+    Command::cargo_bin("granshear")
+        .unwrap()
+        .arg("plot")
+        .arg(&out)
+        .arg(dir.path().join("again"))
+        .arg("--out")
+        .arg(&page)
+        .assert()
+        .success();
+    let html = std::fs::read_to_string(page.join("index.html")).unwrap();
+    assert!(
+        html.contains("2 run(s)") && html.contains("<img src=\"Z.svg\""),
+        "{html}"
+    );
+    assert!(std::fs::read_to_string(page.join("Z.svg"))
+        .unwrap()
+        .contains("again (granshear, seed 5)"));
+    let bad = dir.path().join("plot-bad");
+    Command::cargo_bin("granshear")
+        .unwrap()
+        .arg("plot")
+        .arg(dir.path().join("no-such-run"))
+        .arg("--out")
+        .arg(&bad)
+        .assert()
+        .code(2);
+    assert!(!bad.exists());
+    // --version names the commit
+    let v = Command::cargo_bin("granshear")
+        .unwrap()
+        .arg("--version")
+        .assert()
+        .success();
+    let v = String::from_utf8_lossy(&v.get_output().stdout).into_owned();
+    assert!(v.starts_with("granshear ") && v.contains("(commit "), "{v}");
 }

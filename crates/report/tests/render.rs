@@ -199,6 +199,9 @@ fn row(status: Status, q: &str) -> VerdictRow {
         expected: "|rel diff| <= 0.05".into(),
         status,
         detail: String::new(),
+        margin: None,
+        margin_rel: None,
+        value_rel: None,
     }
 }
 
@@ -240,6 +243,7 @@ fn report_writes_html_markdown_json_with_verdicts() {
             }],
         }],
         provenance: vec![],
+        skips_fail: false,
     };
     assert_eq!(r.overall(), Status::Pass);
     write_report(dir.path(), &r).unwrap();
