@@ -41,6 +41,12 @@ enum Cmd {
     Gate(granshear_suite::gate::cli::GateArgs),
     /// Throughput against LAMMPS (steps/s, ratio), work-precision and skipping studies.
     Bench(granshear_bench::cli::BenchArgs),
+    /// Run one work item of a suite (what a Slurm job of `validate --executor slurm` runs).
+    #[command(hide = true)]
+    SuiteWork {
+        /// The work file (work.json) the driver wrote.
+        file: std::path::PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -56,6 +62,7 @@ fn main() -> ExitCode {
         Cmd::Critical(a) => granshear_compare::cli::critical::main(a),
         Cmd::Gate(a) => granshear_suite::gate::cli::main(a),
         Cmd::Bench(a) => granshear_bench::cli::main(a),
+        Cmd::SuiteWork { file } => granshear_suite::work::worker_main(&file),
     };
     match result {
         Ok(code) => code,

@@ -402,6 +402,12 @@ pub(crate) fn prep_steps_total(scene: &Scene) -> u64 {
     stage_steps(scene).iter().sum()
 }
 
+/// Most integration steps the preparation of `scene` can take, over its three stages (for
+/// planning: `granshear validate --plan`, batch time limits).
+pub fn steps_total(scene: &Scene) -> u64 {
+    prep_steps_total(scene)
+}
+
 /// Stages (i)-(iii) of the preparation; returns the specimen with Z0, p0* measured at the end.
 pub fn prepare(scene: &Scene, threads: usize, progress: bool) -> Result<Specimen, EngineError> {
     prepare_loop(scene, threads, progress, None, 0.0, &mut |_, _| Flow::Go)?.ok_or_else(|| {

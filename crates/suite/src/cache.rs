@@ -154,6 +154,20 @@ impl Cache {
         Ok(dir)
     }
 
+    /// The scratch directory of a run executed by a Slurm job: a fixed name, so that a driver
+    /// started again finds the directory its jobs write into (and a granshear run's checkpoint
+    /// there). [`Cache::sweep_stale_partials`] leaves it alone (no process id in its name).
+    pub fn slurm_partial_dir(&self, final_dir: &Path) -> PathBuf {
+        let name = final_dir
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        final_dir
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join(format!(".partial-{name}-slurm"))
+    }
+
     /// Remove scratch directories left by suites that were interrupted (their process is gone;
     /// Linux: no `/proc/<pid>`), except those holding a checkpoint, which the next suite that
     /// plans the same run resumes. Returns how many were removed.

@@ -44,6 +44,34 @@ pub struct ValidateArgs {
     /// Only re-render DIR/index.html and DIR/report.md from DIR/report.json (no runs).
     #[arg(long, value_name = "DIR")]
     pub rerender: Option<PathBuf>,
+    /// Print the suite's plan (runs, steps and expected CPU-hours per code, from the measured
+    /// throughputs in reference/perf/plan.toml) and exit without running anything.
+    #[arg(long)]
+    pub plan: bool,
+    /// Where the runs execute: `local` (this machine, --jobs at once) or `slurm` (every
+    /// preparation and run a task of a Slurm job array; the cache must be on a file system the
+    /// nodes share).
+    #[arg(long, default_value = "local", value_parser = ["local", "slurm"])]
+    pub executor: String,
+    /// Slurm: partition (`sbatch --partition`).
+    #[arg(long)]
+    pub partition: Option<String>,
+    /// Slurm: account (`sbatch --account`).
+    #[arg(long)]
+    pub account: Option<String>,
+    /// Slurm: quality of service (`sbatch --qos`).
+    #[arg(long)]
+    pub qos: Option<String>,
+    /// Slurm: an extra sbatch argument, passed as given (repeatable).
+    #[arg(long = "sbatch-arg", value_name = "ARG", allow_hyphen_values = true)]
+    pub sbatch_args: Vec<String>,
+    /// Slurm: resubmissions of a task that ended without a result (failed node, time limit,
+    /// preemption, scancel) before it is reported as ERROR.
+    #[arg(long, default_value_t = 2)]
+    pub retries: u32,
+    /// Slurm: wait for the jobs an earlier, interrupted driver submitted, and submit nothing new.
+    #[arg(long, requires = "executor")]
+    pub attach: bool,
 }
 
 /// The repository root: the first ancestor of the current directory with `decks/suites/`, else
@@ -87,6 +115,13 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
         );
     }
     let suite = spec::load(&file)?;
+    if args.plan {
+        print!(
+            "{}",
+            crate::plan::render(&suite, &crate::work::Throughputs::embedded())
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);
@@ -100,6 +135,23 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
         jobs,
         no_peers: args.no_peers,
         checkpoint_every_s: args.checkpoint_every,
+        executor: match args.executor.as_str() {
+            "slurm" => crate::exec::Executor::Slurm(crate::slurm::SlurmOptions {
+                partition: args.partition.clone(),
+                account: args.account.clone(),
+                qos: args.qos.clone(),
+                extra: args.sbatch_args.clone(),
+                retries: args.retries,
+                attach_only: args.attach,
+                ..Default::default()
+            }),
+            _ => {
+                if args.attach {
+                    anyhow::bail!("--attach: allowed only with --executor slurm");
+                }
+                crate::exec::Executor::Local
+            }
+        },
     };
     if !(args.checkpoint_every.is_finite() && args.checkpoint_every > 0.0) {
         anyhow::bail!(

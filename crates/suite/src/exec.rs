@@ -12,6 +12,7 @@
 use crate::backend;
 use crate::cache::{key, Cache};
 use crate::spec::{Code, Suite};
+use crate::work::Work;
 use granshear_scene::Scene;
 use granshear_series::{read_run, Run};
 use std::path::{Path, PathBuf};
@@ -78,6 +79,18 @@ pub struct ExecOptions {
     pub no_peers: bool,
     /// Wall-clock seconds between checkpoints of a granshear run (> 0).
     pub checkpoint_every_s: f64,
+    /// Where the work runs.
+    pub executor: Executor,
+}
+
+/// Where a suite's preparations and runs are executed.
+#[derive(Debug, Clone, Default)]
+pub enum Executor {
+    /// On this machine, `jobs` at once.
+    #[default]
+    Local,
+    /// As Slurm job arrays ([`crate::slurm`]).
+    Slurm(crate::slurm::SlurmOptions),
 }
 
 /// One planned run.
@@ -87,6 +100,8 @@ struct Job {
     code: Code,
     dir: PathBuf,
     specimen_key: String,
+    /// The scene's group in the suite (replicas share it): one Slurm array per group.
+    group: String,
 }
 
 /// Results keyed by (scene name, code).
@@ -191,6 +206,62 @@ fn parallel<T: Sync, R: Send>(items: &[T], jobs: usize, f: impl Fn(&T) -> R + Sy
         .collect()
 }
 
+fn no_specimen(j: &Job) -> Outcome {
+    Outcome::Failed(format!(
+        "no specimen for {}: its preparation failed",
+        j.scene.name
+    ))
+}
+
+/// The work item of a planned run.
+fn run_work(j: &Job, specimen: PathBuf, out: PathBuf, threads: usize, opts: &ExecOptions) -> Work {
+    Work::Run {
+        scene: j.scene.clone(),
+        code: j.code.name().to_string(),
+        specimen,
+        out,
+        threads,
+        checkpoint_every_s: opts.checkpoint_every_s,
+    }
+}
+
+/// Log a finished run and turn it into its outcome.
+fn finish(
+    start: Instant,
+    j: &Job,
+    r: Result<(Run, Option<u64>), String>,
+    tag: &str,
+    t: Instant,
+) -> Outcome {
+    match r {
+        Ok((run, resumed)) => {
+            log(
+                start,
+                &format!(
+                    "{tag} {} {} done in {:.1} s{}",
+                    j.scene.name,
+                    j.code.name(),
+                    t.elapsed().as_secs_f64(),
+                    resumed
+                        .map(|k| format!(" (resumed from the checkpoint at step {k})"))
+                        .unwrap_or_default()
+                ),
+            );
+            Outcome::Done(Box::new(Done {
+                run,
+                source: Source::Live,
+            }))
+        }
+        Err(e) => {
+            log(
+                start,
+                &format!("{tag} {} {} FAILED: {e}", j.scene.name, j.code.name()),
+            );
+            Outcome::Failed(e)
+        }
+    }
+}
+
 /// Execute every run of the suite.
 pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
     let start = Instant::now();
@@ -283,6 +354,7 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
                 code,
                 dir: cache.run_dir(&ss.scene.name, code.name(), &rk),
                 specimen_key: sk.clone(),
+                group: ss.group.clone(),
             });
         }
     }
@@ -342,9 +414,18 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
     };
     let prep_threads = threads_each(needed.len());
     let done_prep = AtomicUsize::new(0);
-    let prep_results: Vec<(String, Result<(), String>)> =
-        parallel(&needed, opts.jobs, |(k, scene, file)| {
+    let prep_works: Vec<Work> = needed
+        .iter()
+        .map(|(_, scene, file)| Work::Prepare {
+            scene: scene.clone(),
+            file: file.clone(),
+            threads: prep_threads,
+        })
+        .collect();
+    let prep_outcomes: Vec<Result<(), String>> = match &opts.executor {
+        Executor::Local => parallel(&prep_works, opts.jobs, |w| {
             let t = Instant::now();
+            let scene = w.scene();
             log(
                 start,
                 &format!(
@@ -352,7 +433,7 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
                     scene.name, scene.particles.count
                 ),
             );
-            let r = backend::prepare(scene, file, prep_threads);
+            let r = w.execute().map(|_| ());
             let n = done_prep.fetch_add(1, Ordering::SeqCst) + 1;
             match &r {
                 Ok(()) => log(
@@ -369,8 +450,24 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
                     &format!("[prep {n}/{}] {} FAILED: {e}", needed.len(), scene.name),
                 ),
             }
-            (k.clone(), r)
-        });
+            r
+        }),
+        Executor::Slurm(so) => {
+            let groups = prep_works
+                .iter()
+                .map(|w| (w.clone(), format!("{}-prep", suite.name)))
+                .collect();
+            crate::slurm::run_all(groups, &opts.cache, so)
+                .into_iter()
+                .map(|r| r.map(|_| ()))
+                .collect()
+        }
+    };
+    let prep_results: Vec<(String, Result<(), String>)> = needed
+        .iter()
+        .zip(prep_outcomes)
+        .map(|((k, _, _), r)| (k.clone(), r))
+        .collect();
     for (scene, sk) in &scene_specimen {
         let (_, _, file) = specimens.iter().find(|(k, _, _)| k == sk).expect("planned");
         let r = match prep_results.iter().find(|(k, _)| k == sk) {
@@ -385,66 +482,58 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
     let run_threads = threads_each(todo.len());
     let total = todo.len();
     let finished = AtomicUsize::new(0);
-    let outcomes = parallel(&todo, opts.jobs, |j| {
-        let t = Instant::now();
-        let spec = results.specimen(&j.scene.name).map(Path::to_path_buf);
-        let Some(spec) = spec else {
-            return Outcome::Failed(format!(
-                "no specimen for {}: its preparation failed",
-                j.scene.name
-            ));
-        };
-        log(
-            start,
-            &format!("running {} in {}", j.scene.name, j.code.name()),
-        );
-        let mut resumed = None;
-        let r = (|| -> Result<Run, String> {
-            let part = cache.partial_dir(&j.dir).map_err(|e| e.to_string())?;
-            resumed = backend::run(
-                &j.scene,
-                j.code,
-                &spec,
-                &part,
-                run_threads,
-                opts.checkpoint_every_s,
-            )?;
-            cache.commit_run(&part, &j.dir)?;
-            read_run(&j.dir).map_err(|e| e.to_string())
-        })();
-        let n = finished.fetch_add(1, Ordering::SeqCst) + 1;
-        match r {
-            Ok(run) => {
-                log(
-                    start,
-                    &format!(
-                        "[{n}/{total}] {} {} done in {:.1} s{}",
-                        j.scene.name,
-                        j.code.name(),
-                        t.elapsed().as_secs_f64(),
-                        resumed
-                            .map(|k| format!(" (resumed from the checkpoint at step {k})"))
-                            .unwrap_or_default()
-                    ),
-                );
-                Outcome::Done(Box::new(Done {
-                    run,
-                    source: Source::Live,
-                }))
+    let outcomes: Vec<Outcome> = match &opts.executor {
+        Executor::Local => parallel(&todo, opts.jobs, |j| {
+            let t = Instant::now();
+            let Some(spec) = results.specimen(&j.scene.name).map(Path::to_path_buf) else {
+                return no_specimen(j);
+            };
+            log(
+                start,
+                &format!("running {} in {}", j.scene.name, j.code.name()),
+            );
+            let r = (|| -> Result<(Run, Option<u64>), String> {
+                let part = cache.partial_dir(&j.dir).map_err(|e| e.to_string())?;
+                let resumed = run_work(j, spec, part.clone(), run_threads, opts).execute()?;
+                cache.commit_run(&part, &j.dir)?;
+                Ok((read_run(&j.dir).map_err(|e| e.to_string())?, resumed))
+            })();
+            let n = finished.fetch_add(1, Ordering::SeqCst) + 1;
+            finish(start, j, r, &format!("[{n}/{total}]"), t)
+        }),
+        Executor::Slurm(so) => {
+            let t = Instant::now();
+            let mut works = Vec::new();
+            let mut slots = Vec::new();
+            for (k, j) in todo.iter().enumerate() {
+                let Some(spec) = results.specimen(&j.scene.name).map(Path::to_path_buf) else {
+                    continue;
+                };
+                let part = cache.slurm_partial_dir(&j.dir);
+                if let Err(e) = std::fs::create_dir_all(&part) {
+                    log(start, &format!("{}: {e}", part.display()));
+                    continue;
+                }
+                let group = format!("{}-{}", suite.name, j.group);
+                works.push((run_work(j, spec, part.clone(), run_threads, opts), group));
+                slots.push((k, part));
             }
-            Err(e) => {
-                log(
-                    start,
-                    &format!(
-                        "[{n}/{total}] {} {} FAILED: {e}",
-                        j.scene.name,
-                        j.code.name()
-                    ),
-                );
-                Outcome::Failed(e)
+            let mut outs: Vec<Option<Outcome>> = todo.iter().map(|_| None).collect();
+            let rs = crate::slurm::run_all(works, &opts.cache, so);
+            for ((k, part), r) in slots.into_iter().zip(rs) {
+                let j = &todo[k];
+                let r = r.and_then(|resumed| {
+                    cache.commit_run(&part, &j.dir)?;
+                    Ok((read_run(&j.dir).map_err(|e| e.to_string())?, resumed))
+                });
+                outs[k] = Some(finish(start, j, r, "[slurm]", t));
             }
+            todo.iter()
+                .zip(outs)
+                .map(|(j, o)| o.unwrap_or_else(|| no_specimen(j)))
+                .collect()
         }
-    });
+    };
     for (j, o) in todo.into_iter().zip(outcomes) {
         results.runs.push((j.scene.name, j.code, o));
     }
