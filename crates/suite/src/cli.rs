@@ -116,10 +116,9 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
     }
     let suite = spec::load(&file)?;
     if args.plan {
-        print!(
-            "{}",
-            crate::plan::render(&suite, &crate::work::Throughputs::embedded())
-        );
+        let cache = args.cache.clone().unwrap_or_else(|| repo.join("cache"));
+        let t = crate::work::Throughputs::embedded().with_measured(&cache);
+        print!("{}", crate::plan::render(&suite, &t));
         return Ok(ExitCode::SUCCESS);
     }
     let cores = std::thread::available_parallelism()

@@ -173,6 +173,47 @@ impl Throughputs {
         toml::from_str(DEFAULT_PLAN).expect("reference/perf/plan.toml parses (tested)")
     }
 
+    /// These throughputs with each code's shear figure replaced by what the finished runs in the
+    /// cache measured (median wall-clock particle-steps per second of at least three complete
+    /// runs of that code), so a plan reflects the machine it runs on. Says so in `provenance`.
+    pub fn with_measured(mut self, cache_root: &Path) -> Throughputs {
+        let mut by_code: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
+        let rd = std::fs::read_dir(cache_root.join("runs"));
+        for e in rd.into_iter().flatten().flatten() {
+            let Ok(m) = granshear_series::read_meta(&e.path().join("run.json")) else {
+                continue;
+            };
+            if m.complete && m.particle_steps_per_s.is_finite() && m.particle_steps_per_s > 0.0 {
+                by_code
+                    .entry(m.code)
+                    .or_default()
+                    .push(m.particle_steps_per_s);
+            }
+        }
+        let mut used = Vec::new();
+        for (code, mut v) in by_code {
+            if v.len() < 3 || !self.shear.contains_key(&code) {
+                continue;
+            }
+            v.sort_by(f64::total_cmp);
+            let med = v[v.len() / 2];
+            used.push(format!(
+                "{code} {med:.2e} (median of {} cached runs)",
+                v.len()
+            ));
+            self.shear.insert(code, med);
+        }
+        if !used.is_empty() {
+            self.provenance = format!(
+                "shear measured in {}: {}; the rest from {}",
+                cache_root.display(),
+                used.join(", "),
+                self.provenance
+            );
+        }
+        self
+    }
+
     /// Expected CPU seconds of a work item on one core.
     pub fn cpu_seconds(&self, w: &Work) -> f64 {
         let rate = match w {
