@@ -9,7 +9,8 @@
 //! - after [`install_signal_forwarding`] (done once by the `granshear` binary), SIGINT, SIGTERM
 //!   or SIGHUP to granshear end every running group the same way; the launches report
 //!   [`Stopped::Signal`] and the process then ends as the signal asks. Without a running program
-//!   a signal ends granshear at once, as it would without the forwarding.
+//!   a signal ends granshear at once, as it would without the forwarding. Work outside this
+//!   process (batch jobs) registers its own cleanup with [`on_signal`].
 //!
 //! A Yade or MPI launcher reuses the same function: configure a `Command`, call [`launch`].
 
@@ -32,6 +33,34 @@ static RUNNING: Mutex<Vec<i32>> = Mutex::new(Vec::new());
 
 /// The signal granshear received (0: none).
 static SIGNALLED: AtomicI32 = AtomicI32::new(0);
+
+/// A cleanup action registered with [`on_signal`].
+type Hook = Box<dyn Fn() + Send>;
+
+/// Actions to run on SIGINT, SIGTERM or SIGHUP before granshear ends, by id.
+static HOOKS: Mutex<Vec<(u64, Hook)>> = Mutex::new(Vec::new());
+
+/// Register `f` to run when granshear receives SIGINT, SIGTERM or SIGHUP (with the forwarding
+/// installed), before the process ends: for work that lives outside this process and its
+/// groups, such as the batch jobs the Slurm executor submitted. Returns an id for
+/// [`remove_on_signal`].
+pub fn on_signal(f: impl Fn() + Send + 'static) -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+    let id = NEXT.fetch_add(1, Ordering::SeqCst);
+    HOOKS
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .push((id, Box::new(f)));
+    id
+}
+
+/// Remove an action registered with [`on_signal`].
+pub fn remove_on_signal(id: u64) {
+    HOOKS
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .retain(|(i, _)| *i != id);
+}
 
 /// Why a program was ended by granshear.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -117,6 +146,9 @@ pub fn install_signal_forwarding() -> std::io::Result<()> {
         .spawn(move || {
             if let Some(sig) = signals.forever().next() {
                 SIGNALLED.store(sig, Ordering::SeqCst);
+                for (_, f) in HOOKS.lock().unwrap_or_else(|e| e.into_inner()).iter() {
+                    f();
+                }
                 for &g in running().iter() {
                     killpg(g, libc::SIGTERM);
                 }
