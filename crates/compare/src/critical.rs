@@ -979,12 +979,12 @@ pub fn critical_point(
     let single = cells.iter().filter(|c| c.2.len() < 2).count();
     if min_seeds < MIN_SEEDS_FOR_VERDICT {
         notes.push(format!(
-            "{single} of {} cells (rate, nu) hold one seed: their runs cannot show the specimen-to-specimen scatter, so the interval holds only those runs' own errors and no verdict is given; give every cell >= 3 seeds (`replicas = 3`)",
+            "{single} of {} cells (rate, nu) hold one seed: their runs cannot show the specimen-to-specimen scatter at their nu (the residuals about the lines then mix it with any curvature of Z(nu)), so no verdict is given; give every cell >= 3 seeds (`replicas = 3`)",
             cells.len()
         ));
     } else if min_seeds == 2 {
         notes.push(
-            "some cells hold 2 seeds: their spread has 1 degree of freedom and the interval is wide; 3 or more seeds per cell are recommended".into(),
+            "some cells hold 2 seeds: their spread is poorly known; 3 or more seeds per cell are recommended".into(),
         );
     }
     // Wild-bootstrap replicates of the local lines (module docs).
