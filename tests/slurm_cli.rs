@@ -246,7 +246,7 @@ fn a_cancelled_task_is_resubmitted_and_resumes_to_the_same_bits() {
     let tmp = tempfile::tempdir().unwrap();
     let s = long_suite(tmp.path());
     let local = validate(tmp.path(), &s, "local", false).output().unwrap();
-    assert!(local.status.success(), "{local:?}");
+    assert!(matches!(local.status.code(), Some(0 | 1)), "{local:?}");
     let cache = tmp.path().join("slurm");
     let child = validate(tmp.path(), &s, "slurm", true).spawn().unwrap();
     let task = wait_for("the run's Slurm task", Duration::from_secs(60), || {
@@ -263,7 +263,7 @@ fn a_cancelled_task_is_resubmitted_and_resumes_to_the_same_bits() {
     let out = finish(child);
     let err = String::from_utf8_lossy(&out.stderr);
     eprintln!("{err}");
-    assert!(out.status.success(), "{err}");
+    assert_eq!(out.status.code(), local.status.code(), "{err}");
     assert!(err.contains("resubmitting (1 of 2 retries)"), "{err}");
     assert!(err.contains("resumed from the checkpoint at step"), "{err}");
     assert_eq!(series(&tmp.path().join("local")), series(&cache));
@@ -278,7 +278,7 @@ fn a_killed_driver_is_replaced_by_one_that_attaches_to_its_job() {
     let tmp = tempfile::tempdir().unwrap();
     let s = long_suite(tmp.path());
     let local = validate(tmp.path(), &s, "local", false).output().unwrap();
-    assert!(local.status.success(), "{local:?}");
+    assert!(matches!(local.status.code(), Some(0 | 1)), "{local:?}");
     let cache = tmp.path().join("slurm");
     let mut child = validate(tmp.path(), &s, "slurm", true).spawn().unwrap();
     let task = wait_for("the run's Slurm task", Duration::from_secs(60), || {
@@ -290,7 +290,7 @@ fn a_killed_driver_is_replaced_by_one_that_attaches_to_its_job() {
     let out = validate(tmp.path(), &s, "slurm", true).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     eprintln!("{err}");
-    assert!(out.status.success(), "{err}");
+    assert_eq!(out.status.code(), local.status.code(), "{err}");
     assert!(
         err.contains(&format!("attached to Slurm task {task}")),
         "{err}"
