@@ -186,3 +186,74 @@ fn external_lammps_run_writes_a_series() {
     assert!(e.contains("log.lammps:"), "{e}");
     let _ = repo();
 }
+
+/// The same deck on two MPI ranks (`--ranks 2`: `mpirun -np 2 lmp`): the run completes with the
+/// same sampling, run.json records the ranks, and the stress agrees closely at first (MPI only
+/// changes the order of floating-point sums, which a granular flow then amplifies). The contact
+/// count is not compared: see crates/peers/PEERS.md, "contact/atom on one process".
+#[test]
+fn external_lammps_runs_unchanged_on_two_mpi_ranks() {
+    if !granshear_peers::run::available_or_skip(granshear_peers::Code::Lammps) {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let scene = write_scene(d.path(), SCENE);
+    let spec = d.path().join("specimen.json");
+    bin()
+        .args(["prepare", scene.to_str().unwrap(), "--out"])
+        .arg(&spec)
+        .assert()
+        .success();
+    let run = |ranks: &str| {
+        let out = d.path().join(format!("ranks{ranks}"));
+        bin()
+            .args([
+                "external",
+                scene.to_str().unwrap(),
+                "--code",
+                "lammps",
+                "--from",
+                "specimen",
+                "--specimen",
+                spec.to_str().unwrap(),
+                "--ranks",
+                ranks,
+                "--quiet",
+                "--out",
+            ])
+            .arg(&out)
+            .assert()
+            .success();
+        granshear_series::read_run(&out).unwrap()
+    };
+    let (one, two) = (run("1"), run("2"));
+    let (m1, m2) = (one.meta.unwrap(), two.meta.unwrap());
+    assert!(m1.complete && m2.complete);
+    assert_eq!((m1.threads, m2.threads), (1, 2));
+    assert!(
+        m2.notes.iter().any(|n| n.contains("MPI: mpirun -np 2")),
+        "{:?}",
+        m2.notes
+    );
+    assert_eq!(one.samples.len(), two.samples.len());
+    let (a, b) = (&one.samples[1], &two.samples[1]);
+    assert_eq!(a.step, b.step);
+    let rel = |x: f64, y: f64| (x - y).abs() / x.abs().max(1e-300);
+    assert!(rel(a.p, b.p) < 1e-6, "p* {} vs {}", a.p, b.p);
+    bin()
+        .args([
+            "external",
+            scene.to_str().unwrap(),
+            "--code",
+            "lammps",
+            "--ranks",
+            "0",
+            "--out",
+        ])
+        .arg(d.path().join("bad"))
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains(
+            "--ranks 0 is invalid: allowed 1 ..= 1024",
+        ));
+}

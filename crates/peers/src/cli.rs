@@ -102,9 +102,12 @@ pub fn deck_main(args: DeckArgs) -> Result<ExitCode> {
 pub struct ExternalArgs {
     #[command(flatten)]
     pub src: DeckSource,
-    /// Threads asked for (the peers run serially; a larger value is noted in run.json).
+    /// Threads asked for (the peers run single-threaded; a larger value is noted in run.json).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// MPI ranks: more than 1 runs the same deck under `mpirun -np RANKS`.
+    #[arg(long, default_value_t = 1)]
+    pub ranks: usize,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -138,7 +141,15 @@ pub fn external_main(args: ExternalArgs) -> Result<ExitCode> {
         progress: !args.quiet,
         threads: args.threads,
         timeout: peer_timeout(args.peer_timeout)?,
+        ranks: args.ranks,
     };
+    if !(1..=crate::run::MAX_RANKS).contains(&args.ranks) {
+        bail!(
+            "--ranks {} is invalid: allowed 1 ..= {} MPI ranks",
+            args.ranks,
+            crate::run::MAX_RANKS
+        );
+    }
     // Everything that can be refused is refused before the program starts.
     crate::deck::input_script(&scene, code, crate::deck::StartMode::Gas)?;
     crate::run::find_program(code)?;

@@ -49,6 +49,9 @@ pub struct ExternalOptions {
     pub threads: Option<usize>,
     /// Wall-time limit of the program; None: [`time_limit`] of the scene.
     pub timeout: Option<Duration>,
+    /// MPI ranks: 1 runs the program itself; more run the same deck under
+    /// `mpirun -np RANKS` (see [`mpi_command`]). The series' bits depend on it.
+    pub ranks: usize,
 }
 
 impl Default for ExternalOptions {
@@ -58,8 +61,32 @@ impl Default for ExternalOptions {
             progress: false,
             threads: None,
             timeout: None,
+            ranks: 1,
         }
     }
+}
+
+/// Most MPI ranks a peer run may ask for.
+pub const MAX_RANKS: usize = 1024;
+
+/// The command that starts `program` on `ranks` MPI ranks: the program itself for one rank,
+/// else Open MPI's `mpirun -np RANKS` (as root, oversubscribed and unbound, so it also runs on a
+/// machine or a Slurm allocation with fewer cores than ranks). The deck is the same either way.
+pub fn mpi_command(program: &Path, ranks: usize) -> Command {
+    if ranks <= 1 {
+        return Command::new(program);
+    }
+    let mut c = Command::new("mpirun");
+    c.args([
+        "--allow-run-as-root",
+        "--oversubscribe",
+        "--bind-to",
+        "none",
+        "-np",
+    ])
+    .arg(ranks.to_string())
+    .arg(program);
+    c
 }
 
 /// Steps the deck of `scene` runs from `mode`: the shear, and from the gas also the stages of
@@ -193,7 +220,13 @@ pub fn run_external(
         ),
     };
     let program = find_program(code)?;
-    run_deck_bounded(
+    if !(1..=MAX_RANKS).contains(&opts.ranks) {
+        return Err(PeerError::Input(format!(
+            "ranks = {}: allowed 1 ..= {MAX_RANKS} MPI ranks",
+            opts.ranks
+        )));
+    }
+    run_deck_ranks(
         &program,
         scene,
         code,
@@ -203,6 +236,7 @@ pub fn run_external(
         opts.progress,
         opts.threads,
         opts.timeout,
+        opts.ranks,
     )
 }
 
@@ -240,7 +274,7 @@ pub fn run_deck_with(
     )
 }
 
-/// [`run_deck_with`] with a time limit (None: [`time_limit`]).
+/// [`run_deck_ranks`] on one rank.
 #[allow(clippy::too_many_arguments)]
 pub fn run_deck_bounded(
     program: &Path,
@@ -253,22 +287,44 @@ pub fn run_deck_bounded(
     threads: Option<usize>,
     timeout: Option<Duration>,
 ) -> Result<RunMeta, PeerError> {
+    run_deck_ranks(
+        program, scene, code, deck, start_note, out, progress, threads, timeout, 1,
+    )
+}
+
+/// [`run_deck_with`] with a time limit (None: [`time_limit`]) on `ranks` MPI ranks
+/// ([`mpi_command`]).
+#[allow(clippy::too_many_arguments)]
+pub fn run_deck_ranks(
+    program: &Path,
+    scene: &Scene,
+    code: Code,
+    deck: &crate::Deck,
+    start_note: &str,
+    out: &Path,
+    progress: bool,
+    threads: Option<usize>,
+    timeout: Option<Duration>,
+    ranks: usize,
+) -> Result<RunMeta, PeerError> {
     let program = program.to_path_buf();
     std::fs::create_dir_all(out).map_err(|e| PeerError::Io {
         path: out.to_path_buf(),
         message: e.to_string(),
     })?;
     deck.write(out)?;
-    // The Debian LAMMPS 29 Sep 2021 has no OPENMP package (`lmp -h`: no */omp styles) and
-    // LIGGGHTS parallelises with MPI only, which granshear does not drive: the peers run on one
-    // core whatever was asked, and run.json says so.
+    // The Debian LAMMPS 29 Sep 2021 has no OPENMP package (`lmp -h`: no */omp styles): threads
+    // are not used; parallel runs are MPI ranks (`ranks`), and run.json says which.
     let asked = threads.unwrap_or(1);
-    let threads = 1;
+    let threads = ranks.max(1);
     let mut start_note = start_note.to_string();
     if asked != 1 {
         start_note.push_str(&format!(
-            "; {asked} threads were requested, the peer ran serially (no OPENMP package in this build, MPI not driven)"
+            "; {asked} threads were requested, the peer ran on {threads} MPI rank(s) of one thread (no OPENMP package in this build)"
         ));
+    }
+    if ranks > 1 {
+        start_note.push_str(&format!("; MPI: mpirun -np {ranks}"));
     }
     let log_path = out.join(code.log_name());
     let _ = std::fs::remove_file(&log_path);
@@ -276,7 +332,7 @@ pub fn run_deck_bounded(
         path: out.join("screen.txt"),
         message: e.to_string(),
     })?;
-    let mut cmd = Command::new(&program);
+    let mut cmd = mpi_command(&program, ranks);
     cmd.current_dir(out)
         .args([
             "-in",

@@ -72,6 +72,7 @@ fn cross_check(scene_file: &str, code: Code) {
         progress: false,
         threads: None,
         timeout: None,
+        ranks: 1,
     };
     let pmeta =
         granshear_peers::run_external(&s, code, &dir.path().join(code.name()), &opts).unwrap();
@@ -165,6 +166,7 @@ fn debug_first_steps() {
         progress: false,
         threads: None,
         timeout: None,
+        ranks: 1,
     };
     granshear_peers::run_external(&s, code, &dir.join("peer"), &opts).unwrap();
     let peer = granshear_series::read_run(&dir.join("peer"))

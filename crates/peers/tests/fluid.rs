@@ -34,6 +34,7 @@ fn lammps_samples(scene: &Scene, sp: &Specimen, dir: &Path) -> Vec<Sample> {
         progress: false,
         threads: None,
         timeout: None,
+        ranks: 1,
     };
     granshear_peers::run_external(scene, Code::Lammps, &dir.join("lammps"), &opts).unwrap();
     granshear_series::read_run(&dir.join("lammps"))

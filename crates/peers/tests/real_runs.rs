@@ -168,6 +168,7 @@ fn run_lattice(
         // more than one thread is asked for: the peer runs serially and says so
         threads: Some(2),
         timeout: None,
+        ranks: 1,
     };
     let meta = granshear_peers::run_external(&s, code, &out, &opts).unwrap();
     assert_eq!(meta.threads, 1);

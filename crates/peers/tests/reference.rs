@@ -40,6 +40,7 @@ fn write_reference_series() {
             progress: false,
             threads: None,
             timeout: None,
+            ranks: 1,
         };
         let meta = granshear_peers::run_external(&s, code, &run, &opts).unwrap();
         let out = root().join("reference/peers").join(name);

@@ -58,6 +58,7 @@ fn throughput_same_specimen() {
                     progress: false,
                     threads: None,
                     timeout: None,
+                    ranks: 1,
                 };
                 let m = granshear_peers::run_external(
                     scene,

@@ -69,8 +69,10 @@ pub fn prepare(scene: &Scene, file: &Path, threads: usize) -> Result<(), String>
         .map_err(|e| e.to_string())
 }
 
-/// Run `scene` in `code` from the prepared `specimen` into `out`. Returns the step a granshear
-/// run resumed from, when it continued from a checkpoint of an interrupted suite.
+/// Run `scene` in `code` from the prepared `specimen` into `out` (a peer on `ranks` MPI ranks).
+/// Returns the step a granshear run resumed from, when it continued from a checkpoint of an
+/// interrupted suite.
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     scene: &Scene,
     code: Code,
@@ -79,6 +81,7 @@ pub fn run(
     threads: usize,
     checkpoint_every_s: f64,
     peer_timeout: Option<std::time::Duration>,
+    ranks: usize,
 ) -> Result<Option<u64>, String> {
     match peer(code) {
         None => {
@@ -120,6 +123,7 @@ pub fn run(
                 progress: false,
                 threads: Some(threads),
                 timeout: peer_timeout,
+                ranks,
             };
             granshear_peers::run_external(scene, pc, out, &opts)
                 .map(|_| None)

@@ -107,6 +107,8 @@ struct Job {
     specimen_key: String,
     /// The scene's group in the suite (replicas share it): one Slurm array per group.
     group: String,
+    /// MPI ranks of a peer run.
+    ranks: usize,
 }
 
 /// Results keyed by (scene name, code).
@@ -240,6 +242,7 @@ fn run_work(
         threads,
         checkpoint_every_s: opts.checkpoint_every_s,
         peer_timeout_s: opts.peer_timeout_s.or(suite_timeout),
+        ranks: j.ranks,
     }
 }
 
@@ -368,13 +371,19 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
                 },
             };
             let scene_json = serde_json::to_string(&ss.scene).unwrap_or_default();
-            let rk = key(&[&scene_json, code.name(), &code_id, &sk, &threads_key]);
+            let mut parts = vec![scene_json, code.name().to_string(), code_id, sk.clone()];
+            parts.push(threads_key.clone());
+            if code.is_peer() && ss.ranks > 1 {
+                parts.push(format!("mpi ranks={}", ss.ranks));
+            }
+            let rk = key(&parts.iter().map(String::as_str).collect::<Vec<_>>());
             jobs.push(Job {
                 scene: ss.scene.clone(),
                 code,
                 dir: cache.run_dir(&ss.scene.name, code.name(), &rk),
                 specimen_key: sk.clone(),
                 group: ss.group.clone(),
+                ranks: if code.is_peer() { ss.ranks } else { 1 },
             });
         }
     }

@@ -55,6 +55,7 @@ pub fn rows(suite: &Suite, t: &Throughputs) -> Vec<(String, Row)> {
                 threads: 1,
                 checkpoint_every_s: 60.0,
                 peer_timeout_s: None,
+                ranks: ss.ranks,
             };
             by_code
                 .entry(c)

@@ -14,6 +14,7 @@
 //! codes = ["granshear", "lammps", "liggghts"]
 //! steady_from = 0.5                     # steady state = strain >= 0.5 x total strain (default)
 //! replicas = 3                          # independent seeds (seed, seed+1, ...) per code: an ensemble
+//! ranks = 4                             # MPI ranks of each peer run (mpirun -np 4; default 1)
 //!
 //! [[compare]]                           # a cross-code comparison of steady means
 //! scene = "le_nu060"
@@ -174,6 +175,8 @@ struct RawScene {
     steady_from: Option<f64>,
     #[serde(default)]
     replicas: Option<usize>,
+    #[serde(default)]
+    ranks: Option<usize>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -241,6 +244,8 @@ pub struct SuiteScene {
     pub group: String,
     /// The scene as given (its own seed); false for the extra replicas.
     pub primary: bool,
+    /// MPI ranks of each peer run of the scene (`mpirun -np`); 1 runs the program itself.
+    pub ranks: usize,
 }
 
 /// A cross-code comparison.
@@ -443,6 +448,14 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
         )?;
         let codes = codes_of(&format!("scene[{i}].codes"), &s.codes)?;
         let steady_from = frac(format!("scene[{i}].steady_from"), s.steady_from)?;
+        let ranks = s.ranks.unwrap_or(1);
+        if !(1..=granshear_peers::run::MAX_RANKS).contains(&ranks) {
+            return Err(range(
+                format!("scene[{i}].ranks"),
+                ranks.to_string(),
+                "1 ..= 1024 MPI ranks of each peer run",
+            ));
+        }
         for k in 0..replicas {
             let mut sc = scene.clone();
             if k > 0 {
@@ -461,6 +474,7 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
                 primary: k == 0,
                 scene: sc,
                 sweep: None,
+                ranks,
             });
         }
     }
@@ -527,6 +541,7 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
                         codes: codes.clone(),
                         steady_from,
                         sweep: Some(w.name.clone()),
+                        ranks: 1,
                     });
                 }
             }

@@ -34,7 +34,14 @@ pub enum Work {
         /// Wall-time limit of a peer program, seconds; None: derived from the scene.
         #[serde(default)]
         peer_timeout_s: Option<f64>,
+        /// MPI ranks of a peer run (1 for granshear runs).
+        #[serde(default = "one")]
+        ranks: usize,
     },
+}
+
+fn one() -> usize {
+    1
 }
 
 /// What a finished work item reports back (`result.json` beside the work file under Slurm).
@@ -53,9 +60,22 @@ impl Work {
         }
     }
 
+    /// Cores the work keeps busy: its threads, or a peer's MPI ranks.
     pub fn threads(&self) -> usize {
         match self {
-            Work::Prepare { threads, .. } | Work::Run { threads, .. } => *threads,
+            Work::Prepare { threads, .. } => *threads,
+            Work::Run {
+                threads,
+                ranks,
+                code,
+                ..
+            } => {
+                if code == Code::Granshear.name() {
+                    *threads
+                } else {
+                    *ranks
+                }
+            }
         }
     }
 
@@ -101,6 +121,7 @@ impl Work {
                 threads,
                 checkpoint_every_s,
                 peer_timeout_s,
+                ranks,
             } => {
                 let code = Code::from_name(code)
                     .ok_or_else(|| format!("work item: unknown code {code:?}"))?;
@@ -112,6 +133,7 @@ impl Work {
                     *threads,
                     *checkpoint_every_s,
                     peer_timeout_s.map(std::time::Duration::from_secs_f64),
+                    *ranks,
                 )
             }
         }

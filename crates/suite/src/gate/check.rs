@@ -912,6 +912,7 @@ pub fn accept(
                             progress: false,
                             threads: None,
                             timeout: None,
+                            ranks: 1,
                         },
                     )?;
                     version = m.code_version.clone();
