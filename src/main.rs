@@ -44,6 +44,17 @@ enum Cmd {
 }
 
 fn main() -> ExitCode {
+    granshear_series::build::set_build(granshear_series::BuildInfo {
+        git_commit: env!("GRANSHEAR_BUILD_COMMIT").into(),
+        git_dirty: match env!("GRANSHEAR_BUILD_DIRTY") {
+            "true" => Some(true),
+            "false" => Some(false),
+            _ => None,
+        },
+        rustc: env!("GRANSHEAR_BUILD_RUSTC").into(),
+        target_features: env!("GRANSHEAR_BUILD_FEATURES").into(),
+        simd: None,
+    });
     let cli = Cli::parse();
     let result = match cli.cmd {
         Cmd::Validate(a) => granshear_suite::cli::main(a),

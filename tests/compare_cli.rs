@@ -37,6 +37,7 @@ fn meta(seed: u64, nu: f64, rate: f64) -> RunMeta {
         particle_steps_per_s: 0.0,
         complete: true,
         notes: vec![],
+        build: None,
     }
 }
 

@@ -83,16 +83,61 @@ fn gate_cli_exit_codes_accept_and_history() {
     assert_eq!(prov["seeds"], serde_json::json!([1, 2, 3, 4, 5]));
     assert_eq!(prov["granshear"]["runs"].as_array().unwrap().len(), 5);
     assert!(prov["granshear"]["git_commit"].as_str().unwrap().len() >= 7);
+    // The build's provenance, embedded at build time, with the SIMD level the runs used.
+    let build = &prov["granshear"]["build"];
+    assert_eq!(build["git_commit"], prov["granshear"]["git_commit"]);
+    assert!(build["git_dirty"].is_boolean(), "{build}");
+    assert!(
+        build["rustc"].as_str().unwrap().starts_with("rustc "),
+        "{build}"
+    );
+    assert!(
+        build["target_features"].as_str().unwrap().contains("sse2"),
+        "{build}"
+    );
+    assert!(
+        ["scalar", "avx2", "avx512"].contains(&build["simd"].as_str().unwrap()),
+        "{build}"
+    );
     assert!(sdir.join("granshear/seed-1/specimen.json").is_file());
-    // the same engine passes against it
+    // the same engine passes against it on every SIMD level this CPU has (one thread: the
+    // baseline's bits; two threads, a new realisation, are judged statistically by the
+    // default gate and left out here, where 5 seeds would make that a coin toss); the narrower
+    // levels give the widest one's bits
+    let out = granshear().args(args(&["--threads", "1"])).assert().code(0);
+    let text = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    assert!(
+        text.contains("GATE: PASS") && text.contains("byte-identical to the baseline: 5/5"),
+        "{text}"
+    );
+    assert!(
+        text.contains("scene gate_dense on scalar, 1 thread: PASS"),
+        "{text}"
+    );
+    if text.contains("on avx2, 1 thread") {
+        assert!(
+            text.contains("to the widest SIMD level's at this thread count: 5/5"),
+            "{text}"
+        );
+    }
+    if text.contains("on avx512, 1 thread") || text.contains("on avx2, 1 thread") {
+        assert!(text.contains("code paths: "), "{text}");
+    }
     granshear()
-        .args(args(&[]))
+        .args(args(&["--simd", "avx1024"]))
         .assert()
-        .code(0)
-        .stdout(contains("GATE: PASS").and(contains("byte-identical to the baseline: 5/5")));
+        .code(2)
+        .stderr(contains("--simd").and(contains("scalar, avx2, avx512")));
     // a deliberate fault fails, and the table names what failed
     granshear()
-        .args(args(&["--inject", "no-le-velocity-shift"]))
+        .args(args(&[
+            "--inject",
+            "no-le-velocity-shift",
+            "--simd",
+            "widest",
+            "--threads",
+            "1",
+        ]))
         .assert()
         .code(1)
         .stdout(contains("GATE: FAIL").and(contains("vs baseline: T differ")));

@@ -38,6 +38,7 @@ fn meta(code: &str, seed: u64, nu: f64, rate: f64, mu: f64) -> RunMeta {
         particle_steps_per_s: 0.0,
         complete: true,
         notes: vec![],
+        build: None,
     }
 }
 

@@ -81,17 +81,10 @@ impl Default for RunOptions {
     }
 }
 
-/// The git commit of the checkout this binary was built from, read at run time from the
-/// source tree (`git rev-parse HEAD`), "unknown" when git or the tree is unavailable.
+/// The git commit this binary was built from, embedded at build time
+/// ([`granshear_series::build`]), "unknown" when it was not recorded.
 pub fn git_commit() -> String {
-    std::process::Command::new("git")
-        .args(["-C", env!("CARGO_MANIFEST_DIR"), "rev-parse", "HEAD"])
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .filter(|s| !s.is_empty())
-        .unwrap_or_else(|| "unknown".into())
+    granshear_series::build::build().git_commit
 }
 
 /// CPU seconds (user + system, all threads) used by this process so far, from
@@ -492,6 +485,17 @@ fn shear_meta(
         particle_steps_per_s: (done as f64 * n as f64) / wall.max(1e-9),
         complete: error.is_none(),
         notes,
+        build: Some(granshear_series::BuildInfo {
+            simd: Some(
+                crate::force::simd_name(crate::force::kernel_simd(
+                    sim.spec,
+                    sim.law.tangential.spring_only,
+                    crate::force::simd_level(),
+                ))
+                .into(),
+            ),
+            ..granshear_series::build::build()
+        }),
     }
 }
 

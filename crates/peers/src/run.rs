@@ -99,16 +99,9 @@ pub fn available_or_skip(code: Code) -> bool {
     false
 }
 
+/// The granshear commit that generated the deck, embedded at build time.
 fn git_commit() -> String {
-    Command::new("git")
-        .args(["rev-parse", "HEAD"])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stderr(Stdio::null())
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_else(|| "unknown".into())
+    granshear_series::build::build().git_commit
 }
 
 /// The starting state for `from`.
@@ -352,5 +345,7 @@ fn meta_for(
         particle_steps_per_s: sps * scene.particles.count as f64,
         complete: p.problem.is_none() && !p.samples.is_empty(),
         notes,
+        // The granshear build that generated the deck (the peer's own version is code_version).
+        build: Some(granshear_series::build::build()),
     }
 }

@@ -38,7 +38,9 @@
 //! Files are written atomically ([`atomic_write`]): a temporary file in the same directory, then a
 //! rename, so a reader never sees half a file and an interrupted write loses nothing already there.
 
+pub mod build;
 pub mod specimen;
+pub use build::BuildInfo;
 pub use specimen::{ContactHistory, Specimen};
 
 use serde::{Deserialize, Serialize};
@@ -281,6 +283,9 @@ pub struct RunMeta {
     /// Free-form notes (deck hash for peers, reasons for incompleteness, reused specimen, ...).
     #[serde(default)]
     pub notes: Vec<String>,
+    /// How the granshear binary was built and which SIMD level it ran (absent in older files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub build: Option<BuildInfo>,
 }
 
 /// Write `bytes` to `path` atomically: write a temporary file beside it, flush and sync it, then
@@ -707,6 +712,29 @@ mod tests {
         let expect = (10.0f64 / 9.0).sqrt();
         assert!((w[0].sigma - expect).abs() < 1e-12);
         assert!((w[0].rel_sigma - expect / 5.0).abs() < 1e-12);
+    }
+
+    /// run.json written before `build` was recorded reads back (build = None), and a build
+    /// round-trips.
+    #[test]
+    fn run_json_without_build_reads() {
+        let d = tempfile::tempdir().unwrap();
+        let old = r#"{"format_version": 1, "code": "granshear", "code_version": "0.1.0",
+            "git_commit": "abc", "scene_name": "s", "scene_hash": "h", "scene": {},
+            "driver": "lees-edwards", "seed": 1, "dt": 0.02, "threads": 1, "particles": 10,
+            "steps": 5, "wall_time_s": 1.0, "shear_wall_time_s": 1.0, "steps_per_s": 5.0,
+            "particle_steps_per_s": 50.0, "complete": true}"#;
+        let f = d.path().join("run.json");
+        fs::write(&f, old).unwrap();
+        let mut m = read_meta(&f).unwrap();
+        assert_eq!(m.build, None);
+        m.build = Some(BuildInfo {
+            git_dirty: Some(true),
+            simd: Some("avx2".into()),
+            ..BuildInfo::default()
+        });
+        write_meta(&f, &m).unwrap();
+        assert_eq!(read_meta(&f).unwrap(), m);
     }
 
     #[test]

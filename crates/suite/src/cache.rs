@@ -240,6 +240,7 @@ mod tests {
             particle_steps_per_s: 0.0,
             complete,
             notes: vec!["interrupted".into()],
+            build: None,
         }
     }
 

@@ -162,6 +162,22 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
             opts.cache.display()
         ),
     );
+    // Build provenance of the granshear runs (cached runs keep the build that made them).
+    let mut builds: Vec<String> = Vec::new();
+    for (_, code, o) in &results.runs {
+        if let (spec::Code::Granshear, Some(d)) = (code, o.done()) {
+            let b = d.run.meta.as_ref().and_then(|m| m.build.as_ref());
+            let line = match b {
+                Some(b) => format!("granshear build: {}", b.summary()),
+                None => "granshear build: not recorded (runs made before builds were recorded)"
+                    .to_string(),
+            };
+            if !builds.contains(&line) {
+                builds.push(line);
+            }
+        }
+    }
+    report.summary.extend(builds);
     let skipped = report.tally().skipped;
     let skips_fail = skipped > 0 && !args.allow_skips;
     let skip_note = format!(

@@ -1,7 +1,10 @@
 //! **The physics gate**: `granshear gate` and `granshear gate accept`. A gate (TOML data in
 //! `decks/gate/gate.toml`) names small, fast, sensitive scenes and the seeds of each; the gate
-//! runs them with the current engine (preparation and shear, one thread per run, runs in
-//! parallel) and compares them with the stored baselines in `reference/baselines/<scene>/`: the
+//! runs them with the current engine (preparation and shear, runs in parallel) on every code
+//! path a user can run — each SIMD level of the pair loop the CPU has (scalar, AVX2, AVX-512),
+//! with 1 and 2 threads (`--simd`, `--threads`; [`check::KernelPath`]) — and compares each with
+//! the stored baselines in `reference/baselines/<scene>/` (the narrower SIMD levels must also
+//! give the widest one's bits): the
 //! last accepted granshear ensemble and, when stored, peer (LAMMPS) ensembles. Accepting a new
 //! baseline is the deliberate, separate command `granshear gate accept --why TEXT`, which records
 //! why, who, when, the git commit and the scene hashes in `PROVENANCE.json` and appends to

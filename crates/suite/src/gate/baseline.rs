@@ -38,6 +38,10 @@ pub struct SourceProvenance {
     pub git_commit: String,
     /// True when the working tree had uncommitted changes at that time.
     pub git_dirty: bool,
+    /// How the accepting binary was built and which SIMD level its runs used (absent in
+    /// baselines accepted before it was recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub build: Option<granshear_series::BuildInfo>,
     /// UTC time of acceptance, ISO 8601.
     pub accepted_at: String,
     pub accepted_by: String,

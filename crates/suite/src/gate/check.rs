@@ -1,7 +1,10 @@
 //! Running the gate and judging it ([`run_gate`]), and accepting a new baseline ([`accept`]).
 //!
-//! For every gate scene the current engine runs the whole pipeline (three-step preparation and
-//! shear) once per seed, single-threaded, runs in parallel over `workers`. Then:
+//! For every gate scene and code path ([`KernelPath`]: SIMD level and thread count) the current
+//! engine runs the whole pipeline (three-step preparation and shear) once per seed, runs in
+//! parallel over `workers`. At one thread the series should be the baseline's bits; every
+//! narrower SIMD level must give the widest level's bits at the same thread count. Then, per
+//! path:
 //! 1. **Steady means** ([`judge_quantities`]): for Z, p*, T*, sigma_xz/p with the comparator's
 //!    margins (its tolerances file, default `reference/tolerances.toml`) and for the gate's own
 //!    quantities (`[extra.*]`, e.g. the sliding fraction and ekin / (k_n d^2)), TOST at the
@@ -125,16 +128,43 @@ impl FromStr for Injection {
     }
 }
 
+/// One code path the gate runs its scenes on: the SIMD level of the pair loop (0 scalar,
+/// 1 AVX2, 2 AVX-512; capped with `granshear_engine::force::set_simd_cap`) and the thread count
+/// of every run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct KernelPath {
+    pub simd: u8,
+    pub threads: usize,
+}
+
+impl KernelPath {
+    /// "avx512, 1 thread".
+    pub fn describe(&self) -> String {
+        format!(
+            "{}, {} thread{}",
+            granshear_engine::force::simd_name(self.simd),
+            self.threads,
+            if self.threads == 1 { "" } else { "s" }
+        )
+    }
+}
+
 /// Options of [`run_gate`] and [`accept`].
 #[derive(Debug, Clone)]
 pub struct GateOptions {
-    /// Directory for the current runs (`<work>/<scene>/seed-<s>/`).
+    /// Directory for the current runs (`<work>/<scene>/seed-<s>/`; one subdirectory
+    /// `<simd>-t<threads>` per code path when several are run).
     pub work: PathBuf,
     pub inject: Option<Injection>,
     /// Overrides the gate file's `workers`.
     pub workers: Option<usize>,
     /// One line per finished run on stderr.
     pub progress: bool,
+    /// Threads of every run of [`run_ensemble`] (the baselines are accepted with 1).
+    pub threads: usize,
+    /// The code paths [`run_gate`] runs every scene on; empty: the widest SIMD level this CPU
+    /// has, one thread (the baselines' path).
+    pub paths: Vec<KernelPath>,
 }
 
 impl GateOptions {
@@ -144,6 +174,8 @@ impl GateOptions {
             inject: None,
             workers: None,
             progress: false,
+            threads: 1,
+            paths: Vec::new(),
         }
     }
 }
@@ -238,6 +270,13 @@ pub struct SceneReport {
     pub failures: Vec<String>,
     pub pass: bool,
     pub wall_s: f64,
+    /// The code path these runs took (absent in reports written before paths were gated).
+    #[serde(default)]
+    pub path: Option<KernelPath>,
+    /// Series byte-identical to those of the widest SIMD level at the same thread count
+    /// (every SIMD loop gives the scalar loop's bits), when this is a narrower level.
+    #[serde(default)]
+    pub same_bits_as_widest: Option<usize>,
 }
 
 /// The gate's result.
@@ -245,6 +284,9 @@ pub struct SceneReport {
 pub struct GateReport {
     pub gate: String,
     pub git_commit: String,
+    /// How the binary was built (commit, dirty tree, rustc, target features).
+    #[serde(default)]
+    pub build: Option<granshear_series::BuildInfo>,
     pub injected: Option<String>,
     pub scenes: Vec<SceneReport>,
     pub pass: bool,
@@ -288,7 +330,7 @@ pub fn run_ensemble(
                     &RunOptions {
                         out: out.clone(),
                         specimen: None,
-                        threads: Some(1),
+                        threads: Some(opts.threads.max(1)),
                         progress: false,
                         dump: false,
                     },
@@ -459,6 +501,19 @@ pub fn check_trajectory(
     inject: Option<Injection>,
     perturb: Option<&dyn Fn(&mut Specimen)>,
 ) -> Result<TrajectoryResult, GateError> {
+    check_trajectory_on(spec, scene, base_dir, base_samples, inject, perturb, 1)
+}
+
+/// [`check_trajectory`] with the horizon run on `threads` threads.
+pub fn check_trajectory_on(
+    spec: &GateSpec,
+    scene: &Scene,
+    base_dir: &Path,
+    base_samples: &[Sample],
+    inject: Option<Injection>,
+    perturb: Option<&dyn Fn(&mut Specimen)>,
+    threads: usize,
+) -> Result<TrajectoryResult, GateError> {
     let t = &spec.file.trajectory;
     let sp_path = baseline::seed_dir(base_dir, "granshear", t.seed).join("specimen.json");
     let mut sp = Specimen::read(&sp_path)?;
@@ -479,7 +534,7 @@ pub fn check_trajectory(
         pass: false,
         note,
     };
-    let samples = match granshear_engine::shear(&sc, &sp, 1, false) {
+    let samples = match granshear_engine::shear(&sc, &sp, threads.max(1), false) {
         Ok((s, _)) => s,
         Err(e) => return Ok(fail(format!("the horizon run failed: {e}"))),
     };
@@ -591,7 +646,8 @@ fn quantity_failures(prefix: &str, q: &[QuantityResult], failures: &mut Vec<Stri
     }
 }
 
-/// Judge one scene's current runs against its baseline.
+/// Judge one scene's current runs (made on `threads` threads) against its baseline.
+#[allow(clippy::too_many_arguments)] // the scene, its baseline and runs, and how they were made
 fn judge_scene(
     spec: &GateSpec,
     gs: &GateScene,
@@ -600,6 +656,7 @@ fn judge_scene(
     results: Vec<Result<PathBuf, String>>,
     inject: Option<Injection>,
     t0: Instant,
+    threads: usize,
 ) -> Result<SceneReport, GateError> {
     let p = &base.provenance;
     let mut failures = Vec::new();
@@ -683,7 +740,8 @@ fn judge_scene(
         .find(|(_, r)| r.seed == spec.file.trajectory.seed)
         .map(|(run, _)| run.samples.clone())
         .unwrap_or_default();
-    let trajectory = check_trajectory(spec, scene, &base.dir, &base_traj, inject, None)?;
+    let trajectory =
+        check_trajectory_on(spec, scene, &base.dir, &base_traj, inject, None, threads)?;
     if !trajectory.pass {
         let worst = trajectory
             .quantities
@@ -750,6 +808,8 @@ fn judge_scene(
         pass: failures.is_empty(),
         failures,
         wall_s: t0.elapsed().as_secs_f64(),
+        path: None,
+        same_bits_as_widest: None,
     })
 }
 
@@ -782,22 +842,114 @@ pub fn run_gate(spec: &GateSpec, opts: &GateOptions) -> Result<GateReport, GateE
         stale_check(gs, scene, &b)?;
         bases.push(b);
     }
+    let have = granshear_engine::force::simd_available();
+    let mut paths = if opts.paths.is_empty() {
+        vec![KernelPath {
+            simd: have,
+            threads: 1,
+        }]
+    } else {
+        opts.paths.clone()
+    };
+    for p in &paths {
+        if p.simd > have {
+            return Err(GateError::Input(format!(
+                "--simd {}: this CPU (or GRANSHEAR_SIMD) allows up to {}",
+                granshear_engine::force::simd_name(p.simd),
+                granshear_engine::force::simd_name(have)
+            )));
+        }
+        if !(1..=64).contains(&p.threads) {
+            return Err(GateError::Input(format!(
+                "--threads {}: allowed 1 ..= 64",
+                p.threads
+            )));
+        }
+    }
+    // Per thread count, the widest level first: the narrower ones must give its bits.
+    paths.sort_by(|a, b| a.threads.cmp(&b.threads).then(b.simd.cmp(&a.simd)));
+    paths.dedup();
+    let several = paths.len() > 1;
     let mut scenes = Vec::new();
     for ((gs, scene), base) in spec.file.scene.iter().zip(&spec.scenes).zip(&bases) {
-        let ts = Instant::now();
-        let results = run_ensemble(scene, &gs.seeds, opts, w);
-        scenes.push(judge_scene(
-            spec,
-            gs,
-            scene,
-            base,
-            results,
-            opts.inject,
-            ts,
-        )?);
+        let mut widest: Option<(usize, Vec<Option<String>>)> = None;
+        for path in &paths {
+            let ts = Instant::now();
+            let mut o = opts.clone();
+            o.threads = path.threads;
+            if several {
+                o.work = opts.work.join(format!(
+                    "{}-t{}",
+                    granshear_engine::force::simd_name(path.simd),
+                    path.threads
+                ));
+            }
+            granshear_engine::force::set_simd_cap(Some(path.simd));
+            let results = run_ensemble(scene, &gs.seeds, &o, w);
+            let judged = judge_scene(
+                spec,
+                gs,
+                scene,
+                base,
+                results.clone(),
+                opts.inject,
+                ts,
+                path.threads,
+            );
+            granshear_engine::force::set_simd_cap(None);
+            let mut r = judged?;
+            r.path = Some(*path);
+            let hashes: Vec<Option<String>> = results
+                .iter()
+                .map(|x| {
+                    x.as_ref()
+                        .ok()
+                        .and_then(|d| std::fs::read(d.join("series.csv")).ok())
+                        .map(|b| sha256_hex(&b))
+                })
+                .collect();
+            match &widest {
+                Some((t, wide)) if *t == path.threads => {
+                    let same = hashes
+                        .iter()
+                        .zip(wide)
+                        .filter(|(a, b)| a.is_some() && a == b)
+                        .count();
+                    r.same_bits_as_widest = Some(same);
+                    if same < gs.seeds.len() {
+                        let differ: Vec<String> = hashes
+                            .iter()
+                            .zip(wide)
+                            .zip(&gs.seeds)
+                            .filter(|((a, b), _)| a.is_none() || a != b)
+                            .map(|(_, s)| s.to_string())
+                            .collect();
+                        r.failures.push(format!(
+                            "{}: the series of seed(s) {} differ from the widest SIMD level's at {} thread(s): every SIMD loop must give the scalar loop's bits",
+                            path.describe(),
+                            differ.join(", "),
+                            path.threads
+                        ));
+                        r.pass = false;
+                    }
+                }
+                _ => widest = Some((path.threads, hashes)),
+            }
+            if opts.progress {
+                eprintln!(
+                    "gate: {} on {}: {} in {:.1} s",
+                    scene.name,
+                    path.describe(),
+                    if r.pass { "pass" } else { "FAIL" },
+                    r.wall_s
+                );
+            }
+            scenes.push(r);
+        }
     }
     Ok(GateReport {
         gate: spec.path.display().to_string(),
+        build: Some(granshear_series::build::build()),
         git_commit: granshear_engine::run::git_commit(),
         injected: opts.inject.map(|i| i.describe()),
         pass: scenes.iter().all(|s| s.pass),
@@ -839,7 +991,9 @@ pub fn accept(
     let w = workers(spec, opts)?;
     let who = who.unwrap_or_else(baseline::who);
     let commit = granshear_engine::run::git_commit();
-    let dirty = baseline::git_dirty();
+    let build = granshear_series::build::build();
+    // The tree the binary was built from; the tree now when the build did not record it.
+    let dirty = build.git_dirty.unwrap_or_else(baseline::git_dirty);
     let now = baseline::utc_now();
     let mut out = Vec::new();
     for (gs, scene) in spec.file.scene.iter().zip(&spec.scenes) {
@@ -863,7 +1017,7 @@ pub fn accept(
             Some(b) => match stale_check(gs, scene, b) {
                 Err(e) => format!("previous baseline not comparable: {e}"),
                 Ok(()) => {
-                    let r = judge_scene(spec, gs, scene, b, results.clone(), None, ts)?;
+                    let r = judge_scene(spec, gs, scene, b, results.clone(), None, ts, 1)?;
                     if r.pass {
                         "pass".into()
                     } else {
@@ -884,6 +1038,7 @@ pub fn accept(
                 .unwrap_or_default(),
             git_commit: commit.clone(),
             git_dirty: dirty,
+            build: meta.as_ref().and_then(|m| m.build.clone()),
             accepted_at: now.clone(),
             accepted_by: who.clone(),
             why: why.to_string(),
@@ -927,6 +1082,7 @@ pub fn accept(
                         code_version: version,
                         git_commit: commit.clone(),
                         git_dirty: dirty,
+                        build: Some(build.clone()),
                         accepted_at: now.clone(),
                         accepted_by: who.clone(),
                         why: why.to_string(),
@@ -1020,23 +1176,47 @@ impl GateReport {
                 .map(|i| format!(", DELIBERATE FAULT INJECTED: {i}"))
                 .unwrap_or_default()
         );
-        for sc in &self.scenes {
+        if let Some(b) = &self.build {
+            let _ = writeln!(s, "build: {}", b.summary());
+        }
+        for (k, sc) in self.scenes.iter().enumerate() {
+            if k > 0 && self.scenes[k - 1].scene == sc.scene {
+                // The same scene on another code path: the baseline was named above.
+                let _ = writeln!(
+                    s,
+                    "\nscene {}{} (same baseline)",
+                    sc.scene,
+                    sc.path
+                        .map(|p| format!(" on {}", p.describe()))
+                        .unwrap_or_default()
+                );
+            } else {
+                let _ = writeln!(
+                    s,
+                    "\nscene {}{} (hash {}, {} seeds) vs baseline accepted {} by {} at commit {}: {:?}",
+                    sc.scene,
+                    sc.path
+                        .map(|p| format!(" on {}", p.describe()))
+                        .unwrap_or_default(),
+                    sc.scene_hash,
+                    sc.seeds.len(),
+                    sc.baseline_accepted_at,
+                    sc.baseline_accepted_by,
+                    &sc.baseline_commit[..sc.baseline_commit.len().min(12)],
+                    sc.baseline_why
+                );
+            }
             let _ = writeln!(
                 s,
-                "\nscene {} (hash {}, {} seeds) vs baseline accepted {} by {} at commit {}: {:?}",
-                sc.scene,
-                sc.scene_hash,
-                sc.seeds.len(),
-                sc.baseline_accepted_at,
-                sc.baseline_accepted_by,
-                &sc.baseline_commit[..sc.baseline_commit.len().min(12)],
-                sc.baseline_why
-            );
-            let _ = writeln!(
-                s,
-                "  series byte-identical to the baseline: {}/{}",
+                "  series byte-identical to the baseline: {}/{}{}",
                 sc.identical,
-                sc.seeds.len()
+                sc.seeds.len(),
+                sc.same_bits_as_widest
+                    .map(|k| format!(
+                        "; to the widest SIMD level's at this thread count: {k}/{}",
+                        sc.seeds.len()
+                    ))
+                    .unwrap_or_default()
             );
             let checks = sc
                 .steady_check
@@ -1114,8 +1294,11 @@ impl GateReport {
             }
             let _ = writeln!(
                 s,
-                "  scene {}: {} ({:.1} s){}",
+                "  scene {}{}: {} ({:.1} s){}",
                 sc.scene,
+                sc.path
+                    .map(|p| format!(" on {}", p.describe()))
+                    .unwrap_or_default(),
                 if sc.pass { "PASS" } else { "FAIL" },
                 sc.wall_s,
                 if sc.failures.is_empty() {
@@ -1125,9 +1308,29 @@ impl GateReport {
                 }
             );
         }
+        let mut times: Vec<(KernelPath, f64)> = Vec::new();
+        for sc in &self.scenes {
+            if let Some(p) = sc.path {
+                match times.iter_mut().find(|(q, _)| *q == p) {
+                    Some((_, t)) => *t += sc.wall_s,
+                    None => times.push((p, sc.wall_s)),
+                }
+            }
+        }
+        if times.len() > 1 {
+            let _ = writeln!(
+                s,
+                "\ncode paths: {}",
+                times
+                    .iter()
+                    .map(|(p, t)| format!("{} {t:.1} s", p.describe()))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            );
+        }
         let _ = writeln!(
             s,
-            "\nGATE: {} ({} scene(s), {:.1} s)",
+            "\nGATE: {} ({} scene run(s), {:.1} s)",
             if self.pass { "PASS" } else { "FAIL" },
             self.scenes.len(),
             self.wall_s

@@ -1,4 +1,4 @@
-//! `granshear gate [--gate FILE] [--inject FAULT] [--json]` and
+//! `granshear gate [--gate FILE] [--inject FAULT] [--simd LEVELS] [--threads N,...] [--json]` and
 //! `granshear gate accept --why TEXT [--peers]`. Exit codes: 0 pass, 1 fail, 2 unusable input
 //! or an error (returned to the root, which prints `error: ...`).
 
@@ -32,6 +32,34 @@ pub struct GateArgs {
     /// Print the report as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// SIMD levels of the pair loop to run every scene on: `all` (every level this CPU has:
+    /// scalar, avx2, avx512), `widest`, or a comma list of scalar, avx2, avx512. The narrower
+    /// levels must give the widest one's bits.
+    #[arg(long, default_value = "all")]
+    pub simd: String,
+    /// Thread counts to run every scene with, comma-separated (each path is judged against the
+    /// baseline, which was accepted with 1).
+    #[arg(long, default_value = "1,2", value_delimiter = ',')]
+    pub threads: Vec<usize>,
+}
+
+/// The SIMD levels named by `--simd`.
+fn simd_levels(arg: &str) -> Result<Vec<u8>, String> {
+    let have = granshear_engine::force::simd_available();
+    let allowed = "allowed: all, widest, or a comma list of scalar, avx2, avx512";
+    match arg.trim() {
+        "all" => return Ok((0..=have).collect()),
+        "widest" => return Ok(vec![have]),
+        _ => {}
+    }
+    arg.split(',')
+        .map(|w| match w.trim() {
+            "scalar" => Ok(0),
+            "avx2" => Ok(1),
+            "avx512" => Ok(2),
+            x => Err(format!("--simd {arg:?}: {x:?} is not a level; {allowed}")),
+        })
+        .collect()
 }
 
 #[derive(Debug, clap::Subcommand)]
@@ -60,6 +88,19 @@ pub fn main(a: GateArgs) -> anyhow::Result<ExitCode> {
         Some(s) => Some(s.parse::<Injection>().map_err(anyhow::Error::msg)?),
         None => None,
     };
+    let levels = simd_levels(&a.simd).map_err(anyhow::Error::msg)?;
+    if a.threads.is_empty() {
+        anyhow::bail!("--threads: give at least one thread count (allowed 1 ..= 64)");
+    }
+    let paths = a
+        .threads
+        .iter()
+        .flat_map(|&threads| {
+            levels
+                .iter()
+                .map(move |&simd| super::check::KernelPath { simd, threads })
+        })
+        .collect();
     let opts = GateOptions {
         work: a
             .work
@@ -68,6 +109,8 @@ pub fn main(a: GateArgs) -> anyhow::Result<ExitCode> {
         inject,
         workers: a.workers,
         progress: !a.quiet,
+        threads: 1,
+        paths,
     };
     match a.action {
         Some(GateAction::Accept(acc)) => {
