@@ -68,6 +68,87 @@ pub fn strain_figure(
     plot
 }
 
+/// One code's seeds (independent runs of the same scene) for [`ensemble_figure`].
+#[derive(Debug, Clone)]
+pub struct Ensemble<'a> {
+    /// Legend label of the code, e.g. "granshear", "lammps (stored reference)".
+    pub label: &'a str,
+    pub color: usize,
+    /// One series per seed.
+    pub runs: Vec<&'a [Sample]>,
+}
+
+/// Window mean of `q` against strain per ensemble: the mean over its seeds of each window's
+/// mean (windows matched by index: the seeds share the scene, so the strain grid), with the
+/// range over the seeds shaded; `steady_from` (strain) marks where the steady state starts,
+/// `z_c` draws Z_c. A single seed is drawn as its own curve, without a band.
+pub fn ensemble_figure(
+    title: &str,
+    ensembles: &[Ensemble],
+    q: Quantity,
+    window: f64,
+    log_y: bool,
+    z_c: Option<f64>,
+    steady_from: Option<f64>,
+) -> XyPlot {
+    let mut plot = XyPlot::new(title, "shear strain gamma (dimensionless)", q.label())
+        .log_y(log_y)
+        .legend(LegendPos::LowerRight);
+    for e in ensembles {
+        let per_seed: Vec<Vec<(f64, f64)>> = e
+            .runs
+            .iter()
+            .map(|r| {
+                window_stats(r, q, window)
+                    .into_iter()
+                    .map(|s| (s.strain, s.mean))
+                    .collect()
+            })
+            .collect();
+        let len = per_seed.iter().map(|v| v.len()).min().unwrap_or(0);
+        let mut pts = Vec::new();
+        let mut band = Vec::new();
+        for k in 0..len {
+            let vals: Vec<f64> = per_seed
+                .iter()
+                .map(|v| v[k].1)
+                .filter(|y| y.is_finite())
+                .collect();
+            if vals.is_empty() {
+                continue;
+            }
+            let mean = vals.iter().sum::<f64>() / vals.len() as f64;
+            let lo = vals.iter().cloned().fold(f64::INFINITY, f64::min);
+            let hi = vals.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            pts.push((per_seed[0][k].0, mean));
+            band.push((lo, hi));
+        }
+        if pts.is_empty() {
+            continue;
+        }
+        let n = e.runs.len();
+        let curve = if n > 1 {
+            Curve::new(
+                format!("{} (mean of {n} seeds, band: their range)", e.label),
+                pts,
+                Style::Line,
+                e.color,
+            )
+            .with_band(band)
+        } else {
+            Curve::new(e.label, pts, Style::Line, e.color)
+        };
+        plot = plot.curve(curve);
+    }
+    if let Some(zc) = z_c {
+        plot = plot.hline(zc, format!("Z_c = {zc:.2}"));
+    }
+    if let Some(s) = steady_from.filter(|s| *s > 0.0) {
+        plot = plot.vline(s, "steady from here");
+    }
+    plot
+}
+
 /// Scaled standard deviation sigma/|mean| of `q` over strain windows of `window`, log y axis
 /// (the paper's Figs. 5 and 9).
 pub fn rel_sigma_figure(title: &str, traces: &[Trace], q: Quantity, window: f64) -> XyPlot {

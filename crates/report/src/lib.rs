@@ -20,7 +20,7 @@ pub mod junit;
 pub mod page;
 pub mod plot;
 
-pub use figures::{CriticalMark, PhasePanel, PhasePoint, SteadyPoint, Trace, WorkPoint};
+pub use figures::{CriticalMark, Ensemble, PhasePanel, PhasePoint, SteadyPoint, Trace, WorkPoint};
 pub use page::{
     write_report, Figure, ProvenanceRow, Report, Section, Status, Table, Tally, VerdictRow,
 };

@@ -36,6 +36,9 @@ pub struct Curve {
     pub color: usize,
     /// Optional vertical error bars (y_lo, y_hi), one per point.
     pub y_err: Option<Vec<(f64, f64)>>,
+    /// Optional shaded band (y_lo, y_hi), one per point, drawn under the curve (e.g. the range
+    /// over seeds about their mean).
+    pub band: Option<Vec<(f64, f64)>>,
 }
 
 impl Curve {
@@ -51,10 +54,15 @@ impl Curve {
             style,
             color,
             y_err: None,
+            band: None,
         }
     }
     pub fn with_errors(mut self, y_err: Vec<(f64, f64)>) -> Curve {
         self.y_err = Some(y_err);
+        self
+    }
+    pub fn with_band(mut self, band: Vec<(f64, f64)>) -> Curve {
+        self.band = Some(band);
         self
     }
 }
@@ -191,7 +199,10 @@ impl XyPlot {
                 if let (Some(a), Some(b)) = (self.tx(x), self.ty(y)) {
                     xs.push(a);
                     ys.push(b);
-                    if let Some(e) = c.y_err.as_ref().and_then(|e| e.get(i)) {
+                    for e in [&c.y_err, &c.band]
+                        .into_iter()
+                        .filter_map(|e| e.as_ref().and_then(|e| e.get(i)))
+                    {
                         ys.extend(self.ty(e.0));
                         ys.extend(self.ty(e.1));
                     }
@@ -248,7 +259,7 @@ impl XyPlot {
         root.fill(&WHITE).map_err(|x| e(&x))?;
         let ((x0, x1), (y0, y1)) = self.ranges();
         let mut chart = ChartBuilder::on(&root)
-            .caption(&self.title, ("sans-serif", 18))
+            .caption(&self.title, ("sans-serif", 20))
             .margin(12)
             .x_label_area_size(46)
             .y_label_area_size(78)
@@ -266,8 +277,8 @@ impl XyPlot {
             .y_label_formatter(&fy)
             .x_labels(8)
             .y_labels(8)
-            .label_style(("sans-serif", 13))
-            .axis_desc_style(("sans-serif", 14))
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 16))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(|x| e(&x))?;
@@ -295,8 +306,9 @@ impl XyPlot {
             if !label.is_empty() {
                 // Label near the far end of the line, inside the plot.
                 let (lx, ly) = match r {
+                    // above the line, clear of it
                     RefLine::Horizontal { .. } => {
-                        (x0 + 0.02 * (x1 - x0), pts[0].1 + 0.01 * (y1 - y0))
+                        (x0 + 0.02 * (x1 - x0), pts[0].1 + 0.045 * (y1 - y0))
                     }
                     RefLine::Vertical { .. } => {
                         (pts[0].0 + 0.01 * (x1 - x0), y1 - 0.06 * (y1 - y0))
@@ -306,7 +318,7 @@ impl XyPlot {
                     .draw_series(std::iter::once(Text::new(
                         label.clone(),
                         (lx, ly),
-                        ("sans-serif", 12).into_font().color(&ref_color),
+                        ("sans-serif", 14).into_font().color(&ref_color),
                     )))
                     .map_err(|x| e(&x))?;
             }
@@ -319,6 +331,26 @@ impl XyPlot {
                 .iter()
                 .filter_map(|&(x, y)| Some((self.tx(x)?, self.ty(y)?)))
                 .collect();
+            if let Some(band) = &c.band {
+                let edge: Vec<(f64, f64, f64)> = c
+                    .points
+                    .iter()
+                    .zip(band)
+                    .filter_map(|(&(x, _), &(lo, hi))| {
+                        Some((self.tx(x)?, self.ty(lo)?, self.ty(hi)?))
+                    })
+                    .collect();
+                if edge.len() >= 2 {
+                    let poly: Vec<(f64, f64)> = edge
+                        .iter()
+                        .map(|&(x, _, hi)| (x, hi))
+                        .chain(edge.iter().rev().map(|&(x, lo, _)| (x, lo)))
+                        .collect();
+                    chart
+                        .draw_series(std::iter::once(Polygon::new(poly, color.mix(0.2).filled())))
+                        .map_err(|x| e(&x))?;
+                }
+            }
             if let Some(errs) = &c.y_err {
                 for (&(x, y), &(lo, hi)) in c.points.iter().zip(errs) {
                     let (Some(px), Some(_)) = (self.tx(x), self.ty(y)) else {
@@ -388,7 +420,7 @@ impl XyPlot {
                 })
                 .background_style(WHITE.mix(0.85))
                 .border_style(RGBColor(180, 180, 180))
-                .label_font(("sans-serif", 13))
+                .label_font(("sans-serif", 14))
                 .draw()
                 .map_err(|x| e(&x))?;
         }

@@ -294,3 +294,47 @@ fn report_writes_html_markdown_json_with_verdicts() {
         }
     }
 }
+
+/// The ensemble figure draws one curve per code: the mean over its seeds of each window mean,
+/// with the seeds' range as its band, and marks the start of the steady state.
+#[test]
+fn ensemble_figure_is_the_seed_mean_with_the_range_as_band() {
+    let (a, b) = (synthetic(5.0, 1), synthetic(5.4, 2));
+    let e = [Ensemble {
+        label: "granshear",
+        color: 0,
+        runs: vec![&a, &b],
+    }];
+    let f = ensemble_figure("Z", &e, Quantity::Z, 0.01, false, Some(4.6), Some(0.1));
+    assert_eq!(f.curves.len(), 1);
+    let c = &f.curves[0];
+    assert!(c.label.contains("mean of 2 seeds"), "{}", c.label);
+    let band = c.band.as_ref().unwrap();
+    let wa = granshear_series::window_stats(&a, Quantity::Z, 0.01);
+    let wb = granshear_series::window_stats(&b, Quantity::Z, 0.01);
+    assert_eq!(c.points.len(), wa.len());
+    for (k, (&(x, y), &(lo, hi))) in c.points.iter().zip(band).enumerate() {
+        assert_eq!(x, wa[k].strain);
+        assert!((y - 0.5 * (wa[k].mean + wb[k].mean)).abs() < 1e-12);
+        assert_eq!(
+            (lo, hi),
+            (wa[k].mean.min(wb[k].mean), wa[k].mean.max(wb[k].mean))
+        );
+    }
+    assert!(f
+        .ref_lines
+        .iter()
+        .any(|r| matches!(r, RefLine::Vertical { x, .. } if *x == 0.1)));
+    assert!(f.to_svg().unwrap().contains("steady from here"));
+    // one seed: its own curve, no band
+    let one = [Ensemble {
+        label: "lammps",
+        color: 1,
+        runs: vec![&a],
+    }];
+    let f = ensemble_figure("Z", &one, Quantity::Z, 0.01, false, None, None);
+    assert_eq!(
+        (f.curves[0].label.as_str(), f.curves[0].band.is_none()),
+        ("lammps", true)
+    );
+}

@@ -17,8 +17,8 @@ use granshear_compare::{
     compare_runs, critical_point, CompareOptions, Comparison, CriticalReference, SteadyStart,
 };
 use granshear_report::figures::{
-    p_vs_z_figure, phase_figure, rel_sigma_figure, strain_figure, z_vs_nu_figure, CriticalMark,
-    PhasePanel, PhasePoint, SteadyPoint, Trace,
+    ensemble_figure, p_vs_z_figure, phase_figure, rel_sigma_figure, z_vs_nu_figure, CriticalMark,
+    Ensemble, PhasePanel, PhasePoint, SteadyPoint, Trace,
 };
 use granshear_report::{Figure, ProvenanceRow, Report, Section, Status, VerdictRow, XyPlot};
 use granshear_series::{Quantity, Run, Specimen};
@@ -142,7 +142,17 @@ fn comparison_rows(
                 r.margin_rel = Some(e.margin / centre).filter(|m| m.is_finite());
                 r.value_rel = Some(s.rel_diff).filter(|m| m.is_finite());
             }
+            if let Some(m) = r.margin_rel {
+                r.expected = format!(
+                    "|a - b| < {} ({:.1}% of the mean; {level:.0}%)",
+                    granshear_report::page::num(e.margin),
+                    100.0 * m
+                );
+            }
         }
+        // agreement within tolerance although the interval excludes no difference
+        let significant =
+            s.verdict == Verdict::Agree && r.ci.is_some_and(|(lo, hi)| lo > 0.0 || hi < 0.0);
         let means = match (&s.a, &s.b) {
             (Some(a), Some(b)) => format!(
                 "{} vs {} ({:+.1}%)",
@@ -152,7 +162,15 @@ fn comparison_rows(
             ),
             _ => String::new(),
         };
-        r.detail = [means, s.verdict.name().to_string()]
+        let verdict = if significant {
+            format!(
+                "{}, but significant: the interval excludes 0 (a real difference smaller than the tolerance)",
+                s.verdict.name()
+            )
+        } else {
+            s.verdict.name().to_string()
+        };
+        r.detail = [means, verdict]
             .into_iter()
             .chain(s.notes.iter().cloned())
             .filter(|x| !x.is_empty())
@@ -308,7 +326,7 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
         sec.text.push(scene_text(ss));
         if replicas.len() > 1 {
             sec.text.push(format!(
-                "{} independent seeds per code ({}); comparisons use them as ensembles, figures show seed {}.",
+                "{} independent seeds per code ({}); comparisons use them as ensembles; the Z, p*, T* figures show the mean over the seeds with their range shaded, the sigma/mean figures seed {}.",
                 replicas.len(),
                 replicas.iter().map(|r| r.scene.seed.to_string()).collect::<Vec<_>>().join(", "),
                 ss.scene.seed
@@ -462,13 +480,36 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
                 samples: &r.samples,
             })
             .collect();
+        // every seed of each code, for the ensemble figures
+        let seeds_of: Vec<(String, usize, Vec<&[granshear_series::Sample]>)> = ss
+            .codes
+            .iter()
+            .map(|&code| {
+                let runs = replicas
+                    .iter()
+                    .filter_map(|r| run_of(results, &r.scene.name, code).ok())
+                    .map(|r| r.samples.as_slice())
+                    .collect();
+                (trace_label(code, results, name), code.color(), runs)
+            })
+            .collect();
+        let ensembles: Vec<Ensemble> = seeds_of
+            .iter()
+            .filter(|(_, _, runs)| !runs.is_empty())
+            .map(|(l, c, runs)| Ensemble {
+                label: l,
+                color: *c,
+                runs: runs.clone(),
+            })
+            .collect();
         if !traces.is_empty() {
-            let w = Some(ss.scene.shear.window);
+            let w = ss.scene.shear.window;
             let zc = Some(4.6);
+            let from = Some(ss.steady_from * ss.scene.shear.strain);
             let figs = [
-                ("Z", strain_figure(&format!("{name}: Z against strain"), &traces, Quantity::Z, w, false, zc), "Coordination number against shear strain, window means (paper Figs. 4a, 7a); dashed: Z_c = 4.6."),
-                ("p", strain_figure(&format!("{name}: p* against strain"), &traces, Quantity::P, w, true, None), "Dimensionless pressure p* = p d / k_n against strain, window means, log axis (paper Figs. 4b, 7b)."),
-                ("T", strain_figure(&format!("{name}: T* against strain"), &traces, Quantity::T, w, true, None), "Granular temperature T* = T d rho_p / k_n against strain, log axis (paper Fig. 6)."),
+                ("Z", ensemble_figure(&format!("{name}: Z against strain"), &ensembles, Quantity::Z, w, false, zc, from), "Coordination number against shear strain, window means (paper Figs. 4a, 7a); with several seeds the mean over them, their range shaded; dashed: Z_c = 4.6 and the start of the steady state the verdicts use."),
+                ("p", ensemble_figure(&format!("{name}: p* against strain"), &ensembles, Quantity::P, w, true, None, from), "Dimensionless pressure p* = p d / k_n against strain, window means over the seeds with their range shaded, log axis (paper Figs. 4b, 7b); dashed: start of the steady state."),
+                ("T", ensemble_figure(&format!("{name}: T* against strain"), &ensembles, Quantity::T, w, true, None, from), "Granular temperature T* = T d rho_p / k_n against strain, window means over the seeds with their range shaded, log axis (paper Fig. 6); dashed: start of the steady state."),
                 ("Z-sigma", rel_sigma_figure(&format!("{name}: sigma/mean of Z"), &traces, Quantity::Z, ss.scene.shear.window), "Scaled standard deviation of Z over strain windows, log axis (paper Figs. 5a, 8a)."),
                 ("p-sigma", rel_sigma_figure(&format!("{name}: sigma/mean of p*"), &traces, Quantity::P, ss.scene.shear.window), "Scaled standard deviation of p* over strain windows, log axis (paper Figs. 5b, 8b)."),
             ];
