@@ -267,8 +267,17 @@ impl XyPlot {
             .map_err(|x| e(&x))?;
         let log_x = self.log_x;
         let log_y = self.log_y;
-        let fx = move |v: &f64| tick_label(*v, log_x);
-        let fy = move |v: &f64| tick_label(*v, log_y);
+        // a tick at zero computed as a rounding residue (-1.4e-17) is labelled 0
+        let snap = |v: f64, span: f64, log: bool| {
+            if !log && v.abs() < 1e-9 * span {
+                0.0
+            } else {
+                v
+            }
+        };
+        let (xspan, yspan) = (x1 - x0, y1 - y0);
+        let fx = move |v: &f64| tick_label(snap(*v, xspan, log_x), log_x);
+        let fy = move |v: &f64| tick_label(snap(*v, yspan, log_y), log_y);
         chart
             .configure_mesh()
             .x_desc(&self.x_label)
