@@ -34,7 +34,7 @@
 //! k_n = 1); nothing here is rescaled.
 
 use crate::boundary::SimBox;
-use crate::contact::{ContactLaw, TangentialLaw};
+use crate::contact::{ContactLaw, NormalModel, TangentialLaw};
 use crate::error::EngineError;
 use crate::force::KernelSpec;
 use crate::neighbor::{Filtering, NeighborList, Pair};
@@ -76,6 +76,9 @@ pub struct LawRecord {
     pub cap_total: bool,
     pub spring_only: bool,
     pub project: bool,
+    /// The Hertzian normal force instead of the linear one (absent in older checkpoints).
+    #[serde(default)]
+    pub hertz: bool,
 }
 
 /// The outer level of a two-level neighbour list: its pairs (no history: the inner list in
@@ -207,6 +210,7 @@ impl SimSnapshot {
                 cap_total: t.cap_total,
                 spring_only: t.spring_only,
                 project: t.project,
+                hertz: sim.law.normal == NormalModel::Hertz,
             },
             dt: sim.dt,
             background: sim.background,
@@ -370,6 +374,11 @@ impl SimSnapshot {
         let law = ContactLaw {
             kn: l.kn,
             gamma_n: l.gamma_n,
+            normal: if l.hertz {
+                NormalModel::Hertz
+            } else {
+                NormalModel::Linear
+            },
             tangential: TangentialLaw {
                 kt: l.kt,
                 gamma_t: l.gamma_t,

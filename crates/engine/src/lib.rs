@@ -5,9 +5,12 @@
 //!
 //! Files follow the data flow, one job each:
 //! * [`contact`]: the pair law ([`contact::normal`], [`contact::damping`],
-//!   [`contact::tangential`]); change the physics there and nowhere else;
+//!   [`contact::tangential`]), written once, generic over the lane types of [`lanes`] (`f64`,
+//!   four and eight f64 lanes), and run by every pair loop; change the physics there and
+//!   nowhere else;
 //! * [`state`] (per-particle arrays), [`boundary`] (periodic, Lees-Edwards, closed z),
-//!   [`neighbor`] (cell + Verlet lists with history), [`force`] (the pair loop),
+//!   [`neighbor`] (cell + Verlet lists with history), [`force`] (the pair loops: gather, pack,
+//!   transpose and accumulate around the law),
 //!   [`integrate`] (velocity Verlet), [`sim`] (one step of all of them);
 //! * [`observe`] (Z, p, T, stress, energies), [`prepare`](mod@prepare) (stages (i)-(iii)), [`run`](mod@run) (shear
 //!   stage, outputs, resuming), [`checkpoint`] (the checkpoint file of a long run), [`dump`]

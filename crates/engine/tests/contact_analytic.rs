@@ -264,3 +264,77 @@ strain = 0.1
     assert!(max_err < 5e-3, "energy error {max_err}");
     assert!(drift.abs() < 5e-4, "energy drift {drift}");
 }
+
+/// The Hertzian normal force (`NormalModel::Hertz`, k_n delta^(3/2)), undamped, head on: the
+/// largest overlap is (5 m* v0^2 / (4 k_n))^(2/5) and the contact lasts
+/// 2 delta_max / v0 * int_0^1 (1 - x^(5/2))^(-1/2) dx = 2.94328 delta_max / v0 (the integral is
+/// (2/5) B(2/5, 1/2) = 1.471640); the rebound is elastic. Run twice: through the scalar loop
+/// (no dashpots) and through the frictional damped loop (SIMD where the CPU has it) with zero
+/// dashpots, which must give the same trajectory bit for bit.
+#[test]
+fn hertz_head_on_overlap_duration_and_rebound() {
+    use granshear_engine::contact::NormalModel;
+    let sc = scene("en = 1.0\nmu = 0.3");
+    let d = sc.derived();
+    let v0 = 0.1;
+    let meff = d.mass / 2.0;
+    let kn = sc.contact.kn;
+    let dmax = (5.0 * meff * v0 * v0 / (4.0 * kn)).powf(0.4);
+    let tc = 2.0 * 1.471_640 * dmax / v0;
+    let mut ends = vec![];
+    for damp in [false, true] {
+        let mut s = pair(&sc, 0.05, [v0, 0.0, 0.0], [0.0; 3]);
+        let mut law = s.law;
+        law.normal = NormalModel::Hertz;
+        let st = s.st.clone();
+        s = Sim::new(st, SimBox::cubic(20.0), law, d.dt, 0.2, 1, damp).unwrap();
+        assert_eq!((s.spec.fric, s.spec.damp), (true, damp));
+        // the largest overlap, sampled every step, and the duration
+        let mut peak = 0.0f64;
+        let dt = s.dt;
+        let (mut prev, mut t, mut t_in) = (overlap(&s), 0.0, None);
+        let tcoll = loop {
+            s.step(false);
+            t += dt;
+            let o = overlap(&s);
+            peak = peak.max(o);
+            if prev <= 0.0 && o > 0.0 && t_in.is_none() {
+                t_in = Some(t - dt * o / (o - prev));
+            }
+            if prev > 0.0 && o <= 0.0 {
+                break t - dt * o / (o - prev) - t_in.unwrap();
+            }
+            assert!(t < 100.0, "no separation");
+            prev = o;
+        };
+        let e = (s.st.vel[1][0] - s.st.vel[0][0]) / v0;
+        eprintln!(
+            "damp {damp}: delta_max {peak:.5} vs {dmax:.5}, contact {tcoll:.4} vs {tc:.4} ({} steps), e {e:.6}",
+            (tcoll / dt).round()
+        );
+        assert!(
+            (peak - dmax).abs() / dmax < 2e-3,
+            "delta_max {peak} vs {dmax}"
+        );
+        assert!((tcoll - tc).abs() / tc < 1e-3, "duration {tcoll} vs {tc}");
+        assert!((e - 1.0).abs() < 1e-3, "e = {e}");
+        // linear spring of the same k_n: a different duration (pi sqrt(m*/k_n))
+        let tc_lin = std::f64::consts::PI * (meff / kn).sqrt();
+        assert!(
+            (tcoll - tc_lin).abs() / tc_lin > 0.3,
+            "{tcoll} vs linear {tc_lin}"
+        );
+        ends.push((s.st.pos.clone(), s.st.vel.clone()));
+    }
+    let bits = |v: &Vec<[f64; 3]>| v.iter().map(|a| a.map(f64::to_bits)).collect::<Vec<_>>();
+    assert_eq!(
+        bits(&ends[0].0),
+        bits(&ends[1].0),
+        "positions, scalar vs damped loop"
+    );
+    assert_eq!(
+        bits(&ends[0].1),
+        bits(&ends[1].1),
+        "velocities, scalar vs damped loop"
+    );
+}

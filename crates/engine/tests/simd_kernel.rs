@@ -16,7 +16,7 @@
 //! nothing new for it, and says so).
 
 use granshear_engine::contact::{
-    normal_and_overlap, ContactLaw, LawLanes, PairForce, TangentialLaw,
+    normal_and_overlap, ContactLaw, LawLanes, NormalModel, PairForce, TangentialLaw,
 };
 use granshear_engine::force::{run_kernel_with, Inputs, KernelSpec, PairObs};
 use granshear_engine::lanes::Lanes;
@@ -537,7 +537,8 @@ unsafe fn law_avx512<const FRIC: bool, const DAMP: bool>(
 /// The law itself, apart from the loops' packing: on random contacts the f64, four-lane and
 /// eight-lane instances of the one generic definition give the same bits (force, torques,
 /// spring, sliding), for both Coulomb-cap conventions, both sliding rules, with and without
-/// the projection and the spring's advance, with and without friction and dashpots. Where
+/// the projection and the spring's advance, with and without friction and dashpots, with the
+/// linear and the Hertzian normal force (the latter where the projection is off). Where
 /// the CPU lacks AVX2 or AVX-512F that width is skipped (and said).
 #[test]
 fn law_lanes_match_scalar_bits_on_random_contacts() {
@@ -550,6 +551,11 @@ fn law_lanes_match_scalar_bits_on_random_contacts() {
                     let law = ContactLaw {
                         kn: 1.0,
                         gamma_n: 0.4,
+                        normal: if project {
+                            NormalModel::Linear
+                        } else {
+                            NormalModel::Hertz
+                        },
                         tangential: TangentialLaw::new(
                             2.0 / 7.0,
                             0.15,

@@ -1,4 +1,5 @@
-//! The contact law, composed from its parts: [`normal`] (linear spring), [`damping`] (absolute
+//! The contact law, composed from its parts: [`normal`] (linear spring, or Hertzian as an
+//! engine option: [`NormalModel`]), [`damping`] (absolute
 //! dashpots), [`tangential`] (spring with history, tangent-plane rotation, Coulomb cap). This is
 //! the only place the pair force is written: every pair loop in `force.rs` (scalar, AVX2,
 //! AVX-512) runs this one definition, and only supplies the inputs (separation, radii, relative
@@ -33,6 +34,7 @@ pub mod tangential;
 use crate::lanes::Lanes;
 use crate::vec3::{fcross, fdot, lscale, V3};
 use granshear_scene::{CoulombNormal, Scene, SlidingRule};
+pub use normal::NormalModel;
 pub use tangential::{TangentialLanes, TangentialLaw, TangentialTrial};
 
 /// All coefficients of the pair law, in the scene's units, validated on construction.
@@ -40,6 +42,8 @@ pub use tangential::{TangentialLanes, TangentialLaw, TangentialTrial};
 pub struct ContactLaw {
     pub kn: f64,
     pub gamma_n: f64,
+    /// The elastic normal force (linear from a scene).
+    pub normal: NormalModel,
     pub tangential: TangentialLaw,
 }
 
@@ -68,6 +72,7 @@ impl ContactLaw {
         Ok(ContactLaw {
             kn: c.kn,
             gamma_n: d.gamma_n,
+            normal: NormalModel::Linear,
             tangential,
         })
     }
@@ -84,6 +89,7 @@ impl ContactLaw {
             LawLanes {
                 kn: L::splat(self.kn),
                 gamma_n: L::splat(self.gamma_n),
+                normal: self.normal,
                 zero: L::splat(0.0),
                 one: L::splat(1.0),
                 tangential: self.tangential.lanes(dt, advance),
@@ -101,7 +107,7 @@ impl ContactLaw {
     /// Stored elastic energy of a contact (normal + tangential springs).
     #[inline(always)]
     pub fn energy(&self, overlap: f64, shear: V3) -> f64 {
-        normal::spring_energy(self.kn, overlap) + self.tangential.energy(shear)
+        self.normal.energy(self.kn, overlap) + self.tangential.energy(shear)
     }
 }
 
@@ -129,6 +135,7 @@ pub fn relative_velocity<L: Lanes>(vi: L, vj: L, wi: L, wj: L, ri: L, rj: L) -> 
 pub struct LawLanes<L> {
     pub kn: L,
     pub gamma_n: L,
+    pub normal: NormalModel,
     pub zero: L,
     pub one: L,
     pub tangential: TangentialLanes<L>,
@@ -176,7 +183,7 @@ impl<L: Lanes> LawLanes<L> {
         active: <L as Lanes>::Mask,
     ) -> Trial<L> {
         let vn = fdot(vr, n);
-        let fel = normal::spring_force(self.kn, overlap);
+        let fel = self.normal.force(self.kn, overlap);
         let fnm = if DAMP {
             damping::with_normal_dashpot(fel, self.gamma_n, vn)
         } else {

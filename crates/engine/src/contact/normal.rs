@@ -1,6 +1,10 @@
 //! Normal spring of the linear spring-dashpot law (paper, section 2, normal force
 //! f^n = k_n delta_n n - gamma_n v^n): the elastic part k_n delta_n and its stored energy.
 //! delta_n = R_i + R_j - |x_i - x_j| > 0 is the overlap.
+//!
+//! [`NormalModel::Hertz`] is the Hertzian alternative k_n delta_n^(3/2) (k_n then in
+//! force/length^(3/2), the contact's 4/3 E* sqrt(R*)), with the same constant dashpot: an engine
+//! option (`ContactLaw::normal`); the paper's scenes use the linear spring.
 
 use crate::lanes::Lanes;
 
@@ -14,4 +18,46 @@ pub fn spring_force<L: Lanes>(kn: L, overlap: L) -> L {
 #[inline(always)]
 pub fn spring_energy(kn: f64, overlap: f64) -> f64 {
     0.5 * kn * overlap * overlap
+}
+
+/// Hertzian elastic normal force magnitude k_n delta_n^(3/2), in any lanes.
+#[inline(always)]
+pub fn hertz_force<L: Lanes>(kn: L, overlap: L) -> L {
+    (kn * overlap) * overlap.sqrt()
+}
+
+/// Energy stored in the Hertzian spring, (2/5) k_n delta_n^(5/2).
+#[inline(always)]
+pub fn hertz_energy(kn: f64, overlap: f64) -> f64 {
+    0.4 * kn * overlap * overlap * overlap.sqrt()
+}
+
+/// Which elastic normal force the law uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NormalModel {
+    /// k_n delta_n (the paper's).
+    #[default]
+    Linear,
+    /// k_n delta_n^(3/2).
+    Hertz,
+}
+
+impl NormalModel {
+    /// The elastic normal force magnitude of this model.
+    #[inline(always)]
+    pub fn force<L: Lanes>(self, kn: L, overlap: L) -> L {
+        match self {
+            NormalModel::Linear => spring_force(kn, overlap),
+            NormalModel::Hertz => hertz_force(kn, overlap),
+        }
+    }
+
+    /// The energy stored by this model's spring.
+    #[inline(always)]
+    pub fn energy(self, kn: f64, overlap: f64) -> f64 {
+        match self {
+            NormalModel::Linear => spring_energy(kn, overlap),
+            NormalModel::Hertz => hertz_energy(kn, overlap),
+        }
+    }
 }
