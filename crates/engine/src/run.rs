@@ -175,7 +175,7 @@ impl CheckpointOptions {
             if !(s == 0.0 || (s.is_finite() && (MIN_CHECKPOINT_EVERY_S..=1e9).contains(&s))) {
                 return Err(EngineError::Input {
                     field: "--checkpoint-every".into(),
-                    value: s.to_string(),
+                    value: format!("{s:?}"),
                     allowed: format!(
                         "0 (no checkpoints) or {MIN_CHECKPOINT_EVERY_S} ..= 1e9 seconds"
                     ),

@@ -16,7 +16,7 @@ fn peer(code: Code) -> Option<granshear_peers::Code> {
 }
 
 /// Wall-time limit of the version probe `PROGRAM -h`.
-const PROBE_LIMIT: std::time::Duration = std::time::Duration::from_secs(30);
+const PROBE_LIMIT: std::time::Duration = std::time::Duration::from_secs(10);
 
 /// Version banner of an installed peer program (`-h` output), None when it is not installed.
 /// With `-log none`: LIGGGHTS otherwise writes `log.liggghts` into the working directory even
