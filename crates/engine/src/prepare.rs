@@ -617,6 +617,7 @@ pub fn prepare_resumable(
         let g = prep_steps_done(scene, pr.stage, pr.k);
         let stop = ck.stop_after == Some(g);
         if stop || ck.due(g, last) {
+            let w0 = Instant::now();
             let c = PrepareFileCheckpoint {
                 engine_version: env!("CARGO_PKG_VERSION").into(),
                 git_commit: crate::run::git_commit(),
@@ -636,7 +637,7 @@ pub fn prepare_resumable(
                     "checkpoint at preparation step {g} not written: {e}"
                 ));
             }
-            last = Instant::now();
+            last = crate::run::next_interval_from(w0);
         }
         if stop {
             stopped_at = Some(g);

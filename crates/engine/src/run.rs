@@ -128,9 +128,10 @@ pub struct CheckpointOptions {
 /// Default wall-clock interval of `granshear run` checkpoints, seconds.
 pub const DEFAULT_CHECKPOINT_EVERY_S: f64 = 60.0;
 
-/// Shortest wall-clock interval between checkpoints, seconds: a checkpoint of a small run
-/// (series, run.json, checkpoint file, each synced to disk) takes milliseconds, so shorter
-/// intervals would make checkpointing the run's main work.
+/// Shortest wall-clock interval between checkpoints accepted, seconds (shorter ones are
+/// refused). A checkpoint (series, run.json and checkpoint file, each synced to disk) takes tens
+/// of milliseconds, so every interval is also stretched to [`CHECKPOINT_COST_FACTOR`] times the
+/// last one's cost.
 pub const MIN_CHECKPOINT_EVERY_S: f64 = 0.01;
 
 impl CheckpointOptions {
@@ -191,6 +192,18 @@ impl CheckpointOptions {
         }
         Ok(())
     }
+}
+
+/// Wall time between checkpoints is at least this many times what the last one took to write,
+/// whatever the interval asked: checkpoints cost at most about a tenth of the run.
+pub const CHECKPOINT_COST_FACTOR: u32 = 9;
+
+/// Where the next checkpoint interval starts counting, for a checkpoint whose writing started
+/// at `started`: now plus [`CHECKPOINT_COST_FACTOR`] times its cost ([`CheckpointOptions::due`]
+/// counts from that instant).
+pub(crate) fn next_interval_from(started: Instant) -> Instant {
+    let now = Instant::now();
+    now + (now - started) * CHECKPOINT_COST_FACTOR
 }
 
 impl Default for CheckpointOptions {
@@ -687,6 +700,7 @@ pub fn run_resumable(
                         let g = prep_steps_done(scene, pr.stage, pr.k);
                         let stop = ck.stop_in_preparation == Some(g);
                         if stop || ck.due(g, last) {
+                            let w0 = Instant::now();
                             let c = RunCheckpoint {
                                 engine_version: env!("CARGO_PKG_VERSION").into(),
                                 git_commit: git_commit(),
@@ -712,7 +726,7 @@ pub fn run_resumable(
                                     "checkpoint at preparation step {g} not written: {e}"
                                 ));
                             }
-                            last = Instant::now();
+                            last = next_interval_from(w0);
                         }
                         if stop {
                             stopped_at = Some(g);
@@ -769,6 +783,7 @@ pub fn run_resumable(
         }
         let stop = ck.stop_after == Some(k);
         if stop || ck.due(k, last) {
+            let w0 = Instant::now();
             let (wall, shear_wall, cpu) = clocks(s0);
             let c = RunCheckpoint {
                 engine_version: env!("CARGO_PKG_VERSION").into(),
@@ -814,7 +829,7 @@ pub fn run_resumable(
                     return Flow::Stop;
                 }
             }
-            last = Instant::now();
+            last = next_interval_from(w0);
         }
         if stop {
             stopped = true;

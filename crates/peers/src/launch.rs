@@ -107,8 +107,9 @@ fn killpg(pgid: i32, sig: i32) {
 
 /// Forward SIGINT, SIGTERM and SIGHUP to the process groups of running programs: each gets
 /// SIGTERM (its launch then kills it and reports [`Stopped::Signal`]); once none is left, or
-/// after [`GRACE`] and a second more, the process ends as the signal's default action says. Call
-/// once, early in `main`.
+/// after [`GRACE`] and a second more, and half a second for the caller to report, the process
+/// ends as the signal's default action says (at once when no program was running). Call once,
+/// early in `main`.
 pub fn install_signal_forwarding() -> std::io::Result<()> {
     use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
     let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])?;
@@ -117,18 +118,22 @@ pub fn install_signal_forwarding() -> std::io::Result<()> {
         .spawn(move || {
             if let Some(sig) = signals.forever().next() {
                 SIGNALLED.store(sig, Ordering::SeqCst);
+                let had_programs = !running().is_empty();
                 for &g in running().iter() {
                     killpg(g, libc::SIGTERM);
                 }
-                let t0 = Instant::now();
-                // The launches kill and reap their groups; give the caller a moment to report.
-                while !running().is_empty() && t0.elapsed() < GRACE + Duration::from_secs(1) {
-                    std::thread::sleep(Duration::from_millis(20));
+                if had_programs {
+                    let t0 = Instant::now();
+                    // The launches kill and reap their groups; give the caller a moment to
+                    // report the run as stopped.
+                    while !running().is_empty() && t0.elapsed() < GRACE + Duration::from_secs(1) {
+                        std::thread::sleep(Duration::from_millis(20));
+                    }
+                    for &g in running().iter() {
+                        killpg(g, libc::SIGKILL);
+                    }
+                    std::thread::sleep(Duration::from_millis(500));
                 }
-                for &g in running().iter() {
-                    killpg(g, libc::SIGKILL);
-                }
-                std::thread::sleep(Duration::from_millis(500));
                 let _ = signal_hook::low_level::emulate_default_handler(sig);
                 std::process::exit(128 + sig);
             }
