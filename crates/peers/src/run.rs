@@ -327,11 +327,12 @@ pub fn run_deck_bounded(
     if !outcome.success() {
         // what granshear saw first, then what the log says, then the program's last words
         let mut message = match outcome.stopped {
-            Some(why) => format!(
+            Some(why @ crate::launch::Stopped::Timeout(_)) => format!(
                 "{} {why}; {}",
                 program.display(),
                 limit_origin(scene, deck.mode, timeout)
             ),
+            Some(why) => format!("{} {why}", program.display()),
             None => format!("{} exited with {}", program.display(), outcome.status),
         };
         let line = match &parsed.problem {
