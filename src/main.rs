@@ -67,6 +67,12 @@ enum Cmd {
     },
 }
 
+/// The random gas the peers' `--from gas` decks start from: the engine's, so that granshear and
+/// the peers start from the same state.
+fn engine_gas(scene: &granshear_scene::Scene) -> anyhow::Result<granshear_series::Specimen> {
+    Ok(granshear_engine::random_gas(scene)?)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     // Peer programs run in process groups of their own: Ctrl-C and SIGTERM reach them through
@@ -79,8 +85,8 @@ fn main() -> ExitCode {
         Cmd::Scene(a) => scene_cmd::main(a),
         Cmd::Run(a) => granshear_engine::cli::main(a),
         Cmd::Prepare(a) => granshear_engine::cli::prepare_main(a),
-        Cmd::Deck(a) => granshear_peers::cli::deck_main(a),
-        Cmd::External(a) => granshear_peers::cli::external_main(a),
+        Cmd::Deck(a) => granshear_peers::cli::deck_main(a, &engine_gas),
+        Cmd::External(a) => granshear_peers::cli::external_main(a, &engine_gas),
         Cmd::Compare(a) => granshear_compare::cli::compare::main(a),
         Cmd::Critical(a) => granshear_compare::cli::critical::main(a),
         Cmd::Plot(a) => granshear_report::cli::main(a),

@@ -10,9 +10,19 @@
 //! Shared helpers live in [`common`] (scene variants, the prepared-specimen cache, LAMMPS
 //! runner, table writers). All physical quantities are in the paper's dimensionless units
 //! (d = rho_p = k_n = 1); timings are wall-clock seconds on the machine the command runs on.
+//!
+//! **The API the suite uses.** A suite's `[performance]` table (`granshear_suite::performance`)
+//! puts these same measurements into its report instead of measuring differently: it calls
+//! [`throughput::measure`] with [`throughput::Settings`] and [`throughput::to_markdown`],
+//! [`precision::measure`], [`precision::Point`], [`precision::to_markdown`] and
+//! [`precision::write_plots`], and prints the host's [`load_average`] beside the timings. That is
+//! the whole surface the suite relies on; the rest ([`common`], [`cli`], [`skipping`]) is
+//! `granshear bench`'s own.
 
 pub mod cli;
 pub mod common;
 pub mod precision;
 pub mod skipping;
 pub mod throughput;
+
+pub use common::load_average;

@@ -100,7 +100,7 @@ pub fn measure(
         s.contact.mu = 0.0;
         let e = s.contact.en;
         let c0 = thread_cpu_seconds();
-        let g = granshear_peers::collision::granshear(&s)?;
+        let g = granshear_collision(&s)?;
         let tg = thread_cpu_seconds() - c0;
         push(
             &mut out,
@@ -388,4 +388,19 @@ pub fn write_all(points: &[Point], dir: &Path) -> Result<()> {
     write_text(&dir.join("work_precision.csv"), &to_csv(points))?;
     write_text(&dir.join("work_precision.md"), &to_markdown(points))?;
     write_plots(points, dir)
+}
+
+/// The two-sphere collision of `granshear_peers::collision` run in the granshear engine, measured
+/// the same way as the peers' runs of it.
+pub fn granshear_collision(scene: &Scene) -> Result<granshear_peers::collision::Collision> {
+    use granshear_peers::{collision, PeerError};
+    let sp = collision::specimen(scene);
+    let mut sim = granshear_engine::prepare::sim_from_specimen(scene, &sp, scene.contact.mu, 1)?;
+    Ok(collision::measure_in_process(scene, |k| {
+        if k > 0 {
+            sim.step(false);
+        }
+        let (p, v) = (&sim.st.pos, &sim.st.vel);
+        Ok::<_, PeerError>(([p[0][0], p[1][0]], [v[0][0], v[1][0]]))
+    })?)
 }

@@ -6,6 +6,7 @@ use crate::run::{run_external, start_state, ExternalOptions, StartFrom};
 use crate::Code;
 use anyhow::{bail, Context, Result};
 use granshear_scene::Scene;
+use granshear_series::Specimen;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -35,9 +36,34 @@ pub enum FromArg {
     Specimen,
 }
 
-fn start_from(from: FromArg, specimen: &Option<PathBuf>) -> Result<StartFrom> {
+/// Makes the random gas of stage (i) of a scene. The peers do not make it: the caller passes the
+/// engine's (`granshear_engine::random_gas`), so that a `--from gas` deck starts from the state
+/// granshear starts from.
+pub type GasMaker<'a> = &'a dyn Fn(&Scene) -> Result<Specimen>;
+
+fn check_start(from: FromArg, specimen: &Option<PathBuf>) -> Result<()> {
     match (from, specimen) {
-        (FromArg::Gas, None) => Ok(StartFrom::Gas),
+        (FromArg::Gas, None) | (FromArg::Specimen, Some(_)) => Ok(()),
+        (FromArg::Gas, Some(_)) => bail!("--specimen is only used with --from specimen"),
+        (FromArg::Specimen, None) => {
+            bail!("--from specimen needs --specimen FILE (a specimen.json from `granshear prepare` or `granshear run`)")
+        }
+    }
+}
+
+fn start_from(
+    scene: &Scene,
+    from: FromArg,
+    specimen: &Option<PathBuf>,
+    gas: GasMaker,
+) -> Result<StartFrom> {
+    check_start(from, specimen)?;
+    match (from, specimen) {
+        (FromArg::Gas, None) => {
+            Ok(StartFrom::Gas(Box::new(gas(scene).with_context(|| {
+                format!("scene `{}`: random gas", scene.name)
+            })?)))
+        }
         (FromArg::Gas, Some(_)) => bail!("--specimen is only used with --from specimen"),
         (FromArg::Specimen, Some(p)) => Ok(StartFrom::Specimen(p.clone())),
         (FromArg::Specimen, None) => {
@@ -71,16 +97,18 @@ pub struct DeckArgs {
     pub src: DeckSource,
 }
 
-pub fn deck_main(args: DeckArgs) -> Result<ExitCode> {
+/// `gas` makes the random gas of `--from gas` (see [`GasMaker`]).
+pub fn deck_main(args: DeckArgs, gas: GasMaker) -> Result<ExitCode> {
     let a = args.src;
     let scene = Scene::load(&a.scene)?;
     let code: Code = a.code.into();
-    let from = start_from(a.from, &a.specimen)?;
+    check_start(a.from, &a.specimen)?;
     // Check the conventions before any work (and before writing anything).
     crate::deck::input_script(&scene, code, crate::deck::StartMode::Gas)?;
-    let state = start_state(&scene, &from)?;
+    let from = start_from(&scene, a.from, &a.specimen, gas)?;
+    let state = start_state(&from)?;
     let start = match from {
-        StartFrom::Gas => Start::Gas(&state),
+        StartFrom::Gas(_) => Start::Gas(&state),
         StartFrom::Specimen(_) => Start::Specimen(&state),
     };
     let deck = generate(&scene, code, start)?;
@@ -129,20 +157,17 @@ pub fn peer_timeout(s: Option<f64>) -> Result<Option<std::time::Duration>> {
     }
 }
 
-pub fn external_main(args: ExternalArgs) -> Result<ExitCode> {
+/// `gas` makes the random gas of `--from gas` (see [`GasMaker`]).
+pub fn external_main(args: ExternalArgs, gas: GasMaker) -> Result<ExitCode> {
     let a = &args.src;
     let scene = Scene::load(&a.scene)?;
     let code: Code = a.code.into();
-    let opts = ExternalOptions {
-        from: start_from(a.from, &a.specimen)?,
-        progress: !args.quiet,
-        threads: args.threads,
-        timeout: peer_timeout(args.peer_timeout)?,
-    };
+    check_start(a.from, &a.specimen)?;
+    let timeout = peer_timeout(args.peer_timeout)?;
     // Everything that can be refused is refused before the program starts.
     crate::deck::input_script(&scene, code, crate::deck::StartMode::Gas)?;
     crate::run::find_program(code)?;
-    if let StartFrom::Specimen(p) = &opts.from {
+    if let Some(p) = &a.specimen {
         granshear_series::Specimen::read(p)?;
     }
     use granshear_series::outdir;
@@ -167,6 +192,12 @@ pub fn external_main(args: ExternalArgs) -> Result<ExitCode> {
             DATA_NAME,
         ],
     )?;
+    let opts = ExternalOptions {
+        from: start_from(&scene, a.from, &a.specimen, gas)?,
+        progress: !args.quiet,
+        threads: args.threads,
+        timeout,
+    };
     let meta = run_external(&scene, code, &a.out, &opts)
         .with_context(|| format!("{code} run of scene `{}`", scene.name))?;
     println!(

@@ -14,6 +14,7 @@ use crate::run::find_program;
 use crate::units::dimless;
 use crate::{Code, PeerError};
 use granshear_scene::Scene;
+use granshear_series::Specimen;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
@@ -116,12 +117,7 @@ pub fn analyse(rows: &[[f64; 6]], dt: f64, d: f64) -> Option<Collision> {
 /// Run the collision on `code` in `dir` and measure it.
 pub fn run(scene: &Scene, code: Code, dir: &Path) -> Result<Collision, PeerError> {
     let program = find_program(code)?;
-    let sp = crate::specimens::two_spheres(
-        scene,
-        BOX * scene.particles.diameter,
-        GAP * scene.particles.diameter,
-        SPEED * scene.scales().velocity,
-    );
+    let sp = specimen(scene);
     let io = |path: &Path, e: std::io::Error| PeerError::Io {
         path: path.to_path_buf(),
         message: e.to_string(),
@@ -190,44 +186,44 @@ pub fn run(scene: &Scene, code: Code, dir: &Path) -> Result<Collision, PeerError
     })
 }
 
-/// The same collision in the granshear engine (same specimen, scene, time step), measured the same
-/// way.
-pub fn granshear(scene: &Scene) -> Result<Collision, PeerError> {
-    let sc = scene.scales();
-    let sp = crate::specimens::two_spheres(
+/// The two spheres of the collision, as a specimen (what [`run`] writes to the data file).
+pub fn specimen(scene: &Scene) -> Specimen {
+    crate::specimens::two_spheres(
         scene,
         BOX * scene.particles.diameter,
         GAP * scene.particles.diameter,
-        SPEED * sc.velocity,
-    );
-    let mut sim = granshear_engine::prepare::sim_from_specimen(scene, &sp, scene.contact.mu, 1)
-        .map_err(|e| PeerError::Input(format!("granshear collision: {e}")))?;
-    let n = steps(scene);
-    let row = |sim: &granshear_engine::sim::Sim, k: u64| -> [f64; 6] {
-        let p = &sim.st.pos;
-        let v = &sim.st.vel;
-        let r = (p[1][0] - p[0][0]) / sc.length;
-        let touching = if r < scene.particles.diameter / sc.length {
-            2.0
-        } else {
-            0.0
-        };
-        [
+        SPEED * scene.scales().velocity,
+    )
+}
+
+/// The same collision run in process by a code that starts from [`specimen`] (the granshear
+/// engine, in `granshear_bench::precision` and the peers' real-run tests), measured the same way:
+/// `state(k)` advances the code to step k (k = 0: the start, then 1, 2, ... [`steps`]) and
+/// returns the x positions and x velocities of the two spheres, in scene units.
+pub fn measure_in_process(
+    scene: &Scene,
+    mut state: impl FnMut(u64) -> Result<([f64; 2], [f64; 2]), PeerError>,
+) -> Result<Collision, PeerError> {
+    let sc = scene.scales();
+    let d = scene.particles.diameter;
+    let mut rows = Vec::new();
+    for k in 0..=steps(scene) {
+        let (x, v) = state(k)?;
+        let r = (x[1] - x[0]) / sc.length;
+        let touching = if r < d / sc.length { 2.0 } else { 0.0 };
+        rows.push([
             k as f64,
-            p[0][0] / sc.length,
-            p[0][0] / sc.length + r,
-            v[0][0] / sc.velocity,
-            v[1][0] / sc.velocity,
+            x[0] / sc.length,
+            x[0] / sc.length + r,
+            v[0] / sc.velocity,
+            v[1] / sc.velocity,
             touching,
-        ]
-    };
-    let mut rows = vec![row(&sim, 0)];
-    for k in 1..=n {
-        sim.step(false);
-        rows.push(row(&sim, k));
+        ]);
     }
     let dl = dimless(scene);
     analyse(&rows, dl.dt, dl.d).ok_or_else(|| {
-        PeerError::Input("granshear collision: the spheres did not make exactly one contact".into())
+        PeerError::Input(
+            "in-process collision: the spheres did not make exactly one contact".into(),
+        )
     })
 }

@@ -13,7 +13,6 @@ pub mod cli;
 pub mod collision;
 pub mod data;
 pub mod deck;
-pub mod gas;
 pub mod golden;
 pub mod launch;
 pub mod log;

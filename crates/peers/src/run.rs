@@ -31,8 +31,10 @@ pub const STARTUP_S: f64 = 60.0;
 /// Where a peer run starts.
 #[derive(Debug, Clone, PartialEq)]
 pub enum StartFrom {
-    /// The random gas of stage (i) (`granshear_engine::random_gas`); the peer prepares it itself.
-    Gas,
+    /// The random gas of stage (i), made by the caller (the granshear binary passes
+    /// `granshear_engine::random_gas`, so that granshear and the peer start from the same state);
+    /// the peer runs the whole preparation from it.
+    Gas(Box<Specimen>),
     /// A granshear-prepared specimen file (`specimen.json`); the peer only shears.
     Specimen(PathBuf),
 }
@@ -49,17 +51,6 @@ pub struct ExternalOptions {
     pub threads: Option<usize>,
     /// Wall-time limit of the program; None: [`time_limit`] of the scene.
     pub timeout: Option<Duration>,
-}
-
-impl Default for ExternalOptions {
-    fn default() -> Self {
-        ExternalOptions {
-            from: StartFrom::Gas,
-            progress: false,
-            threads: None,
-            timeout: None,
-        }
-    }
 }
 
 /// Steps the deck of `scene` runs from `mode`: the shear, and from the gas also the stages of
@@ -164,10 +155,10 @@ fn git_commit() -> String {
 }
 
 /// The starting state for `from`.
-pub fn start_state(scene: &Scene, from: &StartFrom) -> Result<Specimen, PeerError> {
+pub fn start_state(from: &StartFrom) -> Result<Specimen, PeerError> {
     match from {
         StartFrom::Specimen(p) => Ok(Specimen::read(p)?),
-        StartFrom::Gas => crate::gas::random_gas(scene),
+        StartFrom::Gas(gas) => Ok((**gas).clone()),
     }
 }
 
@@ -179,14 +170,14 @@ pub fn run_external(
     opts: &ExternalOptions,
 ) -> Result<RunMeta, PeerError> {
     find_program(code)?;
-    let state = start_state(scene, &opts.from)?;
+    let state = start_state(&opts.from)?;
     let start = match opts.from {
-        StartFrom::Gas => Start::Gas(&state),
+        StartFrom::Gas(_) => Start::Gas(&state),
         StartFrom::Specimen(_) => Start::Specimen(&state),
     };
     let deck = generate(scene, code, start)?;
     let note = match &opts.from {
-        StartFrom::Gas => "start: random gas; the program ran the whole preparation".to_string(),
+        StartFrom::Gas(_) => "start: random gas; the program ran the whole preparation".to_string(),
         StartFrom::Specimen(f) => format!(
             "start: prepared specimen {} (tangential springs not transferable, started at zero)",
             f.display()

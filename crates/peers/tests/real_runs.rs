@@ -28,6 +28,20 @@ wall_exclusion = 0.5
     Scene::from_toml_str(&text, "two-spheres.toml").unwrap()
 }
 
+/// The collision in the granshear engine, measured as the peers' runs are.
+fn granshear_collision(s: &Scene) -> collision::Collision {
+    let sp = collision::specimen(s);
+    let mut sim = granshear_engine::prepare::sim_from_specimen(s, &sp, s.contact.mu, 1).unwrap();
+    collision::measure_in_process(s, |k| {
+        if k > 0 {
+            sim.step(false);
+        }
+        let (p, v) = (&sim.st.pos, &sim.st.vel);
+        Ok(([p[0][0], p[1][0]], [v[0][0], v[1][0]]))
+    })
+    .unwrap()
+}
+
 fn check_collision(code: Code, sliding: &str) {
     if !have(code) {
         return;
@@ -36,7 +50,7 @@ fn check_collision(code: Code, sliding: &str) {
     let dir = tempfile::tempdir().unwrap();
     let c = collision::run(&s, code, dir.path()).unwrap();
     let tc = s.derived().tc;
-    let g = collision::granshear(&s).unwrap();
+    let g = granshear_collision(&s);
     eprintln!(
         "granshear: e = {:.6} (rel err {:+.3} %), tc = {:.6} (rel err {:+.3} %)",
         g.e,

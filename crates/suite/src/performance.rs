@@ -79,7 +79,7 @@ pub fn section(spec: &PerformanceSpec, at: &Where) -> Section {
     };
     let cache = at.cache.join("bench-specimens");
     let work = at.cache.join("bench-work");
-    let load0 = granshear_bench::common::load_average();
+    let load0 = granshear_bench::load_average();
     sec.text.push(format!(
         "Scene {} (N scaled, nu = {}, mu = {}, Lees-Edwards shear at gamma_dot* = {}), shortened preparation, {} shear steps per measurement, best of {}; LAMMPS {}. Load average {load0:.2} at the start. Timings are wall-clock on this machine and are not verdicts.",
         base.name,
