@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Write the shipped scene files decks/paper/*.toml and decks/small/*.toml (run from the repo root).
+"""Write the shipped scene files decks/paper/*.toml and decks/small/*.toml (run from the repo root;
+the test crates/engine/tests/shipped_decks.rs checks that the shipped files are its output).
 
 Paper tier (Vescovi, Berzi & di Prisco, Table 1): N = 2000, e_n = e_t = 0.7, k_t = 2/7 k_n,
 mu = 0.3 during shear, dt = t_c/50. Preparation: stage (i) growth to nu0 + 200 t* of free
