@@ -26,10 +26,10 @@ pub fn default_cache() -> PathBuf {
 }
 
 /// Friction during the quick preparation's compression. 0.5 jams the nu = 0.60 packing within
-/// the shortened stages (Z0 = 3.6-4.0, p0* ~ 3e-4..7e-4 for N = 500..32000), as in every
-/// throughput table of reference/perf before 2026-12-13 21:23; the deck's mu0 = 0.25 (chosen
-/// since then for the paper's p0* with the full protocol) leaves it unjammed with the short one
-/// (Z0 = 0.10-0.17, p0* ~ 3e-7), a different benchmark.
+/// the shortened stages (Z0 = 3.6-4.0, p0* ~ 3e-4..7e-4 for N = 500..32000); the deck's
+/// mu0 = 0.25 (chosen for the paper's p0* with the full protocol) leaves it unjammed with the
+/// short one (Z0 = 0.10-0.17, p0* ~ 3e-7), a different benchmark
+/// (`reference/perf/THROUGHPUT.md`, "The bench's specimen").
 pub const QUICK_MU0: f64 = 0.5;
 
 /// Shorten the preparation so that N = 32000 prepares in about a minute: the benchmark needs a

@@ -80,7 +80,7 @@ impl Observer {
     /// fused multiply-add, no reassociation), so the same bits, but with 32 vector registers
     /// the running sums stay in registers; the baseline target's 16 spilled them to the
     /// stack, a store and reload in every contact's chain (the observation 0.84-0.86 times
-    /// its time, `reference/perf/PROFILE.md`, session 11).
+    /// its time, `reference/perf/PROFILE.md`).
     pub fn measure(&mut self, sim: &Sim, rate: f64, region: Region, sc: &Scales) -> Sample {
         #[cfg(target_arch = "x86_64")]
         if crate::force::simd_level() >= 2 {

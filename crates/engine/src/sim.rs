@@ -152,7 +152,8 @@ impl TeamPlan {
 /// a scattered order; `write`: for writing (the line is taken exclusive). The team's ghost
 /// entries are lines another core wrote or read last, 200-600 ns away on this VM: asked for
 /// together their transfers overlap, where the kernel's own prefetch (a few pairs ahead) waits
-/// for them nearly one by one. Two threads, N = 2000: 4693 -> 6472 steps/s (medians of 5).
+/// for them nearly one by one (the measurement: `reference/perf/PROFILE.md`, "the team's split,
+/// ghost prefetch").
 #[inline]
 fn prefetch_at<T>(arrays: &[*const T], at: &[u32], write: bool) {
     #[cfg(target_arch = "x86_64")]
@@ -187,9 +188,9 @@ pub const SORT_EVERY: u64 = 4;
 pub const SORT_MIN_N: usize = 1024;
 /// The inner skin of the two-level neighbour list as a fraction of the scene's skin (the
 /// environment variable `GRANSHEAR_INNER_SKIN` overrides it, for measurements; 0 or >= 1 gives
-/// a one-level list). Chosen from `reference/perf/INNER_SKIN.md`: at skin 0.2 d, 0.02 d (0.05 d
-/// before the displacement criteria subtracted the shear flow, which lets an inner list last
-/// about twice as long).
+/// a one-level list). Chosen from `reference/perf/INNER_SKIN.md` (and its history there): at
+/// skin 0.2 d an inner skin of 0.02 d; the displacement criteria subtract the shear flow, so an
+/// inner list that thin still lasts.
 pub const INNER_SKIN_FRACTION: f64 = 0.1;
 
 /// The inner skin fraction in force: [`INNER_SKIN_FRACTION`] unless the environment says

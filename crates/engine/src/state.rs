@@ -22,7 +22,7 @@ pub enum Role {
 /// The force and the torque on one particle, each padded ([`V4`], fourth lane 0), side by
 /// side in one 64-byte cache line (aligned): a contact's update of a particle touches one line
 /// instead of two, and the AVX-512 loop adds both rows in one 512-bit operation
-/// (`reference/perf/PROFILE.md`, session 11).
+/// (`reference/perf/PROFILE.md`).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 #[repr(C, align(64))]
 pub struct Wrench {

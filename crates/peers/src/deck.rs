@@ -321,8 +321,7 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
     }
     // LAMMPS: its default, Newton's third law across ghost pairs too (each pair once, forces
     // sent back): in serial 11 % fewer pairs and 1.08 times the steps/s of `newton off` on the
-    // N = 2000 throughput deck, the same thermo to round-off (reference/perf/PROFILE.md,
-    // session 12). The throughput bench compares against LAMMPS as a user would run it.
+    // N = 2000 throughput deck, the same thermo to round-off (reference/perf/PROFILE.md). The throughput bench compares against LAMMPS as a user would run it.
     // LIGGGHTS: `newton off`, as its granular examples; it is not in the throughput bench.
     // Ghost velocities are communicated in both (the dashpots need them).
     match code {
