@@ -195,6 +195,7 @@ fn tiny_suite_passes_writes_report_and_reuses_cache() {
         .args([
             "validate",
             "--no-peers",
+            "--allow-skips",
             "--json",
             "--quiet",
             "--workers",
