@@ -55,6 +55,8 @@ enum Cmd {
     Critical(granshear_compare::cli::critical::CriticalArgs),
     /// Plot runs without a suite: Z, p*, T* and sigma/mean against strain, runs overlaid, in DIR/index.html.
     Plot(granshear_report::cli::PlotArgs),
+    /// The suite's report page (index.html, report.json, junit.xml, figures) from existing run directories; runs of two codes on one scene hash are compared (exit 0 pass or nothing compared, 1 physics off, 2 bad input).
+    Report(granshear_suite::runs_report::ReportArgs),
     /// Physics gate: run the gate scenes with the current engine against the stored baselines (exit 0 pass, 1 fail, 2 error); `gate accept --why` stores new baselines.
     Gate(granshear_suite::gate::cli::GateArgs),
     /// Throughput against LAMMPS (steps/s, ratio), work-precision and skipping studies.
@@ -95,6 +97,7 @@ fn main() -> ExitCode {
         Cmd::Compare(a) => granshear_compare::cli::compare::main(a),
         Cmd::Critical(a) => granshear_compare::cli::critical::main(a),
         Cmd::Plot(a) => granshear_report::cli::main(a),
+        Cmd::Report(a) => granshear_suite::runs_report::main(a),
         Cmd::Gate(a) => granshear_suite::gate::cli::main(a),
         Cmd::Bench(a) => granshear_bench::cli::main(a),
         Cmd::SuiteWork { file } => granshear_suite::work::worker_main(&file),

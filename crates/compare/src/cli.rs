@@ -48,7 +48,7 @@ pub mod compare {
         pub steady_start: crate::SteadyStart,
     }
 
-    fn parse_steady_start(s: &str) -> Result<crate::SteadyStart, String> {
+    pub fn parse_steady_start(s: &str) -> Result<crate::SteadyStart, String> {
         match s {
             "per-run" => Ok(crate::SteadyStart::PerRun),
             "common" => Ok(crate::SteadyStart::Common),

@@ -215,8 +215,8 @@ impl Report {
                 .filter(|p| p.source == source)
                 .count()
         };
-        let (live, cached) = (count("live"), count("cache"));
-        let stored = self.provenance.len() - live - cached;
+        let (live, cached, stored) = (count("live"), count("cache"), count("stored reference"));
+        let existing = self.provenance.len() - live - cached - stored;
         if live == self.provenance.len() {
             return String::new();
         }
@@ -226,6 +226,9 @@ impl Report {
         }
         if stored > 0 {
             parts.push(format!("{stored} from stored references"));
+        }
+        if existing > 0 {
+            parts.push(format!("{existing} existing run directories"));
         }
         format!(" (this invocation: {})", parts.join(", "))
     }
@@ -321,6 +324,7 @@ h1{margin:.2em 0} h2{margin-top:1.6em;border-bottom:1px solid #ddd;padding-botto
 .banner.fail{background:#fde7e7;border:2px solid #c5221f;color:#7a1210}
 .banner.inconclusive{background:#fff8d6;border:2px solid #c9a400;color:#5c4a00}
 .banner.error{background:#fff1db;border:2px solid #e37400;color:#6b3600}
+.banner.skip{background:#f0f0f0;border:2px solid #888;color:#333}
 table{border-collapse:collapse;margin:8px 0 16px;font-size:.92em;width:100%}
 th,td{border:1px solid #d6d6d6;padding:4px 8px;text-align:left;vertical-align:top}
 th{background:#f3f3f3} td.n{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
@@ -398,6 +402,9 @@ pub fn render_html(r: &Report) -> String {
         esc(&r.wall_time_scope())
     );
     let headline = match overall {
+        _ if t.pass + t.fail + t.inconclusive + t.error + t.skipped == 0 => {
+            "NO CHECKS: nothing was compared; figures and provenance only".to_string()
+        }
         Status::Pass => "PASS: every check agrees within tolerance".to_string(),
         Status::Fail => format!(
             "FAIL: {} check(s) outside tolerance, the physics is off{}",
@@ -429,7 +436,11 @@ pub fn render_html(r: &Report) -> String {
     let _ = writeln!(
         o,
         "<div class=\"banner {}\">{}<br><span style=\"font-size:.7em;font-weight:400\">{} passed, {} failed, {} inconclusive, {} errors, {} skipped</span></div>",
-        overall.class(),
+        if t == Tally::default() {
+            Status::Skipped.class()
+        } else {
+            overall.class()
+        },
         esc(&headline),
         t.pass,
         t.fail,

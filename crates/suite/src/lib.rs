@@ -19,6 +19,8 @@
 //! * [`history`]: report directories that are never overwritten, the `latest` pointer, the
 //!   index of all reports with trend figures, and what changed since the last run;
 //! * [`cli`]: the command line;
+//! * [`runs_report`]: `granshear report RUN...`, the report page from existing run directories
+//!   (comparisons of the codes found on one scene hash), without a suite;
 //! * [`gate`]: the physics gate (`granshear gate`, `granshear gate accept`), owned by the gate
 //!   engineer.
 //!
@@ -33,6 +35,7 @@ pub mod history;
 pub mod performance;
 pub mod plan;
 pub mod references;
+pub mod runs_report;
 pub mod slurm;
 pub mod spec;
 pub mod steady;

@@ -102,7 +102,7 @@ fn write_fig(
 }
 
 /// Rows of one comparison, restricted to the suite's quantities (plus the onset when required).
-fn comparison_rows(
+pub(crate) fn comparison_rows(
     c: &Comparison,
     check: &str,
     scene: &str,
@@ -296,6 +296,62 @@ fn run_of<'a>(results: &'a Results, scene: &str, code: Code) -> Result<&'a Run, 
             Status::Error,
             format!("{} was not planned for {scene}", code.name()),
         )),
+    }
+}
+
+/// The series figures of one scene, written into `dir` as `{name}-{Z,p,T,Z-sigma,p-sigma}.svg`:
+/// Z, p*, T* of each code's ensemble (mean over its seeds, their range shaded) against strain,
+/// the steady-state start `from` marked, and sigma/mean of Z and p* of one run per code.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn series_figures(
+    dir: &Path,
+    name: &str,
+    ensembles: &[Ensemble],
+    traces: &[Trace],
+    w: f64,
+    from: Option<f64>,
+    figures: &mut Vec<Figure>,
+    notes: &mut Vec<String>,
+) {
+    let zc = Some(4.6);
+    let figs = [
+            ("Z", ensemble_figure(&format!("{name}: Z against strain"), ensembles, Quantity::Z, w, false, zc, from), "Coordination number against shear strain, window means (paper Figs. 4a, 7a); with several seeds the mean over them, their range shaded; dashed: Z_c = 4.6 and the start of the steady state the verdicts use."),
+            ("p", ensemble_figure(&format!("{name}: p* against strain"), ensembles, Quantity::P, w, true, None, from), "Dimensionless pressure p* = p d / k_n against strain, window means over the seeds with their range shaded, log axis (paper Figs. 4b, 7b); dashed: start of the steady state."),
+            ("T", ensemble_figure(&format!("{name}: T* against strain"), ensembles, Quantity::T, w, true, None, from), "Granular temperature T* = T d rho_p / k_n against strain, window means over the seeds with their range shaded, log axis (paper Fig. 6); dashed: start of the steady state."),
+            ("Z-sigma", rel_sigma_figure(&format!("{name}: sigma/mean of Z"), traces, Quantity::Z, w), "Scaled standard deviation of Z over strain windows, log axis (paper Figs. 5a, 8a)."),
+            ("p-sigma", rel_sigma_figure(&format!("{name}: sigma/mean of p*"), traces, Quantity::P, w), "Scaled standard deviation of p* over strain windows, log axis (paper Figs. 5b, 8b)."),
+    ];
+    for (tag, plot, cap) in figs {
+        write_fig(
+            dir,
+            &format!("{name}-{tag}.svg"),
+            &plot,
+            cap.into(),
+            figures,
+            notes,
+        );
+    }
+}
+
+/// The provenance row of one run from its run.json.
+pub(crate) fn provenance_row(
+    scene: &str,
+    code: &str,
+    m: &granshear_series::RunMeta,
+    source: &str,
+) -> ProvenanceRow {
+    ProvenanceRow {
+        scene: scene.into(),
+        code: code.into(),
+        code_version: m.code_version.clone(),
+        git_commit: m.git_commit.clone(),
+        scene_hash: m.scene_hash.clone(),
+        particles: m.particles,
+        steps: m.steps,
+        wall_time_s: m.wall_time_s,
+        steps_per_s: m.steps_per_s,
+        complete: m.complete,
+        source: source.into(),
     }
 }
 
@@ -503,26 +559,17 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
             })
             .collect();
         if !traces.is_empty() {
-            let w = ss.scene.shear.window;
-            let zc = Some(4.6);
             let from = Some(ss.steady_from * ss.scene.shear.strain);
-            let figs = [
-                ("Z", ensemble_figure(&format!("{name}: Z against strain"), &ensembles, Quantity::Z, w, false, zc, from), "Coordination number against shear strain, window means (paper Figs. 4a, 7a); with several seeds the mean over them, their range shaded; dashed: Z_c = 4.6 and the start of the steady state the verdicts use."),
-                ("p", ensemble_figure(&format!("{name}: p* against strain"), &ensembles, Quantity::P, w, true, None, from), "Dimensionless pressure p* = p d / k_n against strain, window means over the seeds with their range shaded, log axis (paper Figs. 4b, 7b); dashed: start of the steady state."),
-                ("T", ensemble_figure(&format!("{name}: T* against strain"), &ensembles, Quantity::T, w, true, None, from), "Granular temperature T* = T d rho_p / k_n against strain, window means over the seeds with their range shaded, log axis (paper Fig. 6); dashed: start of the steady state."),
-                ("Z-sigma", rel_sigma_figure(&format!("{name}: sigma/mean of Z"), &traces, Quantity::Z, ss.scene.shear.window), "Scaled standard deviation of Z over strain windows, log axis (paper Figs. 5a, 8a)."),
-                ("p-sigma", rel_sigma_figure(&format!("{name}: sigma/mean of p*"), &traces, Quantity::P, ss.scene.shear.window), "Scaled standard deviation of p* over strain windows, log axis (paper Figs. 5b, 8b)."),
-            ];
-            for (tag, plot, cap) in figs {
-                write_fig(
-                    dir,
-                    &format!("{name}-{tag}.svg"),
-                    &plot,
-                    cap.into(),
-                    &mut sec.figures,
-                    &mut notes,
-                );
-            }
+            series_figures(
+                dir,
+                name,
+                &ensembles,
+                &traces,
+                ss.scene.shear.window,
+                from,
+                &mut sec.figures,
+                &mut notes,
+            );
         }
         sections.push(sec);
     }
@@ -533,19 +580,7 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
     for (scene, code, o) in &results.runs {
         if let Outcome::Done(d) = o {
             if let Some(m) = &d.run.meta {
-                provenance.push(ProvenanceRow {
-                    scene: scene.clone(),
-                    code: code.name().into(),
-                    code_version: m.code_version.clone(),
-                    git_commit: m.git_commit.clone(),
-                    scene_hash: m.scene_hash.clone(),
-                    particles: m.particles,
-                    steps: m.steps,
-                    wall_time_s: m.wall_time_s,
-                    steps_per_s: m.steps_per_s,
-                    complete: m.complete,
-                    source: d.source.word().into(),
-                });
+                provenance.push(provenance_row(scene, code.name(), m, d.source.word()));
             }
         }
     }

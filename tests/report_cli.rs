@@ -1,0 +1,166 @@
+//! `granshear report RUN... --out DIR`: the suite's report page from existing run directories.
+//! Runs of two codes on one scene hash are compared (their steady means, by the comparator of
+//! `granshear compare`) and the page says what was compared; runs of one code are only plotted;
+//! bad input exits 2 and writes nothing. Synthetic series are written with the series crate.
+
+use assert_cmd::Command;
+use granshear_compare::stats::synth::ar1;
+use granshear_series::{write_meta, write_series, RunMeta, Sample, FORMAT_VERSION};
+use std::path::{Path, PathBuf};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_granshear"))
+}
+
+fn meta(code: &str, seed: u64) -> RunMeta {
+    RunMeta {
+        format_version: FORMAT_VERSION,
+        code: code.into(),
+        code_version: "test".into(),
+        git_commit: "unknown".into(),
+        scene_name: "synth".into(),
+        scene_hash: "h1".into(),
+        scene: serde_json::json!({
+            "preparation": {"nu": 0.6},
+            "shear": {"rate": 1e-4, "window": 0.01},
+            "contact": {"mu": 0.3},
+        }),
+        driver: "lees-edwards".into(),
+        seed,
+        dt: 0.02,
+        threads: 1,
+        particles: 1000,
+        steps: 20000,
+        wall_time_s: 1.0,
+        shear_wall_time_s: 1.0,
+        steps_per_s: 2e4,
+        particle_steps_per_s: 2e7,
+        complete: true,
+        notes: vec![],
+        build: None,
+    }
+}
+
+/// Z relaxing from 3 to `z_ss`, p* = 1e-2 (Z - 4)^2, T*, sxz = 0.3 p; strain steps of 1e-3.
+fn samples(seed: u64, z_ss: f64, n: usize) -> Vec<Sample> {
+    let nz = ar1(n, 0.8, 0.0, 0.03, seed * 3);
+    let np = ar1(n, 0.8, 0.0, 0.02, seed * 3 + 1);
+    let nt = ar1(n, 0.5, 0.0, 0.1, seed * 3 + 2);
+    (0..n)
+        .map(|i| {
+            let g = i as f64 * 1e-3;
+            let z = z_ss + (3.0 - z_ss) * (-g / 0.1).exp() + nz[i];
+            let p = 1e-2 * (z - 4.0).max(0.05).powi(2) * (1.0 + np[i]);
+            Sample {
+                step: i as u64 * 10,
+                t: g * 1e4,
+                strain: g,
+                z,
+                p,
+                temp: 1e-6 * (1.0 + nt[i]),
+                sxz: 0.3 * p,
+                ..Sample::default()
+            }
+        })
+        .collect()
+}
+
+fn write_run(dir: &Path, name: &str, code: &str, seed: u64) -> PathBuf {
+    let d = dir.join(name);
+    write_series(&d.join("series.csv"), &samples(seed, 5.0, 2000)).unwrap();
+    write_meta(&d.join("run.json"), &meta(code, seed)).unwrap();
+    d
+}
+
+#[test]
+fn report_of_runs_compares_two_codes_and_rejects_bad_input() {
+    let t = tempfile::tempdir().unwrap();
+    let a1 = write_run(t.path(), "a1", "code-a", 1);
+    let a2 = write_run(t.path(), "a2", "code-a", 3);
+    let b1 = write_run(t.path(), "b1", "code-b", 2);
+    let b2 = write_run(t.path(), "b2", "code-b", 4);
+    let out = t.path().join("rep");
+    let o = bin()
+        .arg("report")
+        .args([&a1, &a2, &b1, &b2])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(
+        html.contains("Compared code-a against code-b")
+            && html.contains("steady means of Z, p*, T* and the onset strain")
+            && html.contains("banner pass"),
+        "{html}"
+    );
+    for f in [
+        "synth-Z.svg",
+        "synth-p.svg",
+        "synth-T.svg",
+        "synth-code-a-code-b-compare.txt",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(j["status"], "pass", "{j}");
+    // Z, p, T and the onset strain
+    assert_eq!(j["counts"]["pass"], 4, "{j}");
+    assert_eq!(j["provenance"].as_array().unwrap().len(), 4);
+    assert!(out.join("junit.xml").exists());
+
+    // one code only: figures and provenance, no verdict, exit 0
+    let solo = t.path().join("solo");
+    bin()
+        .arg("report")
+        .args([&a1, &a2])
+        .arg("--out")
+        .arg(&solo)
+        .assert()
+        .success();
+    let html = std::fs::read_to_string(solo.join("index.html")).unwrap();
+    assert!(
+        html.contains("NO CHECKS")
+            && html.contains("Not compared")
+            && solo.join("synth-Z.svg").exists(),
+        "{html}"
+    );
+
+    // bad input: exit 2 naming it, nothing written
+    let bare = t.path().join("bare");
+    write_series(&bare.join("series.csv"), &samples(5, 5.0, 2000)).unwrap();
+    let cases: [(&str, Vec<PathBuf>, &str); 3] = [
+        (
+            "missing run",
+            vec![a1.clone(), t.path().join("nope")],
+            "nope",
+        ),
+        ("no run.json", vec![a1.clone(), bare.clone()], "run.json"),
+        (
+            "the same run twice",
+            vec![a1.clone(), a1.clone(), b1.clone()],
+            "a1",
+        ),
+    ];
+    for (what, runs, needle) in cases {
+        let bad = t.path().join("bad");
+        let o = bin()
+            .arg("report")
+            .args(&runs)
+            .arg("--out")
+            .arg(&bad)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{what}: {err}");
+        assert!(err.contains(needle), "{what}: stderr lacks {needle}: {err}");
+        assert!(!bad.exists(), "{what}: {} was written", bad.display());
+    }
+}
