@@ -189,9 +189,19 @@ fn stored_reference(repo: &Path, scene: &Scene, code: Code) -> Result<Run, Strin
 /// No progress lines on stderr (`validate --quiet`).
 pub static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
+/// The overall progress line while the local executor runs (log lines go above it).
+static PROGRESS: Mutex<Option<std::sync::Arc<crate::progress::SuiteProgress>>> = Mutex::new(None);
+
+fn progress() -> Option<std::sync::Arc<crate::progress::SuiteProgress>> {
+    PROGRESS.lock().unwrap_or_else(|e| e.into_inner()).clone()
+}
+
 fn log(start: Instant, msg: &str) {
     if !QUIET.load(Ordering::Relaxed) {
-        eprintln!("[{:>7.1} s] {msg}", start.elapsed().as_secs_f64());
+        let line = format!("[{:>7.1} s] {msg}", start.elapsed().as_secs_f64());
+        if !progress().is_some_and(|p| p.println(&line)) {
+            eprintln!("{line}");
+        }
     }
 }
 
@@ -444,6 +454,29 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
             threads: prep_threads,
         })
         .collect();
+    let run_threads = suite.threads;
+    // the run's work item without its paths, for its planned cost
+    let costed = |j: &Job| {
+        run_work(
+            j,
+            PathBuf::new(),
+            PathBuf::new(),
+            run_threads,
+            opts,
+            suite.peer_timeout_s,
+        )
+    };
+    if matches!(opts.executor, Executor::Local) {
+        let runs: Vec<Work> = todo.iter().map(costed).collect();
+        let p = crate::progress::SuiteProgress::new(
+            !QUIET.load(Ordering::Relaxed),
+            &prep_works,
+            &runs,
+            crate::work::Throughputs::embedded().with_measured(&opts.cache),
+            opts.jobs,
+        );
+        *PROGRESS.lock().unwrap_or_else(|e| e.into_inner()) = Some(std::sync::Arc::new(p));
+    }
     let prep_outcomes: Vec<Result<(), String>> = match &opts.executor {
         Executor::Local => parallel(&prep_works, opts.jobs, |w| {
             let t = Instant::now();
@@ -456,6 +489,9 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
                 ),
             );
             let r = w.execute().map(|_| ());
+            if let Some(p) = progress() {
+                p.done(w);
+            }
             let n = done_prep.fetch_add(1, Ordering::SeqCst) + 1;
             match &r {
                 Ok(()) => log(
@@ -501,13 +537,15 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
     }
 
     // Runs.
-    let run_threads = suite.threads;
     let total = todo.len();
     let finished = AtomicUsize::new(0);
     let outcomes: Vec<Outcome> = match &opts.executor {
         Executor::Local => parallel(&todo, opts.jobs, |j| {
             let t = Instant::now();
             let Some(spec) = results.specimen(&j.scene.name).map(Path::to_path_buf) else {
+                if let Some(p) = progress() {
+                    p.done(&costed(j));
+                }
                 return no_specimen(j);
             };
             log(
@@ -528,6 +566,9 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
                 cache.commit_run(&part, &j.dir)?;
                 Ok((read_run(&j.dir).map_err(|e| e.to_string())?, resumed))
             })();
+            if let Some(p) = progress() {
+                p.done(&costed(j));
+            }
             let n = finished.fetch_add(1, Ordering::SeqCst) + 1;
             finish(start, j, r, &format!("[{n}/{total}]"), t)
         }),
@@ -574,6 +615,9 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
                 .collect()
         }
     };
+    if let Some(p) = PROGRESS.lock().unwrap_or_else(|e| e.into_inner()).take() {
+        p.finish();
+    }
     for (j, o) in todo.into_iter().zip(outcomes) {
         results.runs.push((j.scene.name, j.code, o));
     }

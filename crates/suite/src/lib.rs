@@ -7,6 +7,7 @@
 //!   redone and an interrupted suite resumes where it stopped;
 //! * [`exec`]: planning and running the runs in parallel (granshear, LAMMPS, LIGGGHTS or their
 //!   stored references), with progress on stderr;
+//! * [`progress`]: the overall progress line of `validate` with its ETA;
 //! * [`work`]: a preparation or a run as data, executed the same way by every executor, and its
 //!   expected cost (`validate --plan`);
 //! * [`slurm`]: the Slurm executor (`validate --executor slurm`): job arrays, attach, resubmission;
@@ -34,6 +35,7 @@ pub mod gate;
 pub mod history;
 pub mod performance;
 pub mod plan;
+pub mod progress;
 pub mod references;
 pub mod runs_report;
 pub mod slurm;
