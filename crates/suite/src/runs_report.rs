@@ -6,7 +6,10 @@
 //! sigma/mean of Z and p*). When a scene has runs of two or more codes, every pair of codes is
 //! compared as `granshear compare --a ... --b ...` does (the seeds of a code are its ensemble;
 //! TOST equivalence of the steady means of Z, p*, T* against the tolerances file) and the
-//! verdicts appear in the page, with a line saying which runs were compared and how. Every run
+//! verdicts appear in the page, with a line saying which runs were compared and how. The scene
+//! hash covers the seed, so runs of different seeds land in different sections and each seed's
+//! pair is compared on its own; an ensemble over seeds is `granshear compare --a ... --b ...`
+//! (or a suite). Every run
 //! is read and every comparison made before anything is written: bad input (an unreadable run,
 //! a run without run.json, an incomplete run, the same run given twice, runs the comparator
 //! cannot use) is an error naming it, exit 2, and nothing is written.
