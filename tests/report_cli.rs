@@ -132,6 +132,13 @@ fn report_of_runs_compares_two_codes_and_rejects_bad_input() {
             && solo.join("synth-Z.svg").exists(),
         "{html}"
     );
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(solo.join("report.json")).unwrap()).unwrap();
+    assert_eq!(
+        (j["status"].as_str(), j["exit_code"].as_u64()),
+        (Some("pass"), Some(0)),
+        "{j}"
+    );
 
     // bad input: exit 2 naming it, nothing written
     let bare = t.path().join("bare");

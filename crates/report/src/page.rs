@@ -190,6 +190,10 @@ pub struct Report {
     /// pass, unless the user accepted the skips (`validate --allow-skips`).
     #[serde(default)]
     pub skips_fail: bool,
+    /// A report with no check at all passes instead of being an ERROR: set for pages of runs
+    /// that were only plotted (`granshear report` of runs that no comparison applies to).
+    #[serde(default)]
+    pub no_checks_pass: bool,
 }
 
 /// Counts of statuses over the whole report.
@@ -262,7 +266,9 @@ impl Report {
     /// proves nothing).
     pub fn overall(&self) -> Status {
         let t = self.tally();
-        if t.error > 0 || t.pass + t.fail + t.inconclusive == 0 {
+        if t == Tally::default() && self.no_checks_pass {
+            Status::Pass
+        } else if t.error > 0 || t.pass + t.fail + t.inconclusive == 0 {
             Status::Error
         } else if t.fail > 0 {
             Status::Fail

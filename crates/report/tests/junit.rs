@@ -70,6 +70,7 @@ fn report() -> Report {
             prov("granshear", "0.1.0", "abc123"),
         ],
         skips_fail: false,
+        no_checks_pass: false,
     }
 }
 

@@ -244,6 +244,7 @@ fn report_writes_html_markdown_json_with_verdicts() {
         }],
         provenance: vec![],
         skips_fail: false,
+        no_checks_pass: false,
     };
     assert_eq!(r.overall(), Status::Pass);
     write_report(dir.path(), &r).unwrap();

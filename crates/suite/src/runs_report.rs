@@ -252,16 +252,12 @@ pub fn main(a: ReportArgs) -> anyhow::Result<ExitCode> {
         sections,
         provenance,
         skips_fail: false,
+        no_checks_pass: true,
     };
     write_report(&a.out, &report)?;
     println!("wrote {}", a.out.join("index.html").display());
-    // Runs only plotted (nothing compared) make no verdict: exit 0.
-    let checks = report.verdicts().count();
-    Ok(ExitCode::from(if checks == 0 {
-        0
-    } else {
-        report.exit_code()
-    }))
+    // runs only plotted (nothing compared) make no verdict and pass
+    Ok(ExitCode::from(report.exit_code()))
 }
 
 /// The strain window of a run's scene (`shear.window`), else 0.01.

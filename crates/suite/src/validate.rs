@@ -612,6 +612,7 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
         sections,
         provenance,
         skips_fail: false,
+        no_checks_pass: false,
     }
 }
 
