@@ -7,6 +7,7 @@
 //!   redone and an interrupted suite resumes where it stopped;
 //! * [`exec`]: planning and running the runs in parallel (granshear, LAMMPS, LIGGGHTS or their
 //!   stored references), with progress on stderr;
+//! * [`progress`]: the overall progress line of `validate` with its ETA;
 //! * [`work`]: a preparation or a run as data, executed the same way by every executor, and its
 //!   expected cost (`validate --plan`);
 //! * [`slurm`]: the Slurm executor (`validate --executor slurm`): job arrays, attach, resubmission;
@@ -19,6 +20,8 @@
 //! * [`history`]: report directories that are never overwritten, the `latest` pointer, the
 //!   index of all reports with trend figures, and what changed since the last run;
 //! * [`cli`]: the command line;
+//! * [`runs_report`]: `granshear report RUN...`, the report page from existing run directories
+//!   (comparisons of the codes found on one scene hash), without a suite;
 //! * [`gate`]: the physics gate (`granshear gate`, `granshear gate accept`), owned by the gate
 //!   engineer.
 //!
@@ -32,7 +35,9 @@ pub mod gate;
 pub mod history;
 pub mod performance;
 pub mod plan;
+pub mod progress;
 pub mod references;
+pub mod runs_report;
 pub mod slurm;
 pub mod spec;
 pub mod steady;
