@@ -312,6 +312,7 @@ fn sigterm_to_the_driver_cancels_its_jobs_and_no_other() {
             "--parsable",
             "--job-name=not-granshear",
             "--mem=16M",
+            "--output=/dev/null",
             "--wrap",
             "sleep 120",
         ])
