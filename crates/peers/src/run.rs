@@ -252,26 +252,8 @@ pub fn run_deck_with(
     progress: bool,
     threads: Option<usize>,
 ) -> Result<RunMeta, PeerError> {
-    run_deck_bounded(
-        program, scene, code, deck, start_note, out, progress, threads, None,
-    )
-}
-
-/// [`run_deck_ranks`] on one rank.
-#[allow(clippy::too_many_arguments)]
-pub fn run_deck_bounded(
-    program: &Path,
-    scene: &Scene,
-    code: Code,
-    deck: &crate::Deck,
-    start_note: &str,
-    out: &Path,
-    progress: bool,
-    threads: Option<usize>,
-    timeout: Option<Duration>,
-) -> Result<RunMeta, PeerError> {
     run_deck_ranks(
-        program, scene, code, deck, start_note, out, progress, threads, timeout, 1,
+        program, scene, code, deck, start_note, out, progress, threads, None, 1,
     )
 }
 
