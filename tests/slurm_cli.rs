@@ -237,21 +237,53 @@ fn a_suite_through_slurm_gives_the_local_series_and_verdicts() {
     assert_eq!(a, b);
 }
 
+/// The long suite run locally, then started through Slurm: the driver, its cache and the Slurm
+/// task of its granshear run.
+struct LongRun {
+    tmp: tempfile::TempDir,
+    suite: PathBuf,
+    local: std::process::Output,
+    cache: PathBuf,
+    child: Child,
+    task: String,
+}
+
+fn start_long_run() -> LongRun {
+    let tmp = tempfile::tempdir().unwrap();
+    let suite = long_suite(tmp.path());
+    let local = validate(tmp.path(), &suite, "local", false)
+        .output()
+        .unwrap();
+    assert!(matches!(local.status.code(), Some(0 | 1)), "{local:?}");
+    let cache = tmp.path().join("slurm");
+    let child = validate(tmp.path(), &suite, "slurm", true).spawn().unwrap();
+    let task = wait_for("the run's Slurm task", Duration::from_secs(60), || {
+        run_task(&cache)
+    });
+    LongRun {
+        tmp,
+        suite,
+        local,
+        cache,
+        child,
+        task,
+    }
+}
+
 #[test]
 fn a_cancelled_task_is_resubmitted_and_resumes_to_the_same_bits() {
     let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
     if !slurm_up() {
         return;
     }
-    let tmp = tempfile::tempdir().unwrap();
-    let s = long_suite(tmp.path());
-    let local = validate(tmp.path(), &s, "local", false).output().unwrap();
-    assert!(matches!(local.status.code(), Some(0 | 1)), "{local:?}");
-    let cache = tmp.path().join("slurm");
-    let child = validate(tmp.path(), &s, "slurm", true).spawn().unwrap();
-    let task = wait_for("the run's Slurm task", Duration::from_secs(60), || {
-        run_task(&cache)
-    });
+    let LongRun {
+        tmp,
+        local,
+        cache,
+        child,
+        task,
+        ..
+    } = start_long_run();
     wait_for("a checkpoint", Duration::from_secs(60), || {
         has_checkpoint(&cache).then_some(String::new())
     });
@@ -275,15 +307,14 @@ fn a_killed_driver_is_replaced_by_one_that_attaches_to_its_job() {
     if !slurm_up() {
         return;
     }
-    let tmp = tempfile::tempdir().unwrap();
-    let s = long_suite(tmp.path());
-    let local = validate(tmp.path(), &s, "local", false).output().unwrap();
-    assert!(matches!(local.status.code(), Some(0 | 1)), "{local:?}");
-    let cache = tmp.path().join("slurm");
-    let mut child = validate(tmp.path(), &s, "slurm", true).spawn().unwrap();
-    let task = wait_for("the run's Slurm task", Duration::from_secs(60), || {
-        run_task(&cache)
-    });
+    let LongRun {
+        tmp,
+        suite: s,
+        local,
+        cache,
+        mut child,
+        task,
+    } = start_long_run();
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(squeue_has(&task), "the job outlives its driver");
