@@ -100,3 +100,27 @@ impl SimBox {
         (d, img)
     }
 }
+
+/// The affine shear flow the displacements are measured against
+/// (`crate::neighbor::NeighborList::flow` makes it): the shear strain since the list build and
+/// since the last filtering (dimensionless; 0 outside Lees-Edwards shear, where the
+/// displacement is the plain one), and the height the flow is measured from (length).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Affine {
+    pub strain: [f64; 2],
+    pub center: f64,
+}
+
+/// Squared displacement of a particle at `p` from its reference position `q`, less the affine
+/// shear flow since then: u = (p - q) - strain (q_z - center) e_x (length^2; strain 0 gives
+/// |p - q|^2, bit for bit). The neighbour list's criteria ([`crate::neighbor`]) bound how
+/// far a pair's separation can have moved from these and the strain.
+#[inline(always)]
+pub fn affine_disp2(p: V3, q: V3, strain: f64, center: f64) -> f64 {
+    let d = [
+        (p[0] - q[0]) - strain * (q[2] - center),
+        p[1] - q[1],
+        p[2] - q[2],
+    ];
+    d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+}

@@ -573,10 +573,10 @@ fn threads_differ(path: &Path, saved: usize, threads: usize) -> EngineError {
 /// read and required (Require: its absence is an error whose allowed value is `what`).
 pub fn load<T: serde::de::DeserializeOwned>(
     path: &Path,
-    resume: crate::run::Resume,
+    resume: crate::schedule::Resume,
     what: &str,
 ) -> Result<Option<T>, EngineError> {
-    use crate::run::Resume;
+    use crate::schedule::Resume;
     if resume == Resume::Fresh {
         if path.exists() {
             std::fs::remove_file(path).map_err(|e| {

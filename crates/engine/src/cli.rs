@@ -3,9 +3,8 @@
 //! [--threads N] [--checkpoint-every S] [--resume | --fresh]`.
 
 use crate::prepare::{prepare_resumable, PrepareStatus};
-use crate::run::{
-    run_resumable, CheckpointOptions, Resume, RunOptions, RunStatus, DEFAULT_CHECKPOINT_EVERY_S,
-};
+use crate::run::{run_resumable, RunOptions, RunStatus};
+use crate::schedule::{CheckpointOptions, Resume, DEFAULT_CHECKPOINT_EVERY_S};
 use anyhow::{Context, Result};
 use granshear_scene::Scene;
 use std::io::Write;

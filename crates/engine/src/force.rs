@@ -11,6 +11,7 @@
 
 use crate::boundary::SimBox;
 use crate::contact::{self, ContactLaw};
+use crate::cpu::simd_level;
 use crate::lanes::Lanes;
 use crate::neighbor::Pair;
 use crate::state::Wrench;
@@ -260,11 +261,11 @@ pub fn run_kernel_with(
             }
         };
     }
-    if simd > 0 && spec.fric && spec.damp && avx2::available() {
+    if simd > 0 && spec.fric && spec.damp && crate::cpu::has_avx2_fma() {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: AVX2 is present; the slices are those the scalar loop takes.
         unsafe {
-            let wide = simd >= 2 && avx2::available512();
+            let wide = simd >= 2 && crate::cpu::has_avx512();
             debug_assert_eq!(inp.uniform, uniform_radius(inp.radius));
             macro_rules! packed {
                 ($l:expr, $o:expr) => {
@@ -343,34 +344,6 @@ fn uniform_radius_impl(radius: &[f64]) -> bool {
     }
 }
 
-/// The cap set by [`set_simd_cap`] (`u8::MAX`: none).
-static SIMD_CAP: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(u8::MAX);
-
-/// Cap the SIMD level of every later step of this process (0 scalar, 1 AVX2, 2 AVX-512; None
-/// lifts the cap): the explicit form of `GRANSHEAR_SIMD`, for a caller that runs the same
-/// scenes on each level in turn (`granshear gate --simd`). It can only lower what the CPU and
-/// `GRANSHEAR_SIMD` allow. Set it between runs, not during one.
-pub fn set_simd_cap(level: Option<u8>) {
-    SIMD_CAP.store(
-        level.unwrap_or(u8::MAX),
-        std::sync::atomic::Ordering::Relaxed,
-    );
-}
-
-/// The highest SIMD level this CPU and `GRANSHEAR_SIMD` allow, ignoring [`set_simd_cap`].
-pub fn simd_available() -> u8 {
-    simd_base()
-}
-
-/// Name of a SIMD level: "scalar", "avx2", "avx512".
-pub fn simd_name(level: u8) -> &'static str {
-    match level {
-        0 => "scalar",
-        1 => "avx2",
-        _ => "avx512",
-    }
-}
-
 /// The pair loop a kernel runs on at `level`: the SIMD loops exist only for the frictional,
 /// damped spring-and-dashpot law; every other kernel is scalar.
 pub fn kernel_simd(spec: KernelSpec, spring_only: bool, level: u8) -> u8 {
@@ -379,39 +352,6 @@ pub fn kernel_simd(spec: KernelSpec, spring_only: bool, level: u8) -> u8 {
     } else {
         0
     }
-}
-
-/// Which pair loop [`run_kernel`] uses for the kernels that have a SIMD version: 0 scalar,
-/// 1 AVX2 (four lanes), 2 AVX-512 (eight lanes; the default where the CPU has AVX-512F and
-/// VL). The environment
-/// variable `GRANSHEAR_SIMD=0` or `=1` caps the level (A/B measurements; decided once per
-/// process), and [`set_simd_cap`] caps it further. All levels give the same bits, so the choice
-/// does not affect results.
-pub fn simd_level() -> u8 {
-    simd_base().min(SIMD_CAP.load(std::sync::atomic::Ordering::Relaxed))
-}
-
-fn simd_base() -> u8 {
-    static LEVEL: std::sync::OnceLock<u8> = std::sync::OnceLock::new();
-    *LEVEL.get_or_init(|| {
-        let cap = match std::env::var("GRANSHEAR_SIMD")
-            .ok()
-            .as_deref()
-            .map(str::trim)
-        {
-            Some("0") => 0,
-            Some("1") => 1,
-            _ => 2,
-        };
-        let have = if avx2::available512() {
-            2
-        } else if avx2::available() {
-            1
-        } else {
-            0
-        };
-        cap.min(have)
-    })
 }
 
 /// The SIMD pair loops: gather, pack, transpose and write back; the contact law itself is
@@ -435,10 +375,6 @@ mod avx2 {
     use crate::contact::{LawLanes, Trial};
     use crate::lanes::{F64x4, F64x8, M4, M8};
     use std::arch::x86_64::*;
-
-    pub fn available() -> bool {
-        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-    }
 
     /// The four lanes' 3-vectors of components `v` as four (x, y, z, 0) rows, lane l in row l
     /// (a 4 x 4 transpose with a zero column: eight shuffles), for [`write_rows`].
@@ -1375,14 +1311,6 @@ mod avx2 {
         )
     }
 
-    /// Is the AVX-512 contact test usable here (AVX-512F and VL for the compress of 32-bit
-    /// lanes)?
-    pub fn available512() -> bool {
-        std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512vl")
-            && available()
-    }
-
     /// [`pair_loop_packed`] with the contact test on eight consecutive pairs in the lanes of
     /// 512-bit vectors: the pair headers by 32-bit gathers, the positions by rows
     /// ([`sep_rows`]), the touching lanes left-packed by the native compress instruction into
@@ -1526,15 +1454,5 @@ mod avx2 {
                 cnt -= o;
             }
         }
-    }
-}
-
-#[cfg(not(target_arch = "x86_64"))]
-mod avx2 {
-    pub fn available() -> bool {
-        false
-    }
-    pub fn available512() -> bool {
-        false
     }
 }

@@ -12,6 +12,7 @@
 //! [`affine_disp2`]), fusing three passes over the particles into one. All quantities in scene
 //! units (shipped scenes: d = rho_p = k_n = 1).
 
+use crate::boundary::{affine_disp2, Affine};
 use crate::state::{State, Wrench};
 use crate::vec3::V3;
 
@@ -111,30 +112,6 @@ pub struct Refs<'a> {
     pub refine: Option<&'a [V3]>,
     pub flow: Affine,
     pub pending: bool,
-}
-
-/// The affine shear flow the displacements are measured against
-/// (`crate::neighbor::NeighborList::flow` makes it): the shear strain since the list build and
-/// since the last filtering (dimensionless; 0 outside Lees-Edwards shear, where the
-/// displacement is the plain one), and the height the flow is measured from (length).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Affine {
-    pub strain: [f64; 2],
-    pub center: f64,
-}
-
-/// Squared displacement of a particle at `p` from its reference position `q`, less the affine
-/// shear flow since then: u = (p - q) - strain (q_z - center) e_x (length^2; strain 0 gives
-/// |p - q|^2, bit for bit). The neighbour list's criteria ([`crate::neighbor`]) bound how
-/// far a pair's separation can have moved from these and the strain.
-#[inline(always)]
-pub fn affine_disp2(p: V3, q: V3, strain: f64, center: f64) -> f64 {
-    let d = [
-        (p[0] - q[0]) - strain * (q[2] - center),
-        p[1] - q[1],
-        p[2] - q[2],
-    ];
-    d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
 }
 
 /// First half kick and drift of a span; then force and torque are zeroed (consumed) for the
@@ -294,7 +271,7 @@ fn first_half_impl<
     simd: bool,
 ) -> Moved {
     #[cfg(target_arch = "x86_64")]
-    if simd && crate::force::simd_level() >= 2 {
+    if simd && crate::cpu::simd_level() >= 2 {
         // SAFETY: AVX-512F is available (simd_level 2); the span is trimmed, q and r (when
         // used) hold its slots
         return unsafe { avx512::first_half::<SPIN, REF, REF2, ZERO, PEND>(s, dt, q, r, aff) };

@@ -24,8 +24,7 @@
 //! its own cell or one of the 13 cells ahead); across the Lees-Edwards boundary the cells of the
 //! row above are found per particle from the current offset (3 or 4 x-cells at any offset).
 
-use crate::boundary::SimBox;
-use crate::integrate::{affine_disp2, Affine};
+use crate::boundary::{affine_disp2, Affine, SimBox};
 use crate::state::State;
 use crate::vec3::{norm2, V3};
 use serde::{Deserialize, Serialize};

@@ -83,7 +83,7 @@ impl Observer {
     /// its time, `reference/perf/PROFILE.md`).
     pub fn measure(&mut self, sim: &Sim, rate: f64, region: Region, sc: &Scales) -> Sample {
         #[cfg(target_arch = "x86_64")]
-        if crate::force::simd_level() >= 2 {
+        if crate::cpu::simd_level() >= 2 {
             // SAFETY: simd_level 2 means the CPU has AVX2, AVX-512F and AVX-512VL
             return unsafe { self.measure_avx512(sim, rate, region, sc) };
         }

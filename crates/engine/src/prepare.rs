@@ -30,7 +30,7 @@ use crate::error::EngineError;
 use crate::neighbor::Pair;
 use crate::observe::{Observer, Region};
 use crate::progress::Progress;
-use crate::run::CheckpointOptions;
+use crate::schedule::CheckpointOptions;
 use crate::sim::Sim;
 use crate::state::State;
 use crate::vec3::V3;
@@ -626,7 +626,7 @@ pub fn prepare_resumable(
             let w0 = Instant::now();
             let c = PrepareFileCheckpoint {
                 engine_version: env!("CARGO_PKG_VERSION").into(),
-                git_commit: crate::run::git_commit(),
+                git_commit: granshear_series::build::build().git_commit,
                 scene_name: scene.name.clone(),
                 preparation_hash: scene.preparation_hash(),
                 threads,
@@ -643,7 +643,7 @@ pub fn prepare_resumable(
                     "checkpoint at preparation step {g} not written: {e}"
                 ));
             }
-            last = crate::run::next_interval_from(w0);
+            last = crate::schedule::next_interval_from(w0);
         }
         if stop {
             stopped_at = Some(g);

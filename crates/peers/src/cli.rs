@@ -7,7 +7,6 @@ use crate::Code;
 use anyhow::{bail, Context, Result};
 use granshear_scene::Scene;
 use granshear_series::Specimen;
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -223,18 +222,4 @@ pub fn external_main(args: ExternalArgs, gas: GasMaker) -> Result<ExitCode> {
         a.out.join("series.csv").display()
     );
     Ok(ExitCode::SUCCESS)
-}
-
-/// A progress bar over the shear steps, or None when off or stderr is not a terminal.
-pub fn progress_bar(on: bool, steps: u64, code: Code) -> Option<indicatif::ProgressBar> {
-    if !on || !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let b = indicatif::ProgressBar::new(steps);
-    let style = indicatif::ProgressStyle::with_template(&format!(
-        "{code} {{msg}} [{{bar:40}}] {{pos}}/{{len}} steps, {{per_sec}}, eta {{eta}}"
-    ))
-    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
-    b.set_style(style);
-    Some(b)
 }

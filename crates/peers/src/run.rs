@@ -317,7 +317,7 @@ pub fn run_deck_ranks(
     let der = scene.derived();
     let dl = dimless(scene);
     let limit = timeout.unwrap_or_else(|| time_limit(scene, deck.mode));
-    let bar = crate::cli::progress_bar(progress, der.shear_steps, code);
+    let bar = progress_bar(progress, der.shear_steps, code);
     let mut poll = || {
         if let Some(b) = &bar {
             if let Ok(text) = std::fs::read_to_string(&log_path) {
@@ -477,4 +477,18 @@ fn meta_for(
         // The granshear build that generated the deck (the peer's own version is code_version).
         build: Some(granshear_series::build::build()),
     }
+}
+
+/// A progress bar over the shear steps, or None when off or stderr is not a terminal.
+fn progress_bar(on: bool, steps: u64, code: Code) -> Option<indicatif::ProgressBar> {
+    if !on || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new(steps);
+    let style = indicatif::ProgressStyle::with_template(&format!(
+        "{code} {{msg}} [{{bar:40}}] {{pos}}/{{len}} steps, {{per_sec}}, eta {{eta}}"
+    ))
+    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    b.set_style(style);
+    Some(b)
 }

@@ -172,7 +172,7 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
             }
         },
     };
-    let min_ck = granshear_engine::run::MIN_CHECKPOINT_EVERY_S;
+    let min_ck = granshear_engine::schedule::MIN_CHECKPOINT_EVERY_S;
     if !(args.checkpoint_every.is_finite() && (min_ck..=1e9).contains(&args.checkpoint_every)) {
         anyhow::bail!(
             "--checkpoint-every {} is invalid: allowed {min_ck} ..= 1e9 seconds",

@@ -14,7 +14,8 @@
 //! permutes, then added and folded into one running maximum per lane; `maxpd` keeps its
 //! second operand when the first is NaN, as [`super::above`] does.
 
-use super::{first_half_one, Affine, Maxima, Moved, Span};
+use super::{first_half_one, Maxima, Moved, Span};
+use crate::boundary::Affine;
 use crate::state::Wrench;
 use crate::vec3::V3;
 use std::arch::x86_64::*;
@@ -108,7 +109,7 @@ unsafe fn kick<const PEND: bool>(
 }
 
 /// Fold eight slots' squared displacements between `p` and the reference at `q`, less the
-/// affine flow (`strain`, `center`: [`super::affine_disp2`], in its operations), into the
+/// affine flow (`strain`, `center`: [`crate::boundary::affine_disp2`], in its operations), into the
 /// running maxima `acc` (one lane per slot of the block).
 #[inline(always)]
 unsafe fn fold_disp2(

@@ -36,7 +36,7 @@
 //! to prove that the gate catches it (`--inject`).
 
 use super::baseline::{self, Baseline, HistoryEntry, Provenance, SourceProvenance};
-use super::spec::{GateScene, GateSpec};
+use super::spec::{GateScene, GateSpec, COMPARATOR_QUANTITIES};
 use super::{io_err, GateError};
 use granshear_compare::stats::{mser5, tost, tost_diff, Equivalence, MeanEstimate, Verdict};
 use granshear_compare::tolerances::Margin;
@@ -129,7 +129,7 @@ impl FromStr for Injection {
 }
 
 /// One code path the gate runs its scenes on: the SIMD level of the pair loop (0 scalar,
-/// 1 AVX2, 2 AVX-512; capped with `granshear_engine::force::set_simd_cap`) and the thread count
+/// 1 AVX2, 2 AVX-512; capped with `granshear_engine::cpu::set_simd_cap`) and the thread count
 /// of every run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct KernelPath {
@@ -142,7 +142,7 @@ impl KernelPath {
     pub fn describe(&self) -> String {
         format!(
             "{}, {} thread{}",
-            granshear_engine::force::simd_name(self.simd),
+            granshear_engine::cpu::simd_name(self.simd),
             self.threads,
             if self.threads == 1 { "" } else { "s" }
         )
@@ -407,9 +407,6 @@ fn ensemble_estimate(x: &[f64]) -> Option<MeanEstimate> {
         sd,
     })
 }
-
-/// The comparator's steady quantities judged with its margins on the ensembles.
-pub const COMPARATOR_QUANTITIES: [&str; 4] = ["Z", "p", "T", "mu_eff"];
 
 /// Judge the steady quantities (the comparator's, with its margins, and with `with_extra` the
 /// gate's own) on the seed means over [lo, hi] of strain, except those in `skip` (the gate
@@ -842,7 +839,7 @@ pub fn run_gate(spec: &GateSpec, opts: &GateOptions) -> Result<GateReport, GateE
         stale_check(gs, scene, &b)?;
         bases.push(b);
     }
-    let have = granshear_engine::force::simd_available();
+    let have = granshear_engine::cpu::simd_available();
     let mut paths = if opts.paths.is_empty() {
         vec![KernelPath {
             simd: have,
@@ -855,8 +852,8 @@ pub fn run_gate(spec: &GateSpec, opts: &GateOptions) -> Result<GateReport, GateE
         if p.simd > have {
             return Err(GateError::Input(format!(
                 "--simd {}: this CPU (or GRANSHEAR_SIMD) allows up to {}",
-                granshear_engine::force::simd_name(p.simd),
-                granshear_engine::force::simd_name(have)
+                granshear_engine::cpu::simd_name(p.simd),
+                granshear_engine::cpu::simd_name(have)
             )));
         }
         if !(1..=64).contains(&p.threads) {
@@ -880,11 +877,11 @@ pub fn run_gate(spec: &GateSpec, opts: &GateOptions) -> Result<GateReport, GateE
             if several {
                 o.work = opts.work.join(format!(
                     "{}-t{}",
-                    granshear_engine::force::simd_name(path.simd),
+                    granshear_engine::cpu::simd_name(path.simd),
                     path.threads
                 ));
             }
-            granshear_engine::force::set_simd_cap(Some(path.simd));
+            granshear_engine::cpu::set_simd_cap(Some(path.simd));
             let results = run_ensemble(scene, &gs.seeds, &o, w);
             let judged = judge_scene(
                 spec,
@@ -896,7 +893,7 @@ pub fn run_gate(spec: &GateSpec, opts: &GateOptions) -> Result<GateReport, GateE
                 ts,
                 path.threads,
             );
-            granshear_engine::force::set_simd_cap(None);
+            granshear_engine::cpu::set_simd_cap(None);
             let mut r = judged?;
             r.path = Some(*path);
             let hashes: Vec<Option<String>> = results

@@ -48,7 +48,7 @@ pub struct GateArgs {
 
 /// The SIMD levels named by `--simd`.
 fn simd_levels(arg: &str) -> Result<Vec<u8>, String> {
-    let have = granshear_engine::force::simd_available();
+    let have = granshear_engine::cpu::simd_available();
     let allowed = "allowed: all, widest, or a comma list of scalar, avx2, avx512";
     match arg.trim() {
         "all" => return Ok((0..=have).collect()),

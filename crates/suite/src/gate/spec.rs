@@ -11,6 +11,9 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// The comparator's steady quantities judged with its margins on the ensembles.
+pub const COMPARATOR_QUANTITIES: [&str; 4] = ["Z", "p", "T", "mu_eff"];
+
 /// The gate file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -166,12 +169,12 @@ impl GateSpec {
                 )));
             }
             for (k, q) in gs.skip.iter().enumerate() {
-                let known = crate::gate::check::COMPARATOR_QUANTITIES.contains(&q.as_str())
-                    || file.extra.contains_key(q);
+                let known =
+                    COMPARATOR_QUANTITIES.contains(&q.as_str()) || file.extra.contains_key(q);
                 if !known {
                     return Err(err(format!(
                         "field `scene[{i}].skip[{k}]` = {q:?}: allowed one of the judged quantities ({}, or an [extra] quantity: {})",
-                        crate::gate::check::COMPARATOR_QUANTITIES.join(", "),
+                        COMPARATOR_QUANTITIES.join(", "),
                         file.extra.keys().cloned().collect::<Vec<_>>().join(", ")
                     )));
                 }
