@@ -8,13 +8,18 @@
 //!   [`contact::tangential`]), written once, generic over the lane types of [`lanes`] (`f64`,
 //!   four and eight f64 lanes), and run by every pair loop; change the physics there and
 //!   nowhere else;
-//! * [`state`] (per-particle arrays), [`boundary`] (periodic, Lees-Edwards, closed z),
-//!   [`neighbor`] (cell + Verlet lists with history), [`force`] (the pair loops: gather, pack,
-//!   transpose and accumulate around the law),
+//! * [`state`] (per-particle arrays), [`boundary`] (periodic, Lees-Edwards, closed z, and the
+//!   affine shear flow that neighbour lists and integrator measure displacements against),
+//!   [`cpu`] (which SIMD level runs), [`neighbor`] (cell + Verlet lists with history),
+//!   [`force`] (the pair loops: gather, pack, transpose and accumulate around the law),
 //!   [`integrate`] (velocity Verlet), [`sim`] (one step of all of them);
-//! * [`observe`] (Z, p, T, stress, energies), [`prepare`](mod@prepare) (stages (i)-(iii)), [`run`](mod@run) (shear
-//!   stage, outputs, resuming), [`checkpoint`] (the checkpoint file of a long run), [`dump`]
-//!   (LAMMPS dump snapshots), [`progress`], [`cli`].
+//! * [`observe`] (Z, p, T, stress, energies), [`schedule`] (when checkpoints are written),
+//!   [`checkpoint`] (the checkpoint file of a long run), [`prepare`](mod@prepare) (stages
+//!   (i)-(iii)), [`run`](mod@run) (shear stage, outputs, resuming), [`dump`] (LAMMPS dump
+//!   snapshots), [`progress`], [`cli`].
+//!
+//! The modules use each other without cycles, and none uses [`cli`]
+//! (`tests/module_cycles.rs` at the workspace root fails otherwise).
 //!
 //! Units: the scene's own (shipped scenes use d = rho_p = k_n = 1); every output is made
 //! dimensionless with d, rho_p, k_n.
