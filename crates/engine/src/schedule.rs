@@ -100,7 +100,7 @@ pub const CHECKPOINT_COST_FACTOR: u32 = 9;
 /// Where the next checkpoint interval starts counting, for a checkpoint whose writing started
 /// at `started`: now plus [`CHECKPOINT_COST_FACTOR`] times its cost ([`CheckpointOptions::due`]
 /// counts from that instant).
-pub fn next_interval_from(started: Instant) -> Instant {
+pub(crate) fn next_interval_from(started: Instant) -> Instant {
     let now = Instant::now();
     now + (now - started) * CHECKPOINT_COST_FACTOR
 }
