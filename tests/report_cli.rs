@@ -19,8 +19,10 @@ fn meta(code: &str, seed: u64) -> RunMeta {
         code_version: "test".into(),
         git_commit: "unknown".into(),
         scene_name: "synth".into(),
-        scene_hash: "h1".into(),
+        // as granshear writes it: the scene hash covers the seed
+        scene_hash: format!("h{seed}"),
         scene: serde_json::json!({
+            "seed": seed,
             "preparation": {"nu": 0.6},
             "shear": {"rate": 1e-4, "window": 0.01},
             "contact": {"mu": 0.3},
@@ -116,6 +118,38 @@ fn report_of_runs_compares_two_codes_and_rejects_bad_input() {
     assert_eq!(j["provenance"].as_array().unwrap().len(), 4);
     assert!(out.join("junit.xml").exists());
 
+    // the seeds of one scene are pooled (four runs, one section); a run at another rate is a
+    // scene of its own, not compared with the first
+    let other = t.path().join("c1");
+    write_series(&other.join("series.csv"), &samples(7, 5.0, 2000)).unwrap();
+    let mut m = meta("code-b", 7);
+    m.scene["shear"]["rate"] = serde_json::json!(3e-4);
+    write_meta(&other.join("run.json"), &m).unwrap();
+    let two = t.path().join("two");
+    let o = bin()
+        .arg("report")
+        .args([&a1, &a2, &b1, &b2, &other])
+        .arg("--out")
+        .arg(&two)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(two.join("report.json")).unwrap()).unwrap();
+    assert_eq!(j["counts"]["pass"], 4, "{j}");
+    let html = std::fs::read_to_string(two.join("index.html")).unwrap();
+    assert_eq!(
+        html.matches("Compared code-a against code-b").count(),
+        1,
+        "{html}"
+    );
+    assert!(html.contains("Not compared"), "{html}");
+
     // one code only: figures and provenance, no verdict, exit 0
     let solo = t.path().join("solo");
     bin()
@@ -143,7 +177,8 @@ fn report_of_runs_compares_two_codes_and_rejects_bad_input() {
     // bad input: exit 2 naming it, nothing written
     let bare = t.path().join("bare");
     write_series(&bare.join("series.csv"), &samples(5, 5.0, 2000)).unwrap();
-    let cases: [(&str, Vec<PathBuf>, &str); 3] = [
+    let copy = write_run(t.path(), "a1-copy", "code-a", 1);
+    let cases: [(&str, Vec<PathBuf>, &str); 4] = [
         (
             "missing run",
             vec![a1.clone(), t.path().join("nope")],
@@ -154,6 +189,11 @@ fn report_of_runs_compares_two_codes_and_rejects_bad_input() {
             "the same run twice",
             vec![a1.clone(), a1.clone(), b1.clone()],
             "a1",
+        ),
+        (
+            "one seed twice in a code's ensemble",
+            vec![a1.clone(), copy.clone(), b1.clone()],
+            "seed",
         ),
     ];
     for (what, runs, needle) in cases {

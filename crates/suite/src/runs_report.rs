@@ -1,15 +1,15 @@
 //! `granshear report RUN... --out DIR`: the suite's report page (`index.html`, `report.md`,
 //! `report.json`, `junit.xml`, figures) built from existing run directories, without a suite.
 //!
-//! Runs are grouped by the scene hash of their run.json. Each scene gets a section with the
+//! Runs are grouped by their scene (the resolved scene of their run.json) less its seed: the
+//! runs of one scene at different seeds are that scene's ensemble. Each scene gets a section with the
 //! suite's series figures (Z, p*, T* of each code's seeds, mean and range, against strain;
 //! sigma/mean of Z and p*). When a scene has runs of two or more codes, every pair of codes is
 //! compared as `granshear compare --a ... --b ...` does (the seeds of a code are its ensemble;
 //! TOST equivalence of the steady means of Z, p*, T* against the tolerances file) and the
-//! verdicts appear in the page, with a line saying which runs were compared and how. The scene
-//! hash covers the seed, so runs of different seeds land in different sections and each seed's
-//! pair is compared on its own; an ensemble over seeds is `granshear compare --a ... --b ...`
-//! (or a suite). Every run
+//! verdicts appear in the page, with a line saying which runs were compared and how (two runs
+//! of one code with the same seed are refused, as in `compare`: copies are not independent
+//! specimens). Every run
 //! is read and every comparison made before anything is written: bad input (an unreadable run,
 //! a run without run.json, an incomplete run, the same run given twice, runs the comparator
 //! cannot use) is an error naming it, exit 2, and nothing is written.
@@ -49,7 +49,7 @@ pub struct ReportArgs {
 /// The quantities whose steady means are compared.
 const QUANTITIES: [Quantity; 3] = [Quantity::Z, Quantity::P, Quantity::T];
 
-/// One scene hash: its runs (indices into the inputs) by code, in input order.
+/// One scene less its seed: its runs (indices into the inputs) by code, in input order.
 struct Group {
     hash: String,
     scene: String,
@@ -72,11 +72,12 @@ pub fn main(a: ReportArgs) -> anyhow::Result<ExitCode> {
             .meta
             .as_ref()
             .with_context(|| format!("run {}: no run.json", p.display()))?;
-        let g = match groups.iter_mut().position(|g| g.hash == m.scene_hash) {
+        let key = ensemble_key(&m.scene);
+        let g = match groups.iter_mut().position(|g| g.hash == key) {
             Some(k) => &mut groups[k],
             None => {
                 groups.push(Group {
-                    hash: m.scene_hash.clone(),
+                    hash: key,
                     scene: m.scene_name.clone(),
                     codes: Vec::new(),
                 });
@@ -151,7 +152,8 @@ pub fn main(a: ReportArgs) -> anyhow::Result<ExitCode> {
             })
             .collect();
         sec.text.push(format!(
-            "Scene hash {}, N = {}; {}.",
+            "Scene {} less its seed (hash {}), N = {}; {}.",
+            g.scene,
             g.hash,
             first.meta.as_ref().map(|m| m.particles).unwrap_or(0),
             listed.join("; ")
@@ -258,6 +260,17 @@ pub fn main(a: ReportArgs) -> anyhow::Result<ExitCode> {
     println!("wrote {}", a.out.join("index.html").display());
     // runs only plotted (nothing compared) make no verdict and pass
     Ok(ExitCode::from(report.exit_code()))
+}
+
+/// What makes runs one ensemble: the hash of the resolved scene with its seed removed (first
+/// 16 hex digits of the SHA-256 of its JSON). Runs of one scene at different seeds share it;
+/// any other difference of the scene (rate, N, contact law, preparation) separates them.
+fn ensemble_key(scene: &serde_json::Value) -> String {
+    let mut s = scene.clone();
+    if let Some(o) = s.as_object_mut() {
+        o.remove("seed");
+    }
+    granshear_series::sha256_hex(s.to_string().as_bytes())[..16].to_string()
 }
 
 /// The strain window of a run's scene (`shear.window`), else 0.01.
