@@ -1,7 +1,7 @@
 //! Command line of the peers: `granshear deck` (generate a deck) and `granshear external`
 //! (generate, run the program, parse its log into DIR/series.csv + DIR/run.json).
 
-use crate::deck::{generate, Start, DATA_NAME, INPUT_NAME};
+use crate::deck::{generate, Start};
 use crate::run::{run_external, start_state, ExternalOptions, StartFrom};
 use crate::Code;
 use anyhow::{bail, Context, Result};
@@ -10,22 +10,6 @@ use granshear_series::Specimen;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
-
-/// Which peer program.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum CodeArg {
-    Lammps,
-    Liggghts,
-}
-
-impl From<CodeArg> for Code {
-    fn from(c: CodeArg) -> Code {
-        match c {
-            CodeArg::Lammps => Code::Lammps,
-            CodeArg::Liggghts => Code::Liggghts,
-        }
-    }
-}
 
 /// Start of the deck.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -77,8 +61,9 @@ fn start_from(
 pub struct DeckSource {
     /// Scene file (TOML).
     pub scene: PathBuf,
+    /// The peer program: a registered peer (`granshear_peers::registry`).
     #[arg(long, value_enum)]
-    pub code: CodeArg,
+    pub code: Code,
     /// Output directory: in.granshear and data.granshear (and, for `external`, the log,
     /// series.csv and run.json) are written there.
     #[arg(long)]
@@ -101,7 +86,7 @@ pub struct DeckArgs {
 pub fn deck_main(args: DeckArgs, gas: GasMaker) -> Result<ExitCode> {
     let a = args.src;
     let scene = Scene::load(&a.scene)?;
-    let code: Code = a.code.into();
+    let code = a.code;
     check_start(a.from, &a.specimen)?;
     // Check the conventions before any work (and before writing anything).
     crate::deck::input_script(&scene, code, crate::deck::StartMode::Gas)?;
@@ -115,8 +100,8 @@ pub fn deck_main(args: DeckArgs, gas: GasMaker) -> Result<ExitCode> {
     deck.write(&a.out)?;
     println!(
         "wrote {} and {} ({} deck for scene `{}`, start {}, deck sha256 {})",
-        a.out.join(INPUT_NAME).display(),
-        a.out.join(DATA_NAME).display(),
+        a.out.join(code.input_name()).display(),
+        a.out.join(code.data_name()).display(),
         code,
         scene.name,
         deck.mode.name(),
@@ -164,7 +149,7 @@ pub fn peer_timeout(s: Option<f64>) -> Result<Option<std::time::Duration>> {
 pub fn external_main(args: ExternalArgs, gas: GasMaker) -> Result<ExitCode> {
     let a = &args.src;
     let scene = Scene::load(&a.scene)?;
-    let code: Code = a.code.into();
+    let code = a.code;
     check_start(a.from, &a.specimen)?;
     let timeout = peer_timeout(args.peer_timeout)?;
     if !(1..=crate::run::MAX_RANKS).contains(&args.ranks) {
@@ -198,8 +183,8 @@ pub fn external_main(args: ExternalArgs, gas: GasMaker) -> Result<ExitCode> {
             "run.json",
             code.log_name(),
             "screen.txt",
-            INPUT_NAME,
-            DATA_NAME,
+            code.input_name(),
+            code.data_name(),
         ],
     )?;
     let opts = ExternalOptions {

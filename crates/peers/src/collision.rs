@@ -16,7 +16,7 @@ use crate::{Code, PeerError};
 use granshear_scene::Scene;
 use granshear_series::Specimen;
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 
 /// Box edge, initial gap and approach speed of the collision (dimensionless).
 pub const BOX: f64 = 10.0;
@@ -42,6 +42,11 @@ pub fn steps(scene: &Scene) -> u64 {
 
 /// The collision input script for `code` (mu and damping from the scene).
 pub fn script(scene: &Scene, code: Code) -> Result<String, PeerError> {
+    if crate::deck::Dialect::of(code).is_none() {
+        return Err(PeerError::Input(format!(
+            "the collision deck is written for the LAMMPS family; {code} is not of it"
+        )));
+    }
     let dl = dimless(scene);
     let full = crate::deck::input_script(scene, code, crate::deck::StartMode::Specimen)?;
     // Reuse the head of the shear deck (units, pair style, contact law) up to the measurements.
@@ -126,16 +131,8 @@ pub fn run(scene: &Scene, code: Code, dir: &Path) -> Result<Collision, PeerError
     let data = data_file(scene, &sp, BoxShape::Orthogonal, "two spheres head-on");
     granshear_series::atomic_write(&dir.join(DATA_NAME), data.as_bytes())?;
     granshear_series::atomic_write(&dir.join(INPUT_NAME), script(scene, code)?.as_bytes())?;
-    let mut cmd = Command::new(&program);
+    let mut cmd = code.command(&program, 1);
     cmd.current_dir(dir)
-        .args([
-            "-in",
-            INPUT_NAME,
-            "-log",
-            code.log_name(),
-            "-screen",
-            "none",
-        ])
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::null());

@@ -35,7 +35,7 @@
 //! overlap / d over the whole box, walls included) and `v_kep` (lab-frame kinetic energy per particle, used by stage (iii)).
 
 use crate::data::{data_file, num, BoxShape};
-use crate::units::{check_conventions, dimless, stages, steps_for, wall_speed, Dimless};
+use crate::units::{dimless, stages, steps_for, wall_speed, Dimless};
 use crate::{Code, PeerError};
 use granshear_scene::{Driver, Scene, ShearStart};
 use granshear_series::Specimen;
@@ -52,6 +52,30 @@ pub const END_MARKER: &str = "GRANSHEAR_SHEAR_END";
 pub const RELAX_CHECK_STEPS: u64 = 1000;
 /// Thermo interval during the preparation stages.
 pub const PREP_THERMO_STEPS: u64 = 1000;
+
+/// The dialects of the LAMMPS family: LIGGGHTS is a fork of LAMMPS, and one generator
+/// ([`lammps_family_script`]) writes the decks of both, differing where the programs do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dialect {
+    Lammps,
+    Liggghts,
+}
+
+impl Dialect {
+    /// The registered peer speaking this dialect.
+    pub fn code(self) -> Code {
+        match self {
+            Dialect::Lammps => Code::Lammps,
+            Dialect::Liggghts => Code::Liggghts,
+        }
+    }
+    /// The dialect of `code`, if it is of the LAMMPS family.
+    pub fn of(code: Code) -> Option<Dialect> {
+        [Dialect::Lammps, Dialect::Liggghts]
+            .into_iter()
+            .find(|d| d.code() == code)
+    }
+}
 
 /// Where the deck starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -109,16 +133,28 @@ impl Deck {
         granshear_series::sha256_hex(&b)[..16].to_string()
     }
 
-    /// Write `DIR/in.granshear` and `DIR/data.granshear` atomically.
+    /// Write the input script and the data file (`DIR/in.granshear` and `DIR/data.granshear`
+    /// for the LAMMPS family: the peer's [`Peer::input_name`](crate::Peer::input_name) and
+    /// [`Peer::data_name`](crate::Peer::data_name)) atomically.
     pub fn write(&self, dir: &std::path::Path) -> Result<(), PeerError> {
-        granshear_series::atomic_write(&dir.join(INPUT_NAME), self.input.as_bytes())?;
-        granshear_series::atomic_write(&dir.join(DATA_NAME), self.data.as_bytes())?;
+        granshear_series::atomic_write(&dir.join(self.code.input_name()), self.input.as_bytes())?;
+        granshear_series::atomic_write(&dir.join(self.code.data_name()), self.data.as_bytes())?;
         Ok(())
     }
 }
 
 /// Generate the deck for `scene` on `code` from `start`.
 pub fn generate(scene: &Scene, code: Code, start: Start<'_>) -> Result<Deck, PeerError> {
+    code.deck(scene, start)
+}
+
+/// [`generate`] for the LAMMPS family: the input script of [`lammps_family_script`] and the data
+/// file of [`crate::data`].
+pub fn lammps_family_deck(
+    scene: &Scene,
+    code: Dialect,
+    start: Start<'_>,
+) -> Result<Deck, PeerError> {
     let sp = start.specimen();
     if sp.len() != scene.particles.count {
         return Err(PeerError::Input(format!(
@@ -128,9 +164,9 @@ pub fn generate(scene: &Scene, code: Code, start: Start<'_>) -> Result<Deck, Pee
             scene.particles.count
         )));
     }
-    let input = input_script(scene, code, start.mode())?;
+    let input = lammps_family_script(scene, code, start.mode())?;
     let shape = match (code, scene.shear.driver) {
-        (Code::Lammps, Driver::LeesEdwards) => BoxShape::Prism,
+        (Dialect::Lammps, Driver::LeesEdwards) => BoxShape::Prism,
         _ => BoxShape::Orthogonal,
     };
     let data = data_file(
@@ -145,7 +181,7 @@ pub fn generate(scene: &Scene, code: Code, start: Start<'_>) -> Result<Deck, Pee
         ),
     );
     Ok(Deck {
-        code,
+        code: code.code(),
         mode: start.mode(),
         input,
         data,
@@ -166,9 +202,9 @@ impl W {
     }
 }
 
-fn pair_lines(w: &mut W, code: Code, dl: &Dimless, mu: f64, tdamp: bool, first: bool) {
+fn pair_lines(w: &mut W, code: Dialect, dl: &Dimless, mu: f64, tdamp: bool, first: bool) {
     match code {
-        Code::Lammps => {
+        Dialect::Lammps => {
             w.line(format!(
                 "pair_style gran/hooke/history {} {} {} {} {} {}",
                 num(dl.kn),
@@ -180,7 +216,7 @@ fn pair_lines(w: &mut W, code: Code, dl: &Dimless, mu: f64, tdamp: bool, first: 
             ));
             w.line("pair_coeff * *");
         }
-        Code::Liggghts => {
+        Dialect::Liggghts => {
             if first {
                 w.line(format!(
                     "pair_style gran model hooke/stiffness tangential history absolute_damping on tangential_damping {}",
@@ -248,7 +284,16 @@ pub fn wall_geometry(scene: &Scene) -> WallGeometry {
 
 /// The input script alone (depends on scene, program and start mode only).
 pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String, PeerError> {
-    check_conventions(scene, code)?;
+    code.input_script(scene, mode)
+}
+
+/// [`input_script`] for the LAMMPS family, in `code`'s dialect.
+pub fn lammps_family_script(
+    scene: &Scene,
+    code: Dialect,
+    mode: StartMode,
+) -> Result<String, PeerError> {
+    code.code().check(scene)?;
     let dl = dimless(scene);
     let der = scene.derived();
     let st = stages(scene);
@@ -256,8 +301,8 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
     let walls = scene.shear.driver == Driver::Walls;
     let tdamp = scene.contact.tangential_damping;
     let prog = match code {
-        Code::Lammps => "LAMMPS (tested: 29 Sep 2021 - Update 2)",
-        Code::Liggghts => "LIGGGHTS-PUBLIC (tested: 3.8.0, Debian)",
+        Dialect::Lammps => "LAMMPS (tested: 29 Sep 2021 - Update 2)",
+        Dialect::Liggghts => "LIGGGHTS-PUBLIC (tested: 3.8.0, Debian)",
     };
     let mut w = W { s: String::new() };
     w.line(format!(
@@ -282,12 +327,12 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
         num(scene.et())
     ));
     match code {
-        Code::Lammps => w.line(format!(
+        Dialect::Lammps => w.line(format!(
             "#   LAMMPS per-effective-mass damping {} and {}; Coulomb cap on the total normal force, spring+dashpot rescaled on sliding.",
             num(dl.gamma_n_lammps),
             num(dl.gamma_t_lammps)
         )),
-        Code::Liggghts => w.line(
+        Dialect::Liggghts => w.line(
             "#   LIGGGHTS absolute_damping; Coulomb cap on the total normal force, spring alone truncated on sliding.",
         ),
     }
@@ -325,16 +370,16 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
     // LIGGGHTS: `newton off`, as its granular examples; it is not in the throughput bench.
     // Ghost velocities are communicated in both (the dashpots need them).
     match code {
-        Code::Lammps => {
+        Dialect::Lammps => {
             w.line("newton on");
             w.line("comm_modify vel yes");
         }
-        Code::Liggghts => {
+        Dialect::Liggghts => {
             w.line("newton off");
             w.line("communicate single vel yes");
         }
     }
-    if code == Code::Lammps && !walls {
+    if code == Dialect::Lammps && !walls {
         // The data file's tilt is the Lees-Edwards offset reduced into [-L/2, L/2]
         // (`data::lammps_tilt`); the one-step pre-tilt below can carry it past L/2, which
         // `change_box` refuses by default ("Triclinic box skew is too large"). `fix deform`
@@ -343,7 +388,7 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
         w.line("box tilt large");
     }
     w.line(format!("read_data {DATA_NAME}"));
-    if code == Code::Liggghts {
+    if code == Dialect::Liggghts {
         w.line("hard_particles yes");
     }
     w.line(format!("neighbor {} bin", num(dl.skin)));
@@ -386,8 +431,8 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
     }
     if walls {
         match code {
-            Code::Lammps => w.line("compute gs_sa all stress/atom NULL pair"),
-            Code::Liggghts => w.line("compute gs_sa all stress/atom pair"),
+            Dialect::Lammps => w.line("compute gs_sa all stress/atom NULL pair"),
+            Dialect::Liggghts => w.line("compute gs_sa all stress/atom pair"),
         }
         w.line("variable gs_cin atom c_gs_c*v_gs_in");
         for (k, c) in ["xx", "yy", "zz", "xy", "xz", "yz"].iter().enumerate() {
@@ -459,7 +504,7 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
     w.line(format!("variable kep equal (c_gs_ke+c_gs_rot)/{n}"));
     match code {
         // smallest centre distance of the pairs within the force cutoff (empty: 1e20)
-        Code::Lammps => {
+        Dialect::Lammps => {
             w.line("compute gs_pl all pair/local dist");
             w.line("compute gs_dmin all reduce min c_gs_pl");
             w.line(format!(
@@ -469,7 +514,7 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
             ));
         }
         // largest overlap of the contacts (empty: -1e20)
-        Code::Liggghts => {
+        Dialect::Liggghts => {
             w.line("compute gs_pg all pair/gran/local delta");
             w.line("compute gs_dmax all reduce max c_gs_pg[1]");
             w.line("variable ovl equal c_gs_dmax*(c_gs_dmax>0.0)");
@@ -558,8 +603,8 @@ pub fn input_script(scene: &Scene, code: Code, mode: StartMode) -> Result<String
         w.line("group gs_mob subtract all gs_wall");
         w.line("neigh_modify exclude group gs_wall gs_wall");
         match code {
-            Code::Lammps => w.line("set group gs_wall omega 0.0 0.0 0.0"),
-            Code::Liggghts => w.line("set group gs_wall omegax 0.0 omegay 0.0 omegaz 0.0"),
+            Dialect::Lammps => w.line("set group gs_wall omega 0.0 0.0 0.0"),
+            Dialect::Liggghts => w.line("set group gs_wall omegax 0.0 omegay 0.0 omegaz 0.0"),
         }
         w.line(format!("velocity gs_bot set {} 0.0 0.0", num(-g.speed)));
         w.line(format!("velocity gs_top set {} 0.0 0.0", num(g.speed)));

@@ -47,7 +47,7 @@ pub fn expected(root: &Path) -> Result<Vec<GoldenFile>, PeerError> {
                 .unwrap_or_default()
                 .to_string_lossy()
                 .to_string();
-            for code in Code::ALL {
+            for &code in Code::all() {
                 let base = root.join("decks").join(code.name()).join(group);
                 let mut refused = None;
                 for mode in [StartMode::Gas, StartMode::Specimen] {
@@ -75,7 +75,7 @@ pub fn expected(root: &Path) -> Result<Vec<GoldenFile>, PeerError> {
 /// Golden files present under `decks/<code>/` that no scene implies (stale).
 pub fn stale(root: &Path, expected: &[GoldenFile]) -> Vec<PathBuf> {
     let mut out = Vec::new();
-    for code in Code::ALL {
+    for &code in Code::all() {
         for (group, _) in GROUPS {
             let dir = root.join("decks").join(code.name()).join(group);
             if let Ok(rd) = std::fs::read_dir(&dir) {

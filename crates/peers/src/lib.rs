@@ -7,6 +7,10 @@
 //! Every unit and convention conversion lives in [`units`]. What was verified about the two
 //! programs installed here, with the evidence, is in `crates/peers/PEERS.md`.
 //!
+//! Each program is a [`Peer`] (trait and registry in [`peer`]; LAMMPS in [`lammps`], LIGGGHTS in
+//! [`liggghts`]), named by a [`Code`] found in the [`registry`]. Adding a peer is one module and
+//! one registry line (see [`peer`]).
+//!
 //! Public API for the suite: [`run_external`] with [`Code`] and [`ExternalOptions`].
 
 pub mod cli;
@@ -14,73 +18,20 @@ pub mod collision;
 pub mod data;
 pub mod deck;
 pub mod golden;
+pub mod lammps;
 pub mod launch;
+pub mod liggghts;
 pub mod log;
+pub mod peer;
 pub mod run;
 pub mod specimens;
 pub mod units;
 
 pub use deck::{generate, Deck, Start, StartMode};
+pub use peer::{by_name, registry, Capabilities, Code, Peer};
 pub use run::{run_external, ExternalOptions, StartFrom};
 
 use std::path::PathBuf;
-
-/// A peer program.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Code {
-    Lammps,
-    Liggghts,
-}
-
-impl Code {
-    pub const ALL: [Code; 2] = [Code::Lammps, Code::Liggghts];
-
-    /// Name as used in run.json `code`, directory names and the `--code` option.
-    pub fn name(self) -> &'static str {
-        match self {
-            Code::Lammps => "lammps",
-            Code::Liggghts => "liggghts",
-        }
-    }
-    /// Executable looked up on PATH when the environment variable [`Code::env_var`] is not set.
-    pub fn default_binary(self) -> &'static str {
-        match self {
-            Code::Lammps => "lmp",
-            Code::Liggghts => "liggghts",
-        }
-    }
-    /// Environment variable naming the executable.
-    pub fn env_var(self) -> &'static str {
-        match self {
-            Code::Lammps => "GRANSHEAR_LAMMPS",
-            Code::Liggghts => "GRANSHEAR_LIGGGHTS",
-        }
-    }
-    /// How to install it (Debian/Ubuntu).
-    pub fn install_hint(self) -> &'static str {
-        match self {
-            Code::Lammps => "apt-get install -y lammps",
-            Code::Liggghts => "apt-get install -y liggghts",
-        }
-    }
-    /// Log file the deck's run writes (`-log`).
-    pub fn log_name(self) -> &'static str {
-        match self {
-            Code::Lammps => "log.lammps",
-            Code::Liggghts => "log.liggghts",
-        }
-    }
-    pub fn from_name(s: &str) -> Option<Code> {
-        Code::ALL.into_iter().find(|c| c.name() == s)
-    }
-}
-
-impl std::fmt::Display for Code {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
 
 /// Errors of deck generation and peer runs. Each names what to look at: a field, a file and
 /// line, or the command that would fix it.

@@ -9,8 +9,8 @@
 //! [`time_limit`] (the expected steps at a conservative throughput, or the caller's limit), and
 //! ended with its whole group on timeout or on a signal to granshear.
 
-use crate::deck::{generate, Start, DATA_NAME, INPUT_NAME};
-use crate::log::{parse_log, ParsedLog};
+use crate::deck::{generate, Start, INPUT_NAME};
+use crate::log::ParsedLog;
 use crate::units::dimless;
 use crate::{Code, PeerError};
 use granshear_scene::{Driver, Scene};
@@ -77,6 +77,52 @@ pub fn mpi_command(program: &Path, ranks: usize) -> Command {
     .arg(ranks.to_string())
     .arg(program);
     c
+}
+
+/// The command running a LAMMPS-family deck (`in.granshear` in the current directory) on `ranks`
+/// MPI ranks, writing its log to `log` and nothing to the screen.
+pub fn lammps_family_command(program: &Path, ranks: usize, log: &str) -> Command {
+    let mut c = mpi_command(program, ranks);
+    c.args(["-in", INPUT_NAME, "-log", log, "-screen", "none"]);
+    c
+}
+
+/// Wall-time limit of a version probe.
+pub const PROBE_LIMIT: Duration = Duration::from_secs(10);
+
+/// Version banner of a LAMMPS-family program from its `-h` output, None when it does not
+/// answer within [`PROBE_LIMIT`]. With `-log none`: LIGGGHTS otherwise writes `log.liggghts`
+/// into the working directory even for `-h`.
+pub fn lammps_family_version(program: &Path) -> Option<String> {
+    let mut cmd = Command::new(program);
+    cmd.args(["-log", "none", "-h"]);
+    // bounded like every peer launch: a program that hangs on `-h` is taken as absent
+    let (outcome, text) = crate::launch::capture_stdout(&mut cmd, PROBE_LIMIT).ok()?;
+    if outcome.stopped.is_some() {
+        eprintln!(
+            "warning: {} -h {}; taken as not installed",
+            program.display(),
+            outcome.stopped?
+        );
+        return None;
+    }
+    let line = text
+        .lines()
+        .map(str::trim)
+        .find(|l| l.contains("LAMMPS") || l.contains("LIGGGHTS") || l.contains("Simulator"))?
+        .to_string();
+    let v = crate::log::banner_version(&line)
+        .or_else(|| {
+            line.rsplit(" - ")
+                .collect::<Vec<_>>()
+                .into_iter()
+                .rev()
+                .skip(1)
+                .map(str::to_string)
+                .reduce(|a, b| format!("{a} - {b}"))
+        })
+        .unwrap_or(line);
+    Some(v)
 }
 
 /// Steps the deck of `scene` runs from `mode`: the shear, and from the gas also the stages of
@@ -273,6 +319,11 @@ pub fn run_deck_ranks(
     ranks: usize,
 ) -> Result<RunMeta, PeerError> {
     let program = program.to_path_buf();
+    if ranks > 1 && !code.capabilities().mpi {
+        return Err(PeerError::Input(format!(
+            "ranks = {ranks}: {code} runs on one rank only (no MPI)"
+        )));
+    }
     std::fs::create_dir_all(out).map_err(|e| PeerError::Io {
         path: out.to_path_buf(),
         message: e.to_string(),
@@ -297,16 +348,8 @@ pub fn run_deck_ranks(
         path: out.join("screen.txt"),
         message: e.to_string(),
     })?;
-    let mut cmd = mpi_command(&program, ranks);
+    let mut cmd = code.command(&program, ranks);
     cmd.current_dir(out)
-        .args([
-            "-in",
-            INPUT_NAME,
-            "-log",
-            code.log_name(),
-            "-screen",
-            "none",
-        ])
         .env("OMP_NUM_THREADS", "1")
         .stdin(Stdio::null())
         .stdout(screen.try_clone().map_err(|e| PeerError::Io {
@@ -321,7 +364,7 @@ pub fn run_deck_ranks(
     let mut poll = || {
         if let Some(b) = &bar {
             if let Ok(text) = std::fs::read_to_string(&log_path) {
-                let p = parse_log(&log_path, &text, dl.dt, dl.rate, false);
+                let p = code.parse_output(&log_path, &text, dl.dt, dl.rate, false);
                 if p.shear_started {
                     b.set_position(p.samples.last().map(|s| s.step).unwrap_or(0));
                     b.set_message("shear");
@@ -340,7 +383,7 @@ pub fn run_deck_ranks(
         b.finish_and_clear();
     }
     let text = std::fs::read_to_string(&log_path).unwrap_or_default();
-    let mut parsed = parse_log(&log_path, &text, dl.dt, dl.rate, true);
+    let mut parsed = code.parse_output(&log_path, &text, dl.dt, dl.rate, true);
     // Keep granshear's sampling: every `sample_every` steps plus the run's last step.
     parsed
         .samples
@@ -438,7 +481,11 @@ fn meta_for(
         0.0
     };
     let mut notes = vec![
-        format!("deck sha256 {deck_hash} ({INPUT_NAME} + {DATA_NAME})"),
+        format!(
+            "deck sha256 {deck_hash} ({} + {})",
+            code.input_name(),
+            code.data_name()
+        ),
         start_note.to_string(),
         "not measured by this peer (empty columns): Z_nr, eel, sliding".into(),
     ];

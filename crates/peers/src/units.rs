@@ -181,57 +181,75 @@ pub fn wall_speed(scene: &Scene) -> f64 {
 }
 
 /// Refuse a scene whose contact conventions the program cannot reproduce, naming the field, the
-/// value and what the program does instead. Also checks the driver: LIGGGHTS 3.8.0 (Debian) cannot
-/// run a tilted box, so only the walls driver is offered there.
+/// value and what the program does instead: the peer's [`crate::Peer::check_scene`] (for the
+/// LAMMPS family [`lammps_conventions`] and [`liggghts_conventions`]) and its capabilities
+/// ([`crate::Code::check`]).
 pub fn check_conventions(scene: &Scene, code: Code) -> Result<(), PeerError> {
-    let c = &scene.contact;
-    let conv = |field: &str, value: String, allowed: &str| PeerError::Convention {
+    code.check(scene)
+}
+
+fn refusal(code: Code) -> impl Fn(&str, String, &str) -> PeerError {
+    move |field: &str, value: String, allowed: &str| PeerError::Convention {
         code,
         field: field.to_string(),
         value,
         allowed: allowed.to_string(),
-    };
-    match code {
-        Code::Lammps => {
-            if c.coulomb_normal != CoulombNormal::Total {
-                return Err(conv(
-                    "contact.coulomb_normal",
-                    "\"elastic\"".into(),
-                    "\"total\" (gran/hooke/history caps with the spring-plus-dashpot normal force)",
-                ));
-            }
-            if c.sliding != SlidingRule::SpringAndDashpot {
-                return Err(conv(
-                    "contact.sliding",
-                    "\"spring-only\"".into(),
-                    "\"spring-and-dashpot\" (gran/hooke/history rescales the spring so spring plus dashpot equals the cap)",
-                ));
-            }
-        }
-        Code::Liggghts => {
-            if c.coulomb_normal != CoulombNormal::Total {
-                return Err(conv(
-                    "contact.coulomb_normal",
-                    "\"elastic\"".into(),
-                    "\"total\" (LIGGGHTS tangential history caps with the total normal force of hooke/stiffness)",
-                ));
-            }
-            if c.sliding != SlidingRule::SpringOnly {
-                return Err(conv(
-                    "contact.sliding",
-                    "\"spring-and-dashpot\"".into(),
-                    "\"spring-only\" (LIGGGHTS tangential history truncates the spring alone and drops the dashpot while sliding)",
-                ));
-            }
-            if scene.shear.driver != Driver::Walls {
-                return Err(conv(
-                    "shear.driver",
-                    "\"lees-edwards\"".into(),
-                    "\"walls\" (the Debian LIGGGHTS 3.8.0 loses atoms in a tilted box: see crates/peers/PEERS.md)",
-                ));
-            }
-        }
     }
+}
+
+/// The conventions of LAMMPS `gran/hooke/history` (see the module notes).
+pub fn lammps_conventions(scene: &Scene) -> Result<(), PeerError> {
+    let c = &scene.contact;
+    let conv = refusal(Code::Lammps);
+    if c.coulomb_normal != CoulombNormal::Total {
+        return Err(conv(
+            "contact.coulomb_normal",
+            "\"elastic\"".into(),
+            "\"total\" (gran/hooke/history caps with the spring-plus-dashpot normal force)",
+        ));
+    }
+    if c.sliding != SlidingRule::SpringAndDashpot {
+        return Err(conv(
+            "contact.sliding",
+            "\"spring-only\"".into(),
+            "\"spring-and-dashpot\" (gran/hooke/history rescales the spring so spring plus dashpot equals the cap)",
+        ));
+    }
+    common_conventions(scene, Code::Lammps)
+}
+
+/// The conventions of LIGGGHTS 3.8.0 `hooke/stiffness` + `tangential history`; also the driver:
+/// LIGGGHTS 3.8.0 (Debian) cannot run a tilted box, so only the walls driver is offered there.
+pub fn liggghts_conventions(scene: &Scene) -> Result<(), PeerError> {
+    let c = &scene.contact;
+    let conv = refusal(Code::Liggghts);
+    if c.coulomb_normal != CoulombNormal::Total {
+        return Err(conv(
+            "contact.coulomb_normal",
+            "\"elastic\"".into(),
+            "\"total\" (LIGGGHTS tangential history caps with the total normal force of hooke/stiffness)",
+        ));
+    }
+    if c.sliding != SlidingRule::SpringOnly {
+        return Err(conv(
+            "contact.sliding",
+            "\"spring-and-dashpot\"".into(),
+            "\"spring-only\" (LIGGGHTS tangential history truncates the spring alone and drops the dashpot while sliding)",
+        ));
+    }
+    if scene.shear.driver != Driver::Walls {
+        return Err(conv(
+            "shear.driver",
+            "\"lees-edwards\"".into(),
+            "\"walls\" (the Debian LIGGGHTS 3.8.0 loses atoms in a tilted box: see crates/peers/PEERS.md)",
+        ));
+    }
+    common_conventions(scene, Code::Liggghts)
+}
+
+/// What no peer runs: polydisperse packings and injected faults.
+pub fn common_conventions(scene: &Scene, code: Code) -> Result<(), PeerError> {
+    let conv = refusal(code);
     if scene.particles.distribution != granshear_scene::Distribution::Mono {
         return Err(conv(
             "particles.distribution",

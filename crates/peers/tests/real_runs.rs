@@ -556,6 +556,7 @@ fn friction_stage_change_takes_effect() {
                 "fix gs_mu all property/global coefficientFriction peratomtypepair 1 0.1\n"
                     .to_string()
             }
+            other => unreachable!("{other} is not in this test"),
         };
         let switched = collision::script(&high, code).unwrap().replace(
             "print \"GRANSHEAR_SHEAR_BEGIN\"",
@@ -591,6 +592,7 @@ fn friction_stage_change_takes_effect() {
         let tol = match code {
             Code::Lammps => 1e-8,
             Code::Liggghts => 1e-2,
+            other => unreachable!("{other} is not in this test"),
         };
         for k in 0..3 {
             let rel = (g[k] - direct[k]).abs() / direct[k].abs();
@@ -633,6 +635,7 @@ fn friction_stage_change_and_contact_history() {
             Code::Liggghts => {
                 "fix gs_mu all property/global coefficientFriction peratomtypepair 1 10.0\n".into()
             }
+            other => unreachable!("{other} is not in this test"),
         };
         let split_script = whole.replace(
             &format!("run {total}\n"),

@@ -5,52 +5,17 @@
 use crate::spec::Code;
 use granshear_scene::Scene;
 use std::path::Path;
-use std::process::Command;
 
 fn peer(code: Code) -> Option<granshear_peers::Code> {
-    match code {
-        Code::Granshear => None,
-        Code::Lammps => Some(granshear_peers::Code::Lammps),
-        Code::Liggghts => Some(granshear_peers::Code::Liggghts),
-    }
+    code.peer()
 }
 
-/// Wall-time limit of the version probe `PROGRAM -h`.
-const PROBE_LIMIT: std::time::Duration = std::time::Duration::from_secs(10);
-
-/// Version banner of an installed peer program (`-h` output), None when it is not installed.
-/// With `-log none`: LIGGGHTS otherwise writes `log.liggghts` into the working directory even
-/// for `-h`.
+/// Version banner of an installed peer program (its [`granshear_peers::Peer::probe_version`],
+/// bounded in time), None when it is not installed or does not answer.
 pub fn peer_version(code: Code) -> Option<String> {
-    let program = granshear_peers::run::find_program(peer(code)?).ok()?;
-    let mut cmd = Command::new(&program);
-    cmd.args(["-log", "none", "-h"]);
-    // bounded like every peer launch: a program that hangs on `-h` is taken as absent
-    let (outcome, text) = granshear_peers::launch::capture_stdout(&mut cmd, PROBE_LIMIT).ok()?;
-    if outcome.stopped.is_some() {
-        eprintln!(
-            "warning: {} -h {}; taken as not installed",
-            program.display(),
-            outcome.stopped?
-        );
-        return None;
-    }
-    let line = text
-        .lines()
-        .map(str::trim)
-        .find(|l| l.contains("LAMMPS") || l.contains("LIGGGHTS") || l.contains("Simulator"))?
-        .to_string();
-    let v = granshear_peers::log::banner_version(&line)
-        .or_else(|| {
-            line.rsplit(" - ")
-                .collect::<Vec<_>>()
-                .into_iter()
-                .rev()
-                .skip(1)
-                .map(str::to_string)
-                .reduce(|a, b| format!("{a} - {b}"))
-        })
-        .unwrap_or(line);
+    let pc = peer(code)?;
+    let program = granshear_peers::run::find_program(pc).ok()?;
+    let v = pc.probe_version(&program)?;
     Some(format!("{} {v} ({})", code.name(), program.display()))
 }
 
@@ -141,11 +106,10 @@ mod tests {
     /// under CI (`.ci/run` installs them); elsewhere a missing one is reported and passed over.
     #[test]
     fn peer_version_names_the_program_and_writes_no_log() {
-        for (code, log) in [
-            (Code::Lammps, "log.lammps"),
-            (Code::Liggghts, "log.liggghts"),
-        ] {
-            let found = granshear_peers::run::find_program(peer(code).unwrap());
+        for &pc in granshear_peers::Code::all() {
+            let code = Code::Peer(pc);
+            let log = pc.log_name();
+            let found = granshear_peers::run::find_program(pc);
             if let Err(e) = &found {
                 assert!(std::env::var_os("CI").is_none(), "{e}");
                 eprintln!("{e}");

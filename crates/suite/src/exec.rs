@@ -310,7 +310,7 @@ pub fn execute(suite: &Suite, opts: &ExecOptions) -> Results {
 
     // Peer programs: which are present, with their version banners (part of the cache key).
     let mut peer_ids: Vec<(Code, Option<String>)> = Vec::new();
-    for c in [Code::Lammps, Code::Liggghts] {
+    for c in Code::all().into_iter().filter(|c| c.is_peer()) {
         let used = suite.scenes.iter().any(|s| s.codes.contains(&c));
         if !used {
             continue;

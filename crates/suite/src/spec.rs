@@ -58,36 +58,59 @@ use granshear_series::Quantity;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
-/// A code that can run a scene.
+/// A code that can run a scene: the granshear engine or a registered peer
+/// ([`granshear_peers::registry`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Code {
     Granshear,
-    Lammps,
-    Liggghts,
+    Peer(granshear_peers::Code),
 }
 
 impl Code {
-    pub const ALL: [Code; 3] = [Code::Granshear, Code::Lammps, Code::Liggghts];
+    /// LAMMPS (the peer the performance section measures against).
+    #[allow(non_upper_case_globals)]
+    pub const Lammps: Code = Code::Peer(granshear_peers::Code::Lammps);
+
+    /// granshear, then every registered peer.
+    pub fn all() -> Vec<Code> {
+        std::iter::once(Code::Granshear)
+            .chain(granshear_peers::Code::all().iter().map(|&p| Code::Peer(p)))
+            .collect()
+    }
     pub fn name(self) -> &'static str {
         match self {
             Code::Granshear => "granshear",
-            Code::Lammps => "lammps",
-            Code::Liggghts => "liggghts",
+            Code::Peer(p) => p.name(),
         }
     }
     pub fn from_name(s: &str) -> Option<Code> {
-        Code::ALL.into_iter().find(|c| c.name() == s)
+        Code::all().into_iter().find(|c| c.name() == s)
+    }
+    /// The names a suite may use, comma-separated.
+    pub fn names() -> String {
+        Code::all()
+            .iter()
+            .map(|c| c.name())
+            .collect::<Vec<_>>()
+            .join(", ")
     }
     /// Whether this is an external peer program.
     pub fn is_peer(self) -> bool {
         self != Code::Granshear
     }
-    /// Palette index used for this code in every figure.
+    /// The peer program, None for granshear.
+    pub fn peer(self) -> Option<granshear_peers::Code> {
+        match self {
+            Code::Granshear => None,
+            Code::Peer(p) => Some(p),
+        }
+    }
+    /// Palette index used for this code in every figure: granshear 0, the peers in registry
+    /// order.
     pub fn color(self) -> usize {
         match self {
             Code::Granshear => 0,
-            Code::Lammps => 1,
-            Code::Liggghts => 2,
+            Code::Peer(p) => 1 + p.index(),
         }
     }
 }
@@ -386,18 +409,13 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
             return Err(range(
                 field.into(),
                 "[]".into(),
-                "a non-empty list of granshear, lammps, liggghts",
+                &format!("a non-empty list of {}", Code::names()),
             ));
         }
         let mut out = Vec::new();
         for n in names {
-            let c = Code::from_name(n).ok_or_else(|| {
-                range(
-                    field.into(),
-                    format!("{n:?}"),
-                    "granshear, lammps, liggghts",
-                )
-            })?;
+            let c = Code::from_name(n)
+                .ok_or_else(|| range(field.into(), format!("{n:?}"), &Code::names()))?;
             if !out.contains(&c) {
                 out.push(c);
             }
@@ -595,7 +613,7 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
                 range(
                     format!("compare[{i}].{field}"),
                     format!("{n:?}"),
-                    "granshear, lammps, liggghts",
+                    &Code::names(),
                 )
             })?;
             if !sc.codes.contains(&c) {

@@ -265,7 +265,7 @@ mod tests {
     #[test]
     fn embedded_throughputs_parse_and_name_every_code() {
         let t = Throughputs::embedded();
-        for c in Code::ALL {
+        for c in Code::all() {
             assert!(
                 t.shear.get(c.name()).is_some_and(|r| *r > 0.0),
                 "{}",
