@@ -49,6 +49,8 @@ enum Cmd {
     Deck(granshear_peers::cli::DeckArgs),
     /// Run a scene on LAMMPS or LIGGGHTS and parse its log into DIR/series.csv + DIR/run.json.
     External(granshear_peers::cli::ExternalArgs),
+    /// Import your own LAMMPS or LIGGGHTS run (its log) as a run directory compare, critical and suites read; the log's T column must be <|v - u|^2>/3 about u(z) = rate (z - L/2) e_x (see --help).
+    Import(granshear_peers::cli::ImportArgs),
     /// Compare two runs or seed ensembles: transient bands, onset, TOST on steady means (exit 0 agree, 1 not, 2 bad input).
     Compare(granshear_compare::cli::compare::CompareArgs),
     /// Critical point nu_c, Z_c of a sweep over nu at several shear rates, checked against the paper.
@@ -100,6 +102,7 @@ fn main() -> ExitCode {
         Cmd::Prepare(a) => granshear_engine::cli::prepare_main(a),
         Cmd::Deck(a) => granshear_peers::cli::deck_main(a, &engine_gas),
         Cmd::External(a) => granshear_peers::cli::external_main(a, &engine_gas),
+        Cmd::Import(a) => granshear_peers::cli::import_main(a),
         Cmd::Compare(a) => granshear_compare::cli::compare::main(a),
         Cmd::Critical(a) => granshear_compare::cli::critical::main(a),
         Cmd::Plot(a) => granshear_report::cli::main(a),

@@ -223,3 +223,79 @@ pub fn progress_bar(on: bool, steps: u64, code: Code) -> Option<indicatif::Progr
     b.set_style(style);
     Some(b)
 }
+
+/// The conventions an imported log must follow, as `granshear import --help` prints them.
+pub const IMPORT_HELP: &str = "\
+The log must be the program's log of a deck that runs the scene's shear as the generated decks do
+(`granshear deck SCENE --code CODE --out DIR` writes one to start from):
+  - `units lj` with d = rho_p = k_n = 1 (every printed number then in the series' scaling);
+  - the scene's `timestep`, particle count and, for Lees-Edwards, `fix ... deform ... xz erate RATE`;
+  - the shear run between the lines `print \"GRANSHEAR_SHEAR_BEGIN\"` and `print \"GRANSHEAR_SHEAR_END\"`,
+    after `reset_timestep 0`, for the scene's shear steps, `thermo` at the scene's sampling interval
+    (or a divisor of it);
+  - thermo columns v_Z v_C v_p v_T v_sxx v_syy v_szz v_sxy v_sxz v_syz v_ekin v_ovl with the
+    decks' definitions (crates/peers/src/deck.rs).
+Temperature convention: v_T is T* = <|v - u(z)|^2>/3 averaged over the particles (per unit mass),
+about the streaming profile u(z) = rate (z - L/2) e_x centred on the middle of the box (walls
+driver: over the particles of the central measurement region only). It is not LAMMPS's
+`compute temp` (2 KE/(3N - 3), about zero velocity) nor `compute temp/deform` (about rate z e_x).
+A log that carries a generated deck's header must be of the same scene and seed (scene hash).
+A refusal names the line and the setting, exits 2 and writes nothing.";
+
+/// `granshear import --code lammps|liggghts LOG --scene SCENE --out DIR`: a run of your own,
+/// made outside granshear, as a run directory that `compare`, `critical`, `report` and suites
+/// read ([`crate::import`]); the conventions the log must follow are [`IMPORT_HELP`].
+#[derive(Debug, clap::Args)]
+#[command(after_help = IMPORT_HELP)]
+pub struct ImportArgs {
+    /// The program's log (e.g. log.lammps) of your run.
+    pub log: PathBuf,
+    /// The peer that wrote it: a registered peer (`granshear_peers::registry`).
+    #[arg(long, value_enum)]
+    pub code: Code,
+    /// The scene the run is of (TOML).
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// Run directory to write: series.csv and run.json (`imported: true`, `source` with the
+    /// path and sha256 of the log).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace another run (another code, scene or seed) found in --out.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `granshear import` (see [`ImportArgs`]).
+pub fn import_main(args: ImportArgs) -> Result<ExitCode> {
+    let scene = Scene::load(&args.scene)?;
+    let code = args.code;
+    // every check on the log before the output directory is touched
+    let imp = crate::import::read(&scene, code, &args.log)?;
+    use granshear_series::outdir;
+    outdir::check_dir(&args.out)?;
+    let me = outdir::RunIdentity {
+        code: code.name().into(),
+        scene_name: scene.name.clone(),
+        seed: scene.seed,
+        scene_hash: scene.hash(),
+    };
+    outdir::claim_run_dir(
+        &args.out,
+        &me,
+        args.force,
+        false,
+        &["series.csv", "run.json"],
+    )?;
+    crate::import::write(&imp, &args.out)?;
+    println!(
+        "imported {} ({} {}, sha256 {}): {} rows of scene `{}` in {}",
+        imp.source.path.display(),
+        code,
+        imp.source.code_version,
+        &imp.source.sha256[..16],
+        imp.samples.len(),
+        scene.name,
+        args.out.join("series.csv").display()
+    );
+    Ok(ExitCode::SUCCESS)
+}

@@ -18,6 +18,7 @@ pub mod collision;
 pub mod data;
 pub mod deck;
 pub mod golden;
+pub mod import;
 pub mod lammps;
 pub mod launch;
 pub mod liggghts;

@@ -67,4 +67,14 @@ impl Peer for Liggghts {
     ) -> ParsedLog {
         crate::log::parse_log(path, text, dt, rate, finished)
     }
+    fn check_import(&self, scene: &Scene, path: &Path, text: &str) -> Result<(), PeerError> {
+        let echoed = crate::log::echoed_deck(text);
+        crate::units::check_lammps_family_import(
+            scene,
+            crate::Code::Liggghts,
+            "LIGGGHTS (",
+            path,
+            &echoed,
+        )
+    }
 }

@@ -203,6 +203,95 @@ pub fn parse_log(path: &Path, text: &str, dt: f64, rate: f64, finished: bool) ->
     out
 }
 
+/// Thermo columns of the shear run an imported log must have (names without `v_`), as the
+/// generated decks print them: Z, contacts, pressure, T*, the six stress components, kinetic
+/// energy and largest overlap ([`crate::deck`] defines each).
+pub const SHEAR_COLUMNS: [&str; 12] = [
+    "Z", "C", "p", "T", "sxx", "syy", "szz", "sxy", "sxz", "syz", "ekin", "ovl",
+];
+
+/// What a LAMMPS-family log says about the deck that ran it, from its echo of the input script
+/// (LAMMPS and LIGGGHTS echo every input line, comments included, into the log) and its run
+/// summaries. Each setting comes with its 1-based line.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EchoedDeck {
+    /// First line (the program banner).
+    pub banner: String,
+    /// `units STYLE`.
+    pub units: Option<(usize, String)>,
+    /// Last `timestep DT` before the shear marker.
+    pub timestep: Option<(usize, f64)>,
+    /// Scene name and hash from a generated deck's header comment.
+    pub scene: Option<(usize, String, String)>,
+    /// `fix ... deform ... xz erate RATE` (the Lees-Edwards shear rate).
+    pub erate: Option<(usize, f64)>,
+    /// Line of the shear marker ([`SHEAR_MARKER`]).
+    pub shear_marker: Option<usize>,
+    /// The first thermo header after the shear marker, names without `v_`/`c_`.
+    pub shear_header: Option<(usize, Vec<String>)>,
+    /// Atoms of the last run summary (`Loop time ... with N atoms`) after the shear marker.
+    pub shear_atoms: Option<usize>,
+}
+
+/// Read the [`EchoedDeck`] of a LAMMPS-family log.
+pub fn echoed_deck(text: &str) -> EchoedDeck {
+    let mut e = EchoedDeck {
+        banner: text.lines().next().unwrap_or_default().trim().to_string(),
+        ..Default::default()
+    };
+    for (i, raw) in text.lines().enumerate() {
+        let n = i + 1;
+        let l = raw.trim();
+        let toks: Vec<&str> = l.split_whitespace().collect();
+        if l == SHEAR_MARKER && e.shear_marker.is_none() {
+            e.shear_marker = Some(n);
+            continue;
+        }
+        match toks.as_slice() {
+            ["units", style, ..] => e.units = Some((n, style.to_string())),
+            ["timestep", dt, ..] if e.shear_marker.is_none() => {
+                if let Ok(v) = dt.parse() {
+                    e.timestep = Some((n, v));
+                }
+            }
+            ["fix", _, _, "deform", ..] => {
+                if let Some(k) = toks.iter().position(|t| *t == "erate") {
+                    if toks.get(k - 1) == Some(&"xz") {
+                        if let Some(v) = toks.get(k + 1).and_then(|t| t.parse().ok()) {
+                            e.erate = Some((n, v));
+                        }
+                    }
+                }
+            }
+            ["Step", ..] if e.shear_marker.is_some() && e.shear_header.is_none() => {
+                e.shear_header = Some((
+                    n,
+                    toks.iter().map(|t| strip_prefix(t).to_string()).collect(),
+                ));
+            }
+            ["Loop", "time", ..] if e.shear_marker.is_some() => {
+                if let Some(k) = toks.iter().position(|t| *t == "with") {
+                    if let Some(v) = toks.get(k + 1).and_then(|t| t.parse().ok()) {
+                        e.shear_atoms = Some(v);
+                    }
+                }
+            }
+            _ => {}
+        }
+        if e.scene.is_none() && l.starts_with("# granshear deck for") {
+            let name = l.split('`').nth(1);
+            let hash = l
+                .split("(scene hash ")
+                .nth(1)
+                .and_then(|r| r.split(')').next());
+            if let (Some(name), Some(hash)) = (name, hash) {
+                e.scene = Some((n, name.to_string(), hash.to_string()));
+            }
+        }
+    }
+    e
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

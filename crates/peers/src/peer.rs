@@ -61,7 +61,9 @@ pub struct Capabilities {
 ///   time limits, process groups and signals are the shared runner's ([`crate::run`]);
 /// * **output parsing**: [`parse_output`](Peer::parse_output), the text of `log_name` into
 ///   samples in the series format (dimensionless, the scalings of `granshear-series`, T* about
-///   the streaming profile u(z) = rate (z - L/2) e_x), tolerating a file still being written.
+///   the streaming profile u(z) = rate (z - L/2) e_x), tolerating a file still being written;
+/// * optionally **import** of a user's own output ([`check_import`](Peer::check_import); the
+///   default refuses).
 pub trait Peer: Send + Sync + 'static {
     /// Lower-case name: `--code NAME`, run.json `code`.
     fn name(&self) -> &'static str;
@@ -105,6 +107,19 @@ pub trait Peer: Send + Sync + 'static {
         rate: f64,
         finished: bool,
     ) -> ParsedLog;
+    /// For `granshear import`: refuse an output file `text` (read from `path`) that is not this
+    /// program's run of `scene` in the conventions [`Peer::parse_output`] reads (another
+    /// program, another scene or seed, other units, missing columns), naming the line and the
+    /// setting; the conventions are checked in [`crate::units`]. The default refuses every
+    /// import.
+    fn check_import(&self, scene: &Scene, path: &Path, text: &str) -> Result<(), PeerError> {
+        let _ = (scene, text);
+        Err(PeerError::Input(format!(
+            "{}: importing {} output is not supported",
+            path.display(),
+            self.name()
+        )))
+    }
 }
 
 /// Every registered peer, in the order reports list them. Adding a peer is a line here.

@@ -459,7 +459,7 @@ fn output_tails(out: &Path, log_path: &Path) -> String {
     t
 }
 
-fn meta_for(
+pub(crate) fn meta_for(
     scene: &Scene,
     code: Code,
     deck_hash: &str,
