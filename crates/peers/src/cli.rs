@@ -1,7 +1,7 @@
 //! Command line of the peers: `granshear deck` (generate a deck) and `granshear external`
 //! (generate, run the program, parse its log into DIR/series.csv + DIR/run.json).
 
-use crate::deck::{generate, Start, DATA_NAME, INPUT_NAME};
+use crate::deck::{generate, Start};
 use crate::run::{run_external, start_state, ExternalOptions, StartFrom};
 use crate::Code;
 use anyhow::{bail, Context, Result};
@@ -9,22 +9,6 @@ use granshear_scene::Scene;
 use granshear_series::Specimen;
 use std::path::PathBuf;
 use std::process::ExitCode;
-
-/// Which peer program.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum CodeArg {
-    Lammps,
-    Liggghts,
-}
-
-impl From<CodeArg> for Code {
-    fn from(c: CodeArg) -> Code {
-        match c {
-            CodeArg::Lammps => Code::Lammps,
-            CodeArg::Liggghts => Code::Liggghts,
-        }
-    }
-}
 
 /// Start of the deck.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -76,8 +60,9 @@ fn start_from(
 pub struct DeckSource {
     /// Scene file (TOML).
     pub scene: PathBuf,
+    /// The peer program: a registered peer (`granshear_peers::registry`).
     #[arg(long, value_enum)]
-    pub code: CodeArg,
+    pub code: Code,
     /// Output directory: in.granshear and data.granshear (and, for `external`, the log,
     /// series.csv and run.json) are written there.
     #[arg(long)]
@@ -100,7 +85,7 @@ pub struct DeckArgs {
 pub fn deck_main(args: DeckArgs, gas: GasMaker) -> Result<ExitCode> {
     let a = args.src;
     let scene = Scene::load(&a.scene)?;
-    let code: Code = a.code.into();
+    let code = a.code;
     check_start(a.from, &a.specimen)?;
     // Check the conventions before any work (and before writing anything).
     crate::deck::input_script(&scene, code, crate::deck::StartMode::Gas)?;
@@ -114,8 +99,8 @@ pub fn deck_main(args: DeckArgs, gas: GasMaker) -> Result<ExitCode> {
     deck.write(&a.out)?;
     println!(
         "wrote {} and {} ({} deck for scene `{}`, start {}, deck sha256 {})",
-        a.out.join(INPUT_NAME).display(),
-        a.out.join(DATA_NAME).display(),
+        a.out.join(code.input_name()).display(),
+        a.out.join(code.data_name()).display(),
         code,
         scene.name,
         deck.mode.name(),
@@ -163,7 +148,7 @@ pub fn peer_timeout(s: Option<f64>) -> Result<Option<std::time::Duration>> {
 pub fn external_main(args: ExternalArgs, gas: GasMaker) -> Result<ExitCode> {
     let a = &args.src;
     let scene = Scene::load(&a.scene)?;
-    let code: Code = a.code.into();
+    let code = a.code;
     check_start(a.from, &a.specimen)?;
     let timeout = peer_timeout(args.peer_timeout)?;
     if !(1..=crate::run::MAX_RANKS).contains(&args.ranks) {
@@ -197,8 +182,8 @@ pub fn external_main(args: ExternalArgs, gas: GasMaker) -> Result<ExitCode> {
             "run.json",
             code.log_name(),
             "screen.txt",
-            INPUT_NAME,
-            DATA_NAME,
+            code.input_name(),
+            code.data_name(),
         ],
     )?;
     let opts = ExternalOptions {
@@ -220,6 +205,82 @@ pub fn external_main(args: ExternalArgs, gas: GasMaker) -> Result<ExitCode> {
         meta.particle_steps_per_s,
         meta.wall_time_s,
         a.out.join("series.csv").display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The conventions an imported log must follow, as `granshear import --help` prints them.
+pub const IMPORT_HELP: &str = "\
+The log must be the program's log of a deck that runs the scene's shear as the generated decks do
+(`granshear deck SCENE --code CODE --out DIR` writes one to start from):
+  - `units lj` with d = rho_p = k_n = 1 (every printed number then in the series' scaling);
+  - the scene's `timestep`, particle count and, for Lees-Edwards, `fix ... deform ... xz erate RATE`;
+  - the shear run between the lines `print \"GRANSHEAR_SHEAR_BEGIN\"` and `print \"GRANSHEAR_SHEAR_END\"`,
+    after `reset_timestep 0`, for the scene's shear steps, `thermo` at the scene's sampling interval
+    (or a divisor of it);
+  - thermo columns v_Z v_C v_p v_T v_sxx v_syy v_szz v_sxy v_sxz v_syz v_ekin v_ovl with the
+    decks' definitions (crates/peers/src/deck.rs).
+Temperature convention: v_T is T* = <|v - u(z)|^2>/3 averaged over the particles (per unit mass),
+about the streaming profile u(z) = rate (z - L/2) e_x centred on the middle of the box (walls
+driver: over the particles of the central measurement region only). It is not LAMMPS's
+`compute temp` (2 KE/(3N - 3), about zero velocity) nor `compute temp/deform` (about rate z e_x).
+A log that carries a generated deck's header must be of the same scene and seed (scene hash).
+A refusal names the line and the setting, exits 2 and writes nothing.";
+
+/// `granshear import --code lammps|liggghts LOG --scene SCENE --out DIR`: a run of your own,
+/// made outside granshear, as a run directory that `compare`, `critical`, `report` and suites
+/// read ([`crate::import`]); the conventions the log must follow are [`IMPORT_HELP`].
+#[derive(Debug, clap::Args)]
+#[command(after_help = IMPORT_HELP)]
+pub struct ImportArgs {
+    /// The program's log (e.g. log.lammps) of your run.
+    pub log: PathBuf,
+    /// The peer that wrote it: a registered peer (`granshear_peers::registry`).
+    #[arg(long, value_enum)]
+    pub code: Code,
+    /// The scene the run is of (TOML).
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// Run directory to write: series.csv and run.json (`imported: true`, `source` with the
+    /// path and sha256 of the log).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace another run (another code, scene or seed) found in --out.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `granshear import` (see [`ImportArgs`]).
+pub fn import_main(args: ImportArgs) -> Result<ExitCode> {
+    let scene = Scene::load(&args.scene)?;
+    let code = args.code;
+    // every check on the log before the output directory is touched
+    let imp = crate::import::read(&scene, code, &args.log)?;
+    use granshear_series::outdir;
+    outdir::check_dir(&args.out)?;
+    let me = outdir::RunIdentity {
+        code: code.name().into(),
+        scene_name: scene.name.clone(),
+        seed: scene.seed,
+        scene_hash: scene.hash(),
+    };
+    outdir::claim_run_dir(
+        &args.out,
+        &me,
+        args.force,
+        false,
+        &["series.csv", "run.json"],
+    )?;
+    crate::import::write(&imp, &args.out)?;
+    println!(
+        "imported {} ({} {}, sha256 {}): {} rows of scene `{}` in {}",
+        imp.source.path.display(),
+        code,
+        imp.source.code_version,
+        &imp.source.sha256[..16],
+        imp.samples.len(),
+        scene.name,
+        args.out.join("series.csv").display()
     );
     Ok(ExitCode::SUCCESS)
 }
