@@ -3,7 +3,7 @@
 //! print) read into a run directory that `compare`, `critical`, `report` and suites accept.
 //!
 //! The file is checked first ([`crate::Peer::check_import`]: the program, the scene and its
-//! conventions, the columns, see [`crate::units::check_lammps_family_import`]), then parsed by the
+//! conventions, the columns, see [`crate::log::check_lammps_family_import`]), then parsed by the
 //! peer's own parser with the scene's dimensionless time step and rate, sampled as granshear
 //! samples (every `sample_every` steps and the last), and written as `series.csv` and
 //! `run.json`. Nothing is written unless the whole file is accepted.

@@ -29,7 +29,14 @@ pub mod specimens;
 pub mod units;
 
 pub use deck::{generate, Deck, Start, StartMode};
-pub use peer::{by_name, registry, Capabilities, Code, Peer};
+pub use peer::{by_name, Capabilities, Code, Peer};
+
+/// Every registered peer ([`peer`] says what one provides), in the order reports list them.
+/// Adding a peer is its module and a line here; the registry lives at the crate root, above
+/// the peers' modules, so that no module depends on the modules of the peers it lists.
+pub fn registry() -> &'static [&'static dyn Peer] {
+    &[&lammps::Lammps, &liggghts::Liggghts]
+}
 pub use run::{run_external, ExternalOptions, StartFrom};
 
 use std::path::PathBuf;

@@ -69,7 +69,7 @@ impl Peer for Liggghts {
     }
     fn check_import(&self, scene: &Scene, path: &Path, text: &str) -> Result<(), PeerError> {
         let echoed = crate::log::echoed_deck(text);
-        crate::units::check_lammps_family_import(
+        crate::log::check_lammps_family_import(
             scene,
             crate::Code::Liggghts,
             "LIGGGHTS (",

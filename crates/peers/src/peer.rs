@@ -1,12 +1,12 @@
 //! **The peer abstraction**: what granshear needs from an external DEM program, as the trait
-//! [`Peer`], and the [`registry`] of the programs it knows. Everything outside this crate (the
+//! [`Peer`], and the [`crate::registry`] of the programs it knows. Everything outside this crate (the
 //! `deck`, `external` and `import` commands, suite files, the suite's backend) names a peer by its
 //! [`Code`], a handle found in the registry by name ([`by_name`]), and reaches the program only
 //! through the trait.
 //!
 //! ## Adding a peer
 //! Write one module `crates/peers/src/NAME.rs` with a unit struct implementing [`Peer`], declare it
-//! in `lib.rs` (`pub mod NAME;`) and add it to [`registry`]. Its unit and convention conversions go
+//! in `lib.rs` (`pub mod NAME;`) and add it to [`crate::registry`]. Its unit and convention conversions go
 //! into [`crate::units`] (the only place for them); the module's trait methods call them. The
 //! shared machinery then does the rest: [`crate::run::run_external`] writes the deck, starts the
 //! program with [`Peer::command`] in a process group of its own under a time limit
@@ -122,11 +122,6 @@ pub trait Peer: Send + Sync + 'static {
     }
 }
 
-/// Every registered peer, in the order reports list them. Adding a peer is a line here.
-pub fn registry() -> &'static [&'static dyn Peer] {
-    &[&crate::lammps::Lammps, &crate::liggghts::Liggghts]
-}
-
 /// The registered peer called `name`, or an error listing the registered names.
 pub fn by_name(name: &str) -> Result<Code, PeerError> {
     Code::from_name(name).ok_or_else(|| {
@@ -139,7 +134,7 @@ pub fn by_name(name: &str) -> Result<Code, PeerError> {
 
 /// The registered peers' names, comma-separated.
 pub fn names() -> String {
-    registry()
+    crate::registry()
         .iter()
         .map(|p| p.name())
         .collect::<Vec<_>>()
@@ -162,7 +157,7 @@ impl Code {
     /// Every registered peer.
     pub fn all() -> &'static [Code] {
         static ALL: std::sync::OnceLock<Vec<Code>> = std::sync::OnceLock::new();
-        ALL.get_or_init(|| registry().iter().map(|p| Code(p.name())).collect())
+        ALL.get_or_init(|| crate::registry().iter().map(|p| Code(p.name())).collect())
     }
     /// Name as used in run.json `code`, directory names and the `--code` option.
     pub fn name(self) -> &'static str {
@@ -172,16 +167,16 @@ impl Code {
     pub fn from_name(s: &str) -> Option<Code> {
         Code::all().iter().copied().find(|c| c.0 == s)
     }
-    /// Position in the [`registry`] (figures colour codes by it).
+    /// Position in the [`crate::registry`] (figures colour codes by it).
     pub fn index(self) -> usize {
-        registry()
+        crate::registry()
             .iter()
             .position(|p| p.name() == self.0)
             .unwrap_or(0)
     }
     /// The program behind the handle.
     pub fn peer(self) -> &'static dyn Peer {
-        *registry()
+        *crate::registry()
             .iter()
             .find(|p| p.name() == self.0)
             .expect("a Code is made only from the registry")
@@ -299,7 +294,7 @@ mod tests {
     #[test]
     fn registry_names_are_unique_and_found() {
         let all = Code::all();
-        assert_eq!(all.len(), registry().len());
+        assert_eq!(all.len(), crate::registry().len());
         for (k, c) in all.iter().enumerate() {
             assert_eq!(Code::from_name(c.name()), Some(*c));
             assert_eq!(c.index(), k);

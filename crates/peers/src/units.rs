@@ -33,12 +33,9 @@
 //! Stage (i) of the preparation is frictionless, stages (ii)-(iii) use `preparation.mu0`, the
 //! shear uses `contact.mu` ([`Stages`]).
 
-use crate::deck::{END_MARKER, SHEAR_MARKER};
-use crate::log::{EchoedDeck, SHEAR_COLUMNS};
 use crate::{Code, PeerError};
 use granshear_scene::{CoulombNormal, Driver, Scene, SlidingRule};
 use std::f64::consts::PI;
-use std::path::Path;
 
 /// Mass of a sphere of diameter `d` and density `rho`: rho pi d^3 / 6.
 pub fn sphere_mass(d: f64, rho: f64) -> f64 {
@@ -265,134 +262,6 @@ pub fn common_conventions(scene: &Scene, code: Code) -> Result<(), PeerError> {
             "faults",
             "an injected fault".into(),
             "no faults (peers run the correct physics only)",
-        ));
-    }
-    Ok(())
-}
-
-/// The conventions an imported LAMMPS-family log (`granshear import`) must follow to be read as
-/// a run of `scene`, checked against what the log echoes of its deck ([`EchoedDeck`]); each
-/// refusal names the file, the line and the setting:
-/// * written by `code` (its banner on line 1 starts with `banner`);
-/// * `units lj` with d = rho_p = k_n = 1, so every printed number is already in the series'
-///   scaling (the decks' units, see the module notes);
-/// * the shear run between the lines `GRANSHEAR_SHEAR_BEGIN` and `GRANSHEAR_SHEAR_END`, its
-///   step counter reset to 0 at its start (t = step dt, strain = rate t);
-/// * if the log carries a generated deck's header, the scene hash of `scene`;
-/// * the scene's time step and (Lees-Edwards) shear rate, its particle count;
-/// * the thermo columns [`SHEAR_COLUMNS`] with the decks' definitions; in particular `v_T` is
-///   T* = <|v - u(z)|^2> / 3 over the particles (per unit mass, no k_B, no degrees of freedom
-///   removed), about the streaming profile u(z) = rate (z - L/2) e_x centred on the box
-///   middle (walls driver: the particles of the central region, its mean over them), not LAMMPS's
-///   `compute temp` (2 KE / (3 N - 3), about zero) nor `temp/deform` (about rate z e_x).
-pub fn check_lammps_family_import(
-    scene: &Scene,
-    code: Code,
-    banner: &str,
-    path: &Path,
-    e: &EchoedDeck,
-) -> Result<(), PeerError> {
-    let at =
-        |line: usize, msg: String| PeerError::Input(format!("{}:{line}: {msg}", path.display()));
-    if !e.banner.starts_with(banner) {
-        return Err(at(
-            1,
-            format!(
-                "--code {code}: this is not a {code} log (line 1 is `{}`; a {code} log starts with `{banner}`)",
-                e.banner
-            ),
-        ));
-    }
-    let dl = dimless(scene);
-    match &e.units {
-        Some((_, u)) if u == "lj" => {}
-        Some((n, u)) => {
-            return Err(at(
-                *n,
-                format!("units = {u}: an imported log must use `units lj` with d = rho_p = k_n = 1, as the generated decks do"),
-            ))
-        }
-        None => return Err(at(1, "no `units` command echoed: an imported log must use `units lj` (the echo of the input must be on, the default)".into())),
-    }
-    let Some(marker) = e.shear_marker else {
-        return Err(at(
-            1,
-            format!("no line `{SHEAR_MARKER}`: the deck must `print \"{SHEAR_MARKER}\"` just before the shear run (and `print \"{END_MARKER}\"` after it), as generated decks do"),
-        ));
-    };
-    if let Some((n, name, hash)) = &e.scene {
-        if *hash != scene.hash() {
-            return Err(at(
-                *n,
-                format!(
-                    "scene hash {hash} (scene `{name}`): the log is a run of another scene or seed than --scene `{}` (scene hash {})",
-                    scene.name,
-                    scene.hash()
-                ),
-            ));
-        }
-    }
-    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
-    match e.timestep {
-        Some((_, dt)) if close(dt, dl.dt) => {}
-        Some((n, dt)) => {
-            return Err(at(
-                n,
-                format!(
-                    "timestep = {dt}: scene `{}` has dt = {} (dimensionless)",
-                    scene.name, dl.dt
-                ),
-            ))
-        }
-        None => return Err(at(marker, "no `timestep` before the shear run".into())),
-    }
-    if scene.shear.driver == Driver::LeesEdwards {
-        match e.erate {
-            Some((_, r)) if close(r, dl.rate) => {}
-            Some((n, r)) => {
-                return Err(at(
-                    n,
-                    format!("fix deform xz erate = {r}: scene `{}` has shear.rate = {}", scene.name, dl.rate),
-                ))
-            }
-            None => {
-                return Err(at(
-                    marker,
-                    "no `fix ... deform ... xz erate RATE`: the Lees-Edwards shear of the scene is not in the log".into(),
-                ))
-            }
-        }
-    }
-    if let Some(n) = e.shear_atoms {
-        if n != scene.particles.count {
-            return Err(at(
-                marker,
-                format!(
-                    "{n} atoms in the shear run: scene `{}` has particles.count = {}",
-                    scene.name, scene.particles.count
-                ),
-            ));
-        }
-    }
-    let Some((hline, header)) = &e.shear_header else {
-        return Err(at(
-            marker,
-            "no thermo header (`Step ...`) after the shear marker".into(),
-        ));
-    };
-    let missing: Vec<&str> = SHEAR_COLUMNS
-        .iter()
-        .copied()
-        .filter(|c| !header.iter().any(|h| h == c))
-        .collect();
-    if !missing.is_empty() {
-        return Err(at(
-            *hline,
-            format!(
-                "thermo column(s) {} missing (need v_{} as generated decks print them; T is <|v - u|^2>/3 about u(z) = rate (z - L/2) e_x, see `granshear import --help`)",
-                missing.iter().map(|m| format!("`v_{m}`")).collect::<Vec<_>>().join(", "),
-                SHEAR_COLUMNS.join(" v_")
-            ),
         ));
     }
     Ok(())
