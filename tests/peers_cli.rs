@@ -50,7 +50,8 @@ fn deck_from_gas_for_lammps() {
     assert!(stdout.contains("in.granshear"), "{stdout}");
     let input = std::fs::read_to_string(out.join("in.granshear")).unwrap();
     assert!(input.contains("pair_style gran/hooke/history"));
-    assert!(input.contains("fix gs_le all deform 1 xz erate 0.01 remap v"));
+    assert!(input.contains("fix gs_le all deform 1 xz erate ${rate} remap v"));
+    assert!(input.contains("\nvariable rate index 0.01 "));
     let data = std::fs::read_to_string(out.join("data.granshear")).unwrap();
     assert!(data.contains("500 atoms") && data.contains("xy xz yz") && data.contains("Velocities"));
     assert_eq!(

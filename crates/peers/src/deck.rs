@@ -26,6 +26,16 @@
 //!   per-atom halves (`compute stress/atom ... pair`) of the particles inside, the same convention
 //!   as granshear's walls-region observables (`crates/engine/src/observe.rs`).
 //!
+//! The script opens with a parameter block ([`parameter_block`]): the contact law (kn, kt, the
+//! two dashpots in the program's convention), the friction of the stages (mu0, mu), the shear
+//! rate, the time step and N as index-style variables, which the script uses as `${NAME}`.
+//! Index variables substitute their text verbatim, so the deck runs the same numbers, to the
+//! bit, as one with the literals written in (an `equal`-style variable would reformat them); a
+//! user edits them there or overrides one with `-var NAME VALUE`. Two switches there add a text
+//! dump of the shear (`dump_every`) and the prepared state as a data file (`write_prepared`,
+//! from the gas). Numbers derived from them (box edge, wall speed, pre-tilt, affine start, step
+//! counts) stay literal: the block says to regenerate after changing rate, dt or N.
+//!
 //! Observables printed by `thermo` every `sample_every` shear steps, in the series format's
 //! scaling (crate `granshear-series`): `v_Z` (2C/N from `compute contact/atom`), `v_C` (C),
 //! `v_p` and `v_sxx`..`v_syz` (contact virial plus the kinetic part m (v - u)(v - u) / V about the
@@ -202,16 +212,13 @@ impl W {
     }
 }
 
-fn pair_lines(w: &mut W, code: Dialect, dl: &Dimless, mu: f64, tdamp: bool, first: bool) {
+/// The contact law with friction `mu` (a number, or `${mu0}` / `${mu}` of the parameter block);
+/// stiffnesses and dashpots come from the parameter block ([`parameter_block`]).
+fn pair_lines(w: &mut W, code: Dialect, mu: &str, tdamp: bool, first: bool) {
     match code {
         Dialect::Lammps => {
             w.line(format!(
-                "pair_style gran/hooke/history {} {} {} {} {} {}",
-                num(dl.kn),
-                num(dl.kt),
-                num(dl.gamma_n_lammps),
-                num(dl.gamma_t_lammps),
-                num(mu),
+                "pair_style gran/hooke/history ${{kn}} ${{kt}} ${{gamma_n}} ${{gamma_t}} {mu} {}",
                 if tdamp { 1 } else { 0 }
             ));
             w.line("pair_coeff * *");
@@ -223,29 +230,84 @@ fn pair_lines(w: &mut W, code: Dialect, dl: &Dimless, mu: f64, tdamp: bool, firs
                     if tdamp { "on" } else { "off" }
                 ));
                 w.line("pair_coeff * *");
-                w.line(format!(
-                    "fix gs_kn all property/global kn peratomtypepair 1 {}",
-                    num(dl.kn)
-                ));
-                w.line(format!(
-                    "fix gs_kt all property/global kt peratomtypepair 1 {}",
-                    num(dl.kt)
-                ));
-                w.line(format!(
-                    "fix gs_gn all property/global gamman_abs peratomtypepair 1 {}",
-                    num(dl.gamma_n_abs)
-                ));
-                w.line(format!(
-                    "fix gs_gt all property/global gammat_abs peratomtypepair 1 {}",
-                    num(dl.gamma_t_abs)
-                ));
+                w.line("fix gs_kn all property/global kn peratomtypepair 1 ${kn}");
+                w.line("fix gs_kt all property/global kt peratomtypepair 1 ${kt}");
+                w.line("fix gs_gn all property/global gamman_abs peratomtypepair 1 ${gamma_n}");
+                w.line("fix gs_gt all property/global gammat_abs peratomtypepair 1 ${gamma_t}");
             }
             w.line(format!(
-                "fix gs_mu all property/global coefficientFriction peratomtypepair 1 {}",
-                num(mu)
+                "fix gs_mu all property/global coefficientFriction peratomtypepair 1 {mu}"
             ));
         }
     }
+}
+
+/// The deck's parameter block: index-style variables, whose `${NAME}` substitutes the text
+/// verbatim (an `equal`-style variable would reformat the number and change the last bits), so
+/// the deck runs exactly the numbers written here; `lmp -var NAME VALUE` overrides one.
+fn parameter_block(w: &mut W, code: Dialect, scene: &Scene, dl: &Dimless, mode: StartMode) {
+    let st = stages(scene);
+    let (gn, gt, conv) = match code {
+        Dialect::Lammps => (
+            dl.gamma_n_lammps,
+            dl.gamma_t_lammps,
+            "per effective mass (gran/hooke/history), 1/t*",
+        ),
+        Dialect::Liggghts => (
+            dl.gamma_n_abs,
+            dl.gamma_t_abs,
+            "absolute (absolute_damping on), sqrt(rho_p d^3 k_n)",
+        ),
+    };
+    w.line(
+        "# ---- parameters: edit here, or override one with `-var NAME VALUE` on the command line.",
+    );
+    w.line("#   Index-style variables: ${NAME} substitutes the text as written, so the deck runs exactly");
+    w.line("#   these numbers. Derived below from the scene and these values, and not updated when you");
+    w.line("#   edit them: the box edge, the wall speed, the one-step pre-tilt, the affine start and the");
+    w.line("#   step counts (regenerate with `granshear deck` after changing rate, dt or N).");
+    let mut var = |name: &str, value: String, what: &str| {
+        w.line(format!(
+            "{:<46} # {what}",
+            format!("variable {name} index {value}")
+        ));
+    };
+    var("kn", num(dl.kn), "normal spring stiffness k_n");
+    var("kt", num(dl.kt), "tangential spring stiffness k_t");
+    var("gamma_n", num(gn), &format!("normal dashpot, {conv}"));
+    var("gamma_t", num(gt), &format!("tangential dashpot, {conv}"));
+    if mode == StartMode::Gas {
+        var(
+            "mu0",
+            num(st.prep),
+            "friction of preparation stages (ii) and (iii) (stage (i) is frictionless)",
+        );
+    }
+    var("mu", num(st.shear), "friction of the shear");
+    var(
+        "rate",
+        num(dl.rate),
+        "shear rate gamma_dot* (Lees-Edwards erate, streaming profile)",
+    );
+    var("dt", num(dl.dt), "time step, t*");
+    var(
+        "N",
+        scene.particles.count.to_string(),
+        "particles (those of the data file; the averages divide by it)",
+    );
+    var(
+        "dump_every",
+        "0".into(),
+        "> 0: dump.lammpstrj every this many shear steps (OVITO reads it)",
+    );
+    if mode == StartMode::Gas {
+        var(
+            "write_prepared",
+            "0".into(),
+            "1: write the prepared state to prepared.data before the shear",
+        );
+    }
+    w.blank();
 }
 
 /// Geometry of the walls driver, dimensionless.
@@ -297,7 +359,6 @@ pub fn lammps_family_script(
     let dl = dimless(scene);
     let der = scene.derived();
     let st = stages(scene);
-    let n = scene.particles.count;
     let walls = scene.shear.driver == Driver::Walls;
     let tdamp = scene.contact.tangential_damping;
     let prog = match code {
@@ -314,7 +375,7 @@ pub fn lammps_family_script(
             StartMode::Specimen => "granshear-prepared specimen (tangential springs start at zero)",
         }
     ));
-    w.line("# Generated by granshear-peers (`granshear deck`); do not edit, regenerate.");
+    w.line("# Generated by granshear-peers (`granshear deck`): edit the parameters below, or regenerate.");
     w.line("# Units: the paper's dimensionless units d = rho_p = k_n = 1, written as `units lj`;");
     w.line("#   mass = rho_p pi d^3 / 6 = pi/6, pair effective mass pi/12.");
     w.line(format!(
@@ -354,6 +415,8 @@ pub fn lammps_family_script(
         num(der.sample_interval)
     ));
     w.blank();
+    parameter_block(&mut w, code, scene, &dl, mode);
+    w.line("# ---- system: units, box and particles (the data file), neighbour lists, contact law");
     w.line("units lj");
     w.line("atom_style sphere");
     w.line("atom_modify map array");
@@ -393,12 +456,12 @@ pub fn lammps_family_script(
     }
     w.line(format!("neighbor {} bin", num(dl.skin)));
     w.line("neigh_modify delay 0 every 1 check yes");
-    w.line(format!("timestep {}", num(dl.dt)));
+    w.line("timestep ${dt}");
     let first_mu = match mode {
-        StartMode::Gas => st.gas,
-        StartMode::Specimen => st.shear,
+        StartMode::Gas => num(st.gas),
+        StartMode::Specimen => "${mu}".to_string(),
     };
-    pair_lines(&mut w, code, &dl, first_mu, tdamp, true);
+    pair_lines(&mut w, code, &first_mu, tdamp, true);
     w.blank();
     w.line("# ---- measurements (see crates/peers/src/deck.rs for the definitions)");
     w.line("variable gs_rate equal 0.0");
@@ -467,9 +530,7 @@ pub fn lammps_family_script(
             ));
         }
         w.line("variable T equal c_gs_sum[8]/(3*c_gs_sum[9])");
-        w.line(format!(
-            "variable ekin equal (0.5*(c_gs_sum[2]+c_gs_sum[3]+c_gs_sum[4])+c_gs_rot)/{n}"
-        ));
+        w.line("variable ekin equal (0.5*(c_gs_sum[2]+c_gs_sum[3]+c_gs_sum[4])+c_gs_rot)/${N}");
     } else {
         w.line("compute gs_vir all pressure NULL virial");
         // LAMMPS's virial is sum d_a f_b, not symmetrised: its xy, xz, yz hold d_x f_y, d_x f_z,
@@ -479,7 +540,7 @@ pub fn lammps_family_script(
         // lever arm at the contact point), so e.g. sum d_z f_x = sum d_x f_z - sum tq_y.
         w.line("compute gs_tq all property/atom tqx tqy tqz");
         w.line("compute gs_sum all reduce sum c_gs_c v_gs_kxx v_gs_kyy v_gs_kzz v_gs_kxy v_gs_kxz v_gs_kyz v_gs_u2 c_gs_tq[1] c_gs_tq[2] c_gs_tq[3]");
-        w.line(format!("variable Z equal c_gs_sum[1]/{n}"));
+        w.line("variable Z equal c_gs_sum[1]/${N}");
         w.line("variable C equal c_gs_sum[1]/2");
         for (k, c) in ["xx", "yy", "zz", "xy", "xz", "yz"].iter().enumerate() {
             // symmetric part: xy + tq_z / 2, xz - tq_y / 2, yz + tq_x / 2
@@ -495,13 +556,11 @@ pub fn lammps_family_script(
                 k + 2
             ));
         }
-        w.line(format!("variable T equal c_gs_sum[8]/(3*{n})"));
-        w.line(format!(
-            "variable ekin equal (0.5*(c_gs_sum[2]+c_gs_sum[3]+c_gs_sum[4])+c_gs_rot)/{n}"
-        ));
+        w.line("variable T equal c_gs_sum[8]/(3*${N})");
+        w.line("variable ekin equal (0.5*(c_gs_sum[2]+c_gs_sum[3]+c_gs_sum[4])+c_gs_rot)/${N}");
     }
     w.line("variable p equal (v_sxx+v_syy+v_szz)/3");
-    w.line(format!("variable kep equal (c_gs_ke+c_gs_rot)/{n}"));
+    w.line("variable kep equal (c_gs_ke+c_gs_rot)/${N}");
     match code {
         // smallest centre distance of the pairs within the force cutoff (empty: 1e20)
         Dialect::Lammps => {
@@ -544,7 +603,7 @@ pub fn lammps_family_script(
             num(scene.preparation.nu),
             num(scene.preparation.compression_time)
         ));
-        pair_lines(&mut w, code, &dl, st.prep, tdamp, false);
+        pair_lines(&mut w, code, "${mu0}", tdamp, false);
         let l = num(dl.l);
         w.line(format!(
             "fix gs_cmp all deform 1 x final 0.0 {l} y final 0.0 {l} z final 0.0 {l} remap x"
@@ -571,6 +630,8 @@ pub fn lammps_family_script(
         w.line("jump SELF gs_relax");
         w.line("label gs_relaxed");
         w.line("unfix gs_visc");
+        w.line("# optional: the prepared state as a data file (write_prepared above)");
+        w.line("if \"${write_prepared} > 0\" then \"write_data prepared.data\"");
         w.blank();
     }
 
@@ -581,11 +642,16 @@ pub fn lammps_family_script(
         der.shear_steps
     ));
     if mode == StartMode::Gas {
-        pair_lines(&mut w, code, &dl, st.shear, tdamp, false);
+        pair_lines(&mut w, code, "${mu}", tdamp, false);
     }
-    w.line(format!("variable gs_rate equal {}", num(dl.rate)));
+    w.line("variable gs_rate equal ${rate}");
     if walls {
         let g = wall_geometry(scene);
+        w.line(format!(
+            "# walls: the particles within {} of the bottom (top) face are frozen and move at -V (+V) along x, V = rate L / 2 = {}",
+            num(g.bottom),
+            num(g.speed)
+        ));
         if mode == StartMode::Gas {
             w.line("change_box all boundary p p f");
         }
@@ -627,10 +693,8 @@ pub fn lammps_family_script(
             ));
         }
     } else {
-        w.line(format!(
-            "fix gs_le all deform 1 xz erate {} remap v",
-            num(dl.rate)
-        ));
+        w.line("# Lees-Edwards: the box tilts at the shear rate; remap v gives the images the streaming velocity");
+        w.line("fix gs_le all deform 1 xz erate ${rate} remap v");
         if scene.shear.start == ShearStart::Affine {
             let v = 0.5 * dl.rate * dl.l;
             w.line(format!(
@@ -643,6 +707,8 @@ pub fn lammps_family_script(
     }
     w.line("reset_timestep 0");
     w.line(format!("thermo {}", der.sample_every));
+    w.line("# optional: a LAMMPS text dump of the shear (dump_every above); OVITO reads it");
+    w.line("if \"${dump_every} > 0\" then \"dump gs_dump all custom ${dump_every} dump.lammpstrj id type radius x y z vx vy vz omegax omegay omegaz\"");
     if walls {
         w.line(format!("print \"{SHEAR_MARKER}\""));
     } else {
@@ -650,11 +716,14 @@ pub fn lammps_family_script(
         w.line(format!("print \"{SHEAR_MARKER}\""));
         // `start`/`stop` give fix deform a non-zero run length, so its tilt rate (and the
         // image velocity shift of remap v) is set in this zero-step run too.
+        w.line("# the step-0 sample, from a zero-step run (start/stop set fix deform's rate already here)");
         w.line(format!("run 0 start 0 stop {}", der.shear_steps));
         // LAMMPS applies fix deform at the end of a step, so the forces of step k would see the
         // tilt of step k - 1. Pre-tilting by one step of shear makes the forces of every step
         // see the image offset rate L k dt of the exact Lees-Edwards boundary (as in granshear);
         // only the set-up force evaluation of step 0 sees one step more.
+        w.line("# fix deform tilts the box at the end of a step: tilt it by one step of shear (rate L dt)");
+        w.line("# first, so that the forces of step k see the Lees-Edwards offset rate L k dt, as in granshear");
         w.line(format!(
             "change_box all xz delta {} units box",
             num(dl.rate * dl.l * dl.dt)
@@ -698,8 +767,15 @@ driver = "{driver}"
         for needle in [
             "units lj",
             "comm_modify vel yes",
-            "pair_style gran/hooke/history 1.0 0.2857142857142857 0.44094",
-            "fix gs_le all deform 1 xz erate 0.001 remap v",
+            "variable kn index 1.0 ",
+            "variable kt index 0.2857142857142857 ",
+            "variable gamma_n index 0.44094",
+            "variable rate index 0.001 ",
+            "variable mu0 index 0.5 ",
+            "variable mu index 0.3 ",
+            "timestep ${dt}\n",
+            "pair_style gran/hooke/history ${kn} ${kt} ${gamma_n} ${gamma_t} ",
+            "fix gs_le all deform 1 xz erate ${rate} remap v",
             "box tilt large\nread_data",
             "fix gs_cmp all deform 1 x final 0.0 7.584",
             "fix gs_visc all viscous 0.02617",
@@ -715,7 +791,42 @@ driver = "{driver}"
             .filter(|l| l.starts_with("pair_style"))
             .map(|l| l.split_whitespace().nth(6).unwrap())
             .collect();
-        assert_eq!(mus, ["0.0", "0.5", "0.3"]);
+        assert_eq!(mus, ["0.0", "${mu0}", "${mu}"]);
+    }
+
+    /// Every `${NAME}` a deck uses is a variable the deck defines before it, so the deck runs
+    /// as written (LAMMPS stops at an undefined one only when it reaches it).
+    #[test]
+    fn every_substituted_variable_is_defined_first() {
+        for (sc, code) in [
+            (scene("", "lees-edwards"), Code::Lammps),
+            (scene("", "walls"), Code::Lammps),
+            (scene("sliding = \"spring-only\"", "walls"), Code::Liggghts),
+        ] {
+            for mode in [StartMode::Gas, StartMode::Specimen] {
+                let d = input_script(&sc, code, mode).unwrap();
+                let mut defined: Vec<String> = Vec::new();
+                let mut used = 0;
+                for l in d.lines() {
+                    // LAMMPS drops a comment before it substitutes
+                    let l = l.split('#').next().unwrap();
+                    for part in l.split("${").skip(1) {
+                        let name = part.split('}').next().unwrap();
+                        assert!(
+                            defined.iter().any(|n| n == name),
+                            "{code} {}: `${{{name}}}` used before it is defined in `{l}`",
+                            mode.name()
+                        );
+                        used += 1;
+                    }
+                    let toks: Vec<&str> = l.split_whitespace().collect();
+                    if toks.first() == Some(&"variable") {
+                        defined.push(toks[1].to_string());
+                    }
+                }
+                assert!(used > 10, "{code} {}: {used} substitutions", mode.name());
+            }
+        }
     }
 
     #[test]
@@ -725,8 +836,10 @@ driver = "{driver}"
         for needle in [
             "boundary p p f",
             "communicate single vel yes",
-            "gamman_abs peratomtypepair 1 0.1154399",
-            "coefficientFriction peratomtypepair 1 0.3",
+            "variable gamma_n index 0.1154399",
+            "variable mu index 0.3 ",
+            "gamman_abs peratomtypepair 1 ${gamma_n}\n",
+            "coefficientFriction peratomtypepair 1 ${mu}\n",
             "fix gs_mvt gs_top move linear 0.006",
             "compute gs_sa all stress/atom pair",
         ] {

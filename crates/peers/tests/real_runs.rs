@@ -334,6 +334,86 @@ wall_exclusion = 1.0
     );
 }
 
+/// The deck with its parameter block substituted by hand (every `${NAME}` of an index variable
+/// replaced by its text, the block removed): the numbers written in.
+fn literal_deck(input: &str) -> String {
+    let mut vars: Vec<(String, String)> = Vec::new();
+    let mut out = String::new();
+    for l in input.lines() {
+        let toks: Vec<&str> = l.split_whitespace().collect();
+        if toks.len() >= 4 && toks[0] == "variable" && toks[2] == "index" {
+            vars.push((toks[1].to_string(), toks[3].to_string()));
+            continue;
+        }
+        let mut l = l.to_string();
+        for (k, v) in &vars {
+            l = l.replace(&format!("${{{k}}}"), v);
+        }
+        out.push_str(&l);
+        out.push('\n');
+    }
+    assert!(vars.len() >= 9, "{vars:?}");
+    out
+}
+
+/// The thermo rows of a log (preparation and shear), the numbers as printed.
+fn thermo_rows(log: &std::path::Path) -> Vec<String> {
+    std::fs::read_to_string(log)
+        .unwrap()
+        .lines()
+        .filter(|l| {
+            let t: Vec<&str> = l.split_whitespace().collect();
+            t.len() > 5 && t.iter().all(|x| x.parse::<f64>().is_ok())
+        })
+        .map(str::to_string)
+        .collect()
+}
+
+/// A generated deck (parameters as index variables) and the same deck with the numbers written
+/// in run to bit-identical thermo, preparation and shear: index variables substitute text.
+fn parameter_block_is_verbatim(code: Code, driver: &str, sliding: &str) {
+    if !have(code) {
+        return;
+    }
+    let k = 8;
+    let text = format!(
+        "name = \"params\"\n[particles]\ncount = {}\n[contact]\nsliding = \"{sliding}\"\n[preparation]\nnu0 = 0.45\nmu0 = 0.5\nnu = 0.55\ngas_time = 5.0\ncompression_time = 30.0\nmax_relax_time = 10.0\n[shear]\nrate = 1e-2\nstrain = 0.03\ndriver = \"{driver}\"\nwall_thickness = 1.0\nwall_exclusion = 0.5\n",
+        k * k * k
+    );
+    let s = Scene::from_toml_str(&text, "params.toml").unwrap();
+    let gas = granshear_peers::specimens::jittered_lattice(&s, k, 0.45, 0.8, 0.02, 5);
+    let deck = granshear_peers::generate(&s, code, granshear_peers::Start::Gas(&gas)).unwrap();
+    let mut literal = deck.clone();
+    literal.input = literal_deck(&deck.input);
+    assert!(!literal.input.contains("${kn}") && deck.input.contains("${kn}"));
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("vars"), dir.path().join("literal"));
+    for (d, dk) in [(&a, &deck), (&b, &literal)] {
+        granshear_peers::run::run_deck(&s, code, dk, "test", d, false, None).unwrap();
+    }
+    let (ra, rb) = (
+        thermo_rows(&a.join(code.log_name())),
+        thermo_rows(&b.join(code.log_name())),
+    );
+    eprintln!("{code} {driver}: {} thermo rows each", ra.len());
+    assert!(ra.len() > 8);
+    assert_eq!(ra, rb);
+    assert_eq!(
+        std::fs::read(a.join("series.csv")).unwrap(),
+        std::fs::read(b.join("series.csv")).unwrap()
+    );
+}
+
+#[test]
+fn lammps_parameter_block_is_verbatim() {
+    parameter_block_is_verbatim(Code::Lammps, "lees-edwards", "spring-and-dashpot");
+}
+
+#[test]
+fn liggghts_parameter_block_is_verbatim() {
+    parameter_block_is_verbatim(Code::Liggghts, "walls", "spring-only");
+}
+
 #[test]
 fn lammps_gas_mode_runs_the_preparation() {
     gas_mode(Code::Lammps, "lees-edwards", "spring-and-dashpot");
@@ -546,11 +626,12 @@ fn friction_stage_change_takes_effect() {
         let direct = oblique_final(code, &low, &collision::script(&low, code).unwrap());
         let sticky = oblique_final(code, &high, &collision::script(&high, code).unwrap());
         let reissue = match code {
+            // the low-friction contact law, its mu written out (the script's ${mu} is 10 here)
             Code::Lammps => collision::script(&low, code)
                 .unwrap()
                 .lines()
                 .filter(|l| l.starts_with("pair_style") || l.starts_with("pair_coeff"))
-                .map(|l| format!("{l}\n"))
+                .map(|l| format!("{}\n", l.replace("${mu}", "0.1")))
                 .collect::<String>(),
             Code::Liggghts => {
                 "fix gs_mu all property/global coefficientFriction peratomtypepair 1 0.1\n"
