@@ -44,6 +44,10 @@ pub struct BenchArgs {
     /// Do not run LAMMPS.
     #[arg(long)]
     pub no_lammps: bool,
+    /// Throughput: run only the full-observation LAMMPS deck, not also the lean one (Z,
+    /// pressure and kinetic energy at each sampling step).
+    #[arg(long)]
+    pub no_lean: bool,
     /// Throughput: write the table here (CSV; a Markdown copy next to it with extension .md).
     /// Precision and skipping: the output directory (default reference/perf).
     #[arg(long)]
@@ -82,6 +86,7 @@ pub fn main(a: BenchArgs) -> Result<ExitCode> {
                 steps: a.steps,
                 repeat: a.repeat,
                 lammps: !a.no_lammps,
+                lammps_lean: !a.no_lammps && !a.no_lean,
                 cache: &cache,
                 work: &a.work,
             };
@@ -97,6 +102,17 @@ pub fn main(a: BenchArgs) -> Result<ExitCode> {
             let rows = crate::throughput::measure(&s)?;
             let md = crate::throughput::to_markdown(&rows);
             println!("{md}");
+            if s.lammps {
+                println!(
+                    "LAMMPS decks (in.granshear, data.granshear) and logs: {}/lammps-n<N>-np<P>/ (full observation){}",
+                    a.work.display(),
+                    if s.lammps_lean {
+                        " and lammps-n<N>-np<P>-lean/ (lean)"
+                    } else {
+                        ""
+                    }
+                );
+            }
             if let Some(out) = &a.out {
                 write_text(out, &crate::throughput::to_csv(&rows))?;
                 write_text(&out.with_extension("md"), &md)

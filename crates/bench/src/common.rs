@@ -176,16 +176,71 @@ pub fn process_cpu_seconds() -> f64 {
     }
 }
 
+/// Which observation the LAMMPS deck of a throughput run makes. Both decks are the same
+/// `granshear_peers` deck (same data file, pair style, integration, `fix deform`, dt, steps and
+/// sampling interval); only the computes printed by `thermo` at each sampling step differ.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LammpsDeck {
+    /// The validation deck's observation: the full stress tensor (pair virial, the torques'
+    /// half, the kinetic part), Z, C, T, both kinetic energies and the largest overlap
+    /// (`compute pair/local`) at every sampling step.
+    Full,
+    /// What a LAMMPS user would sample: Z (`compute contact/atom`, summed), `press` and `ke` at
+    /// every sampling step ([`lean_lammps_input`]).
+    Lean,
+}
+
+/// First and last line of the measurement block of a `granshear_peers` LAMMPS input script.
+const MEASURE_BEGIN: &str = "# ---- measurements";
+const MEASURE_END: &str = "thermo_modify norm no format float %.17g";
+
+/// The lean variant of a `granshear_peers` LAMMPS input script for `n` particles: its
+/// measurement block (from the `# ---- measurements` line to `thermo_modify`) replaced by a
+/// `thermo` line of Z, pressure and kinetic energy; every other line is kept as it is.
+pub fn lean_lammps_input(full: &str, n: usize) -> Result<String> {
+    let lines: Vec<&str> = full.lines().collect();
+    let begin = lines
+        .iter()
+        .position(|l| l.starts_with(MEASURE_BEGIN))
+        .with_context(|| format!("LAMMPS deck: no `{MEASURE_BEGIN}` line"))?;
+    let end = begin
+        + lines[begin..]
+            .iter()
+            .position(|l| *l == MEASURE_END)
+            .with_context(|| format!("LAMMPS deck: no `{MEASURE_END}` after `{MEASURE_BEGIN}`"))?;
+    let lean = [
+        "# ---- measurements (lean, written by granshear bench): Z, pressure and kinetic energy"
+            .to_string(),
+        "variable gs_rate equal 0.0".to_string(),
+        "compute gs_c all contact/atom".to_string(),
+        "compute gs_csum all reduce sum c_gs_c".to_string(),
+        format!("variable Z equal c_gs_csum/{n}"),
+        "thermo_style custom step v_Z press ke".to_string(),
+        MEASURE_END.to_string(),
+    ];
+    let mut out: Vec<String> = lines[..begin].iter().map(|l| l.to_string()).collect();
+    out.extend(lean);
+    out.extend(lines[end + 1..].iter().map(|l| l.to_string()));
+    let mut s = out.join("\n");
+    s.push('\n');
+    Ok(s)
+}
+
 /// Run `scene` on LAMMPS from `specimen` (the granshear-prepared state, tangential springs at
-/// zero) with `procs` MPI processes in `dir`; returns the shear run's `Loop time`.
+/// zero) with `procs` MPI processes in `dir`, with the observation of `kind`; returns the shear
+/// run's `Loop time`. The deck stays in `dir` (`in.granshear`, `data.granshear`, `log.lammps`).
 pub fn run_lammps(
     scene: &Scene,
     specimen: &Specimen,
     procs: usize,
     dir: &Path,
+    kind: LammpsDeck,
 ) -> Result<LammpsTiming> {
     let program = granshear_peers::run::find_program(Code::Lammps)?;
-    let deck = granshear_peers::generate(scene, Code::Lammps, Start::Specimen(specimen))?;
+    let mut deck = granshear_peers::generate(scene, Code::Lammps, Start::Specimen(specimen))?;
+    if kind == LammpsDeck::Lean {
+        deck.input = lean_lammps_input(&deck.input, scene.particles.count)?;
+    }
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     deck.write(dir)?;
     let log = dir.join("log.lammps");
@@ -297,6 +352,51 @@ mod tests {
         let c = lammps_cpu_seconds(&log).unwrap();
         assert!((c - 1.0).abs() < 1e-12, "{c}");
         assert_eq!(lammps_cpu_seconds("no marker"), None);
+    }
+
+    /// The lean deck differs from the full one in the measurement block only: every line before
+    /// and after it (data file, pair style, integration, deform, timestep, thermo interval, runs)
+    /// is the same, and its thermo samples Z, pressure and kinetic energy.
+    #[test]
+    fn lean_deck_changes_only_the_observation() {
+        let mut scene = Scene::load(Path::new(BASE_SCENE)).unwrap();
+        quick_preparation(&mut scene);
+        set_steps(&mut scene, 2000);
+        let full = granshear_peers::deck::input_script(
+            &scene,
+            Code::Lammps,
+            granshear_peers::StartMode::Specimen,
+        )
+        .unwrap();
+        let lean = lean_lammps_input(&full, scene.particles.count).unwrap();
+        let fl: Vec<&str> = full.lines().collect();
+        let ll: Vec<&str> = lean.lines().collect();
+        let b = fl
+            .iter()
+            .position(|l| l.starts_with(MEASURE_BEGIN))
+            .unwrap();
+        let e = fl.iter().position(|l| *l == MEASURE_END).unwrap();
+        let tail = fl.len() - e - 1;
+        assert_eq!(fl[..b], ll[..b]);
+        assert_eq!(fl[e + 1..], ll[ll.len() - tail..]);
+        assert!(tail > 5 && fl[e + 1..].iter().any(|l| l.starts_with("run ")));
+        let block = ll[b..ll.len() - tail].join("\n");
+        assert!(
+            block.contains("thermo_style custom step v_Z press ke"),
+            "{block}"
+        );
+        assert!(block.contains(&format!(
+            "variable Z equal c_gs_csum/{}",
+            scene.particles.count
+        )));
+        assert!(
+            !lean.contains("pair/local") && !lean.contains("c_gs_vir"),
+            "{lean}"
+        );
+        assert!(lean_lammps_input("units lj\n", 10)
+            .unwrap_err()
+            .to_string()
+            .contains(MEASURE_BEGIN));
     }
 
     #[test]

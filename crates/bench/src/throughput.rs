@@ -10,9 +10,14 @@
 //! gives a paired ratio, granshear's run against the LAMMPS 1-process run of the same N that
 //! follows it within seconds: their median and range are reported beside the best-of ratio
 //! (two best-of figures can come from different states of the host).
+//! With [`Settings::lammps_lean`], LAMMPS also runs a lean deck (the same deck with only Z,
+//! pressure and kinetic energy sampled, [`crate::common::lean_lammps_input`]) right after the
+//! full one, and granshear's ratio against it (best-of and paired) is reported beside: the
+//! figure a LAMMPS user who samples only those would measure.
 
 use crate::common::{
     load_average, process_cpu_seconds, run_lammps, set_steps, specimen, thread_cpu_seconds,
+    LammpsDeck,
 };
 use anyhow::{Context, Result};
 use granshear_scene::Scene;
@@ -23,6 +28,7 @@ use std::path::Path;
 #[derive(Debug, Clone)]
 pub struct Row {
     pub n: usize,
+    /// `granshear`, `lammps` (the full-observation deck) or `lammps-lean`.
     pub code: &'static str,
     /// Threads (granshear) or MPI processes (LAMMPS).
     pub workers: usize,
@@ -37,6 +43,8 @@ pub struct Row {
     /// granshear rows: per pass, its steps/s over LAMMPS's 1-process steps/s in the same pass
     /// (empty for LAMMPS rows and without LAMMPS).
     pub pass_ratios: Vec<f64>,
+    /// The same against the lean LAMMPS deck's 1-process run of the pass.
+    pub pass_ratios_lean: Vec<f64>,
 }
 
 impl Row {
@@ -53,19 +61,27 @@ impl Row {
     }
     /// Median, smallest and largest of [`Row::pass_ratios`] (None without any).
     pub fn pass_ratio_summary(&self) -> Option<(f64, f64, f64)> {
-        let mut v = self.pass_ratios.clone();
-        if v.is_empty() {
-            return None;
-        }
-        v.sort_by(f64::total_cmp);
-        let m = v.len();
-        let median = if m % 2 == 1 {
-            v[m / 2]
-        } else {
-            0.5 * (v[m / 2 - 1] + v[m / 2])
-        };
-        Some((median, v[0], v[m - 1]))
+        median_range(&self.pass_ratios)
     }
+    /// Median, smallest and largest of [`Row::pass_ratios_lean`] (None without any).
+    pub fn pass_ratio_lean_summary(&self) -> Option<(f64, f64, f64)> {
+        median_range(&self.pass_ratios_lean)
+    }
+}
+
+fn median_range(x: &[f64]) -> Option<(f64, f64, f64)> {
+    let mut v = x.to_vec();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let m = v.len();
+    let median = if m % 2 == 1 {
+        v[m / 2]
+    } else {
+        0.5 * (v[m / 2 - 1] + v[m / 2])
+    };
+    Some((median, v[0], v[m - 1]))
 }
 
 /// Settings of a throughput run.
@@ -78,6 +94,8 @@ pub struct Settings<'a> {
     pub steps: u64,
     pub repeat: usize,
     pub lammps: bool,
+    /// With `lammps`: also run the lean LAMMPS deck at each process count, after the full one.
+    pub lammps_lean: bool,
     pub cache: &'a Path,
     pub work: &'a Path,
 }
@@ -116,6 +134,7 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
     };
     // (N, threads, steps/s) of this pass's granshear runs, paired with LAMMPS 1 process below
     let mut paired: Vec<((usize, usize), f64)> = Vec::new();
+    let mut paired_lean: Vec<((usize, usize), f64)> = Vec::new();
     let repeat = s.repeat.max(1);
     for pass in 0..repeat {
         if repeat > 1 {
@@ -148,40 +167,60 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
                     load,
                     z_end: samples.last().map(|x| x.z).unwrap_or(f64::NAN),
                     pass_ratios: Vec::new(),
+                    pass_ratios_lean: Vec::new(),
                 });
             }
             if s.lammps {
+                let kinds: &[LammpsDeck] = if s.lammps_lean {
+                    &[LammpsDeck::Full, LammpsDeck::Lean]
+                } else {
+                    &[LammpsDeck::Full]
+                };
                 for &p in s.procs {
-                    let load = load_average();
-                    let dir = s.work.join(format!("lammps-n{n}-np{p}"));
-                    let lt = run_lammps(scene, sp, p, &dir)?;
-                    if p == 1 {
-                        let l1 = lt.steps as f64 / lt.loop_time_s;
-                        for &(t, g) in &this_pass {
-                            paired.push(((n, t), g / l1));
+                    for &kind in kinds {
+                        let load = load_average();
+                        let (code, sub) = match kind {
+                            LammpsDeck::Full => ("lammps", ""),
+                            LammpsDeck::Lean => ("lammps-lean", "-lean"),
+                        };
+                        let dir = s.work.join(format!("lammps-n{n}-np{p}{sub}"));
+                        let lt = run_lammps(scene, sp, p, &dir, kind)?;
+                        if p == 1 {
+                            let l1 = lt.steps as f64 / lt.loop_time_s;
+                            let to = match kind {
+                                LammpsDeck::Full => &mut paired,
+                                LammpsDeck::Lean => &mut paired_lean,
+                            };
+                            for &(t, g) in &this_pass {
+                                to.push(((n, t), g / l1));
+                            }
                         }
+                        keep(Row {
+                            n,
+                            code,
+                            workers: p,
+                            steps: lt.steps,
+                            seconds: lt.loop_time_s,
+                            cpu_s: lt.cpu_s,
+                            load,
+                            z_end: f64::NAN,
+                            pass_ratios: Vec::new(),
+                            pass_ratios_lean: Vec::new(),
+                        });
                     }
-                    keep(Row {
-                        n,
-                        code: "lammps",
-                        workers: p,
-                        steps: lt.steps,
-                        seconds: lt.loop_time_s,
-                        cpu_s: lt.cpu_s,
-                        load,
-                        z_end: f64::NAN,
-                        pass_ratios: Vec::new(),
-                    });
                 }
             }
         }
     }
     for r in rows.iter_mut().filter(|r| r.code == "granshear") {
-        r.pass_ratios = paired
-            .iter()
-            .filter(|(key, _)| *key == (r.n, r.workers))
-            .map(|&(_, x)| x)
-            .collect();
+        let of = |v: &[((usize, usize), f64)]| -> Vec<f64> {
+            v.iter()
+                .filter(|(key, _)| *key == (r.n, r.workers))
+                .map(|&(_, x)| x)
+                .collect()
+        };
+        r.pass_ratios = of(&paired);
+        r.pass_ratios_lean = of(&paired_lean);
     }
     Ok(rows)
 }
@@ -203,21 +242,33 @@ fn print_row(r: &Row) {
 }
 
 fn lammps_rate(rows: &[Row], n: usize, p: usize) -> Option<f64> {
+    code_rate(rows, "lammps", n, p)
+}
+
+fn code_rate(rows: &[Row], code: &str, n: usize, p: usize) -> Option<f64> {
     rows.iter()
-        .find(|r| r.n == n && r.code == "lammps" && r.workers == p)
+        .find(|r| r.n == n && r.code == code && r.workers == p)
         .map(Row::steps_per_s)
+}
+
+/// granshear (row `r`) / the lean LAMMPS deck on 1 process, best-of steps/s.
+fn lean_ratio(rows: &[Row], r: &Row) -> Option<f64> {
+    if r.code != "granshear" {
+        return None;
+    }
+    code_rate(rows, "lammps-lean", r.n, 1).map(|l| r.steps_per_s() / l)
 }
 
 /// CSV of the rows with the ratios (granshear rows only; empty for LAMMPS rows).
 pub fn to_csv(rows: &[Row]) -> String {
     let mut s = String::from(
-        "n,code,workers,steps,seconds,steps_per_s,particle_steps_per_s,ratio_vs_lammps_1,ratio_vs_lammps_same,cpu_s,steps_per_cpu_s,cpu_ratio_same,load1,z_end,pass_ratio_median,pass_ratio_min,pass_ratio_max\n",
+        "n,code,workers,steps,seconds,steps_per_s,particle_steps_per_s,ratio_vs_lammps_1,ratio_vs_lammps_same,cpu_s,steps_per_cpu_s,cpu_ratio_same,load1,z_end,pass_ratio_median,pass_ratio_min,pass_ratio_max,ratio_vs_lammps_lean_1,pass_ratio_lean_median,pass_ratio_lean_min,pass_ratio_lean_max\n",
     );
     for r in rows {
         let (a, b) = ratios(rows, r);
         let _ = writeln!(
             s,
-            "{},{},{},{},{:.6},{:.2},{:.6e},{},{},{:.4},{:.1},{},{:.2},{},{}",
+            "{},{},{},{},{:.6},{:.2},{:.6e},{},{},{:.4},{:.1},{},{:.2},{},{},{},{}",
             r.n,
             r.code,
             r.workers,
@@ -239,6 +290,12 @@ pub fn to_csv(rows: &[Row]) -> String {
                 String::new()
             },
             r.pass_ratio_summary()
+                .map(|(m, lo, hi)| format!("{m:.3},{lo:.3},{hi:.3}"))
+                .unwrap_or_else(|| ",,".into()),
+            lean_ratio(rows, r)
+                .map(|x| format!("{x:.3}"))
+                .unwrap_or_default(),
+            r.pass_ratio_lean_summary()
                 .map(|(m, lo, hi)| format!("{m:.3},{lo:.3},{hi:.3}"))
                 .unwrap_or_else(|| ",,".into())
         );
@@ -267,18 +324,43 @@ fn ratios(rows: &[Row], r: &Row) -> (Option<f64>, Option<f64>) {
     )
 }
 
-/// Markdown table: one line per (N, workers), granshear and LAMMPS side by side.
+/// Markdown table: one line per (N, workers), granshear and LAMMPS side by side; with lean
+/// LAMMPS rows, three more columns (the lean deck's 1-process steps/s and granshear's best-of
+/// and paired ratios against it) after the full deck's paired ratio.
 pub fn to_markdown(rows: &[Row]) -> String {
-    let mut s = String::from(
-        "| N | threads / procs | granshear steps/s | granshear particle-steps/s | LAMMPS steps/s | ratio vs LAMMPS same count | ratio vs LAMMPS 1 proc | paired per pass vs 1 proc: median (range) | granshear / LAMMPS steps per CPU s | load |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    let lean = rows.iter().any(|r| r.code == "lammps-lean");
+    let (lh, ls) = if lean {
+        (
+            " LAMMPS lean deck steps/s (1 proc) | ratio vs lean 1 proc | paired per pass vs lean 1 proc: median (range) |",
+            "---:|---:|---:|",
+        )
+    } else {
+        ("", "")
+    };
+    let mut s = format!(
+        "| N | threads / procs | granshear steps/s | granshear particle-steps/s | LAMMPS steps/s | ratio vs LAMMPS same count | ratio vs LAMMPS 1 proc | paired per pass vs 1 proc: median (range) |{lh} granshear / LAMMPS steps per CPU s | load |\n|---:|---:|---:|---:|---:|---:|---:|---:|{ls}---:|---:|\n",
     );
+    let summary = |x: Option<(f64, f64, f64)>| {
+        x.map(|(m, lo, hi)| format!("{m:.2} ({lo:.2}-{hi:.2})"))
+            .unwrap_or("-".into())
+    };
     for r in rows.iter().filter(|r| r.code == "granshear") {
         let l = lammps_rate(rows, r.n, r.workers);
         let (a, b) = ratios(rows, r);
         let f = |x: Option<f64>, p: usize| x.map(|v| format!("{v:.*}", p)).unwrap_or("-".into());
+        let lean_cols = if lean {
+            format!(
+                " {} | {} | {} |",
+                f(code_rate(rows, "lammps-lean", r.n, 1), 0),
+                f(lean_ratio(rows, r), 2),
+                summary(r.pass_ratio_lean_summary())
+            )
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             s,
-            "| {} | {} | {:.0} | {:.3e} | {} | {} | {} | {} | {} | {:.2} |",
+            "| {} | {} | {:.0} | {:.3e} | {} | {} | {} | {} |{lean_cols} {} | {:.2} |",
             r.n,
             r.workers,
             r.steps_per_s(),
@@ -286,9 +368,7 @@ pub fn to_markdown(rows: &[Row]) -> String {
             f(l, 0),
             f(b, 2),
             f(a, 2),
-            r.pass_ratio_summary()
-                .map(|(m, lo, hi)| format!("{m:.2} ({lo:.2}-{hi:.2})"))
-                .unwrap_or("-".into()),
+            summary(r.pass_ratio_summary()),
             f(cpu_ratio(rows, r), 2),
             r.load
         );
@@ -311,6 +391,7 @@ mod tests {
             load: 0.5,
             z_end: f64::NAN,
             pass_ratios,
+            pass_ratios_lean: Vec::new(),
         }
     }
 
@@ -325,12 +406,40 @@ mod tests {
         let rows = vec![g, row("lammps", 1, 0.5, Vec::new())];
         let md = to_markdown(&rows);
         assert!(md.contains("| 5.00 | 5.50 (4.50-6.00) |"), "{md}");
+        assert!(!md.contains("lean"), "{md}");
         let csv = to_csv(&rows);
         let line = csv.lines().nth(1).unwrap();
         assert!(
-            line.starts_with("2000,granshear,1,") && line.ends_with(",5.500,4.500,6.000"),
+            line.starts_with("2000,granshear,1,") && line.ends_with(",5.500,4.500,6.000,,,,"),
             "{line}"
         );
-        assert!(csv.lines().nth(2).unwrap().ends_with(",,,"), "{csv}");
+        assert!(csv.lines().nth(2).unwrap().ends_with(",,,,,,,"), "{csv}");
+    }
+
+    /// With lean LAMMPS rows, both ratios and both paired summaries are printed, each against
+    /// its own deck.
+    #[test]
+    fn lean_deck_ratios_are_reported_beside_the_full_ones() {
+        let mut g = row("granshear", 1, 0.1, vec![5.5, 4.5, 6.0]);
+        g.pass_ratios_lean = vec![4.0, 3.5, 4.25];
+        let rows = vec![
+            g,
+            row("lammps", 1, 0.5, Vec::new()),
+            row("lammps-lean", 1, 0.4, Vec::new()),
+        ];
+        let md = to_markdown(&rows);
+        assert!(
+            md.contains("| 5.00 | 5.50 (4.50-6.00) | 2500 | 4.00 | 4.00 (3.50-4.25) | 5.00 |"),
+            "{md}"
+        );
+        assert_eq!(
+            md.lines().next().unwrap().split('|').count(),
+            md.lines().nth(1).unwrap().split('|').count()
+        );
+        let line = to_csv(&rows).lines().nth(1).unwrap().to_string();
+        assert!(
+            line.ends_with(",5.500,4.500,6.000,4.000,4.000,3.500,4.250"),
+            "{line}"
+        );
     }
 }

@@ -98,6 +98,7 @@ pub fn section(spec: &PerformanceSpec, at: &Where) -> Section {
         steps: spec.steps,
         repeat: spec.repeat,
         lammps: at.lammps,
+        lammps_lean: false,
         cache: &cache,
         work: &work,
     };
