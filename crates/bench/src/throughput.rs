@@ -9,7 +9,8 @@
 //! (host load here comes in bursts of seconds; the load average is recorded). Each pass also
 //! gives a paired ratio, granshear's run against the LAMMPS 1-process run of the same N that
 //! follows it within seconds: their median and range are reported beside the best-of ratio
-//! (two best-of figures can come from different states of the host).
+//! (two best-of figures can come from different states of the host), and the same pairing of
+//! steps per CPU second (the time a run waits for a core on a loaded host drops out).
 //! With [`Settings::lammps_lean`], LAMMPS also runs a lean deck (the same deck with only Z,
 //! pressure and kinetic energy sampled, [`crate::common::lean_lammps_input`]) right after the
 //! full one, and granshear's ratio against it (best-of and paired) is reported beside: the
@@ -45,6 +46,11 @@ pub struct Row {
     pub pass_ratios: Vec<f64>,
     /// The same against the lean LAMMPS deck's 1-process run of the pass.
     pub pass_ratios_lean: Vec<f64>,
+    /// The per-pass ratios of steps per CPU second (granshear's CPU seconds against LAMMPS's,
+    /// [`Row::cpu_s`]), full and lean deck: on a loaded host the time a run waits for a core
+    /// drops out of them.
+    pub pass_cpu_ratios: Vec<f64>,
+    pub pass_cpu_ratios_lean: Vec<f64>,
 }
 
 impl Row {
@@ -66,6 +72,14 @@ impl Row {
     /// Median, smallest and largest of [`Row::pass_ratios_lean`] (None without any).
     pub fn pass_ratio_lean_summary(&self) -> Option<(f64, f64, f64)> {
         median_range(&self.pass_ratios_lean)
+    }
+    /// Median, smallest and largest of [`Row::pass_cpu_ratios`] (None without any).
+    pub fn pass_cpu_ratio_summary(&self) -> Option<(f64, f64, f64)> {
+        median_range(&self.pass_cpu_ratios)
+    }
+    /// Median, smallest and largest of [`Row::pass_cpu_ratios_lean`] (None without any).
+    pub fn pass_cpu_ratio_lean_summary(&self) -> Option<(f64, f64, f64)> {
+        median_range(&self.pass_cpu_ratios_lean)
     }
 }
 
@@ -133,8 +147,11 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
         }
     };
     // (N, threads, steps/s) of this pass's granshear runs, paired with LAMMPS 1 process below
+    // and its steps per CPU second, paired likewise
     let mut paired: Vec<((usize, usize), f64)> = Vec::new();
     let mut paired_lean: Vec<((usize, usize), f64)> = Vec::new();
+    let mut paired_cpu: Vec<((usize, usize), f64)> = Vec::new();
+    let mut paired_cpu_lean: Vec<((usize, usize), f64)> = Vec::new();
     let repeat = s.repeat.max(1);
     for pass in 0..repeat {
         if repeat > 1 {
@@ -142,7 +159,7 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
         }
         for (n, scene, sp) in &scenes {
             let n = *n;
-            let mut this_pass: Vec<(usize, f64)> = Vec::new();
+            let mut this_pass: Vec<(usize, f64, f64)> = Vec::new();
             for &t in s.threads {
                 let load = load_average();
                 let cpu = |t: usize| {
@@ -156,7 +173,11 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
                 let (samples, meta) = granshear_engine::shear(scene, sp, t, false)
                     .with_context(|| format!("granshear shear, N = {n}, {t} threads"))?;
                 let cpu_s = cpu(t) - c0;
-                this_pass.push((t, meta.steps as f64 / meta.shear_wall_time_s));
+                this_pass.push((
+                    t,
+                    meta.steps as f64 / meta.shear_wall_time_s,
+                    meta.steps as f64 / cpu_s,
+                ));
                 keep(Row {
                     n,
                     code: "granshear",
@@ -168,6 +189,8 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
                     z_end: samples.last().map(|x| x.z).unwrap_or(f64::NAN),
                     pass_ratios: Vec::new(),
                     pass_ratios_lean: Vec::new(),
+                    pass_cpu_ratios: Vec::new(),
+                    pass_cpu_ratios_lean: Vec::new(),
                 });
             }
             if s.lammps {
@@ -187,12 +210,16 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
                         let lt = run_lammps(scene, sp, p, &dir, kind)?;
                         if p == 1 {
                             let l1 = lt.steps as f64 / lt.loop_time_s;
-                            let to = match kind {
-                                LammpsDeck::Full => &mut paired,
-                                LammpsDeck::Lean => &mut paired_lean,
+                            let c1 = lt.steps as f64 / lt.cpu_s;
+                            let (to, to_cpu) = match kind {
+                                LammpsDeck::Full => (&mut paired, &mut paired_cpu),
+                                LammpsDeck::Lean => (&mut paired_lean, &mut paired_cpu_lean),
                             };
-                            for &(t, g) in &this_pass {
+                            for &(t, g, gc) in &this_pass {
                                 to.push(((n, t), g / l1));
+                                if (gc / c1).is_finite() {
+                                    to_cpu.push(((n, t), gc / c1));
+                                }
                             }
                         }
                         keep(Row {
@@ -206,6 +233,8 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
                             z_end: f64::NAN,
                             pass_ratios: Vec::new(),
                             pass_ratios_lean: Vec::new(),
+                            pass_cpu_ratios: Vec::new(),
+                            pass_cpu_ratios_lean: Vec::new(),
                         });
                     }
                 }
@@ -221,6 +250,8 @@ pub fn measure(s: &Settings) -> Result<Vec<Row>> {
         };
         r.pass_ratios = of(&paired);
         r.pass_ratios_lean = of(&paired_lean);
+        r.pass_cpu_ratios = of(&paired_cpu);
+        r.pass_cpu_ratios_lean = of(&paired_cpu_lean);
     }
     Ok(rows)
 }
@@ -262,13 +293,17 @@ fn lean_ratio(rows: &[Row], r: &Row) -> Option<f64> {
 /// CSV of the rows with the ratios (granshear rows only; empty for LAMMPS rows).
 pub fn to_csv(rows: &[Row]) -> String {
     let mut s = String::from(
-        "n,code,workers,steps,seconds,steps_per_s,particle_steps_per_s,ratio_vs_lammps_1,ratio_vs_lammps_same,cpu_s,steps_per_cpu_s,cpu_ratio_same,load1,z_end,pass_ratio_median,pass_ratio_min,pass_ratio_max,ratio_vs_lammps_lean_1,pass_ratio_lean_median,pass_ratio_lean_min,pass_ratio_lean_max\n",
+        "n,code,workers,steps,seconds,steps_per_s,particle_steps_per_s,ratio_vs_lammps_1,ratio_vs_lammps_same,cpu_s,steps_per_cpu_s,cpu_ratio_same,load1,z_end,pass_ratio_median,pass_ratio_min,pass_ratio_max,ratio_vs_lammps_lean_1,pass_ratio_lean_median,pass_ratio_lean_min,pass_ratio_lean_max,pass_cpu_ratio_median,pass_cpu_ratio_min,pass_cpu_ratio_max,pass_cpu_ratio_lean_median,pass_cpu_ratio_lean_min,pass_cpu_ratio_lean_max\n",
     );
+    let three = |x: Option<(f64, f64, f64)>| {
+        x.map(|(m, lo, hi)| format!("{m:.3},{lo:.3},{hi:.3}"))
+            .unwrap_or_else(|| ",,".into())
+    };
     for r in rows {
         let (a, b) = ratios(rows, r);
         let _ = writeln!(
             s,
-            "{},{},{},{},{:.6},{:.2},{:.6e},{},{},{:.4},{:.1},{},{:.2},{},{},{},{}",
+            "{},{},{},{},{:.6},{:.2},{:.6e},{},{},{:.4},{:.1},{},{:.2},{},{},{},{},{},{}",
             r.n,
             r.code,
             r.workers,
@@ -295,9 +330,9 @@ pub fn to_csv(rows: &[Row]) -> String {
             lean_ratio(rows, r)
                 .map(|x| format!("{x:.3}"))
                 .unwrap_or_default(),
-            r.pass_ratio_lean_summary()
-                .map(|(m, lo, hi)| format!("{m:.3},{lo:.3},{hi:.3}"))
-                .unwrap_or_else(|| ",,".into())
+            three(r.pass_ratio_lean_summary()),
+            three(r.pass_cpu_ratio_summary()),
+            three(r.pass_cpu_ratio_lean_summary()),
         );
     }
     s
@@ -331,14 +366,14 @@ pub fn to_markdown(rows: &[Row]) -> String {
     let lean = rows.iter().any(|r| r.code == "lammps-lean");
     let (lh, ls) = if lean {
         (
-            " LAMMPS lean deck steps/s (1 proc) | ratio vs lean 1 proc | paired per pass vs lean 1 proc: median (range) |",
-            "---:|---:|---:|",
+            " LAMMPS lean deck steps/s (1 proc) | ratio vs lean 1 proc | paired per pass vs lean 1 proc: median (range) | paired steps per CPU s vs lean 1 proc: median (range) |",
+            "---:|---:|---:|---:|",
         )
     } else {
         ("", "")
     };
     let mut s = format!(
-        "| N | threads / procs | granshear steps/s | granshear particle-steps/s | LAMMPS steps/s | ratio vs LAMMPS same count | ratio vs LAMMPS 1 proc | paired per pass vs 1 proc: median (range) |{lh} granshear / LAMMPS steps per CPU s | load |\n|---:|---:|---:|---:|---:|---:|---:|---:|{ls}---:|---:|\n",
+        "| N | threads / procs | granshear steps/s | granshear particle-steps/s | LAMMPS steps/s | ratio vs LAMMPS same count | ratio vs LAMMPS 1 proc | paired per pass vs 1 proc: median (range) | paired steps per CPU s vs 1 proc: median (range) |{lh} granshear / LAMMPS steps per CPU s | load |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|{ls}---:|---:|\n",
     );
     let summary = |x: Option<(f64, f64, f64)>| {
         x.map(|(m, lo, hi)| format!("{m:.2} ({lo:.2}-{hi:.2})"))
@@ -350,17 +385,18 @@ pub fn to_markdown(rows: &[Row]) -> String {
         let f = |x: Option<f64>, p: usize| x.map(|v| format!("{v:.*}", p)).unwrap_or("-".into());
         let lean_cols = if lean {
             format!(
-                " {} | {} | {} |",
+                " {} | {} | {} | {} |",
                 f(code_rate(rows, "lammps-lean", r.n, 1), 0),
                 f(lean_ratio(rows, r), 2),
-                summary(r.pass_ratio_lean_summary())
+                summary(r.pass_ratio_lean_summary()),
+                summary(r.pass_cpu_ratio_lean_summary())
             )
         } else {
             String::new()
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {:.0} | {:.3e} | {} | {} | {} | {} |{lean_cols} {} | {:.2} |",
+            "| {} | {} | {:.0} | {:.3e} | {} | {} | {} | {} | {} |{lean_cols} {} | {:.2} |",
             r.n,
             r.workers,
             r.steps_per_s(),
@@ -369,6 +405,7 @@ pub fn to_markdown(rows: &[Row]) -> String {
             f(b, 2),
             f(a, 2),
             summary(r.pass_ratio_summary()),
+            summary(r.pass_cpu_ratio_summary()),
             f(cpu_ratio(rows, r), 2),
             r.load
         );
@@ -392,6 +429,8 @@ mod tests {
             z_end: f64::NAN,
             pass_ratios,
             pass_ratios_lean: Vec::new(),
+            pass_cpu_ratios: Vec::new(),
+            pass_cpu_ratios_lean: Vec::new(),
         }
     }
 
@@ -405,15 +444,18 @@ mod tests {
         assert_eq!(row("lammps", 1, 0.5, Vec::new()).pass_ratio_summary(), None);
         let rows = vec![g, row("lammps", 1, 0.5, Vec::new())];
         let md = to_markdown(&rows);
-        assert!(md.contains("| 5.00 | 5.50 (4.50-6.00) |"), "{md}");
+        assert!(md.contains("| 5.00 | 5.50 (4.50-6.00) | - |"), "{md}");
         assert!(!md.contains("lean"), "{md}");
         let csv = to_csv(&rows);
         let line = csv.lines().nth(1).unwrap();
         assert!(
-            line.starts_with("2000,granshear,1,") && line.ends_with(",5.500,4.500,6.000,,,,"),
+            line.starts_with("2000,granshear,1,") && line.ends_with(",5.500,4.500,6.000,,,,,,,,,,"),
             "{line}"
         );
-        assert!(csv.lines().nth(2).unwrap().ends_with(",,,,,,,"), "{csv}");
+        assert!(
+            csv.lines().nth(2).unwrap().ends_with(",,,,,,,,,,,,,"),
+            "{csv}"
+        );
     }
 
     /// With lean LAMMPS rows, both ratios and both paired summaries are printed, each against
@@ -422,6 +464,8 @@ mod tests {
     fn lean_deck_ratios_are_reported_beside_the_full_ones() {
         let mut g = row("granshear", 1, 0.1, vec![5.5, 4.5, 6.0]);
         g.pass_ratios_lean = vec![4.0, 3.5, 4.25];
+        g.pass_cpu_ratios = vec![5.25];
+        g.pass_cpu_ratios_lean = vec![3.0, 5.0];
         let rows = vec![
             g,
             row("lammps", 1, 0.5, Vec::new()),
@@ -429,7 +473,7 @@ mod tests {
         ];
         let md = to_markdown(&rows);
         assert!(
-            md.contains("| 5.00 | 5.50 (4.50-6.00) | 2500 | 4.00 | 4.00 (3.50-4.25) | 5.00 |"),
+            md.contains("| 5.00 | 5.50 (4.50-6.00) | 5.25 (5.25-5.25) | 2500 | 4.00 | 4.00 (3.50-4.25) | 4.00 (3.00-5.00) | 5.00 |"),
             "{md}"
         );
         assert_eq!(
@@ -438,7 +482,9 @@ mod tests {
         );
         let line = to_csv(&rows).lines().nth(1).unwrap().to_string();
         assert!(
-            line.ends_with(",5.500,4.500,6.000,4.000,4.000,3.500,4.250"),
+            line.ends_with(
+                ",5.500,4.500,6.000,4.000,4.000,3.500,4.250,5.250,5.250,5.250,4.000,3.000,5.000"
+            ),
             "{line}"
         );
     }
