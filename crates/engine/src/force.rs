@@ -717,6 +717,38 @@ mod avx2 {
         }
     }
 
+    /// i, j and the image-and-touch word of the eight pairs `p` in lanes: per pair one masked
+    /// 128-bit load of its first three 32-bit words (i, j, image and touch; the padding after
+    /// them is not read), two pairs' in one 256-bit vector (pairs l and l + 4), and a 4 x 3
+    /// transpose of the four vectors (seven unpacks), instead of three 8-lane gathers.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F and VL; `p` holds at least eight pairs.
+    #[inline(always)]
+    unsafe fn headers(p: &[Pair]) -> (__m256i, __m256i, __m256i) {
+        const _: () = assert!(IMG_DWORD == 2);
+        let ld = |a: &Pair| unsafe {
+            _mm_maskz_loadu_epi32(0b0111, a as *const Pair as *const i32 as *const _)
+        };
+        let two =
+            |a: &Pair, b: &Pair| _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(ld(a)), ld(b));
+        // rows: (i, j, w, 0) of pair l in the low half, of pair l + 4 in the high
+        let (r0, r1, r2, r3) = (
+            two(&p[0], &p[4]),
+            two(&p[1], &p[5]),
+            two(&p[2], &p[6]),
+            two(&p[3], &p[7]),
+        );
+        // (i_l, i_l+1, j_l, j_l+1) and (w_l, w_l+1, 0, 0) per half
+        let (a, b) = (_mm256_unpacklo_epi32(r0, r1), _mm256_unpacklo_epi32(r2, r3));
+        let (c, d) = (_mm256_unpackhi_epi32(r0, r1), _mm256_unpackhi_epi32(r2, r3));
+        (
+            _mm256_unpacklo_epi64(a, b),
+            _mm256_unpackhi_epi64(a, b),
+            _mm256_unpacklo_epi64(c, d),
+        )
+    }
+
     /// x_i - x_j of the eight pairs `p` in lanes, by rows instead of gathers: per pair one
     /// masked 256-bit load of each position (x, y, z, 0: nothing read past the particle),
     /// their difference (the scalar loop's first subtraction), two pairs' rows in one 512-bit
@@ -1408,9 +1440,7 @@ mod avx2 {
         let s = _mm512_set1_pd;
         let r0 = s(inp.radius.first().copied().unwrap_or(0.0));
         let (l0, l1, l2, off) = (s(bx.l[0]), s(bx.l[1]), s(bx.l[2]), s(bx.offset));
-        // 32-bit word offsets of the headers of pairs k..k + 8 from pair k
         let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-        let hdr_off = _mm256_mullo_epi32(lane, _mm256_set1_epi32(PAIR_DWORDS));
         let mut st = Stage::default();
         let mut mid = Mid::new();
         let mut cnt = 0usize;
@@ -1435,14 +1465,8 @@ mod avx2 {
             }
             // i, j and the image-and-touch word of pairs k..k + 8 (derived anew after each
             // iteration's writes to `pairs`)
-            let (ii, jj, words) = unsafe {
-                let hdr = group.as_ptr() as *const i32;
-                (
-                    _mm256_i32gather_epi32::<4>(hdr, hdr_off),
-                    _mm256_i32gather_epi32::<4>(hdr.add(1), hdr_off),
-                    _mm256_i32gather_epi32::<4>(hdr.add(IMG_DWORD), hdr_off),
-                )
-            };
+            // SAFETY: AVX-512F and VL; `group` holds eight pairs
+            let (ii, jj, words) = unsafe { headers(group) };
             let ii3 = _mm256_add_epi32(_mm256_add_epi32(ii, ii), ii);
             let jj3 = _mm256_add_epi32(_mm256_add_epi32(jj, jj), jj);
             // image bytes 0, 1, 2 of each word, sign-extended, exactly as `i8 as f64`
