@@ -430,7 +430,7 @@ fn simd_base() -> u8 {
 /// bits are those of [`pair_loop`]; `tests/simd_kernel.rs` checks it. Only for FRIC and DAMP
 /// (the paper's scenes, either sliding rule); other kernels stay scalar.
 #[cfg(target_arch = "x86_64")]
-mod avx2 {
+pub(crate) mod avx2 {
     use super::*;
     use crate::contact::{LawLanes, Trial};
     use crate::lanes::{F64x4, F64x8, M4, M8};
@@ -725,7 +725,7 @@ mod avx2 {
     /// # Safety
     /// The CPU must support AVX-512F and VL; `p` holds at least eight pairs.
     #[inline(always)]
-    unsafe fn headers(p: &[Pair]) -> (__m256i, __m256i, __m256i) {
+    pub(crate) unsafe fn headers(p: &[Pair]) -> (__m256i, __m256i, __m256i) {
         const _: () = assert!(IMG_DWORD == 2);
         let ld = |a: &Pair| unsafe {
             _mm_maskz_loadu_epi32(0b0111, a as *const Pair as *const i32 as *const _)
@@ -760,7 +760,7 @@ mod avx2 {
     /// The CPU must support AVX-512F and VL; `pos` must point to the positions, holding the
     /// particles of `p` (at least eight pairs).
     #[inline(always)]
-    unsafe fn sep_rows(pos: *const f64, p: &[Pair]) -> [__m512d; 3] {
+    pub(crate) unsafe fn sep_rows(pos: *const f64, p: &[Pair]) -> [__m512d; 3] {
         let ld = |q: *const f64| unsafe { _mm256_maskz_loadu_pd(0b0111, q) };
         let row = |a: &Pair| unsafe {
             _mm256_sub_pd(ld(pos.add(3 * a.i as usize)), ld(pos.add(3 * a.j as usize)))

@@ -248,9 +248,11 @@ impl NeighborList {
         #[cfg(target_arch = "x86_64")]
         if self.simd_search
             && std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512vl")
             && 3 * pos.len() < i32::MAX as usize
         {
-            // SAFETY: AVX-512F is available; the pairs' slots index `pos`, 3 x slot fits i32
+            // SAFETY: AVX-512F and VL are available; the pairs' slots index `pos`, 3 x slot
+            // fits i32
             (c, from) = unsafe {
                 filter512(
                     &self.outer,
@@ -764,15 +766,16 @@ unsafe fn within512(
 
 /// The filtering loop of [`NeighborList::filter`] over whole groups of eight outer pairs:
 /// the same separation and test as the scalar loop (lane-wise, the image shift as
-/// `SimBox::image_shift` computes it), the headers and positions gathered, and the same
+/// `SimBox::image_shift` computes it), the headers and positions read as rows and transposed
+/// (as the force kernel reads them: `force::avx2::headers`, `sep_rows`), and the same
 /// branch-free writes (every pair written at `c`, kept by advancing). Returns (pairs kept,
 /// outer pairs done); the scalar loop does the rest.
 ///
 /// # Safety
-/// The CPU must support AVX-512F; every slot of `outer` indexes `pos`, and 3 `pos.len()`
-/// fits an i32; `inner` and `idx` are at least as long as `outer`.
+/// The CPU must support AVX-512F and VL; every slot of `outer` indexes `pos`, and 3
+/// `pos.len()` fits an i32; `inner` and `idx` are at least as long as `outer`.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx512f")]
+#[target_feature(enable = "avx2,avx512f,avx512vl")]
 unsafe fn filter512(
     outer: &[Pair],
     pos: &[V3],
@@ -782,30 +785,21 @@ unsafe fn filter512(
     idx: &mut [u32],
 ) -> (usize, usize) {
     use std::arch::x86_64::*;
-    const DWORDS: i32 = (std::mem::size_of::<Pair>() / 4) as i32;
-    const IMG: usize = std::mem::offset_of!(Pair, img) / 4;
     assert!(inner.len() >= outer.len() && idx.len() >= outer.len());
     let m = outer.len();
     let main = m - m % 8;
-    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-    let hdr_off = _mm256_mullo_epi32(lane, _mm256_set1_epi32(DWORDS));
     let s = _mm512_set1_pd;
     let (l0, l1, l2, off, cut) = (s(bx.l[0]), s(bx.l[1]), s(bx.l[2]), s(bx.offset), s(rc2));
     let base = pos.as_ptr() as *const f64;
     let mut c = 0;
     let mut k = 0;
     while k < main {
-        // SAFETY: pairs k..k + 8 are in `outer`; their slots index `pos`
-        let (a, b, words) = unsafe {
-            let h = (outer.as_ptr() as *const i32).add(DWORDS as usize * k);
-            let three = |v: __m256i| _mm256_add_epi32(_mm256_add_epi32(v, v), v);
-            let ii = three(_mm256_i32gather_epi32::<4>(h, hdr_off));
-            let jj = three(_mm256_i32gather_epi32::<4>(h.add(1), hdr_off));
-            let g = |v: __m256i, c: usize| _mm512_i32gather_pd::<8>(v, base.add(c));
+        // SAFETY: AVX-512F and VL; pairs k..k + 8 are in `outer`; their slots index `pos`
+        let (dp, words) = unsafe {
+            let group = &outer[k..k + 8];
             (
-                [g(ii, 0), g(ii, 1), g(ii, 2)],
-                [g(jj, 0), g(jj, 1), g(jj, 2)],
-                _mm256_i32gather_epi32::<4>(h.add(IMG), hdr_off),
+                crate::force::avx2::sep_rows(base, group),
+                crate::force::avx2::headers(group).2,
             )
         };
         // image bytes 0, 1, 2 of each word, sign-extended, exactly as `i8 as f64`
@@ -814,9 +808,9 @@ unsafe fn filter512(
         let iz = _mm512_cvtepi32_pd(_mm256_srai_epi32::<24>(_mm256_slli_epi32::<8>(words)));
         let (add, sub, mul) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd);
         let sx = add(mul(ix, l0), mul(iz, off));
-        let d0 = sub(sub(a[0], b[0]), sx);
-        let d1 = sub(sub(a[1], b[1]), mul(iy, l1));
-        let d2 = sub(sub(a[2], b[2]), mul(iz, l2));
+        let d0 = sub(dp[0], sx);
+        let d1 = sub(dp[1], mul(iy, l1));
+        let d2 = sub(dp[2], mul(iz, l2));
         let r2 = add(add(mul(d0, d0), mul(d1, d1)), mul(d2, d2));
         // near unless r2 >= rc2 (NaN counts as near, as in the scalar loop)
         let keep = _mm512_cmp_pd_mask::<_CMP_NGE_UQ>(r2, cut) as u32;
