@@ -370,7 +370,7 @@ pub fn kernel_simd(spec: KernelSpec, spring_only: bool, level: u8) -> u8 {
 /// bits are those of [`pair_loop`]; `tests/simd_kernel.rs` checks it. Only for FRIC and DAMP
 /// (the paper's scenes, either sliding rule); other kernels stay scalar.
 #[cfg(target_arch = "x86_64")]
-pub(crate) mod avx2 {
+mod avx2 {
     use super::*;
     use crate::contact::{LawLanes, Trial};
     use crate::lanes::{F64x4, F64x8, M4, M8};
@@ -653,76 +653,6 @@ pub(crate) mod avx2 {
         }
     }
 
-    /// i, j and the image-and-touch word of the eight pairs `p` in lanes: per pair one masked
-    /// 128-bit load of its first three 32-bit words (i, j, image and touch; the padding after
-    /// them is not read), two pairs' in one 256-bit vector (pairs l and l + 4), and a 4 x 3
-    /// transpose of the four vectors (seven unpacks), instead of three 8-lane gathers.
-    ///
-    /// # Safety
-    /// The CPU must support AVX-512F and VL; `p` holds at least eight pairs.
-    #[inline(always)]
-    pub(crate) unsafe fn headers(p: &[Pair]) -> (__m256i, __m256i, __m256i) {
-        const _: () = assert!(IMG_DWORD == 2);
-        let ld = |a: &Pair| unsafe {
-            _mm_maskz_loadu_epi32(0b0111, a as *const Pair as *const i32 as *const _)
-        };
-        let two =
-            |a: &Pair, b: &Pair| _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(ld(a)), ld(b));
-        // rows: (i, j, w, 0) of pair l in the low half, of pair l + 4 in the high
-        let (r0, r1, r2, r3) = (
-            two(&p[0], &p[4]),
-            two(&p[1], &p[5]),
-            two(&p[2], &p[6]),
-            two(&p[3], &p[7]),
-        );
-        // (i_l, i_l+1, j_l, j_l+1) and (w_l, w_l+1, 0, 0) per half
-        let (a, b) = (_mm256_unpacklo_epi32(r0, r1), _mm256_unpacklo_epi32(r2, r3));
-        let (c, d) = (_mm256_unpackhi_epi32(r0, r1), _mm256_unpackhi_epi32(r2, r3));
-        (
-            _mm256_unpacklo_epi64(a, b),
-            _mm256_unpackhi_epi64(a, b),
-            _mm256_unpacklo_epi64(c, d),
-        )
-    }
-
-    /// x_i - x_j of the eight pairs `p` in lanes, by rows instead of gathers: per pair one
-    /// masked 256-bit load of each position (x, y, z, 0: nothing read past the particle),
-    /// their difference (the scalar loop's first subtraction), two pairs' rows in one 512-bit
-    /// vector, and the four vectors transposed into three (seven shuffles). The six gathers
-    /// this replaces were 48 loads; the kernel takes 0.96-0.97 of its time at N = 2000
-    /// (`reference/perf/PROFILE.md`, session 13).
-    ///
-    /// # Safety
-    /// The CPU must support AVX-512F and VL; `pos` must point to the positions, holding the
-    /// particles of `p` (at least eight pairs).
-    #[inline(always)]
-    pub(crate) unsafe fn sep_rows(pos: *const f64, p: &[Pair]) -> [__m512d; 3] {
-        let ld = |q: *const f64| unsafe { _mm256_maskz_loadu_pd(0b0111, q) };
-        let row = |a: &Pair| unsafe {
-            _mm256_sub_pd(ld(pos.add(3 * a.i as usize)), ld(pos.add(3 * a.j as usize)))
-        };
-        let two =
-            |a: &Pair, b: &Pair| _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(row(a)), row(b));
-        // vector m: pair 2m's row (x, y, z, 0), then pair 2m + 1's
-        let c = [
-            two(&p[0], &p[1]),
-            two(&p[2], &p[3]),
-            two(&p[4], &p[5]),
-            two(&p[6], &p[7]),
-        ];
-        let q = |x, y, ix| _mm512_permutex2var_pd(x, ix, y);
-        // pairs 0-3 (from c[0], c[1]) and 4-7: x of the four, then y; z twice
-        let xy = _mm512_set_epi64(13, 9, 5, 1, 12, 8, 4, 0);
-        let zz = _mm512_set_epi64(14, 10, 6, 2, 14, 10, 6, 2);
-        let (a, b) = (q(c[0], c[1], xy), q(c[2], c[3], xy));
-        let (az, bz) = (q(c[0], c[1], zz), q(c[2], c[3], zz));
-        [
-            _mm512_shuffle_f64x2::<0x44>(a, b),
-            _mm512_shuffle_f64x2::<0xEE>(a, b),
-            _mm512_shuffle_f64x2::<0x44>(az, bz),
-        ]
-    }
-
     /// Four (x, y, z, _) rows as three vectors of four lanes (a 4 x 3 transpose: seven
     /// shuffles), for [`sep_rows256`] and [`rel_rows256`].
     ///
@@ -753,9 +683,9 @@ pub(crate) mod avx2 {
         unsafe { _mm256_setr_epi64x(-1, -1, -1, 0) }
     }
 
-    /// [`sep_rows`] for the AVX2 test: x_i - x_j of the four pairs `p` in lanes, per pair one
+    /// [`crate::neighbor::rows512::sep_rows`] for the AVX2 test: x_i - x_j of the four pairs `p` in lanes, per pair one
     /// masked load of each position, their difference, and a 4 x 3 transpose (the six
-    /// 4-lane gathers this replaces: `reference/perf/PROFILE.md`, session 13).
+    /// 4-lane gathers this replaces).
     ///
     /// # Safety
     /// The CPU must support AVX2; `pos` must point to the positions, holding the particles of
@@ -1288,9 +1218,8 @@ pub(crate) mod avx2 {
     /// fourth lane: the mask reads nothing past the particle, so the last one is safe), the
     /// scalar loop's operations on the rows (v_i - v_j; r_j w_j + r_i w_i fused), both rows
     /// in one 512-bit vector, and the eight vectors transposed into lanes (20 shuffles: six
-    /// of the eight components are needed). The twelve gathers this replaces were 96 loads
-    /// a group; the rows are 32 and the same bits (kernel 0.93-0.96 of its time, shear loop
-    /// 0.94-0.97 at N = 2000: `reference/perf/PROFILE.md`, session 13).
+    /// of the eight components are needed): 32 loads a group where twelve gathers were 96,
+    /// with the same bits (measured in `reference/perf/PROFILE.md`).
     ///
     /// # Safety
     /// The CPU must support AVX-512F and VL; `vel` and `omg` must point to the [`V3`] arrays
@@ -1345,7 +1274,7 @@ pub(crate) mod avx2 {
 
     /// [`pair_loop_packed`] with the contact test on eight consecutive pairs in the lanes of
     /// 512-bit vectors: the pair headers by 32-bit gathers, the positions by rows
-    /// ([`sep_rows`]), the touching lanes left-packed by the native compress instruction into
+    /// ([`crate::neighbor::rows512::sep_rows`]), the touching lanes left-packed by the native compress instruction into
     /// the same staging buffer, and the same contact law eight lanes wide ([`run_block512`],
     /// velocities and spins by rows too: [`rel_rows`]); the last `pairs.len() % 8` pairs as
     /// one more group, from a padded copy. Every lane does the scalar loop's operations, so
@@ -1394,7 +1323,7 @@ pub(crate) mod avx2 {
             // i, j and the image-and-touch word of pairs k..k + 8 (derived anew after each
             // iteration's writes to `pairs`)
             // SAFETY: AVX-512F and VL; `group` holds eight pairs
-            let (ii, jj, words) = unsafe { headers(group) };
+            let (ii, jj, words) = unsafe { crate::neighbor::rows512::headers(group) };
             let ii3 = _mm256_add_epi32(_mm256_add_epi32(ii, ii), ii);
             let jj3 = _mm256_add_epi32(_mm256_add_epi32(jj, jj), jj);
             // image bytes 0, 1, 2 of each word, sign-extended, exactly as `i8 as f64`
@@ -1405,7 +1334,7 @@ pub(crate) mod avx2 {
             let was = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_slli_epi32::<7>(words)));
             // SAFETY: AVX-512F and VL; the pairs' particles are slots of `pos` (checked by
             // the caller's contract, as for the gathers of the AVX2 test)
-            let dp = unsafe { sep_rows(pos, group) };
+            let dp = unsafe { crate::neighbor::rows512::sep_rows(pos, group) };
             let w = F64x8;
             let (d, r2) = separation::<F64x8, LE>(
                 F64x8::wrap3(dp),

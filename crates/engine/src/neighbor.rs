@@ -763,6 +763,83 @@ unsafe fn within512(
     unsafe { found.set_len(len) };
 }
 
+/// Pairs into SIMD lanes, for the AVX-512 loops over pair lists (the force kernel's contact
+/// test and [`filter512`]): the pairs' header words and their separations, read per pair as
+/// rows and transposed, in the layout of [`Pair`] this module defines.
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod rows512 {
+    use super::Pair;
+    use std::arch::x86_64::*;
+
+    /// i, j and the image-and-touch word of the eight pairs `p` in lanes: per pair one masked
+    /// 128-bit load of its first three 32-bit words (i, j, image and touch; the padding after
+    /// them is not read), two pairs' in one 256-bit vector (pairs l and l + 4), and a 4 x 3
+    /// transpose of the four vectors (seven unpacks), instead of three 8-lane gathers.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F and VL; `p` holds at least eight pairs.
+    #[inline(always)]
+    pub(crate) unsafe fn headers(p: &[Pair]) -> (__m256i, __m256i, __m256i) {
+        const _: () = assert!(std::mem::offset_of!(Pair, img) == 8);
+        let ld = |a: &Pair| unsafe {
+            _mm_maskz_loadu_epi32(0b0111, a as *const Pair as *const i32 as *const _)
+        };
+        let two =
+            |a: &Pair, b: &Pair| _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(ld(a)), ld(b));
+        // rows: (i, j, w, 0) of pair l in the low half, of pair l + 4 in the high
+        let (r0, r1, r2, r3) = (
+            two(&p[0], &p[4]),
+            two(&p[1], &p[5]),
+            two(&p[2], &p[6]),
+            two(&p[3], &p[7]),
+        );
+        // (i_l, i_l+1, j_l, j_l+1) and (w_l, w_l+1, 0, 0) per half
+        let (a, b) = (_mm256_unpacklo_epi32(r0, r1), _mm256_unpacklo_epi32(r2, r3));
+        let (c, d) = (_mm256_unpackhi_epi32(r0, r1), _mm256_unpackhi_epi32(r2, r3));
+        (
+            _mm256_unpacklo_epi64(a, b),
+            _mm256_unpackhi_epi64(a, b),
+            _mm256_unpacklo_epi64(c, d),
+        )
+    }
+
+    /// x_i - x_j of the eight pairs `p` in lanes, by rows instead of gathers: per pair one
+    /// masked 256-bit load of each position (x, y, z, 0: nothing read past the particle),
+    /// their difference (the scalar loop's first subtraction), two pairs' rows in one 512-bit
+    /// vector, and the four vectors transposed into three (seven shuffles). It replaces six gathers (48 loads).
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F and VL; `pos` must point to the positions, holding the
+    /// particles of `p` (at least eight pairs).
+    #[inline(always)]
+    pub(crate) unsafe fn sep_rows(pos: *const f64, p: &[Pair]) -> [__m512d; 3] {
+        let ld = |q: *const f64| unsafe { _mm256_maskz_loadu_pd(0b0111, q) };
+        let row = |a: &Pair| unsafe {
+            _mm256_sub_pd(ld(pos.add(3 * a.i as usize)), ld(pos.add(3 * a.j as usize)))
+        };
+        let two =
+            |a: &Pair, b: &Pair| _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(row(a)), row(b));
+        // vector m: pair 2m's row (x, y, z, 0), then pair 2m + 1's
+        let c = [
+            two(&p[0], &p[1]),
+            two(&p[2], &p[3]),
+            two(&p[4], &p[5]),
+            two(&p[6], &p[7]),
+        ];
+        let q = |x, y, ix| _mm512_permutex2var_pd(x, ix, y);
+        // pairs 0-3 (from c[0], c[1]) and 4-7: x of the four, then y; z twice
+        let xy = _mm512_set_epi64(13, 9, 5, 1, 12, 8, 4, 0);
+        let zz = _mm512_set_epi64(14, 10, 6, 2, 14, 10, 6, 2);
+        let (a, b) = (q(c[0], c[1], xy), q(c[2], c[3], xy));
+        let (az, bz) = (q(c[0], c[1], zz), q(c[2], c[3], zz));
+        [
+            _mm512_shuffle_f64x2::<0x44>(a, b),
+            _mm512_shuffle_f64x2::<0xEE>(a, b),
+            _mm512_shuffle_f64x2::<0x44>(az, bz),
+        ]
+    }
+}
+
 /// The filtering loop of [`NeighborList::filter`] over whole groups of eight outer pairs:
 /// the same separation and test as the scalar loop (lane-wise, the image shift as
 /// `SimBox::image_shift` computes it), the headers and positions read as rows and transposed
@@ -796,10 +873,7 @@ unsafe fn filter512(
         // SAFETY: AVX-512F and VL; pairs k..k + 8 are in `outer`; their slots index `pos`
         let (dp, words) = unsafe {
             let group = &outer[k..k + 8];
-            (
-                crate::force::avx2::sep_rows(base, group),
-                crate::force::avx2::headers(group).2,
-            )
+            (rows512::sep_rows(base, group), rows512::headers(group).2)
         };
         // image bytes 0, 1, 2 of each word, sign-extended, exactly as `i8 as f64`
         let ix = _mm512_cvtepi32_pd(_mm256_srai_epi32::<24>(_mm256_slli_epi32::<24>(words)));
