@@ -147,9 +147,18 @@ pub mod critical {
         /// Use runs whose run.json says complete = false; each is named in a note of the output.
         #[arg(long)]
         pub allow_incomplete: bool,
+        /// The same sweep by a second code (best on the same specimens: the difference is then
+        /// paired by specimen): prints both critical points and their difference RUNS - VS,
+        /// judged against reference/critical.toml [code_difference]; exit 0 only when both codes
+        /// pass and the difference lies inside its margins.
+        #[arg(long, num_args = 1.., value_name = "RUN")]
+        pub vs: Vec<PathBuf>,
     }
 
     pub fn main(args: CriticalArgs) -> anyhow::Result<ExitCode> {
+        if !args.vs.is_empty() {
+            return main_vs(args);
+        }
         let reference = match &args.reference {
             Some(p) => CriticalReference::load(p)?,
             None => CriticalReference::default(),
@@ -165,6 +174,39 @@ pub mod critical {
             print!("{}", r.render_text());
         }
         Ok(if r.pass() {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(1)
+        })
+    }
+
+    fn main_vs(args: CriticalArgs) -> anyhow::Result<ExitCode> {
+        let reference = match &args.reference {
+            Some(p) => CriticalReference::load(p)?,
+            None => CriticalReference::default(),
+        };
+        let a = read_runs(&args.runs)?;
+        let b = read_runs(&args.vs)?;
+        let mut notes = check_complete(&a, args.allow_incomplete, true)?;
+        notes.extend(check_complete(&b, args.allow_incomplete, true)?);
+        notes.extend(check_independence(&[
+            ("the sweep", &args.runs, &a),
+            ("the --vs sweep", &args.vs, &b),
+        ])?);
+        let mut d = crate::critical_difference(&a, &b, &reference, &reference.code_difference)?;
+        d.notes.extend(notes);
+        if args.json {
+            println!("{}", serde_json::to_string_pretty(&d)?);
+        } else {
+            println!("== RUNS");
+            print!("{}", d.a.render_text());
+            println!("== --vs");
+            print!("{}", d.b.render_text());
+            println!("==");
+            print!("{}", d.render_text("RUNS", "--vs"));
+        }
+        let ok = d.a.pass() && d.b.pass() && d.result_word() == "PASS";
+        Ok(if ok {
             ExitCode::SUCCESS
         } else {
             ExitCode::from(1)

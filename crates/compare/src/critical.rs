@@ -16,8 +16,10 @@
 //!
 //! Crossing estimator (grid-free, [`crate::stats::local_linear`]): each rate's steady Z(nu) is
 //! fitted by a least-squares line through its run means (every run one point) within
-//! [`LOCAL_HALF_WIDTH`] of the current estimate; every pair of lines is intersected; nu_c is the
-//! mean of the intersections and Z_c the mean of the lines there; the window is re-centred until
+//! [`LOCAL_HALF_WIDTH`] of the current estimate; nu_c is where the lines run closest together
+//! (for two rates their intersection; for more, the pairwise intersections weighted by their
+//! squared slope differences, so two rates whose curves run nearly parallel do not throw it far)
+//! and Z_c the mean of the lines there; the window is re-centred until
 //! nu_c settles, starting from the piecewise-linear crossing of the cell means. A finer grid adds
 //! points to the same fits rather than moving the estimate to another pair of grid points. Every
 //! sign change of every pair of piecewise-linear cell-mean curves is also reported as a candidate
@@ -117,6 +119,9 @@ pub struct CriticalReference {
     pub tolerance: CriticalTolerance,
     pub classification: Classification,
     pub bootstrap: BootstrapSettings,
+    /// Margins of the code-to-code difference ([`critical_difference`]); defaults when absent.
+    #[serde(default)]
+    pub code_difference: CodeDifferenceSettings,
 }
 
 impl Default for CriticalReference {
@@ -162,6 +167,21 @@ impl CriticalReference {
             return Err(err(format!(
                 "field `bootstrap.confidence` = {}: allowed range is (0.5, 1)",
                 r.bootstrap.confidence
+            )));
+        }
+        let d = r.code_difference;
+        for (f, v) in [
+            ("code_difference.nu_c", d.nu_c),
+            ("code_difference.z_c", d.z_c),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(err(format!("field `{f}` = {v}: allowed range is (0, inf)")));
+            }
+        }
+        if !(d.confidence > 0.5 && d.confidence < 1.0) {
+            return Err(err(format!(
+                "field `code_difference.confidence` = {}: allowed range is (0.5, 1)",
+                d.confidence
             )));
         }
         if !(20..=100_000).contains(&r.bootstrap.reps) {
@@ -770,6 +790,14 @@ pub fn critical_point(
     runs: &[Run],
     reference: &CriticalReference,
 ) -> Result<CriticalResult, CompareError> {
+    analyse(runs, reference).map(|(r, _)| r)
+}
+
+/// [`critical_point`] with the bootstrap's ingredients, for [`critical_difference`].
+fn analyse(
+    runs: &[Run],
+    reference: &CriticalReference,
+) -> Result<(CriticalResult, Option<Boot>), CompareError> {
     if runs.is_empty() {
         return Err(CompareError::Input("no runs given".into()));
     }
@@ -921,14 +949,18 @@ pub fn critical_point(
     // (nu, seed) where the rates at that nu share their specimens, else one per run.
     let mut curve_runs: Vec<Vec<usize>> = vec![Vec::new(); usable.len()];
     let mut unit_of = vec![usize::MAX; steady.len()];
-    let mut unit_keys: Vec<(u64, u64)> = Vec::new();
+    let mut unit_keys: Vec<UnitKey> = Vec::new();
     for (k, c) in cells.iter().enumerate() {
         for &i in &c.2 {
             curve_runs[c.0].push(i);
-            let key = if shared[k] {
-                (c.1.to_bits(), steady[i].seed)
-            } else {
-                (u64::MAX, i as u64)
+            let key = UnitKey {
+                rate: if shared[k] {
+                    u64::MAX
+                } else {
+                    rates[usable[c.0]].to_bits()
+                },
+                nu: c.1.to_bits(),
+                seed: steady[i].seed,
             };
             unit_of[i] = unit_keys.iter().position(|&u| u == key).unwrap_or_else(|| {
                 unit_keys.push(key);
@@ -992,72 +1024,18 @@ pub fn critical_point(
     let mut rng = bootstrap::rng(bs.seed);
     let mut rep_nu = Vec::new();
     let mut rep_z = Vec::new();
-    let residual_df = fitted.as_ref().map_or(0, |(_, lines)| {
-        lines
-            .iter()
-            .enumerate()
-            .map(|(g, l)| {
-                let mut xs: Vec<u64> = l
-                    .idx
-                    .iter()
-                    .map(|&j| run_curves[g][j].0.to_bits())
-                    .collect();
-                xs.sort_unstable();
-                xs.dedup();
-                xs.len().saturating_sub(2)
-            })
-            .min()
-            .unwrap_or(0)
-            .max(1)
-    });
-    if let Some((_, lines)) = &fitted {
-        let range = local_linear::common_range(&run_curves);
-        // (rate, point index, fitted value, leverage-corrected residual, unit).
-        let terms: Vec<Vec<(usize, f64, f64, usize)>> = lines
-            .iter()
-            .enumerate()
-            .map(|(g, l)| {
-                l.idx
-                    .iter()
-                    .zip(&l.leverage)
-                    .map(|(&j, &h)| {
-                        let (x, y) = run_curves[g][j];
-                        let f = l.a + l.b * x;
-                        let e = if h < 1.0 - 1e-9 {
-                            (y - f) / (1.0 - h)
-                        } else {
-                            0.0
-                        };
-                        (j, f, e, unit_of[curve_runs[g][j]])
-                    })
-                    .collect()
-            })
-            .collect();
-        let mut g = vec![0.0; unit_keys.len()];
+    let boot = fitted
+        .as_ref()
+        .map(|(_, lines)| Boot::new(run_curves.clone(), lines, &curve_runs, &unit_of, unit_keys));
+    let residual_df = boot.as_ref().map_or(0, |b| b.df);
+    if let Some(b) = &boot {
+        let mut g = vec![0.0; b.units.len()];
         for _ in 0..bs.reps {
             for v in g.iter_mut() {
                 *v = synth::normal(&mut rng);
             }
-            let chi2: f64 = (0..residual_df)
-                .map(|_| synth::normal(&mut rng).powi(2))
-                .sum();
-            let t_scale = (residual_df as f64 / chi2).sqrt();
-            let rep_lines: Option<Vec<local_linear::Line>> = terms
-                .iter()
-                .enumerate()
-                .map(|(k, tt)| {
-                    let mut pts = run_curves[k].clone();
-                    for &(j, f, e, u) in tt {
-                        pts[j].1 = f + t_scale * g[u] * e;
-                    }
-                    local_linear::fit(&pts, lines[k].idx.clone())
-                })
-                .collect();
-            let est = rep_lines
-                .as_deref()
-                .and_then(local_linear::intersect)
-                .filter(|p| range.is_some_and(|(lo, hi)| p.0 >= lo && p.0 <= hi));
-            if let Some((n, z)) = est {
+            let t_scale = t_scale(&mut rng, b.df);
+            if let Some((n, z)) = b.replicate(&g, t_scale) {
                 rep_nu.push(n);
                 rep_z.push(z);
             }
@@ -1117,7 +1095,7 @@ pub fn critical_point(
         ));
     }
     let solid_fit = fit_solid(&steady, if z_c.is_finite() { z_c } else { z_ref });
-    Ok(CriticalResult {
+    let result = CriticalResult {
         mu: mu0,
         reference_source: source.into(),
         rates: usable.iter().map(|&g| rates[g]).collect(),
@@ -1133,6 +1111,326 @@ pub fn critical_point(
         solid_fit,
         cells: cell_summaries,
         min_seeds,
+        interval_method,
+        notes,
+    };
+    Ok((result, boot))
+}
+
+/// A specimen of the wild bootstrap: the rates at a nu that sheared the same specimens share
+/// one (`rate` = u64::MAX), otherwise each run is its own (`rate` = the rate's bits).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct UnitKey {
+    rate: u64,
+    nu: u64,
+    seed: u64,
+}
+
+/// The fitted local lines of a sweep and what a wild-bootstrap replicate moves (module docs).
+struct Boot {
+    run_curves: Vec<Vec<(f64, f64)>>,
+    lines: Vec<local_linear::Line>,
+    /// Per rate: (point index, fitted value, leverage-corrected residual, unit index).
+    terms: Vec<Vec<(usize, f64, f64, usize)>>,
+    units: Vec<UnitKey>,
+    /// Degrees of freedom of the t scaling (module docs).
+    df: usize,
+    range: Option<(f64, f64)>,
+}
+
+impl Boot {
+    fn new(
+        run_curves: Vec<Vec<(f64, f64)>>,
+        lines: &[local_linear::Line],
+        curve_runs: &[Vec<usize>],
+        unit_of: &[usize],
+        units: Vec<UnitKey>,
+    ) -> Boot {
+        let df = lines
+            .iter()
+            .enumerate()
+            .map(|(g, l)| {
+                let mut xs: Vec<u64> = l
+                    .idx
+                    .iter()
+                    .map(|&j| run_curves[g][j].0.to_bits())
+                    .collect();
+                xs.sort_unstable();
+                xs.dedup();
+                xs.len().saturating_sub(2)
+            })
+            .min()
+            .unwrap_or(0)
+            .max(1);
+        let terms = lines
+            .iter()
+            .enumerate()
+            .map(|(g, l)| {
+                l.idx
+                    .iter()
+                    .zip(&l.leverage)
+                    .map(|(&j, &h)| {
+                        let (x, y) = run_curves[g][j];
+                        let f = l.a + l.b * x;
+                        let e = if h < 1.0 - 1e-9 {
+                            (y - f) / (1.0 - h)
+                        } else {
+                            0.0
+                        };
+                        (j, f, e, unit_of[curve_runs[g][j]])
+                    })
+                    .collect()
+            })
+            .collect();
+        Boot {
+            range: local_linear::common_range(&run_curves),
+            run_curves,
+            lines: lines.to_vec(),
+            terms,
+            units,
+            df,
+        }
+    }
+
+    /// One replicate: every run mean in the windows moved to fitted + t_scale g[unit] residual,
+    /// the lines refitted and intersected; `None` when they do not meet inside the swept range.
+    fn replicate(&self, g: &[f64], t_scale: f64) -> Option<(f64, f64)> {
+        let rep_lines: Option<Vec<local_linear::Line>> = self
+            .terms
+            .iter()
+            .enumerate()
+            .map(|(k, tt)| {
+                let mut pts = self.run_curves[k].clone();
+                for &(j, f, e, u) in tt {
+                    pts[j].1 = f + t_scale * g[u] * e;
+                }
+                local_linear::fit(&pts, self.lines[k].idx.clone())
+            })
+            .collect();
+        rep_lines
+            .as_deref()
+            .and_then(local_linear::intersect)
+            .filter(|p| self.range.is_some_and(|(lo, hi)| p.0 >= lo && p.0 <= hi))
+    }
+}
+
+/// sqrt(df / chi^2(df)) from `df` standard normals.
+fn t_scale<R: rand::Rng>(rng: &mut R, df: usize) -> f64 {
+    let chi2: f64 = (0..df).map(|_| synth::normal(rng).powi(2)).sum();
+    (df as f64 / chi2).sqrt()
+}
+
+/// Margins and confidence of the code-to-code difference of the critical point
+/// (`[code_difference]` of `reference/critical.toml`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CodeDifferenceSettings {
+    /// |nu_c(a) - nu_c(b)| the codes may differ by.
+    pub nu_c: f64,
+    /// |Z_c(a) - Z_c(b)| the codes may differ by.
+    pub z_c: f64,
+    /// Confidence of the interval of the difference (0.90: two one-sided tests at 5 %).
+    pub confidence: f64,
+}
+
+impl Default for CodeDifferenceSettings {
+    fn default() -> Self {
+        CodeDifferenceSettings {
+            nu_c: 0.004,
+            z_c: 0.1,
+            confidence: 0.90,
+        }
+    }
+}
+
+/// The code-to-code difference a - b of the critical point ([`critical_difference`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CriticalDifference {
+    pub a: CriticalResult,
+    pub b: CriticalResult,
+    /// nu_c(a) - nu_c(b) against 0 +- the margin: within = the codes agree.
+    pub nu_c: Check,
+    /// Z_c(a) - Z_c(b) against 0 +- the margin.
+    pub z_c: Check,
+    /// The two codes sheared the same specimens (the same (nu, seed) units): one bootstrap
+    /// multiplier per specimen moves both codes' runs of it.
+    pub paired: bool,
+    pub confidence: f64,
+    pub bootstrap_reps: usize,
+    /// Share of the replicates in which both codes' lines meet inside the swept range.
+    #[serde(deserialize_with = "crate::nan_serde::de")]
+    pub bootstrap_cross_share: f64,
+    pub interval_method: String,
+    pub notes: Vec<String>,
+}
+
+impl CriticalDifference {
+    /// PASS when both differences lie inside their margins (the codes agree), FAIL when either
+    /// lies entirely outside, INCONCLUSIVE otherwise.
+    pub fn result_word(&self) -> &'static str {
+        let st = [self.nu_c.status, self.z_c.status];
+        if st.iter().all(|&s| s == CheckStatus::Within) {
+            "PASS"
+        } else if st.contains(&CheckStatus::Outside) {
+            "FAIL"
+        } else {
+            "INCONCLUSIVE"
+        }
+    }
+
+    pub fn render_text(&self, a: &str, b: &str) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "code-to-code difference of the critical point, {a} - {b} ({}):",
+            if self.paired {
+                "paired by specimen"
+            } else {
+                "unpaired"
+            }
+        );
+        for (name, c, ea, eb) in [
+            ("nu_c", &self.nu_c, self.a.nu_c, self.b.nu_c),
+            ("Z_c", &self.z_c, self.a.z_c, self.b.z_c),
+        ] {
+            let _ = writeln!(
+                s,
+                "  {name:<5} {a} {:.4} [{:.4}, {:.4}]  {b} {:.4} [{:.4}, {:.4}]  difference {:+.4}  {:.0}% CI [{:+.4}, {:+.4}]  margin +-{}  -> {:?}{}",
+                ea.estimate,
+                ea.ci_lo,
+                ea.ci_hi,
+                eb.estimate,
+                eb.ci_lo,
+                eb.ci_hi,
+                c.estimate,
+                100.0 * self.confidence,
+                c.ci_lo,
+                c.ci_hi,
+                c.tolerance,
+                c.status,
+                match c.seeds_needed {
+                    Some(n) => format!(" (~{n} seeds per cell would decide it)"),
+                    None => String::new(),
+                }
+            );
+        }
+        let _ = writeln!(s, "  interval: {}", self.interval_method);
+        for n in &self.notes {
+            let _ = writeln!(s, "  note: {n}");
+        }
+        let _ = writeln!(s, "  RESULT (code difference): {}", self.result_word());
+        s
+    }
+}
+
+/// The critical point of two codes' sweeps and their difference a - b (nu_c and Z_c), with a
+/// wild-bootstrap interval that resamples the specimen. When both sweeps hold the same specimen
+/// units ((nu, seed), shared by the rates, or (rate, nu, seed)), each replicate draws one
+/// multiplier per specimen and moves both codes' runs of it with it (paired by specimen);
+/// otherwise the codes draw independently. One t scaling per replicate, with the smaller of the
+/// two codes' degrees of freedom. A replicate in which either code's lines do not meet inside
+/// its swept range counts as lying beyond either end of the interval. The verdict is that of
+/// [`check`] against 0 +- the margin of `settings` (within: the codes agree).
+pub fn critical_difference(
+    a: &[Run],
+    b: &[Run],
+    reference: &CriticalReference,
+    settings: &CodeDifferenceSettings,
+) -> Result<CriticalDifference, CompareError> {
+    let (ra, ba) = analyse(a, reference)?;
+    let (rb, bb) = analyse(b, reference)?;
+    let mut notes = Vec::new();
+    if (ra.mu - rb.mu).abs() > 1e-9 {
+        return Err(CompareError::Input(format!(
+            "the two sweeps have mu = {} and {}: a difference of critical points needs one friction",
+            ra.mu, rb.mu
+        )));
+    }
+    let paired = match (&ba, &bb) {
+        (Some(x), Some(y)) => {
+            x.units.len() == y.units.len() && x.units.iter().all(|u| y.units.contains(u))
+        }
+        _ => false,
+    };
+    let bs = reference.bootstrap;
+    let mut rng = bootstrap::rng(bs.seed ^ 0x5eed_d1ff);
+    let (mut d_nu, mut d_z) = (Vec::new(), Vec::new());
+    if let (Some(x), Some(y)) = (&ba, &bb) {
+        let map_y: Vec<usize> = y
+            .units
+            .iter()
+            .map(|u| x.units.iter().position(|v| v == u).unwrap_or(usize::MAX))
+            .collect();
+        let df = x.df.min(y.df);
+        let mut gx = vec![0.0; x.units.len()];
+        let mut gy = vec![0.0; y.units.len()];
+        for _ in 0..bs.reps {
+            for v in gx.iter_mut() {
+                *v = synth::normal(&mut rng);
+            }
+            for (k, v) in gy.iter_mut().enumerate() {
+                *v = if paired {
+                    gx[map_y[k]]
+                } else {
+                    synth::normal(&mut rng)
+                };
+            }
+            let t = t_scale(&mut rng, df);
+            if let (Some(p), Some(q)) = (x.replicate(&gx, t), y.replicate(&gy, t)) {
+                d_nu.push(p.0 - q.0);
+                d_z.push(p.1 - q.1);
+            }
+        }
+    }
+    let share = d_nu.len() as f64 / bs.reps as f64;
+    let missing = bs.reps - d_nu.len();
+    let ci_nu = interval_with_missing(&mut d_nu, missing, settings.confidence);
+    let ci_z = interval_with_missing(&mut d_z, missing, settings.confidence);
+    if missing > 0 {
+        notes.push(format!(
+            "in {:.1}% of the replicates the lines of one code do not meet inside its swept range: they count as lying beyond either end of the interval",
+            100.0 * (1.0 - share)
+        ));
+    }
+    if !paired {
+        notes.push(
+            "the sweeps do not hold the same specimens (nu, seed): the codes are resampled independently (unpaired)".into(),
+        );
+    }
+    let seeds = ra.min_seeds.min(rb.min_seeds);
+    let nu_c = check(
+        ra.nu_c.estimate - rb.nu_c.estimate,
+        ci_nu,
+        0.0,
+        settings.nu_c,
+        seeds,
+    );
+    let z_c = check(
+        ra.z_c.estimate - rb.z_c.estimate,
+        ci_z,
+        0.0,
+        settings.z_c,
+        seeds,
+    );
+    let interval_method = format!(
+        "{:.0}% percentile interval of {} wild-bootstrap replicates of both codes' local lines, the specimen as the unit{}",
+        100.0 * settings.confidence,
+        bs.reps,
+        if paired {
+            ": one multiplier per specimen moves both codes' runs of it (paired)"
+        } else {
+            ", drawn independently per code (unpaired)"
+        }
+    );
+    Ok(CriticalDifference {
+        a: ra,
+        b: rb,
+        nu_c,
+        z_c,
+        paired,
+        confidence: settings.confidence,
+        bootstrap_reps: bs.reps,
+        bootstrap_cross_share: share,
         interval_method,
         notes,
     })

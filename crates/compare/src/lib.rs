@@ -14,7 +14,9 @@ pub use compare::{
     agreement_study, compare_runs, seed_pairs, AgreementStudy, CompareOptions, Comparison,
     SteadyStart,
 };
-pub use critical::{critical_point, CriticalReference, CriticalResult};
+pub use critical::{
+    critical_difference, critical_point, CriticalDifference, CriticalReference, CriticalResult,
+};
 pub use stats::Verdict;
 pub use tolerances::Tolerances;
 

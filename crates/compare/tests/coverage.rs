@@ -346,7 +346,9 @@ fn single_run_blocked_interval_coverage_and_tost() {
 
 /// The same curved truth swept on the 0.005 grid over 0.580-0.610 and on a refined 0.0025 grid
 /// over 0.5875-0.6025 (3 seeds per cell each, independent specimens): the two 95 % intervals of
-/// nu_c and of Z_c overlap, and both hold the truth, in every one of 50 replicate pairs.
+/// nu_c and of Z_c overlap in >= 48 of 50 replicate pairs (independent specimens: each interval
+/// misses the truth now and then, so a rare pair misses each other), and hold the truth in
+/// >= 93 % of the 100 intervals.
 #[test]
 fn coarse_and_refined_grids_give_overlapping_intervals() {
     let sweep = |nus: Vec<f64>| Sweep {
@@ -402,6 +404,133 @@ fn coarse_and_refined_grids_give_overlapping_intervals() {
         "  intervals of both grids overlap in {both} of {pairs} replicate pairs; hold the truth in {held} of {}",
         2 * pairs
     );
-    assert_eq!(both, pairs as usize);
+    assert!(both as f64 >= 0.96 * pairs as f64, "{both} of {pairs}");
     assert!(held as f64 >= 0.93 * 2.0 * pairs as f64, "{held}");
+}
+
+/// Two codes' sweeps of the same specimens: steady Z of code c at (rate, nu) is its own straight
+/// line through (nu_c + dnu_c, z_c + dz_c) plus the specimen's offset and AR(1) noise. A
+/// specimen (nu, seed) carries one effect shared by every rate and both codes (weight rho of the
+/// variance) and each run an independent rest, sd `sd` in all.
+#[allow(clippy::too_many_arguments)]
+fn code_pair(
+    base: u64,
+    nus: &[f64],
+    rates: &[(f64, f64)],
+    seeds: u64,
+    sd: f64,
+    rho: f64,
+    (dnu, dz): (f64, f64),
+) -> (Vec<Run>, Vec<Run>) {
+    let (nu_c, z_c) = (0.596, 4.6);
+    let mut rng = bootstrap::rng(base);
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    let mut k = 0u64;
+    for &nu in nus {
+        for seed in 0..seeds {
+            let shared = sd * rho.sqrt() * normal(&mut rng);
+            for &(rate, slope) in rates {
+                for code in 0..2 {
+                    k += 1;
+                    let (nc, zc) = if code == 0 {
+                        (nu_c, z_c)
+                    } else {
+                        (nu_c + dnu, z_c + dz)
+                    };
+                    let z_ss = zc
+                        + slope * (nu - nc)
+                        + shared
+                        + sd * (1.0 - rho).sqrt() * normal(&mut rng);
+                    let n = 300;
+                    let noise = ar1(n, 0.9, 0.0, 0.02, base.wrapping_mul(7_000_003) + k);
+                    let samples = (0..n)
+                        .map(|i| {
+                            let g = i as f64 * 1e-3;
+                            let z = z_ss + noise[i];
+                            Sample {
+                                step: i as u64,
+                                t: g / rate,
+                                strain: g,
+                                z,
+                                p: if z_ss > z_c {
+                                    0.02 * (z_ss - z_c).powi(2) + 1e-9
+                                } else {
+                                    1e-6 * (1.0 + 5.0 * noise[i])
+                                },
+                                ..Sample::default()
+                            }
+                        })
+                        .collect();
+                    let run = Run {
+                        dir: PathBuf::from(format!("code{code}/r{rate}_nu{nu}_s{seed}")),
+                        samples,
+                        meta: Some(meta(seed, nu, rate)),
+                    };
+                    if code == 0 {
+                        a.push(run);
+                    } else {
+                        b.push(run);
+                    }
+                }
+            }
+        }
+    }
+    (a, b)
+}
+
+/// The code-to-code difference of the critical point (two codes shearing the same specimens,
+/// 3 seeds per cell, 2 rates x 7 nu on the 0.005 grid, specimen sd 0.25 half of it shared by
+/// both codes): the 90 % interval of the difference of nu_c and of Z_c must hold the true
+/// difference in >= 87 % of 200 replicates, paired by specimen. And at a small scatter (sd 0.05)
+/// with a true Z_c difference equal to the margin (0.2), the codes may be called equivalent in
+/// Z_c in <= 5 % of 200 replicates (printed beside the rate at no difference).
+#[test]
+fn critical_difference_coverage_and_false_equivalence() {
+    use granshear_compare::critical::CodeDifferenceSettings;
+    use granshear_compare::critical_difference;
+    let nus: Vec<f64> = (0..7).map(|i| 0.580 + 0.005 * i as f64).collect();
+    let rates = [(1e-4, 60.0), (1e-3, 110.0)];
+    let settings = CodeDifferenceSettings {
+        nu_c: 0.004,
+        z_c: 0.2,
+        confidence: 0.90,
+    };
+    let reps = 200u64;
+    let truth = (0.002, 0.1);
+    let (mut cov_nu, mut cov_z, mut paired) = (0, 0, 0);
+    let mut widths = Vec::new();
+    for k in 0..reps {
+        let (a, b) = code_pair(9000 + k, &nus, &rates, 3, 0.25, 0.5, truth);
+        let d = critical_difference(&b, &a, &reference(199, 300 + k), &settings).unwrap();
+        cov_nu += holds(d.nu_c.ci_lo, d.nu_c.ci_hi, truth.0) as usize;
+        cov_z += holds(d.z_c.ci_lo, d.z_c.ci_hi, truth.1) as usize;
+        paired += d.paired as usize;
+        widths.push(d.z_c.ci_hi - d.z_c.ci_lo);
+    }
+    widths.retain(|w| w.is_finite());
+    widths.sort_by(f64::total_cmp);
+    let (c_nu, c_z) = (cov_nu as f64 / reps as f64, cov_z as f64 / reps as f64);
+    eprintln!(
+        "critical difference over {reps} synthetic code pairs (true difference nu_c {}, Z_c {}; 3 seeds per cell, sd 0.25, paired by specimen in {paired}): 90% interval coverage nu_c {c_nu:.3}, Z_c {c_z:.3}; median Z_c difference interval width {:.3}",
+        truth.0,
+        truth.1,
+        widths[widths.len() / 2]
+    );
+    assert_eq!(paired, reps as usize);
+    assert!(c_nu >= 0.87, "nu_c coverage {c_nu}");
+    assert!(c_z >= 0.87, "Z_c coverage {c_z}");
+    let mut agree = [0usize; 2];
+    for (i, dz) in [0.2, 0.0].into_iter().enumerate() {
+        for k in 0..reps {
+            let (a, b) = code_pair(20_000 + k, &nus, &rates, 3, 0.05, 0.5, (0.0, dz));
+            let d = critical_difference(&b, &a, &reference(199, 700 + k), &settings).unwrap();
+            agree[i] += (d.z_c.status == CheckStatus::Within) as usize;
+        }
+    }
+    let fe = agree[0] as f64 / reps as f64;
+    eprintln!(
+        "  Z_c called equivalent (margin 0.2, sd 0.05): {fe:.3} of {reps} at a true difference = margin, {:.3} at no difference",
+        agree[1] as f64 / reps as f64
+    );
+    assert!(fe <= 0.05, "false equivalence {fe}");
 }

@@ -16,7 +16,7 @@ use std::time::Instant;
 
 #[derive(clap::Args, Debug)]
 pub struct ValidateArgs {
-    /// Suite: quick, ci, nightly, paper (decks/suites/NAME.toml), or a suite file.
+    /// Suite: quick, ci, critical, nightly, paper (decks/suites/NAME.toml), or a suite file.
     #[arg(long, default_value = "quick")]
     pub suite: String,
     /// Directory under which the report directory <suite>-<date>T<time>Z/ is written (with

@@ -49,7 +49,7 @@
 //! precision_n = 2000                    # work-precision study at this N (0 or absent: none)
 //! ```
 //!
-//! Names given on the command line (`quick`, `ci`, `nightly`, `paper`) resolve to
+//! Names given on the command line (`quick`, `ci`, `critical`, `nightly`, `paper`) resolve to
 //! `decks/suites/NAME.toml` of the repository; anything else is read as a path.
 //! Every error names the file, the field, the value and what is allowed.
 
@@ -330,7 +330,7 @@ impl Suite {
 }
 
 /// The built-in tiers, in order of cost.
-pub const TIERS: [&str; 4] = ["quick", "ci", "nightly", "paper"];
+pub const TIERS: [&str; 5] = ["quick", "ci", "critical", "nightly", "paper"];
 
 /// Resolve a `--suite` argument: a tier name maps to `<root>/decks/suites/NAME.toml`, anything
 /// else is a path.

@@ -14,7 +14,8 @@ use crate::steady::steady;
 use granshear_compare::critical::CheckStatus;
 use granshear_compare::stats::Verdict;
 use granshear_compare::{
-    compare_runs, critical_point, CompareOptions, Comparison, CriticalReference, SteadyStart,
+    compare_runs, critical_difference, critical_point, CompareOptions, Comparison,
+    CriticalReference, SteadyStart,
 };
 use granshear_report::figures::{
     ensemble_figure, p_vs_z_figure, phase_figure, rel_sigma_figure, z_vs_nu_figure, CriticalMark,
@@ -750,6 +751,7 @@ fn sweep_section(
             Some(p) => CriticalReference::load(p).map_err(|e| e.to_string()),
             None => Ok(CriticalReference::default()),
         };
+        let mut complete: Vec<(Code, Vec<Run>)> = Vec::new();
         for &code in &sw.codes {
             let runs: Vec<Run> = sw
                 .points
@@ -757,6 +759,9 @@ fn sweep_section(
                 .filter_map(|(_, _, name)| run_of(results, name, code).ok().cloned())
                 .collect();
             let check = format!("critical point ({})", code.name());
+            if runs.len() == sw.points.len() {
+                complete.push((code, runs.clone()));
+            }
             if runs.len() < sw.points.len() {
                 let st = if runs.len()
                     + sec
@@ -847,6 +852,11 @@ fn sweep_section(
                 }
             }
         }
+        if let (Some((ca, ra)), Ok(reference)) = (complete.first(), &reference) {
+            for (cb, rb) in &complete[1..] {
+                code_difference_rows(&mut sec, sw, dir, reference, (*ca, ra), (*cb, rb));
+            }
+        }
     }
     // Fig. 14a draws the scaling with the paper's Z_c; the measured crossing is in the verdicts.
     let z_c_for_plot = 4.6;
@@ -859,6 +869,86 @@ fn sweep_section(
         write_fig(dir, &format!("{}-{tag}.svg", sw.name), &f, "Prepared specimens against the preparation friction mu0 with the critical lines of steady shear (paper eqs. 2-3, Fig. 6).".into(), &mut sec.figures, notes);
     }
     sec
+}
+
+/// The rows of the code-to-code difference of a sweep's critical point, a - b (nu_c, Z_c), and
+/// its analysis in `<sweep>-<a>-<b>-critical-difference.txt`.
+fn code_difference_rows(
+    sec: &mut Section,
+    sw: &crate::spec::SweepSpec,
+    dir: &Path,
+    reference: &CriticalReference,
+    (ca, ra): (Code, &[Run]),
+    (cb, rb): (Code, &[Run]),
+) {
+    let check = format!("critical point ({} - {})", ca.name(), cb.name());
+    match critical_difference(ra, rb, reference, &reference.code_difference) {
+        Ok(d) => {
+            let level = (d.confidence * 100.0).round();
+            for (q, c) in [("nu_c", d.nu_c), ("Z_c", d.z_c)] {
+                let mut r = row(
+                    &check,
+                    &sw.name,
+                    q,
+                    match c.status {
+                        CheckStatus::Within => Status::Pass,
+                        CheckStatus::Outside => Status::Fail,
+                        CheckStatus::Inconclusive => Status::Inconclusive,
+                    },
+                    String::new(),
+                );
+                r.value = c.estimate;
+                r.ci = Some((c.ci_lo, c.ci_hi));
+                r.margin = Some(c.tolerance);
+                r.expected = format!(
+                    "0 +- {} (reference/critical.toml [code_difference])",
+                    c.tolerance
+                );
+                r.detail = format!(
+                    "{}{}; {level:.0}% interval of the difference resampling the specimens ({}); both codes' lines meet in {:.0}% of {} replicates{}",
+                    match c.status {
+                        CheckStatus::Within => "the codes agree",
+                        CheckStatus::Outside => "the codes differ",
+                        CheckStatus::Inconclusive => "inconclusive",
+                    },
+                    c.seeds_needed.map_or(String::new(), |n| format!(" (~{n} seeds per cell would decide it)")),
+                    if d.paired { "paired by specimen: both codes sheared the same granshear-prepared specimens" } else { "unpaired" },
+                    100.0 * d.bootstrap_cross_share,
+                    d.bootstrap_reps,
+                    if d.notes.is_empty() { String::new() } else { format!("; {}", d.notes.join("; ")) }
+                );
+                sec.verdicts.push(r);
+            }
+            let f = format!(
+                "{}-{}-{}-critical-difference.txt",
+                sw.name,
+                ca.name(),
+                cb.name()
+            );
+            let _ = granshear_series::atomic_write(
+                &dir.join(&f),
+                d.render_text(ca.name(), cb.name()).as_bytes(),
+            );
+            sec.text.push(format!(
+                "{} - {}: nu_c {:+.4} [{:+.4}, {:+.4}], Z_c {:+.3} [{:+.3}, {:+.3}] ({level:.0}% intervals, {}); full analysis in {f}",
+                ca.name(),
+                cb.name(),
+                d.nu_c.estimate,
+                d.nu_c.ci_lo,
+                d.nu_c.ci_hi,
+                d.z_c.estimate,
+                d.z_c.ci_lo,
+                d.z_c.ci_hi,
+                if d.paired { "paired by specimen" } else { "unpaired" }
+            ));
+        }
+        Err(e) => {
+            for q in ["nu_c", "Z_c"] {
+                sec.verdicts
+                    .push(row(&check, &sw.name, q, Status::Error, e.to_string()));
+            }
+        }
+    }
 }
 
 #[cfg(test)]

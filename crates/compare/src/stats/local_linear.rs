@@ -1,8 +1,10 @@
 //! Crossing of curves by local straight lines, free of the grid's placement: each curve y(x) is
 //! given as scattered points (several may share an x), fitted by ordinary least squares over
 //! the points whose x lies within a half-width of the current estimate (the 3 nearest distinct
-//! x when fewer lie inside), and every pair of lines is intersected; the estimate x is the mean
-//! of the intersections and y the mean of the lines there, repeated from a start until x moves
+//! x when fewer lie inside); the estimate x is where the lines run closest together (least
+//! squared spread of their values: the intersection for two lines, the pairwise intersections
+//! weighted by their squared slope differences for more) and y the mean of the lines there,
+//! repeated from a start until x moves
 //! by less than 1e-9 (at most 50 times). Refining the grid adds points to the same fits instead
 //! of moving the estimate to another pair of grid points.
 
@@ -62,23 +64,26 @@ pub fn fit(pts: &[(f64, f64)], idx: Vec<usize>) -> Option<Line> {
     })
 }
 
-/// Mean of the pairwise intersections of `lines` and the mean of the lines there; `None` when
-/// every pair is parallel.
+/// The x where the lines run closest together, x = argmin sum_i (y_i(x) - mean y(x))^2 =
+/// -sum (a_i - mean a)(b_i - mean b) / sum (b_i - mean b)^2, and the mean of the lines there.
+/// For two lines this is their intersection; for more it is the mean of the pairwise
+/// intersections weighted by the squared slope differences, so a pair of nearly parallel lines
+/// (rates whose curves run together) cannot throw the estimate far away. `None` when every line
+/// has the same slope.
 pub fn intersect(lines: &[Line]) -> Option<(f64, f64)> {
-    let (mut xs, mut ys) = (0.0, 0.0);
-    let mut k = 0usize;
-    for i in 0..lines.len() {
-        for j in i + 1..lines.len() {
-            let (l1, l2) = (&lines[i], &lines[j]);
-            if (l1.b - l2.b).abs() > 1e-12 {
-                let x = (l2.a - l1.a) / (l1.b - l2.b);
-                xs += x;
-                ys += 0.5 * (l1.a + l1.b * x + l2.a + l2.b * x);
-                k += 1;
-            }
-        }
+    if lines.len() < 2 {
+        return None;
     }
-    (k > 0).then(|| (xs / k as f64, ys / k as f64))
+    let n = lines.len() as f64;
+    let ma = lines.iter().map(|l| l.a).sum::<f64>() / n;
+    let mb = lines.iter().map(|l| l.b).sum::<f64>() / n;
+    let sbb: f64 = lines.iter().map(|l| (l.b - mb).powi(2)).sum();
+    let sab: f64 = lines.iter().map(|l| (l.a - ma) * (l.b - mb)).sum();
+    if sbb.is_nan() || sbb <= 1e-24 {
+        return None;
+    }
+    let x = -sab / sbb;
+    Some((x, ma + mb * x))
 }
 
 /// The crossing of the curves `curves[g]` (points (x, y)) by local lines (module docs), with
@@ -149,6 +154,17 @@ mod tests {
         assert!(local_linear_crossing(&[c1.clone(), c2], 2.0, 1.5).is_none());
         let c3: Vec<(f64, f64)> = (0..5).map(|i| (i as f64, 0.5 * i as f64 - 10.0)).collect();
         assert!(local_linear_crossing(&[c1, c3], 2.0, 1.5).is_none());
+        // Three lines through one point give that point; a nearly parallel pair barely moves it.
+        let mk = |a: f64, b: f64| Line {
+            a,
+            b,
+            idx: vec![],
+            leverage: vec![],
+        };
+        let p = intersect(&[mk(1.0, 2.0), mk(3.0, -1.0), mk(5.0 / 3.0, 1.0)]).unwrap();
+        assert!((p.0 - 2.0 / 3.0).abs() < 1e-12 && (p.1 - 7.0 / 3.0).abs() < 1e-12);
+        let q = intersect(&[mk(1.0, 2.0), mk(3.0, -1.0), mk(3.001, -1.0001)]).unwrap();
+        assert!((q.0 - 2.0 / 3.0).abs() < 1e-3, "{q:?}");
         // Repeated x (seeds) count as points; the window keeps the 3 nearest distinct x.
         let pts = [(0.0, 1.0), (0.0, 1.2), (1.0, 2.0), (2.0, 3.0), (3.0, 4.0)];
         assert_eq!(window(&pts, 0.0, 0.1), vec![0, 1, 2, 3]);
