@@ -419,6 +419,32 @@ fn critical_exit_codes() {
         "{}",
         stderr_of(&out)
     );
+    // --vs: a second code's sweep of the same specimens; the same data agree (exit 0), a
+    // crossing 0.019 away differs (exit 1), both paired by specimen.
+    let twin = sweep(&t.path().join("twin"), 0.596, &[1e-5, 1e-4]);
+    let out = bin()
+        .arg("critical")
+        .args(&good)
+        .arg("--vs")
+        .args(&twin)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}{}", stderr_of(&out));
+    assert!(
+        text.contains("(paired by specimen)") && text.contains("RESULT (code difference): PASS"),
+        "{text}"
+    );
+    let out = bin()
+        .arg("critical")
+        .args(&good)
+        .arg("--vs")
+        .args(&off)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{text}{}", stderr_of(&out));
+    assert!(text.contains("RESULT (code difference): FAIL"), "{text}");
 }
 
 /// Inputs that would fake independent seeds are refused with exit 2 naming the paths: one run
