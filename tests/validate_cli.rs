@@ -300,7 +300,7 @@ fn bad_suite_exits_2_naming_the_field() {
         .code(2);
     let stderr = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
     assert!(
-        stderr.contains("no-such-tier") && stderr.contains("quick, ci, nightly, paper"),
+        stderr.contains("no-such-tier") && stderr.contains("quick, ci, critical, nightly, paper"),
         "{stderr}"
     );
 }
