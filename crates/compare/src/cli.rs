@@ -149,7 +149,7 @@ pub mod critical {
         pub allow_incomplete: bool,
         /// The same sweep by a second code (best on the same specimens: the difference is then
         /// paired by specimen): prints both critical points and their difference RUNS - VS,
-        /// judged against reference/critical.toml [code_difference]; exit 0 only when both codes
+        /// judged against `reference/critical.toml [code_difference]`; exit 0 only when both codes
         /// pass and the difference lies inside its margins.
         #[arg(long, num_args = 1.., value_name = "RUN")]
         pub vs: Vec<PathBuf>,
