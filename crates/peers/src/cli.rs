@@ -1,5 +1,6 @@
 //! Command line of the peers: `granshear deck` (generate a deck) and `granshear external`
-//! (generate, run the program, parse its log into DIR/series.csv + DIR/run.json).
+//! (generate, run the program, parse its log into DIR/series.csv + DIR/run.json). LAMMPS and
+//! LIGGGHTS go through [`crate::deck`] and [`crate::run`]; Yade through [`crate::yade`].
 
 use crate::deck::{generate, Start, DATA_NAME, INPUT_NAME};
 use crate::run::{run_external, start_state, ExternalOptions, StartFrom};
@@ -16,15 +17,104 @@ use std::process::ExitCode;
 pub enum CodeArg {
     Lammps,
     Liggghts,
+    /// Yade (a generated Python script; from a prepared specimen only, see `crate::yade`).
+    Yade,
 }
 
-impl From<CodeArg> for Code {
-    fn from(c: CodeArg) -> Code {
-        match c {
-            CodeArg::Lammps => Code::Lammps,
-            CodeArg::Liggghts => Code::Liggghts,
+impl CodeArg {
+    /// The deck-based program (LAMMPS, LIGGGHTS), or None for Yade.
+    fn deck_code(self) -> Option<Code> {
+        match self {
+            CodeArg::Lammps => Some(Code::Lammps),
+            CodeArg::Liggghts => Some(Code::Liggghts),
+            CodeArg::Yade => None,
         }
     }
+}
+
+/// Yade starts from a granshear-prepared specimen only: the specimen of `--specimen`.
+fn yade_specimen(a: &DeckSource) -> Result<Specimen> {
+    match (a.from, &a.specimen) {
+        (FromArg::Specimen, Some(p)) => Ok(Specimen::read(p)?),
+        _ => bail!(
+            "--code yade runs from a granshear-prepared specimen only: give --from specimen --specimen FILE (a specimen.json from `granshear prepare` or `granshear run`); the Yade script does not run the preparation"
+        ),
+    }
+}
+
+fn yade_deck(a: &DeckSource, scene: &Scene) -> Result<ExitCode> {
+    let law = crate::yade::law_for(scene)?;
+    let sp = yade_specimen(a)?;
+    let deck = crate::yade::generate(scene, law, &sp)?;
+    deck.write(&a.out)?;
+    println!(
+        "wrote {} and {} (yade script, law {}, for scene `{}`, start specimen, sha256 {})",
+        a.out.join(crate::yade::SCRIPT_NAME).display(),
+        a.out.join(DATA_NAME).display(),
+        law.name(),
+        scene.name,
+        deck.hash()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn yade_external(args: &ExternalArgs, scene: &Scene) -> Result<ExitCode> {
+    let a = &args.src;
+    let timeout = peer_timeout(args.peer_timeout)?;
+    if args.ranks != 1 {
+        bail!(
+            "--ranks {} is invalid with --code yade: allowed 1 (Yade runs on one thread, yade -j1)",
+            args.ranks
+        );
+    }
+    // Everything that can be refused is refused before Yade starts.
+    let law = crate::yade::law_for(scene)?;
+    let sp = yade_specimen(a)?;
+    crate::yade::find_yade()?;
+    use granshear_series::outdir;
+    outdir::check_dir(&a.out)?;
+    let me = outdir::RunIdentity {
+        code: "yade".into(),
+        scene_name: scene.name.clone(),
+        seed: scene.seed,
+        scene_hash: scene.hash(),
+    };
+    outdir::claim_run_dir(
+        &a.out,
+        &me,
+        args.force,
+        false,
+        &[
+            "series.csv",
+            "run.json",
+            crate::yade::LOG_NAME,
+            crate::yade::OUTPUT_NAME,
+            crate::yade::FINAL_NAME,
+            crate::yade::SCRIPT_NAME,
+            DATA_NAME,
+        ],
+    )?;
+    let note = format!(
+        "start: prepared specimen {} (tangential springs not transferable, started at zero)",
+        a.specimen
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default()
+    );
+    let r = crate::yade::run(scene, law, &sp, &note, &a.out, timeout)
+        .with_context(|| format!("yade run of scene `{}`", scene.name))?;
+    let meta = r.meta;
+    println!(
+        "yade {} (law {}): {} shear steps in {:.2} s ({:.0} steps/s, {:.3e} particle-steps/s); series in {}",
+        meta.code_version,
+        law.name(),
+        meta.steps,
+        meta.wall_time_s,
+        meta.steps_per_s,
+        meta.particle_steps_per_s,
+        a.out.join("series.csv").display()
+    );
+    Ok(ExitCode::SUCCESS)
 }
 
 /// Start of the deck.
@@ -90,7 +180,7 @@ pub struct DeckSource {
     pub specimen: Option<PathBuf>,
 }
 
-/// `granshear deck SCENE --code lammps|liggghts --out DIR [--from gas|specimen] [--specimen FILE]`
+/// `granshear deck SCENE --code lammps|liggghts|yade --out DIR [--from gas|specimen] [--specimen FILE]`
 #[derive(Debug, clap::Args)]
 pub struct DeckArgs {
     #[command(flatten)]
@@ -101,8 +191,10 @@ pub struct DeckArgs {
 pub fn deck_main(args: DeckArgs, gas: GasMaker) -> Result<ExitCode> {
     let a = args.src;
     let scene = Scene::load(&a.scene)?;
-    let code: Code = a.code.into();
     check_start(a.from, &a.specimen)?;
+    let Some(code) = a.code.deck_code() else {
+        return yade_deck(&a, &scene);
+    };
     // Check the conventions before any work (and before writing anything).
     crate::deck::input_script(&scene, code, crate::deck::StartMode::Gas)?;
     let from = start_from(&scene, a.from, &a.specimen, gas)?;
@@ -125,7 +217,7 @@ pub fn deck_main(args: DeckArgs, gas: GasMaker) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// `granshear external SCENE --code lammps|liggghts --out DIR [--from gas|specimen] [--specimen FILE]`
+/// `granshear external SCENE --code lammps|liggghts|yade --out DIR [--from gas|specimen] [--specimen FILE]`
 #[derive(Debug, clap::Args)]
 pub struct ExternalArgs {
     #[command(flatten)]
@@ -164,8 +256,10 @@ pub fn peer_timeout(s: Option<f64>) -> Result<Option<std::time::Duration>> {
 pub fn external_main(args: ExternalArgs, gas: GasMaker) -> Result<ExitCode> {
     let a = &args.src;
     let scene = Scene::load(&a.scene)?;
-    let code: Code = a.code.into();
     check_start(a.from, &a.specimen)?;
+    let Some(code) = a.code.deck_code() else {
+        return yade_external(&args, &scene);
+    };
     let timeout = peer_timeout(args.peer_timeout)?;
     if !(1..=crate::run::MAX_RANKS).contains(&args.ranks) {
         bail!(

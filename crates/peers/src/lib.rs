@@ -19,6 +19,7 @@ pub mod log;
 pub mod run;
 pub mod specimens;
 pub mod units;
+pub mod yade;
 
 pub use deck::{generate, Deck, Start, StartMode};
 pub use run::{run_external, ExternalOptions, StartFrom};

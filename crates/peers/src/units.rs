@@ -249,6 +249,141 @@ pub fn check_conventions(scene: &Scene, code: Code) -> Result<(), PeerError> {
     Ok(())
 }
 
+// ---------------------------------------------------------------------------------------------
+// Yade 2023.02a conventions (crates/peers/src/yade.rs; verified in crates/peers/PEERS.md).
+
+/// The Yade contact law a script uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum YadeLaw {
+    /// `FrictViscoMat` + `Ip2_FrictViscoMat_FrictViscoMat_FrictViscoPhys` +
+    /// `Law2_ScGeom_FrictViscoPhys_CundallStrackVisco`: linear normal spring and dashpot (not
+    /// clipped), tangential spring capped at mu |F_n| (F_n spring plus dashpot), no tangential
+    /// dashpot. Correct in a sheared periodic cell.
+    FrictVisco,
+    /// `ViscElMat` + `Ip2_ViscElMat_ViscElMat_ViscElPhys` + `Law2_ScGeom_ViscElPhys_Basic`:
+    /// normal and tangential springs and dashpots, the normal force clipped at zero. Adds the
+    /// periodic image's velocity with the wrong sign in a sheared cell (PEERS.md, Yade section):
+    /// kept for the test that shows the harness catches it.
+    ViscEl,
+}
+
+impl YadeLaw {
+    pub fn name(self) -> &'static str {
+        match self {
+            YadeLaw::FrictVisco => "frictvisco",
+            YadeLaw::ViscEl => "viscel",
+        }
+    }
+}
+
+/// The scene's contact law as Yade material parameters (dimensionless units, d = 1, R = 1/2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct YadeContact {
+    /// FrictViscoMat: the contact k_n of two equal spheres is `young * R` (Ip2 combines
+    /// 2 E1 R1 E2 R2 / (E1 R1 + E2 R2)), so young = k_n / R = 2 k_n / d.
+    pub young: f64,
+    /// FrictViscoMat: k_s = poisson * k_n, so poisson = k_t / k_n.
+    pub poisson: f64,
+    /// FrictViscoMat: normal dashpot c_n = betan * 2 sqrt(m_eff k_n), a fraction of critical.
+    pub betan: f64,
+    /// ViscElMat values per material: two equal materials combine in series,
+    /// 1 / (1/a + 1/a) = a/2, so each is twice the contact value.
+    pub viscel_kn: f64,
+    pub viscel_ks: f64,
+    pub viscel_cn: f64,
+    pub viscel_cs: f64,
+    /// Both: frictionAngle = atan(mu) (the materials are equal, so min() of the two is it).
+    pub friction_angle: f64,
+}
+
+/// Radius of the spheres of a deck (d = 1).
+pub const YADE_RADIUS: f64 = 0.5;
+
+/// Yade material parameters for `scene` with shear friction `mu` (see [`YadeContact`]).
+pub fn yade_contact(scene: &Scene, mu: f64) -> YadeContact {
+    let dl = dimless(scene);
+    let kt = dl.kt * dl.kn;
+    let gamma_t = if scene.contact.tangential_damping {
+        dl.gamma_t_abs
+    } else {
+        0.0
+    };
+    YadeContact {
+        young: dl.kn / YADE_RADIUS,
+        poisson: kt / dl.kn,
+        betan: dl.gamma_n_abs / (2.0 * (dl.meff * dl.kn).sqrt()),
+        viscel_kn: 2.0 * dl.kn,
+        viscel_ks: 2.0 * kt,
+        viscel_cn: 2.0 * dl.gamma_n_abs,
+        viscel_cs: 2.0 * gamma_t,
+        friction_angle: mu.atan(),
+    }
+}
+
+/// The uniform x velocity added to every granshear velocity to put it in Yade's frame. granshear
+/// streams about the middle of the box, u(z) = rate (z - L/2); a Yade cell sheared by
+/// `velGrad[0,2] = rate` streams about its origin, u_Y(z) = rate z. Both frames see the same
+/// image velocities (rate L per cell in z), so they differ by the Galilean boost rate L / 2;
+/// the kinetic stress and T* about u_Y in Yade equal those about u in granshear.
+pub fn yade_frame_boost(rate: f64, lz: f64) -> f64 {
+    0.5 * rate * lz
+}
+
+/// Rules of a two-sphere head-on collision integrated the way Yade does it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LeapfrogPair {
+    /// Effective mass, normal stiffness and absolute normal dashpot.
+    pub meff: f64,
+    pub kn: f64,
+    pub cn: f64,
+    pub dt: f64,
+    /// Normal force clipped at zero (ViscEl) or not (FrictVisco).
+    pub clip: bool,
+    /// The dashpot sees the relative velocity scaled by (R1 + R2) / (R1 + R2 - overlap): Yade's
+    /// "avoid granular ratcheting" velocity, which `Law2_ScGeom_FrictViscoPhys_CundallStrackVisco`
+    /// uses for its normal dashpot (`ScGeom::getIncidentVel` with its default argument, whatever
+    /// the Ig2 functor's setting); `Law2_ScGeom_ViscElPhys_Basic` computes the plain velocity.
+    pub ratchet_scaling: bool,
+    /// Sum of the radii.
+    pub rsum: f64,
+}
+
+/// Restitution of a head-on collision of the discrete leapfrog oscillator Yade integrates
+/// (forces from positions at step k and velocities at k - 1/2, then v += F/m dt, x += v dt),
+/// from surface gap `gap` at approach speed `speed`: the exact value at this time step that a
+/// Yade run must reproduce to round-off, where the continuous oscillator gives
+/// [`restitution_for_dashpot`].
+pub fn leapfrog_restitution(p: &LeapfrogPair, gap: f64, speed: f64) -> f64 {
+    let mut g = gap;
+    let mut w = -speed;
+    let mut touched = false;
+    for _ in 0..100_000_000u64 {
+        let f = if g < 0.0 {
+            touched = true;
+            let wv = if p.ratchet_scaling {
+                w * p.rsum / (p.rsum + g)
+            } else {
+                w
+            };
+            let f = -p.kn * g - p.cn * wv;
+            if p.clip {
+                f.max(0.0)
+            } else {
+                f
+            }
+        } else {
+            if touched {
+                break;
+            }
+            0.0
+        };
+        w += f / p.meff * p.dt;
+        g += w * p.dt;
+    }
+    w / speed
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -372,5 +507,41 @@ strain = 0.1
         assert!(e.contains("shear.driver"), "{e}");
         lg.shear.driver = Driver::Walls;
         assert!(check_conventions(&lg, Code::Liggghts).is_ok());
+    }
+    /// Yade's parameters for the paper's contact, by hand: young = k_n / R = 2, poisson =
+    /// k_t / k_n = 2/7, betan = 0.115444 / (2 sqrt(pi/12)) = 0.112808; ViscEl materials twice the
+    /// contact values (series); and the discrete oscillator at dt = t_c/50: 0.697244 plain (the
+    /// value LAMMPS gives, PEERS.md), 0.696336 with the overlap-scaled dashpot, 0.717011 clipped,
+    /// each measured on Yade to 1e-12 (tests/yade.rs); towards dt -> 0 the plain one tends to 0.7.
+    #[test]
+    fn yade_conventions_by_hand() {
+        let s = scene("[contact]\ntangential_damping = false");
+        let d = dimless(&s);
+        let c = yade_contact(&s, 0.3);
+        assert!((c.young - 2.0).abs() < 1e-15);
+        assert!((c.poisson - 2.0 / 7.0).abs() < 1e-15);
+        assert!((c.betan - 0.112808).abs() < 1e-6, "{}", c.betan);
+        assert!((c.betan * 2.0 * (d.meff * d.kn).sqrt() - d.gamma_n_abs).abs() < 1e-15);
+        assert!((c.viscel_kn - 2.0).abs() < 1e-15 && (c.viscel_ks - 4.0 / 7.0).abs() < 1e-15);
+        assert!((c.viscel_cn - 2.0 * d.gamma_n_abs).abs() < 1e-15 && c.viscel_cs == 0.0);
+        assert!((c.friction_angle.tan() - 0.3).abs() < 1e-15);
+        let with_dashpot = yade_contact(&scene(""), 0.3);
+        let gt = dimless(&scene("")).gamma_t_abs;
+        assert!(gt > 0.0 && (with_dashpot.viscel_cs - 2.0 * gt).abs() < 1e-15);
+        assert!((yade_frame_boost(1e-3, d.l) - 0.5e-3 * d.l).abs() < 1e-15);
+        let pair = |clip, ratchet_scaling, dt| LeapfrogPair {
+            meff: d.meff,
+            kn: d.kn,
+            cn: d.gamma_n_abs,
+            dt,
+            clip,
+            ratchet_scaling,
+            rsum: 1.0,
+        };
+        let e = |p: LeapfrogPair| leapfrog_restitution(&p, 0.1, 0.02);
+        assert!((e(pair(false, false, d.dt)) - 0.697244).abs() < 1e-6);
+        assert!((e(pair(false, true, d.dt)) - 0.696336).abs() < 1e-6);
+        assert!((e(pair(true, false, d.dt)) - 0.717011).abs() < 1e-6);
+        assert!((e(pair(false, false, d.tc / 5000.0)) - 0.7).abs() < 1e-4);
     }
 }
