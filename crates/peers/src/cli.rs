@@ -1,8 +1,7 @@
 //! Command line of the peers: `granshear deck` (generate a deck) and `granshear external`
-//! (generate, run the program, parse its log into DIR/series.csv + DIR/run.json). LAMMPS and
-//! LIGGGHTS go through [`crate::deck`] and [`crate::run`]; Yade through [`crate::yade`].
+//! (generate, run the program, parse its log into DIR/series.csv + DIR/run.json).
 
-use crate::deck::{generate, Start, DATA_NAME, INPUT_NAME};
+use crate::deck::{generate, Start};
 use crate::run::{run_external, start_state, ExternalOptions, StartFrom};
 use crate::Code;
 use anyhow::{bail, Context, Result};
@@ -11,111 +10,6 @@ use granshear_series::Specimen;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
-
-/// Which peer program.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum CodeArg {
-    Lammps,
-    Liggghts,
-    /// Yade (a generated Python script; from a prepared specimen only, see `crate::yade`).
-    Yade,
-}
-
-impl CodeArg {
-    /// The deck-based program (LAMMPS, LIGGGHTS), or None for Yade.
-    fn deck_code(self) -> Option<Code> {
-        match self {
-            CodeArg::Lammps => Some(Code::Lammps),
-            CodeArg::Liggghts => Some(Code::Liggghts),
-            CodeArg::Yade => None,
-        }
-    }
-}
-
-/// Yade starts from a granshear-prepared specimen only: the specimen of `--specimen`.
-fn yade_specimen(a: &DeckSource) -> Result<Specimen> {
-    match (a.from, &a.specimen) {
-        (FromArg::Specimen, Some(p)) => Ok(Specimen::read(p)?),
-        _ => bail!(
-            "--code yade runs from a granshear-prepared specimen only: give --from specimen --specimen FILE (a specimen.json from `granshear prepare` or `granshear run`); the Yade script does not run the preparation"
-        ),
-    }
-}
-
-fn yade_deck(a: &DeckSource, scene: &Scene) -> Result<ExitCode> {
-    let law = crate::yade::law_for(scene)?;
-    let sp = yade_specimen(a)?;
-    let deck = crate::yade::generate(scene, law, &sp)?;
-    deck.write(&a.out)?;
-    println!(
-        "wrote {} and {} (yade script, law {}, for scene `{}`, start specimen, sha256 {})",
-        a.out.join(crate::yade::SCRIPT_NAME).display(),
-        a.out.join(DATA_NAME).display(),
-        law.name(),
-        scene.name,
-        deck.hash()
-    );
-    Ok(ExitCode::SUCCESS)
-}
-
-fn yade_external(args: &ExternalArgs, scene: &Scene) -> Result<ExitCode> {
-    let a = &args.src;
-    let timeout = peer_timeout(args.peer_timeout)?;
-    if args.ranks != 1 {
-        bail!(
-            "--ranks {} is invalid with --code yade: allowed 1 (Yade runs on one thread, yade -j1)",
-            args.ranks
-        );
-    }
-    // Everything that can be refused is refused before Yade starts.
-    let law = crate::yade::law_for(scene)?;
-    let sp = yade_specimen(a)?;
-    crate::yade::find_yade()?;
-    use granshear_series::outdir;
-    outdir::check_dir(&a.out)?;
-    let me = outdir::RunIdentity {
-        code: "yade".into(),
-        scene_name: scene.name.clone(),
-        seed: scene.seed,
-        scene_hash: scene.hash(),
-    };
-    outdir::claim_run_dir(
-        &a.out,
-        &me,
-        args.force,
-        false,
-        &[
-            "series.csv",
-            "run.json",
-            crate::yade::LOG_NAME,
-            crate::yade::OUTPUT_NAME,
-            crate::yade::FINAL_NAME,
-            crate::yade::SCRIPT_NAME,
-            DATA_NAME,
-        ],
-    )?;
-    let note = format!(
-        "start: prepared specimen {} (tangential springs not transferable, started at zero)",
-        a.specimen
-            .as_ref()
-            .map(|p| p.display().to_string())
-            .unwrap_or_default()
-    );
-    let r = crate::yade::run(scene, law, &sp, &note, &a.out, timeout)
-        .with_context(|| format!("yade run of scene `{}`", scene.name))?;
-    let meta = r.meta;
-    println!(
-        "yade {} (law {}): {} shear steps in {:.2} s ({:.0} steps/s, {:.3e} particle-steps/s); series in {}",
-        meta.code_version,
-        law.name(),
-        meta.steps,
-        meta.wall_time_s,
-        meta.steps_per_s,
-        meta.particle_steps_per_s,
-        a.out.join("series.csv").display()
-    );
-    Ok(ExitCode::SUCCESS)
-}
 
 /// Start of the deck.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -130,6 +24,14 @@ pub enum FromArg {
 /// engine's (`granshear_engine::random_gas`), so that a `--from gas` deck starts from the state
 /// granshear starts from.
 pub type GasMaker<'a> = &'a dyn Fn(&Scene) -> Result<Specimen>;
+
+/// The deck's start mode for `--from` (a peer may refuse one: Yade runs from a specimen only).
+fn start_mode(from: FromArg) -> crate::deck::StartMode {
+    match from {
+        FromArg::Gas => crate::deck::StartMode::Gas,
+        FromArg::Specimen => crate::deck::StartMode::Specimen,
+    }
+}
 
 fn check_start(from: FromArg, specimen: &Option<PathBuf>) -> Result<()> {
     match (from, specimen) {
@@ -167,8 +69,9 @@ fn start_from(
 pub struct DeckSource {
     /// Scene file (TOML).
     pub scene: PathBuf,
+    /// The peer program: a registered peer (`granshear_peers::registry`).
     #[arg(long, value_enum)]
-    pub code: CodeArg,
+    pub code: Code,
     /// Output directory: in.granshear and data.granshear (and, for `external`, the log,
     /// series.csv and run.json) are written there.
     #[arg(long)]
@@ -180,7 +83,7 @@ pub struct DeckSource {
     pub specimen: Option<PathBuf>,
 }
 
-/// `granshear deck SCENE --code lammps|liggghts|yade --out DIR [--from gas|specimen] [--specimen FILE]`
+/// `granshear deck SCENE --code lammps|liggghts --out DIR [--from gas|specimen] [--specimen FILE]`
 #[derive(Debug, clap::Args)]
 pub struct DeckArgs {
     #[command(flatten)]
@@ -191,12 +94,10 @@ pub struct DeckArgs {
 pub fn deck_main(args: DeckArgs, gas: GasMaker) -> Result<ExitCode> {
     let a = args.src;
     let scene = Scene::load(&a.scene)?;
+    let code = a.code;
     check_start(a.from, &a.specimen)?;
-    let Some(code) = a.code.deck_code() else {
-        return yade_deck(&a, &scene);
-    };
     // Check the conventions before any work (and before writing anything).
-    crate::deck::input_script(&scene, code, crate::deck::StartMode::Gas)?;
+    crate::deck::input_script(&scene, code, start_mode(a.from))?;
     let from = start_from(&scene, a.from, &a.specimen, gas)?;
     let state = start_state(&from)?;
     let start = match from {
@@ -207,8 +108,8 @@ pub fn deck_main(args: DeckArgs, gas: GasMaker) -> Result<ExitCode> {
     deck.write(&a.out)?;
     println!(
         "wrote {} and {} ({} deck for scene `{}`, start {}, deck sha256 {})",
-        a.out.join(INPUT_NAME).display(),
-        a.out.join(DATA_NAME).display(),
+        a.out.join(code.input_name()).display(),
+        a.out.join(code.data_name()).display(),
         code,
         scene.name,
         deck.mode.name(),
@@ -217,7 +118,7 @@ pub fn deck_main(args: DeckArgs, gas: GasMaker) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// `granshear external SCENE --code lammps|liggghts|yade --out DIR [--from gas|specimen] [--specimen FILE]`
+/// `granshear external SCENE --code lammps|liggghts --out DIR [--from gas|specimen] [--specimen FILE]`
 #[derive(Debug, clap::Args)]
 pub struct ExternalArgs {
     #[command(flatten)]
@@ -256,10 +157,8 @@ pub fn peer_timeout(s: Option<f64>) -> Result<Option<std::time::Duration>> {
 pub fn external_main(args: ExternalArgs, gas: GasMaker) -> Result<ExitCode> {
     let a = &args.src;
     let scene = Scene::load(&a.scene)?;
+    let code = a.code;
     check_start(a.from, &a.specimen)?;
-    let Some(code) = a.code.deck_code() else {
-        return yade_external(&args, &scene);
-    };
     let timeout = peer_timeout(args.peer_timeout)?;
     if !(1..=crate::run::MAX_RANKS).contains(&args.ranks) {
         bail!(
@@ -269,7 +168,7 @@ pub fn external_main(args: ExternalArgs, gas: GasMaker) -> Result<ExitCode> {
         );
     }
     // Everything that can be refused is refused before the program starts.
-    crate::deck::input_script(&scene, code, crate::deck::StartMode::Gas)?;
+    crate::deck::input_script(&scene, code, start_mode(a.from))?;
     crate::run::find_program(code)?;
     if let Some(p) = &a.specimen {
         granshear_series::Specimen::read(p)?;
@@ -292,8 +191,8 @@ pub fn external_main(args: ExternalArgs, gas: GasMaker) -> Result<ExitCode> {
             "run.json",
             code.log_name(),
             "screen.txt",
-            INPUT_NAME,
-            DATA_NAME,
+            code.input_name(),
+            code.data_name(),
         ],
     )?;
     let opts = ExternalOptions {
@@ -331,4 +230,80 @@ pub fn progress_bar(on: bool, steps: u64, code: Code) -> Option<indicatif::Progr
     .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
     b.set_style(style);
     Some(b)
+}
+
+/// The conventions an imported log must follow, as `granshear import --help` prints them.
+pub const IMPORT_HELP: &str = "\
+The log must be the program's log of a deck that runs the scene's shear as the generated decks do
+(`granshear deck SCENE --code CODE --out DIR` writes one to start from):
+  - `units lj` with d = rho_p = k_n = 1 (every printed number then in the series' scaling);
+  - the scene's `timestep`, particle count and, for Lees-Edwards, `fix ... deform ... xz erate RATE`;
+  - the shear run between the lines `print \"GRANSHEAR_SHEAR_BEGIN\"` and `print \"GRANSHEAR_SHEAR_END\"`,
+    after `reset_timestep 0`, for the scene's shear steps, `thermo` at the scene's sampling interval
+    (or a divisor of it);
+  - thermo columns v_Z v_C v_p v_T v_sxx v_syy v_szz v_sxy v_sxz v_syz v_ekin v_ovl with the
+    decks' definitions (crates/peers/src/deck.rs).
+Temperature convention: v_T is T* = <|v - u(z)|^2>/3 averaged over the particles (per unit mass),
+about the streaming profile u(z) = rate (z - L/2) e_x centred on the middle of the box (walls
+driver: over the particles of the central measurement region only). It is not LAMMPS's
+`compute temp` (2 KE/(3N - 3), about zero velocity) nor `compute temp/deform` (about rate z e_x).
+A log that carries a generated deck's header must be of the same scene and seed (scene hash).
+A refusal names the line and the setting, exits 2 and writes nothing.";
+
+/// `granshear import --code lammps|liggghts LOG --scene SCENE --out DIR`: a run of your own,
+/// made outside granshear, as a run directory that `compare`, `critical`, `report` and suites
+/// read ([`crate::import`]); the conventions the log must follow are [`IMPORT_HELP`].
+#[derive(Debug, clap::Args)]
+#[command(after_help = IMPORT_HELP)]
+pub struct ImportArgs {
+    /// The program's log (e.g. log.lammps) of your run.
+    pub log: PathBuf,
+    /// The peer that wrote it: a registered peer (`granshear_peers::registry`).
+    #[arg(long, value_enum)]
+    pub code: Code,
+    /// The scene the run is of (TOML).
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// Run directory to write: series.csv and run.json (`imported: true`, `source` with the
+    /// path and sha256 of the log).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace another run (another code, scene or seed) found in --out.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `granshear import` (see [`ImportArgs`]).
+pub fn import_main(args: ImportArgs) -> Result<ExitCode> {
+    let scene = Scene::load(&args.scene)?;
+    let code = args.code;
+    // every check on the log before the output directory is touched
+    let imp = crate::import::read(&scene, code, &args.log)?;
+    use granshear_series::outdir;
+    outdir::check_dir(&args.out)?;
+    let me = outdir::RunIdentity {
+        code: code.name().into(),
+        scene_name: scene.name.clone(),
+        seed: scene.seed,
+        scene_hash: scene.hash(),
+    };
+    outdir::claim_run_dir(
+        &args.out,
+        &me,
+        args.force,
+        false,
+        &["series.csv", "run.json"],
+    )?;
+    crate::import::write(&imp, &args.out)?;
+    println!(
+        "imported {} ({} {}, sha256 {}): {} rows of scene `{}` in {}",
+        imp.source.path.display(),
+        code,
+        imp.source.code_version,
+        &imp.source.sha256[..16],
+        imp.samples.len(),
+        scene.name,
+        args.out.join("series.csv").display()
+    );
+    Ok(ExitCode::SUCCESS)
 }

@@ -33,9 +33,12 @@
 //! Stage (i) of the preparation is frictionless, stages (ii)-(iii) use `preparation.mu0`, the
 //! shear uses `contact.mu` ([`Stages`]).
 
+use crate::deck::{END_MARKER, SHEAR_MARKER};
+use crate::log::{EchoedDeck, SHEAR_COLUMNS};
 use crate::{Code, PeerError};
 use granshear_scene::{CoulombNormal, Driver, Scene, SlidingRule};
 use std::f64::consts::PI;
+use std::path::Path;
 
 /// Mass of a sphere of diameter `d` and density `rho`: rho pi d^3 / 6.
 pub fn sphere_mass(d: f64, rho: f64) -> f64 {
@@ -181,57 +184,75 @@ pub fn wall_speed(scene: &Scene) -> f64 {
 }
 
 /// Refuse a scene whose contact conventions the program cannot reproduce, naming the field, the
-/// value and what the program does instead. Also checks the driver: LIGGGHTS 3.8.0 (Debian) cannot
-/// run a tilted box, so only the walls driver is offered there.
+/// value and what the program does instead: the peer's [`crate::Peer::check_scene`] (for the
+/// LAMMPS family [`lammps_conventions`] and [`liggghts_conventions`]) and its capabilities
+/// ([`crate::Code::check`]).
 pub fn check_conventions(scene: &Scene, code: Code) -> Result<(), PeerError> {
-    let c = &scene.contact;
-    let conv = |field: &str, value: String, allowed: &str| PeerError::Convention {
+    code.check(scene)
+}
+
+fn refusal(code: Code) -> impl Fn(&str, String, &str) -> PeerError {
+    move |field: &str, value: String, allowed: &str| PeerError::Convention {
         code,
         field: field.to_string(),
         value,
         allowed: allowed.to_string(),
-    };
-    match code {
-        Code::Lammps => {
-            if c.coulomb_normal != CoulombNormal::Total {
-                return Err(conv(
-                    "contact.coulomb_normal",
-                    "\"elastic\"".into(),
-                    "\"total\" (gran/hooke/history caps with the spring-plus-dashpot normal force)",
-                ));
-            }
-            if c.sliding != SlidingRule::SpringAndDashpot {
-                return Err(conv(
-                    "contact.sliding",
-                    "\"spring-only\"".into(),
-                    "\"spring-and-dashpot\" (gran/hooke/history rescales the spring so spring plus dashpot equals the cap)",
-                ));
-            }
-        }
-        Code::Liggghts => {
-            if c.coulomb_normal != CoulombNormal::Total {
-                return Err(conv(
-                    "contact.coulomb_normal",
-                    "\"elastic\"".into(),
-                    "\"total\" (LIGGGHTS tangential history caps with the total normal force of hooke/stiffness)",
-                ));
-            }
-            if c.sliding != SlidingRule::SpringOnly {
-                return Err(conv(
-                    "contact.sliding",
-                    "\"spring-and-dashpot\"".into(),
-                    "\"spring-only\" (LIGGGHTS tangential history truncates the spring alone and drops the dashpot while sliding)",
-                ));
-            }
-            if scene.shear.driver != Driver::Walls {
-                return Err(conv(
-                    "shear.driver",
-                    "\"lees-edwards\"".into(),
-                    "\"walls\" (the Debian LIGGGHTS 3.8.0 loses atoms in a tilted box: see crates/peers/PEERS.md)",
-                ));
-            }
-        }
     }
+}
+
+/// The conventions of LAMMPS `gran/hooke/history` (see the module notes).
+pub fn lammps_conventions(scene: &Scene) -> Result<(), PeerError> {
+    let c = &scene.contact;
+    let conv = refusal(Code::Lammps);
+    if c.coulomb_normal != CoulombNormal::Total {
+        return Err(conv(
+            "contact.coulomb_normal",
+            "\"elastic\"".into(),
+            "\"total\" (gran/hooke/history caps with the spring-plus-dashpot normal force)",
+        ));
+    }
+    if c.sliding != SlidingRule::SpringAndDashpot {
+        return Err(conv(
+            "contact.sliding",
+            "\"spring-only\"".into(),
+            "\"spring-and-dashpot\" (gran/hooke/history rescales the spring so spring plus dashpot equals the cap)",
+        ));
+    }
+    common_conventions(scene, Code::Lammps)
+}
+
+/// The conventions of LIGGGHTS 3.8.0 `hooke/stiffness` + `tangential history`; also the driver:
+/// LIGGGHTS 3.8.0 (Debian) cannot run a tilted box, so only the walls driver is offered there.
+pub fn liggghts_conventions(scene: &Scene) -> Result<(), PeerError> {
+    let c = &scene.contact;
+    let conv = refusal(Code::Liggghts);
+    if c.coulomb_normal != CoulombNormal::Total {
+        return Err(conv(
+            "contact.coulomb_normal",
+            "\"elastic\"".into(),
+            "\"total\" (LIGGGHTS tangential history caps with the total normal force of hooke/stiffness)",
+        ));
+    }
+    if c.sliding != SlidingRule::SpringOnly {
+        return Err(conv(
+            "contact.sliding",
+            "\"spring-and-dashpot\"".into(),
+            "\"spring-only\" (LIGGGHTS tangential history truncates the spring alone and drops the dashpot while sliding)",
+        ));
+    }
+    if scene.shear.driver != Driver::Walls {
+        return Err(conv(
+            "shear.driver",
+            "\"lees-edwards\"".into(),
+            "\"walls\" (the Debian LIGGGHTS 3.8.0 loses atoms in a tilted box: see crates/peers/PEERS.md)",
+        ));
+    }
+    common_conventions(scene, Code::Liggghts)
+}
+
+/// What no peer runs: polydisperse packings and injected faults.
+pub fn common_conventions(scene: &Scene, code: Code) -> Result<(), PeerError> {
+    let conv = refusal(code);
     if scene.particles.distribution != granshear_scene::Distribution::Mono {
         return Err(conv(
             "particles.distribution",
@@ -295,6 +316,37 @@ pub struct YadeContact {
     pub viscel_cs: f64,
     /// Both: frictionAngle = atan(mu) (the materials are equal, so min() of the two is it).
     pub friction_angle: f64,
+}
+
+/// The conventions of Yade's laws ([`YadeLaw`]): the Lees-Edwards driver only (a periodic cell
+/// sheared by velGrad), and for `FrictVisco` no tangential dashpot (it has none, and the one law
+/// that has one is wrong in a sheared cell) and the Coulomb cap on the total normal force.
+pub fn yade_conventions(scene: &Scene, law: YadeLaw) -> Result<(), PeerError> {
+    let conv = refusal(Code::Yade);
+    if scene.shear.driver != Driver::LeesEdwards {
+        return Err(conv(
+            "shear.driver",
+            "\"walls\"".into(),
+            "\"lees-edwards\" (a periodic cell sheared by velGrad)",
+        ));
+    }
+    if law == YadeLaw::FrictVisco {
+        if scene.contact.tangential_damping {
+            return Err(conv(
+                "contact.tangential_damping",
+                "true".into(),
+                "false only: Law2_ScGeom_FrictViscoPhys_CundallStrackVisco has no tangential dashpot, and Law2_ScGeom_ViscElPhys_Basic, which has one, adds the periodic image's velocity with the wrong sign in a sheared cell (crates/peers/PEERS.md); compare with the tangential dashpot off on both sides",
+            ));
+        }
+        if scene.contact.coulomb_normal != CoulombNormal::Total {
+            return Err(conv(
+                "contact.coulomb_normal",
+                "\"elastic\"".into(),
+                "\"total\" (CundallStrackVisco caps the spring with the spring-plus-dashpot normal force)",
+            ));
+        }
+    }
+    common_conventions(scene, Code::Yade)
 }
 
 /// Radius of the spheres of a deck (d = 1).
@@ -382,6 +434,134 @@ pub fn leapfrog_restitution(p: &LeapfrogPair, gap: f64, speed: f64) -> f64 {
         g += w * p.dt;
     }
     w / speed
+}
+
+/// The conventions an imported LAMMPS-family log (`granshear import`) must follow to be read as
+/// a run of `scene`, checked against what the log echoes of its deck ([`EchoedDeck`]); each
+/// refusal names the file, the line and the setting:
+/// * written by `code` (its banner on line 1 starts with `banner`);
+/// * `units lj` with d = rho_p = k_n = 1, so every printed number is already in the series'
+///   scaling (the decks' units, see the module notes);
+/// * the shear run between the lines `GRANSHEAR_SHEAR_BEGIN` and `GRANSHEAR_SHEAR_END`, its
+///   step counter reset to 0 at its start (t = step dt, strain = rate t);
+/// * if the log carries a generated deck's header, the scene hash of `scene`;
+/// * the scene's time step and (Lees-Edwards) shear rate, its particle count;
+/// * the thermo columns [`SHEAR_COLUMNS`] with the decks' definitions; in particular `v_T` is
+///   T* = <|v - u(z)|^2> / 3 over the particles (per unit mass, no k_B, no degrees of freedom
+///   removed), about the streaming profile u(z) = rate (z - L/2) e_x centred on the box
+///   middle (walls driver: the particles of the central region, its mean over them), not LAMMPS's
+///   `compute temp` (2 KE / (3 N - 3), about zero) nor `temp/deform` (about rate z e_x).
+pub fn check_lammps_family_import(
+    scene: &Scene,
+    code: Code,
+    banner: &str,
+    path: &Path,
+    e: &EchoedDeck,
+) -> Result<(), PeerError> {
+    let at =
+        |line: usize, msg: String| PeerError::Input(format!("{}:{line}: {msg}", path.display()));
+    if !e.banner.starts_with(banner) {
+        return Err(at(
+            1,
+            format!(
+                "--code {code}: this is not a {code} log (line 1 is `{}`; a {code} log starts with `{banner}`)",
+                e.banner
+            ),
+        ));
+    }
+    let dl = dimless(scene);
+    match &e.units {
+        Some((_, u)) if u == "lj" => {}
+        Some((n, u)) => {
+            return Err(at(
+                *n,
+                format!("units = {u}: an imported log must use `units lj` with d = rho_p = k_n = 1, as the generated decks do"),
+            ))
+        }
+        None => return Err(at(1, "no `units` command echoed: an imported log must use `units lj` (the echo of the input must be on, the default)".into())),
+    }
+    let Some(marker) = e.shear_marker else {
+        return Err(at(
+            1,
+            format!("no line `{SHEAR_MARKER}`: the deck must `print \"{SHEAR_MARKER}\"` just before the shear run (and `print \"{END_MARKER}\"` after it), as generated decks do"),
+        ));
+    };
+    if let Some((n, name, hash)) = &e.scene {
+        if *hash != scene.hash() {
+            return Err(at(
+                *n,
+                format!(
+                    "scene hash {hash} (scene `{name}`): the log is a run of another scene or seed than --scene `{}` (scene hash {})",
+                    scene.name,
+                    scene.hash()
+                ),
+            ));
+        }
+    }
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
+    match e.timestep {
+        Some((_, dt)) if close(dt, dl.dt) => {}
+        Some((n, dt)) => {
+            return Err(at(
+                n,
+                format!(
+                    "timestep = {dt}: scene `{}` has dt = {} (dimensionless)",
+                    scene.name, dl.dt
+                ),
+            ))
+        }
+        None => return Err(at(marker, "no `timestep` before the shear run".into())),
+    }
+    if scene.shear.driver == Driver::LeesEdwards {
+        match e.erate {
+            Some((_, r)) if close(r, dl.rate) => {}
+            Some((n, r)) => {
+                return Err(at(
+                    n,
+                    format!("fix deform xz erate = {r}: scene `{}` has shear.rate = {}", scene.name, dl.rate),
+                ))
+            }
+            None => {
+                return Err(at(
+                    marker,
+                    "no `fix ... deform ... xz erate RATE`: the Lees-Edwards shear of the scene is not in the log".into(),
+                ))
+            }
+        }
+    }
+    if let Some(n) = e.shear_atoms {
+        if n != scene.particles.count {
+            return Err(at(
+                marker,
+                format!(
+                    "{n} atoms in the shear run: scene `{}` has particles.count = {}",
+                    scene.name, scene.particles.count
+                ),
+            ));
+        }
+    }
+    let Some((hline, header)) = &e.shear_header else {
+        return Err(at(
+            marker,
+            "no thermo header (`Step ...`) after the shear marker".into(),
+        ));
+    };
+    let missing: Vec<&str> = SHEAR_COLUMNS
+        .iter()
+        .copied()
+        .filter(|c| !header.iter().any(|h| h == c))
+        .collect();
+    if !missing.is_empty() {
+        return Err(at(
+            *hline,
+            format!(
+                "thermo column(s) {} missing (need v_{} as generated decks print them; T is <|v - u|^2>/3 about u(z) = rate (z - L/2) e_x, see `granshear import --help`)",
+                missing.iter().map(|m| format!("`v_{m}`")).collect::<Vec<_>>().join(", "),
+                SHEAR_COLUMNS.join(" v_")
+            ),
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -41,12 +41,14 @@
 //! the rate, 1 for an affine profile), which [`parse_output`] reads.
 
 use crate::data::{data_file, num, BoxShape};
-use crate::deck::DATA_NAME;
-use crate::units::{dimless, stages, yade_contact, yade_frame_boost, YadeLaw};
-use crate::PeerError;
-use granshear_scene::{CoulombNormal, Driver, Scene, ShearStart};
-use granshear_series::{RunMeta, Sample, Specimen, FORMAT_VERSION};
-use std::path::{Path, PathBuf};
+use crate::deck::{Deck, Start, StartMode, DATA_NAME};
+use crate::log::{LogProblem, ParsedLog};
+use crate::peer::{Capabilities, Peer};
+use crate::units::{dimless, stages, yade_contact, yade_conventions, yade_frame_boost, YadeLaw};
+use crate::{Code, PeerError};
+use granshear_scene::{CoulombNormal, Driver, Scene, ShearStart, SlidingRule};
+use granshear_series::{RunMeta, Sample, Specimen};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
@@ -58,70 +60,103 @@ pub const SCRIPT_NAME: &str = "in.granshear.py";
 pub const OUTPUT_NAME: &str = "yade.csv";
 /// Velocities and spins of every particle at the end (Yade's frame), written by the script.
 pub const FINAL_NAME: &str = "final.csv";
-/// Yade's standard output and error.
+/// Yade's standard output and error in a collision run ([`run_collision`]; shear runs write
+/// them to `screen.txt` through the shared runner).
 pub const LOG_NAME: &str = "log.yade";
-/// Environment variable naming the executable; else `yade` on PATH.
-pub const ENV_VAR: &str = "GRANSHEAR_YADE";
-pub const DEFAULT_BINARY: &str = "yade";
-pub const INSTALL_HINT: &str = "apt-get install -y yade";
-/// Particle-steps per second assumed when the time limit is derived: Yade with the script's
-/// Python sampling runs about 2e5 on this project's loaded 2-core machine, a tenth of that is
-/// the floor.
-pub const CONSERVATIVE_PARTICLE_STEPS_PER_S: f64 = 2e4;
+/// Particle-steps per second assumed when the time limit of a Yade run is derived: Yade with
+/// the script's Python sampling ran 4.7e4-1.4e5 on this project's loaded 2-core machine; a
+/// fifth of the lower figure is the floor.
+pub const CONSERVATIVE_PARTICLE_STEPS_PER_S: f64 = 1e4;
 
-fn refuse(field: &str, value: String, allowed: &str) -> PeerError {
-    PeerError::Input(format!(
-        "yade cannot run this scene: field `{field}` = {value}; yade supports {allowed}"
-    ))
+/// The Yade peer ([`Peer`]): its law per scene is [`law_for`].
+#[derive(Debug, Clone, Copy)]
+pub struct Yade;
+
+impl Peer for Yade {
+    fn name(&self) -> &'static str {
+        "yade"
+    }
+    fn default_binary(&self) -> &'static str {
+        "yade"
+    }
+    fn env_var(&self) -> &'static str {
+        "GRANSHEAR_YADE"
+    }
+    fn install_hint(&self) -> &'static str {
+        "apt-get install -y yade"
+    }
+    fn probe_version(&self, program: &Path) -> Option<String> {
+        // `yade --version` prints "Yade version: 2023.02a" among other lines
+        let mut cmd = Command::new(program);
+        cmd.arg("--version");
+        let (_, text) = crate::launch::capture_stdout(&mut cmd, Duration::from_secs(60)).ok()?;
+        text.lines()
+            .find_map(|l| l.trim().strip_prefix("Yade version:"))
+            .map(|v| v.trim().to_string())
+    }
+    fn capabilities(&self) -> Capabilities {
+        Capabilities {
+            drivers: &[Driver::LeesEdwards],
+            // no tangential dashpot: the two sliding rules coincide
+            sliding: &[SlidingRule::SpringAndDashpot, SlidingRule::SpringOnly],
+            coulomb_normal: &[CoulombNormal::Total],
+            tangential_dashpot: false,
+            mpi: false,
+        }
+    }
+    fn check_scene(&self, scene: &Scene) -> Result<(), PeerError> {
+        yade_conventions(scene, YadeLaw::FrictVisco)
+    }
+    fn input_script(&self, scene: &Scene, mode: StartMode) -> Result<String, PeerError> {
+        refuse_gas(mode)?;
+        script(scene, law_for(scene)?)
+    }
+    fn deck(&self, scene: &Scene, start: Start<'_>) -> Result<Deck, PeerError> {
+        refuse_gas(start.mode())?;
+        generate(scene, law_for(scene)?, start.specimen())
+    }
+    fn input_name(&self) -> &'static str {
+        SCRIPT_NAME
+    }
+    fn log_name(&self) -> &'static str {
+        OUTPUT_NAME
+    }
+    fn command(&self, program: &Path, _ranks: usize) -> Command {
+        let mut c = Command::new(program);
+        c.args(["-j1", "-n", "-x", SCRIPT_NAME]);
+        c
+    }
+    fn parse_output(
+        &self,
+        path: &Path,
+        text: &str,
+        dt: f64,
+        rate: f64,
+        finished: bool,
+    ) -> ParsedLog {
+        parse_output(path, text, dt, rate, finished)
+    }
+}
+
+/// The script does not run the preparation: a start from the gas is refused.
+fn refuse_gas(mode: StartMode) -> Result<(), PeerError> {
+    match mode {
+        StartMode::Specimen => Ok(()),
+        StartMode::Gas => Err(PeerError::Convention {
+            code: Code::Yade,
+            field: "--from".into(),
+            value: "gas".into(),
+            allowed: "specimen only (--from specimen --specimen FILE: the script shears a granshear-prepared specimen and does not run the preparation)".into(),
+        }),
+    }
 }
 
 /// The Yade law for a scene, from what the laws can do: `FrictVisco` when the scene has no
-/// tangential dashpot; otherwise the scene is refused (with why).
+/// tangential dashpot; otherwise the scene is refused, saying why
+/// ([`crate::units::yade_conventions`]).
 pub fn law_for(scene: &Scene) -> Result<YadeLaw, PeerError> {
-    check_conventions(scene, YadeLaw::FrictVisco)?;
+    yade_conventions(scene, YadeLaw::FrictVisco)?;
     Ok(YadeLaw::FrictVisco)
-}
-
-/// Refuse what `law` cannot reproduce, naming the field and the value.
-pub fn check_conventions(scene: &Scene, law: YadeLaw) -> Result<(), PeerError> {
-    if scene.shear.driver != Driver::LeesEdwards {
-        return Err(refuse(
-            "shear.driver",
-            "\"walls\"".into(),
-            "\"lees-edwards\" (a periodic cell sheared by velGrad)",
-        ));
-    }
-    if scene.particles.distribution != granshear_scene::Distribution::Mono {
-        return Err(refuse(
-            "particles.distribution",
-            format!("{:?}", scene.particles.distribution),
-            "\"mono\"",
-        ));
-    }
-    if !scene.faults.is_none() {
-        return Err(refuse(
-            "faults",
-            "an injected fault".into(),
-            "no faults (peers run the correct physics only)",
-        ));
-    }
-    if law == YadeLaw::FrictVisco {
-        if scene.contact.tangential_damping {
-            return Err(refuse(
-                "contact.tangential_damping",
-                "true".into(),
-                "false only: Law2_ScGeom_FrictViscoPhys_CundallStrackVisco has no tangential dashpot, and Law2_ScGeom_ViscElPhys_Basic, which has one, adds the periodic image's velocity with the wrong sign in a sheared cell (crates/peers/PEERS.md); compare with the tangential dashpot off on both sides",
-            ));
-        }
-        if scene.contact.coulomb_normal != CoulombNormal::Total {
-            return Err(refuse(
-                "contact.coulomb_normal",
-                "\"elastic\"".into(),
-                "\"total\" (CundallStrackVisco caps the spring with the spring-plus-dashpot normal force)",
-            ));
-        }
-    }
-    Ok(())
 }
 
 /// The parameters of the script for `scene`, as (name, Python literal).
@@ -170,7 +205,7 @@ fn render(head: String, params: &[(&str, String)]) -> String {
 
 /// The script alone (depends on the scene and the law only).
 pub fn script(scene: &Scene, law: YadeLaw) -> Result<String, PeerError> {
-    check_conventions(scene, law)?;
+    yade_conventions(scene, law)?;
     let dl = dimless(scene);
     let c = yade_contact(scene, stages(scene).shear);
     let head = format!(
@@ -216,32 +251,8 @@ pub fn collision_script(scene: &Scene, law: YadeLaw) -> Result<String, PeerError
     ))
 }
 
-/// A generated Yade run: script and data file.
-#[derive(Debug, Clone, PartialEq)]
-pub struct YadeDeck {
-    pub law: YadeLaw,
-    pub script: String,
-    pub data: String,
-}
-
-impl YadeDeck {
-    /// SHA-256 of the script and data file together (recorded in run.json notes).
-    pub fn hash(&self) -> String {
-        let mut b = self.script.as_bytes().to_vec();
-        b.extend_from_slice(self.data.as_bytes());
-        granshear_series::sha256_hex(&b)[..16].to_string()
-    }
-
-    /// Write `DIR/in.granshear.py` and `DIR/data.granshear` atomically.
-    pub fn write(&self, dir: &Path) -> Result<(), PeerError> {
-        granshear_series::atomic_write(&dir.join(SCRIPT_NAME), self.script.as_bytes())?;
-        granshear_series::atomic_write(&dir.join(DATA_NAME), self.data.as_bytes())?;
-        Ok(())
-    }
-}
-
 /// Generate the script and data file for `scene` with `law`, starting from `specimen`.
-pub fn generate(scene: &Scene, law: YadeLaw, specimen: &Specimen) -> Result<YadeDeck, PeerError> {
+pub fn generate(scene: &Scene, law: YadeLaw, specimen: &Specimen) -> Result<Deck, PeerError> {
     if specimen.len() != scene.particles.count {
         return Err(PeerError::Input(format!(
             "the specimen has {} particles but the scene `{}` asks for particles.count = {}",
@@ -261,49 +272,12 @@ pub fn generate(scene: &Scene, law: YadeLaw, specimen: &Specimen) -> Result<Yade
             scene.hash()
         ),
     );
-    Ok(YadeDeck { law, script, data })
-}
-
-fn search_path(name: &Path) -> Option<PathBuf> {
-    let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path)
-        .map(|d| d.join(name))
-        .find(|c| c.is_file())
-}
-
-/// The executable: `$GRANSHEAR_YADE` if set, else `yade` on PATH.
-pub fn find_yade() -> Result<PathBuf, PeerError> {
-    let missing = |binary: String| {
-        PeerError::Input(format!(
-            "yade is not installed: no `{binary}` found (looked at ${ENV_VAR} and on PATH); install it with `{INSTALL_HINT}` or set {ENV_VAR} to the executable"
-        ))
-    };
-    if let Some(p) = std::env::var_os(ENV_VAR).filter(|v| !v.is_empty()) {
-        let p = PathBuf::from(p);
-        if p.is_file() {
-            return Ok(p);
-        }
-        if p.components().count() == 1 {
-            if let Some(found) = search_path(&p) {
-                return Ok(found);
-            }
-        }
-        return Err(missing(p.display().to_string()));
-    }
-    search_path(Path::new(DEFAULT_BINARY)).ok_or_else(|| missing(DEFAULT_BINARY.into()))
-}
-
-/// The policy of the tests that run Yade, as [`crate::run::available_or_skip`]: under CI a
-/// missing Yade panics with its install command; elsewhere the test skips with a message.
-pub fn available_or_skip() -> bool {
-    if find_yade().is_ok() {
-        return true;
-    }
-    if std::env::var_os("CI").is_some() {
-        panic!("CI is set but yade is missing: install it with `{INSTALL_HINT}`");
-    }
-    eprintln!("skipping: yade not installed ({INSTALL_HINT})");
-    false
+    Ok(Deck {
+        code: Code::Yade,
+        mode: StartMode::Specimen,
+        input: script,
+        data,
+    })
 }
 
 /// What a Yade run's output holds beyond the series.
@@ -314,82 +288,113 @@ pub struct YadeOutput {
     pub slope: Vec<f64>,
 }
 
-/// Parse `yade.csv` (header then rows; see the module docs). `dt` and `rate` are dimensionless.
-pub fn parse_output(text: &str, dt: f64, rate: f64) -> Result<YadeOutput, String> {
-    let mut lines = text.lines().enumerate();
-    let header: Vec<&str> = match lines.next() {
-        Some((_, h)) => h.split(',').collect(),
-        None => return Err("empty (no header)".into()),
+/// The velocity-profile column of `yade.csv` (see the module docs): per sample, the slope of
+/// v_x(z) inside the cell over the rate.
+pub fn parse_slope(text: &str) -> Vec<f64> {
+    text.lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("step"))
+        .filter_map(|l| l.split(',').nth(13).and_then(|x| x.parse().ok()))
+        .collect()
+}
+
+const COLUMNS: [&str; 14] = [
+    "step", "Z", "C", "p", "T", "sxx", "syy", "szz", "sxy", "sxz", "syz", "ekin", "ovl", "slope",
+];
+
+/// Parse `yade.csv` into the series format: a `# GRANSHEAR_YADE_VERSION` line, the header, one
+/// row per sample, and `# GRANSHEAR_YADE_DONE steps N wall S` when the shear finished. `dt` and
+/// `rate` are dimensionless. While Yade runs (`finished` false) a half-written last line is
+/// skipped; a finished file without the DONE line, or a bad row, is a [`LogProblem`] naming
+/// the line.
+pub fn parse_output(path: &Path, text: &str, dt: f64, rate: f64, finished: bool) -> ParsedLog {
+    let text = if finished {
+        text
+    } else {
+        &text[..text.rfind('\n').map(|k| k + 1).unwrap_or(0)]
     };
-    let want = [
-        "step", "Z", "C", "p", "T", "sxx", "syy", "szz", "sxy", "sxz", "syz", "ekin", "ovl",
-        "slope",
-    ];
-    if header != want {
-        return Err(format!(
-            "line 1: header {header:?}, expected {}",
-            want.join(",")
-        ));
-    }
-    let mut out = YadeOutput {
+    let mut out = ParsedLog {
+        version: None,
         samples: Vec::new(),
-        slope: Vec::new(),
+        loop_time_s: None,
+        loop_steps: None,
+        shear_started: false,
+        problem: None,
     };
-    for (i, l) in lines {
-        let v: Vec<&str> = l.split(',').collect();
-        if v.len() != want.len() {
-            // a row cut by a kill or crash ends the series
-            if i + 1 == text.lines().count() && !text.ends_with('\n') {
-                break;
+    let problem = |line: usize, message: String| LogProblem {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut done = false;
+    let mut last = 0;
+    for (i, l) in text.lines().enumerate() {
+        let lineno = i + 1;
+        last = lineno;
+        if let Some(v) = l.strip_prefix("# GRANSHEAR_YADE_VERSION ") {
+            out.version = Some(v.trim().to_string());
+            continue;
+        }
+        if let Some(rest) = l.strip_prefix("# GRANSHEAR_YADE_DONE ") {
+            let t: Vec<&str> = rest.split_whitespace().collect();
+            out.loop_steps = t.get(1).and_then(|x| x.parse().ok());
+            out.loop_time_s = t.get(3).and_then(|x| x.parse().ok());
+            done = true;
+            break;
+        }
+        if l.starts_with('#') {
+            continue;
+        }
+        if !out.shear_started {
+            if l.split(',').collect::<Vec<_>>() != COLUMNS {
+                out.problem = Some(problem(
+                    lineno,
+                    format!("header `{l}`, expected `{}`", COLUMNS.join(",")),
+                ));
+                return out;
             }
-            return Err(format!(
-                "line {}: {} fields, expected {}",
-                i + 1,
-                v.len(),
-                want.len()
+            out.shear_started = true;
+            continue;
+        }
+        let v: Vec<&str> = l.split(',').collect();
+        let parsed: Option<Vec<f64>> = v.iter().map(|x| x.parse::<f64>().ok()).collect();
+        let step = v[0].parse::<u64>().ok();
+        let (Some(x), Some(step), true) = (parsed, step, v.len() == COLUMNS.len()) else {
+            out.problem = Some(problem(
+                lineno,
+                format!("row `{l}`: expected {} numbers", COLUMNS.len()),
             ));
-        }
-        let step: u64 = v[0]
-            .parse()
-            .map_err(|_| format!("line {}: step `{}` is not an integer", i + 1, v[0]))?;
-        let mut x = [0.0f64; 13];
-        for (k, f) in v[1..].iter().enumerate() {
-            x[k] = f
-                .parse()
-                .map_err(|_| format!("line {}: `{f}` is not a number", i + 1))?;
-        }
+            return out;
+        };
         let t = step as f64 * dt;
         out.samples.push(Sample {
             step,
             t,
             strain: rate * t,
-            z: x[0],
-            contacts: x[1],
-            p: x[2],
-            temp: x[3],
-            sxx: x[4],
-            syy: x[5],
-            szz: x[6],
-            sxy: x[7],
-            sxz: x[8],
-            syz: x[9],
-            ekin: x[10],
-            max_overlap: x[11],
+            z: x[1],
+            contacts: x[2],
+            p: x[3],
+            temp: x[4],
+            sxx: x[5],
+            syy: x[6],
+            szz: x[7],
+            sxy: x[8],
+            sxz: x[9],
+            syz: x[10],
+            ekin: x[11],
+            max_overlap: x[12],
             ..Sample::default()
         });
-        out.slope.push(x[12]);
     }
-    Ok(out)
+    if finished && !done {
+        out.problem = Some(problem(
+            last,
+            "the shear did not finish (no `# GRANSHEAR_YADE_DONE` line): see screen.txt for Yade's own output".into(),
+        ));
+    }
+    out
 }
 
-/// Version printed by the script (`GRANSHEAR_YADE_VERSION 2023.02a`).
-pub fn version_in(log: &str) -> Option<String> {
-    log.lines()
-        .find_map(|l| l.strip_prefix("GRANSHEAR_YADE_VERSION "))
-        .map(|v| v.trim().to_string())
-}
-
-/// Default wall-time limit of a run: 60 s plus the shear's particle-steps at
+/// Default wall-time limit of a Yade run: 60 s plus the shear's particle-steps at
 /// [`CONSERVATIVE_PARTICLE_STEPS_PER_S`].
 pub fn time_limit(scene: &Scene) -> Duration {
     let work = scene.derived().shear_steps as f64 * scene.particles.count as f64;
@@ -404,10 +409,9 @@ pub struct YadeRun {
 }
 
 /// Run `scene` with `law` on Yade from `specimen` (springs are not transferable: they start at
-/// zero) into `out`: script, data file, `log.yade`, `yade.csv`, `series.csv`, `run.json`. Yade
-/// runs through [`crate::launch::launch`] (own process group, time limit `timeout` or
-/// [`time_limit`]); a failure keeps the partial series with `complete = false` and says why,
-/// with the last lines of the log.
+/// zero) into `out` through the shared runner ([`crate::run::run_deck_ranks`]: own process
+/// group, time limit `timeout` or [`time_limit`], partial series kept on failure): script, data
+/// file, `yade.csv`, `screen.txt`, `series.csv`, `run.json`, and the profile slopes.
 pub fn run(
     scene: &Scene,
     law: YadeLaw,
@@ -416,122 +420,37 @@ pub fn run(
     out: &Path,
     timeout: Option<Duration>,
 ) -> Result<YadeRun, PeerError> {
-    let program = find_yade()?;
+    let program = crate::run::find_program(Code::Yade)?;
     let deck = generate(scene, law, specimen)?;
-    let io = |path: &Path, e: std::io::Error| PeerError::Io {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
-    std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
-    deck.write(out)?;
-    let log_path = out.join(LOG_NAME);
-    let out_path = out.join(OUTPUT_NAME);
-    let _ = std::fs::remove_file(&out_path);
-    let log = std::fs::File::create(&log_path).map_err(|e| io(&log_path, e))?;
-    let mut cmd = Command::new(&program);
-    cmd.current_dir(out)
-        .args(["-j1", "-n", "-x", SCRIPT_NAME])
-        .env("OMP_NUM_THREADS", "1")
-        .stdin(Stdio::null())
-        .stdout(log.try_clone().map_err(|e| io(&log_path, e))?)
-        .stderr(log);
-    let limit = timeout.unwrap_or_else(|| time_limit(scene));
-    let outcome =
-        crate::launch::launch(&mut cmd, limit, &mut || {}).map_err(|e| io(&program, e))?;
-    let text = std::fs::read_to_string(&log_path).unwrap_or_default();
-    let dl = dimless(scene);
-    let der = scene.derived();
-    let csv = std::fs::read_to_string(&out_path).unwrap_or_default();
-    let (output, mut problem) = match parse_output(&csv, dl.dt, dl.rate) {
-        Ok(o) => (o, None),
-        Err(e) if csv.is_empty() => (
-            YadeOutput {
-                samples: Vec::new(),
-                slope: Vec::new(),
-            },
-            Some(format!("{}: {e}", out_path.display())),
-        ),
-        Err(e) => return Err(PeerError::Input(format!("{}: {e}", out_path.display()))),
-    };
-    let done = text.lines().any(|l| l.starts_with("GRANSHEAR_YADE_DONE"));
-    if !outcome.success() || !done {
-        let why = match outcome.stopped {
-            Some(s) => format!("{} {s}", program.display()),
-            None if !outcome.status.success() => {
-                format!("{} exited with {}", program.display(), outcome.status)
-            }
-            None => format!("{} ended without finishing the shear", program.display()),
-        };
-        let err = text
-            .lines()
-            .enumerate()
-            .find(|(_, l)| l.contains("Error") || l.contains("GRANSHEAR_YADE_ERROR"))
-            .map(|(i, l)| format!("; {}:{}: {}", log_path.display(), i + 1, l.trim()))
-            .unwrap_or_default();
-        problem = Some(format!("{why}{err}"));
-    }
-    let last = output.samples.last().map(|s| s.step).unwrap_or(0);
-    if problem.is_none() && last != der.shear_steps {
-        problem = Some(format!(
-            "{}: the series ends at step {last}, the shear has {} steps",
-            out_path.display(),
-            der.shear_steps
-        ));
-    }
-    let wall = outcome.wall.as_secs_f64();
-    let mut notes = vec![
-        format!(
-            "script sha256 {} ({SCRIPT_NAME} + {DATA_NAME})",
-            deck.hash()
-        ),
-        format!("yade law {}", law.name()),
-        start_note.to_string(),
-        "not measured by this peer (empty columns): Z_nr, eel, sliding".into(),
-        format!("velocity-profile slope over the rate per sample: {OUTPUT_NAME}, column slope"),
-    ];
+    let mut note = format!("{start_note}; yade law {}", law.name());
     if law == YadeLaw::ViscEl {
-        notes.push("Law2_ScGeom_ViscElPhys_Basic: wrong image velocity in a sheared periodic cell (crates/peers/PEERS.md); not a faithful peer".into());
+        note.push_str(" (Law2_ScGeom_ViscElPhys_Basic: wrong image velocity in a sheared periodic cell, crates/peers/PEERS.md; not a faithful peer)");
     }
-    if let Some(p) = &problem {
-        notes.push(format!("incomplete: {p}"));
-    }
-    let steps = last;
-    let sps = if wall > 0.0 { steps as f64 / wall } else { 0.0 };
-    let meta = RunMeta {
-        format_version: FORMAT_VERSION,
-        code: "yade".into(),
-        code_version: version_in(&text).unwrap_or_else(|| "unknown".into()),
-        git_commit: granshear_series::build::build().git_commit,
-        scene_name: scene.name.clone(),
-        scene_hash: scene.hash(),
-        scene: serde_json::to_value(scene).unwrap_or(serde_json::Value::Null),
-        driver: "lees-edwards".into(),
-        seed: scene.seed,
-        dt: dl.dt,
-        threads: 1,
-        particles: scene.particles.count,
-        steps,
-        wall_time_s: wall,
-        shear_wall_time_s: wall,
-        steps_per_s: sps,
-        particle_steps_per_s: sps * scene.particles.count as f64,
-        complete: problem.is_none(),
-        notes,
-        build: Some(granshear_series::build::build()),
-    };
-    granshear_series::write_series(&out.join("series.csv"), &output.samples)?;
-    granshear_series::write_meta(&out.join("run.json"), &meta)?;
-    if let Some(p) = problem {
-        let tail = crate::launch::tail(&log_path, 8)
-            .map(|t| format!("\nlast lines of {}:\n{t}", log_path.display()))
-            .unwrap_or_default();
-        return Err(PeerError::Input(format!(
-            "yade run failed: {p} (partial series with {} rows written to {}, marked complete = false){tail}",
-            output.samples.len(),
-            out.display()
-        )));
-    }
-    Ok(YadeRun { meta, output })
+    let meta = crate::run::run_deck_ranks(
+        &program,
+        scene,
+        Code::Yade,
+        &deck,
+        &note,
+        out,
+        false,
+        None,
+        Some(timeout.unwrap_or_else(|| time_limit(scene))),
+        1,
+    )?;
+    let dl = dimless(scene);
+    let text = std::fs::read_to_string(out.join(OUTPUT_NAME)).map_err(|e| PeerError::Io {
+        path: out.join(OUTPUT_NAME),
+        message: e.to_string(),
+    })?;
+    let samples = parse_output(&out.join(OUTPUT_NAME), &text, dl.dt, dl.rate, true).samples;
+    Ok(YadeRun {
+        meta,
+        output: YadeOutput {
+            samples,
+            slope: parse_slope(&text),
+        },
+    })
 }
 
 /// Read `final.csv`: per particle (in id order) vx, vy, vz, wx, wy, wz.
@@ -560,7 +479,7 @@ pub fn run_collision(
     specimen: &Specimen,
     dir: &Path,
 ) -> Result<(YadeOutput, Vec<[f64; 6]>), PeerError> {
-    let program = find_yade()?;
+    let program = crate::run::find_program(Code::Yade)?;
     let io = |path: &Path, e: std::io::Error| PeerError::Io {
         path: path.to_path_buf(),
         message: e.to_string(),
@@ -601,8 +520,20 @@ pub fn run_collision(
     let dl = dimless(scene);
     let read =
         |name: &str| std::fs::read_to_string(dir.join(name)).map_err(|e| io(&dir.join(name), e));
-    let series = parse_output(&read(OUTPUT_NAME)?, dl.dt, 0.0)
-        .map_err(|e| PeerError::Input(format!("{}: {e}", dir.join(OUTPUT_NAME).display())))?;
+    let parsed = parse_output(
+        &dir.join(OUTPUT_NAME),
+        &read(OUTPUT_NAME)?,
+        dl.dt,
+        0.0,
+        true,
+    );
+    if let Some(p) = parsed.problem {
+        return Err(PeerError::Input(p.to_string()));
+    }
+    let series = YadeOutput {
+        samples: parsed.samples,
+        slope: Vec::new(),
+    };
     let fin = parse_final(&read(FINAL_NAME)?)
         .map_err(|e| PeerError::Input(format!("{}: {e}", dir.join(FINAL_NAME).display())))?;
     Ok((series, fin))

@@ -71,6 +71,7 @@ ig2 = Ig2_Sphere_Sphere_ScGeom()
 ig2.avoidGranularRatcheting = False
 
 out = open(P["out"], "w")
+out.write("# GRANSHEAR_YADE_VERSION %s\n" % version)
 out.write("step,Z,C,p,T,sxx,syy,szz,sxy,sxz,syz,ekin,ovl,slope\n")
 V = L[0] * L[1] * L[2]
 N = len(ids)
@@ -155,10 +156,12 @@ STARTED = True
 print("GRANSHEAR_SHEAR_BEGIN", flush=True)
 t0 = time.time()
 O.run(P["steps"] + 1, True)
+wall = time.time() - t0
+out.write("# GRANSHEAR_YADE_DONE steps %d wall %.6f\n" % (O.iter - 2, wall))
 out.close()
 with open(P["final"], "w") as f:
     f.write("id,vx,vy,vz,wx,wy,wz\n")
     for j, bid in enumerate(ids):
         st = O.bodies[bid].state
         f.write("%d,%s\n" % (j + 1, ",".join(repr(float(x)) for x in list(st.vel) + list(st.angVel))))
-print("GRANSHEAR_YADE_DONE steps %d wall %.3f" % (O.iter - 1, time.time() - t0), flush=True)
+print("GRANSHEAR_YADE_DONE steps %d wall %.3f" % (O.iter - 2, wall), flush=True)

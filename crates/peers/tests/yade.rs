@@ -5,7 +5,7 @@
 //! elsewhere the tests skip with a message.
 
 use granshear_peers::units::{dimless, leapfrog_restitution, LeapfrogPair, YadeLaw};
-use granshear_peers::{collision, yade};
+use granshear_peers::{collision, yade, Code};
 use granshear_scene::Scene;
 use std::path::Path;
 
@@ -39,7 +39,7 @@ strain = 0.1
 /// discrete model says.
 #[test]
 fn yade_head_on_collision_matches_the_damped_oscillator() {
-    if !yade::available_or_skip() {
+    if !granshear_peers::run::available_or_skip(Code::Yade) {
         return;
     }
     let s = collision_scene(0.3);
@@ -100,7 +100,7 @@ fn yade_head_on_collision_matches_the_damped_oscillator() {
 /// shows the tolerance can fail: granshear with k_t 1.2 times larger lies outside it.
 #[test]
 fn yade_oblique_impacts_match_granshear() {
-    if !yade::available_or_skip() {
+    if !granshear_peers::run::available_or_skip(Code::Yade) {
         return;
     }
     let mut all = Vec::new();
@@ -212,12 +212,18 @@ fn granshear_vs_yade(
         assert_eq!(y.len(), gs.samples.len(), "the same sampling grid");
         assert!(y.iter().zip(&gs.samples).all(|(p, q)| p.step == q.step));
         // the same start: step 0 sees the same contacts and kinetic stress, and (FrictVisco) the
-        // same contact stress up to its overlap-scaled normal dashpot
+        // same contact stress up to its overlap-scaled normal dashpot (at rest only the contacts
+        // across the boundary have a normal velocity, the image's; their dashpot is larger by
+        // overlap / d < 1 %: measured 2e-6 to 2e-5 of p)
         assert_eq!(y[0].z, gs.samples[0].z);
         assert!((y[0].temp / gs.samples[0].temp - 1.0).abs() < 1e-9);
         if law == YadeLaw::FrictVisco {
             let (p, q) = (y[0].p, gs.samples[0].p);
-            assert!((p / q - 1.0).abs() < 1e-5, "p(0) {p} vs {q}");
+            eprintln!(
+                "seed {seed}: p(0) yade {p:.12e} granshear {q:.12e} ({:+.1e})",
+                p / q - 1.0
+            );
+            assert!((p / q - 1.0).abs() < 1e-4, "p(0) {p} vs {q}");
         }
         let sl: Vec<f64> = r
             .output
@@ -301,7 +307,7 @@ fn yade_study() {
 /// 0.36 with ViscEl.
 #[test]
 fn yade_viscel_periodic_bug_is_caught() {
-    if !yade::available_or_skip() {
+    if !granshear_peers::run::available_or_skip(Code::Yade) {
         return;
     }
     use granshear_compare::Verdict;
