@@ -538,3 +538,122 @@ pub fn run_collision(
         .map_err(|e| PeerError::Input(format!("{}: {e}", dir.join(FINAL_NAME).display())))?;
     Ok((series, fin))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ROW0: &str = "0,4.0,500.0,1e-3,1e-5,1e-3,1e-3,1e-3,0.0,-1e-4,0.0,1e-5,0.004,0.01";
+    const ROW1: &str = "10,4.1,512.0,2e-3,2e-5,2e-3,2e-3,2e-3,0.0,-2e-4,0.0,2e-5,0.005,0.9";
+
+    fn file(rows: &[&str], done: bool) -> String {
+        let mut t = format!("# GRANSHEAR_YADE_VERSION 2023.02a\n{}\n", COLUMNS.join(","));
+        for r in rows {
+            t.push_str(r);
+            t.push('\n');
+        }
+        if done {
+            t.push_str("# GRANSHEAR_YADE_DONE steps 10 wall 1.5\n");
+        }
+        t
+    }
+
+    #[test]
+    fn output_parses_into_the_series_format() {
+        let p = parse_output(
+            Path::new("yade.csv"),
+            &file(&[ROW0, ROW1], true),
+            0.5,
+            0.01,
+            true,
+        );
+        assert!(p.problem.is_none(), "{:?}", p.problem);
+        assert_eq!(p.version.as_deref(), Some("2023.02a"));
+        assert_eq!((p.loop_steps, p.loop_time_s), (Some(10), Some(1.5)));
+        let s = p.samples[1];
+        assert_eq!(
+            (s.step, s.t, s.z, s.contacts, s.p),
+            (10, 5.0, 4.1, 512.0, 2e-3)
+        );
+        assert!((s.strain - 0.05).abs() < 1e-15);
+        assert_eq!(
+            (s.sxz, s.temp, s.ekin, s.max_overlap),
+            (-2e-4, 2e-5, 2e-5, 0.005)
+        );
+        assert!(s.z_nr.is_nan() && s.eel.is_nan() && s.sliding.is_nan());
+        assert_eq!(parse_slope(&file(&[ROW0, ROW1], true)), vec![0.01, 0.9]);
+    }
+
+    #[test]
+    fn unfinished_and_bad_output_is_a_located_problem() {
+        // still running: a half-written last line is skipped, no problem yet
+        let mut t = file(&[ROW0], false);
+        t.push_str("10,4.1,5");
+        let p = parse_output(Path::new("yade.csv"), &t, 0.5, 0.01, false);
+        assert!(p.problem.is_none() && p.samples.len() == 1);
+        // ended without the DONE line: the rows so far and the reason
+        let p = parse_output(
+            Path::new("yade.csv"),
+            &file(&[ROW0], false),
+            0.5,
+            0.01,
+            true,
+        );
+        assert_eq!(p.samples.len(), 1);
+        let e = p.problem.unwrap().to_string();
+        assert!(
+            e.contains("yade.csv:3") && e.contains("did not finish"),
+            "{e}"
+        );
+        // a bad row and a foreign header name their line
+        let p = parse_output(
+            Path::new("y.csv"),
+            &file(&[ROW0, "10,x"], true),
+            0.5,
+            0.01,
+            true,
+        );
+        assert!(p
+            .problem
+            .unwrap()
+            .to_string()
+            .starts_with("y.csv:4: row `10,x`"));
+        let p = parse_output(Path::new("y.csv"), "step,Z\n0,1\n", 0.5, 0.01, true);
+        assert!(p
+            .problem
+            .unwrap()
+            .to_string()
+            .starts_with("y.csv:1: header"));
+    }
+
+    #[test]
+    fn scenes_yade_cannot_run_are_refused_with_the_reason() {
+        let text = |extra: &str| {
+            format!(
+                "name = \"y\"\n[particles]\ncount = 256\n[contact]\n{extra}\n[preparation]\nnu0 = 0.5\nmu0 = 0.3\nnu = 0.6\n[shear]\nrate = 1e-2\nstrain = 0.1\n"
+            )
+        };
+        let ok = Scene::from_toml_str(&text("tangential_damping = false"), "y.toml").unwrap();
+        assert_eq!(law_for(&ok).unwrap(), YadeLaw::FrictVisco);
+        assert!(Yade.input_script(&ok, StartMode::Specimen).is_ok());
+        let e = Yade
+            .input_script(&ok, StartMode::Gas)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--from") && e.contains("specimen only"), "{e}");
+        let damped = Scene::from_toml_str(&text(""), "y.toml").unwrap();
+        let e = law_for(&damped).unwrap_err().to_string();
+        assert!(
+            e.contains("contact.tangential_damping") && e.contains("ViscElPhys_Basic"),
+            "{e}"
+        );
+        // the ViscEl law (for the bug test) takes the dashpot
+        assert!(script(&damped, YadeLaw::ViscEl).is_ok());
+        let mut walls = ok.clone();
+        walls.shear.driver = Driver::Walls;
+        assert!(law_for(&walls)
+            .unwrap_err()
+            .to_string()
+            .contains("shear.driver"));
+    }
+}
