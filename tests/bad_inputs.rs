@@ -878,8 +878,11 @@ fn suite_cases() -> Vec<Case> {
         ),
         mk(
             "unknown code",
-            format!("{}{expect}", base.replace("[\"granshear\"]", "[\"yade\"]")),
-            &["scene[0].codes", "yade"],
+            format!(
+                "{}{expect}",
+                base.replace("[\"granshear\"]", "[\"gromacs\"]")
+            ),
+            &["scene[0].codes", "gromacs"],
         ),
         mk(
             "zero peer timeout",

@@ -91,6 +91,11 @@ pub trait Peer: Send + Sync + 'static {
     fn data_name(&self) -> &'static str {
         DATA_NAME
     }
+    /// Particle-steps per second the program is assumed to reach at least when a run's time
+    /// limit is derived ([`crate::run::time_limit_at`]).
+    fn conservative_particle_steps_per_s(&self) -> f64 {
+        crate::run::CONSERVATIVE_PARTICLE_STEPS_PER_S
+    }
     /// The output file the run writes and [`Peer::parse_output`] reads.
     fn log_name(&self) -> &'static str;
     /// Command running the deck in its directory (the caller sets the directory, stdio and

@@ -143,19 +143,30 @@ pub fn expected_steps(scene: &Scene, mode: crate::StartMode) -> u64 {
 /// Default wall-time limit of a peer run: [`STARTUP_S`] plus the expected particle-steps at
 /// [`CONSERVATIVE_PARTICLE_STEPS_PER_S`].
 pub fn time_limit(scene: &Scene, mode: crate::StartMode) -> Duration {
+    time_limit_at(scene, mode, CONSERVATIVE_PARTICLE_STEPS_PER_S)
+}
+
+/// [`time_limit`] at another conservative throughput (a peer's
+/// [`crate::Peer::conservative_particle_steps_per_s`]).
+pub fn time_limit_at(scene: &Scene, mode: crate::StartMode, particle_steps_per_s: f64) -> Duration {
     let work = expected_steps(scene, mode) as f64 * scene.particles.count as f64;
-    Duration::from_secs_f64((STARTUP_S + work / CONSERVATIVE_PARTICLE_STEPS_PER_S).min(1e9))
+    Duration::from_secs_f64((STARTUP_S + work / particle_steps_per_s).min(1e9))
 }
 
 /// The time limit as said in a message: where it came from.
-fn limit_origin(scene: &Scene, mode: crate::StartMode, given: Option<Duration>) -> String {
+fn limit_origin(
+    scene: &Scene,
+    code: Code,
+    mode: crate::StartMode,
+    given: Option<Duration>,
+) -> String {
     match given {
         Some(_) => "the limit given (--peer-timeout or the suite's peer_timeout_s)".into(),
         None => format!(
             "the limit derived from {} steps of {} particles at a conservative {:.0e} particle-steps/s plus {STARTUP_S:.0} s; --peer-timeout SECONDS sets another",
             expected_steps(scene, mode),
             scene.particles.count,
-            CONSERVATIVE_PARTICLE_STEPS_PER_S
+            code.conservative_particle_steps_per_s()
         ),
     }
 }
@@ -359,7 +370,9 @@ pub fn run_deck_ranks(
         .stderr(screen);
     let der = scene.derived();
     let dl = dimless(scene);
-    let limit = timeout.unwrap_or_else(|| time_limit(scene, deck.mode));
+    let limit = timeout.unwrap_or_else(|| {
+        time_limit_at(scene, deck.mode, code.conservative_particle_steps_per_s())
+    });
     let bar = crate::cli::progress_bar(progress, der.shear_steps, code);
     let mut poll = || {
         if let Some(b) = &bar {
@@ -394,7 +407,7 @@ pub fn run_deck_ranks(
             Some(why @ crate::launch::Stopped::Timeout(_)) => format!(
                 "{} {why}; {}",
                 program.display(),
-                limit_origin(scene, deck.mode, timeout)
+                limit_origin(scene, code, deck.mode, timeout)
             ),
             Some(why) => format!("{} {why}", program.display()),
             None => format!("{} exited with {}", program.display(), outcome.status),

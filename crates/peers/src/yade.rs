@@ -23,7 +23,7 @@
 //!   spring capped at mu |F_n|, no tangential dashpot) for scenes with
 //!   `contact.tangential_damping = false`; a scene with a tangential dashpot is refused, since no
 //!   correct Yade law here has one. `ViscEl` (with a tangential dashpot) is available to
-//!   [`generate`] only to show its periodic-cell bug (PEERS.md);
+//!   [`script`], [`generate`] and [`run`] only to show its periodic-cell bug (PEERS.md);
 //! * `Ig2_Sphere_Sphere_ScGeom.avoidGranularRatcheting = False`: the tangential increment is
 //!   taken from the plain relative velocity at the contact point (the default scales it by
 //!   (R1 + R2) / distance). `CundallStrackVisco` asks for the scaled velocity for its normal
@@ -120,6 +120,9 @@ impl Peer for Yade {
     }
     fn log_name(&self) -> &'static str {
         OUTPUT_NAME
+    }
+    fn conservative_particle_steps_per_s(&self) -> f64 {
+        CONSERVATIVE_PARTICLE_STEPS_PER_S
     }
     fn command(&self, program: &Path, _ranks: usize) -> Command {
         let mut c = Command::new(program);
@@ -394,13 +397,6 @@ pub fn parse_output(path: &Path, text: &str, dt: f64, rate: f64, finished: bool)
     out
 }
 
-/// Default wall-time limit of a Yade run: 60 s plus the shear's particle-steps at
-/// [`CONSERVATIVE_PARTICLE_STEPS_PER_S`].
-pub fn time_limit(scene: &Scene) -> Duration {
-    let work = scene.derived().shear_steps as f64 * scene.particles.count as f64;
-    Duration::from_secs_f64((60.0 + work / CONSERVATIVE_PARTICLE_STEPS_PER_S).min(1e9))
-}
-
 /// A finished Yade run.
 #[derive(Debug, Clone)]
 pub struct YadeRun {
@@ -410,7 +406,8 @@ pub struct YadeRun {
 
 /// Run `scene` with `law` on Yade from `specimen` (springs are not transferable: they start at
 /// zero) into `out` through the shared runner ([`crate::run::run_deck_ranks`]: own process
-/// group, time limit `timeout` or [`time_limit`], partial series kept on failure): script, data
+/// group, time limit `timeout` or the one derived at [`CONSERVATIVE_PARTICLE_STEPS_PER_S`],
+/// partial series kept on failure): script, data
 /// file, `yade.csv`, `screen.txt`, `series.csv`, `run.json`, and the profile slopes.
 pub fn run(
     scene: &Scene,
@@ -435,7 +432,7 @@ pub fn run(
         out,
         false,
         None,
-        Some(timeout.unwrap_or_else(|| time_limit(scene))),
+        timeout,
         1,
     )?;
     let dl = dimless(scene);
