@@ -24,6 +24,14 @@ pub enum FromArg {
 /// granshear starts from.
 pub type GasMaker<'a> = &'a dyn Fn(&Scene) -> Result<Specimen>;
 
+/// The deck's start mode for `--from` (a peer may refuse one: Yade runs from a specimen only).
+fn start_mode(from: FromArg) -> crate::deck::StartMode {
+    match from {
+        FromArg::Gas => crate::deck::StartMode::Gas,
+        FromArg::Specimen => crate::deck::StartMode::Specimen,
+    }
+}
+
 fn check_start(from: FromArg, specimen: &Option<PathBuf>) -> Result<()> {
     match (from, specimen) {
         (FromArg::Gas, None) | (FromArg::Specimen, Some(_)) => Ok(()),
@@ -88,7 +96,7 @@ pub fn deck_main(args: DeckArgs, gas: GasMaker) -> Result<ExitCode> {
     let code = a.code;
     check_start(a.from, &a.specimen)?;
     // Check the conventions before any work (and before writing anything).
-    crate::deck::input_script(&scene, code, crate::deck::StartMode::Gas)?;
+    crate::deck::input_script(&scene, code, start_mode(a.from))?;
     let from = start_from(&scene, a.from, &a.specimen, gas)?;
     let state = start_state(&from)?;
     let start = match from {
@@ -159,7 +167,7 @@ pub fn external_main(args: ExternalArgs, gas: GasMaker) -> Result<ExitCode> {
         );
     }
     // Everything that can be refused is refused before the program starts.
-    crate::deck::input_script(&scene, code, crate::deck::StartMode::Gas)?;
+    crate::deck::input_script(&scene, code, start_mode(a.from))?;
     crate::run::find_program(code)?;
     if let Some(p) = &a.specimen {
         granshear_series::Specimen::read(p)?;

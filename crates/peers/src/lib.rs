@@ -8,7 +8,7 @@
 //! programs installed here, with the evidence, is in `crates/peers/PEERS.md`.
 //!
 //! Each program is a [`Peer`] (trait and registry in [`peer`]; LAMMPS in [`lammps`], LIGGGHTS in
-//! [`liggghts`]), named by a [`Code`] found in the [`registry`]. Adding a peer is one module and
+//! [`liggghts`], Yade in [`yade`]), named by a [`Code`] found in the [`registry`]. Adding a peer is one module and
 //! one registry line (see [`peer`]).
 //!
 //! Public API for the suite: [`run_external`] with [`Code`] and [`ExternalOptions`].
@@ -27,6 +27,7 @@ pub mod peer;
 pub mod run;
 pub mod specimens;
 pub mod units;
+pub mod yade;
 
 pub use deck::{generate, Deck, Start, StartMode};
 pub use peer::{by_name, Capabilities, Code, Peer};
@@ -35,7 +36,7 @@ pub use peer::{by_name, Capabilities, Code, Peer};
 /// Adding a peer is its module and a line here; the registry lives at the crate root, above
 /// the peers' modules, so that no module depends on the modules of the peers it lists.
 pub fn registry() -> &'static [&'static dyn Peer] {
-    &[&lammps::Lammps, &liggghts::Liggghts]
+    &[&lammps::Lammps, &liggghts::Liggghts, &yade::Yade]
 }
 pub use run::{run_external, ExternalOptions, StartFrom};
 
