@@ -229,3 +229,147 @@ fn hand_run_lammps_log_imports_to_the_external_series() {
         &["cut.log:", "GRANSHEAR_SHEAR_END"],
     );
 }
+
+/// N = 256 packing at nu = 0.60 (the Yade test scene's protocol), FrictVisco conventions (no
+/// tangential dashpot), sheared to strain 0.1: about 300 Yade steps.
+const YADE_SCENE: &str = r#"
+name = "import-cli-yade"
+seed = 3
+[particles]
+count = 256
+[contact]
+tangential_damping = false
+[preparation]
+nu0 = 0.56
+mu0 = 0.5
+nu = 0.60
+compression_time = 500.0
+gas_time = 50.0
+max_relax_time = 2000.0
+ke_threshold = 1e-10
+background_damping = 0.1
+[shear]
+rate = 1e-2
+strain = 0.1
+"#;
+
+#[test]
+fn hand_run_yade_output_imports_to_the_external_series() {
+    if !granshear_peers::run::available_or_skip(granshear_peers::Code::Yade) {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let scene = write(d.path(), "scene.toml", YADE_SCENE);
+    let spec = d.path().join("specimen.json");
+    bin()
+        .args(["prepare", scene.to_str().unwrap(), "--out"])
+        .arg(&spec)
+        .assert()
+        .success();
+    // the script, then Yade by hand in its directory
+    let hand = d.path().join("hand");
+    bin()
+        .args(["deck", scene.to_str().unwrap(), "--code", "yade"])
+        .args(["--from", "specimen", "--specimen"])
+        .arg(&spec)
+        .arg("--out")
+        .arg(&hand)
+        .assert()
+        .success();
+    let yade = granshear_peers::run::find_program(granshear_peers::Code::Yade).unwrap();
+    let mut cmd = std::process::Command::new(yade);
+    cmd.current_dir(&hand)
+        .args(["-j1", "-n", "-x", "in.granshear.py"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null());
+    let ran =
+        granshear_peers::launch::launch(&mut cmd, std::time::Duration::from_secs(300), &mut || {})
+            .unwrap();
+    assert!(ran.success(), "{:?}", ran.status);
+    let csv = hand.join("yade.csv");
+
+    let imp = d.path().join("imported");
+    let (rc, err) = import(&csv, "yade", &scene, &imp);
+    assert_eq!(rc, 0, "{err}");
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(imp.join("run.json")).unwrap()).unwrap();
+    assert_eq!(
+        (&meta["imported"], &meta["code"], &meta["complete"]),
+        (
+            &serde_json::json!(true),
+            &serde_json::json!("yade"),
+            &serde_json::json!(true)
+        )
+    );
+    assert!(meta["code_version"].as_str().unwrap().contains("2023"));
+
+    // external's run of the same scene from the same specimen: the same series, bit for bit
+    let ext = d.path().join("external");
+    bin()
+        .args(["external", scene.to_str().unwrap(), "--code", "yade"])
+        .args(["--from", "specimen", "--specimen"])
+        .arg(&spec)
+        .args(["--quiet", "--out"])
+        .arg(&ext)
+        .assert()
+        .success();
+    assert_eq!(
+        std::fs::read(imp.join("series.csv")).unwrap(),
+        std::fs::read(ext.join("series.csv")).unwrap()
+    );
+
+    let bad = d.path().join("bad");
+    // another seed: another scene hash
+    let other = write(
+        d.path(),
+        "other.toml",
+        &YADE_SCENE.replace("seed = 3", "seed = 4"),
+    );
+    refused(
+        &csv,
+        "yade",
+        &other,
+        &bad,
+        &["yade.csv:", "scene hash", "seed"],
+    );
+    // a ViscEl run (the law with the periodic-image bug) is refused by name
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let viscel = write(
+        d.path(),
+        "viscel.csv",
+        &text.replace(" law frictvisco ", " law viscel "),
+    );
+    refused(
+        &viscel,
+        "yade",
+        &scene,
+        &bad,
+        &["viscel.csv:2", "law viscel"],
+    );
+    // a LAMMPS log is not a Yade output, and a Yade output is not a LAMMPS log
+    refused(&csv, "lammps", &scene, &bad, &["yade.csv"]);
+    let headless = write(
+        d.path(),
+        "headless.csv",
+        &text
+            .lines()
+            .skip(1)
+            .map(|l| format!("{l}\n"))
+            .collect::<String>(),
+    );
+    refused(
+        &headless,
+        "yade",
+        &scene,
+        &bad,
+        &["headless.csv:1", "GRANSHEAR_YADE_VERSION"],
+    );
+    // a run that did not finish
+    let cut: String = text
+        .lines()
+        .filter(|l| !l.starts_with("# GRANSHEAR_YADE_DONE"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let cut = write(d.path(), "cut.csv", &cut);
+    refused(&cut, "yade", &scene, &bad, &["cut.csv", "did not finish"]);
+}

@@ -219,7 +219,9 @@ pub fn external_main(args: ExternalArgs, gas: GasMaker) -> Result<ExitCode> {
 
 /// The conventions an imported log must follow, as `granshear import --help` prints them.
 pub const IMPORT_HELP: &str = "\
-The log must be the program's log of a deck that runs the scene's shear as the generated decks do
+Yade (--code yade): the `yade.csv` that a script from `granshear deck SCENE --code yade` writes
+(its `# GRANSHEAR_YADE_RUN` line names the scene hash, law, N, dt and rate; FrictVisco law only).
+LAMMPS and LIGGGHTS: the log must be the program's log of a deck that runs the scene's shear as the generated decks do
 (`granshear deck SCENE --code CODE --out DIR` writes one to start from):
   - `units lj` with d = rho_p = k_n = 1 (every printed number then in the series' scaling);
   - the scene's `timestep`, particle count and, for Lees-Edwards, `fix ... deform ... xz erate RATE`;
@@ -235,7 +237,7 @@ driver: over the particles of the central measurement region only). It is not LA
 A log that carries a generated deck's header must be of the same scene and seed (scene hash).
 A refusal names the line and the setting, exits 2 and writes nothing.";
 
-/// `granshear import --code lammps|liggghts LOG --scene SCENE --out DIR`: a run of your own,
+/// `granshear import --code lammps|liggghts|yade LOG --scene SCENE --out DIR`: a run of your own,
 /// made outside granshear, as a run directory that `compare`, `critical`, `report` and suites
 /// read ([`crate::import`]); the conventions the log must follow are [`IMPORT_HELP`].
 #[derive(Debug, clap::Args)]

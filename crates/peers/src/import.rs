@@ -1,6 +1,7 @@
 //! **Importing a user's own run** (`granshear import`): a peer's output file (for LAMMPS and
 //! LIGGGHTS the log of a deck whose shear-run thermo columns are those the generated decks
-//! print) read into a run directory that `compare`, `critical`, `report` and suites accept.
+//! print; for Yade the `yade.csv` of a generated script, [`crate::yade::check_import`]) read
+//! into a run directory that `compare`, `critical`, `report` and suites accept.
 //!
 //! The file is checked first ([`crate::Peer::check_import`]: the program, the scene and its
 //! conventions, the columns, see [`crate::log::check_lammps_family_import`]), then parsed by the

@@ -139,6 +139,9 @@ impl Peer for Yade {
     ) -> ParsedLog {
         parse_output(path, text, dt, rate, finished)
     }
+    fn check_import(&self, scene: &Scene, path: &Path, text: &str) -> Result<(), PeerError> {
+        check_import(scene, path, text)
+    }
 }
 
 /// The script does not run the preparation: a start from the gas is refused.
@@ -173,6 +176,7 @@ fn params(scene: &Scene, law: YadeLaw) -> Vec<(&'static str, String)> {
     };
     vec![
         ("law", format!("\"{}\"", law.name())),
+        ("scene_hash", format!("\"{}\"", scene.hash())),
         ("n", scene.particles.count.to_string()),
         ("data", format!("\"{DATA_NAME}\"")),
         ("out", format!("\"{OUTPUT_NAME}\"")),
@@ -395,6 +399,83 @@ pub fn parse_output(path: &Path, text: &str, dt: f64, rate: f64, finished: bool)
         ));
     }
     out
+}
+
+/// What `granshear import --code yade` requires of a `yade.csv` before parsing it: the output
+/// of a script from `granshear deck --code yade` (first line `# GRANSHEAR_YADE_VERSION`), whose
+/// `# GRANSHEAR_YADE_RUN` line gives the scene hash of `scene` (so its scene and seed), the
+/// FrictVisco law (the ViscEl law is wrong in a sheared periodic cell: crates/peers/PEERS.md),
+/// and the scene's particle count, dimensionless time step and shear rate. Each refusal names
+/// the file, the line and the setting; the columns, the run length and the end marker are the
+/// parser's and the importer's checks.
+pub fn check_import(scene: &Scene, path: &Path, text: &str) -> Result<(), PeerError> {
+    let at =
+        |line: usize, msg: String| PeerError::Input(format!("{}:{line}: {msg}", path.display()));
+    if !text.starts_with("# GRANSHEAR_YADE_VERSION ") {
+        return Err(at(
+            1,
+            "not a granshear Yade output: the `yade.csv` of a script from `granshear deck --code yade` starts with `# GRANSHEAR_YADE_VERSION`".into(),
+        ));
+    }
+    let Some((line, run)) = text
+        .lines()
+        .enumerate()
+        .find_map(|(i, l)| l.strip_prefix("# GRANSHEAR_YADE_RUN ").map(|r| (i + 1, r)))
+    else {
+        return Err(at(
+            1,
+            "no `# GRANSHEAR_YADE_RUN` line (scene hash, law, N, dt, rate), which the scripts of `granshear deck --code yade` write: regenerate the script".into(),
+        ));
+    };
+    let words: Vec<&str> = run.split_whitespace().collect();
+    let get = |k: &str| {
+        words
+            .windows(2)
+            .find(|w| w[0] == k)
+            .map(|w| w[1])
+            .unwrap_or("(missing)")
+    };
+    let hash = scene.hash();
+    if get("scene_hash") != hash {
+        return Err(at(
+            line,
+            format!(
+                "scene hash {} in the file, but scene `{}` (seed {}) has scene hash {hash}: the run is of another scene or seed",
+                get("scene_hash"),
+                scene.name,
+                scene.seed
+            ),
+        ));
+    }
+    if get("law") != YadeLaw::FrictVisco.name() {
+        return Err(at(
+            line,
+            format!(
+                "law {}: only {} runs import (Law2_ScGeom_ViscElPhys_Basic adds the periodic image's velocity with the wrong sign in a sheared cell: crates/peers/PEERS.md)",
+                get("law"),
+                YadeLaw::FrictVisco.name()
+            ),
+        ));
+    }
+    let dl = dimless(scene);
+    let checks = [
+        ("n", scene.particles.count as f64, "particles.count"),
+        ("dt", dl.dt, "the dimensionless time step"),
+        ("rate", dl.rate, "the dimensionless shear rate"),
+    ];
+    for (key, want, what) in checks {
+        if get(key).parse::<f64>().ok() != Some(want) {
+            return Err(at(
+                line,
+                format!(
+                    "{key} {} in the file, scene `{}` has {what} {want:?}",
+                    get(key),
+                    scene.name
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// A finished Yade run.

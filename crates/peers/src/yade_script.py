@@ -72,6 +72,10 @@ ig2.avoidGranularRatcheting = False
 
 out = open(P["out"], "w")
 out.write("# GRANSHEAR_YADE_VERSION %s\n" % version)
+out.write(
+    "# GRANSHEAR_YADE_RUN scene_hash %s law %s n %d dt %r rate %r\n"
+    % (P["scene_hash"], P["law"], P["n"], P["dt"], P["rate"])
+)
 out.write("step,Z,C,p,T,sxx,syy,szz,sxy,sxz,syz,ekin,ovl,slope\n")
 V = L[0] * L[1] * L[2]
 N = len(ids)
