@@ -65,6 +65,22 @@ pub enum Injection {
     NoTangentProjection,
     /// The Lees-Edwards velocity shift of images across the sheared boundary is omitted.
     NoLeVelocityShift,
+    /// Both dashpots derived with the pair's mass m instead of its effective mass m/2
+    /// (gamma_n and gamma_t x sqrt 2), k_t and the time step kept: set through e_n, e_t.
+    WrongEffectiveMass,
+    /// The tangential dashpot derived on m_eff instead of the sticking contact's (2/7) m_eff
+    /// (gamma_t x sqrt(7/2)), k_t kept: set through e_t.
+    TangentialDashpotMass,
+    /// The Coulomb test and cap on the tangential spring alone, the dashpot dropped while
+    /// sliding (the spring-only sliding rule in a scene that uses spring plus dashpot).
+    CapSpringOnly,
+}
+
+/// The restitution whose dashpot ([`granshear_scene::dashpot_for_restitution`]) on an oscillator
+/// of mass `m` and stiffness `k` is `gamma` (below critical damping).
+fn restitution_for_dashpot(m: f64, k: f64, gamma: f64) -> f64 {
+    let g = gamma / (2.0 * (m * k).sqrt());
+    (-std::f64::consts::PI * g / (1.0 - g * g).sqrt()).exp()
 }
 
 impl Injection {
@@ -84,6 +100,33 @@ impl Injection {
             Injection::Mu(m) => scene.contact.mu = m,
             Injection::NoTangentProjection => scene.faults.no_tangent_projection = true,
             Injection::NoLeVelocityShift => scene.faults.no_le_velocity_shift = true,
+            Injection::WrongEffectiveMass => {
+                let d = scene.derived();
+                let kn = scene.contact.kn;
+                let en = restitution_for_dashpot(d.meff, kn, 2f64.sqrt() * d.gamma_n);
+                if d.gamma_t > 0.0 {
+                    let mt = 2.0 / 7.0 * d.meff;
+                    scene.contact.et =
+                        Some(restitution_for_dashpot(mt, d.kt, 2f64.sqrt() * d.gamma_t));
+                }
+                scene.contact.kt_over_kn = Some(d.kt / kn);
+                scene.contact.en = en;
+                // the time step of the correct law: dt = dt_over_tc t_c(e_n)
+                scene.integration.dt_over_tc *=
+                    d.tc / granshear_scene::contact_duration(d.meff, kn, en);
+            }
+            Injection::TangentialDashpotMass => {
+                let d = scene.derived();
+                if d.gamma_t > 0.0 {
+                    let mt = 2.0 / 7.0 * d.meff;
+                    scene.contact.et =
+                        Some(restitution_for_dashpot(mt, d.kt, 3.5f64.sqrt() * d.gamma_t));
+                }
+                scene.contact.kt_over_kn = Some(d.kt / scene.contact.kn);
+            }
+            Injection::CapSpringOnly => {
+                scene.contact.sliding = granshear_scene::SlidingRule::SpringOnly
+            }
         }
     }
 
@@ -94,6 +137,9 @@ impl Injection {
             Injection::Mu(m) => format!("mu={m}"),
             Injection::NoTangentProjection => "no-tangent-projection".into(),
             Injection::NoLeVelocityShift => "no-le-velocity-shift".into(),
+            Injection::WrongEffectiveMass => "wrong-meff".into(),
+            Injection::TangentialDashpotMass => "dashpot-wrong-mass".into(),
+            Injection::CapSpringOnly => "cap-spring-only".into(),
         }
     }
 }
@@ -101,7 +147,7 @@ impl Injection {
 impl FromStr for Injection {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let allowed = "allowed: kt-scale=F (F in (0, 10]), en=E (E in (0, 1]), mu=M (M in [0, 10]), no-tangent-projection, no-le-velocity-shift";
+        let allowed = "allowed: kt-scale=F (F in (0, 10]), en=E (E in (0, 1]), mu=M (M in [0, 10]), no-tangent-projection, no-le-velocity-shift, wrong-meff, dashpot-wrong-mass, cap-spring-only";
         let num = |v: &str| -> Result<f64, String> {
             v.parse::<f64>()
                 .map_err(|_| format!("--inject {s:?}: {v:?} is not a number; {allowed}"))
@@ -112,6 +158,9 @@ impl FromStr for Injection {
             Some(("mu", v)) => Injection::Mu(num(v)?),
             None if s == "no-tangent-projection" => Injection::NoTangentProjection,
             None if s == "no-le-velocity-shift" => Injection::NoLeVelocityShift,
+            None if s == "wrong-meff" => Injection::WrongEffectiveMass,
+            None if s == "dashpot-wrong-mass" => Injection::TangentialDashpotMass,
+            None if s == "cap-spring-only" => Injection::CapSpringOnly,
             _ => return Err(format!("--inject {s:?} is unknown; {allowed}")),
         };
         let ok = match out {
@@ -1338,5 +1387,46 @@ impl GateReport {
             self.wall_s
         );
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gate_scene() -> Scene {
+        Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../decks/gate/gate_dense.toml"))
+            .unwrap()
+    }
+
+    #[test]
+    fn mass_injections_scale_the_dashpots_and_keep_kt_and_dt() {
+        let s = gate_scene();
+        let d = s.derived();
+        let rel = |a: f64, b: f64| ((a - b) / b).abs();
+        let mut w = s.clone();
+        "wrong-meff".parse::<Injection>().unwrap().apply(&mut w);
+        let dw = w.derived();
+        assert!(rel(dw.gamma_n, 2f64.sqrt() * d.gamma_n) < 1e-12, "{dw:?}");
+        assert!(rel(dw.gamma_t, 2f64.sqrt() * d.gamma_t) < 1e-12, "{dw:?}");
+        assert!(
+            rel(dw.kt, d.kt) < 1e-15 && rel(dw.dt, d.dt) < 1e-14,
+            "{dw:?}"
+        );
+        let mut t = s.clone();
+        "dashpot-wrong-mass"
+            .parse::<Injection>()
+            .unwrap()
+            .apply(&mut t);
+        let dt = t.derived();
+        assert!(rel(dt.gamma_t, 3.5f64.sqrt() * d.gamma_t) < 1e-12, "{dt:?}");
+        assert!(dt.gamma_n == d.gamma_n && rel(dt.kt, d.kt) < 1e-15 && dt.dt == d.dt);
+        let mut c = s.clone();
+        "cap-spring-only"
+            .parse::<Injection>()
+            .unwrap()
+            .apply(&mut c);
+        assert_eq!(c.contact.sliding, granshear_scene::SlidingRule::SpringOnly);
+        assert!(c.hash() != s.hash());
     }
 }

@@ -26,7 +26,8 @@ pub struct GateArgs {
     #[arg(long, global = true)]
     pub quiet: bool,
     /// Prove the gate: apply a deliberate physics error to every scene (kt-scale=1.2, en=0.6,
-    /// mu=0.25, no-tangent-projection, no-le-velocity-shift). The gate must fail.
+    /// mu=0.25, no-tangent-projection, no-le-velocity-shift, wrong-meff, dashpot-wrong-mass,
+    /// cap-spring-only; docs/MUTANTS.md). The gate must fail.
     #[arg(long)]
     pub inject: Option<String>,
     /// Print the report as JSON instead of a table.
