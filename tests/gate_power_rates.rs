@@ -1,4 +1,4 @@
-//! Power and false alarms of the physics gate over independent tries (`#[ignore]`d: about 25
+//! Power and false alarms of the physics gate over independent tries (`#[ignore]`d: about 20
 //! CPU-minutes with the defaults; the command and the table it printed are in docs/MUTANTS.md).
 //!
 //! A try k uses fresh seeds for every gate scene: side a = `SEED0 + 1000 k + [0, m)`, side b =
@@ -145,7 +145,7 @@ struct Tally {
 }
 
 #[test]
-#[ignore = "a measurement of about 25 CPU-minutes; docs/MUTANTS.md"]
+#[ignore = "a measurement of about 20 CPU-minutes; docs/MUTANTS.md"]
 fn catch_rates_and_false_alarms_over_independent_tries() {
     let g = GateSpec::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("decks/gate/gate.toml"))
         .unwrap();
