@@ -263,3 +263,29 @@ impl<L: Lanes> LawLanes<L> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tangential_velocity_of_the_contact_points_includes_the_spins() {
+        // contact point of i at -r_i n, of j at +r_j n: v_t = v_r - v_n n - (r_i w_i + r_j w_j) x n
+        let law = ContactLaw {
+            kn: 1.0,
+            gamma_n: 0.0,
+            normal: NormalModel::Linear,
+            tangential: TangentialLaw::new(2.0 / 7.0, 0.0, 0.3, true, false, true).unwrap(),
+        };
+        let n = [0.6, 0.0, 0.8];
+        let w = [0.2, 0.5, 0.1];
+        // w x n = (0.4, -0.1, -0.3); v_r = 0
+        let t = law
+            .scalar(0.01, true)
+            .trial::<true, false>(n, 0.01, [0.0; 3], w, [0.0; 3], true);
+        let want = [-0.4, 0.1, 0.3];
+        for a in 0..3 {
+            assert!((t.vt[a] - want[a]).abs() < 1e-15, "{:?}", t.vt);
+        }
+    }
+}
