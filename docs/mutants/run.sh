@@ -1,16 +1,19 @@
 #!/usr/bin/env bash
 # The code mutants of docs/mutants/*.patch: each patch is applied to a scratch worktree of HEAD
-# (never to this tree), the binary is built there with this tree's target directory (the
-# dependencies' builds are reused), and `granshear gate` runs with it on every code path (each
+# (never to this tree), the binary is built there into target/mutants/ (its own target
+# directory: cargo names a workspace crate's build by its path relative to the workspace root,
+# so with this tree's target/release a later build here would reuse the last mutant's crates),
+# and `granshear gate` runs with it on every code path (each
 # SIMD level of this CPU, 1 and 2 threads) against the committed baselines. Prints one table row
 # per mutant: which layers failed (statistical = "vs baseline: ..." checks, trajectory, SIMD
 # bits = a narrower SIMD level differing from the widest, runs = a run that failed) and the
 # gate's exit status. Usage, from the repository root: docs/mutants/run.sh [NAME...]
-# (default every patch). About 3 CPU-minutes per mutant here (the rebuild and one gate run).
+# (default every patch). About 3 CPU-minutes per mutant here (the rebuild and one gate run),
+# and once a build of the dependencies into target/mutants/.
 set -euo pipefail
 root=$(pwd)
 scratch=${SCRATCH:-$root/../$(basename "$root")-scratch}
-export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$root/target}
+export CARGO_TARGET_DIR=${MUTANTS_TARGET_DIR:-$root/target/mutants}
 out=$(mktemp -d)
 [ -d "$scratch" ] || git worktree add --detach "$scratch" HEAD >/dev/null
 names=("$@")
