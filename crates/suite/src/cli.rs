@@ -19,7 +19,7 @@ pub struct ValidateArgs {
     /// Suite: quick, ci, critical, nightly, paper (decks/suites/NAME.toml), or a suite file.
     #[arg(long, default_value = "quick")]
     pub suite: String,
-    /// Directory under which the report directory <suite>-<date>T<time>Z/ is written (with
+    /// Directory under which the report directory `<suite>-<date>T<time>Z/` is written (with
     /// <suite>-latest pointing at it and index.html listing every report there).
     #[arg(long, default_value = "reports")]
     pub out: PathBuf,

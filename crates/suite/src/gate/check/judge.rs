@@ -1,0 +1,135 @@
+//! Judging the steady means: per-run means, the seed-paired or Welch estimate, TOST with the
+//! margins ([`judge_quantities`]), and the ensemble-mean steady check ([`ensemble_steady`]).
+
+use super::*;
+
+/// Steady means of a quantity per run over [lo, hi] of strain.
+pub(super) fn run_means(runs: &[Run], q: Quantity, lo: f64, hi: f64) -> Vec<f64> {
+    runs.iter()
+        .filter_map(|r| {
+            let v: Vec<f64> = r
+                .samples
+                .iter()
+                .filter(|s| s.strain >= lo - 1e-12 && s.strain <= hi + 1e-12)
+                .map(|s| q.of(s))
+                .filter(|v| v.is_finite())
+                .collect();
+            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+        })
+        .collect()
+}
+
+/// Seed-paired differences current - other of the per-run means `mc`, `mo` (one per run, in
+/// run order): mean, standard error from their spread, df = pairs - 1. None unless both sides
+/// hold the same >= 3 distinct seeds ([`granshear_compare::seed_pairs`]) and every run has a mean.
+pub(super) fn paired_estimate(
+    current: &[Run],
+    other: &[Run],
+    mc: &[f64],
+    mo: &[f64],
+) -> Option<(f64, f64, f64)> {
+    if mc.len() != current.len() || mo.len() != other.len() {
+        return None;
+    }
+    let pairs = granshear_compare::seed_pairs(current, other)?;
+    let d: Vec<f64> = pairs.iter().map(|&(i, j)| mc[i] - mo[j]).collect();
+    let e = ensemble_estimate(&d)?;
+    Some((e.mean, e.se, e.df))
+}
+
+/// Mean of seed means with the between-seed standard error (df = m - 1).
+pub(super) fn ensemble_estimate(x: &[f64]) -> Option<MeanEstimate> {
+    if x.len() < 2 {
+        return None;
+    }
+    let m = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / m;
+    let sd = (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (m - 1.0)).sqrt();
+    Some(MeanEstimate {
+        mean,
+        se: sd / m.sqrt(),
+        df: m - 1.0,
+        sd,
+    })
+}
+
+/// Judge the steady quantities (the comparator's, with its margins, and with `with_extra` the
+/// gate's own) on the seed means over [lo, hi] of strain, except those in `skip` (the gate
+/// scene's `skip`). Quantities that one side does not measure (NaN columns of a peer) are left
+/// out.
+#[allow(clippy::too_many_arguments)]
+pub fn judge_quantities(
+    spec: &GateSpec,
+    current: &[Run],
+    other: &[Run],
+    lo: f64,
+    hi: f64,
+    with_extra: bool,
+    skip: &[String],
+) -> Vec<QuantityResult> {
+    let mut list: Vec<(String, Margin, &str)> = COMPARATOR_QUANTITIES
+        .iter()
+        .filter_map(|n| {
+            spec.tolerances
+                .margin(n)
+                .map(|m| (n.to_string(), *m, "comparator"))
+        })
+        .collect();
+    if with_extra {
+        list.extend(spec.file.extra.iter().map(|(n, m)| (n.clone(), *m, "gate")));
+    }
+    let mut out = Vec::new();
+    for (name, margin, from) in list {
+        if skip.contains(&name) {
+            continue;
+        }
+        let Some(q) = Quantity::from_name(&name) else {
+            continue;
+        };
+        let (mc, mo) = (run_means(current, q, lo, hi), run_means(other, q, lo, hi));
+        let (Some(a), Some(b)) = (ensemble_estimate(&mc), ensemble_estimate(&mo)) else {
+            continue;
+        };
+        let m = margin.at(0.5 * (a.mean + b.mean));
+        let paired = paired_estimate(current, other, &mc, &mo);
+        let e = match paired {
+            Some((diff, se, df)) => tost_diff(diff, se, df, m, spec.tolerances.alpha),
+            None => tost(&a, &b, m, spec.tolerances.alpha),
+        };
+        out.push(QuantityResult {
+            paired: paired.is_some(),
+            quantity: name,
+            margin_from: from.into(),
+            required: margin.required,
+            verdict: e.verdict,
+            current: a,
+            other: b,
+            equivalence: e,
+        });
+    }
+    out
+}
+
+/// MSER-5 on the ensemble mean (sample by sample over the common length) of Z and p*.
+pub fn ensemble_steady(runs: &[Run], steady_from: f64) -> Vec<SteadyCheck> {
+    let n = runs.iter().map(|r| r.samples.len()).min().unwrap_or(0);
+    let mut out = Vec::new();
+    if runs.is_empty() || n < 20 {
+        return out;
+    }
+    for q in [Quantity::Z, Quantity::P] {
+        let x: Vec<f64> = (0..n)
+            .map(|k| runs.iter().map(|r| q.of(&r.samples[k])).sum::<f64>() / runs.len() as f64)
+            .collect();
+        if let Some(m) = mser5(&x) {
+            let strain = runs[0].samples[m.truncate.min(n - 1)].strain;
+            out.push(SteadyCheck {
+                quantity: q.name().into(),
+                mser_strain: strain,
+                detected: m.detected,
+                ok: m.detected && strain <= steady_from + 1e-9,
+            });
+        }
+    }
+    out
+}
