@@ -109,6 +109,8 @@ pub struct XyPlot {
     /// Fixed axis ranges (in data units); computed from the data when None.
     pub x_range: Option<(f64, f64)>,
     pub y_range: Option<(f64, f64)>,
+    /// Label only the whole-number x ticks (an x axis that counts, e.g. runs in a history).
+    pub x_integer: bool,
     pub width: u32,
     pub height: u32,
     pub legend: LegendPos,
@@ -130,6 +132,7 @@ impl XyPlot {
             ref_lines: Vec::new(),
             x_range: None,
             y_range: None,
+            x_integer: false,
             width: 720,
             height: 460,
             legend: LegendPos::UpperRight,
@@ -276,7 +279,14 @@ impl XyPlot {
             }
         };
         let (xspan, yspan) = (x1 - x0, y1 - y0);
-        let fx = move |v: &f64| tick_label(snap(*v, xspan, log_x), log_x);
+        let x_integer = self.x_integer;
+        let fx = move |v: &f64| {
+            if x_integer && (*v - v.round()).abs() > 1e-9 {
+                String::new()
+            } else {
+                tick_label(snap(*v, xspan, log_x), log_x)
+            }
+        };
         let fy = move |v: &f64| tick_label(snap(*v, yspan, log_y), log_y);
         chart
             .configure_mesh()

@@ -273,6 +273,7 @@ fn trend_plot(key: &(String, String, String), nights: &[Night]) -> Option<XyPlot
     )
     .curve(Curve::new("measured, with interval", pts, Style::LinePoints, 0).with_errors(errs));
     p.x_range = Some((0.5, nights.len() as f64 + 0.5));
+    p.x_integer = true;
     p.width = 600;
     p.height = 380;
     if let Some((lo, hi)) = band {
