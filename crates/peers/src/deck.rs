@@ -26,7 +26,7 @@
 //!   per-atom halves (`compute stress/atom ... pair`) of the particles inside, the same convention
 //!   as granshear's walls-region observables (`crates/engine/src/observe.rs`).
 //!
-//! The script opens with a parameter block ([`parameter_block`]): the contact law (kn, kt, the
+//! The script opens with a parameter block (`parameter_block`): the contact law (kn, kt, the
 //! two dashpots in the program's convention), the friction of the stages (mu0, mu), the shear
 //! rate, the time step and N as index-style variables, which the script uses as `${NAME}`.
 //! Index variables substitute their text verbatim, so the deck runs the same numbers, to the

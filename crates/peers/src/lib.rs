@@ -20,6 +20,7 @@ pub mod deck;
 pub mod golden;
 pub mod import;
 pub mod lammps;
+pub mod lammps_family;
 pub mod launch;
 pub mod liggghts;
 pub mod log;
@@ -36,7 +37,7 @@ pub use peer::{by_name, Capabilities, Code, Peer};
 /// Adding a peer is its module and a line here; the registry lives at the crate root, above
 /// the peers' modules, so that no module depends on the modules of the peers it lists.
 pub fn registry() -> &'static [&'static dyn Peer] {
-    &[&lammps::Lammps, &liggghts::Liggghts, &yade::Yade]
+    &[&lammps::LAMMPS, &liggghts::LIGGGHTS, &yade::Yade]
 }
 pub use run::{run_external, ExternalOptions, StartFrom};
 

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 use crate::deck::{END_MARKER, SHEAR_MARKER};
 use crate::units::dimless;
-use crate::{Code, PeerError};
+use crate::PeerError;
 use granshear_scene::{Driver, Scene};
 
 /// What was read from a log.
@@ -298,7 +298,7 @@ pub fn echoed_deck(text: &str) -> EchoedDeck {
 /// The conventions an imported LAMMPS-family log (`granshear import`) must follow to be read as
 /// a run of `scene`, checked against what the log echoes of its deck ([`EchoedDeck`]); each
 /// refusal names the file, the line and the setting:
-/// * written by `code` (its banner on line 1 starts with `banner`);
+/// * written by the peer called `code` (its banner on line 1 starts with `banner`);
 /// * `units lj` with d = rho_p = k_n = 1, so every printed number is already in the series'
 ///   scaling (the decks' units, see the module notes);
 /// * the shear run between the lines `GRANSHEAR_SHEAR_BEGIN` and `GRANSHEAR_SHEAR_END`, its
@@ -312,7 +312,7 @@ pub fn echoed_deck(text: &str) -> EchoedDeck {
 ///   `compute temp` (2 KE / (3 N - 3), about zero) nor `temp/deform` (about rate z e_x).
 pub fn check_lammps_family_import(
     scene: &Scene,
-    code: Code,
+    code: &str,
     banner: &str,
     path: &Path,
     e: &EchoedDeck,
