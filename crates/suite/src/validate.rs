@@ -793,17 +793,7 @@ fn sweep_section(
                 Ok(cr) => {
                     let level = (cr.confidence * 100.0).round();
                     for (q, c) in [("nu_c", cr.nu_c), ("Z_c", cr.z_c)] {
-                        let mut r = row(
-                            &check,
-                            &sw.name,
-                            q,
-                            match c.status {
-                                CheckStatus::Within => Status::Pass,
-                                CheckStatus::Outside => Status::Fail,
-                                CheckStatus::Inconclusive => Status::Inconclusive,
-                            },
-                            String::new(),
-                        );
+                        let mut r = row(&check, &sw.name, q, check_status(c.status), String::new());
                         r.value = c.estimate;
                         r.ci = Some((c.ci_lo, c.ci_hi));
                         r.margin = Some(c.tolerance);
@@ -886,17 +876,7 @@ fn code_difference_rows(
         Ok(d) => {
             let level = (d.confidence * 100.0).round();
             for (q, c) in [("nu_c", d.nu_c), ("Z_c", d.z_c)] {
-                let mut r = row(
-                    &check,
-                    &sw.name,
-                    q,
-                    match c.status {
-                        CheckStatus::Within => Status::Pass,
-                        CheckStatus::Outside => Status::Fail,
-                        CheckStatus::Inconclusive => Status::Inconclusive,
-                    },
-                    String::new(),
-                );
+                let mut r = row(&check, &sw.name, q, check_status(c.status), String::new());
                 r.value = c.estimate;
                 r.ci = Some((c.ci_lo, c.ci_hi));
                 r.margin = Some(c.tolerance);
@@ -948,6 +928,15 @@ fn code_difference_rows(
                     .push(row(&check, &sw.name, q, Status::Error, e.to_string()));
             }
         }
+    }
+}
+
+/// The report status of a checked critical value or difference.
+fn check_status(s: CheckStatus) -> Status {
+    match s {
+        CheckStatus::Within => Status::Pass,
+        CheckStatus::Outside => Status::Fail,
+        CheckStatus::Inconclusive => Status::Inconclusive,
     }
 }
 
