@@ -5,7 +5,8 @@
 //! mu = 0.25 (the collisional gas scene's sliding fraction, and for mu also the dense scene's
 //! sliding fraction, its p* at least not judged equal) and the missing Lees-Edwards velocity
 //! shift; the missing tangent projection moves no steady mean beyond what the seeds resolve
-//! and is caught by the short-horizon trajectory layer (its steady figures are printed). Every
+//! and is caught by the paired transient (the dense scene's mu_eff among others) and the
+//! short-horizon trajectory layer. Every
 //! fault also fails the trajectory layer. The clean engine passes (it reproduces the accepted baselines).
 
 use granshear_suite::gate::{run_gate, GateOptions, GateReport, GateSpec, Injection};
@@ -89,7 +90,13 @@ fn mu_0_25_is_caught_by_the_steady_state() {
 
 #[test]
 fn missing_tangent_projection_is_caught() {
-    caught(Injection::NoTangentProjection, false);
+    let r = caught(Injection::NoTangentProjection, false);
+    let f = failures(&r);
+    assert!(
+        f.iter()
+            .any(|f| f.starts_with("paired transient:") && f.contains("mu_eff")),
+        "the paired transient did not see it: {f:?}"
+    );
 }
 
 #[test]

@@ -1,4 +1,4 @@
-//! Power and false alarms of the physics gate over independent tries (`#[ignore]`d: about 20
+//! Power and false alarms of the physics gate over independent tries (`#[ignore]`d: about 30
 //! CPU-minutes with the defaults; the command and the table it printed are in docs/MUTANTS.md).
 //!
 //! A try k uses fresh seeds for every gate scene: side a = `SEED0 + 1000 k + [0, m)`, side b =
@@ -14,12 +14,19 @@
 //!   a, seed-paired, as the gate judges it against its baseline. The statistical layer catches it
 //!   when any scene's steady mean or onset is not "agree" (the scenes are judged gas first; once
 //!   one scene fails, the other's ensemble is not run: the layer's verdict is already known).
+//!   The paired transient (`[scene.paired]`) is part of the statistical layer: the mutant
+//!   re-shears side a's own specimens of the try's seeds at the positions of the scene's
+//!   paired seeds (the first four) and is judged against side a's series of those specimens,
+//!   both scenes always; the layer catches the mutant when the steady means, the onset or the
+//!   paired transient fail. For the false alarms of pair k the paired transient re-shears side
+//!   a's specimens unmutated on two threads with every position moved by up to 1e-13 d (a
+//!   stand-in for a change of round-off only) against side a.
 //!   The trajectory layer re-shears the unmutated side's specimen of the first seed of the try
 //!   with the mutant for the gate's horizon and compares it with that unmutated run's series
 //!   (every scene). The whole gate catches it when either layer does (or a run fails).
 //!
 //! Environment: `GATE_POWER_TRIES` (default 20), `GATE_POWER_PAIRS` (default 40),
-//! `GATE_POWER_SEED0` (default 200001), `GATE_POWER_MUTANTS` (comma list of `--inject` names;
+//! `GATE_POWER_SEED0` (default 400001; the first study, docs/MUTANTS.md, used 200001), `GATE_POWER_MUTANTS` (comma list of `--inject` names;
 //! default every injection below), `GATE_POWER_WORKERS` (runs at the same time; default the gate
 //! file's `workers`: the numbers do not depend on it), `GATE_POWER_OUT` (a file for one JSON line
 //! per try).
@@ -28,8 +35,10 @@
 use granshear_compare::stats::Verdict;
 use granshear_compare::{compare_runs, CompareOptions};
 use granshear_scene::Scene;
-use granshear_series::{read_run, Run};
-use granshear_suite::gate::check::{check_trajectory, judge_quantities, run_ensemble};
+use granshear_series::{read_run, Run, Specimen};
+use granshear_suite::gate::check::{
+    check_paired, check_trajectory, judge_quantities, run_ensemble,
+};
 use granshear_suite::gate::spec::GateScene;
 use granshear_suite::gate::{GateOptions, GateSpec, Injection};
 use std::collections::BTreeMap;
@@ -134,10 +143,88 @@ fn trajectory_caught(
     !t.pass
 }
 
+/// Move every position by up to +-eps/2 (in d), from a generator seeded by `seed`: a stand-in
+/// for a change of round-off only.
+fn perturb(sp: &mut Specimen, eps: f64, seed: u64) {
+    let mut k = seed.wrapping_mul(0x9E3779B97F4A7C15) | 1;
+    for v in sp.pos.iter_mut() {
+        for c in v.iter_mut() {
+            k = k
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (k >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            *c += eps * u;
+        }
+    }
+}
+
+/// The paired transient's failing checks for the runs of side a (`work/<scene>/seed-<s>/`,
+/// their specimens and series) re-sheared with `inject` (or, with `null`, unmutated on two
+/// threads from specimens moved by 1e-13 d). The scene's paired seeds are replaced by the seeds
+/// of side a at the same positions of the scene's seed list.
+#[allow(clippy::too_many_arguments)] // the scene, side a and how the runs are made
+fn paired_failures(
+    g: &GateSpec,
+    gs: &GateScene,
+    scene: &Scene,
+    work: &Path,
+    seeds: &[u64],
+    side_a: &[Run],
+    inject: Option<Injection>,
+    null: bool,
+) -> Vec<String> {
+    let Some(pd) = &gs.paired else {
+        return Vec::new();
+    };
+    let mut gs = gs.clone();
+    let mut pd = pd.clone();
+    pd.seeds = pd
+        .seeds
+        .iter()
+        .map(|s| seeds[gs.seeds.iter().position(|x| x == s).unwrap()])
+        .collect();
+    gs.paired = Some(pd);
+    let dir = work.join(format!("paired-{}", scene.name));
+    std::fs::create_dir_all(&dir).unwrap();
+    let link = dir.join("granshear");
+    if !link.exists() {
+        std::os::unix::fs::symlink(work.join(&scene.name), &link).unwrap();
+    }
+    let series: Vec<(u64, &[granshear_series::Sample])> = seeds
+        .iter()
+        .zip(side_a)
+        .map(|(s, r)| (*s, r.samples.as_slice()))
+        .collect();
+    let f = |sp: &mut Specimen, seed: u64| perturb(sp, 1e-13, seed);
+    let r = check_paired(
+        g,
+        &gs,
+        scene,
+        &dir,
+        &series,
+        inject,
+        if null { Some(&f) } else { None },
+        if null { 2 } else { 1 },
+    )
+    .unwrap()
+    .unwrap();
+    let mut out: Vec<String> = r
+        .quantities
+        .iter()
+        .filter(|q| q.verdict != Verdict::Agree)
+        .map(|q| format!("{} paired {} {}", scene.name, q.quantity, q.verdict.name()))
+        .collect();
+    if let Some(e) = r.error {
+        out.push(format!("{} paired: {e}", scene.name));
+    }
+    out
+}
+
 #[derive(Default)]
 struct Tally {
     tries: usize,
     stat: usize,
+    paired: usize,
     traj: usize,
     whole: usize,
     run_failed: usize,
@@ -151,7 +238,7 @@ fn catch_rates_and_false_alarms_over_independent_tries() {
         .unwrap();
     let tries = env_u64("GATE_POWER_TRIES", 20);
     let pairs = env_u64("GATE_POWER_PAIRS", 40);
-    let seed0 = env_u64("GATE_POWER_SEED0", 200_001);
+    let seed0 = env_u64("GATE_POWER_SEED0", 400_001);
     let mutants: Vec<Injection> = std::env::var("GATE_POWER_MUTANTS")
         .unwrap_or_else(|_| MUTANTS.into())
         .split(',')
@@ -192,6 +279,20 @@ fn catch_rates_and_false_alarms_over_independent_tries() {
                     *fa_checks.entry(format!("{} {f}", scene.name)).or_default() += 1;
                     fails.push(format!("{} {f}", scene.name));
                 }
+                let seeds_a = side_seeds(seed0, k, 0, gs.seeds.len());
+                for f in paired_failures(
+                    &g,
+                    gs,
+                    scene,
+                    &wk.join("a"),
+                    &seeds_a,
+                    &side_a[i],
+                    None,
+                    true,
+                ) {
+                    *fa_checks.entry(f.clone()).or_default() += 1;
+                    fails.push(f);
+                }
             }
             fa_done += 1;
             fa_fail += (!fails.is_empty()) as usize;
@@ -228,6 +329,20 @@ fn catch_rates_and_false_alarms_over_independent_tries() {
                         Err(e) => failed.extend(e),
                     }
                 }
+                let mut paired = Vec::new();
+                for (i, (gs, scene)) in g.file.scene.iter().zip(&g.scenes).enumerate() {
+                    let seeds = side_seeds(seed0, k, 0, gs.seeds.len());
+                    paired.extend(paired_failures(
+                        &g,
+                        gs,
+                        scene,
+                        &wk.join("a"),
+                        &seeds,
+                        &side_a[i],
+                        Some(*inj),
+                        false,
+                    ));
+                }
                 let traj =
                     g.file
                         .scene
@@ -240,19 +355,26 @@ fn catch_rates_and_false_alarms_over_independent_tries() {
                         });
                 let t = &mut tally[mi];
                 t.tries += 1;
-                t.stat += (!stat.is_empty()) as usize;
+                t.stat += (!stat.is_empty() || !paired.is_empty()) as usize;
+                t.paired += (!paired.is_empty()) as usize;
                 t.traj += traj as usize;
                 t.run_failed += (!failed.is_empty()) as usize;
-                t.whole += (!stat.is_empty() || traj || !failed.is_empty()) as usize;
-                for f in &stat {
+                t.whole +=
+                    (!stat.is_empty() || !paired.is_empty() || traj || !failed.is_empty()) as usize;
+                for f in stat.iter().chain(&paired) {
                     *t.checks.entry(f.clone()).or_default() += 1;
                 }
                 println!(
-                    "try {k}: {name}: statistical {}; trajectory {}{}",
+                    "try {k}: {name}: steady {}; paired transient {}; trajectory {}{}",
                     if stat.is_empty() {
                         "not caught".into()
                     } else {
                         stat.join(", ")
+                    },
+                    if paired.is_empty() {
+                        "not caught".into()
+                    } else {
+                        paired.join(", ")
                     },
                     if traj { "caught" } else { "not caught" },
                     if failed.is_empty() {
@@ -263,7 +385,7 @@ fn catch_rates_and_false_alarms_over_independent_tries() {
                 );
                 rows.insert(
                     name,
-                    serde_json::json!({ "statistical": stat, "trajectory": traj, "run_failed": failed }),
+                    serde_json::json!({ "statistical": stat, "paired": paired, "trajectory": traj, "run_failed": failed }),
                 );
                 let _ = std::fs::remove_dir_all(&wm);
             }
@@ -276,14 +398,16 @@ fn catch_rates_and_false_alarms_over_independent_tries() {
         }
     }
     println!(
-        "\nseeds from {seed0}; {} s\n\n| mutant | statistical layer | trajectory layer | whole gate | checks failing (tries) |\n|---|---|---|---|---|",
+        "\nseeds from {seed0}; {} s\n\n| mutant | statistical layer | of it, paired transient | trajectory layer | whole gate | checks failing (tries) |\n|---|---|---|---|---|---|",
         t0.elapsed().as_secs()
     );
     for (inj, t) in mutants.iter().zip(&tally) {
         println!(
-            "| {} | {}/{} | {}/{} | {}/{}{} | {} |",
+            "| {} | {}/{} | {}/{} | {}/{} | {}/{}{} | {} |",
             inj.describe(),
             t.stat,
+            t.tries,
+            t.paired,
             t.tries,
             t.traj,
             t.tries,

@@ -4,7 +4,7 @@
 //! <scene>/PROVENANCE.json            who accepted what, when, why, from which commit and scene
 //! <scene>/HISTORY.jsonl              one JSON line per acceptance, never rewritten
 //! <scene>/granshear/seed-<s>/series.csv, run.json      the accepted granshear ensemble
-//! <scene>/granshear/seed-<t>/specimen.json              the trajectory seed's prepared specimen
+//! <scene>/granshear/seed-<t>/specimen.json              the prepared specimens of the trajectory seed and the paired seeds
 //! <scene>/<peer>/seed-<s>/series.csv, run.json          stored peer ensembles (e.g. lammps)
 //! ```
 //!
@@ -149,13 +149,13 @@ fn copy_atomic(from: &Path, to: &Path) -> Result<(), GateError> {
 }
 
 /// Store an ensemble of run directories (`runs[i]` is the run of `seeds[i]`) as
-/// `<scene_dir>/<code>/seed-<s>/`, replacing what was there; `specimen_seed` also keeps its
-/// `specimen.json`. Returns the run provenances.
+/// `<scene_dir>/<code>/seed-<s>/`, replacing what was there; the seeds in `specimen_seeds` also keep
+/// their `specimen.json`. Returns the run provenances.
 pub fn store_ensemble(
     scene_dir: &Path,
     code: &str,
     runs: &[(u64, PathBuf)],
-    specimen_seed: Option<u64>,
+    specimen_seeds: &[u64],
 ) -> Result<Vec<RunProvenance>, GateError> {
     let fresh = scene_dir.join(format!("{code}.new"));
     if fresh.exists() {
@@ -166,7 +166,7 @@ pub fn store_ensemble(
         let dst = fresh.join(format!("seed-{seed}"));
         copy_atomic(&src.join("series.csv"), &dst.join("series.csv"))?;
         copy_atomic(&src.join("run.json"), &dst.join("run.json"))?;
-        if specimen_seed == Some(*seed) {
+        if specimen_seeds.contains(seed) {
             copy_atomic(&src.join("specimen.json"), &dst.join("specimen.json"))?;
         }
         let run = read_run(&dst)?;

@@ -68,6 +68,19 @@ fn scene_suite(gate: &str, sc: &SceneReport, peers_required: bool) -> TestSuite 
         ));
     }
     cases.extend(quantity_cases(&class, "baseline", &sc.steady, true));
+    if let Some(pr) = &sc.paired {
+        for mut c in quantity_cases(&class, "baseline", &pr.quantities, true) {
+            c.name = c.name.replacen("steady ", "paired transient ", 1);
+            cases.push(c);
+        }
+        if let Some(e) = &pr.error {
+            cases.push(case(
+                "paired transient".into(),
+                Outcome::Error(e.clone()),
+                e.clone(),
+            ));
+        }
+    }
     if let Some(c) = &sc.comparator {
         let o = &c.onset;
         let m = format!(

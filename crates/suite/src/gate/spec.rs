@@ -69,6 +69,31 @@ pub struct GateScene {
     /// comparator's absolute margin of 0.02 is below what 8 seeds resolve); say why in the file.
     #[serde(default)]
     pub skip: Vec<String>,
+    /// The paired transient: the baseline's specimens of some seeds re-sheared by the current
+    /// engine over a short strain window and judged seed by seed against the baseline's series.
+    #[serde(default)]
+    pub paired: Option<PairedSpec>,
+}
+
+/// The paired transient of a gate scene (`[scene.paired]`): the baseline's stored specimens of
+/// `seeds` are sheared by the current engine to strain `to`; for each quantity the per-run mean
+/// over strain [`from`, `to`] is compared with the baseline series' mean over the same window,
+/// paired by specimen (TOST at the comparator's alpha on the per-seed differences, df = seeds -
+/// 1), margin `rel` times |the baseline ensemble's window mean|. Before the dynamics has
+/// decorrelated the two runs of one specimen, a change of round-off leaves these means
+/// unchanged to ~1e-10 %, so the margin can be a small physics tolerance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PairedSpec {
+    /// Seeds whose specimens are stored with the baseline (a subset of the scene's seeds).
+    pub seeds: Vec<u64>,
+    /// Strain window of the means.
+    pub from: f64,
+    pub to: f64,
+    /// Series quantities judged (names of `granshear_series::Quantity`).
+    pub quantities: Vec<String>,
+    /// Relative margin of every quantity.
+    pub rel: f64,
 }
 
 /// Short-horizon trajectory check.
@@ -197,6 +222,68 @@ impl GateSpec {
                     file.trajectory.seed, gs.seeds
                 )));
             }
+            if let Some(pd) = &gs.paired {
+                let field = |f: &str| format!("field `scene[{i}].paired.{f}`");
+                if pd.seeds.len() < 3 || pd.seeds.iter().any(|s| !gs.seeds.contains(s)) {
+                    return Err(err(format!(
+                        "{} = {:?}: allowed at least 3 distinct seeds of scene[{i}].seeds {:?}",
+                        field("seeds"),
+                        pd.seeds,
+                        gs.seeds
+                    )));
+                }
+                let mut s = pd.seeds.clone();
+                s.sort_unstable();
+                s.dedup();
+                if s.len() != pd.seeds.len() {
+                    return Err(err(format!(
+                        "{} = {:?}: allowed distinct seeds only",
+                        field("seeds"),
+                        pd.seeds
+                    )));
+                }
+                if !(pd.from.is_finite()
+                    && pd.to.is_finite()
+                    && pd.from >= 0.0
+                    && pd.from < pd.to
+                    && pd.to <= scene.shear.strain)
+                {
+                    return Err(err(format!(
+                        "{} = {}, {} = {}: allowed 0 <= from < to <= shear.strain = {}",
+                        field("from"),
+                        pd.from,
+                        field("to"),
+                        pd.to,
+                        scene.shear.strain
+                    )));
+                }
+                if !(pd.rel.is_finite() && pd.rel > 0.0 && pd.rel < 1.0) {
+                    return Err(err(format!(
+                        "{} = {}: allowed (0, 1)",
+                        field("rel"),
+                        pd.rel
+                    )));
+                }
+                if pd.quantities.is_empty() {
+                    return Err(err(format!(
+                        "{} is empty: allowed one or more series quantities",
+                        field("quantities")
+                    )));
+                }
+                for q in &pd.quantities {
+                    if Quantity::from_name(q).is_none() {
+                        return Err(err(format!(
+                            "{} has {q:?}: allowed {}",
+                            field("quantities"),
+                            Quantity::ALL
+                                .iter()
+                                .map(|q| q.name())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )));
+                    }
+                }
+            }
             names.push(scene.name.clone());
             scenes.push(scene);
         }
@@ -304,5 +391,24 @@ mod tests {
             &["extra.Z", "allowed"],
         );
         check(good.replace("[[scene]]", "[[scenes]]"), &["bad.toml"]);
+        check(
+            good.replacen("seeds = [1, 2, 3, 4]", "seeds = [1, 2, 99]", 1),
+            &[
+                "`scene[0].paired.seeds` = [1, 2, 99]",
+                "at least 3 distinct seeds",
+            ],
+        );
+        check(
+            good.replacen("to = 0.2", "to = 9.0", 1),
+            &["`scene[0].paired.to` = 9", "shear.strain = 2"],
+        );
+        check(
+            good.replacen("rel = 0.001", "rel = 0", 1),
+            &["`scene[0].paired.rel` = 0", "(0, 1)"],
+        );
+        check(
+            good.replacen("\"eel\", \"ekin\"]", "\"eel\", \"bogus\"]", 1),
+            &["`scene[0].paired.quantities` has \"bogus\"", "allowed"],
+        );
     }
 }

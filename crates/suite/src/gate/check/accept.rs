@@ -60,20 +60,22 @@ pub fn accept(
             None => "no previous baseline".to_string(),
             Some(b) => match stale_check(gs, scene, b) {
                 Err(e) => format!("previous baseline not comparable: {e}"),
-                Ok(()) => {
-                    let r = judge_scene(spec, gs, scene, b, results.clone(), None, ts, 1)?;
-                    if r.pass {
-                        "pass".into()
-                    } else {
-                        format!("fail: {}", r.failures.join("; "))
+                Ok(()) => match judge_scene(spec, gs, scene, b, results.clone(), None, ts, 1) {
+                    Ok(r) if r.pass => "pass".into(),
+                    Ok(r) => format!("fail: {}", r.failures.join("; ")),
+                    // e.g. a baseline stored before the paired transient, without its specimens
+                    Err(e @ GateError::Baseline { .. }) => {
+                        format!("previous baseline not comparable: {e}")
                     }
-                }
+                    Err(e) => return Err(e),
+                },
             },
         };
         let sdir = baseline::scene_dir(&spec.baselines, &scene.name);
         let meta = read_run(&dirs[0].1)?.meta;
-        let runs =
-            baseline::store_ensemble(&sdir, "granshear", &dirs, Some(spec.file.trajectory.seed))?;
+        let mut keep = vec![spec.file.trajectory.seed];
+        keep.extend(gs.paired.iter().flat_map(|p| p.seeds.iter().copied()));
+        let runs = baseline::store_ensemble(&sdir, "granshear", &dirs, &keep)?;
         let gprov = SourceProvenance {
             code: "granshear".into(),
             code_version: meta
@@ -120,7 +122,7 @@ pub fn accept(
                     }
                     pdirs.push((*seed, pout));
                 }
-                let runs = baseline::store_ensemble(&sdir, code_name, &pdirs, None)?;
+                let runs = baseline::store_ensemble(&sdir, code_name, &pdirs, &[])?;
                 peer_prov.insert(
                     code_name.clone(),
                     SourceProvenance {

@@ -29,7 +29,13 @@
 //!    baseline series: max |current - baseline| / max |baseline| per quantity <= `rel_tol`.
 //!    Round-off growth over the horizon is ~1e-13, a first-order change of the force law
 //!    1e-3 or more (tests/gate_trajectory.rs).
-//! 4. Stored peer ensembles (e.g. LAMMPS on the same specimens) are judged like 1 with the
+//! 4. **Paired transient** ([`check_paired`], a scene's `[scene.paired]`): the baseline's
+//!    stored specimens of a few seeds are sheared by the current engine over a short strain
+//!    window, and the window means of p*, T*, ... are judged against the baseline series of the
+//!    same specimens, paired by specimen (TOST on the per-seed differences, a small relative
+//!    margin). Before the runs of one specimen decorrelate, a change of round-off leaves these
+//!    means unchanged to ~1e-10 %, while a change of the law moves them (docs/MUTANTS.md).
+//! 5. Stored peer ensembles (e.g. LAMMPS on the same specimens) are judged like 1 with the
 //!    comparator's margins, on the quantities both codes measure.
 //!
 //! A scene passes when every required verdict is "agree" (equivalence shown: "inconclusive"
@@ -58,12 +64,14 @@ use std::time::Instant;
 mod accept;
 mod inject;
 mod judge;
+mod paired;
 mod render;
 mod trajectory;
 
 pub use accept::{accept, Accepted};
 pub use inject::Injection;
 pub use judge::{ensemble_steady, judge_quantities};
+pub use paired::{check_paired, PairedResult, SpecimenChange};
 pub use trajectory::{check_trajectory, check_trajectory_on};
 
 /// One code path the gate runs its scenes on: the SIMD level of the pair loop (0 scalar,
@@ -198,6 +206,9 @@ pub struct SceneReport {
     pub comparator: Option<Comparison>,
     pub comparator_error: Option<String>,
     pub trajectory: Option<TrajectoryResult>,
+    /// The paired transient (`[scene.paired]`), part of the statistical layer.
+    #[serde(default)]
+    pub paired: Option<PairedResult>,
     /// Current series byte-identical to the baseline (of `seeds.len()`).
     pub identical: usize,
     pub peers: Vec<PeerResult>,
@@ -451,6 +462,19 @@ fn judge_scene(
             trajectory.steps, trajectory.seed, trajectory.rel_tol, worst, trajectory.note
         ));
     }
+    let series: Vec<(u64, &[Sample])> = base
+        .granshear
+        .iter()
+        .zip(&p.granshear.runs)
+        .map(|(run, r)| (r.seed, run.samples.as_slice()))
+        .collect();
+    let paired = check_paired(spec, gs, scene, &base.dir, &series, inject, None, threads)?;
+    if let Some(pr) = &paired {
+        quantity_failures("paired transient", &pr.quantities, &mut failures);
+        if let Some(e) = &pr.error {
+            failures.push(format!("paired transient: {e}"));
+        }
+    }
     let mut peers = Vec::new();
     if ok_runs {
         for code in &gs.peers {
@@ -498,6 +522,7 @@ fn judge_scene(
         comparator,
         comparator_error,
         trajectory: Some(trajectory),
+        paired,
         identical,
         peers,
         notes,

@@ -149,6 +149,21 @@ impl GateReport {
                     if t.note.is_empty() { String::new() } else { format!(" ({})", t.note) }
                 );
             }
+            if let Some(pr) = &sc.paired {
+                let _ = writeln!(
+                    s,
+                    "  paired transient: the baseline's specimens of seeds {:?} re-sheared, means over strain [{}, {}], margin {} % of the baseline mean: {}",
+                    pr.seeds,
+                    pr.from,
+                    pr.to,
+                    pr.rel * 100.0,
+                    if pr.pass { "reproduced" } else { "DIFFERS" }
+                );
+                quantity_rows(&mut s, "baseline", &pr.quantities);
+                if let Some(e) = &pr.error {
+                    let _ = writeln!(s, "  paired transient: {e}");
+                }
+            }
             for p in &sc.peers {
                 let _ = writeln!(s, "  vs stored {} ensemble ({} runs):", p.code, p.runs);
                 quantity_rows(&mut s, &p.code, &p.steady);
