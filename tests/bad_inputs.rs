@@ -278,6 +278,11 @@ fn scene_cases() -> Vec<Case> {
             &["glue"],
         ),
         scene_case(
+            "faults in a scene file",
+            sect("faults", "no_tangent_projection = true"),
+            &["`faults`", "--inject"],
+        ),
+        scene_case(
             "dt above the stability limit",
             sect("integration", "dt_over_tc = 0.5"),
             &["integration.dt_over_tc", "0.25"],

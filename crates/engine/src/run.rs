@@ -222,7 +222,7 @@ fn shear_start(
     let sc = scene.scales();
     let dia = scene.particles.diameter;
     let mut sim = sim_from_specimen(scene, specimen, scene.contact.mu, threads)?;
-    sim.le_vel_shift = !scene.faults.no_le_velocity_shift;
+    sim.le_vel_shift = !scene.faults().no_le_velocity_shift;
     let l = sim.bx.l[2];
     let rate = d.rate;
     match scene.shear.driver {
@@ -373,8 +373,8 @@ fn shear_meta(
     if let Some(e) = error {
         notes.push(format!("incomplete: {e}"));
     }
-    if !scene.faults.is_none() {
-        notes.push(format!("DELIBERATE FAULTS ACTIVE: {:?}", scene.faults));
+    if !scene.faults().is_none() {
+        notes.push(format!("DELIBERATE FAULTS ACTIVE: {:?}", scene.faults()));
     }
     RunMeta {
         format_version: FORMAT_VERSION,

@@ -257,7 +257,7 @@ pub fn common_conventions(scene: &Scene, code: Code) -> Result<(), PeerError> {
             "\"mono\"",
         ));
     }
-    if !scene.faults.is_none() {
+    if !scene.faults().is_none() {
         return Err(conv(
             "faults",
             "an injected fault".into(),

@@ -47,6 +47,15 @@ impl SceneError {
 }
 
 /// A complete scene. Every section but `particles` has defaults (the paper's values).
+///
+/// Its parts are types of their own, each validating its own fields: what the particles are
+/// ([`Particles`]), how two of them interact ([`Contact`], the contact law: MercuryDPM's species,
+/// a LAMMPS pair style with its sub-models), how the equations are integrated
+/// ([`Integration`]), the protocol (the three-step [`Preparation`], then the [`Shear`] with its
+/// [`Driver`]) and the outputs ([`Output`]). Deliberate physics errors ([`Faults`]) are not part
+/// of what a scene file can say: they are set on a loaded scene by
+/// [`Scene::inject_faults`] (the gate's `--inject` and tests) and read by the engine through
+/// [`Scene::faults`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
@@ -67,10 +76,12 @@ pub struct Scene {
     pub shear: Shear,
     #[serde(default)]
     pub output: Output,
-    /// Deliberate physics errors, used only to prove that the gate catches them. Never set these
-    /// in a real scene.
-    #[serde(default, skip_serializing_if = "Faults::is_none")]
-    pub faults: Faults,
+    /// Deliberate physics errors, used only to prove that the gate catches them: never read
+    /// from a file (a scene file with a `[faults]` section is refused), set only by
+    /// [`Scene::inject_faults`]. Serialised when set, so a faulted scene has a hash of its own
+    /// (run directories, checkpoints and caches never take it for the correct one).
+    #[serde(skip_deserializing, skip_serializing_if = "Faults::is_none")]
+    faults: Faults,
 }
 
 fn default_seed() -> u64 {
@@ -129,9 +140,11 @@ pub enum SlidingRule {
     SpringOnly,
 }
 
-/// Linear spring-dashpot contact law with tangential history and a Coulomb cap (paper, section 2).
+/// The contact law (paper, section 2): a linear normal spring with a normal dashpot, a
+/// tangential spring with history and dashpot, and a Coulomb cap.
 /// Give either `et` or `kt_over_kn`; the other follows from the paper's relation
-/// k_t = (2/7) k_n (pi^2 + ln^2 e_t) / (pi^2 + ln^2 e_n).
+/// k_t = (2/7) k_n (pi^2 + ln^2 e_t) / (pi^2 + ln^2 e_n). [`Contact::validate`] checks its
+/// coefficients.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Contact {
@@ -345,15 +358,13 @@ pub struct Output {
     pub dump_interval: f64,
 }
 
-/// Deliberate errors for proving the gate works (issue: injected physics errors must be caught).
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// Deliberate physics errors, injected to prove that the gate catches them
+/// ([`Scene::inject_faults`]); no scene file can set them and no peer runs them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 pub struct Faults {
     /// Do not rotate the stored tangential spring into the current tangent plane.
-    #[serde(default)]
     pub no_tangent_projection: bool,
     /// Omit the Lees-Edwards velocity shift for images across the sheared boundary.
-    #[serde(default)]
     pub no_le_velocity_shift: bool,
 }
 
@@ -457,6 +468,186 @@ fn range(file: &str, field: &str, value: impl std::fmt::Display, allowed: &str) 
     }
 }
 
+fn pos(file: &str, field: &str, v: f64) -> Result<(), SceneError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(range(file, field, num(v), "a finite number > 0"))
+    }
+}
+
+fn nonneg(file: &str, field: &str, v: f64) -> Result<(), SceneError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(range(file, field, num(v), "a finite number >= 0"))
+    }
+}
+
+/// A friction coefficient, [0, 10].
+fn friction(file: &str, field: &str, v: f64) -> Result<(), SceneError> {
+    if v.is_finite() && (0.0..=10.0).contains(&v) {
+        Ok(())
+    } else {
+        Err(range(file, field, num(v), "[0, 10]"))
+    }
+}
+
+/// A volume fraction, (0, [`NU_MAX`]).
+fn volume_fraction(file: &str, field: &str, v: f64) -> Result<(), SceneError> {
+    if v.is_finite() && v > 0.0 && v < NU_MAX {
+        Ok(())
+    } else {
+        Err(range(file, field, num(v), &format!("(0, {NU_MAX})")))
+    }
+}
+
+impl Particles {
+    /// Check the count, diameter and density.
+    pub fn validate(&self, file: &str) -> Result<(), SceneError> {
+        if self.count < 2 || self.count > 10_000_000 {
+            return Err(range(file, "particles.count", self.count, "2 ..= 10000000"));
+        }
+        pos(file, "particles.diameter", self.diameter)?;
+        pos(file, "particles.density", self.density)
+    }
+}
+
+impl Contact {
+    /// Check the law's coefficients: each sub-model its own (normal spring and dashpot,
+    /// tangential spring and dashpot, friction).
+    pub fn validate(&self, file: &str) -> Result<(), SceneError> {
+        pos(file, "contact.kn", self.kn)?;
+        let unit = |field: &str, v: f64| -> Result<(), SceneError> {
+            if v.is_finite() && v > 0.0 && v <= 1.0 {
+                Ok(())
+            } else {
+                Err(range(file, field, num(v), "(0, 1]"))
+            }
+        };
+        unit("contact.en", self.en)?;
+        if let Some(et) = self.et {
+            unit("contact.et", et)?;
+        }
+        if let Some(r) = self.kt_over_kn {
+            if !(r.is_finite() && (0.0..=10.0).contains(&r)) {
+                return Err(range(file, "contact.kt_over_kn", r, "[0, 10]"));
+            }
+        }
+        friction(file, "contact.mu", self.mu)?;
+        Ok(())
+    }
+}
+
+impl Integration {
+    /// Check the time step, the skin and the thread count.
+    pub fn validate(&self, file: &str) -> Result<(), SceneError> {
+        if !(self.dt_over_tc.is_finite()
+            && self.dt_over_tc > 0.0
+            && self.dt_over_tc <= DT_OVER_TC_MAX)
+        {
+            return Err(range(
+                file,
+                "integration.dt_over_tc",
+                self.dt_over_tc,
+                &format!(
+                    "(0, {DT_OVER_TC_MAX}] (stability limit of velocity Verlet for a dense contact network; the pair oscillator alone is unstable above 2/pi = 0.64)"
+                ),
+            ));
+        }
+        if !(self.skin.is_finite() && self.skin > 0.0 && self.skin <= 2.0) {
+            return Err(range(file, "integration.skin", self.skin, "(0, 2] (in d)"));
+        }
+        if self.threads == 0 || self.threads > 256 {
+            return Err(range(
+                file,
+                "integration.threads",
+                self.threads,
+                "1 ..= 256",
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl Preparation {
+    /// Check the volume fractions (the preparation compresses), the friction and the stages'
+    /// durations and thresholds.
+    pub fn validate(&self, file: &str) -> Result<(), SceneError> {
+        volume_fraction(file, "preparation.nu0", self.nu0)?;
+        volume_fraction(file, "preparation.nu", self.nu)?;
+        if self.nu0 > self.nu {
+            return Err(range(
+                file,
+                "preparation.nu0",
+                self.nu0,
+                &format!(
+                    "<= preparation.nu = {} (the preparation compresses)",
+                    self.nu
+                ),
+            ));
+        }
+        friction(file, "preparation.mu0", self.mu0)?;
+        nonneg(file, "preparation.gas_temperature", self.gas_temperature)?;
+        nonneg(file, "preparation.gas_time", self.gas_time)?;
+        nonneg(file, "preparation.compression_time", self.compression_time)?;
+        nonneg(
+            file,
+            "preparation.background_damping",
+            self.background_damping,
+        )?;
+        pos(file, "preparation.ke_threshold", self.ke_threshold)?;
+        nonneg(file, "preparation.max_relax_time", self.max_relax_time)
+    }
+}
+
+impl Shear {
+    /// Check the rate, the strain, the windows and sampling, and the walls' sizes.
+    pub fn validate(&self, file: &str) -> Result<(), SceneError> {
+        if !(self.rate.is_finite() && self.rate >= 0.0 && self.rate <= 1.0) {
+            return Err(range(
+                file,
+                "shear.rate",
+                num(self.rate),
+                "[0, 1] (dimensionless gamma_dot*)",
+            ));
+        }
+        if !(self.strain.is_finite() && self.strain >= 0.0 && self.strain <= 1000.0) {
+            return Err(range(file, "shear.strain", num(self.strain), "[0, 1000]"));
+        }
+        pos(file, "shear.window", self.window)?;
+        if let Some(si) = self.sample_interval {
+            if !(si.is_finite() && si > 0.0 && si <= self.window) {
+                return Err(range(
+                    file,
+                    "shear.sample_interval",
+                    si,
+                    &format!("(0, shear.window = {}]", self.window),
+                ));
+            }
+        }
+        pos(file, "shear.wall_thickness", self.wall_thickness)?;
+        nonneg(file, "shear.wall_exclusion", self.wall_exclusion)
+    }
+}
+
+impl Output {
+    /// Check the dump interval.
+    pub fn validate(&self, file: &str) -> Result<(), SceneError> {
+        nonneg(file, "output.dump_interval", self.dump_interval)
+    }
+}
+
+/// The refusal of a scene file that sets deliberate faults.
+fn faults_refused(file: &str) -> SceneError {
+    range(
+        file,
+        "faults",
+        "a [faults] section",
+        "no such section: deliberate physics errors are injected only by `granshear gate --inject` and by tests, never from a scene file",
+    )
+}
+
 impl Scene {
     /// Read, parse and validate a scene file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
@@ -468,32 +659,43 @@ impl Scene {
         Scene::from_toml_str(&text, &file)
     }
 
-    /// Parse and validate scene TOML; `file` is only used in error messages.
+    /// Parse and validate scene TOML; `file` is only used in error messages. A `[faults]`
+    /// section is refused ([`Scene::inject_faults`] is the only way to set them).
     pub fn from_toml_str(text: &str, file: &str) -> Result<Scene, SceneError> {
-        let scene: Scene = toml::from_str(text).map_err(|e| SceneError::Parse {
-            file: file.to_string(),
-            message: e.to_string().trim_end().to_string(),
+        let scene: Scene = toml::from_str(text).map_err(|e| {
+            let has_faults = toml::from_str::<toml::Table>(text)
+                .map(|t| t.contains_key("faults"))
+                .unwrap_or(false);
+            if has_faults {
+                faults_refused(file)
+            } else {
+                SceneError::Parse {
+                    file: file.to_string(),
+                    message: e.to_string().trim_end().to_string(),
+                }
+            }
         })?;
         scene.validate(file)?;
         Ok(scene)
     }
 
-    /// Check every field against its allowed range.
+    /// The deliberate physics errors set on this scene (none unless
+    /// [`Scene::inject_faults`] set them).
+    pub fn faults(&self) -> Faults {
+        self.faults
+    }
+
+    /// Set deliberate physics errors, to prove that the gate catches them: for the gate's
+    /// `--inject` and for tests only. The scene then hashes differently from the correct one,
+    /// its runs say so in a note of `run.json`, and no peer runs it.
+    pub fn inject_faults(&mut self, faults: Faults) {
+        self.faults = faults;
+    }
+
+    /// Check every field against its allowed range: each part ([`Particles`], [`Contact`],
+    /// [`Integration`], [`Preparation`], [`Shear`], [`Output`]) its own fields, then what
+    /// depends on several parts (the box against the count, the stages' step counts, the walls).
     pub fn validate(&self, file: &str) -> Result<(), SceneError> {
-        let pos = |field: &str, v: f64| -> Result<(), SceneError> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(range(file, field, num(v), "a finite number > 0"))
-            }
-        };
-        let nonneg = |field: &str, v: f64| -> Result<(), SceneError> {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(range(file, field, num(v), "a finite number >= 0"))
-            }
-        };
         if self.name.is_empty()
             || !self
                 .name
@@ -507,110 +709,13 @@ impl Scene {
                 "a non-empty name of letters, digits, '_', '-', '.'",
             ));
         }
-        if self.particles.count < 2 || self.particles.count > 10_000_000 {
-            return Err(range(
-                file,
-                "particles.count",
-                self.particles.count,
-                "2 ..= 10000000",
-            ));
-        }
-        pos("particles.diameter", self.particles.diameter)?;
-        pos("particles.density", self.particles.density)?;
-        let c = &self.contact;
-        pos("contact.kn", c.kn)?;
-        let unit = |field: &str, v: f64| -> Result<(), SceneError> {
-            if v.is_finite() && v > 0.0 && v <= 1.0 {
-                Ok(())
-            } else {
-                Err(range(file, field, num(v), "(0, 1]"))
-            }
-        };
-        unit("contact.en", c.en)?;
-        if let Some(et) = c.et {
-            unit("contact.et", et)?;
-        }
-        if let Some(r) = c.kt_over_kn {
-            if !(r.is_finite() && (0.0..=10.0).contains(&r)) {
-                return Err(range(file, "contact.kt_over_kn", r, "[0, 10]"));
-            }
-        }
-        let mu_ok = |field: &str, v: f64| -> Result<(), SceneError> {
-            if v.is_finite() && (0.0..=10.0).contains(&v) {
-                Ok(())
-            } else {
-                Err(range(file, field, num(v), "[0, 10]"))
-            }
-        };
-        mu_ok("contact.mu", c.mu)?;
-        let i = &self.integration;
-        if !(i.dt_over_tc.is_finite() && i.dt_over_tc > 0.0 && i.dt_over_tc <= DT_OVER_TC_MAX) {
-            return Err(range(
-                file,
-                "integration.dt_over_tc",
-                i.dt_over_tc,
-                &format!(
-                    "(0, {DT_OVER_TC_MAX}] (stability limit of velocity Verlet for a dense contact network; the pair oscillator alone is unstable above 2/pi = 0.64)"
-                ),
-            ));
-        }
-        if !(i.skin.is_finite() && i.skin > 0.0 && i.skin <= 2.0) {
-            return Err(range(file, "integration.skin", i.skin, "(0, 2] (in d)"));
-        }
-        if i.threads == 0 || i.threads > 256 {
-            return Err(range(file, "integration.threads", i.threads, "1 ..= 256"));
-        }
-        let p = &self.preparation;
-        let nu_ok = |field: &str, v: f64| -> Result<(), SceneError> {
-            if v.is_finite() && v > 0.0 && v < NU_MAX {
-                Ok(())
-            } else {
-                Err(range(file, field, num(v), &format!("(0, {NU_MAX})")))
-            }
-        };
-        nu_ok("preparation.nu0", p.nu0)?;
-        nu_ok("preparation.nu", p.nu)?;
-        if p.nu0 > p.nu {
-            return Err(range(
-                file,
-                "preparation.nu0",
-                p.nu0,
-                &format!("<= preparation.nu = {} (the preparation compresses)", p.nu),
-            ));
-        }
-        mu_ok("preparation.mu0", p.mu0)?;
-        nonneg("preparation.gas_temperature", p.gas_temperature)?;
-        nonneg("preparation.gas_time", p.gas_time)?;
-        nonneg("preparation.compression_time", p.compression_time)?;
-        nonneg("preparation.background_damping", p.background_damping)?;
-        pos("preparation.ke_threshold", p.ke_threshold)?;
-        nonneg("preparation.max_relax_time", p.max_relax_time)?;
-        let s = &self.shear;
-        if !(s.rate.is_finite() && s.rate >= 0.0 && s.rate <= 1.0) {
-            return Err(range(
-                file,
-                "shear.rate",
-                num(s.rate),
-                "[0, 1] (dimensionless gamma_dot*)",
-            ));
-        }
-        if !(s.strain.is_finite() && s.strain >= 0.0 && s.strain <= 1000.0) {
-            return Err(range(file, "shear.strain", num(s.strain), "[0, 1000]"));
-        }
-        pos("shear.window", s.window)?;
-        if let Some(si) = s.sample_interval {
-            if !(si.is_finite() && si > 0.0 && si <= s.window) {
-                return Err(range(
-                    file,
-                    "shear.sample_interval",
-                    si,
-                    &format!("(0, shear.window = {}]", s.window),
-                ));
-            }
-        }
-        pos("shear.wall_thickness", s.wall_thickness)?;
-        nonneg("shear.wall_exclusion", s.wall_exclusion)?;
-        nonneg("output.dump_interval", self.output.dump_interval)?;
+        self.particles.validate(file)?;
+        self.contact.validate(file)?;
+        self.integration.validate(file)?;
+        self.preparation.validate(file)?;
+        self.shear.validate(file)?;
+        self.output.validate(file)?;
+        let (i, p, s) = (&self.integration, &self.preparation, &self.shear);
         // Box large enough for N: a cell list needs at least 3 cells of edge >= d + skin along
         // every axis, so that no particle interacts with two images of the same particle.
         let d = self.particles.diameter;
@@ -895,6 +1000,36 @@ strain = 0.1
         assert_eq!(e.field(), Some("preparation.compression_time"), "{e}");
         let e = err_of(&MIN.replace("[shear]", "[output]\ndump_interval = 1e-9\n[shear]"));
         assert_eq!(e.field(), Some("output.dump_interval"), "{e}");
+    }
+
+    /// Faults come from no file: a `[faults]` section is refused naming it, and a serialised
+    /// faulted scene does not read back. Set by `inject_faults`, they change both hashes.
+    #[test]
+    fn faults_are_injected_never_read() {
+        let e = err_of(&format!("{MIN}[faults]\nno_tangent_projection = true\n"));
+        assert_eq!(e.field(), Some("faults"), "{e}");
+        assert!(e.to_string().contains("--inject"), "{e}");
+        let clean = Scene::from_toml_str(MIN, "t").unwrap();
+        assert!(clean.faults().is_none());
+        assert!(!serde_json::to_string(&clean).unwrap().contains("faults"));
+        let mut bad = clean.clone();
+        bad.inject_faults(Faults {
+            no_le_velocity_shift: true,
+            ..bad.faults()
+        });
+        assert!(bad.faults().no_le_velocity_shift && !bad.faults().no_tangent_projection);
+        assert_ne!(bad.hash(), clean.hash());
+        assert_ne!(bad.preparation_hash(), clean.preparation_hash());
+        let json = serde_json::to_string(&bad).unwrap();
+        assert!(json.contains("\"faults\""), "{json}");
+        let back = serde_json::from_str::<Scene>(&json)
+            .unwrap_err()
+            .to_string();
+        assert!(back.contains("faults"), "{back}");
+        assert!(toml::from_str::<Scene>(&bad.to_toml()).is_err());
+        // the correct scene reads back as it was
+        let back: Scene = serde_json::from_str(&serde_json::to_string(&clean).unwrap()).unwrap();
+        assert_eq!(back, clean);
     }
 
     #[test]

@@ -67,7 +67,7 @@ impl ContactLaw {
             mu,
             c.coulomb_normal == CoulombNormal::Total,
             c.sliding == SlidingRule::SpringOnly,
-            !scene.faults.no_tangent_projection,
+            !scene.faults().no_tangent_projection,
         )?;
         Ok(ContactLaw {
             kn: c.kn,

@@ -185,12 +185,6 @@ impl GateSpec {
                     scene.name
                 )));
             }
-            if !scene.faults.is_none() {
-                return Err(err(format!(
-                    "scene {} has deliberate faults set: a gate scene must be correct physics (inject faults with --inject)",
-                    scene.name
-                )));
-            }
             if !gs.seeds.contains(&file.trajectory.seed) {
                 return Err(err(format!(
                     "field `trajectory.seed` = {}: allowed one of scene[{i}].seeds {:?}",

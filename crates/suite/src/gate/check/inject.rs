@@ -2,6 +2,7 @@
 //! catches them (`granshear gate --inject`).
 
 use super::*;
+use granshear_scene::Faults;
 
 /// A deliberate physics error, applied to every gate scene (never to the baseline).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -49,8 +50,14 @@ impl Injection {
                 scene.contact.en = e;
             }
             Injection::Mu(m) => scene.contact.mu = m,
-            Injection::NoTangentProjection => scene.faults.no_tangent_projection = true,
-            Injection::NoLeVelocityShift => scene.faults.no_le_velocity_shift = true,
+            Injection::NoTangentProjection => scene.inject_faults(Faults {
+                no_tangent_projection: true,
+                ..scene.faults()
+            }),
+            Injection::NoLeVelocityShift => scene.inject_faults(Faults {
+                no_le_velocity_shift: true,
+                ..scene.faults()
+            }),
             Injection::WrongEffectiveMass => {
                 let d = scene.derived();
                 let kn = scene.contact.kn;
