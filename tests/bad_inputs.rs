@@ -278,6 +278,16 @@ fn scene_cases() -> Vec<Case> {
             &["glue"],
         ),
         scene_case(
+            "unknown normal force",
+            sect("contact", "normal = \"hertzian\""),
+            &["contact.normal", "\"hertzian\"", "\"linear\"", "\"hertz\""],
+        ),
+        scene_case(
+            "damped Hertzian spring",
+            sect("contact", "normal = \"hertz\"\nen = 0.7"),
+            &["contact.en", "0.7", "contact.normal = \"hertz\""],
+        ),
+        scene_case(
             "faults in a scene file",
             sect("faults", "no_tangent_projection = true"),
             &["`faults`", "--inject"],
@@ -1409,6 +1419,17 @@ fn peer_cases() -> Vec<Case> {
         )
         .setup(|d| {
             write(&d.join("s.toml"), &tiny_with("[preparation]", "[contact]\ncoulomb_normal = \"elastic\"\n[preparation]"));
+            fake_peer(d, "exit 0");
+        })
+        .after(absent("out")),
+        peer(
+            "a Hertzian scene",
+            "exit 0".into(),
+            &[],
+            &["contact.normal", "\"hertz\"", "gran/hooke/history is the linear spring"],
+        )
+        .setup(|d| {
+            write(&d.join("s.toml"), &tiny_with("[preparation]", "[contact]\nnormal = \"hertz\"\nen = 1.0\n[preparation]"));
             fake_peer(d, "exit 0");
         })
         .after(absent("out")),

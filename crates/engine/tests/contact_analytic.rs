@@ -265,7 +265,8 @@ strain = 0.1
     assert!(drift.abs() < 5e-4, "energy drift {drift}");
 }
 
-/// The Hertzian normal force (`NormalModel::Hertz`, k_n delta^(3/2)), undamped, head on: the
+/// The Hertzian normal force of a scene's `contact.normal = "hertz"` (`NormalModel::Hertz`,
+/// k_n delta^(3/2)), undamped, head on: the
 /// largest overlap is (5 m* v0^2 / (4 k_n))^(2/5) and the contact lasts
 /// 2 delta_max / v0 * int_0^1 (1 - x^(5/2))^(-1/2) dx = 2.94328 delta_max / v0 (the integral is
 /// (2/5) B(2/5, 1/2) = 1.471640); the rebound is elastic. Run twice: through the scalar loop
@@ -274,7 +275,10 @@ strain = 0.1
 #[test]
 fn hertz_head_on_overlap_duration_and_rebound() {
     use granshear_engine::contact::NormalModel;
-    let sc = scene("en = 1.0\nmu = 0.3");
+    let sc = scene("normal = \"hertz\"\nen = 1.0\nmu = 0.3");
+    // dt from the linear formula with k_n d^(1/2) = k_n here (d = 1)
+    let lin = scene("en = 1.0\nmu = 0.3");
+    assert_eq!(sc.derived(), lin.derived());
     let d = sc.derived();
     let v0 = 0.1;
     let meff = d.mass / 2.0;
@@ -284,8 +288,8 @@ fn hertz_head_on_overlap_duration_and_rebound() {
     let mut ends = vec![];
     for damp in [false, true] {
         let mut s = pair(&sc, 0.05, [v0, 0.0, 0.0], [0.0; 3]);
-        let mut law = s.law;
-        law.normal = NormalModel::Hertz;
+        let law = s.law;
+        assert_eq!(law.normal, NormalModel::Hertz);
         let st = s.st.clone();
         s = Sim::new(st, SimBox::cubic(20.0), law, d.dt, 0.2, 1, damp).unwrap();
         assert_eq!((s.spec.fric, s.spec.damp), (true, damp));

@@ -34,7 +34,7 @@
 //! shear uses `contact.mu` ([`Stages`]).
 
 use crate::{Code, PeerError};
-use granshear_scene::{CoulombNormal, Driver, Scene, SlidingRule};
+use granshear_scene::{CoulombNormal, Driver, NormalForce, Scene, SlidingRule};
 use std::f64::consts::PI;
 
 /// Mass of a sphere of diameter `d` and density `rho`: rho pi d^3 / 6.
@@ -247,9 +247,19 @@ pub fn liggghts_conventions(scene: &Scene) -> Result<(), PeerError> {
     common_conventions(scene, Code::Liggghts)
 }
 
-/// What no peer runs: polydisperse packings and injected faults.
+/// What no peer runs: polydisperse packings, the Hertzian normal spring and injected faults.
 pub fn common_conventions(scene: &Scene, code: Code) -> Result<(), PeerError> {
     let conv = refusal(code);
+    if scene.contact.normal != NormalForce::Linear {
+        let why = if code == Code::Yade {
+            "\"linear\" (FrictVisco's normal spring is linear; Yade's Hertzian law, Law2_ScGeom_MindlinPhys_Mindlin, also makes the tangential stiffness depend on the overlap: another contact law)"
+        } else if code == Code::Liggghts {
+            "\"linear\" (hooke/stiffness is the linear spring; LIGGGHTS' hertz models derive the stiffness from Young's modulus and scale the dashpots and the tangential spring with the contact area: another contact law)"
+        } else {
+            "\"linear\" (gran/hooke/history is the linear spring; gran/hertz/history scales the dashpots and the tangential spring by sqrt(delta R*) as well: another contact law)"
+        };
+        return Err(conv("contact.normal", "\"hertz\"".into(), why));
+    }
     if scene.particles.distribution != granshear_scene::Distribution::Mono {
         return Err(conv(
             "particles.distribution",

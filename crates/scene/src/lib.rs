@@ -140,15 +140,59 @@ pub enum SlidingRule {
     SpringOnly,
 }
 
-/// The contact law (paper, section 2): a linear normal spring with a normal dashpot, a
-/// tangential spring with history and dashpot, and a Coulomb cap.
+/// The elastic normal force of the contact law (`contact.normal`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NormalForce {
+    /// The linear spring k_n delta_n (the paper's).
+    #[default]
+    Linear,
+    /// The Hertzian spring k_n delta_n^(3/2), k_n in force/length^(3/2) (the pair's
+    /// 4/3 E* sqrt(R*)). Undamped (`contact.en` = 1): a constant dashpot on it would give a
+    /// restitution that depends on the impact speed, not e_n. Where the derived quantities need
+    /// a linear stiffness (t_c, dt, k_t, the unit scales) they use k_n d^(1/2), the Hertzian
+    /// spring's secant stiffness at an overlap of one diameter, stiffer than at any overlap a
+    /// run reaches, so dt = dt_over_tc t_c is on the safe side.
+    Hertz,
+}
+
+impl NormalForce {
+    /// Every value, as a scene file writes it.
+    pub const NAMES: [&'static str; 2] = ["linear", "hertz"];
+
+    /// The default, which the resolved scene leaves out (so that scenes written before the
+    /// field existed keep their hashes).
+    pub fn is_linear(&self) -> bool {
+        *self == NormalForce::Linear
+    }
+}
+
+impl<'de> Deserialize<'de> for NormalForce {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = String::deserialize(d)?;
+        match v.as_str() {
+            "linear" => Ok(NormalForce::Linear),
+            "hertz" => Ok(NormalForce::Hertz),
+            _ => Err(serde::de::Error::custom(format!(
+                "field `contact.normal` = {v:?} is invalid: allowed \"linear\" (k_n delta_n, the default) or \"hertz\" (k_n delta_n^(3/2))"
+            ))),
+        }
+    }
+}
+
+/// The contact law (paper, section 2): a normal spring ([`NormalForce`]: linear, or Hertzian)
+/// with a normal dashpot, a tangential spring with history and dashpot, and a Coulomb cap.
 /// Give either `et` or `kt_over_kn`; the other follows from the paper's relation
 /// k_t = (2/7) k_n (pi^2 + ln^2 e_t) / (pi^2 + ln^2 e_n). [`Contact::validate`] checks its
 /// coefficients.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Contact {
-    /// Normal spring stiffness k_n (force/length; the paper's stiffness unit).
+    /// The elastic normal force: "linear" (default) or "hertz".
+    #[serde(default, skip_serializing_if = "NormalForce::is_linear")]
+    pub normal: NormalForce,
+    /// Normal spring stiffness k_n (force/length; the paper's stiffness unit; force/length^(3/2)
+    /// for the Hertzian spring).
     #[serde(default = "one")]
     pub kn: f64,
     /// Normal coefficient of restitution e_n in (0, 1]; 1 means no normal dashpot.
@@ -185,6 +229,7 @@ fn yes() -> bool {
 impl Default for Contact {
     fn default() -> Self {
         Contact {
+            normal: NormalForce::Linear,
             kn: 1.0,
             en: 0.7,
             et: None,
@@ -395,7 +440,8 @@ pub struct Derived {
     pub gamma_n: f64,
     /// Absolute tangential dashpot gamma_t = sqrt((2/7) 4 m_eff k_t ln^2 e_t / (pi^2 + ln^2 e_t)).
     pub gamma_t: f64,
-    /// Binary contact duration t_c = sqrt(m_eff (pi^2 + ln^2 e_n) / k_n).
+    /// Binary contact duration t_c = sqrt(m_eff (pi^2 + ln^2 e_n) / k_n) (for the Hertzian
+    /// spring, with [`Contact::linear_stiffness`] for k_n).
     pub tc: f64,
     /// Time step dt = dt_over_tc * t_c.
     pub dt: f64,
@@ -535,7 +581,25 @@ impl Contact {
             }
         }
         friction(file, "contact.mu", self.mu)?;
+        if self.normal == NormalForce::Hertz && self.en != 1.0 {
+            return Err(range(
+                file,
+                "contact.en",
+                num(self.en),
+                "1 with contact.normal = \"hertz\" (the Hertzian spring is undamped: a constant dashpot on it gives a restitution that depends on the impact speed, not e_n)",
+            ));
+        }
         Ok(())
+    }
+
+    /// The stiffness of a linear spring that the derived quantities use (t_c, dt, the default
+    /// k_t, the unit scales): k_n for the linear spring, k_n d^(1/2) for the Hertzian one
+    /// ([`NormalForce::Hertz`]) of particles of diameter `d`.
+    pub fn linear_stiffness(&self, d: f64) -> f64 {
+        match self.normal {
+            NormalForce::Linear => self.kn,
+            NormalForce::Hertz => self.kn * d.sqrt(),
+        }
     }
 }
 
@@ -838,7 +902,7 @@ impl Scene {
     pub fn scales(&self) -> Scales {
         let d = self.particles.diameter;
         let rho = self.particles.density;
-        let kn = self.contact.kn;
+        let kn = self.contact.linear_stiffness(d);
         let time = (rho * d * d * d / kn).sqrt();
         Scales {
             length: d,
@@ -856,7 +920,8 @@ impl Scene {
         let d = self.particles.diameter;
         let mass = self.particles.density * PI * d * d * d / 6.0;
         let meff = 0.5 * mass;
-        let kn = self.contact.kn;
+        // the linear spring's k_n (for the Hertzian spring, its stiffness at an overlap of d)
+        let kn = self.contact.linear_stiffness(d);
         let en = self.contact.en;
         let et = self.et();
         let ln2 = |e: f64| if e >= 1.0 { 0.0 } else { e.ln().powi(2) };
@@ -1030,6 +1095,49 @@ strain = 0.1
         // the correct scene reads back as it was
         let back: Scene = serde_json::from_str(&serde_json::to_string(&clean).unwrap()).unwrap();
         assert_eq!(back, clean);
+    }
+
+    /// `contact.normal`: "linear" is the default and leaves the resolved scene (and its hash)
+    /// as before; "hertz" is in the resolved scene, changes the hash, and needs e_n = 1; any
+    /// other value is refused naming the field, the value and the allowed ones.
+    #[test]
+    fn normal_force_field() {
+        let with = |line: &str| MIN.replace("[shear]", &format!("[contact]\n{line}\n[shear]"));
+        let base = Scene::from_toml_str(MIN, "t").unwrap();
+        let lin = Scene::from_toml_str(&with("normal = \"linear\""), "t").unwrap();
+        assert_eq!(lin, base);
+        assert_eq!(lin.hash(), base.hash());
+        assert!(!lin.to_toml().contains("\nnormal ="));
+        let hz = Scene::from_toml_str(&with("normal = \"hertz\"\nen = 1.0"), "t").unwrap();
+        assert_eq!(hz.contact.normal, NormalForce::Hertz);
+        assert!(serde_json::to_string(&hz)
+            .unwrap()
+            .contains("\"normal\":\"hertz\""));
+        assert_eq!(Scene::from_toml_str(&hz.to_toml(), "t").unwrap(), hz);
+        let el = Scene::from_toml_str(&with("en = 1.0"), "t").unwrap();
+        assert_ne!(hz.hash(), el.hash());
+        assert_ne!(hz.preparation_hash(), el.preparation_hash());
+        // d = 1: the derived quantities are the linear spring's of the same k_n
+        assert_eq!(hz.derived(), el.derived());
+        let e = err_of(&with("normal = \"hertz\""));
+        assert_eq!(e.field(), Some("contact.en"), "{e}");
+        assert!(
+            e.to_string().contains("0.7") && e.to_string().contains("hertz"),
+            "{e}"
+        );
+        let e = err_of(&with("normal = \"hertzian\"")).to_string();
+        for frag in ["contact.normal", "\"hertzian\"", "\"linear\"", "\"hertz\""] {
+            assert!(e.contains(frag), "{frag}: {e}");
+        }
+        // with d = 2, the linear stiffness is k_n sqrt(2)
+        let big = Scene::from_toml_str(
+            &with("normal = \"hertz\"\nen = 1.0")
+                .replace("count = 500", "count = 500\ndiameter = 2.0"),
+            "t",
+        )
+        .unwrap();
+        assert_eq!(big.contact.linear_stiffness(2.0), 2f64.sqrt());
+        assert_eq!(big.scales().stress, 2f64.sqrt() / 2.0);
     }
 
     #[test]

@@ -1,5 +1,5 @@
-//! The contact law, composed from its parts: [`normal`] (linear spring, or Hertzian as an
-//! engine option: [`NormalModel`]), [`damping`] (absolute
+//! The contact law, composed from its parts: [`normal`] (linear spring, or Hertzian:
+//! [`NormalModel`], a scene's `contact.normal`), [`damping`] (absolute
 //! dashpots), [`tangential`] (spring with history, tangent-plane rotation, Coulomb cap). This is
 //! the only place the pair force is written: every pair loop in `force.rs` (scalar, AVX2,
 //! AVX-512) runs this one definition, and only supplies the inputs (separation, radii, relative
@@ -33,7 +33,7 @@ pub mod tangential;
 
 use crate::lanes::Lanes;
 use crate::vec3::{fcross, fdot, lscale, V3};
-use granshear_scene::{CoulombNormal, Scene, SlidingRule};
+use granshear_scene::{CoulombNormal, NormalForce, Scene, SlidingRule};
 pub use normal::NormalModel;
 pub use tangential::{TangentialLanes, TangentialLaw, TangentialTrial};
 
@@ -42,7 +42,7 @@ pub use tangential::{TangentialLanes, TangentialLaw, TangentialTrial};
 pub struct ContactLaw {
     pub kn: f64,
     pub gamma_n: f64,
-    /// The elastic normal force (linear from a scene).
+    /// The elastic normal force (the scene's `contact.normal`).
     pub normal: NormalModel,
     pub tangential: TangentialLaw,
 }
@@ -72,7 +72,10 @@ impl ContactLaw {
         Ok(ContactLaw {
             kn: c.kn,
             gamma_n: d.gamma_n,
-            normal: NormalModel::Linear,
+            normal: match c.normal {
+                NormalForce::Linear => NormalModel::Linear,
+                NormalForce::Hertz => NormalModel::Hertz,
+            },
             tangential,
         })
     }

@@ -3,8 +3,10 @@
 //! delta_n = R_i + R_j - |x_i - x_j| > 0 is the overlap.
 //!
 //! [`NormalModel::Hertz`] is the Hertzian alternative k_n delta_n^(3/2) (k_n then in
-//! force/length^(3/2), the contact's 4/3 E* sqrt(R*)), with the same constant dashpot: an engine
-//! option (`ContactLaw::normal`); the paper's scenes use the linear spring.
+//! force/length^(3/2), the contact's 4/3 E* sqrt(R*)), chosen by a scene's
+//! `contact.normal = "hertz"` (undamped there: `granshear_scene::NormalForce`); the engine
+//! applies the same constant dashpot to it when `ContactLaw::gamma_n` is set. The paper's scenes
+//! use the linear spring.
 
 use crate::lanes::Lanes;
 
