@@ -881,13 +881,14 @@ impl Sim {
         }
         let n = self.st.len() as f64;
         let e_per = (eel + self.kinetic_energy()) / n;
-        let limit = 0.5 * self.law.kn * (0.2 * d) * (0.2 * d);
+        // the normal spring's energy at an overlap of 0.2 d (k_n (0.2 d)^2 / 2 for the linear one)
+        let limit = self.law.normal.energy(self.law.kn, 0.2 * d);
         if e_per > limit || !e_per.is_finite() {
             return Err(EngineError::BlowUp {
                 stage: stage.into(),
                 step,
                 cause: format!(
-                    "energy per particle {e_per:.3e} exceeds {limit:.3e} (= k_n (0.2 d)^2 / 2): energy growth"
+                    "energy per particle {e_per:.3e} exceeds {limit:.3e} (the normal spring's energy at an overlap of 0.2 d): energy growth"
                 ),
             });
         }
