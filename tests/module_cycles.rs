@@ -184,3 +184,34 @@ fn the_cycle_finder_finds_a_cycle() {
     }
     assert_eq!(cycles(&g), vec![vec!["a", "b", "c"]]);
 }
+
+/// The module graph of every crate, printed (an ignored test, run for a look):
+/// `cargo test --release --test module_cycles -- --ignored --nocapture`; with
+/// `GRANSHEAR_MODULES_OF=DIR`, the crates under `DIR/crates` (e.g. another commit's tree from
+/// `git archive COMMIT crates | tar -x -C DIR`). Each line: a module and the modules it uses;
+/// then the cycles, if any.
+#[test]
+#[ignore]
+fn print_module_graph() {
+    let root = std::env::var_os("GRANSHEAR_MODULES_OF")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf());
+    let mut srcs: Vec<_> = std::fs::read_dir(root.join("crates"))
+        .unwrap()
+        .map(|e| e.unwrap().path().join("src"))
+        .filter(|s| s.is_dir())
+        .collect();
+    srcs.sort();
+    for src in srcs {
+        let g = graph(&src);
+        let name = src.parent().unwrap().file_name().unwrap().to_string_lossy();
+        println!("crate {name} ({} modules)", g.len());
+        for (a, deps) in &g {
+            let deps: Vec<&str> = deps.iter().map(String::as_str).collect();
+            println!("  {a} -> {}", deps.join(", "));
+        }
+        for comp in cycles(&g) {
+            println!("  CYCLE: {}", comp.join(", "));
+        }
+    }
+}
