@@ -7,11 +7,17 @@
 //! with the original values; non-positive values on a log axis are dropped (and counted in
 //! [`XyPlot::dropped_points`]) rather than failing the figure.
 //!
+//! The legend is placed where nothing is drawn: the first corner of the plotting area whose box
+//! covers no point, segment, error bar, band or reference-line label, else below the axes (see
+//! [`LegendPos`] and [`XyPlot::legend_layout`]).
+//!
 //! The plot knows nothing about units: callers put the scaling in the axis labels (every axis of
 //! the report is dimensionless, scaled by d, rho_p and k_n; see `granshear_series::Quantity::label`).
 
 use crate::ReportError;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
 
 /// How a curve is drawn.
@@ -86,15 +92,139 @@ pub const PALETTE: [RGBColor; 8] = [
     RGBColor(0, 0, 0),       // black
 ];
 
-/// Where the legend goes inside the plot area.
+/// Where the legend goes. A corner is a first choice: when the legend box would cover a drawn
+/// point, segment, error bar, band or reference-line label there, the first free corner in the
+/// order upper right, upper left, lower right, lower left is taken instead (among free corners,
+/// the one crossing fewest reference lines); when no corner is free the legend goes below the
+/// plot, outside the axes, and the figure grows by its height. [`LegendPos::Auto`] is the upper
+/// right as first choice.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LegendPos {
     #[default]
+    Auto,
     UpperRight,
     UpperLeft,
     LowerRight,
     LowerLeft,
+    /// Always below the plot, outside the axes.
+    Below,
 }
+
+/// A rectangle in pixels of the rendered figure (x to the right, y down, origin top left).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PixelRect {
+    pub x0: i32,
+    pub y0: i32,
+    pub x1: i32,
+    pub y1: i32,
+}
+
+impl PixelRect {
+    fn inflate(&self, by: f64) -> (f64, f64, f64, f64) {
+        (
+            self.x0 as f64 - by,
+            self.y0 as f64 - by,
+            self.x1 as f64 + by,
+            self.y1 as f64 + by,
+        )
+    }
+}
+
+/// Where the legend of a figure is drawn, as [`XyPlot::legend_layout`] decides it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegendLayout {
+    /// The legend box in pixels of the rendered figure.
+    pub rect: PixelRect,
+    /// The corner taken, or [`LegendPos::Below`].
+    pub placed: LegendPos,
+    /// Pixels added below the plot to hold the legend (0 when it sits in a corner).
+    pub extra_height: u32,
+    /// Height of one legend row in pixels.
+    row: i32,
+}
+
+/// Something drawn on the plot, in pixels, that a legend must not cover.
+#[derive(Debug, Clone, PartialEq)]
+enum Shape {
+    /// A segment with its half stroke width.
+    Seg((f64, f64), (f64, f64), f64),
+    /// A marker: centre and radius.
+    Disc((f64, f64), f64),
+    /// A filled polygon (a band).
+    Poly(Vec<(f64, f64)>),
+    /// A text box.
+    Rect(PixelRect),
+}
+
+impl Shape {
+    fn hits(&self, r: &PixelRect) -> bool {
+        match self {
+            Shape::Seg(a, b, hw) => seg_hits_rect(*a, *b, r.inflate(*hw)),
+            Shape::Disc(c, rad) => {
+                let (x0, y0, x1, y1) = r.inflate(*rad);
+                c.0 >= x0 && c.0 <= x1 && c.1 >= y0 && c.1 <= y1
+            }
+            Shape::Poly(v) => {
+                let b = r.inflate(0.0);
+                let centre = ((b.0 + b.2) / 2.0, (b.1 + b.3) / 2.0);
+                v.iter()
+                    .zip(v.iter().cycle().skip(1))
+                    .any(|(p, q)| seg_hits_rect(*p, *q, b))
+                    || point_in_poly(centre, v)
+            }
+            Shape::Rect(o) => o.x0 <= r.x1 && r.x0 <= o.x1 && o.y0 <= r.y1 && r.y0 <= o.y1,
+        }
+    }
+}
+
+/// Whether the segment a-b meets the closed box (x0, y0, x1, y1) (Liang-Barsky clipping).
+fn seg_hits_rect(a: (f64, f64), b: (f64, f64), (x0, y0, x1, y1): (f64, f64, f64, f64)) -> bool {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-dx, a.0 - x0),
+        (dx, x1 - a.0),
+        (-dy, a.1 - y0),
+        (dy, y1 - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return false;
+            }
+        } else {
+            let t = q / p;
+            if p < 0.0 {
+                if t > t1 {
+                    return false;
+                }
+                t0 = t0.max(t);
+            } else {
+                if t < t0 {
+                    return false;
+                }
+                t1 = t1.min(t);
+            }
+        }
+    }
+    true
+}
+
+/// Even-odd rule.
+fn point_in_poly(p: (f64, f64), v: &[(f64, f64)]) -> bool {
+    let mut inside = false;
+    for (a, b) in v.iter().zip(v.iter().cycle().skip(1)) {
+        if (a.1 > p.1) != (b.1 > p.1) && p.0 < a.0 + (p.1 - a.1) * (b.0 - a.0) / (b.1 - a.1) {
+            inside = !inside;
+        }
+    }
+    inside
+}
+
+const LEGEND_FONT: (&str, u32) = ("sans-serif", 14);
+const LEGEND_PAD: i32 = 8;
+const LEGEND_SWATCH: i32 = 26;
+/// Gap between the legend box and the edges of the plotting area.
+const LEGEND_INSET: i32 = 8;
 
 /// A 2-D plot with a legend.
 #[derive(Debug, Clone, PartialEq)]
@@ -135,7 +265,7 @@ impl XyPlot {
             x_integer: false,
             width: 720,
             height: 460,
-            legend: LegendPos::UpperRight,
+            legend: LegendPos::Auto,
         }
     }
     pub fn log_x(mut self, on: bool) -> XyPlot {
@@ -247,27 +377,261 @@ impl XyPlot {
         )
     }
 
-    /// Draw onto any plotters backend.
-    fn draw<DB: DrawingBackend>(
+    /// The chart on `area` (the figure without any legend strip): caption, margins and axes
+    /// ranges; nothing of the data is drawn yet.
+    #[allow(clippy::type_complexity)]
+    fn chart_on<'a, DB: DrawingBackend>(
         &self,
-        root: DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), ReportError>
+        area: &'a DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, ReportError>
     where
         DB::ErrorType: 'static,
     {
-        let e = |err: &dyn std::fmt::Display| ReportError::Plot {
-            title: self.title.clone(),
-            message: err.to_string(),
-        };
-        root.fill(&WHITE).map_err(|x| e(&x))?;
         let ((x0, x1), (y0, y1)) = self.ranges();
-        let mut chart = ChartBuilder::on(&root)
+        ChartBuilder::on(area)
             .caption(&self.title, ("sans-serif", 20))
             .margin(12)
             .x_label_area_size(46)
             .y_label_area_size(78)
             .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|x| e(&x))?;
+            .map_err(|x| self.err(&x))
+    }
+
+    fn err(&self, err: &dyn std::fmt::Display) -> ReportError {
+        ReportError::Plot {
+            title: self.title.clone(),
+            message: err.to_string(),
+        }
+    }
+
+    /// Where a reference line's label is anchored (its top left), in transformed data units.
+    fn ref_label_at(&self, r: &RefLine) -> Option<(f64, f64)> {
+        let ((x0, x1), (y0, y1)) = self.ranges();
+        match r {
+            // above the line, clear of it, near its left end
+            RefLine::Horizontal { y, .. } => {
+                Some((x0 + 0.02 * (x1 - x0), self.ty(*y)? + 0.045 * (y1 - y0)))
+            }
+            // beside the line, near its top
+            RefLine::Vertical { x, .. } => {
+                Some((self.tx(*x)? + 0.01 * (x1 - x0), y1 - 0.06 * (y1 - y0)))
+            }
+        }
+    }
+
+    /// What is drawn on the plot, in pixels: the data (points, segments, error bars, bands) and
+    /// the reference-line labels, which a legend must not cover, and the reference lines, which
+    /// it should avoid when it can.
+    fn drawn_shapes<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+        chart: &ChartContext<DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    ) -> (Vec<Shape>, Vec<Shape>) {
+        let px = |x: f64, y: f64| {
+            let (a, b) = chart.backend_coord(&(x, y));
+            (a as f64, b as f64)
+        };
+        let ((x0, x1), (y0, y1)) = self.ranges();
+        let mut hard = Vec::new();
+        let mut soft = Vec::new();
+        for c in &self.curves {
+            let pts: Vec<(f64, f64)> = c
+                .points
+                .iter()
+                .filter_map(|&(x, y)| Some(px(self.tx(x)?, self.ty(y)?)))
+                .collect();
+            match c.style {
+                Style::Line | Style::Dashed => {}
+                Style::Points | Style::LinePoints => {
+                    hard.extend(pts.iter().map(|&p| Shape::Disc(p, 4.0)));
+                }
+                Style::Diamonds => hard.extend(pts.iter().map(|&p| Shape::Disc(p, 8.0))),
+            }
+            if matches!(c.style, Style::Line | Style::Dashed | Style::LinePoints) {
+                hard.extend(pts.windows(2).map(|w| Shape::Seg(w[0], w[1], 1.5)));
+                if pts.len() == 1 {
+                    hard.push(Shape::Disc(pts[0], 1.5));
+                }
+            }
+            for (i, &(x, y)) in c.points.iter().enumerate() {
+                let (Some(tx), Some(_)) = (self.tx(x), self.ty(y)) else {
+                    continue;
+                };
+                if let Some(&(lo, hi)) = c.y_err.as_ref().and_then(|e| e.get(i)) {
+                    if let (Some(lo), Some(hi)) = (self.ty(lo), self.ty(hi)) {
+                        hard.push(Shape::Seg(px(tx, lo), px(tx, hi), 1.0));
+                    }
+                }
+            }
+            if let Some(band) = &c.band {
+                let edge: Vec<(f64, f64, f64)> = c
+                    .points
+                    .iter()
+                    .zip(band)
+                    .filter_map(|(&(x, _), &(lo, hi))| {
+                        Some((self.tx(x)?, self.ty(lo)?, self.ty(hi)?))
+                    })
+                    .collect();
+                if edge.len() >= 2 {
+                    hard.push(Shape::Poly(
+                        edge.iter()
+                            .map(|&(x, _, hi)| px(x, hi))
+                            .chain(edge.iter().rev().map(|&(x, lo, _)| px(x, lo)))
+                            .collect(),
+                    ));
+                }
+            }
+        }
+        for r in &self.ref_lines {
+            let (a, b, label) = match r {
+                RefLine::Horizontal { y, label } => match self.ty(*y) {
+                    Some(y) => (px(x0, y), px(x1, y), label),
+                    None => continue,
+                },
+                RefLine::Vertical { x, label } => match self.tx(*x) {
+                    Some(x) => (px(x, y0), px(x, y1), label),
+                    None => continue,
+                },
+            };
+            soft.push(Shape::Seg(a, b, 1.0));
+            if let (false, Some((lx, ly))) = (label.is_empty(), self.ref_label_at(r)) {
+                let (w, h) = area
+                    .estimate_text_size(label, &("sans-serif", 14).into_font().into())
+                    .unwrap_or((7 * label.len() as u32, 14));
+                let (ax, ay) = chart.backend_coord(&(lx, ly));
+                hard.push(Shape::Rect(PixelRect {
+                    x0: ax,
+                    y0: ay,
+                    x1: ax + w as i32,
+                    y1: ay + h as i32,
+                }));
+            }
+        }
+        (hard, soft)
+    }
+
+    /// Where the legend goes (None when no curve has a label): the first corner, in the order of
+    /// [`LegendPos`], whose box covers no drawn data, else below the plot.
+    pub fn legend_layout(&self) -> Result<Option<LegendLayout>, ReportError> {
+        let labels: Vec<&str> = self
+            .curves
+            .iter()
+            .filter(|c| !c.label.is_empty())
+            .map(|c| c.label.as_str())
+            .collect();
+        if labels.is_empty() {
+            return Ok(None);
+        }
+        let mut buf = String::new();
+        let root = SVGBackend::with_string(&mut buf, (self.width, self.height)).into_drawing_area();
+        let font: TextStyle = LEGEND_FONT.into_font().into();
+        let mut text_w = 0i32;
+        let mut text_h = 14i32;
+        for l in &labels {
+            let (w, h) = root
+                .estimate_text_size(l, &font)
+                .unwrap_or((7 * l.len() as u32, 14));
+            text_w = text_w.max(w as i32);
+            text_h = text_h.max(h as i32);
+        }
+        let row = text_h + 6;
+        let bw = LEGEND_PAD + LEGEND_SWATCH + LEGEND_PAD + text_w + LEGEND_PAD;
+        let bh = 2 * LEGEND_PAD + row * labels.len() as i32 - 6;
+        let chart = self.chart_on(&root)?;
+        let (xr, yr) = chart.plotting_area().get_pixel_range();
+        let (hard, soft) = self.drawn_shapes(&root, &chart);
+        let corner = |pos: LegendPos| {
+            let (left, top) = match pos {
+                LegendPos::UpperLeft => (true, true),
+                LegendPos::LowerRight => (false, false),
+                LegendPos::LowerLeft => (true, false),
+                _ => (false, true),
+            };
+            let x0 = if left {
+                xr.start + LEGEND_INSET
+            } else {
+                xr.end - LEGEND_INSET - bw
+            };
+            let y0 = if top {
+                yr.start + LEGEND_INSET
+            } else {
+                yr.end - LEGEND_INSET - bh
+            };
+            PixelRect {
+                x0,
+                y0,
+                x1: x0 + bw,
+                y1: y0 + bh,
+            }
+        };
+        let order = [
+            LegendPos::UpperRight,
+            LegendPos::UpperLeft,
+            LegendPos::LowerRight,
+            LegendPos::LowerLeft,
+        ];
+        let fits = bw + 2 * LEGEND_INSET <= xr.end - xr.start
+            && bh + 2 * LEGEND_INSET <= yr.end - yr.start;
+        let mut best: Option<(usize, usize, LegendPos, PixelRect)> = None;
+        if self.legend != LegendPos::Below && fits {
+            let first = match self.legend {
+                LegendPos::Auto => LegendPos::UpperRight,
+                p => p,
+            };
+            let prefs = std::iter::once(first).chain(order.into_iter().filter(|p| *p != first));
+            for (rank, pos) in prefs.enumerate() {
+                let r = corner(pos);
+                if hard.iter().any(|s| s.hits(&r)) {
+                    continue;
+                }
+                let crossed = soft.iter().filter(|s| s.hits(&r)).count();
+                if best.is_none_or(|b| (crossed, rank) < (b.0, b.1)) {
+                    best = Some((crossed, rank, pos, r));
+                }
+            }
+        }
+        Ok(Some(match best {
+            Some((_, _, placed, rect)) => LegendLayout {
+                rect,
+                placed,
+                extra_height: 0,
+                row,
+            },
+            None => {
+                let y0 = self.height as i32 + 2;
+                LegendLayout {
+                    rect: PixelRect {
+                        x0: xr.start,
+                        y0,
+                        x1: xr.start + bw,
+                        y1: y0 + bh,
+                    },
+                    placed: LegendPos::Below,
+                    extra_height: (bh + 2 + LEGEND_INSET) as u32,
+                    row,
+                }
+            }
+        }))
+    }
+
+    /// Draw onto any plotters backend: `root` is the whole figure, `self.height` plus the
+    /// legend's extra height.
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+        legend: Option<&LegendLayout>,
+    ) -> Result<(), ReportError>
+    where
+        DB::ErrorType: 'static,
+    {
+        let e = |err: &dyn std::fmt::Display| self.err(err);
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let area = match legend {
+            Some(l) if l.extra_height > 0 => root.split_vertically(self.height).0,
+            _ => root.clone(),
+        };
+        let ((x0, x1), (y0, y1)) = self.ranges();
+        let mut chart = self.chart_on(&area)?;
         let log_x = self.log_x;
         let log_y = self.log_y;
         // a tick at zero computed as a rounding residue (-1.4e-17) is labelled 0
@@ -322,21 +686,11 @@ impl XyPlot {
                     ref_color.stroke_width(1),
                 ))
                 .map_err(|x| e(&x))?;
-            if !label.is_empty() {
-                // Label near the far end of the line, inside the plot.
-                let (lx, ly) = match r {
-                    // above the line, clear of it
-                    RefLine::Horizontal { .. } => {
-                        (x0 + 0.02 * (x1 - x0), pts[0].1 + 0.045 * (y1 - y0))
-                    }
-                    RefLine::Vertical { .. } => {
-                        (pts[0].0 + 0.01 * (x1 - x0), y1 - 0.06 * (y1 - y0))
-                    }
-                };
+            if let (false, Some(at)) = (label.is_empty(), self.ref_label_at(r)) {
                 chart
                     .draw_series(std::iter::once(Text::new(
                         label.clone(),
-                        (lx, ly),
+                        at,
                         ("sans-serif", 14).into_font().color(&ref_color),
                     )))
                     .map_err(|x| e(&x))?;
@@ -386,13 +740,12 @@ impl XyPlot {
                         .map_err(|x| e(&x))?;
                 }
             }
-            let legend_shape = c.style;
             if c.style == Style::LinePoints {
                 chart
                     .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
                     .map_err(|x| e(&x))?;
             }
-            let anno = match c.style {
+            match c.style {
                 Style::Line | Style::LinePoints => chart
                     .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
                     .map_err(|x| e(&x))?,
@@ -414,46 +767,89 @@ impl XyPlot {
                     }))
                     .map_err(|x| e(&x))?,
             };
-            if !c.label.is_empty() {
-                let a = anno.label(c.label.clone());
-                match legend_shape {
-                    Style::Points | Style::Diamonds => {
-                        a.legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
-                    }
-                    _ => {
-                        a.legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                        });
-                    }
-                }
-            }
         }
-        if self.curves.iter().any(|c| !c.label.is_empty()) {
-            chart
-                .configure_series_labels()
-                .position(match self.legend {
-                    LegendPos::UpperRight => SeriesLabelPosition::UpperRight,
-                    LegendPos::UpperLeft => SeriesLabelPosition::UpperLeft,
-                    LegendPos::LowerRight => SeriesLabelPosition::LowerRight,
-                    LegendPos::LowerLeft => SeriesLabelPosition::LowerLeft,
-                })
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(180, 180, 180))
-                .label_font(("sans-serif", 14))
-                .draw()
-                .map_err(|x| e(&x))?;
+        if let Some(l) = legend {
+            self.draw_legend(&root, l).map_err(|x| e(&x))?;
         }
         root.present().map_err(|x| e(&x))?;
         Ok(())
     }
 
+    /// The legend box of `l` with one row (swatch and label) per labelled curve.
+    fn draw_legend<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+        l: &LegendLayout,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let r = l.rect;
+        root.draw(&Rectangle::new(
+            [(r.x0, r.y0), (r.x1, r.y1)],
+            WHITE.mix(0.9).filled(),
+        ))?;
+        root.draw(&Rectangle::new(
+            [(r.x0, r.y0), (r.x1, r.y1)],
+            RGBColor(180, 180, 180).stroke_width(1),
+        ))?;
+        let font = LEGEND_FONT
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Left, VPos::Center));
+        for (i, c) in self
+            .curves
+            .iter()
+            .filter(|c| !c.label.is_empty())
+            .enumerate()
+        {
+            let color = PALETTE[c.color % PALETTE.len()];
+            let y = r.y0 + LEGEND_PAD + i as i32 * l.row + (l.row - 6) / 2;
+            let (sx, ex) = (r.x0 + LEGEND_PAD, r.x0 + LEGEND_PAD + LEGEND_SWATCH);
+            let mid = (sx + ex) / 2;
+            if c.band.is_some() {
+                root.draw(&Rectangle::new(
+                    [(sx, y - 6), (ex, y + 6)],
+                    color.mix(0.2).filled(),
+                ))?;
+            }
+            match c.style {
+                Style::Line | Style::LinePoints => root.draw(&PathElement::new(
+                    vec![(sx, y), (ex, y)],
+                    color.stroke_width(2),
+                ))?,
+                Style::Dashed => {
+                    for k in 0..3 {
+                        let a = sx + k * 10;
+                        root.draw(&PathElement::new(
+                            vec![(a, y), ((a + 6).min(ex), y)],
+                            color.stroke_width(2),
+                        ))?;
+                    }
+                }
+                Style::Points => root.draw(&Circle::new((mid, y), 4, color.filled()))?,
+                Style::Diamonds => root.draw(&Polygon::new(
+                    vec![(mid, y - 6), (mid + 6, y), (mid, y + 6), (mid - 6, y)],
+                    color.filled(),
+                ))?,
+            }
+            if c.style == Style::LinePoints {
+                root.draw(&Circle::new((mid, y), 3, color.filled()))?;
+            }
+            root.draw(&Text::new(
+                c.label.clone(),
+                (ex + LEGEND_PAD, y),
+                font.clone(),
+            ))?;
+        }
+        Ok(())
+    }
+
     /// Render as an SVG document.
     pub fn to_svg(&self) -> Result<String, ReportError> {
+        let legend = self.legend_layout()?;
+        let h = self.height + legend.as_ref().map_or(0, |l| l.extra_height);
         let mut buf = String::new();
         {
-            let root =
-                SVGBackend::with_string(&mut buf, (self.width, self.height)).into_drawing_area();
-            self.draw(root)?;
+            let root = SVGBackend::with_string(&mut buf, (self.width, h)).into_drawing_area();
+            self.draw(root, legend.as_ref())?;
         }
         Ok(buf)
     }
@@ -483,8 +879,10 @@ impl XyPlot {
         let tmp = dir.join(format!(".{}.{}.tmp.png", name, std::process::id()));
         let r = (|| {
             {
-                let root = BitMapBackend::new(&tmp, (self.width, self.height)).into_drawing_area();
-                self.draw(root)?;
+                let legend = self.legend_layout()?;
+                let h = self.height + legend.as_ref().map_or(0, |l| l.extra_height);
+                let root = BitMapBackend::new(&tmp, (self.width, h)).into_drawing_area();
+                self.draw(root, legend.as_ref())?;
             }
             std::fs::rename(&tmp, path).map_err(|e| ReportError::Io {
                 path: path.to_path_buf(),
@@ -534,5 +932,169 @@ fn tick_label(v: f64, log: bool) -> String {
             let s = s.trim_end_matches('0').trim_end_matches('.');
             s.to_string()
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Segments (a, b) and discs (centre, radius), in pixels.
+    type Drawn = (Vec<((f64, f64), (f64, f64))>, Vec<((f64, f64), f64)>);
+
+    /// Every drawn element of the SVG in colour `hex`: polyline and polygon vertices (as
+    /// segments) and circle centres with their radius.
+    fn drawn_in(svg: &str, hex: &str) -> Drawn {
+        let attr = |tag: &str, name: &str| -> Option<String> {
+            let k = format!(" {name}=\"");
+            let i = tag.find(&k)? + k.len();
+            Some(tag[i..i + tag[i..].find('"')?].to_string())
+        };
+        let mut segs = Vec::new();
+        let mut discs = Vec::new();
+        for tag in svg.split('<').filter(|t| t.contains(hex)) {
+            if tag.starts_with("polyline") || tag.starts_with("polygon") {
+                let pts: Vec<(f64, f64)> = attr(tag, "points")
+                    .unwrap()
+                    .split_whitespace()
+                    .map(|p| {
+                        let (x, y) = p.split_once(',').unwrap();
+                        (x.parse().unwrap(), y.parse().unwrap())
+                    })
+                    .collect();
+                let closed = tag.starts_with("polygon");
+                for w in pts.windows(2) {
+                    segs.push((w[0], w[1]));
+                }
+                if closed && pts.len() > 2 {
+                    segs.push((pts[pts.len() - 1], pts[0]));
+                }
+                if pts.len() == 1 {
+                    segs.push((pts[0], pts[0]));
+                }
+            } else if tag.starts_with("circle") {
+                let f = |n| attr(tag, n).unwrap().parse::<f64>().unwrap();
+                discs.push(((f("cx"), f("cy")), f("r")));
+            }
+        }
+        (segs, discs)
+    }
+
+    /// What the SVG draws before the legend box `l` (the legend, drawn last, has its own
+    /// swatches).
+    fn before_legend<'a>(svg: &'a str, l: &PixelRect) -> &'a str {
+        let legend = format!("<rect x=\"{}\" y=\"{}\"", l.x0, l.y0);
+        &svg[..svg.find(&legend).expect("the legend box is drawn")]
+    }
+
+    /// The SVG's data (colour `hex`) that reaches into `r`, counting stroke widths.
+    fn covered(data: &str, hex: &str, r: &PixelRect) -> usize {
+        let (segs, discs) = drawn_in(data, hex);
+        segs.iter()
+            .filter(|(a, b)| seg_hits_rect(*a, *b, r.inflate(1.5)))
+            .count()
+            + discs
+                .iter()
+                .filter(|(c, rad)| Shape::Disc(*c, *rad).hits(r))
+                .count()
+    }
+
+    /// A trend of a critical Z_c over three runs, rising into the upper right corner.
+    fn rising_trend() -> XyPlot {
+        let mut p = XyPlot::new("Z_c trend", "run", "Z_c (dimensionless)").curve(
+            Curve::new(
+                "measured, with interval",
+                vec![(1.0, 4.40), (2.0, 4.55), (3.0, 4.95)],
+                Style::LinePoints,
+                0,
+            )
+            .with_errors(vec![(4.30, 4.50), (4.45, 4.65), (4.85, 5.05)]),
+        );
+        p.x_range = Some((0.5, 3.5));
+        p.x_integer = true;
+        p
+    }
+
+    #[test]
+    fn legend_leaves_an_occupied_upper_right_corner() {
+        let p = rising_trend();
+        let blue = "#0072B2";
+        // the box the legend would have in the upper right does cover the line's end there
+        let l = p.legend_layout().unwrap().unwrap();
+        let (w, h) = (l.rect.x1 - l.rect.x0, l.rect.y1 - l.rect.y0);
+        let svg = p.to_svg().unwrap();
+        let data = before_legend(&svg, &l.rect);
+        let ur = {
+            let (xr, yr) = {
+                let mut buf = String::new();
+                let root =
+                    SVGBackend::with_string(&mut buf, (p.width, p.height)).into_drawing_area();
+                let chart = p.chart_on(&root).unwrap();
+                chart.plotting_area().get_pixel_range()
+            };
+            PixelRect {
+                x0: xr.end - LEGEND_INSET - w,
+                y0: yr.start + LEGEND_INSET,
+                x1: xr.end - LEGEND_INSET,
+                y1: yr.start + LEGEND_INSET + h,
+            }
+        };
+        assert!(
+            covered(data, blue, &ur) > 0,
+            "test case: upper right must be occupied"
+        );
+        assert_ne!(l.placed, LegendPos::UpperRight);
+        assert_eq!(l.extra_height, 0, "a free corner exists: {l:?}");
+        assert_eq!(
+            covered(data, blue, &l.rect),
+            0,
+            "legend {l:?} covers the data"
+        );
+        // the legend box is drawn where the layout says
+        assert!(svg.contains(&format!(
+            "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\"",
+            l.rect.x0, l.rect.y0, w, h
+        )));
+    }
+
+    #[test]
+    fn legend_goes_below_when_every_corner_is_occupied() {
+        // an X across the whole plot and a band over all of it: no corner is free
+        let mut p = XyPlot::new("crowded", "x", "y")
+            .curve(Curve::new(
+                "rising",
+                vec![(0.0, 0.0), (1.0, 1.0)],
+                Style::Line,
+                0,
+            ))
+            .curve(
+                Curve::new("falling", vec![(0.0, 1.0), (1.0, 0.0)], Style::Line, 1)
+                    .with_band(vec![(0.0, 1.0), (0.0, 1.0)]),
+            );
+        p.y_range = Some((0.0, 1.0));
+        p.x_range = Some((0.0, 1.0));
+        let l = p.legend_layout().unwrap().unwrap();
+        assert_eq!(l.placed, LegendPos::Below);
+        assert!(l.extra_height > 0);
+        assert!(l.rect.y0 >= p.height as i32, "{l:?}");
+        let svg = p.to_svg().unwrap();
+        assert!(svg.contains(&format!("height=\"{}\"", p.height + l.extra_height)));
+        let data = before_legend(&svg, &l.rect);
+        for hex in ["#0072B2", "#D55E00"] {
+            assert!(!drawn_in(data, hex).0.is_empty());
+            assert_eq!(covered(data, hex, &l.rect), 0);
+        }
+    }
+
+    #[test]
+    fn a_free_first_choice_is_kept() {
+        let p = rising_trend().legend(LegendPos::LowerRight);
+        assert_eq!(
+            p.legend_layout().unwrap().unwrap().placed,
+            LegendPos::LowerRight
+        );
+        let none =
+            XyPlot::new("t", "x", "y").curve(Curve::new("", vec![(0.0, 1.0)], Style::Line, 0));
+        assert!(none.legend_layout().unwrap().is_none());
     }
 }
