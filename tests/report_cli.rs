@@ -211,3 +211,80 @@ fn report_of_runs_compares_two_codes_and_rejects_bad_input() {
         assert!(!bad.exists(), "{what}: {} was written", bad.display());
     }
 }
+
+/// A run as `granshear import` writes it (its own writer): run.json with `imported: true` and
+/// the `source` of the file.
+fn write_imported(dir: &Path, name: &str, code: &str, seed: u64) -> PathBuf {
+    let d = dir.join(name);
+    let imp = granshear_peers::import::Imported {
+        meta: meta(code, seed),
+        source: granshear_peers::import::Source {
+            path: dir.join(format!("{name}.log")),
+            sha256: format!("{seed:02}").repeat(32),
+            code: code.into(),
+            code_version: "29 Sep 2021".into(),
+        },
+        samples: samples(seed, 5.0, 2000),
+    };
+    granshear_peers::import::write(&imp, &d).unwrap();
+    d
+}
+
+#[test]
+fn report_of_runs_marks_imported_runs() {
+    let t = tempfile::tempdir().unwrap();
+    let a1 = write_run(t.path(), "a1", "code-a", 1);
+    let a2 = write_run(t.path(), "a2", "code-a", 3);
+    let b1 = write_imported(t.path(), "b1", "code-b", 2);
+    let b2 = write_imported(t.path(), "b2", "code-b", 4);
+    let out = t.path().join("rep");
+    let o = bin()
+        .arg("report")
+        .args([&a1, &a2, &b1, &b2])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let b1_log = t.path().join("b1.log").display().to_string();
+    for needle in [
+        "2 imported run(s)",
+        "<span class=\"imp\">imported</span>",
+        &format!("imported from {b1_log} (sha256 020202020202..., code-b version 29 Sep 2021)"),
+        "code-a vs code-b (imported)",
+        "2 of the 4 runs were imported",
+    ] {
+        assert!(html.contains(needle), "`{needle}` not in {html}");
+    }
+    // the runs granshear ran are not marked
+    assert_eq!(
+        html.matches("<span class=\"imp\">imported</span>").count(),
+        3
+    );
+    // the figures' legends say it too
+    let z = std::fs::read_to_string(out.join("synth-Z.svg")).unwrap();
+    assert!(z.contains("code-b (imported"), "{z}");
+    assert!(!z.contains("code-a (imported"));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(j["imported_runs"], 2, "{j}");
+    let prov = j["provenance"].as_array().unwrap();
+    let marked: Vec<&serde_json::Value> = prov
+        .iter()
+        .filter(|p| p.get("imported").is_some())
+        .collect();
+    assert_eq!(marked.len(), 2, "{j}");
+    for p in &marked {
+        assert_eq!(p["code"], "code-b");
+        assert_eq!(p["imported"]["code_version"], "29 Sep 2021");
+        assert!(p["imported"]["path"].as_str().unwrap().ends_with(".log"));
+    }
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.matches("code-b (imported)").count() >= 2, "{md}");
+}

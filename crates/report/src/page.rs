@@ -167,6 +167,10 @@ pub struct ProvenanceRow {
     pub complete: bool,
     /// "live", "cache", "stored reference", ...
     pub source: String,
+    /// Set when the run was imported (`granshear import`): the file it came from, not a run
+    /// granshear ran or drove.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub imported: Option<granshear_series::ImportSource>,
 }
 
 /// The whole report.
@@ -207,6 +211,10 @@ pub struct Tally {
 }
 
 impl Report {
+    /// The provenance rows of imported runs.
+    pub fn imported(&self) -> impl Iterator<Item = &ProvenanceRow> {
+        self.provenance.iter().filter(|p| p.imported.is_some())
+    }
     pub fn verdicts(&self) -> impl Iterator<Item = &VerdictRow> {
         self.sections.iter().flat_map(|s| s.verdicts.iter())
     }
@@ -325,6 +333,8 @@ fn ci_text(ci: Option<(f64, f64)>) -> String {
 const CSS: &str = r#"
 body{font-family:system-ui,-apple-system,"DejaVu Sans",sans-serif;max-width:1180px;margin:0 auto;padding:16px 24px;color:#1b1b1b}
 h1{margin:.2em 0} h2{margin-top:1.6em;border-bottom:1px solid #ddd;padding-bottom:.2em}
+.imported{background:#eef3fb;border:1px solid #7a9cc6;border-radius:6px;padding:6px 12px;margin:8px 0}
+.imp{background:#2b5797;color:#fff;border-radius:3px;padding:0 5px;font-size:.8em;font-weight:600}
 .banner{padding:14px 18px;border-radius:8px;font-size:1.25em;font-weight:600;margin:12px 0}
 .banner.pass{background:#e3f6e8;border:2px solid #1e8e3e;color:#0d5223}
 .banner.fail{background:#fde7e7;border:2px solid #c5221f;color:#7a1210}
@@ -461,6 +471,29 @@ pub fn render_html(r: &Report) -> String {
         }
         o.push_str("</ul>\n");
     }
+    let imported: Vec<&ProvenanceRow> = r.imported().collect();
+    if !imported.is_empty() {
+        let _ = write!(
+            o,
+            "<div class=\"imported\"><b>{} imported run(s)</b>, read from files given to <code>granshear import</code>, not run by granshear (marked <span class=\"imp\">imported</span> in the provenance):<ul>",
+            imported.len()
+        );
+        for p in imported {
+            let _ = write!(
+                o,
+                "<li>{} {} ({}): {}</li>",
+                esc(&p.scene),
+                esc(&p.code),
+                esc(&p.source),
+                esc(&p
+                    .imported
+                    .as_ref()
+                    .map(|i| i.describe())
+                    .unwrap_or_default())
+            );
+        }
+        o.push_str("</ul></div>\n");
+    }
     o.push_str(HELP_HTML);
     let all: Vec<VerdictRow> = r.verdicts().cloned().collect();
     if !all.is_empty() {
@@ -517,9 +550,14 @@ pub fn render_html(r: &Report) -> String {
         for p in &r.provenance {
             let _ = writeln!(
                 o,
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td><code>{}</code></td><td><code>{}</code></td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{:.1}</td><td class=\"n\">{:.0}</td><td>{}</td><td>{}</td></tr>",
+                "<tr><td>{}</td><td>{}{}</td><td>{}</td><td><code>{}</code></td><td><code>{}</code></td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{:.1}</td><td class=\"n\">{:.0}</td><td>{}</td><td>{}{}</td></tr>",
                 esc(&p.scene),
                 esc(&p.code),
+                if p.imported.is_some() {
+                    " <span class=\"imp\">imported</span>"
+                } else {
+                    ""
+                },
                 esc(&p.code_version),
                 esc(short(&p.git_commit)),
                 esc(&p.scene_hash),
@@ -528,7 +566,11 @@ pub fn render_html(r: &Report) -> String {
                 p.wall_time_s,
                 p.steps_per_s,
                 if p.complete { "yes" } else { "NO (partial)" },
-                esc(&p.source)
+                esc(&p.source),
+                p.imported
+                    .as_ref()
+                    .map(|i| format!("; {}", esc(&i.describe())))
+                    .unwrap_or_default()
             );
         }
         o.push_str("</table>\n");
@@ -644,9 +686,14 @@ pub fn render_markdown(r: &Report) -> String {
         for p in &r.provenance {
             let _ = writeln!(
                 o,
-                "| {} | {} | {} | `{}` | `{}` | {} | {} | {:.1} | {:.0} | {} | {} |",
+                "| {} | {}{} | {} | `{}` | `{}` | {} | {} | {:.1} | {:.0} | {} | {}{} |",
                 md_cell(&p.scene),
                 md_cell(&p.code),
+                if p.imported.is_some() {
+                    " (imported)"
+                } else {
+                    ""
+                },
                 md_cell(&p.code_version),
                 short(&p.git_commit),
                 p.scene_hash,
@@ -655,7 +702,11 @@ pub fn render_markdown(r: &Report) -> String {
                 p.wall_time_s,
                 p.steps_per_s,
                 if p.complete { "yes" } else { "NO" },
-                md_cell(&p.source)
+                md_cell(&p.source),
+                p.imported
+                    .as_ref()
+                    .map(|i| md_cell(&format!("; {}", i.describe())))
+                    .unwrap_or_default()
             );
         }
         o.push('\n');
@@ -687,6 +738,9 @@ struct ReportJson<'a> {
     generated_at: String,
     /// Every code's versions, from the runs' provenance.
     versions: std::collections::BTreeMap<String, Vec<CodeVersion>>,
+    /// How many runs were imported (`granshear import`); each has `imported` in its
+    /// provenance row.
+    imported_runs: usize,
     #[serde(flatten)]
     report: &'a Report,
 }
@@ -714,6 +768,7 @@ pub fn report_json(r: &Report) -> serde_json::Result<String> {
         counts: r.tally(),
         generated_at: rfc3339(&r.generated).unwrap_or_default(),
         versions,
+        imported_runs: r.imported().count(),
         report: r,
     })
 }
@@ -807,6 +862,7 @@ mod tests {
             steps_per_s: 1.0,
             complete: true,
             source: source.into(),
+            imported: None,
         };
         let mut r = Report {
             provenance: vec![row("live"), row("live")],

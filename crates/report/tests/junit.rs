@@ -35,6 +35,7 @@ fn prov(code: &str, version: &str, commit: &str) -> ProvenanceRow {
         steps_per_s: 100.0,
         complete: true,
         source: "live".into(),
+        imported: None,
     }
 }
 

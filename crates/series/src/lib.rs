@@ -540,6 +540,53 @@ pub fn read_run(path: &Path) -> Result<Run, SeriesError> {
     Ok(Run { dir, samples, meta })
 }
 
+/// Where an imported run came from (`granshear import`): the `source` key its `run.json` has
+/// beside `"imported": true`, keys that [`RunMeta`] does not read.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ImportSource {
+    /// The imported file.
+    pub path: String,
+    /// SHA-256 of its bytes.
+    pub sha256: String,
+    /// The program that wrote it.
+    pub code: String,
+    /// The program's version from the file ("unknown" when it does not say).
+    pub code_version: String,
+}
+
+impl ImportSource {
+    /// "imported from PATH (sha256 0123456789ab..., lammps version V)".
+    pub fn describe(&self) -> String {
+        format!(
+            "imported from {} (sha256 {}..., {} version {})",
+            self.path,
+            &self.sha256[..self.sha256.len().min(12)],
+            self.code,
+            self.code_version
+        )
+    }
+}
+
+impl Run {
+    /// Where the run was imported from, when its `run.json` says `"imported": true` (None for a
+    /// run granshear ran or drove, and for a series without run.json). A `source` key that is
+    /// missing or unreadable gives "unknown" fields: the run is still marked imported.
+    pub fn imported(&self) -> Option<ImportSource> {
+        let text = fs::read_to_string(self.dir.join("run.json")).ok()?;
+        let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+        if v["imported"] != serde_json::Value::Bool(true) {
+            return None;
+        }
+        let field = |k: &str| v["source"][k].as_str().unwrap_or("unknown").to_string();
+        Some(ImportSource {
+            path: field("path"),
+            sha256: field("sha256"),
+            code: field("code"),
+            code_version: field("code_version"),
+        })
+    }
+}
+
 /// Statistics of one quantity over one strain window: the paper's "average of 10 measurements
 /// over a window of amplitude Delta gamma" and its scaled standard deviation sigma/mean.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -9,7 +9,8 @@
 //! TOST equivalence of the steady means of Z, p*, T* against the tolerances file) and the
 //! verdicts appear in the page, with a line saying which runs were compared and how (two runs
 //! of one code with the same seed are refused, as in `compare`: copies are not independent
-//! specimens). Every run
+//! specimens). Runs imported by `granshear import` are marked so (source file, sha256, code
+//! version) in the section, the legends, the verdicts' check names and the provenance. Every run
 //! is read and every comparison made before anything is written: bad input (an unreadable run,
 //! a run without run.json, an incomplete run, the same run given twice, runs the comparator
 //! cannot use) is an error naming it, exit 2, and nothing is written.
@@ -62,6 +63,16 @@ pub fn main(a: ReportArgs) -> anyhow::Result<ExitCode> {
         None => Tolerances::default(),
     };
     let runs = read_runs(&a.runs)?;
+    let imported: Vec<Option<granshear_series::ImportSource>> =
+        runs.iter().map(|r| r.imported()).collect();
+    // A code's label in legends and verdicts: marked when some of its runs were imported.
+    let code_label = |c: &str, ix: &[usize]| -> String {
+        match ix.iter().filter(|&&i| imported[i].is_some()).count() {
+            0 => c.to_string(),
+            k if k == ix.len() => format!("{c} (imported)"),
+            k => format!("{c} ({k} of {} runs imported)", ix.len()),
+        }
+    };
     let mut notes = check_complete(&runs, a.allow_incomplete, true)?;
     let mut groups: Vec<Group> = Vec::new();
     for (i, (r, p)) in runs.iter().zip(&a.runs).enumerate() {
@@ -142,9 +153,13 @@ pub fn main(a: ReportArgs) -> anyhow::Result<ExitCode> {
                     ix.len(),
                     ix.iter()
                         .map(|&i| format!(
-                            "{}, seed {}",
+                            "{}, seed {}{}",
                             a.runs[i].display(),
-                            runs[i].meta.as_ref().map(|m| m.seed).unwrap_or(0)
+                            runs[i].meta.as_ref().map(|m| m.seed).unwrap_or(0),
+                            imported[i]
+                                .as_ref()
+                                .map(|s| format!(", {}", s.describe()))
+                                .unwrap_or_default()
                         ))
                         .collect::<Vec<_>>()
                         .join("; ")
@@ -159,9 +174,16 @@ pub fn main(a: ReportArgs) -> anyhow::Result<ExitCode> {
             listed.join("; ")
         ));
         let mut compared = false;
+        let label_of = |c: &str| {
+            g.codes
+                .iter()
+                .find(|(k, _)| k == c)
+                .map(|(k, ix)| code_label(k, ix))
+                .unwrap_or_else(|| c.to_string())
+        };
         for (_, ca, cb, c) in comparisons.iter().filter(|x| x.0 == gi) {
             compared = true;
-            let check = format!("{ca} vs {cb}");
+            let check = format!("{} vs {}", label_of(ca), label_of(cb));
             sec.text.push(format!(
                 "Compared {ca} against {cb}: the steady means of Z, p*, T*{} of their runs (the seeds of a code as its ensemble) by the granshear_compare comparator, as `granshear compare --a ... --b ...`: TOST equivalence at {:.0}% against the tolerances {}, steady state {}, window {} in strain.",
                 if c.onset.required {
@@ -188,12 +210,13 @@ pub fn main(a: ReportArgs) -> anyhow::Result<ExitCode> {
                 "Not compared: the runs of this scene are all of one code (a comparison needs runs of two codes on the same scene hash).".into(),
             );
         }
+        let labels: Vec<String> = g.codes.iter().map(|(c, ix)| code_label(c, ix)).collect();
         let ensembles: Vec<Ensemble> = g
             .codes
             .iter()
             .enumerate()
-            .map(|(k, (c, ix))| Ensemble {
-                label: c,
+            .map(|(k, (_, ix))| Ensemble {
+                label: &labels[k],
                 color: k % 8,
                 runs: ix.iter().map(|&i| runs[i].samples.as_slice()).collect(),
             })
@@ -202,8 +225,8 @@ pub fn main(a: ReportArgs) -> anyhow::Result<ExitCode> {
             .codes
             .iter()
             .enumerate()
-            .map(|(k, (c, ix))| Trace {
-                label: c,
+            .map(|(k, (_, ix))| Trace {
+                label: &labels[k],
                 color: k % 8,
                 samples: &runs[ix[0]].samples,
             })
@@ -227,10 +250,13 @@ pub fn main(a: ReportArgs) -> anyhow::Result<ExitCode> {
     let mut provenance: Vec<_> = runs
         .iter()
         .zip(&a.runs)
-        .filter_map(|(r, p)| {
-            r.meta
-                .as_ref()
-                .map(|m| provenance_row(&m.scene_name, &m.code, m, &p.display().to_string()))
+        .zip(&imported)
+        .filter_map(|((r, p), imp)| {
+            r.meta.as_ref().map(|m| {
+                let mut row = provenance_row(&m.scene_name, &m.code, m, &p.display().to_string());
+                row.imported = imp.clone();
+                row
+            })
         })
         .collect();
     provenance.sort_by(|x, y| (&x.scene, &x.code).cmp(&(&y.scene, &y.code)));
@@ -240,6 +266,13 @@ pub fn main(a: ReportArgs) -> anyhow::Result<ExitCode> {
         runs.len(),
         groups.len()
     )];
+    let k = imported.iter().flatten().count();
+    if k > 0 {
+        summary.push(format!(
+            "{k} of the {} runs were imported (`granshear import`: a program's output read by granshear, not run by it); they are marked \"imported\" in the legends, verdicts and provenance.",
+            runs.len()
+        ));
+    }
     summary.extend(notes);
     summary.extend(fig_notes);
     let report = Report {

@@ -75,8 +75,19 @@ fn verdict_status(v: Verdict) -> Status {
 /// Label of a code's run in figures: "lammps (stored reference)" when not live.
 fn trace_label(code: Code, results: &Results, scene: &str) -> String {
     match results.get(scene, code) {
-        Some(Outcome::Done(d)) if d.source == crate::exec::Source::Stored => {
-            format!("{} (stored reference)", code.name())
+        Some(Outcome::Done(d)) => {
+            let mut how: Vec<&str> = Vec::new();
+            if d.source == crate::exec::Source::Stored {
+                how.push("stored reference");
+            }
+            if d.run.imported().is_some() {
+                how.push("imported");
+            }
+            if how.is_empty() {
+                code.name().to_string()
+            } else {
+                format!("{} ({})", code.name(), how.join(", "))
+            }
         }
         _ => code.name().to_string(),
     }
@@ -353,6 +364,7 @@ pub(crate) fn provenance_row(
         steps_per_s: m.steps_per_s,
         complete: m.complete,
         source: source.into(),
+        imported: None,
     }
 }
 
@@ -581,7 +593,9 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
     for (scene, code, o) in &results.runs {
         if let Outcome::Done(d) = o {
             if let Some(m) = &d.run.meta {
-                provenance.push(provenance_row(scene, code.name(), m, d.source.word()));
+                let mut row = provenance_row(scene, code.name(), m, d.source.word());
+                row.imported = d.run.imported();
+                provenance.push(row);
             }
         }
     }
