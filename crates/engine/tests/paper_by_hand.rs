@@ -31,10 +31,12 @@ fn table_1_specimens_n2000() {
             sp.z0, sp.p0, sp.ke_final, sp.wall_time_s
         );
         match paper {
-            // The decks' mu0 is chosen for p0* ~ 2e-3 as the paper did (PROTOCOL.md): p0*
-            // within a factor 2 of the table and Z0 within 0.6 of it (measured +0.18 .. +0.45).
+            // The decks use the paper's mu0; with it this preparation gives p0* 1.7-2.6 times
+            // the table and Z0 0.15-0.5 above it at N = 2000 (PROTOCOL.md), as LAMMPS does from
+            // the same gas (reference/table1b/README.md): p0* within a factor 3 of the table and
+            // Z0 within 0.6 of it.
             Some((z0, p0)) => assert!(
-                sp.p0 > 0.5 * p0 && sp.p0 < 2.0 * p0 && (sp.z0 - z0).abs() < 0.6,
+                sp.p0 > 0.5 * p0 && sp.p0 < 3.0 * p0 && (sp.z0 - z0).abs() < 0.6,
                 "{name}: Z0 {}, p0* {:.3e} not near the table ({z0}, {p0:.3e})",
                 sp.z0,
                 sp.p0

@@ -7,10 +7,10 @@ mu = 0.3 during shear, dt = t_c/50. Preparation: stage (i) growth to nu0 + 200 t
 frictionless evolution; stage (ii) compression nu0 -> nu over 1.9e4 t* (the paper's duration for
 0.53 -> 0.59, used for every nu); stage (iii) background damping b = 0.05 / t* until KE/N < 1e-12
 k_n d^2 or 5000 t*. Rates 3.16e-5 (the paper's) and the faster 1e-4, 3.16e-4, 1e-3.
-With this protocol the paper's mu0 gives the Table 1(b) packings ~2x the paper's p0*, so their
-mu0 is chosen for p0* ~ 2e-3 as the paper did (MU0_PAPER_DECKS; measurements, with the
-sensitivity to gas temperature and time, compression speed and KE threshold, in
-crates/engine/PROTOCOL.md).
+The Table 1(b) packings use the paper's mu0 (0.5, 0.5, 0.1): with it granshear and LAMMPS,
+preparing from the same gas, give the same Z0 and p0* (reference/table1b/README.md), both above
+the table (p0* 1.4-1.9 times it at N = 500; sensitivity to gas temperature and time, compression
+speed and KE threshold in crates/engine/PROTOCOL.md).
 
 Small tier (names start with small_): N = 500, same law, shorter preparation (compression 3000 t*: at N = 500, 1000 t* left nu = 0.59, mu0 = 0.5 a gas,
 3000 t* gave Z0 = 4.47, p0* = 1.47e-3; relaxation <= 2000 t*),
@@ -24,14 +24,6 @@ import os
 TABLE_A = [(0.59, 0.53, 0.0), (0.60, 0.56, 0.0), (0.62, 0.58, 0.0)]
 TABLE_B = [(0.59, 0.53, 0.5), (0.60, 0.56, 0.5), (0.62, 0.58, 0.1)]
 PAPER_B = {0.59: (1.85e-3, 4.54), 0.60: (2.05e-3, 4.73), 0.62: (2.12e-3, 5.75)}
-# mu0 of the N = 2000 Table 1(b) decks. The paper chose mu0 "to obtain isotropic random packings
-# at different volume fractions with roughly the same pressure p0* ~ 2e-3" with its protocol; with
-# this protocol the paper's mu0 (0.5, 0.5, 0.1) give p0* 2.2, 2.3 and 1.7-2.0 times the table, so
-# mu0 is chosen the paper's way, for p0* ~ 2e-3 (measured over seeds 1 and 2 in
-# crates/engine/PROTOCOL.md). The small decks keep the paper's mu0 (tests and gate depend on them).
-MU0_PAPER_DECKS = {0.59: 0.35, 0.60: 0.25, 0.62: 0.07}
-
-
 def deck(name, desc, n, nu, nu0, mu0, rate, strain, comp, relax, gas_time=200.0, driver=None,
          seed=1, sliding=None):
     lines = [
@@ -98,19 +90,18 @@ def main():
                 if kind == "gas"
                 else "Table 1(b): isotropic random packing, p0* = %.3g, Z0 = %.2f" % PAPER_B[nu]
             )
-            big_mu0 = MU0_PAPER_DECKS[nu] if kind == "packing" else mu0
-            why = ("" if big_mu0 == mu0 else
-                   f" mu0 = {big_mu0} instead of the paper's {mu0}: chosen, as the paper chose its"
-                   f" mu0, for p0* ~ 2e-3 with this preparation (the paper's mu0 gives about twice"
-                   f" the table's p0* here; crates/engine/PROTOCOL.md).")
+            why = ("" if kind == "gas" else
+                   " mu0 as the paper's: with it granshear and LAMMPS prepare the same packings"
+                   " from the same gas, both a little above the table's Z0 and p0*"
+                   " (reference/table1b/README.md).")
             for rate, rtag, strain in ((3.16e-5, "3.16e-5", 1.0), (1e-4, "1e-4", 1.0),
                                         (3.16e-4, "3.16e-4", 1.0), (1e-3, "1e-3", 1.0)):
                 name = f"{kind}_nu{tag(nu)}_r{rtag}"
                 desc = (f"Paper (Vescovi, Berzi & di Prisco) {ref}: nu = {nu}, nu0 = {nu0}, "
-                        f"mu0 = {big_mu0}, sheared at gamma_dot* = {rtag} with mu = 0.3 from rest "
+                        f"mu0 = {mu0}, sheared at gamma_dot* = {rtag} with mu = 0.3 from rest "
                         f"(figures 3-6 at 3.16e-5, figures 7-10 for the rate dependence).{why}")
                 with open(f"decks/paper/{name}.toml", "w") as f:
-                    f.write(deck(name, desc, 2000, nu, nu0, big_mu0, rate, strain, 19000.0, 5000.0))
+                    f.write(deck(name, desc, 2000, nu, nu0, mu0, rate, strain, 19000.0, 5000.0))
             name = f"small_{kind}_nu{tag(nu)}_r1e-3"
             desc = (f"Small fast variant of the paper's {ref} (N = 500, short preparation, "
                     f"gamma_dot* = 1e-3 to strain 0.3): nu = {nu}, nu0 = {nu0}, mu0 = {mu0}. "
