@@ -216,8 +216,12 @@ fn report_of_runs_compares_two_codes_and_rejects_bad_input() {
 /// the `source` of the file.
 fn write_imported(dir: &Path, name: &str, code: &str, seed: u64) -> PathBuf {
     let d = dir.join(name);
+    // named as a suite's replica: still one ensemble with the other seeds of the scene
+    let mut m = meta(code, seed);
+    m.scene_name = format!("synth-seed{seed}");
+    m.scene["name"] = serde_json::json!(m.scene_name);
     let imp = granshear_peers::import::Imported {
-        meta: meta(code, seed),
+        meta: m,
         source: granshear_peers::import::Source {
             path: dir.join(format!("{name}.log")),
             sha256: format!("{seed:02}").repeat(32),

@@ -1,8 +1,9 @@
 //! `granshear report RUN... --out DIR`: the suite's report page (`index.html`, `report.md`,
 //! `report.json`, `junit.xml`, figures) built from existing run directories, without a suite.
 //!
-//! Runs are grouped by their scene (the resolved scene of their run.json) less its seed: the
-//! runs of one scene at different seeds are that scene's ensemble. Each scene gets a section with the
+//! Runs are grouped by their scene (the resolved scene of their run.json) less its seed and name:
+//! the runs of one scene at different seeds (a suite's replicas `<scene>-seed<N>` too) are that
+//! scene's ensemble. Each scene gets a section with the
 //! suite's series figures (Z, p*, T* of each code's seeds, mean and range, against strain;
 //! sigma/mean of Z and p*). When a scene has runs of two or more codes, every pair of codes is
 //! compared as `granshear compare --a ... --b ...` does (the seeds of a code are its ensemble;
@@ -89,7 +90,7 @@ pub fn main(a: ReportArgs) -> anyhow::Result<ExitCode> {
             None => {
                 groups.push(Group {
                     hash: key,
-                    scene: m.scene_name.clone(),
+                    scene: unseeded(&m.scene_name).to_string(),
                     codes: Vec::new(),
                 });
                 groups.last_mut().unwrap()
@@ -295,13 +296,17 @@ pub fn main(a: ReportArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::from(report.exit_code()))
 }
 
-/// What makes runs one ensemble: the hash of the resolved scene with its seed removed (first
-/// 16 hex digits of the SHA-256 of its JSON). Runs of one scene at different seeds share it;
-/// any other difference of the scene (rate, N, contact law, preparation) separates them.
+/// What makes runs one ensemble: the hash of the resolved scene with its seed, name and
+/// description removed (first 16 hex digits of the SHA-256 of its JSON). Runs of one scene at
+/// different seeds share it, also when their names differ only by the seed (a suite's
+/// replicas are named `<scene>-seed<N>`); any other difference of the scene (rate, N, contact
+/// law, preparation) separates them.
 fn ensemble_key(scene: &serde_json::Value) -> String {
     let mut s = scene.clone();
     if let Some(o) = s.as_object_mut() {
-        o.remove("seed");
+        for k in ["seed", "name", "description"] {
+            o.remove(k);
+        }
     }
     granshear_series::sha256_hex(s.to_string().as_bytes())[..16].to_string()
 }
@@ -313,4 +318,16 @@ fn window_of(r: &Run) -> f64 {
         .and_then(|m| m.scene["shear"]["window"].as_f64())
         .filter(|w| w.is_finite() && *w > 0.0)
         .unwrap_or(0.01)
+}
+
+/// A scene name less a suite replica's `-seed<N>` suffix.
+fn unseeded(name: &str) -> &str {
+    match name.rsplit_once("-seed") {
+        Some((base, n))
+            if !base.is_empty() && !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()) =>
+        {
+            base
+        }
+        _ => name,
+    }
 }
