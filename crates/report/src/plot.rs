@@ -15,6 +15,7 @@
 //! the report is dimensionless, scaled by d, rho_p and k_n; see `granshear_series::Quantity::label`).
 
 use crate::ReportError;
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, LightPoints, Ranged};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -383,7 +384,7 @@ impl XyPlot {
     fn chart_on<'a, DB: DrawingBackend>(
         &self,
         area: &'a DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, ReportError>
+    ) -> Result<ChartContext<'a, DB, Cartesian2d<Axis, Axis>>, ReportError>
     where
         DB::ErrorType: 'static,
     {
@@ -393,7 +394,7 @@ impl XyPlot {
             .margin(12)
             .x_label_area_size(46)
             .y_label_area_size(78)
-            .build_cartesian_2d(x0..x1, y0..y1)
+            .build_cartesian_2d(axis(x0, x1, self.log_x), axis(y0, y1, self.log_y))
             .map_err(|x| self.err(&x))
     }
 
@@ -425,7 +426,7 @@ impl XyPlot {
     fn drawn_shapes<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, plotters::coord::Shift>,
-        chart: &ChartContext<DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+        chart: &ChartContext<DB, Cartesian2d<Axis, Axis>>,
     ) -> (Vec<Shape>, Vec<Shape>) {
         let px = |x: f64, y: f64| {
             let (a, b) = chart.backend_coord(&(x, y));
@@ -896,6 +897,83 @@ impl XyPlot {
     }
 }
 
+/// A linear axis (in transformed units: log10 on a logarithmic one) with its ticks: plotters'
+/// own on a linear axis, those of [`log_ticks`] on a logarithmic one.
+#[derive(Clone)]
+struct Axis {
+    inner: RangedCoordf64,
+    bold: Vec<f64>,
+    light: Vec<f64>,
+}
+
+impl Ranged for Axis {
+    type ValueType = f64;
+    // the labels are the plot's own formatters
+    type FormatOption = DefaultFormatting;
+    fn range(&self) -> std::ops::Range<f64> {
+        self.inner.range()
+    }
+    fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
+        self.inner.map(v, limit)
+    }
+    fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            self.light.clone()
+        } else {
+            self.bold.clone()
+        }
+    }
+}
+
+fn axis(lo: f64, hi: f64, log: bool) -> Axis {
+    let inner: RangedCoordf64 = (lo..hi).into();
+    let (bold, light) = if log {
+        log_ticks(lo, hi)
+    } else {
+        (
+            inner.key_points(8),
+            inner.key_points(LightPoints::new(8, 80)),
+        )
+    };
+    Axis { inner, bold, light }
+}
+
+/// Ticks of a log axis spanning log10 values lo..hi, as log10 values: (labelled, grid). The
+/// labelled ticks are round numbers: the decades when there are at least 3 (every other one
+/// past 8), else 1, 2, 5 times a power of ten when that gives at least 4, else 1..9 times one
+/// when that gives 3 to 10, and over less than a factor ~3 the round numbers of a linear axis
+/// of the same span. The grid is 1..9 times the
+/// powers of ten.
+fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    let (k0, k1) = (lo.floor() as i32 - 1, hi.ceil() as i32 + 1);
+    let at = |ms: &[f64]| -> Vec<f64> {
+        (k0..=k1)
+            .flat_map(|k| ms.iter().map(move |m| m.log10() + k as f64))
+            .filter(|v| *v >= lo - 1e-12 && *v <= hi + 1e-12)
+            .collect()
+    };
+    let grid = at(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]);
+    let decades = at(&[1.0]);
+    let bold = if decades.len() >= 3 {
+        let step = decades.len().div_ceil(8);
+        decades.into_iter().step_by(step).collect()
+    } else if let Some(b) = Some(at(&[1.0, 2.0, 5.0])).filter(|b| b.len() >= 4) {
+        b
+    } else if (3..=10).contains(&grid.len()) {
+        grid.clone()
+    } else if let Some(b) = Some(at(&[1.0, 2.0, 5.0])).filter(|b| b.len() >= 3) {
+        b
+    } else {
+        let lin: RangedCoordf64 = (10f64.powf(lo)..10f64.powf(hi)).into();
+        lin.key_points(6)
+            .into_iter()
+            .filter(|v| *v > 0.0)
+            .map(f64::log10)
+            .collect()
+    };
+    (bold, grid)
+}
+
 fn tr(v: f64, log: bool) -> Option<f64> {
     if !v.is_finite() {
         return None;
@@ -918,7 +996,15 @@ fn tick_label(v: f64, log: bool) -> String {
         if (v - v.round()).abs() < 1e-9 {
             format!("1e{}", v.round() as i64)
         } else {
-            format!("{x:.1e}")
+            // mantissa with up to 3 significant digits, trailing zeros dropped: 2e-3, 1.35e-2
+            let s = format!("{x:.2e}");
+            let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+            let m = if m.contains('.') {
+                m.trim_end_matches('0').trim_end_matches('.')
+            } else {
+                m
+            };
+            format!("{m}e{e}")
         }
     } else {
         let a = v.abs();
@@ -1096,5 +1182,43 @@ mod tests {
         let none =
             XyPlot::new("t", "x", "y").curve(Curve::new("", vec![(0.0, 1.0)], Style::Line, 0));
         assert!(none.legend_layout().unwrap().is_none());
+    }
+
+    #[test]
+    fn log_ticks_are_round_numbers() {
+        let labels = |lo: f64, hi: f64| -> Vec<String> {
+            log_ticks(lo.log10(), hi.log10())
+                .0
+                .iter()
+                .map(|v| tick_label(*v, true))
+                .collect()
+        };
+        // four decades: the decades
+        assert_eq!(labels(3e-7, 2e-3), ["1e-6", "1e-5", "1e-4", "1e-3"]);
+        // a factor 40: 1, 2, 5 times powers of ten
+        assert_eq!(
+            labels(4e-3, 1.6e-1),
+            ["5e-3", "1e-2", "2e-2", "5e-2", "1e-1"]
+        );
+        // a factor 6: 1..9 times a power of ten, not 10^(k/10)
+        assert_eq!(
+            labels(3.6e-3, 2.1e-2),
+            ["4e-3", "5e-3", "6e-3", "7e-3", "8e-3", "9e-3", "1e-2", "2e-2"]
+        );
+        // a factor 4: the same
+        assert_eq!(
+            labels(4e-3, 1.7e-2),
+            ["4e-3", "5e-3", "6e-3", "7e-3", "8e-3", "9e-3", "1e-2"]
+        );
+        // a factor 1.3: the round numbers of a linear axis
+        let l = labels(1.25e-2, 1.62e-2);
+        assert!(l.len() >= 3, "{l:?}");
+        for t in &l {
+            let m: f64 = t.split('e').next().unwrap().parse().unwrap();
+            assert!(
+                ((m * 100.0).round() - m * 100.0).abs() < 1e-6,
+                "{t} is not round"
+            );
+        }
     }
 }
