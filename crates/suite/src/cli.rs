@@ -137,6 +137,9 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
         let cache = args.cache.clone().unwrap_or_else(|| repo.join("cache"));
         let t = crate::work::Throughputs::embedded().with_measured(&cache);
         print!("{}", crate::plan::render(&suite, &t));
+        for line in crate::adaptive::plan_text(&suite) {
+            println!("{line}");
+        }
         return Ok(ExitCode::SUCCESS);
     }
     let cores = std::thread::available_parallelism()
@@ -192,7 +195,14 @@ pub fn main(args: ValidateArgs) -> anyhow::Result<ExitCode> {
                 .unwrap_or_default()
         );
     }
+    let mut suite = suite;
+    for line in crate::adaptive::plan_text(&suite) {
+        if !args.quiet {
+            eprintln!("{line}");
+        }
+    }
     let results = execute(&suite, &opts);
+    let results = crate::adaptive::refine(&mut suite, results, &opts);
     let (generated, _) = granshear_report::page::utc_now();
     // A new directory per report (never an earlier one overwritten), built in a temporary
     // sibling and renamed at the end: an interrupted build leaves no half report.

@@ -3,6 +3,8 @@
 //! make and the checks (steady bounds, critical values of nu sweeps). This crate owns:
 //!
 //! * [`spec`]: the suite format and its validation;
+//! * [`adaptive`]: adaptive sweeps, refining a critical sweep's nu grid around the current
+//!   estimate of nu_c (`[sweep.refine]`);
 //! * [`cache`]: specimens and finished runs cached by a hash of their inputs, so nothing is
 //!   redone and an interrupted suite resumes where it stopped;
 //! * [`exec`]: planning and running the runs in parallel (granshear, LAMMPS, LIGGGHTS or their
@@ -27,6 +29,7 @@
 //!
 //! Every number in a verdict is dimensionless (scaled by d, rho_p, k_n, as the series are).
 
+pub mod adaptive;
 pub mod backend;
 pub mod cache;
 pub mod cli;

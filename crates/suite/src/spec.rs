@@ -41,6 +41,16 @@
 //! critical = true                      # check nu_c, Z_c (default true; needs >= 2 rates)
 //! reference = "../../reference/critical.toml"  # optional; the comparator's embedded default otherwise
 //!
+//! [sweep.refine]                        # optional: an adaptive sweep (crate::adaptive); `nu`
+//!                                       # above is then its coarse pass
+//! rounds = 3                            # refinement rounds at most after the coarse pass
+//! offsets = [-0.5, -0.25, 0.25, 0.5]    # new nu = estimate + offset x coarse spacing / 2^(round-1),
+//!                                       # rounded to 4 decimals, inside the coarse range
+//! shrink = 0.8                          # another round only while the interval's half-width
+//!                                       # fell to <= shrink x that of the round before
+//! budget_cpu_s = 2400                   # planned CPU seconds of the whole sweep, every code
+//! code = "granshear"                    # whose estimate places the points (default: the first code)
+//!
 //! [performance]                         # optional: measured after the runs, into the report
 //! n = [500, 2000, 8000]                 # throughput against LAMMPS at these N (`granshear bench`)
 //! threads = [1, 2]                      # granshear threads = LAMMPS MPI processes
@@ -242,6 +252,28 @@ struct RawSweep {
     critical: bool,
     #[serde(default)]
     reference: Option<String>,
+    #[serde(default)]
+    refine: Option<RawRefine>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRefine {
+    rounds: usize,
+    #[serde(default = "default_offsets")]
+    offsets: Vec<f64>,
+    #[serde(default = "default_shrink")]
+    shrink: f64,
+    budget_cpu_s: f64,
+    #[serde(default)]
+    code: Option<String>,
+}
+
+fn default_offsets() -> Vec<f64> {
+    vec![-0.5, -0.25, 0.25, 0.5]
+}
+fn default_shrink() -> f64 {
+    0.8
 }
 
 fn yes() -> bool {
@@ -306,6 +338,32 @@ pub struct SweepSpec {
     /// Names of the generated scenes, as (nu, rate, scene name): one entry per replica, so a
     /// (nu, rate) pair appears `replicas` times with distinct seeds.
     pub points: Vec<(f64, f64, String)>,
+    /// Seeds per (nu, rate) point.
+    pub replicas: usize,
+    pub steady_from: f64,
+    /// The base scene's file, for the origin of generated scenes.
+    pub base_file: PathBuf,
+    /// The adaptive refinement, when the suite declares one (`[sweep.refine]`).
+    pub refine: Option<RefineSpec>,
+    /// The refinement rounds done so far (filled by [`crate::adaptive`]).
+    pub rounds: Vec<crate::adaptive::Round>,
+}
+
+/// `[sweep.refine]`: refine the sweep's nu grid around the current estimate of nu_c
+/// ([`crate::adaptive`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RefineSpec {
+    /// Refinement rounds at most after the coarse pass.
+    pub rounds: usize,
+    /// Offsets of the new points from the estimate, in units of the coarse spacing (halved
+    /// each further round).
+    pub offsets: Vec<f64>,
+    /// Another round only while the half-width fell to <= shrink x the round before's.
+    pub shrink: f64,
+    /// Planned CPU seconds of the whole sweep (coarse pass and every round, every code).
+    pub budget_cpu_s: f64,
+    /// The code whose estimate places the points.
+    pub code: Code,
 }
 
 /// A loaded, validated suite.
@@ -368,6 +426,139 @@ pub fn resolve(arg: &str, root: &Path) -> PathBuf {
 /// A name-safe rendering of a number for scene names ("0.596" -> "0p596", "1e-4" -> "1em4").
 fn tag(x: f64) -> String {
     format!("{x}").replace('.', "p").replace('-', "m")
+}
+
+impl SweepSpec {
+    /// The scenes of every rate and seed at the volume fractions `nus` (appended to `points`),
+    /// run by `codes`: scene `<sweep>_nu<nu>_r<rate>` with the base's seed, `-seed<s>` for the
+    /// further replicas; nu0 lowered to nu where it was above. The same (nu, rate, seed) always
+    /// gives the same scene, whether it belongs to the coarse pass or to a refinement.
+    pub fn expand(
+        &mut self,
+        nus: &[f64],
+        codes: &[Code],
+    ) -> Result<Vec<SuiteScene>, granshear_scene::SceneError> {
+        let mut out = Vec::new();
+        for &rate in &self.rates {
+            for &nu in nus {
+                for k in 0..self.replicas {
+                    let mut sc = self.base.clone();
+                    sc.preparation.nu = nu;
+                    if sc.preparation.nu0 > nu {
+                        sc.preparation.nu0 = nu;
+                    }
+                    sc.shear.rate = rate;
+                    sc.name = format!("{}_nu{}_r{}", self.name, tag(nu), tag(rate));
+                    if k > 0 {
+                        sc.seed = self.base.seed.wrapping_add(k as u64);
+                        sc.name = format!("{}-seed{}", sc.name, sc.seed);
+                    }
+                    sc.validate(&format!(
+                        "{} (sweep {} point nu = {nu}, rate = {rate})",
+                        self.base_file.display(),
+                        self.name
+                    ))?;
+                    self.points.push((nu, rate, sc.name.clone()));
+                    let seed = sc.seed;
+                    out.push(SuiteScene {
+                        group: sc.name.clone(),
+                        primary: true,
+                        scene: sc,
+                        origin: format!(
+                            "{} (sweep {}: nu = {nu}, rate = {rate}, seed {})",
+                            self.base_file.display(),
+                            self.name,
+                            seed
+                        ),
+                        codes: codes.to_vec(),
+                        steady_from: self.steady_from,
+                        sweep: Some(self.name.clone()),
+                        ranks: 1,
+                    });
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// The `[sweep.refine]` table of sweep `i`, checked.
+fn refine_of(
+    i: usize,
+    r: &RawRefine,
+    nu: &[f64],
+    codes: &[Code],
+    critical: bool,
+    range: &dyn Fn(String, String, &str) -> SpecError,
+) -> Result<RefineSpec, SpecError> {
+    let field = |f: &str| format!("sweep[{i}].refine.{f}");
+    if !critical {
+        return Err(range(
+            field("rounds"),
+            r.rounds.to_string(),
+            "a refinement only in a sweep with critical = true (it refines around the estimate of nu_c)",
+        ));
+    }
+    if !(1..=10).contains(&r.rounds) {
+        return Err(range(field("rounds"), r.rounds.to_string(), "1 ..= 10"));
+    }
+    if r.offsets.is_empty()
+        || r.offsets
+            .iter()
+            .any(|o| !(o.is_finite() && *o != 0.0 && o.abs() <= 2.0))
+    {
+        return Err(range(
+            field("offsets"),
+            format!("{:?}", r.offsets),
+            "a non-empty list of non-zero fractions of the coarse spacing in [-2, 2]",
+        ));
+    }
+    if !(r.shrink.is_finite() && r.shrink > 0.0 && r.shrink < 1.0) {
+        return Err(range(field("shrink"), r.shrink.to_string(), "(0, 1)"));
+    }
+    if !(r.budget_cpu_s.is_finite() && r.budget_cpu_s > 0.0) {
+        return Err(range(
+            field("budget_cpu_s"),
+            r.budget_cpu_s.to_string(),
+            "(0, inf) planned CPU seconds",
+        ));
+    }
+    let mut sorted = nu.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    sorted.dedup();
+    if sorted.len() < 3 {
+        return Err(range(
+            format!("sweep[{i}].nu"),
+            format!("{nu:?}"),
+            "at least 3 distinct volume fractions in a refined sweep's coarse pass",
+        ));
+    }
+    let code = match &r.code {
+        None => codes[0],
+        Some(n) => Code::from_name(n)
+            .filter(|c| codes.contains(c))
+            .ok_or_else(|| {
+                range(
+                    field("code"),
+                    format!("{n:?}"),
+                    &format!(
+                        "a code of the sweep: {}",
+                        codes
+                            .iter()
+                            .map(|c| c.name())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?,
+    };
+    Ok(RefineSpec {
+        rounds: r.rounds,
+        offsets: r.offsets.clone(),
+        shrink: r.shrink,
+        budget_cpu_s: r.budget_cpu_s,
+        code,
+    })
 }
 
 /// Read and validate a suite file.
@@ -519,51 +710,29 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
             w.replicas,
             "independent seeds per sweep point, averaged per nu and rate",
         )?;
-        let mut points = Vec::new();
-        for &rate in &w.rates {
-            for &nu in &w.nu {
-                for k in 0..replicas {
-                    let mut sc = base.clone();
-                    sc.preparation.nu = nu;
-                    if sc.preparation.nu0 > nu {
-                        sc.preparation.nu0 = nu;
-                    }
-                    sc.shear.rate = rate;
-                    sc.name = format!("{}_nu{}_r{}", w.name, tag(nu), tag(rate));
-                    if k > 0 {
-                        sc.seed = base.seed.wrapping_add(k as u64);
-                        sc.name = format!("{}-seed{}", sc.name, sc.seed);
-                    }
-                    sc.validate(&format!(
-                        "{} (sweep {} point nu = {nu}, rate = {rate})",
-                        f.display(),
-                        w.name
-                    ))
-                    .map_err(|source| SpecError::Scene {
-                        file: file.clone(),
-                        field: format!("sweep[{i}]"),
-                        error: Box::new(source),
-                    })?;
-                    points.push((nu, rate, sc.name.clone()));
-                    let seed = sc.seed;
-                    scenes.push(SuiteScene {
-                        group: sc.name.clone(),
-                        primary: true,
-                        scene: sc,
-                        origin: format!(
-                            "{} (sweep {}: nu = {nu}, rate = {rate}, seed {})",
-                            f.display(),
-                            w.name,
-                            seed
-                        ),
-                        codes: codes.clone(),
-                        steady_from,
-                        sweep: Some(w.name.clone()),
-                        ranks: 1,
-                    });
-                }
-            }
-        }
+        let mut sw = SweepSpec {
+            name: w.name.clone(),
+            base,
+            nu: w.nu.clone(),
+            rates: w.rates.clone(),
+            codes: codes.clone(),
+            critical: w.critical,
+            reference: w.reference.as_ref().map(|r| dir.join(r)),
+            points: Vec::new(),
+            replicas,
+            steady_from,
+            base_file: f.clone(),
+            refine: None,
+            rounds: Vec::new(),
+        };
+        let new = sw
+            .expand(&w.nu, &codes)
+            .map_err(|source| SpecError::Scene {
+                file: file.clone(),
+                field: format!("sweep[{i}]"),
+                error: Box::new(source),
+            })?;
+        scenes.extend(new);
         if w.critical && w.rates.len() < 2 {
             return Err(range(
                 format!("sweep[{i}].rates"),
@@ -571,16 +740,10 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
                 "at least two rates when critical = true (nu_c is where the Z(nu) curves of different rates cross)",
             ));
         }
-        sweeps.push(SweepSpec {
-            name: w.name.clone(),
-            base,
-            nu: w.nu.clone(),
-            rates: w.rates.clone(),
-            codes,
-            critical: w.critical,
-            reference: w.reference.as_ref().map(|r| dir.join(r)),
-            points,
-        });
+        if let Some(r) = &w.refine {
+            sw.refine = Some(refine_of(i, r, &w.nu, &codes, w.critical, &range)?);
+        }
+        sweeps.push(sw);
     }
     let scene_names: Vec<String> = scenes.iter().map(|s| s.scene.name.clone()).collect();
     let find_scene = |field: String, name: &str| -> Result<&SuiteScene, SpecError> {

@@ -751,29 +751,87 @@ fn sweep_section(
             Some(p) => CriticalReference::load(p).map_err(|e| e.to_string()),
             None => Ok(CriticalReference::default()),
         };
-        let mut complete: Vec<(Code, Vec<Run>)> = Vec::new();
+        if let Some(rule) = crate::adaptive::rule_text(sw) {
+            sec.text.push(rule);
+            for r in &sw.rounds {
+                sec.text.push(format!(
+                    "round {}{}: added nu {:?} ({}; {:.0} planned CPU s); grid now {:?}; {} estimate nu_c {:.4} [{:.4}, {:.4}], Z_c {:.3} [{:.3}, {:.3}], width {:.3}, miss share {:.3}; {}",
+                    r.round,
+                    if r.round == 0 { " (coarse pass)" } else { "" },
+                    r.added,
+                    r.codes.join(", "),
+                    r.planned_cpu_s,
+                    r.grid,
+                    sw.refine.as_ref().map_or("", |x| x.code.name()),
+                    r.nu_c, r.nu_ci.0, r.nu_ci.1, r.z_c, r.z_ci.0, r.z_ci.1, r.width, r.miss_share,
+                    r.decision
+                ));
+            }
+            let f = format!("{}-refinement.json", sw.name);
+            if let Ok(j) = serde_json::to_string_pretty(&serde_json::json!({
+                "rule": crate::adaptive::rule_text(sw),
+                "rounds": sw.rounds,
+            })) {
+                let _ = granshear_series::atomic_write(&dir.join(&f), j.as_bytes());
+                sec.text
+                    .push(format!("every round's grid, estimate and decision: {f}"));
+            }
+        }
+        let mut complete: Vec<(Code, Vec<String>, Vec<Run>)> = Vec::new();
         for &code in &sw.codes {
-            let runs: Vec<Run> = sw
+            // The points this code ran: the coarse pass and the refinement rounds it joined.
+            let pts: Vec<&(f64, f64, String)> = sw
                 .points
                 .iter()
-                .filter_map(|(_, _, name)| run_of(results, name, code).ok().cloned())
+                .filter(|p| suite.scene(&p.2).is_some_and(|s| s.codes.contains(&code)))
                 .collect();
-            let check = format!("critical point ({})", code.name());
-            if runs.len() == sw.points.len() {
-                complete.push((code, runs.clone()));
+            let mut names = Vec::new();
+            let mut runs: Vec<Run> = Vec::new();
+            for p in &pts {
+                if let Ok(r) = run_of(results, &p.2, code) {
+                    names.push(p.2.clone());
+                    runs.push(r.clone());
+                }
             }
-            if runs.len() < sw.points.len() {
-                let st = if runs.len()
-                    + sec
-                        .verdicts
+            let check = format!("critical point ({})", code.name());
+            if runs.len() < pts.len() {
+                // Refinement points a stored-reference replay has no run of.
+                let unstored: Vec<f64> = {
+                    let mut v: Vec<f64> = pts
                         .iter()
-                        .filter(|v| v.status == Status::Skipped)
-                        .count()
-                    >= sw.points.len()
+                        .filter(|p| !sw.nu.iter().any(|&x| (x - p.0).abs() < 1e-12))
+                        .filter(|p| {
+                            matches!(results.get(&p.2, code), Some(Outcome::Unavailable(_)))
+                        })
+                        .map(|p| p.0)
+                        .collect();
+                    v.sort_by(f64::total_cmp);
+                    v.dedup();
+                    v
+                };
+                let st = if !unstored.is_empty()
+                    || runs.len()
+                        + sec
+                            .verdicts
+                            .iter()
+                            .filter(|v| v.status == Status::Skipped)
+                            .count()
+                        >= pts.len()
                 {
                     Status::Skipped
                 } else {
                     Status::Error
+                };
+                let why = if unstored.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        ": the refinement points nu = {unstored:?} (placed around the current estimate of {}'s runs) have no stored {} run; the stored-reference path replays only the grids that were stored, and this grid differs from the stored one (the runs that place it changed). Re-store with `granshear validate --suite {} --write-references` on a machine with {}",
+                        sw.refine.as_ref().map_or("", |x| x.code.name()),
+                        code.name(),
+                        suite.name,
+                        code.name()
+                    )
                 };
                 for q in ["nu_c", "Z_c"] {
                     sec.verdicts.push(row(
@@ -781,11 +839,12 @@ fn sweep_section(
                         &sw.name,
                         q,
                         st,
-                        format!("{} of {} sweep runs available", runs.len(), sw.points.len()),
+                        format!("{} of {} sweep runs available{why}", runs.len(), pts.len()),
                     ));
                 }
                 continue;
             }
+            complete.push((code, names, runs.clone()));
             match reference
                 .clone()
                 .and_then(|r| critical_point(&runs, &r).map_err(|e| e.to_string()))
@@ -809,7 +868,7 @@ fn sweep_section(
                         r.detail = format!(
                             "{}{}; {level:.0}% interval resampling the seeds ({} or more per cell); curves cross in {:.0}% of {} replicates{}",
                             match c.status { CheckStatus::Within => "within", CheckStatus::Outside => "outside", CheckStatus::Inconclusive => "inconclusive" },
-                            c.seeds_needed.map_or(String::new(), |n| format!(" (~{n} seeds per cell would decide it)")),
+                            seeds_text(&c),
                             cr.min_seeds,
                             100.0 * cr.bootstrap_cross_share,
                             cr.bootstrap_reps,
@@ -833,6 +892,24 @@ fn sweep_section(
                         "{}: full critical-point analysis in {f}",
                         code.name()
                     ));
+                    let unsteady: Vec<String> = cr
+                        .runs
+                        .iter()
+                        .filter(|r| !r.steady_detected)
+                        .map(|r| short_paths(&r.path))
+                        .collect();
+                    if !unsteady.is_empty() {
+                        sec.text.push(format!(
+                            "{}: MSER-5 found no steady state in {} of {} runs (each used from its truncation bound): {}",
+                            code.name(),
+                            unsteady.len(),
+                            cr.runs.len(),
+                            unsteady.join(", ")
+                        ));
+                    }
+                    if let Some(line) = coarse_against_refined(sw, &runs, &cr, &reference) {
+                        sec.text.push(format!("{}: {line}", code.name()));
+                    }
                 }
                 Err(e) => {
                     for q in ["nu_c", "Z_c"] {
@@ -842,9 +919,28 @@ fn sweep_section(
                 }
             }
         }
-        if let (Some((ca, ra)), Ok(reference)) = (complete.first(), &reference) {
-            for (cb, rb) in &complete[1..] {
-                code_difference_rows(&mut sec, sw, dir, reference, (*ca, ra), (*cb, rb));
+        if let (Some((ca, na, ra)), Ok(reference)) = (complete.first(), &reference) {
+            for (cb, nb, rb) in &complete[1..] {
+                // The points both codes ran (the same specimens): the coarse pass and the
+                // refinement rounds both joined.
+                let pick = |names: &[String], runs: &[Run], other: &[String]| -> Vec<Run> {
+                    names
+                        .iter()
+                        .zip(runs)
+                        .filter(|(n, _)| other.contains(n))
+                        .map(|(_, r)| r.clone())
+                        .collect()
+                };
+                let (ra, rb) = (pick(na, ra, nb), pick(nb, rb, na));
+                if ra.len() < na.len() || rb.len() < nb.len() {
+                    sec.text.push(format!(
+                        "{} - {}: the difference uses the {} sweep points both codes ran",
+                        ca.name(),
+                        cb.name(),
+                        ra.len()
+                    ));
+                }
+                code_difference_rows(&mut sec, sw, dir, reference, (*ca, &ra), (*cb, &rb));
             }
         }
     }
@@ -859,6 +955,76 @@ fn sweep_section(
         write_fig(dir, &format!("{}-{tag}.svg", sw.name), &f, "Prepared specimens against the preparation friction mu0 with the critical lines of steady shear (paper eqs. 2-3, Fig. 6).".into(), &mut sec.figures, notes);
     }
     sec
+}
+
+/// For a refined sweep: the critical point of the coarse pass's runs alone against that of every
+/// run (the coarse runs are among them), and whether their intervals overlap.
+fn coarse_against_refined(
+    sw: &crate::spec::SweepSpec,
+    runs: &[Run],
+    all: &granshear_compare::CriticalResult,
+    reference: &Result<CriticalReference, String>,
+) -> Option<String> {
+    sw.refine.as_ref()?;
+    let reference = reference.as_ref().ok()?;
+    let on_coarse = |r: &Run| {
+        let nu = r
+            .meta
+            .as_ref()
+            .and_then(|m| m.scene.get("preparation")?.get("nu")?.as_f64());
+        nu.is_some_and(|nu| sw.nu.iter().any(|&x| (x - nu).abs() < 1e-12))
+    };
+    let coarse: Vec<Run> = runs.iter().filter(|r| on_coarse(r)).cloned().collect();
+    if coarse.len() == runs.len() {
+        return None;
+    }
+    let c = match critical_point(&coarse, reference) {
+        Ok(c) => c,
+        Err(e) => {
+            return Some(format!(
+                "the coarse grid alone gives no critical point: {e}"
+            ))
+        }
+    };
+    let overlap = |a: (f64, f64), b: (f64, f64)| {
+        let lo = if a.0.is_nan() || b.0.is_nan() {
+            f64::NAN
+        } else {
+            a.0.max(b.0)
+        };
+        let hi = if a.1.is_nan() || b.1.is_nan() {
+            f64::NAN
+        } else {
+            a.1.min(b.1)
+        };
+        if lo <= hi {
+            "overlap"
+        } else if lo.is_nan() || hi.is_nan() {
+            "cannot be compared (no interval)"
+        } else {
+            "DO NOT overlap"
+        }
+    };
+    Some(format!(
+        "coarse grid alone ({} runs, nu {:?}): nu_c {:.4} [{:.4}, {:.4}], Z_c {:.3} [{:.3}, {:.3}]; refined grid (all {} runs, the coarse ones among them): nu_c {:.4} [{:.4}, {:.4}], Z_c {:.3} [{:.3}, {:.3}]; the nu_c intervals {}, the Z_c intervals {}",
+        coarse.len(),
+        sw.nu,
+        c.nu_c.estimate,
+        c.nu_c.ci_lo,
+        c.nu_c.ci_hi,
+        c.z_c.estimate,
+        c.z_c.ci_lo,
+        c.z_c.ci_hi,
+        runs.len(),
+        all.nu_c.estimate,
+        all.nu_c.ci_lo,
+        all.nu_c.ci_hi,
+        all.z_c.estimate,
+        all.z_c.ci_lo,
+        all.z_c.ci_hi,
+        overlap((c.nu_c.ci_lo, c.nu_c.ci_hi), (all.nu_c.ci_lo, all.nu_c.ci_hi)),
+        overlap((c.z_c.ci_lo, c.z_c.ci_hi), (all.z_c.ci_lo, all.z_c.ci_hi)),
+    ))
 }
 
 /// The rows of the code-to-code difference of a sweep's critical point, a - b (nu_c, Z_c), and
@@ -891,7 +1057,7 @@ fn code_difference_rows(
                         CheckStatus::Outside => "the codes differ",
                         CheckStatus::Inconclusive => "inconclusive",
                     },
-                    c.seeds_needed.map_or(String::new(), |n| format!(" (~{n} seeds per cell would decide it)")),
+                    seeds_text(&c),
                     if d.paired { "paired by specimen: both codes sheared the same granshear-prepared specimens" } else { "unpaired" },
                     100.0 * d.bootstrap_cross_share,
                     d.bootstrap_reps,
@@ -928,6 +1094,22 @@ fn code_difference_rows(
                     .push(row(&check, &sw.name, q, Status::Error, e.to_string()));
             }
         }
+    }
+}
+
+/// "(~n seeds per cell would decide it)" of an inconclusive value ("at least" when its interval
+/// is unbounded: the figure then comes from the replicates whose lines meet).
+fn seeds_text(c: &granshear_compare::critical::Check) -> String {
+    match c.seeds_needed {
+        Some(n) => format!(
+            " ({}~{n} seeds per cell would decide it, at the measured scatter)",
+            if c.ci_lo.is_finite() && c.ci_hi.is_finite() {
+                ""
+            } else {
+                "at least "
+            }
+        ),
+        None => String::new(),
     }
 }
 
