@@ -45,7 +45,9 @@
 //! cell that the measured scatter says would decide it, n_needed = n (h / room)^2, with n the
 //! fewest seeds in a cell, h the interval's half-width and room the distance from the estimate
 //! to the nearer edge of the band (at a fixed grid h shrinks as 1 / sqrt(n); more nu in a
-//! window would also lower the t quantile). All dimensionless.
+//! window would also lower the t quantile). When the interval is unbounded (some replicates'
+//! lines do not meet), h is the half-width of the replicates whose lines meet, and the figure is
+//! a lower bound ("at least"): more seeds must also bring the others inside. All dimensionless.
 
 use crate::stats::local_linear::{self, local_linear_crossing};
 use crate::stats::{self, bootstrap, crossings, mser5, synth};
@@ -441,7 +443,8 @@ impl CriticalResult {
                 c.status,
                 match c.seeds_needed {
                     Some(n) => format!(
-                        " (the measured scatter says ~{n} seeds per cell would decide it; now {})",
+                        " (the measured scatter says {}~{n} seeds per cell would decide it; now {})",
+                        if c.ci_lo.is_finite() && c.ci_hi.is_finite() { "" } else { "at least " },
                         self.min_seeds
                     ),
                     None => String::new(),
@@ -719,6 +722,40 @@ pub fn check(est: f64, ci: (f64, f64), reference: f64, tol: f64, seeds: usize) -
     }
 }
 
+/// An unbounded interval's seeds per cell (module docs): from `meeting`, the interval of the
+/// replicates whose lines meet, a lower bound on what would decide it.
+pub fn seeds_from_meeting(mut c: Check, meeting: (f64, f64), seeds: usize) -> Check {
+    let unbounded = !(c.ci_lo.is_finite() && c.ci_hi.is_finite());
+    if c.status == CheckStatus::Inconclusive
+        && c.seeds_needed.is_none()
+        && unbounded
+        && c.estimate.is_finite()
+        && meeting.0.is_finite()
+        && meeting.1.is_finite()
+        && seeds >= MIN_SEEDS_FOR_VERDICT
+    {
+        let half = 0.5 * (meeting.1 - meeting.0);
+        let room = (c.tolerance - (c.estimate - c.reference).abs()).abs();
+        c.seeds_needed =
+            (room > 0.0).then(|| (seeds as f64 * (half / room).powi(2)).ceil().min(1e9) as u64);
+    }
+    c
+}
+
+/// At most three names of a list, then how many more.
+fn examples(names: &[&str]) -> String {
+    let short: Vec<&str> = names
+        .iter()
+        .take(3)
+        .map(|p| p.rsplit('/').next().unwrap_or(p))
+        .collect();
+    if names.len() > 3 {
+        format!("{} and {} more", short.join(", "), names.len() - 3)
+    } else {
+        short.join(", ")
+    }
+}
+
 /// Percentile interval of the replicates that cross, counting the `missing` replicates that do
 /// not cross as lying beyond either end (conservative): a bound that a missing replicate could
 /// occupy is infinite.
@@ -831,8 +868,10 @@ fn analyse(
         .collect();
     if !undetected.is_empty() {
         notes.push(format!(
-            "MSER-5 found no steady state in {} (used from its truncation bound; run longer)",
-            undetected.join(", ")
+            "MSER-5 found no steady state in {} of {} runs, e.g. {} (each used from its truncation bound; run longer; every one is marked in `runs`, steady_detected = false)",
+            undetected.len(),
+            steady.len(),
+            examples(&undetected)
         ));
     }
     let mut rates: Vec<f64> = Vec::new();
@@ -1055,10 +1094,24 @@ fn analyse(
     }
     let (nu_c, z_c) = point.unwrap_or(nan2);
     let t = reference.tolerance;
-    let nu_check = check(nu_c, ci_nu, nu_ref, t.nu_c, min_seeds);
-    let z_check = check(z_c, ci_z, z_ref, t.z_c, min_seeds);
-    let fit_nu = check(nu_c, ci_nu, reference.fit.nu_c.at(mu0), t.nu_c, min_seeds);
-    let fit_z = check(z_c, ci_z, reference.fit.z_c.at(mu0), t.z_c, min_seeds);
+    let meet_nu = interval_with_missing(&mut rep_nu, 0, bs.confidence);
+    let meet_z = interval_with_missing(&mut rep_z, 0, bs.confidence);
+    let nu_check = seeds_from_meeting(
+        check(nu_c, ci_nu, nu_ref, t.nu_c, min_seeds),
+        meet_nu,
+        min_seeds,
+    );
+    let z_check = seeds_from_meeting(check(z_c, ci_z, z_ref, t.z_c, min_seeds), meet_z, min_seeds);
+    let fit_nu = seeds_from_meeting(
+        check(nu_c, ci_nu, reference.fit.nu_c.at(mu0), t.nu_c, min_seeds),
+        meet_nu,
+        min_seeds,
+    );
+    let fit_z = seeds_from_meeting(
+        check(z_c, ci_z, reference.fit.z_c.at(mu0), t.z_c, min_seeds),
+        meet_z,
+        min_seeds,
+    );
     let interval_method = format!(
         "{:.0}% percentile interval of {} wild-bootstrap replicates of the local lines (half-width {LOCAL_HALF_WIDTH} in nu), the specimen (seed) as the unit: every run mean moves by its leverage-corrected residual times a normal multiplier drawn per specimen{}, scaled by sqrt(df / chi2(df)), df = {residual_df}",
         100.0 * bs.confidence,
@@ -1090,8 +1143,10 @@ fn analyse(
         .collect();
     if !inconsistent.is_empty() {
         notes.push(format!(
-            "fluid/solid by sigma_p/p and by Z against Zc = {z_ref} disagree for {}",
-            inconsistent.join(", ")
+            "fluid/solid by sigma_p/p and by Z against Zc = {z_ref} disagree for {} of {} runs, e.g. {} (every one is marked in `runs`, consistent = false)",
+            inconsistent.len(),
+            steady.len(),
+            examples(&inconsistent)
         ));
     }
     let solid_fit = fit_solid(&steady, if z_c.is_finite() { z_c } else { z_ref });
@@ -1309,7 +1364,10 @@ impl CriticalDifference {
                 c.tolerance,
                 c.status,
                 match c.seeds_needed {
-                    Some(n) => format!(" (~{n} seeds per cell would decide it)"),
+                    Some(n) => format!(
+                        " ({}~{n} seeds per cell would decide it)",
+                        if c.ci_lo.is_finite() && c.ci_hi.is_finite() { "" } else { "at least " }
+                    ),
                     None => String::new(),
                 }
             );
@@ -1398,18 +1456,28 @@ pub fn critical_difference(
         );
     }
     let seeds = ra.min_seeds.min(rb.min_seeds);
-    let nu_c = check(
-        ra.nu_c.estimate - rb.nu_c.estimate,
-        ci_nu,
-        0.0,
-        settings.nu_c,
+    let meet_nu = interval_with_missing(&mut d_nu, 0, settings.confidence);
+    let meet_z = interval_with_missing(&mut d_z, 0, settings.confidence);
+    let nu_c = seeds_from_meeting(
+        check(
+            ra.nu_c.estimate - rb.nu_c.estimate,
+            ci_nu,
+            0.0,
+            settings.nu_c,
+            seeds,
+        ),
+        meet_nu,
         seeds,
     );
-    let z_c = check(
-        ra.z_c.estimate - rb.z_c.estimate,
-        ci_z,
-        0.0,
-        settings.z_c,
+    let z_c = seeds_from_meeting(
+        check(
+            ra.z_c.estimate - rb.z_c.estimate,
+            ci_z,
+            0.0,
+            settings.z_c,
+            seeds,
+        ),
+        meet_z,
         seeds,
     );
     let interval_method = format!(
