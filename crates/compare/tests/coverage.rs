@@ -49,9 +49,12 @@ fn meta(seed: u64, nu: f64, rate: f64) -> RunMeta {
 /// `phi`) over `n` samples; p* follows Z so that the classification has something to read.
 struct Sweep {
     nus: Vec<f64>,
-    /// (rate, slope of Z in nu): Z = z_c + slope (nu - nu_c) + curvature (nu - nu_c)^2.
+    /// (rate, slope of Z in nu): Z = z_c + slope (nu - nu_c) + curvature (nu - nu_c)^2, plus for
+    /// the first (slowest) rate only `jump` tanh((nu - nu_c) / 0.002): the step of the slow rate's
+    /// Z across nu_c that the real sweeps show.
     rates: Vec<(f64, f64)>,
     curvature: f64,
+    jump: f64,
     seeds: u64,
     nu_c: f64,
     z_c: f64,
@@ -69,6 +72,7 @@ impl Sweep {
             nus: vec![0.580, 0.585, 0.590, 0.595, 0.600, 0.605, 0.610],
             rates: vec![(1e-4, 60.0), (1e-3, 110.0)],
             curvature: 0.0,
+            jump: 0.0,
             seeds: 3,
             nu_c: 0.596,
             z_c: 4.6,
@@ -82,7 +86,12 @@ impl Sweep {
 
     fn truth(&self, slope: f64, nu: f64) -> f64 {
         let d = nu - self.nu_c;
-        self.z_c + slope * d + self.curvature * d * d
+        let step = if slope == self.rates[0].1 {
+            self.jump * (d / 0.002).tanh()
+        } else {
+            0.0
+        };
+        self.z_c + slope * d + self.curvature * d * d + step
     }
 
     fn runs(&self, base: u64) -> Vec<Run> {
@@ -180,6 +189,7 @@ fn critical_intervals_cover_the_truth() {
             nus: (0..n_nu).map(|i| 0.580 + 0.005 * i as f64).collect(),
             rates: rates[..n_rates].to_vec(),
             curvature: [0.0, -800.0, 800.0][((k / 9) % 3) as usize],
+            jump: 0.0,
             seeds: 3,
             nu_c: 0.596,
             z_c: 4.6,
@@ -355,6 +365,7 @@ fn coarse_and_refined_grids_give_overlapping_intervals() {
         nus,
         rates: vec![(1e-4, 60.0), (1e-3, 110.0), (1e-2, 160.0)],
         curvature: -800.0,
+        jump: 0.0,
         seeds: 3,
         nu_c: 0.596,
         z_c: 4.6,
@@ -533,4 +544,106 @@ fn critical_difference_coverage_and_false_equivalence() {
         agree[1] as f64 / reps as f64
     );
     assert!(fe <= 0.05, "false equivalence {fe}");
+}
+
+/// The adaptive sweep of the suites (crates/suite/src/adaptive.rs) on synthetic truths: a coarse
+/// pass on the 0.005 grid over 0.580-0.620 (9 nu, 3 seeds per cell), then two refinement rounds
+/// placed around the *current estimate* of each replicate (estimate +- 1/2 and 1/4 of the
+/// spacing, halved in round 2, rounded to 4 decimals, new specimens at the new nu): since the
+/// grid depends on the data, the coverage of the final intervals is measured here, not assumed.
+/// 200 replicates (2-4 rates, straight or curved Z(nu)); the 95 % intervals of nu_c and Z_c after
+/// the coarse pass and after one round must hold the truth in >= 93 % of them (the suites ship
+/// one round). The second round is printed, not asserted: on the stepped truth below its
+/// coverage falls to ~0.90 (the clustered points pull the local lines into the step).
+#[test]
+fn adaptive_refinement_intervals_cover_the_truth() {
+    adaptive_coverage(0.0, 0.93);
+}
+
+/// The adaptive sweep when the slowest rate's Z steps across nu_c (amplitude 0.45 on either side,
+/// over +-0.002 in nu, as the real N = 500 sweeps show between 0.595 and 0.600): the same
+/// requirement after the coarse pass and one round.
+#[test]
+fn adaptive_refinement_intervals_cover_a_stepped_truth() {
+    adaptive_coverage(0.45, 0.93);
+}
+
+/// Coverage of the adaptive sweep after rounds 0, 1, 2; rounds 0 and 1 must reach `required`.
+fn adaptive_coverage(jump: f64, required: f64) {
+    let reps = 200u64;
+    let rates = [(1e-4, 60.0), (1e-3, 110.0), (3e-3, 150.0), (1e-2, 200.0)];
+    let offsets = [-0.5, -0.25, 0.25, 0.5];
+    let mut cov = [[0usize; 2]; 3];
+    let mut unbounded = [0usize; 3];
+    let mut hw_z: [Vec<f64>; 3] = Default::default();
+    for k in 0..reps {
+        let n_rates = 2 + (k % 3) as usize;
+        let mk = |nus: Vec<f64>| Sweep {
+            nus,
+            rates: rates[..n_rates].to_vec(),
+            curvature: [0.0, -800.0, 800.0][((k / 3) % 3) as usize],
+            jump,
+            seeds: 3,
+            nu_c: 0.596,
+            z_c: 4.6,
+            seed_sd_peak: 0.25,
+            seed_sd_far: 0.05,
+            noise_sd: 0.02,
+            phi: 0.9,
+            n: 300,
+        };
+        let coarse: Vec<f64> = (0..9).map(|i| 0.580 + 0.005 * i as f64).collect();
+        let mut grid = coarse.clone();
+        let mut runs = mk(coarse).runs(40_000 + k);
+        for round in 0..3 {
+            let r = critical_point(&runs, &reference(199, 900 + k)).unwrap();
+            cov[round][0] += holds(r.nu_c.ci_lo, r.nu_c.ci_hi, 0.596) as usize;
+            cov[round][1] += holds(r.z_c.ci_lo, r.z_c.ci_hi, 4.6) as usize;
+            let bounded = r.z_c.ci_lo.is_finite() && r.z_c.ci_hi.is_finite();
+            unbounded[round] += !bounded as usize;
+            if bounded {
+                hw_z[round].push(0.5 * (r.z_c.ci_hi - r.z_c.ci_lo));
+            }
+            if round == 2 || !r.nu_c.estimate.is_finite() {
+                for later in round + 1..3 {
+                    cov[later][0] += holds(r.nu_c.ci_lo, r.nu_c.ci_hi, 0.596) as usize;
+                    cov[later][1] += holds(r.z_c.ci_lo, r.z_c.ci_hi, 4.6) as usize;
+                    unbounded[later] += !bounded as usize;
+                }
+                break;
+            }
+            let s = 0.005 / 2f64.powi(round as i32);
+            let new: Vec<f64> = offsets
+                .iter()
+                .map(|o| ((r.nu_c.estimate + o * s) * 1e4).round() / 1e4)
+                .filter(|&nu| (0.58..=0.62).contains(&nu))
+                .filter(|&nu| !grid.iter().any(|&x| (x - nu).abs() < 5e-5))
+                .collect();
+            grid.extend(&new);
+            if !new.is_empty() {
+                let mut more = mk(new).runs(70_000 + 1000 * round as u64 + k);
+                for run in &mut more {
+                    run.dir = PathBuf::from(format!("{}-round{}", run.dir.display(), round + 1));
+                }
+                runs.extend(more);
+            }
+        }
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    for (round, c) in cov.iter().enumerate() {
+        let (c_nu, c_z) = (c[0] as f64 / reps as f64, c[1] as f64 / reps as f64);
+        eprintln!(
+            "adaptive sweep (step {jump}), after round {round} ({}): coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width of the bounded {:.3}",
+            ["coarse 0.005 grid", "one round around the estimate (shipped)", "two rounds (not asserted)"][round],
+            unbounded[round],
+            median(&mut hw_z[round])
+        );
+        if round <= 1 {
+            assert!(c_nu >= required, "round {round}: nu_c coverage {c_nu}");
+            assert!(c_z >= required, "round {round}: Z_c coverage {c_z}");
+        }
+    }
 }
