@@ -42,12 +42,16 @@
 //!
 //! Verdict per value ([`check`]): within when the whole interval lies inside reference +-
 //! tolerance, outside when it lies entirely outside, otherwise inconclusive; then the seeds per
-//! cell that the measured scatter says would decide it, n_needed = n (h / room)^2, with n the
-//! fewest seeds in a cell, h the interval's half-width and room the distance from the estimate
-//! to the nearer edge of the band (at a fixed grid h shrinks as 1 / sqrt(n); more nu in a
-//! window would also lower the t quantile). When the interval is unbounded (some replicates'
-//! lines do not meet), h is the half-width of the replicates whose lines meet, and the figure is
-//! a lower bound ("at least"): more seeds must also bring the others inside. All dimensionless.
+//! cell that the measured scatter says would decide it, n_needed = max(n + 1, ceil(n f^2)), with
+//! n the fewest seeds in a cell and f the factor by which the interval must shrink about the
+//! estimate (at a fixed grid it shrinks as 1 / sqrt(n); more nu in a window would also lower the
+//! t quantile): for an estimate inside the band the larger of (estimate - lower end) / (estimate -
+//! band's lower edge) and (upper end - estimate) / (band's upper edge - estimate), outside it the
+//! interval's extent towards the band over the estimate's distance to it. None when the estimate
+//! sits on an edge (no number of seeds decides it). When the interval is unbounded (some
+//! replicates' lines do not meet), the interval of the replicates whose lines meet stands in, and
+//! the figure is a lower bound ("at least"): more seeds must also bring the others inside. All
+//! dimensionless.
 
 use crate::stats::local_linear::{self, local_linear_crossing};
 use crate::stats::{self, bootstrap, crossings, mser5, synth};
@@ -276,8 +280,8 @@ pub struct Check {
     pub tolerance: f64,
     pub status: CheckStatus,
     /// When inconclusive with a measured seed scatter: the seeds per cell that would decide it,
-    /// ceil(n (half-width / room)^2) (module docs); `None` otherwise, or when the estimate sits
-    /// on an edge of the band (no number of seeds decides it).
+    /// [`seeds_to_decide`] (module docs); `None` otherwise, or when the estimate sits on an edge
+    /// of the band (no number of seeds decides it).
     #[serde(default)]
     pub seeds_needed: Option<u64>,
 }
@@ -705,9 +709,7 @@ pub fn check(est: f64, ci: (f64, f64), reference: f64, tol: f64, seeds: usize) -
         CheckStatus::Inconclusive
     };
     let seeds_needed = if status == CheckStatus::Inconclusive && finite && scatter {
-        let half = 0.5 * (ci.1 - ci.0);
-        let room = (tol - (est - reference).abs()).abs();
-        (room > 0.0).then(|| (seeds as f64 * (half / room).powi(2)).ceil().min(1e9) as u64)
+        seeds_to_decide(est, ci, reference, tol, seeds)
     } else {
         None
     };
@@ -734,12 +736,34 @@ pub fn seeds_from_meeting(mut c: Check, meeting: (f64, f64), seeds: usize) -> Ch
         && meeting.1.is_finite()
         && seeds >= MIN_SEEDS_FOR_VERDICT
     {
-        let half = 0.5 * (meeting.1 - meeting.0);
-        let room = (c.tolerance - (c.estimate - c.reference).abs()).abs();
-        c.seeds_needed =
-            (room > 0.0).then(|| (seeds as f64 * (half / room).powi(2)).ceil().min(1e9) as u64);
+        c.seeds_needed = seeds_to_decide(c.estimate, meeting, c.reference, c.tolerance, seeds);
     }
     c
+}
+
+/// Seeds per cell that would decide an inconclusive value (module docs): the interval `ci` about
+/// `est` shrunk by 1 / sqrt(n_needed / seeds) must clear the band reference +- tol.
+pub fn seeds_to_decide(
+    est: f64,
+    ci: (f64, f64),
+    reference: f64,
+    tol: f64,
+    seeds: usize,
+) -> Option<u64> {
+    let (lo, hi) = (reference - tol, reference + tol);
+    let (below, above) = ((est - ci.0).max(0.0), (ci.1 - est).max(0.0));
+    let f = if est > lo && est < hi {
+        (below / (est - lo)).max(above / (hi - est))
+    } else if est > hi {
+        below / (est - hi)
+    } else if est < lo {
+        above / (lo - est)
+    } else {
+        return None;
+    };
+    let n = seeds as f64;
+    f.is_finite()
+        .then(|| (n * f * f).ceil().max(n + 1.0).min(1e9) as u64)
 }
 
 /// At most three names of a list, then how many more.
@@ -1507,6 +1531,33 @@ pub fn critical_difference(
 #[cfg(test)]
 mod result_word_tests {
     use super::*;
+
+    /// The seeds that would decide a value: the interval shrinks as 1 / sqrt(n) about the
+    /// estimate until it clears the band on the side that straddles it; always more than now.
+    #[test]
+    fn seeds_to_decide_by_the_straddling_side() {
+        // Band [4.4, 4.8]; estimate 5.0, interval [4.7, 5.2]: 0.3 towards the band, 0.2 away
+        // from its edge: 3 (0.3 / 0.2)^2 = 6.75 -> 7.
+        assert_eq!(seeds_to_decide(5.0, (4.7, 5.2), 4.6, 0.2, 3), Some(7));
+        // Inside: [4.55, 4.85] about 4.7, the upper side 0.15 against 0.1 of room: 6.75 -> 7.
+        assert_eq!(seeds_to_decide(4.7, (4.55, 4.85), 4.6, 0.2, 3), Some(7));
+        // Barely straddling: at least one more seed.
+        assert_eq!(seeds_to_decide(5.0, (4.799, 5.1), 4.6, 0.2, 3), Some(4));
+        // On the edge: no number of seeds decides it.
+        assert_eq!(seeds_to_decide(4.8, (4.7, 4.9), 4.6, 0.2, 3), None);
+        let c = super::check(5.0, (4.7, 5.2), 4.6, 0.2, 3);
+        assert_eq!(
+            (c.status, c.seeds_needed),
+            (CheckStatus::Inconclusive, Some(7))
+        );
+        // An unbounded interval takes its figure from the replicates whose lines meet.
+        let u = seeds_from_meeting(
+            super::check(5.0, (f64::NEG_INFINITY, 5.2), 4.6, 0.2, 3),
+            (4.7, 5.2),
+            3,
+        );
+        assert_eq!(u.seeds_needed, Some(7));
+    }
 
     fn check(status: CheckStatus) -> Check {
         Check {

@@ -75,7 +75,7 @@ pub fn rule_text(sw: &SweepSpec) -> Option<String> {
         ""
     };
     Some(format!(
-        "adaptive sweep: coarse pass nu = {:?}; after it and after every round the critical point of {}'s runs over the grid so far; next round r adds nu = round(nu_c + o x {} / 2^(r-1), 4 decimals) for o in {:?} (inside the coarse range, not already swept), every rate, {} seeds, the same specimens for every code; stop when the estimate is not finite, both values are decided, {} rounds are done, the interval did not shrink (width = max(hw(nu_c)/tol, hw(Z_c)/tol) not <= {} x the previous, or, both unbounded, the share of replicates whose lines do not meet not <= {} x the previous), no new point is left, or the planned CPU seconds (reference/perf/plan.toml throughputs) would pass {} s; a peer joins a round only while it fits the budget{caution}",
+        "adaptive sweep: coarse pass nu = {:?}; after it and after every round the critical point of {}'s runs over the grid so far; next round r adds nu = round(nu_c + o x {:.4} / 2^(r-1), 4 decimals) for o in {:?} (inside the coarse range, not already swept), every rate, {} seeds, the same specimens for every code; stop when the estimate is not finite, both values are decided, {} rounds are done, the interval did not shrink (width = max(hw(nu_c)/tol, hw(Z_c)/tol) not <= {} x the previous, or, both unbounded, the share of replicates whose lines do not meet not <= {} x the previous), no new point is left, or the planned CPU seconds (reference/perf/plan.toml throughputs) would pass {} s; a peer joins a round only while it fits the budget{caution}",
         sw.nu,
         r.code.name(),
         coarse_spacing(&sw.nu),
