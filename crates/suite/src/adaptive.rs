@@ -36,35 +36,9 @@ use crate::work::{Throughputs, Work};
 use granshear_compare::critical::{CheckStatus, CriticalResult};
 use granshear_compare::{critical_point, CriticalReference};
 use granshear_series::Run;
-use serde::Serialize;
 use std::path::PathBuf;
 
-/// One round of an adaptive sweep: the points it added, the codes that ran them, and the
-/// estimate over the whole grid after it, with the decision about the next round.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Round {
-    /// 0: the coarse pass.
-    pub round: usize,
-    /// The volume fractions this round added (the coarse grid for round 0).
-    pub added: Vec<f64>,
-    /// The codes that ran them.
-    pub codes: Vec<String>,
-    /// The whole grid after this round, sorted.
-    pub grid: Vec<f64>,
-    /// The refining code's estimate over the whole grid (NaN when none).
-    pub nu_c: f64,
-    pub nu_ci: (f64, f64),
-    pub z_c: f64,
-    pub z_ci: (f64, f64),
-    /// max(hw(nu_c) / tol(nu_c), hw(Z_c) / tol(Z_c)); infinite when an interval is unbounded.
-    pub width: f64,
-    /// Share of bootstrap replicates whose lines do not meet inside the swept range.
-    pub miss_share: f64,
-    /// Planned CPU seconds of this round (every code that ran it, with the preparations).
-    pub planned_cpu_s: f64,
-    /// Why the next round was added or not.
-    pub decision: String,
-}
+pub use crate::spec::Round;
 
 /// The refinement rule in words, for the report.
 pub fn rule_text(sw: &SweepSpec) -> Option<String> {

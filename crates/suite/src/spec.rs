@@ -65,7 +65,7 @@
 
 use granshear_scene::Scene;
 use granshear_series::Quantity;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// A code that can run a scene: the granshear engine or a registered peer
@@ -346,7 +346,34 @@ pub struct SweepSpec {
     /// The adaptive refinement, when the suite declares one (`[sweep.refine]`).
     pub refine: Option<RefineSpec>,
     /// The refinement rounds done so far (filled by [`crate::adaptive`]).
-    pub rounds: Vec<crate::adaptive::Round>,
+    pub rounds: Vec<Round>,
+}
+
+/// One round of an adaptive sweep: the points it added, the codes that ran them, and the
+/// estimate over the whole grid after it, with the decision about the next round.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Round {
+    /// 0: the coarse pass.
+    pub round: usize,
+    /// The volume fractions this round added (the coarse grid for round 0).
+    pub added: Vec<f64>,
+    /// The codes that ran them.
+    pub codes: Vec<String>,
+    /// The whole grid after this round, sorted.
+    pub grid: Vec<f64>,
+    /// The refining code's estimate over the whole grid (NaN when none).
+    pub nu_c: f64,
+    pub nu_ci: (f64, f64),
+    pub z_c: f64,
+    pub z_ci: (f64, f64),
+    /// max(hw(nu_c) / tol(nu_c), hw(Z_c) / tol(Z_c)); infinite when an interval is unbounded.
+    pub width: f64,
+    /// Share of bootstrap replicates whose lines do not meet inside the swept range.
+    pub miss_share: f64,
+    /// Planned CPU seconds of this round (every code that ran it, with the preparations).
+    pub planned_cpu_s: f64,
+    /// Why the next round was added or not.
+    pub decision: String,
 }
 
 /// `[sweep.refine]`: refine the sweep's nu grid around the current estimate of nu_c

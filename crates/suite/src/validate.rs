@@ -826,7 +826,7 @@ fn sweep_section(
                     String::new()
                 } else {
                     format!(
-                        ": the refinement points nu = {unstored:?} (placed around the current estimate of {}'s runs) have no stored {} run; the stored-reference path replays only the grids that were stored, and this grid differs from the stored one (the runs that place it changed). Re-store with `granshear validate --suite {} --write-references` on a machine with {}",
+                        ": the refinement points nu = {unstored:?} (placed around the current estimate of {}'s runs) have no stored {} run; the stored-reference path replays only the grids that were stored, and this grid differs from the stored one (the runs or the rule that place it changed). Re-store with `granshear validate --suite {} --write-references` on a machine with {}",
                         sw.refine.as_ref().map_or("", |x| x.code.name()),
                         code.name(),
                         suite.name,
