@@ -42,10 +42,16 @@
 //!
 //! Verdict per value ([`check`]): within when the whole interval lies inside reference +-
 //! tolerance, outside when it lies entirely outside, otherwise inconclusive; then the seeds per
-//! cell that the measured scatter says would decide it, n_needed = n (h / room)^2, with n the
-//! fewest seeds in a cell, h the interval's half-width and room the distance from the estimate
-//! to the nearer edge of the band (at a fixed grid h shrinks as 1 / sqrt(n); more nu in a
-//! window would also lower the t quantile). All dimensionless.
+//! cell that the measured scatter says would decide it, n_needed = max(n + 1, ceil(n f^2)), with
+//! n the fewest seeds in a cell and f the factor by which the interval must shrink about the
+//! estimate (at a fixed grid it shrinks as 1 / sqrt(n); more nu in a window would also lower the
+//! t quantile): for an estimate inside the band the larger of (estimate - lower end) / (estimate -
+//! band's lower edge) and (upper end - estimate) / (band's upper edge - estimate), outside it the
+//! interval's extent towards the band over the estimate's distance to it. None when the estimate
+//! sits on an edge (no number of seeds decides it). When the interval is unbounded (some
+//! replicates' lines do not meet), the interval of the replicates whose lines meet stands in, and
+//! the figure is a lower bound ("at least"): more seeds must also bring the others inside. All
+//! dimensionless.
 
 use crate::stats::local_linear::{self, local_linear_crossing};
 use crate::stats::{self, bootstrap, crossings, mser5, synth};
@@ -274,8 +280,8 @@ pub struct Check {
     pub tolerance: f64,
     pub status: CheckStatus,
     /// When inconclusive with a measured seed scatter: the seeds per cell that would decide it,
-    /// ceil(n (half-width / room)^2) (module docs); `None` otherwise, or when the estimate sits
-    /// on an edge of the band (no number of seeds decides it).
+    /// [`seeds_to_decide`] (module docs); `None` otherwise, or when the estimate sits on an edge
+    /// of the band (no number of seeds decides it).
     #[serde(default)]
     pub seeds_needed: Option<u64>,
 }
@@ -441,7 +447,8 @@ impl CriticalResult {
                 c.status,
                 match c.seeds_needed {
                     Some(n) => format!(
-                        " (the measured scatter says ~{n} seeds per cell would decide it; now {})",
+                        " (the measured scatter says {}~{n} seeds per cell would decide it; now {})",
+                        if c.ci_lo.is_finite() && c.ci_hi.is_finite() { "" } else { "at least " },
                         self.min_seeds
                     ),
                     None => String::new(),
@@ -702,9 +709,7 @@ pub fn check(est: f64, ci: (f64, f64), reference: f64, tol: f64, seeds: usize) -
         CheckStatus::Inconclusive
     };
     let seeds_needed = if status == CheckStatus::Inconclusive && finite && scatter {
-        let half = 0.5 * (ci.1 - ci.0);
-        let room = (tol - (est - reference).abs()).abs();
-        (room > 0.0).then(|| (seeds as f64 * (half / room).powi(2)).ceil().min(1e9) as u64)
+        seeds_to_decide(est, ci, reference, tol, seeds)
     } else {
         None
     };
@@ -716,6 +721,62 @@ pub fn check(est: f64, ci: (f64, f64), reference: f64, tol: f64, seeds: usize) -
         tolerance: tol,
         status,
         seeds_needed,
+    }
+}
+
+/// An unbounded interval's seeds per cell (module docs): from `meeting`, the interval of the
+/// replicates whose lines meet, a lower bound on what would decide it.
+pub fn seeds_from_meeting(mut c: Check, meeting: (f64, f64), seeds: usize) -> Check {
+    let unbounded = !(c.ci_lo.is_finite() && c.ci_hi.is_finite());
+    if c.status == CheckStatus::Inconclusive
+        && c.seeds_needed.is_none()
+        && unbounded
+        && c.estimate.is_finite()
+        && meeting.0.is_finite()
+        && meeting.1.is_finite()
+        && seeds >= MIN_SEEDS_FOR_VERDICT
+    {
+        c.seeds_needed = seeds_to_decide(c.estimate, meeting, c.reference, c.tolerance, seeds);
+    }
+    c
+}
+
+/// Seeds per cell that would decide an inconclusive value (module docs): the interval `ci` about
+/// `est` shrunk by 1 / sqrt(n_needed / seeds) must clear the band reference +- tol.
+pub fn seeds_to_decide(
+    est: f64,
+    ci: (f64, f64),
+    reference: f64,
+    tol: f64,
+    seeds: usize,
+) -> Option<u64> {
+    let (lo, hi) = (reference - tol, reference + tol);
+    let (below, above) = ((est - ci.0).max(0.0), (ci.1 - est).max(0.0));
+    let f = if est > lo && est < hi {
+        (below / (est - lo)).max(above / (hi - est))
+    } else if est > hi {
+        below / (est - hi)
+    } else if est < lo {
+        above / (lo - est)
+    } else {
+        return None;
+    };
+    let n = seeds as f64;
+    f.is_finite()
+        .then(|| (n * f * f).ceil().max(n + 1.0).min(1e9) as u64)
+}
+
+/// At most three names of a list, then how many more.
+fn examples(names: &[&str]) -> String {
+    let short: Vec<&str> = names
+        .iter()
+        .take(3)
+        .map(|p| p.rsplit('/').next().unwrap_or(p))
+        .collect();
+    if names.len() > 3 {
+        format!("{} and {} more", short.join(", "), names.len() - 3)
+    } else {
+        short.join(", ")
     }
 }
 
@@ -831,8 +892,10 @@ fn analyse(
         .collect();
     if !undetected.is_empty() {
         notes.push(format!(
-            "MSER-5 found no steady state in {} (used from its truncation bound; run longer)",
-            undetected.join(", ")
+            "MSER-5 found no steady state in {} of {} runs, e.g. {} (each used from its truncation bound; run longer; every one is marked in `runs`, steady_detected = false)",
+            undetected.len(),
+            steady.len(),
+            examples(&undetected)
         ));
     }
     let mut rates: Vec<f64> = Vec::new();
@@ -1055,10 +1118,24 @@ fn analyse(
     }
     let (nu_c, z_c) = point.unwrap_or(nan2);
     let t = reference.tolerance;
-    let nu_check = check(nu_c, ci_nu, nu_ref, t.nu_c, min_seeds);
-    let z_check = check(z_c, ci_z, z_ref, t.z_c, min_seeds);
-    let fit_nu = check(nu_c, ci_nu, reference.fit.nu_c.at(mu0), t.nu_c, min_seeds);
-    let fit_z = check(z_c, ci_z, reference.fit.z_c.at(mu0), t.z_c, min_seeds);
+    let meet_nu = interval_with_missing(&mut rep_nu, 0, bs.confidence);
+    let meet_z = interval_with_missing(&mut rep_z, 0, bs.confidence);
+    let nu_check = seeds_from_meeting(
+        check(nu_c, ci_nu, nu_ref, t.nu_c, min_seeds),
+        meet_nu,
+        min_seeds,
+    );
+    let z_check = seeds_from_meeting(check(z_c, ci_z, z_ref, t.z_c, min_seeds), meet_z, min_seeds);
+    let fit_nu = seeds_from_meeting(
+        check(nu_c, ci_nu, reference.fit.nu_c.at(mu0), t.nu_c, min_seeds),
+        meet_nu,
+        min_seeds,
+    );
+    let fit_z = seeds_from_meeting(
+        check(z_c, ci_z, reference.fit.z_c.at(mu0), t.z_c, min_seeds),
+        meet_z,
+        min_seeds,
+    );
     let interval_method = format!(
         "{:.0}% percentile interval of {} wild-bootstrap replicates of the local lines (half-width {LOCAL_HALF_WIDTH} in nu), the specimen (seed) as the unit: every run mean moves by its leverage-corrected residual times a normal multiplier drawn per specimen{}, scaled by sqrt(df / chi2(df)), df = {residual_df}",
         100.0 * bs.confidence,
@@ -1090,8 +1167,10 @@ fn analyse(
         .collect();
     if !inconsistent.is_empty() {
         notes.push(format!(
-            "fluid/solid by sigma_p/p and by Z against Zc = {z_ref} disagree for {}",
-            inconsistent.join(", ")
+            "fluid/solid by sigma_p/p and by Z against Zc = {z_ref} disagree for {} of {} runs, e.g. {} (every one is marked in `runs`, consistent = false)",
+            inconsistent.len(),
+            steady.len(),
+            examples(&inconsistent)
         ));
     }
     let solid_fit = fit_solid(&steady, if z_c.is_finite() { z_c } else { z_ref });
@@ -1309,7 +1388,10 @@ impl CriticalDifference {
                 c.tolerance,
                 c.status,
                 match c.seeds_needed {
-                    Some(n) => format!(" (~{n} seeds per cell would decide it)"),
+                    Some(n) => format!(
+                        " ({}~{n} seeds per cell would decide it)",
+                        if c.ci_lo.is_finite() && c.ci_hi.is_finite() { "" } else { "at least " }
+                    ),
                     None => String::new(),
                 }
             );
@@ -1398,18 +1480,28 @@ pub fn critical_difference(
         );
     }
     let seeds = ra.min_seeds.min(rb.min_seeds);
-    let nu_c = check(
-        ra.nu_c.estimate - rb.nu_c.estimate,
-        ci_nu,
-        0.0,
-        settings.nu_c,
+    let meet_nu = interval_with_missing(&mut d_nu, 0, settings.confidence);
+    let meet_z = interval_with_missing(&mut d_z, 0, settings.confidence);
+    let nu_c = seeds_from_meeting(
+        check(
+            ra.nu_c.estimate - rb.nu_c.estimate,
+            ci_nu,
+            0.0,
+            settings.nu_c,
+            seeds,
+        ),
+        meet_nu,
         seeds,
     );
-    let z_c = check(
-        ra.z_c.estimate - rb.z_c.estimate,
-        ci_z,
-        0.0,
-        settings.z_c,
+    let z_c = seeds_from_meeting(
+        check(
+            ra.z_c.estimate - rb.z_c.estimate,
+            ci_z,
+            0.0,
+            settings.z_c,
+            seeds,
+        ),
+        meet_z,
         seeds,
     );
     let interval_method = format!(
@@ -1439,6 +1531,33 @@ pub fn critical_difference(
 #[cfg(test)]
 mod result_word_tests {
     use super::*;
+
+    /// The seeds that would decide a value: the interval shrinks as 1 / sqrt(n) about the
+    /// estimate until it clears the band on the side that straddles it; always more than now.
+    #[test]
+    fn seeds_to_decide_by_the_straddling_side() {
+        // Band [4.4, 4.8]; estimate 5.0, interval [4.7, 5.2]: 0.3 towards the band, 0.2 away
+        // from its edge: 3 (0.3 / 0.2)^2 = 6.75 -> 7.
+        assert_eq!(seeds_to_decide(5.0, (4.7, 5.2), 4.6, 0.2, 3), Some(7));
+        // Inside: [4.55, 4.85] about 4.7, the upper side 0.15 against 0.1 of room: 6.75 -> 7.
+        assert_eq!(seeds_to_decide(4.7, (4.55, 4.85), 4.6, 0.2, 3), Some(7));
+        // Barely straddling: at least one more seed.
+        assert_eq!(seeds_to_decide(5.0, (4.799, 5.1), 4.6, 0.2, 3), Some(4));
+        // On the edge: no number of seeds decides it.
+        assert_eq!(seeds_to_decide(4.8, (4.7, 4.9), 4.6, 0.2, 3), None);
+        let c = super::check(5.0, (4.7, 5.2), 4.6, 0.2, 3);
+        assert_eq!(
+            (c.status, c.seeds_needed),
+            (CheckStatus::Inconclusive, Some(7))
+        );
+        // An unbounded interval takes its figure from the replicates whose lines meet.
+        let u = seeds_from_meeting(
+            super::check(5.0, (f64::NEG_INFINITY, 5.2), 4.6, 0.2, 3),
+            (4.7, 5.2),
+            3,
+        );
+        assert_eq!(u.seeds_needed, Some(7));
+    }
 
     fn check(status: CheckStatus) -> Check {
         Check {
