@@ -13,6 +13,13 @@ pub const DEFAULT_TOLERANCES: &str = include_str!("../../../reference/tolerances
 /// Names of the steady-state quantities the comparator judges.
 pub const STEADY_QUANTITIES: [&str; 6] = ["Z", "p", "T", "mu_eff", "Z_rel_sigma", "p_rel_sigma"];
 
+/// Steady quantities of the contact law the comparator also judges when the tolerances give
+/// them a margin (series columns `erot_frac`, `ft_fn`, `sliding`); the tolerances file makes
+/// them informational (`required = false`), so they decide a suite's row where the suite lists
+/// them and nothing else. Apart from [`STEADY_QUANTITIES`] so that the gate, which judges
+/// `sliding` itself (`extra.sliding`), may still name it.
+pub const CONTACT_QUANTITIES: [&str; 3] = ["erot_frac", "ft_fn", "sliding"];
+
 /// Equivalence margin of one quantity: max(abs, rel * |reference mean|).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -113,10 +120,13 @@ impl Tolerances {
             )));
         }
         for (name, m) in &t.steady {
-            if !STEADY_QUANTITIES.contains(&name.as_str()) {
+            if !STEADY_QUANTITIES.contains(&name.as_str())
+                && !CONTACT_QUANTITIES.contains(&name.as_str())
+            {
                 return Err(err(format!(
-                    "table `steady.{name}`: unknown quantity; allowed: {}",
-                    STEADY_QUANTITIES.join(", ")
+                    "table `steady.{name}`: unknown quantity; allowed: {}, {}",
+                    STEADY_QUANTITIES.join(", "),
+                    CONTACT_QUANTITIES.join(", ")
                 )));
             }
             for (f, v) in [("rel", m.rel), ("abs", m.abs)] {

@@ -7,7 +7,12 @@
 //!   v' = v - u(z) about the streaming profile u(z) = rate (z - L_z/2) e_x, r_ij = x_i - x_j,
 //!   f_ij the force on i; p = tr(sigma)/3;
 //! * T = <|v'|^2>/3; kinetic energy (translation about u(z) plus rotation) and spring energy
-//!   per particle; fraction of sliding contacts; largest overlap.
+//!   per particle; fraction of sliding contacts; largest overlap;
+//! * the rotational share of that kinetic energy, E_rot / (E_trans' + E_rot) with
+//!   E_rot = sum I |omega|^2 / 2 (raw spins) and E_trans' = sum m |v'|^2 / 2;
+//! * the mean over the contacts of |F_t| / |F_n|, F_n = (f . n) n and F_t = f - F_n the normal
+//!   and tangential parts of the contact's total force f along n = d / |d|, contacts with
+//!   F_n = 0 left out, weighted as the contact count.
 //!
 //! All results are made dimensionless with d, rho_p, k_n (paper, section 2) via
 //! `granshear_scene::Scales`. For the walls driver only mobile particles whose centre is in the
@@ -126,6 +131,7 @@ impl Observer {
         let mut sk = [0.0f64; 6];
         let mut v2sum = 0.0;
         let mut ekin = 0.0;
+        let mut erot = 0.0;
         // zipped slices: no bounds checks in the loop
         let particles = (st.pos.iter().zip(&st.vel).zip(&st.omega))
             .zip(st.mass.iter().zip(&st.inv_inertia))
@@ -144,7 +150,9 @@ impl Observer {
             sk[5] += m * v[1] * v[2];
             let v2 = norm2(v);
             v2sum += v2;
-            ekin += 0.5 * m * v2 + 0.5 / inv_i * norm2(*omega);
+            let er = 0.5 / inv_i * norm2(*omega);
+            ekin += 0.5 * m * v2 + er;
+            erot += er;
         }
         // contacts
         self.count.clear();
@@ -169,6 +177,8 @@ impl Observer {
             sliding,
             eel,
             max_ov,
+            ft_fn,
+            ft_fn_w,
         } = contact_sums(
             &flagged[..nt],
             pairs,
@@ -207,6 +217,12 @@ impl Observer {
             },
             max_overlap: max_ov / sc.length,
             contacts,
+            erot_frac: if ekin > 0.0 { erot / ekin } else { f64::NAN },
+            ft_fn: if ft_fn_w > 0.0 {
+                ft_fn / ft_fn_w
+            } else {
+                f64::NAN
+            },
             ..Sample::default()
         }
     }
@@ -242,13 +258,16 @@ impl Observer {
 /// The contact sums of one sample ([`Observer::measure`]): the contact stress sum
 /// sum w d (x) f (xx, yy, zz, xy, xz, yz), the weighted contact and sliding counts, the
 /// stored elastic energy and the largest overlap, all in scene units, w the per-atom half
-/// weights (1, 1/2 or 0 by how many of the two particles are measured).
+/// weights (1, 1/2 or 0 by how many of the two particles are measured); the weighted sum of
+/// |F_t| / |F_n| and its weight (the contacts with F_n != 0).
 struct ContactSums {
     sc: [f64; 6],
     contacts: f64,
     sliding: f64,
     eel: f64,
     max_ov: f64,
+    ft_fn: f64,
+    ft_fn_w: f64,
 }
 
 /// [`ContactSums`] of the flagged (touching) pairs, in their order, with each particle's
@@ -270,6 +289,8 @@ fn contact_sums(
     let mut sliding = 0.0f64;
     let mut eel = 0.0;
     let mut max_ov = 0.0f64;
+    let mut ft_fn = 0.0f64;
+    let mut ft_fn_w = 0.0f64;
     for &k in flagged {
         let (p, o) = (&pairs[k as usize], &obs[k as usize]);
         let (i, j) = (p.i as usize, p.j as usize);
@@ -299,6 +320,20 @@ fn contact_sums(
         sliding += if o.sliding { w } else { 0.0 };
         eel += w * law.energy(ov, p.shear);
         max_ov = max_ov.max(ov);
+        let r2 = norm2(d);
+        if r2 > 0.0 {
+            let fnl = (f[0] * d[0] + f[1] * d[1] + f[2] * d[2]) / r2.sqrt();
+            if fnl != 0.0 {
+                let r = r2.sqrt();
+                let ft = [
+                    f[0] - fnl * d[0] / r,
+                    f[1] - fnl * d[1] / r,
+                    f[2] - fnl * d[2] / r,
+                ];
+                ft_fn += w * (norm2(ft).sqrt() / fnl.abs());
+                ft_fn_w += w;
+            }
+        }
     }
     ContactSums {
         sc,
@@ -306,6 +341,8 @@ fn contact_sums(
         sliding,
         eel,
         max_ov,
+        ft_fn,
+        ft_fn_w,
     }
 }
 
@@ -531,6 +568,9 @@ mod tests {
             let a = ob.measure(&sim, 1e-3, region, &sc);
             let b = ob.measure_impl(&sim, 1e-3, region, &sc);
             assert!(a.contacts > 100.0 && a.sliding > 0.0, "{a:?}");
+            // spring-and-dashpot rule at mu = 0.3: |F_t| <= mu |F_n| for every contact
+            assert!(a.ft_fn > 0.0 && a.ft_fn <= 0.3 * (1.0 + 1e-12), "{a:?}");
+            assert!(a.erot_frac > 0.0 && a.erot_frac < 1.0, "{a:?}");
             assert_eq!(format!("{a:?}"), format!("{b:?}"));
         }
     }

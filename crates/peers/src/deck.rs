@@ -42,7 +42,18 @@
 //! streaming profile u(z) = rate (z - L/2) e_x, compression positive; the symmetric part, the
 //! torques giving the half that `compute pressure` and `stress/atom` leave out), `v_T`
 //! (<|v - u|^2>/3), `v_ekin` ((kinetic about u + rotational) per particle), `v_ovl` (largest
-//! overlap / d over the whole box, walls included) and `v_kep` (lab-frame kinetic energy per particle, used by stage (iii)).
+//! overlap / d over the whole box, walls included) and `v_kep` (lab-frame kinetic energy per particle, used by stage (iii)),
+//! then `v_erot` and `v_etr` (rotational energy, `erotate/sphere`, and translational energy about
+//! u(z), of the measured particles, per particle of the box: the parser makes the series'
+//! `erot_frac` = erot / (etr + erot) of them).
+//!
+//! Per-contact forces go to a local dump, [`CONTACTS_NAME`], which the parser
+//! ([`crate::contacts`]) reduces to the series' `ft_fn` and `sliding` and then deletes: LAMMPS
+//! (Lees-Edwards only) `compute pair/local dist force p4` every sample (the centre distance, the
+//! signed normal force and the magnitude of the tangential force from the pair style's
+//! `single()`), LIGGGHTS `compute pair/gran/local pos force_normal force_tangential delta`
+//! (both particles' z, the normal and tangential force vectors and the overlap) every
+//! [`LIGGGHTS_CONTACTS_EVERY`] samples.
 
 use crate::data::{data_file, num, BoxShape};
 use crate::units::{dimless, stages, steps_for, wall_speed, Dimless};
@@ -58,6 +69,11 @@ pub const DATA_NAME: &str = "data.granshear";
 pub const SHEAR_MARKER: &str = "GRANSHEAR_SHEAR_BEGIN";
 /// Line printed after the shear run.
 pub const END_MARKER: &str = "GRANSHEAR_SHEAR_END";
+/// Local dump of the per-contact forces of the shear run ([`crate::contacts`]).
+pub const CONTACTS_NAME: &str = "contacts.local";
+/// A LIGGGHTS deck dumps the contacts every this many samples (its dump has nine columns per
+/// contact, about 25 MB over a quick-tier walls run at this spacing).
+pub const LIGGGHTS_CONTACTS_EVERY: u64 = 5;
 /// Stage (iii) checks its stop criterion every this many steps.
 pub const RELAX_CHECK_STEPS: u64 = 1000;
 /// Thermo interval during the preparation stages.
@@ -531,6 +547,12 @@ pub fn lammps_family_script(
         }
         w.line("variable T equal c_gs_sum[8]/(3*c_gs_sum[9])");
         w.line("variable ekin equal (0.5*(c_gs_sum[2]+c_gs_sum[3]+c_gs_sum[4])+c_gs_rot)/${N}");
+        // rotational and translational (about u) energy of the particles inside
+        w.line("compute gs_era all erotate/sphere/atom");
+        w.line("variable gs_erin atom c_gs_era*v_gs_in");
+        w.line("compute gs_esum all reduce sum v_gs_erin");
+        w.line("variable erot equal c_gs_esum/${N}");
+        w.line("variable etr equal 0.5*(c_gs_sum[2]+c_gs_sum[3]+c_gs_sum[4])/${N}");
     } else {
         w.line("compute gs_vir all pressure NULL virial");
         // LAMMPS's virial is sum d_a f_b, not symmetrised: its xy, xz, yz hold d_x f_y, d_x f_z,
@@ -558,6 +580,8 @@ pub fn lammps_family_script(
         }
         w.line("variable T equal c_gs_sum[8]/(3*${N})");
         w.line("variable ekin equal (0.5*(c_gs_sum[2]+c_gs_sum[3]+c_gs_sum[4])+c_gs_rot)/${N}");
+        w.line("variable erot equal c_gs_rot/${N}");
+        w.line("variable etr equal 0.5*(c_gs_sum[2]+c_gs_sum[3]+c_gs_sum[4])/${N}");
     }
     w.line("variable p equal (v_sxx+v_syy+v_szz)/3");
     w.line("variable kep equal (c_gs_ke+c_gs_rot)/${N}");
@@ -574,12 +598,18 @@ pub fn lammps_family_script(
         }
         // largest overlap of the contacts (empty: -1e20)
         Dialect::Liggghts => {
-            w.line("compute gs_pg all pair/gran/local delta");
-            w.line("compute gs_dmax all reduce max c_gs_pg[1]");
+            // LIGGGHTS allows one pair/gran/local: it serves the overlap and the contact dump
+            // (columns x1 y1 z1 x2 y2 z2, normal force, tangential force, overlap)
+            w.line("compute gs_pg all pair/gran/local pos force_normal force_tangential delta");
+            w.line("compute gs_dmax all reduce max c_gs_pg[13]");
             w.line("variable ovl equal c_gs_dmax*(c_gs_dmax>0.0)");
         }
     }
-    w.line("thermo_style custom step v_Z v_C v_p v_T v_sxx v_syy v_szz v_sxy v_sxz v_syz v_ekin v_ovl v_kep");
+    if code == Dialect::Lammps && !walls {
+        // per-contact centre distance, signed normal force, |tangential force| (`single()`'s p4)
+        w.line("compute gs_cf all pair/local dist force p4");
+    }
+    w.line("thermo_style custom step v_Z v_C v_p v_T v_sxx v_syy v_szz v_sxy v_sxz v_syz v_ekin v_ovl v_kep v_erot v_etr");
     w.line("thermo_modify norm no format float %.17g");
     w.line("fix gs_nve all nve/sphere");
     w.blank();
@@ -707,6 +737,34 @@ pub fn lammps_family_script(
     }
     w.line("reset_timestep 0");
     w.line(format!("thermo {}", der.sample_every));
+    w.line("# per-contact forces for ft_fn and the sliding fraction (reduced by granshear, then deleted)");
+    match (code, walls) {
+        (Dialect::Lammps, false) => {
+            w.line(format!(
+                "dump gs_cfd all local {} {CONTACTS_NAME} c_gs_cf[1] c_gs_cf[2] c_gs_cf[3]",
+                der.sample_every
+            ));
+            w.line("dump_modify gs_cfd format float %.10g");
+        }
+        (Dialect::Liggghts, _) => {
+            let cols: Vec<String> = [3, 6, 7, 8, 9, 10, 11, 12, 13]
+                .iter()
+                .map(|k| format!("c_gs_pg[{k}]"))
+                .collect();
+            w.line(format!(
+                "dump gs_cfd all local {} {CONTACTS_NAME} {}",
+                der.sample_every * LIGGGHTS_CONTACTS_EVERY,
+                cols.join(" ")
+            ));
+            w.line(format!(
+                "dump_modify gs_cfd format \"{}\"",
+                vec!["%.10g"; cols.len()].join(" ")
+            ));
+        }
+        (Dialect::Lammps, true) => w.line(
+            "# (not with LAMMPS's walls: pair/local gives no positions to weigh the contacts by)",
+        ),
+    }
     w.line("# optional: a LAMMPS text dump of the shear (dump_every above); OVITO reads it");
     w.line("if \"${dump_every} > 0\" then \"dump gs_dump all custom ${dump_every} dump.lammpstrj id type radius x y z vx vy vz omegax omegay omegaz\"");
     if walls {

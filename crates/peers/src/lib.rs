@@ -15,6 +15,7 @@
 
 pub mod cli;
 pub mod collision;
+pub mod contacts;
 pub mod data;
 pub mod deck;
 pub mod golden;

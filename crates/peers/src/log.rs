@@ -193,6 +193,9 @@ pub fn parse_log(path: &Path, text: &str, dt: f64, rate: f64, finished: bool) ->
             sliding: f64::NAN,
             max_overlap: get("ovl"),
             contacts: get("C"),
+            erot_frac: erot_fraction(get("erot"), get("etr")),
+            // from the contact dump ([`crate::contacts`])
+            ft_fn: f64::NAN,
         });
     }
     if finished && !ended {
@@ -204,6 +207,18 @@ pub fn parse_log(path: &Path, text: &str, dt: f64, rate: f64, finished: bool) ->
         out.problem = Some(problem(last_line, why.to_string()));
     }
     out
+}
+
+/// The series' `erot_frac` from the decks' `v_erot` (rotational energy) and `v_etr`
+/// (translational energy about the streaming profile) of the measured particles: erot / (etr +
+/// erot), NaN when either is missing or there is no kinetic energy.
+pub fn erot_fraction(erot: f64, etr: f64) -> f64 {
+    let total = erot + etr;
+    if total > 0.0 {
+        erot / total
+    } else {
+        f64::NAN
+    }
 }
 
 /// Thermo columns of the shear run an imported log must have (names without `v_`), as the

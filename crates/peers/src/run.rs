@@ -355,6 +355,7 @@ pub fn run_deck_ranks(
     }
     let log_path = out.join(code.log_name());
     let _ = std::fs::remove_file(&log_path);
+    let _ = std::fs::remove_file(out.join(crate::deck::CONTACTS_NAME));
     let screen = std::fs::File::create(out.join("screen.txt")).map_err(|e| PeerError::Io {
         path: out.join("screen.txt"),
         message: e.to_string(),
@@ -401,6 +402,15 @@ pub fn run_deck_ranks(
     parsed
         .samples
         .retain(|s| s.step % der.sample_every == 0 || s.step == der.shear_steps);
+    if let Err(e) = crate::contacts::reduce_run_dir(out, code, scene, &mut parsed.samples) {
+        if parsed.problem.is_none() {
+            parsed.problem = Some(crate::log::LogProblem {
+                path: out.join(crate::deck::CONTACTS_NAME),
+                line: 0,
+                message: e,
+            });
+        }
+    }
     if !outcome.success() {
         // what granshear saw first, then what the log says, then the program's last words
         let mut message = match outcome.stopped {

@@ -30,10 +30,15 @@
 //! | `sliding` | fraction of contacts at the Coulomb limit | - |
 //! | `max_overlap` | largest normal overlap / d | length / d |
 //! | `contacts` | number of contacts C (integer) | - |
+//! | `erot_frac` | rotational share of the fluctuating kinetic energy, E_rot / (E_trans' + E_rot): E_rot = sum 1/2 I_i \|omega_i\|^2 (I = m d^2 / 10, spins not taken about any mean), E_trans' = sum 1/2 m_i \|v_i - u(z_i)\|^2 about the streaming profile of `T`, over the measured particles | - |
+//! | `ft_fn` | mean over the contacts (positive overlap, \|F_n\| > 0) of \|F_t\| / \|F_n\|, F_n and F_t the normal and tangential parts of the total contact force (spring plus dashpot), contacts weighted as in `contacts` | - |
 //!
 //! Quantities that a code cannot measure are written as empty fields and read back as NaN: a
 //! peer that prints no energies still writes a valid series. `step`, `t`, `strain`, `Z` and `p`
 //! are required in every row.
+//!
+//! Format v2 added the columns `erot_frac` and `ft_fn` after `contacts`. A v1 `series.csv` (the
+//! first 18 columns, [`COLUMNS_V1`]) still reads, with those two NaN; a v1 `run.json` reads too.
 //!
 //! Files are written atomically ([`atomic_write`]): a temporary file in the same directory, then a
 //! rename, so a reader never sees half a file and an interrupted write loses nothing already there.
@@ -50,7 +55,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Column names of `series.csv`, in order. Changing this is a format change: bump [`FORMAT_VERSION`].
-pub const COLUMNS: [&str; 18] = [
+pub const COLUMNS: [&str; 20] = [
     "step",
     "t",
     "strain",
@@ -69,10 +74,18 @@ pub const COLUMNS: [&str; 18] = [
     "sliding",
     "max_overlap",
     "contacts",
+    "erot_frac",
+    "ft_fn",
 ];
 
+/// The columns of series format v1: [`COLUMNS`] without the last two.
+pub const COLUMNS_V1: &[&str] = COLUMNS.split_at(18).0;
+
 /// Version of the series format (columns and meaning); recorded in every `run.json`.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
+
+/// The oldest format version [`read_meta`] and [`read_series`] accept.
+pub const OLDEST_FORMAT_VERSION: u32 = 1;
 
 /// Errors reading or writing a series. Every variant names the file (and where it applies the
 /// line) so a user can open it and look.
@@ -131,6 +144,8 @@ pub struct Sample {
     pub sliding: f64,
     pub max_overlap: f64,
     pub contacts: f64,
+    pub erot_frac: f64,
+    pub ft_fn: f64,
 }
 
 impl Default for Sample {
@@ -155,6 +170,8 @@ impl Default for Sample {
             sliding: f64::NAN,
             max_overlap: f64::NAN,
             contacts: f64::NAN,
+            erot_frac: f64::NAN,
+            ft_fn: f64::NAN,
         }
     }
 }
@@ -181,10 +198,14 @@ pub enum Quantity {
     Eel,
     #[serde(rename = "sliding")]
     Sliding,
+    #[serde(rename = "erot_frac")]
+    ErotFrac,
+    #[serde(rename = "ft_fn")]
+    FtFn,
 }
 
 impl Quantity {
-    pub const ALL: [Quantity; 9] = [
+    pub const ALL: [Quantity; 11] = [
         Quantity::Z,
         Quantity::ZNr,
         Quantity::P,
@@ -194,6 +215,8 @@ impl Quantity {
         Quantity::Ekin,
         Quantity::Eel,
         Quantity::Sliding,
+        Quantity::ErotFrac,
+        Quantity::FtFn,
     ];
     /// Short name as used in column headers, tolerance files and reports.
     pub fn name(self) -> &'static str {
@@ -207,6 +230,8 @@ impl Quantity {
             Quantity::Ekin => "ekin",
             Quantity::Eel => "eel",
             Quantity::Sliding => "sliding",
+            Quantity::ErotFrac => "erot_frac",
+            Quantity::FtFn => "ft_fn",
         }
     }
     /// Human label with its scaling, for plot axes.
@@ -221,6 +246,8 @@ impl Quantity {
             Quantity::Ekin => "E_kin / (N k_n d^2)",
             Quantity::Eel => "E_el / (N k_n d^2)",
             Quantity::Sliding => "sliding fraction",
+            Quantity::ErotFrac => "E_rot / (E_trans' + E_rot)",
+            Quantity::FtFn => "mean |F_t| / |F_n| over contacts",
         }
     }
     pub fn from_name(s: &str) -> Option<Quantity> {
@@ -244,6 +271,8 @@ impl Quantity {
             Quantity::Ekin => s.ekin,
             Quantity::Eel => s.eel,
             Quantity::Sliding => s.sliding,
+            Quantity::ErotFrac => s.erot_frac,
+            Quantity::FtFn => s.ft_fn,
         }
     }
 }
@@ -364,6 +393,10 @@ pub fn series_to_csv(samples: &[Sample]) -> String {
         } else {
             out.push_str(&format!("{}", s.contacts));
         }
+        for v in [s.erot_frac, s.ft_fn] {
+            out.push(',');
+            out.push_str(&fmt_f(v));
+        }
         out.push('\n');
     }
     out
@@ -374,7 +407,8 @@ pub fn write_series(path: &Path, samples: &[Sample]) -> Result<(), SeriesError> 
     atomic_write(path, series_to_csv(samples).as_bytes())
 }
 
-/// Read a `series.csv`, checking the header against [`COLUMNS`], that every row parses, that the
+/// Read a `series.csv`, checking the header against [`COLUMNS`] (or the v1 columns
+/// [`COLUMNS_V1`], whose rows read with the later columns NaN), that every row parses, that the
 /// required columns (`step`, `t`, `strain`, `Z`, `p`) are finite, and that strain does not decrease.
 pub fn read_series(path: &Path) -> Result<Vec<Sample>, SeriesError> {
     let text = fs::read_to_string(path).map_err(|error| SeriesError::Io {
@@ -403,7 +437,8 @@ pub fn parse_series(path: &Path, text: &str) -> Result<Vec<Sample>, SeriesError>
         })?
         .clone();
     let found: Vec<&str> = header.iter().collect();
-    if found != COLUMNS {
+    let v1 = found == COLUMNS_V1;
+    if found != COLUMNS && !v1 {
         return Err(SeriesError::Schema {
             path: p(),
             expected: COLUMNS.join(","),
@@ -457,6 +492,8 @@ pub fn parse_series(path: &Path, text: &str) -> Result<Vec<Sample>, SeriesError>
             sliding: num(15)?,
             max_overlap: num(16)?,
             contacts: num(17)?,
+            erot_frac: if v1 { f64::NAN } else { num(18)? },
+            ft_fn: if v1 { f64::NAN } else { num(19)? },
         };
         for (name, v) in [("t", s.t), ("strain", s.strain), ("Z", s.z), ("p", s.p)] {
             if !v.is_finite() {
@@ -499,11 +536,11 @@ pub fn read_meta(path: &Path) -> Result<RunMeta, SeriesError> {
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;
-    if meta.format_version != FORMAT_VERSION {
+    if !(OLDEST_FORMAT_VERSION..=FORMAT_VERSION).contains(&meta.format_version) {
         return Err(SeriesError::Meta {
             path: path.to_path_buf(),
             message: format!(
-                "format_version {} is not the supported {FORMAT_VERSION}",
+                "format_version {} is not a supported one ({OLDEST_FORMAT_VERSION} to {FORMAT_VERSION})",
                 meta.format_version
             ),
         });
@@ -672,6 +709,31 @@ mod tests {
             assert_eq!(a.p.to_bits(), b.p.to_bits());
             assert!(b.temp.is_nan());
         }
+    }
+
+    /// A series written in format v1 (18 columns, before `erot_frac` and `ft_fn`) reads, the
+    /// later columns NaN; its run.json (format_version 1) reads too.
+    #[test]
+    fn v1_series_reads_with_the_new_columns_nan() {
+        let v: Vec<Sample> = (0..3).map(sample).collect();
+        let text = series_to_csv(&v);
+        let v1: String = text
+            .lines()
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                format!("{}\n", f[..18].join(","))
+            })
+            .collect();
+        assert!(v1.starts_with(&COLUMNS_V1.join(",")));
+        let back = parse_series(Path::new("v1.csv"), &v1).unwrap();
+        assert_eq!(back.len(), 3);
+        assert_eq!(back[2].p.to_bits(), v[2].p.to_bits());
+        assert!(back[2].erot_frac.is_nan() && back[2].ft_fn.is_nan());
+        let mut w = v[1];
+        w.erot_frac = 0.25;
+        w.ft_fn = 0.125;
+        let back = parse_series(Path::new("v2.csv"), &series_to_csv(&[w])).unwrap();
+        assert_eq!((back[0].erot_frac, back[0].ft_fn), (0.25, 0.125));
     }
 
     #[test]

@@ -54,7 +54,7 @@ use crate::stats::{
     self, crossing::first_upward_crossing, equivalence::t_quantile, mser5, tost, tost_diff,
     Equivalence, MeanEstimate, Verdict,
 };
-use crate::tolerances::{Margin, Tolerances, STEADY_QUANTITIES};
+use crate::tolerances::{Margin, Tolerances, CONTACT_QUANTITIES, STEADY_QUANTITIES};
 use crate::CompareError;
 use granshear_series::{Quantity, Run, Sample};
 use serde::{Deserialize, Serialize};
@@ -451,7 +451,7 @@ pub fn compare_runs(
 
     // Steady state.
     let mut steady = Vec::new();
-    for name in STEADY_QUANTITIES {
+    for name in STEADY_QUANTITIES.into_iter().chain(CONTACT_QUANTITIES) {
         let Some(margin) = tol.margin(name) else {
             continue;
         };
