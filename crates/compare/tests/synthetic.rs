@@ -498,7 +498,11 @@ fn comparison_is_deterministic_and_symmetric() {
     let r = compare_runs(&[b], &[a], &t, &o).unwrap();
     for (x, y) in c1.steady.iter().zip(&r.steady) {
         assert_eq!(x.verdict, y.verdict, "{}", x.quantity);
-        let (ex, ey) = (x.equivalence.unwrap(), y.equivalence.unwrap());
+        // quantities these synthetic runs do not measure (erot_frac, ft_fn, sliding) have none
+        let (Some(ex), Some(ey)) = (x.equivalence, y.equivalence) else {
+            assert!(x.equivalence.is_none() && y.equivalence.is_none());
+            continue;
+        };
         assert!((ex.diff + ey.diff).abs() <= 1e-12 * ex.diff.abs().max(1e-300));
     }
 }
