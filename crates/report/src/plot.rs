@@ -307,6 +307,15 @@ impl XyPlot {
         tr(y, self.log_y)
     }
 
+    /// The drawable points of a curve's band as (x, y_lo, y_hi) in transformed axis units.
+    fn band_edge(&self, c: &Curve, band: &[(f64, f64)]) -> Vec<(f64, f64, f64)> {
+        c.points
+            .iter()
+            .zip(band)
+            .filter_map(|(&(x, _), &(lo, hi))| Some((self.tx(x)?, self.ty(lo)?, self.ty(hi)?)))
+            .collect()
+    }
+
     /// Number of points that cannot be drawn (non-finite, or non-positive on a log axis).
     pub fn dropped_points(&self) -> usize {
         self.curves
@@ -465,14 +474,7 @@ impl XyPlot {
                 }
             }
             if let Some(band) = &c.band {
-                let edge: Vec<(f64, f64, f64)> = c
-                    .points
-                    .iter()
-                    .zip(band)
-                    .filter_map(|(&(x, _), &(lo, hi))| {
-                        Some((self.tx(x)?, self.ty(lo)?, self.ty(hi)?))
-                    })
-                    .collect();
+                let edge = self.band_edge(c, band);
                 if edge.len() >= 2 {
                     hard.push(Shape::Poly(
                         edge.iter()
@@ -706,14 +708,7 @@ impl XyPlot {
                 .filter_map(|&(x, y)| Some((self.tx(x)?, self.ty(y)?)))
                 .collect();
             if let Some(band) = &c.band {
-                let edge: Vec<(f64, f64, f64)> = c
-                    .points
-                    .iter()
-                    .zip(band)
-                    .filter_map(|(&(x, _), &(lo, hi))| {
-                        Some((self.tx(x)?, self.ty(lo)?, self.ty(hi)?))
-                    })
-                    .collect();
+                let edge = self.band_edge(c, band);
                 if edge.len() >= 2 {
                     let poly: Vec<(f64, f64)> = edge
                         .iter()

@@ -32,11 +32,10 @@
 
 use crate::exec::{execute, ExecOptions, Outcome, Results};
 use crate::spec::{Code, Suite, SuiteScene, SweepSpec};
-use crate::work::{Throughputs, Work};
+use crate::work::Throughputs;
 use granshear_compare::critical::{CheckStatus, CriticalResult};
 use granshear_compare::{critical_point, CriticalReference};
 use granshear_series::Run;
-use std::path::PathBuf;
 
 pub use crate::spec::Round;
 
@@ -116,28 +115,10 @@ pub fn planned_cpu_s(scenes: &[SuiteScene], t: &Throughputs) -> Vec<(Code, f64)>
         Some(x) => x.1 += s,
         None => out.push((c, s)),
     };
-    let mut seen = std::collections::BTreeSet::new();
-    for ss in scenes {
-        if seen.insert(ss.scene.preparation_hash()) {
-            let w = Work::Prepare {
-                scene: ss.scene.clone(),
-                file: PathBuf::new(),
-                threads: 1,
-            };
-            add(ss.codes[0], t.cpu_seconds(&w));
-        }
-        for &c in &ss.codes {
-            let w = Work::Run {
-                scene: ss.scene.clone(),
-                code: c.name().to_string(),
-                specimen: PathBuf::new(),
-                out: PathBuf::new(),
-                threads: 1,
-                checkpoint_every_s: 60.0,
-                peer_timeout_s: None,
-                ranks: ss.ranks,
-            };
-            add(c, t.cpu_seconds(&w));
+    for item in crate::plan::planned_items(scenes) {
+        match item {
+            crate::plan::Planned::Prepare(ss, w) => add(ss.codes[0], t.cpu_seconds(&w)),
+            crate::plan::Planned::Run(_, c, w) => add(c, t.cpu_seconds(&w)),
         }
     }
     out

@@ -4,7 +4,7 @@
 //! same preparation at other rates) are counted once. The longest single item bounds the wall
 //! time from below however many cores run the suite.
 
-use crate::spec::{Code, Suite};
+use crate::spec::{Code, Suite, SuiteScene};
 use crate::work::{Throughputs, Work};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -32,19 +32,25 @@ impl Row {
     }
 }
 
-/// The plan's rows: "prepare" and one per code, in that order.
-pub fn rows(suite: &Suite, t: &Throughputs) -> Vec<(String, Row)> {
-    let mut prep = Row::default();
+/// One planned item of a suite: a preparation (counted once per specimen, shared by every code
+/// of its scene and by other scenes with the same preparation) or a run of one code.
+pub enum Planned<'a> {
+    Prepare(&'a SuiteScene, Work),
+    Run(&'a SuiteScene, Code, Work),
+}
+
+/// The planned items of `scenes`, in suite order: each new preparation, then every code's run.
+pub fn planned_items(scenes: &[SuiteScene]) -> Vec<Planned<'_>> {
+    let mut items = Vec::new();
     let mut seen = std::collections::BTreeSet::new();
-    let mut by_code: BTreeMap<Code, Row> = BTreeMap::new();
-    for ss in &suite.scenes {
+    for ss in scenes {
         if seen.insert(ss.scene.preparation_hash()) {
             let w = Work::Prepare {
                 scene: ss.scene.clone(),
                 file: PathBuf::new(),
                 threads: 1,
             };
-            prep.add(granshear_engine::prepare::steps_total(&ss.scene), &w, t);
+            items.push(Planned::Prepare(ss, w));
         }
         for &c in &ss.codes {
             let w = Work::Run {
@@ -57,10 +63,27 @@ pub fn rows(suite: &Suite, t: &Throughputs) -> Vec<(String, Row)> {
                 peer_timeout_s: None,
                 ranks: ss.ranks,
             };
-            by_code
-                .entry(c)
-                .or_default()
-                .add(ss.scene.derived().shear_steps, &w, t);
+            items.push(Planned::Run(ss, c, w));
+        }
+    }
+    items
+}
+
+/// The plan's rows: "prepare" and one per code, in that order.
+pub fn rows(suite: &Suite, t: &Throughputs) -> Vec<(String, Row)> {
+    let mut prep = Row::default();
+    let mut by_code: BTreeMap<Code, Row> = BTreeMap::new();
+    for item in planned_items(&suite.scenes) {
+        match item {
+            Planned::Prepare(ss, w) => {
+                prep.add(granshear_engine::prepare::steps_total(&ss.scene), &w, t)
+            }
+            Planned::Run(ss, c, w) => {
+                by_code
+                    .entry(c)
+                    .or_default()
+                    .add(ss.scene.derived().shear_steps, &w, t)
+            }
         }
     }
     let mut out = vec![("prepare (granshear)".to_string(), prep)];
