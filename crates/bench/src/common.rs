@@ -226,6 +226,20 @@ pub fn lean_lammps_input(full: &str, n: usize) -> Result<String> {
     Ok(s)
 }
 
+/// A `granshear_peers` LAMMPS input script without its per-contact dump (the `dump gs_cfd`
+/// file of every contact's forces, which the validation run reduces into `ft_fn` and
+/// `sliding`): a throughput measurement times the shear, not granshear's post-processing
+/// written out as text by LAMMPS, and the lean deck has no `compute gs_cf` for it to read.
+pub fn without_contact_dump(input: &str) -> String {
+    let mut out: String = input
+        .lines()
+        .filter(|l| !l.starts_with("dump gs_cfd ") && !l.starts_with("dump_modify gs_cfd "))
+        .collect::<Vec<_>>()
+        .join("\n");
+    out.push('\n');
+    out
+}
+
 /// Run `scene` on LAMMPS from `specimen` (the granshear-prepared state, tangential springs at
 /// zero) with `procs` MPI processes in `dir`, with the observation of `kind`; returns the shear
 /// run's `Loop time`. The deck stays in `dir` (`in.granshear`, `data.granshear`, `log.lammps`).
@@ -238,6 +252,7 @@ pub fn run_lammps(
 ) -> Result<LammpsTiming> {
     let program = granshear_peers::run::find_program(Code::Lammps)?;
     let mut deck = granshear_peers::generate(scene, Code::Lammps, Start::Specimen(specimen))?;
+    deck.input = without_contact_dump(&deck.input);
     if kind == LammpsDeck::Lean {
         deck.input = lean_lammps_input(&deck.input, scene.particles.count)?;
     }
@@ -368,7 +383,11 @@ mod tests {
             granshear_peers::StartMode::Specimen,
         )
         .unwrap();
+        assert!(full.contains("dump gs_cfd "), "{full}");
+        let full = without_contact_dump(&full);
+        assert!(!full.contains("gs_cfd") && full.contains("compute gs_cf "));
         let lean = lean_lammps_input(&full, scene.particles.count).unwrap();
+        assert!(!lean.contains("gs_cf"), "{lean}");
         let fl: Vec<&str> = full.lines().collect();
         let ll: Vec<&str> = lean.lines().collect();
         let b = fl
