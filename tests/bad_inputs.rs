@@ -587,7 +587,11 @@ fn series_cases() -> Vec<Case> {
                 let t = std::fs::read_to_string(d.join("a/run.json")).unwrap();
                 write(
                     &d.join("a/run.json"),
-                    &t.replacen("\"format_version\": 1", "\"format_version\": 99", 1),
+                    &t.replacen(
+                        &format!("\"format_version\": {}", granshear_series::FORMAT_VERSION),
+                        "\"format_version\": 99",
+                        1,
+                    ),
                 );
             })
             .says(&["format_version 99"]),

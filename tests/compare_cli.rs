@@ -191,11 +191,14 @@ fn different_schema_exits_2() {
     );
     let j = std::fs::read_to_string(d.join("run.json"))
         .unwrap()
-        .replace("\"format_version\": 1", "\"format_version\": 2");
+        .replace(
+            &format!("\"format_version\": {}", granshear_series::FORMAT_VERSION),
+            "\"format_version\": 99",
+        );
     std::fs::write(d.join("run.json"), j).unwrap();
     let (code, err) = compare_bad(&d);
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("format_version 2"), "{err}");
+    assert!(err.contains("format_version 99"), "{err}");
 }
 
 #[test]
