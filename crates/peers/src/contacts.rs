@@ -179,17 +179,31 @@ pub fn reduce_run_dir(
     scene: &granshear_scene::Scene,
     samples: &mut [granshear_series::Sample],
 ) -> Result<(), String> {
-    let Some(layout) = layout_for(code, scene) else {
-        return Ok(());
-    };
     let path = dir.join(crate::deck::CONTACTS_NAME);
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        return Ok(());
-    };
-    let frames = reduce_dump(&path, &text, layout, crate::units::stages(scene).shear)?;
-    fill(samples, &frames);
-    let _ = std::fs::remove_file(&path);
+    if reduce_file(&path, code, scene, samples)? {
+        let _ = std::fs::remove_file(&path);
+    }
     Ok(())
+}
+
+/// Reduce the contact dump `path` (if the deck of `code` for `scene` writes one and the file
+/// exists) into `samples`, leaving the file in place; whether it was read. An unreadable dump
+/// is an error naming its file and line.
+pub fn reduce_file(
+    path: &Path,
+    code: crate::Code,
+    scene: &granshear_scene::Scene,
+    samples: &mut [granshear_series::Sample],
+) -> Result<bool, String> {
+    let Some(layout) = layout_for(code, scene) else {
+        return Ok(false);
+    };
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(false);
+    };
+    let frames = reduce_dump(path, &text, layout, crate::units::stages(scene).shear)?;
+    fill(samples, &frames);
+    Ok(true)
 }
 
 /// Fill `ft_fn` and `sliding` of the samples whose step has a frame.

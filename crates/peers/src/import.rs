@@ -69,6 +69,14 @@ pub fn read(scene: &Scene, code: Code, file: &Path) -> Result<Imported, PeerErro
             scene.shear.strain
         )));
     }
+    // The deck's contact dump beside the log, as the run wrote it, gives ft_fn and sliding
+    // (read, not removed: the file is the user's).
+    let dump = file
+        .parent()
+        .unwrap_or(Path::new("."))
+        .join(crate::deck::CONTACTS_NAME);
+    let dump_read = crate::contacts::reduce_file(&dump, code, scene, &mut parsed.samples)
+        .map_err(|e| PeerError::Input(format!("cannot import: {e}")))?;
     let path = std::fs::canonicalize(file).unwrap_or_else(|_| file.to_path_buf());
     let source = Source {
         path: path.clone(),
@@ -85,6 +93,12 @@ pub fn read(scene: &Scene, code: Code, file: &Path) -> Result<Imported, PeerErro
         code
     );
     meta.notes.remove(1);
+    if dump_read {
+        meta.notes.push(format!(
+            "ft_fn and sliding from the contact dump {} beside it",
+            dump.display()
+        ));
+    }
     Ok(Imported {
         meta,
         source,
