@@ -6,17 +6,20 @@ use super::*;
 /// Steady means of a quantity per run over [lo, hi] of strain.
 pub(super) fn run_means(runs: &[Run], q: Quantity, lo: f64, hi: f64) -> Vec<f64> {
     runs.iter()
-        .filter_map(|r| {
-            let v: Vec<f64> = r
-                .samples
-                .iter()
-                .filter(|s| s.strain >= lo - 1e-12 && s.strain <= hi + 1e-12)
-                .map(|s| q.of(s))
-                .filter(|v| v.is_finite())
-                .collect();
-            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-        })
+        .filter_map(|r| window_mean(&r.samples, q, lo, hi))
         .collect()
+}
+
+/// Mean of `q` over the samples with strain in [lo, hi], its non-finite values left out (None
+/// if none is left).
+pub(super) fn window_mean(samples: &[Sample], q: Quantity, lo: f64, hi: f64) -> Option<f64> {
+    let v: Vec<f64> = samples
+        .iter()
+        .filter(|s| s.strain >= lo - 1e-12 && s.strain <= hi + 1e-12)
+        .map(|s| q.of(s))
+        .filter(|v| v.is_finite())
+        .collect();
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
 }
 
 /// Seed-paired differences current - other of the per-run means `mc`, `mo` (one per run, in

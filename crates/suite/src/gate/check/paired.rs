@@ -2,7 +2,7 @@
 //! `paired.seeds` re-sheared by the current engine over a short strain window, the window means
 //! judged seed by seed against the baseline series (`[scene.paired]` in the gate file).
 
-use super::judge::ensemble_estimate;
+use super::judge::{ensemble_estimate, window_mean};
 use super::*;
 use crate::gate::spec::PairedSpec;
 
@@ -24,17 +24,6 @@ pub struct PairedResult {
 
 /// A change made to each specimen (given its seed) before it is sheared.
 pub type SpecimenChange<'a> = &'a dyn Fn(&mut Specimen, u64);
-
-/// Mean of `q` over the samples with strain in [lo, hi] (None if there are none).
-fn window_mean(samples: &[Sample], q: Quantity, lo: f64, hi: f64) -> Option<f64> {
-    let v: Vec<f64> = samples
-        .iter()
-        .filter(|s| s.strain >= lo - 1e-12 && s.strain <= hi + 1e-12)
-        .map(|s| q.of(s))
-        .filter(|v| v.is_finite())
-        .collect();
-    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-}
 
 /// Shear the specimens `<base_dir>/granshear/seed-<s>/specimen.json` of the scene's paired seeds
 /// with the current engine (with `inject`; `perturb` changes each specimen first, given its seed)
