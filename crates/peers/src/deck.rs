@@ -51,9 +51,12 @@
 //! ([`crate::contacts`]) reduces to the series' `ft_fn` and `sliding` and then deletes: LAMMPS
 //! (Lees-Edwards only) `compute pair/local dist force p4` every sample (the centre distance, the
 //! signed normal force and the magnitude of the tangential force from the pair style's
-//! `single()`), LIGGGHTS `compute pair/gran/local pos force_normal force_tangential delta`
-//! (both particles' z, the normal and tangential force vectors and the overlap) every
-//! [`LIGGGHTS_CONTACTS_EVERY`] samples.
+//! `single()`), LIGGGHTS `compute pair/gran/local pos id force_tangential history delta`
+//! (both particles' positions and ids, the tangential force vector, the stored spring and the
+//! overlap) every [`LIGGGHTS_CONTACTS_EVERY`] samples, with the per-atom half-step velocities
+//! the step's forces used ([`CONTACT_ATOMS_NAME`]), from which the parser rebuilds the step's
+//! normal force and Coulomb test (the local compute re-evaluates the forces at the end of the
+//! step, [`crate::contacts`]).
 
 use crate::data::{data_file, num, BoxShape};
 use crate::units::{dimless, stages, steps_for, wall_speed, Dimless};
@@ -71,8 +74,12 @@ pub const SHEAR_MARKER: &str = "GRANSHEAR_SHEAR_BEGIN";
 pub const END_MARKER: &str = "GRANSHEAR_SHEAR_END";
 /// Local dump of the per-contact forces of the shear run ([`crate::contacts`]).
 pub const CONTACTS_NAME: &str = "contacts.local";
-/// A LIGGGHTS deck dumps the contacts every this many samples (its dump has nine columns per
-/// contact, about 25 MB over a quick-tier walls run at this spacing).
+/// Per-atom dump of a LIGGGHTS deck beside [`CONTACTS_NAME`]: id and the half-step velocity
+/// v - F dt / (2 m) of the integrated particles (v of the wall particles, and at step 0, where
+/// the forces used v), the velocities of the step's force evaluation.
+pub const CONTACT_ATOMS_NAME: &str = "contacts.atoms";
+/// A LIGGGHTS deck dumps the contacts every this many samples (its dump has fifteen columns
+/// per contact, about 55 MB over a quick-tier walls run at this spacing).
 pub const LIGGGHTS_CONTACTS_EVERY: u64 = 5;
 /// Stage (iii) checks its stop criterion every this many steps.
 pub const RELAX_CHECK_STEPS: u64 = 1000;
@@ -599,9 +606,9 @@ pub fn lammps_family_script(
         // largest overlap of the contacts (empty: -1e20)
         Dialect::Liggghts => {
             // LIGGGHTS allows one pair/gran/local: it serves the overlap and the contact dump
-            // (columns x1 y1 z1 x2 y2 z2, normal force, tangential force, overlap)
-            w.line("compute gs_pg all pair/gran/local pos force_normal force_tangential delta");
-            w.line("compute gs_dmax all reduce max c_gs_pg[13]");
+            // (columns x1 y1 z1 x2 y2 z2, id1 id2 periodic, tangential force, spring, overlap)
+            w.line("compute gs_pg all pair/gran/local pos id force_tangential history delta");
+            w.line("compute gs_dmax all reduce max c_gs_pg[16]");
             w.line("variable ovl equal c_gs_dmax*(c_gs_dmax>0.0)");
         }
     }
@@ -747,19 +754,41 @@ pub fn lammps_family_script(
             w.line("dump_modify gs_cfd format float %.10g");
         }
         (Dialect::Liggghts, _) => {
-            let cols: Vec<String> = [3, 6, 7, 8, 9, 10, 11, 12, 13]
+            let every = der.sample_every * LIGGGHTS_CONTACTS_EVERY;
+            // all but the periodic-image flag (9)
+            let cols: Vec<String> = [1, 2, 3, 4, 5, 6, 7, 8, 10, 11, 12, 13, 14, 15, 16]
                 .iter()
                 .map(|k| format!("c_gs_pg[{k}]"))
                 .collect();
             w.line(format!(
-                "dump gs_cfd all local {} {CONTACTS_NAME} {}",
-                der.sample_every * LIGGGHTS_CONTACTS_EVERY,
+                "dump gs_cfd all local {every} {CONTACTS_NAME} {}",
                 cols.join(" ")
             ));
+            // what rebuilds the step's normal force and Coulomb test (positions, spring,
+            // overlap) in full precision: F_n is a difference of its spring and dashpot, which
+            // nearly cancel in a contact about to open
+            let fmt: Vec<&str> = (0..cols.len())
+                .map(|k| {
+                    if (6..11).contains(&k) {
+                        "%.10g"
+                    } else {
+                        "%.17g"
+                    }
+                })
+                .collect();
+            w.line(format!("dump_modify gs_cfd format \"{}\"", fmt.join(" ")));
+            // the velocities the step's forces used: nve/sphere's second half kick undone
+            // (not at step 0, whose forces used v; wall particles move at a set velocity)
+            let mob = if walls { "gmask(gs_mob)*" } else { "" };
+            for (name, v, f) in [("x", "vx", "fx"), ("y", "vy", "fy"), ("z", "vz", "fz")] {
+                w.line(format!(
+                    "variable gs_h{name} atom {v}-{mob}(step>0)*{f}*${{dt}}/(2*mass)"
+                ));
+            }
             w.line(format!(
-                "dump_modify gs_cfd format \"{}\"",
-                vec!["%.10g"; cols.len()].join(" ")
+                "dump gs_chd all custom {every} {CONTACT_ATOMS_NAME} id v_gs_hx v_gs_hy v_gs_hz"
             ));
+            w.line("dump_modify gs_chd format \"%d %.17g %.17g %.17g\"");
         }
         (Dialect::Lammps, true) => w.line(
             "# (not with LAMMPS's walls: pair/local gives no positions to weigh the contacts by)",

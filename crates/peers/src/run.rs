@@ -356,6 +356,7 @@ pub fn run_deck_ranks(
     let log_path = out.join(code.log_name());
     let _ = std::fs::remove_file(&log_path);
     let _ = std::fs::remove_file(out.join(crate::deck::CONTACTS_NAME));
+    let _ = std::fs::remove_file(out.join(crate::deck::CONTACT_ATOMS_NAME));
     let screen = std::fs::File::create(out.join("screen.txt")).map_err(|e| PeerError::Io {
         path: out.join("screen.txt"),
         message: e.to_string(),
