@@ -11,8 +11,10 @@
 //! * the rotational share of that kinetic energy, E_rot / (E_trans' + E_rot) with
 //!   E_rot = sum I |omega|^2 / 2 (raw spins) and E_trans' = sum m |v'|^2 / 2;
 //! * the mean over the contacts of |F_t| / |F_n|, F_n = (f . n) n and F_t = f - F_n the normal
-//!   and tangential parts of the contact's total force f along n = d / |d|, contacts with
-//!   F_n = 0 left out, weighted as the contact count.
+//!   and tangential parts of the contact's total force f along n = d / |d|, f as the
+//!   observation step's contact law applied it (half-step velocities, the spring after the
+//!   step's update and Coulomb cap); the contacts are the pairs with positive overlap, wall
+//!   particles' included, those with F_n = 0 left out, weighted as the contact count (below).
 //!
 //! All results are made dimensionless with d, rho_p, k_n (paper, section 2) via
 //! `granshear_scene::Scales`. For the walls driver only mobile particles whose centre is in the

@@ -23,18 +23,16 @@
 //! * LIGGGHTS (spring-only rule): a contact that slid has its spring truncated to exactly
 //!   mu |F_n| of the step, so the re-evaluation's Coulomb test is a coin toss between the
 //!   sliding branch (F_t = the spring, rescaled to the new cap) and the sticking one (the spring
-//!   plus the dashpot at the sliding velocity, |F_t| well above mu |F_n|): on a quick-tier walls
-//!   run the dumped forces gave 20 % of the contacts |F_t| > mu |F_n| and a mean 0.277 against
-//!   0.221 for the step's forces. So the LIGGGHTS reduction rebuilds the step's normal force and
-//!   Coulomb test from the stored state: F_n = k_n delta - gamma_n v_n with `delta` the dumped
-//!   overlap and v_n the normal relative velocity of the half-step velocities the step used
-//!   (the deck dumps them per atom, [`crate::deck::CONTACT_ATOMS_NAME`]: v - F dt / (2 m) for
-//!   the integrated particles, v for the wall particles); the contact slid iff its stored spring
-//!   is at the cap, k_t |delta_t| >= mu |F_n| (1 - [`SLIDING_TOL`]) (the `history` column), and
-//!   then |F_t| = k_t |delta_t|; otherwise |F_t| is the dumped `force_tangential` (spring plus
-//!   the dashpot at the end-of-step velocities, the same approximation as LAMMPS's `single()`).
-//!   Measured on that run: the step's test puts 26 325 of 70 775 contacts within 1e-9 of the
-//!   cap and 25 within [1 - 1e-4, 1 - 1e-9), so the tolerance separates the two.
+//!   plus the dashpot at the sliding velocity, |F_t| well above mu |F_n|; on the quick tier's
+//!   walls the dumped forces gave a mean |F_t| / |F_n| 25 % above the step's on one seed,
+//!   `PEERS.md`). So the LIGGGHTS reduction rebuilds the step's normal force and Coulomb test from the stored
+//!   state: F_n = k_n delta - gamma_n v_n with `delta` the dumped overlap and v_n the normal
+//!   relative velocity, along the minimum-image centre line, of the half-step velocities the
+//!   step used (the deck dumps them per atom, [`crate::deck::CONTACT_ATOMS_NAME`]); the contact
+//!   slid iff its stored spring (the `history` column) is at the cap, k_t |delta_t| >=
+//!   mu (|F_n| - [`SLIDING_TOL`] (k_n delta + gamma_n |v_n|)), and then |F_t| = k_t |delta_t|;
+//!   otherwise |F_t| is the dumped `force_tangential` (spring plus the dashpot at the end-of-step
+//!   velocities, the same approximation as LAMMPS's `single()`).
 //!
 //! Frames are matched to the thermo rows by step; rows without a frame keep NaN.
 
