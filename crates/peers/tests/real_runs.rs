@@ -269,6 +269,20 @@ fn liggghts_walls_shear_from_specimen() {
         .all(|x| x.max_overlap >= 0.0 && x.max_overlap < 0.05));
     assert_eq!(samples[0].max_overlap, 0.0); // the lattice starts without contacts
     assert!(samples.iter().any(|x| x.max_overlap > 0.0));
+    // the contact dump and its per-atom velocities (the step's forces rebuilt) read back: every
+    // frame with contacts in the region has a ratio and a sliding share
+    let every = granshear_peers::deck::LIGGGHTS_CONTACTS_EVERY * der.sample_every;
+    let framed: Vec<_> = samples.iter().filter(|x| x.step % every == 0).collect();
+    assert!(framed.iter().any(|x| x.contacts > 0.0));
+    for x in framed.iter().filter(|x| x.contacts > 0.0) {
+        assert!(
+            x.ft_fn.is_finite() && x.ft_fn >= 0.0 && (0.0..=1.0).contains(&x.sliding),
+            "step {}: ft_fn {} sliding {}",
+            x.step,
+            x.ft_fn,
+            x.sliding
+        );
+    }
     let last = samples.last().unwrap();
     eprintln!(
         "liggghts walls: {} samples, Z(end) = {:.3}, p(end) = {:.3e}, {:.0} steps/s",
