@@ -14,7 +14,7 @@ use crate::log::ParsedLog;
 use crate::units::dimless;
 use crate::{Code, PeerError};
 use granshear_scene::{Driver, Scene};
-use granshear_series::{RunMeta, Specimen, FORMAT_VERSION};
+use granshear_series::{RunMeta, Sample, Specimen, FORMAT_VERSION};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -483,6 +483,23 @@ fn output_tails(out: &Path, log_path: &Path) -> String {
     t
 }
 
+/// The optional columns that no sample of a peer's series fills (all NaN).
+fn empty_columns(samples: &[Sample]) -> Vec<&'static str> {
+    type Column = (&'static str, fn(&Sample) -> f64);
+    let columns: [Column; 5] = [
+        ("Z_nr", |s| s.z_nr),
+        ("eel", |s| s.eel),
+        ("sliding", |s| s.sliding),
+        ("erot_frac", |s| s.erot_frac),
+        ("ft_fn", |s| s.ft_fn),
+    ];
+    columns
+        .iter()
+        .filter(|(_, get)| !samples.is_empty() && samples.iter().all(|s| get(s).is_nan()))
+        .map(|(name, _)| *name)
+        .collect()
+}
+
 pub(crate) fn meta_for(
     scene: &Scene,
     code: Code,
@@ -511,8 +528,14 @@ pub(crate) fn meta_for(
             code.data_name()
         ),
         start_note.to_string(),
-        "not measured by this peer (empty columns): Z_nr, eel, sliding".into(),
     ];
+    let empty = empty_columns(&p.samples);
+    if !empty.is_empty() {
+        notes.push(format!(
+            "not measured by this peer (empty columns): {}",
+            empty.join(", ")
+        ));
+    }
     if scene.shear.driver == Driver::Walls {
         notes.push(
             "walls driver: Z, p, T, stresses over the central region; contacts = half the contact count of particles in it"
