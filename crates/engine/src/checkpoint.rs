@@ -37,7 +37,7 @@ use crate::boundary::SimBox;
 use crate::contact::{ContactLaw, NormalModel, TangentialLaw};
 use crate::error::EngineError;
 use crate::force::KernelSpec;
-use crate::neighbor::{Filtering, NeighborList, Pair};
+use crate::neighbor::{Filtering, NeighborList, Pair, Spring};
 use crate::sim::Sim;
 use crate::state::{State, Wrench};
 use crate::vec3::V3;
@@ -175,14 +175,13 @@ impl SimSnapshot {
             box_shear_vel: sim.bx.shear_vel,
             periodic_z: sim.bx.periodic_z,
             pairs: nl
-                .pairs
-                .iter()
-                .map(|p| PairRecord {
+                .with_springs()
+                .map(|(p, s)| PairRecord {
                     i: p.i,
                     j: p.j,
                     img: p.img,
                     touch: p.touch,
-                    shear: p.shear,
+                    shear: s.shear,
                 })
                 .collect(),
             pos_at_build: nl.pos_at_build.clone(),
@@ -329,17 +328,19 @@ impl SimSnapshot {
             periodic_z: self.periodic_z,
         };
         let mut nl = NeighborList::new(self.skin);
-        nl.pairs = self
+        (nl.pairs, nl.springs) = self
             .pairs
             .iter()
-            .map(|p| Pair {
-                i: p.i,
-                j: p.j,
-                img: p.img,
-                touch: p.touch,
-                shear: p.shear,
+            .map(|p| {
+                let pair = Pair {
+                    i: p.i,
+                    j: p.j,
+                    img: p.img,
+                    touch: p.touch,
+                };
+                (pair, Spring::new(p.shear))
             })
-            .collect();
+            .unzip();
         nl.pos_at_build = self.pos_at_build.clone();
         nl.offset_at_build = self.offset_at_build;
         nl.l_at_build = self.l_at_build;

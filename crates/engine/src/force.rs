@@ -13,7 +13,7 @@ use crate::boundary::SimBox;
 use crate::contact::{self, ContactLaw};
 use crate::cpu::simd_level;
 use crate::lanes::Lanes;
-use crate::neighbor::Pair;
+use crate::neighbor::{Pair, Spring};
 use crate::state::Wrench;
 use crate::vec3::{fdot, V3};
 
@@ -84,16 +84,17 @@ pub struct Inputs<'a> {
 pub fn pair_loop<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: bool>(
     inp: &Inputs,
     pairs: &mut [Pair],
+    springs: &mut [Spring],
     obs: &mut [PairObs],
     wrench: &mut [Wrench],
 ) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("fma") {
         // SAFETY: the CPU has FMA
-        unsafe { pair_loop_fma::<FRIC, DAMP, LE, OBS>(inp, pairs, obs, wrench) };
+        unsafe { pair_loop_fma::<FRIC, DAMP, LE, OBS>(inp, pairs, springs, obs, wrench) };
         return;
     }
-    pair_loop_portable::<FRIC, DAMP, LE, OBS>(inp, pairs, obs, wrench)
+    pair_loop_portable::<FRIC, DAMP, LE, OBS>(inp, pairs, springs, obs, wrench)
 }
 
 /// [`pair_loop`] compiled with FMA instructions.
@@ -105,10 +106,11 @@ pub fn pair_loop<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: 
 unsafe fn pair_loop_fma<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: bool>(
     inp: &Inputs,
     pairs: &mut [Pair],
+    springs: &mut [Spring],
     obs: &mut [PairObs],
     wrench: &mut [Wrench],
 ) {
-    pair_loop_body::<FRIC, DAMP, LE, OBS>(inp, pairs, obs, wrench)
+    pair_loop_body::<FRIC, DAMP, LE, OBS>(inp, pairs, springs, obs, wrench)
 }
 
 /// [`pair_loop`] compiled for the baseline target: each fused multiply-add a library call
@@ -117,10 +119,11 @@ unsafe fn pair_loop_fma<const FRIC: bool, const DAMP: bool, const LE: bool, cons
 pub fn pair_loop_portable<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: bool>(
     inp: &Inputs,
     pairs: &mut [Pair],
+    springs: &mut [Spring],
     obs: &mut [PairObs],
     wrench: &mut [Wrench],
 ) {
-    pair_loop_body::<FRIC, DAMP, LE, OBS>(inp, pairs, obs, wrench)
+    pair_loop_body::<FRIC, DAMP, LE, OBS>(inp, pairs, springs, obs, wrench)
 }
 
 /// The scalar pair loop's body, compiled into each caller's instruction set.
@@ -128,6 +131,7 @@ pub fn pair_loop_portable<const FRIC: bool, const DAMP: bool, const LE: bool, co
 fn pair_loop_body<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS: bool>(
     inp: &Inputs,
     pairs: &mut [Pair],
+    springs: &mut [Spring],
     obs: &mut [PairObs],
     wrench: &mut [Wrench],
 ) {
@@ -135,7 +139,8 @@ fn pair_loop_body<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS:
     let law = inp.law.scalar(inp.dt, inp.advance_history);
     let shear_vel = if inp.le_vel_shift { bx.shear_vel } else { 0.0 };
     let (l, off) = (bx.l, bx.offset);
-    for (k, p) in pairs.iter_mut().enumerate() {
+    assert_eq!(pairs.len(), springs.len(), "a spring per pair");
+    for (k, (p, spring)) in pairs.iter_mut().zip(springs.iter_mut()).enumerate() {
         let i = p.i as usize;
         let j = p.j as usize;
         let pi = inp.pos[i];
@@ -150,7 +155,7 @@ fn pair_loop_body<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS:
             if p.touch {
                 p.touch = false;
                 if FRIC {
-                    p.shear = [0.0; 3];
+                    *spring = Spring::ZERO;
                 }
             }
             // no observation record: the observer reads only the pairs flagged as touching
@@ -172,12 +177,12 @@ fn pair_loop_body<const FRIC: bool, const DAMP: bool, const LE: bool, const OBS:
         if LE {
             vr = image_velocity(vr, img[2], shear_vel);
         }
-        let t = law.trial::<FRIC, DAMP>(n, overlap, vr, w, p.shear, true);
+        let t = law.trial::<FRIC, DAMP>(n, overlap, vr, w, spring.shear, true);
         let pf = law.finish::<FRIC, DAMP>(t, ri, rj);
         let f = pf.f;
         add_force(wrench, i, j, f);
         if FRIC {
-            p.shear = pf.spring;
+            spring.shear = pf.spring;
             sub_torque(wrench, i, j, pf.ti, pf.tj);
         }
         if OBS {
@@ -227,10 +232,11 @@ pub fn run_kernel(
     obs_on: bool,
     inp: &Inputs,
     pairs: &mut [Pair],
+    springs: &mut [Spring],
     obs: &mut [PairObs],
     wrench: &mut [Wrench],
 ) {
-    run_kernel_with(simd_level(), spec, obs_on, inp, pairs, obs, wrench);
+    run_kernel_with(simd_level(), spec, obs_on, inp, pairs, springs, obs, wrench);
 }
 
 /// [`run_kernel`] with the pair loop `simd` (see [`simd_level`]; a SIMD loop is used only where
@@ -243,6 +249,7 @@ pub fn run_kernel_with(
     obs_on: bool,
     inp: &Inputs,
     pairs: &mut [Pair],
+    springs: &mut [Spring],
     obs: &mut [PairObs],
     wrench: &mut [Wrench],
 ) {
@@ -252,12 +259,19 @@ pub fn run_kernel_with(
         obs.len(),
         pairs.len()
     );
+    assert_eq!(
+        springs.len(),
+        pairs.len(),
+        "springs: {} for {} pairs",
+        springs.len(),
+        pairs.len()
+    );
     macro_rules! go {
         ($f:expr, $d:expr, $l:expr) => {
             if obs_on {
-                pair_loop::<$f, $d, $l, true>(inp, pairs, obs, wrench)
+                pair_loop::<$f, $d, $l, true>(inp, pairs, springs, obs, wrench)
             } else {
-                pair_loop::<$f, $d, $l, false>(inp, pairs, obs, wrench)
+                pair_loop::<$f, $d, $l, false>(inp, pairs, springs, obs, wrench)
             }
         };
     }
@@ -270,18 +284,18 @@ pub fn run_kernel_with(
             macro_rules! packed {
                 ($l:expr, $o:expr) => {
                     match (wide, inp.uniform) {
-                        (true, true) => {
-                            avx2::pair_loop_packed512::<$l, $o, true>(inp, pairs, obs, wrench)
-                        }
-                        (true, false) => {
-                            avx2::pair_loop_packed512::<$l, $o, false>(inp, pairs, obs, wrench)
-                        }
+                        (true, true) => avx2::pair_loop_packed512::<$l, $o, true>(
+                            inp, pairs, springs, obs, wrench,
+                        ),
+                        (true, false) => avx2::pair_loop_packed512::<$l, $o, false>(
+                            inp, pairs, springs, obs, wrench,
+                        ),
                         (false, true) => {
-                            avx2::pair_loop_packed::<$l, $o, true>(inp, pairs, obs, wrench)
+                            avx2::pair_loop_packed::<$l, $o, true>(inp, pairs, springs, obs, wrench)
                         }
-                        (false, false) => {
-                            avx2::pair_loop_packed::<$l, $o, false>(inp, pairs, obs, wrench)
-                        }
+                        (false, false) => avx2::pair_loop_packed::<$l, $o, false>(
+                            inp, pairs, springs, obs, wrench,
+                        ),
                     }
                 };
             }
@@ -361,8 +375,10 @@ pub fn kernel_simd(spec: KernelSpec, spring_only: bool, level: u8) -> u8 {
 /// into lanes, radii unless all are equal gathered by index), the touching lanes left-packed
 /// into a staging buffer, and the frictional, damped contact law run on full vectors of staged
 /// contacts once a block of them is ready (`run_block`; velocities and spins again by rows,
-/// the springs gathered), so no lane computes a pair that does not touch (about 60 % of the
-/// Verlet pairs); the results are accumulated lane by lane in pair order.
+/// the springs by aligned rows of their own array, [`Spring`]), so no lane computes a pair
+/// that does not touch (about 60 % of the Verlet pairs); the results are accumulated lane by
+/// lane in pair order. From `PREFETCH_MIN_N` particles the test prefetches the j side and the
+/// springs of the pairs `PF` ahead.
 /// `pair_loop_packed512` (AVX-512F/VL) is the same with eight lanes, the native compress and
 /// mask registers (`run_block512`), whose results are transposed into (x, y, z, 0) rows and
 /// added to the particles' wrenches ([`Wrench`]) by whole rows (`write_rows`). The law is the
@@ -398,31 +414,21 @@ mod avx2 {
         ]
     }
 
-    /// Components 0, 1, 2 of `base[idx / 3]` for the four lanes of `idx3` (= 3 * index, 32-bit).
-    #[inline(always)]
-    unsafe fn gather3(base: *const f64, idx3: __m128i) -> [__m256d; 3] {
-        unsafe {
-            [
-                _mm256_i32gather_pd::<8>(base, idx3),
-                _mm256_i32gather_pd::<8>(base.add(1), idx3),
-                _mm256_i32gather_pd::<8>(base.add(2), idx3),
-            ]
-        }
-    }
-
-    /// Components 0, 1, 2 of `base[idx / 3]` for the eight lanes of `idx3` (= 3 * index).
+    /// The springs of the `W` staged contacts from slot `o` (pairs `st.k[o..o + W]`), each
+    /// one aligned 256-bit load of its (x, y, z, 0) row, as `W` rows.
     ///
     /// # Safety
-    /// The CPU must support AVX-512F; every index in bounds.
+    /// The CPU must support AVX; `springs` holds every pair of `st.k[o..o + W]`; o + W <= SLOTS.
     #[inline(always)]
-    unsafe fn gather3_512(base: *const f64, idx3: __m256i) -> [__m512d; 3] {
-        unsafe {
-            [
-                _mm512_i32gather_pd::<8>(idx3, base),
-                _mm512_i32gather_pd::<8>(idx3, base.add(1)),
-                _mm512_i32gather_pd::<8>(idx3, base.add(2)),
-            ]
-        }
+    unsafe fn spring_rows<const W: usize>(
+        springs: *const Spring,
+        st: &Stage,
+        o: usize,
+    ) -> [__m256d; W] {
+        // SAFETY: the caller's contract; a spring row is 32-byte aligned
+        std::array::from_fn(|l| unsafe {
+            _mm256_load_pd(springs.add(st.k[o + l] as usize) as *const f64)
+        })
     }
 
     /// The eight lanes' 3-vectors of components `v` (x, y, z of eight lanes) as eight
@@ -519,15 +525,12 @@ mod avx2 {
     /// BLOCK + 7 slots are filled, and the last (partial) group of eight reads at most eight
     /// slots from BLOCK + 7 - 1 on: BLOCK + 16 covers both.
     const SLOTS: usize = BLOCK + 16;
-    /// The [`Pair`] layout the loops read (asserted in `neighbor.rs`): bytes, 32-bit words and
-    /// f64 words per pair; the 32-bit word of the image-and-touch bytes; the f64 word of the
-    /// spring. The spring gathers compute 5 k as k + 4 k.
+    /// The [`Pair`] and [`Spring`] layouts the loops read (asserted in `neighbor.rs`): bytes
+    /// per pair; the 32-bit word of the image-and-touch bytes; a spring is one aligned
+    /// (x, y, z, 0) row of four f64.
     const PAIR_BYTES: usize = std::mem::size_of::<Pair>();
-    const PAIR_DWORDS: i32 = (PAIR_BYTES / 4) as i32;
-    const PAIR_WORDS: i32 = (PAIR_BYTES / 8) as i32;
     const IMG_DWORD: usize = std::mem::offset_of!(Pair, img) / 4;
-    const SHEAR_WORD: usize = std::mem::offset_of!(Pair, shear) / 8;
-    const _: () = assert!(PAIR_WORDS == 5 && PAIR_BYTES.is_multiple_of(8));
+    const _: () = assert!(PAIR_BYTES == 12 && std::mem::size_of::<Spring>() == 32);
     const _: () = assert!(std::mem::offset_of!(Pair, img).is_multiple_of(4));
 
     /// Touching pairs waiting for the contact law: pair index, 3 i, 3 j (32-bit), separation,
@@ -624,23 +627,25 @@ mod avx2 {
         }
     }
 
-    /// The loops index with 32-bit lanes: 3 times a particle index, and `per_pair` times a pair
-    /// index (the spring's f64 words, or the AVX-512 headers' 32-bit words), must fit.
-    fn check_32bit(inp: &Inputs, pairs: usize, per_pair: i32) {
+    /// The loops index with 32-bit lanes: 3 times a particle index, and a pair index (the
+    /// stage's), must fit.
+    fn check_32bit(inp: &Inputs, pairs: usize) {
         assert!(
             3 * inp.pos.len() < i32::MAX as usize,
             "particle index beyond 32 bits"
         );
-        assert!(
-            pairs < (i32::MAX / per_pair) as usize,
-            "pair index beyond 32 bits"
-        );
+        assert!(pairs < i32::MAX as usize, "pair index beyond 32 bits");
     }
 
     /// Prefetch the j side (position, velocity, spin, wrench) of `ahead`, pairs that the loop
-    /// reaches PF pairs later.
+    /// reaches PF pairs later, and their springs (`springs`, the rows of those pairs: one line
+    /// per two rows).
     #[inline(always)]
-    fn prefetch_j(inp: &Inputs, ahead: &[Pair], wrench: &[Wrench]) {
+    fn prefetch_j(inp: &Inputs, ahead: &[Pair], springs: &[Spring], wrench: &[Wrench]) {
+        for s in springs.iter().step_by(2) {
+            // SAFETY: a prefetch does not fault
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(s as *const Spring as *const i8) };
+        }
         for p in ahead {
             let j = p.j as usize;
             // SAFETY: prefetches do not fault; the addresses are those of particle j anyway
@@ -770,16 +775,23 @@ mod avx2 {
     /// touching pairs are written by the law). Pairs that do not touch get no observation
     /// record (the observer reads only the pairs flagged as touching).
     #[inline(always)]
-    fn after_test(pairs: &mut [Pair], k: usize, lanes: usize, was: i32, m: i32) {
+    fn after_test(
+        pairs: &mut [Pair],
+        springs: &mut [Spring],
+        k: usize,
+        lanes: usize,
+        was: i32,
+        m: i32,
+    ) {
         // both rare: contacts begin and end far less often than once per step
         let changed = was ^ m;
         if changed != 0 {
-            for (l, p) in pairs[k..k + lanes].iter_mut().enumerate() {
+            for l in 0..lanes {
                 if changed & (1 << l) != 0 {
                     let now = m & (1 << l) != 0;
-                    p.touch = now;
+                    pairs[k + l].touch = now;
                     if !now {
-                        p.shear = [0.0; 3];
+                        springs[k + l] = Spring::ZERO;
                     }
                 }
             }
@@ -818,6 +830,7 @@ mod avx2 {
         rows: &[[__m256d; W]; 4],
         slide: u32,
         pairs: &mut [Pair],
+        springs: &mut [Spring],
         obs: &mut [PairObs],
         wrench: &mut [Wrench],
     ) {
@@ -825,19 +838,16 @@ mod avx2 {
         debug_assert!(valid <= W && o + W <= SLOTS);
         let [f, ti, tj, sp] = rows;
         let wp = wrench.as_mut_ptr() as *mut f64;
-        let base = pairs.as_mut_ptr();
+        let (base, sbase) = (pairs.as_ptr(), springs.as_mut_ptr());
         for l in 0..valid {
             let k = k[l] as usize;
-            debug_assert!(k < pairs.len() && (!OBS || k < obs.len()));
+            debug_assert!(k < pairs.len() && k < springs.len() && (!OBS || k < obs.len()));
             // SAFETY: the caller's contract: k is a pair, its i and j slots of both arrays
             unsafe {
-                let p = &mut *base.add(k);
-                // the spring's three words: x, y as one 128-bit store, z as one 64-bit store
-                // (a masked 256-bit store would cover the next pair's (i, j), which the
-                // next lane loads: it cannot forward, 0.78 times the speed)
-                let at = p.shear.as_mut_ptr();
-                _mm_storeu_pd(at, _mm256_castpd256_pd128(sp[l]));
-                _mm_store_sd(at.add(2), _mm256_extractf128_pd::<1>(sp[l]));
+                let p = &*base.add(k);
+                // the spring's (x, y, z, 0) row as one aligned 256-bit store (the rows'
+                // fourth lane is +0, the spring's zero word)
+                _mm256_store_pd(sbase.add(k) as *mut f64, sp[l]);
                 let (i, j) = (p.i as usize, p.j as usize);
                 debug_assert!(i < wrench.len() && j < wrench.len());
                 // each wrench's force row at 8 f64 a slot, its torque row 4 f64 further
@@ -900,6 +910,7 @@ mod avx2 {
         cnt: usize,
         last: bool,
         pairs: &mut [Pair],
+        springs: &mut [Spring],
         obs: &mut [PairObs],
         wrench: &mut [Wrench],
     ) -> usize {
@@ -908,7 +919,7 @@ mod avx2 {
         let vel = inp.vel.as_ptr() as *const f64;
         let omg = inp.omega.as_ptr() as *const f64;
         let r0 = _mm256_set1_pd(inp.radius.first().copied().unwrap_or(0.0));
-        let shear = unsafe { (pairs.as_ptr() as *const f64).add(SHEAR_WORD) };
+        let sbase = springs.as_ptr();
         let mut o = 0;
         while o < cnt && (o + 4 <= cnt || last) {
             let valid = (cnt - o).min(4);
@@ -916,8 +927,6 @@ mod avx2 {
                 _mm256_set1_epi64x(valid as i64),
                 _mm256_set_epi64x(3, 2, 1, 0),
             )));
-            let kv = unsafe { _mm_loadu_si128(st.k.as_ptr().add(o) as *const __m128i) };
-            let k5 = _mm_add_epi32(kv, _mm_slli_epi32::<2>(kv));
             let ld = |a: &[f64; SLOTS]| F64x4(unsafe { _mm256_loadu_pd(a.as_ptr().add(o)) });
             let (d, r2, iz) = ([ld(&st.d0), ld(&st.d1), ld(&st.d2)], ld(&st.r2), ld(&st.iz));
             let (ri, rj) = if UNI {
@@ -933,7 +942,7 @@ mod avx2 {
             if LE {
                 vr = image_velocity(vr, iz, sv);
             }
-            let sp = F64x4::wrap3(unsafe { gather3(shear, k5) });
+            let sp = F64x4::wrap3(unsafe { lanes3_256(spring_rows::<4>(sbase, st, o)) });
             let t = law.trial::<true, true>(n, overlap, vr, F64x4::wrap3(w), sp, touch);
             let pf = law.finish::<true, true>(t, ri, rj);
             let slide = pf.sliding.bits();
@@ -946,7 +955,9 @@ mod avx2 {
             unsafe {
                 let r = |v| rows256(&F64x4::raw3(v));
                 let rows = [r(pf.f), r(pf.ti), r(pf.tj), r(pf.spring)];
-                write_rows::<4, OBS>(valid, st, o, &overlap8, &rows, slide, pairs, obs, wrench)
+                write_rows::<4, OBS>(
+                    valid, st, o, &overlap8, &rows, slide, pairs, springs, obs, wrench,
+                )
             };
             o += valid;
         }
@@ -962,15 +973,17 @@ mod avx2 {
     /// # Safety
     /// The CPU must support AVX2 and FMA; `wrench`, `inp.pos`, `inp.vel`, `inp.omega` and
     /// `inp.radius` must hold every particle index of `pairs`, and 3 * index must fit in an
-    /// i32; `obs` at least as many entries as `pairs` when OBS; with UNI all radii equal.
+    /// i32; `springs` one per pair; `obs` at least as many entries as `pairs` when OBS; with UNI
+    /// all radii equal.
     #[target_feature(enable = "avx2,fma")]
     pub unsafe fn pair_loop_packed<const LE: bool, const OBS: bool, const UNI: bool>(
         inp: &Inputs,
         pairs: &mut [Pair],
+        springs: &mut [Spring],
         obs: &mut [PairObs],
         wrench: &mut [Wrench],
     ) {
-        check_32bit(inp, pairs.len(), PAIR_WORDS);
+        check_32bit(inp, pairs.len());
         let bx = inp.bx;
         let np = pairs.len();
         let main = np - np % 4;
@@ -1012,7 +1025,8 @@ mod avx2 {
             // derived anew after each iteration's writes to `pairs`
             let base = pairs.as_ptr() as *const u8;
             if prefetch && k + PF + 4 <= np {
-                prefetch_j(inp, &pairs[k + PF..k + PF + 4], wrench);
+                let ahead = k + PF..k + PF + 4;
+                prefetch_j(inp, &pairs[ahead.clone()], &springs[ahead], wrench);
             }
             // The headers of pairs k..k + 4 straight from memory: (i, j) as one 8-byte load
             // each, transposed into four i and four j lanes, and the image-and-touch words.
@@ -1060,7 +1074,7 @@ mod avx2 {
             // touching unless r2 >= rsum^2 (NaN counts as touching, as in the scalar loop)
             let touch = _mm256_cmp_pd::<_CMP_NGE_UQ>(r2, _mm256_mul_pd(rsum, rsum));
             let m = _mm256_movemask_pd(touch);
-            after_test(pairs, k, 4, was, m);
+            after_test(pairs, springs, k, 4, was, m);
             if m != 0 {
                 // move the touching lanes to staged slots cnt.. (cnt < BLOCK here)
                 let perm =
@@ -1101,14 +1115,20 @@ mod avx2 {
             // forwarding stalls); up to 3 carry over to the next block, in order
             if cnt >= BLOCK || k >= main {
                 let o = unsafe {
-                    run_block::<LE, OBS, UNI>(inp, &st, cnt, k >= main, pairs, obs, wrench)
+                    run_block::<LE, OBS, UNI>(inp, &st, cnt, k >= main, pairs, springs, obs, wrench)
                 };
                 st.carry(o, cnt);
                 cnt -= o;
             }
         }
         let tail_obs = if OBS { &mut obs[main..] } else { &mut obs[..0] };
-        super::pair_loop::<true, true, LE, OBS>(inp, &mut pairs[main..], tail_obs, wrench);
+        super::pair_loop::<true, true, LE, OBS>(
+            inp,
+            &mut pairs[main..],
+            &mut springs[main..],
+            tail_obs,
+            wrench,
+        );
     }
 
     /// [`run_block`] eight contacts at a time in 512-bit vectors (masks instead of blends):
@@ -1133,6 +1153,7 @@ mod avx2 {
         cnt: usize,
         last: bool,
         pairs: &mut [Pair],
+        springs: &mut [Spring],
         obs: &mut [PairObs],
         wrench: &mut [Wrench],
     ) -> usize {
@@ -1141,7 +1162,7 @@ mod avx2 {
         let vel = inp.vel.as_ptr() as *const f64;
         let omg = inp.omega.as_ptr() as *const f64;
         let r0 = _mm512_set1_pd(inp.radius.first().copied().unwrap_or(0.0));
-        let shear = unsafe { (pairs.as_ptr() as *const f64).add(SHEAR_WORD) };
+        let sbase = springs.as_ptr();
         let ld = |a: &[f64; SLOTS], o: usize| F64x8(unsafe { _mm512_loadu_pd(a.as_ptr().add(o)) });
         let radii = |o| {
             if UNI {
@@ -1155,8 +1176,6 @@ mod avx2 {
         while o < cnt && (o + 8 <= cnt || last) {
             let valid = (cnt - o).min(8);
             let touch = M8(((1u32 << valid) - 1) as __mmask8);
-            let kv = unsafe { _mm256_loadu_si256(st.k.as_ptr().add(o) as *const __m256i) };
-            let k5 = _mm256_add_epi32(kv, _mm256_slli_epi32::<2>(kv));
             let (d, r2, iz) = (
                 [ld(&st.d0, o), ld(&st.d1, o), ld(&st.d2, o)],
                 ld(&st.r2, o),
@@ -1170,7 +1189,18 @@ mod avx2 {
             if LE {
                 vr = image_velocity(vr, iz, sv);
             }
-            let sp = F64x8::wrap3(unsafe { gather3_512(shear, k5) });
+            // SAFETY: AVX-512F; the staged slots hold pairs of `springs`
+            let sp = unsafe {
+                let r = spring_rows::<8>(sbase, st, o);
+                let two =
+                    |a: usize| _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(r[a]), r[a + 1]);
+                F64x8::wrap3(crate::neighbor::rows512::lanes3([
+                    two(0),
+                    two(2),
+                    two(4),
+                    two(6),
+                ]))
+            };
             mid.t[o / 8].write(law.trial::<true, true>(n, overlap, vr, F64x8::wrap3(w), sp, touch));
             o += valid;
         }
@@ -1203,6 +1233,7 @@ mod avx2 {
                     &rows,
                     pf.sliding.bits(),
                     pairs,
+                    springs,
                     obs,
                     wrench,
                 )
@@ -1286,10 +1317,11 @@ mod avx2 {
     pub unsafe fn pair_loop_packed512<const LE: bool, const OBS: bool, const UNI: bool>(
         inp: &Inputs,
         pairs: &mut [Pair],
+        springs: &mut [Spring],
         obs: &mut [PairObs],
         wrench: &mut [Wrench],
     ) {
-        check_32bit(inp, pairs.len(), PAIR_DWORDS);
+        check_32bit(inp, pairs.len());
         let bx = inp.bx;
         let np = pairs.len();
         let pos = inp.pos.as_ptr() as *const f64;
@@ -1318,7 +1350,8 @@ mod avx2 {
             };
             let valid = ((1u32 << lanes) - 1) as i32;
             if prefetch && k + PF + 8 <= np {
-                prefetch_j(inp, &pairs[k + PF..k + PF + 8], wrench);
+                let ahead = k + PF..k + PF + 8;
+                prefetch_j(inp, &pairs[ahead.clone()], &springs[ahead], wrench);
             }
             // i, j and the image-and-touch word of pairs k..k + 8 (derived anew after each
             // iteration's writes to `pairs`)
@@ -1356,7 +1389,7 @@ mod avx2 {
             let rsum = _mm512_add_pd(ri, rj);
             // touching unless r2 >= rsum^2 (NaN counts as touching, as in the scalar loop)
             let m = _mm512_cmp_pd_mask::<_CMP_NGE_UQ>(r2, _mm512_mul_pd(rsum, rsum)) as i32 & valid;
-            after_test(pairs, k, lanes, was & valid, m);
+            after_test(pairs, springs, k, lanes, was & valid, m);
             if m != 0 {
                 // compress the touching lanes into staged slots cnt.. (cnt < BLOCK here, so
                 // the eight slots written stay inside SLOTS)
@@ -1399,6 +1432,7 @@ mod avx2 {
                         cnt,
                         k >= np,
                         pairs,
+                        springs,
                         obs,
                         wrench,
                     )

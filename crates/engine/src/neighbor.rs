@@ -6,8 +6,10 @@
 //! against the affine flow of the strain since the build, and the offset's term becomes
 //! strain x cutoff ([`NeighborList::flow`] derives the bound): the flow's share of the
 //! displacement, most of it, no longer uses up the skin. Each pair carries its image indices
-//! (fixed between builds) and its contact history (tangential spring); history survives a
-//! rebuild by a linear merge of the old and new sorted lists, with no hashing.
+//! (fixed between builds) and its contact flag; its tangential spring lives in a parallel
+//! array ([`NeighborList::springs`], one aligned [`Spring`] per pair), so that the force loop's
+//! contact test streams 12-byte headers and only contacts touch spring rows. History survives
+//! a rebuild by a linear merge of the old and new sorted lists, with no hashing.
 //!
 //! Two levels (when the inner skin is below the skin, [`NeighborList::set_inner_skin`]): the
 //! cell search fills an *outer* list with the scene's skin, and the force loop runs over an
@@ -29,8 +31,9 @@ use crate::state::State;
 use crate::vec3::{norm2, V3};
 use serde::{Deserialize, Serialize};
 
-/// One neighbour pair with its history. `repr(C)`: the AVX2 force loop reads i, j and the
-/// image-and-touch word at fixed offsets (asserted below) and gathers the spring from them.
+/// One neighbour pair's header: its slots, the image and the contact flag (its spring is the
+/// [`Spring`] of the same index in the parallel array). `repr(C)`: the SIMD force loops read
+/// i, j and the image-and-touch word at fixed offsets, 12 bytes a pair (asserted below).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C)]
 pub struct Pair {
@@ -40,12 +43,10 @@ pub struct Pair {
     pub img: [i8; 3],
     /// Overlapping at the last force evaluation.
     pub touch: bool,
-    /// Tangential spring delta_t (force on i is -k_t delta_t before the cap).
-    pub shear: V3,
 }
 
 impl Pair {
-    /// A pair as a list build finds it: not touching, no spring.
+    /// A pair as a list build finds it: not touching (and no spring).
     #[inline(always)]
     pub fn fresh(i: u32, j: u32, img: [i8; 3]) -> Pair {
         Pair {
@@ -53,18 +54,42 @@ impl Pair {
             j,
             img,
             touch: false,
-            shear: [0.0; 3],
         }
     }
 }
 
-// The layout the AVX2 force loop relies on: i at 0, j at 4, img at 8..11, touch at 11, the
-// spring at 16 (two f64 words in), 40 bytes (five f64 words) per pair.
+/// A pair's tangential spring delta_t (force on i is -k_t delta_t before the cap), padded to
+/// one aligned 32-byte row (x, y, z, 0) that the SIMD loops load and store whole. The fourth
+/// word is always +0.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C, align(32))]
+pub struct Spring {
+    pub shear: V3,
+    zero: f64,
+}
+
+impl Spring {
+    /// No spring.
+    pub const ZERO: Spring = Spring {
+        shear: [0.0; 3],
+        zero: 0.0,
+    };
+
+    #[inline(always)]
+    pub fn new(shear: V3) -> Spring {
+        Spring { shear, zero: 0.0 }
+    }
+}
+
+// The layouts the SIMD force loops rely on: i at 0, j at 4, img at 8..11, touch at 11, 12
+// bytes per pair; a spring's x, y, z at 0, 8, 16 of a 32-byte aligned row.
 const _: () = {
-    use std::mem::{offset_of, size_of};
+    use std::mem::{align_of, offset_of, size_of};
     assert!(offset_of!(Pair, i) == 0 && offset_of!(Pair, j) == 4);
     assert!(offset_of!(Pair, img) == 8 && offset_of!(Pair, touch) == 11);
-    assert!(offset_of!(Pair, shear) == 16 && size_of::<Pair>() == 40);
+    assert!(size_of::<Pair>() == 12);
+    assert!(offset_of!(Spring, shear) == 0 && offset_of!(Spring, zero) == 24);
+    assert!(size_of::<Spring>() == 32 && align_of::<Spring>() == 32);
 };
 
 /// The references of a two-level list's last filtering (lengths): the positions, the
@@ -84,7 +109,10 @@ pub struct Filtering {
 #[derive(Debug, Clone, Default)]
 pub struct NeighborList {
     pub pairs: Vec<Pair>,
+    /// The springs of `pairs`, index for index.
+    pub springs: Vec<Spring>,
     scratch: Vec<Pair>,
+    scratch_springs: Vec<Spring>,
     /// Build scratch: each slot's cell (indices and id), the cells as compressed rows (`start`,
     /// `items` and their positions), the pairs as found and sorted, and a counter per cell or
     /// slot.
@@ -108,6 +136,8 @@ pub struct NeighborList {
     /// with their count.
     pub inner_skin: f64,
     pub outer: Vec<Pair>,
+    /// The springs of `outer`, index for index (zero outside a filtering's write-back).
+    pub outer_springs: Vec<Spring>,
     pub filtering: Filtering,
     pub refines: u64,
     /// The outer index of each inner pair (two levels; made by each filtering, or by
@@ -224,10 +254,9 @@ impl NeighborList {
     pub fn refine(&mut self, st: &State, bx: &SimBox) {
         debug_assert!(self.inner_skin > 0.0);
         debug_assert_eq!(self.inner_idx.len(), self.pairs.len());
-        for (p, &k) in self.pairs.iter().zip(&self.inner_idx) {
-            let o = &mut self.outer[k as usize];
-            o.touch = p.touch;
-            o.shear = p.shear;
+        for ((p, s), &k) in self.pairs.iter().zip(&self.springs).zip(&self.inner_idx) {
+            self.outer[k as usize].touch = p.touch;
+            self.outer_springs[k as usize] = *s;
         }
         self.filter(st, bx);
     }
@@ -242,6 +271,7 @@ impl NeighborList {
         // room for every outer pair; whatever the slots hold is overwritten before it is
         // kept, so only new slots are filled (clearing first filled all m: 385 KB at N = 2000)
         self.pairs.resize(m, Pair::fresh(0, 0, [0; 3]));
+        self.springs.resize(m, Spring::ZERO);
         self.inner_idx.resize(m, 0);
         let (mut c, mut from) = (0, 0);
         #[cfg(target_arch = "x86_64")]
@@ -254,11 +284,11 @@ impl NeighborList {
             // fits i32
             (c, from) = unsafe {
                 filter512(
-                    &self.outer,
+                    (&self.outer, &self.outer_springs),
                     pos,
                     bx,
                     rc2,
-                    &mut self.pairs,
+                    (&mut self.pairs, &mut self.springs),
                     &mut self.inner_idx,
                 )
             };
@@ -269,11 +299,13 @@ impl NeighborList {
             let d = [a[0] - b[0] - s[0], a[1] - b[1] - s[1], a[2] - b[2] - s[2]];
             // written always, kept by advancing (no branch on the random outcome)
             self.pairs[c] = *p;
+            self.springs[c] = self.outer_springs[k];
             self.inner_idx[c] = k as u32;
             let r2 = norm2(d);
             c += usize::from(r2 < rc2 || r2.is_nan());
         }
         self.pairs.truncate(c);
+        self.springs.truncate(c);
         self.inner_idx.truncate(c);
         self.filtering.pos.clear();
         self.filtering.pos.extend_from_slice(&st.pos);
@@ -288,6 +320,9 @@ impl NeighborList {
     /// a subsequence of the outer ones, matched by i, j and image in order). Errs with the
     /// first inner pair that is not in the outer list.
     pub fn relink(&mut self) -> Result<(), (u32, u32)> {
+        // a restored outer list holds no history
+        self.outer_springs.clear();
+        self.outer_springs.resize(self.outer.len(), Spring::ZERO);
         self.inner_idx.clear();
         let mut k = 0;
         for p in &self.pairs {
@@ -317,7 +352,9 @@ impl NeighborList {
         let rc2 = rc * rc;
         self.cutoff = rc;
         std::mem::swap(&mut self.pairs, &mut self.scratch);
+        std::mem::swap(&mut self.springs, &mut self.scratch_springs);
         self.pairs.clear();
+        self.springs.clear();
         let mut nc = [1i32; 3];
         for k in 0..3 {
             nc[k] = ((bx.l[k] / rc).floor() as i32).max(1);
@@ -326,7 +363,11 @@ impl NeighborList {
         let small = (0..3).any(|k| periodic[k] && nc[k] < 3);
         if small {
             self.build_brute(st, bx, rc2);
-            merge_history(&mut self.pairs, &self.scratch);
+            self.springs.resize(self.pairs.len(), Spring::ZERO);
+            merge_history(
+                (&mut self.pairs, &mut self.springs),
+                (&self.scratch, &self.scratch_springs),
+            );
         } else {
             let w = [
                 bx.l[0] / nc[0] as f64,
@@ -400,8 +441,8 @@ impl NeighborList {
             for i in 0..n {
                 self.fill[i + 1] += self.fill[i];
             }
-            // the 12-byte records are sorted, not the 40-byte pairs (every slot is written
-            // below, so only new ones are filled)
+            // the 12-byte records are sorted, not the pairs and their springs (every slot is
+            // written below, so only new ones are filled)
             self.sorted.resize(self.found.len(), Found::default());
             for p in &self.found {
                 let at = &mut self.fill[p.i as usize];
@@ -416,7 +457,11 @@ impl NeighborList {
             }
             // the pairs in that order, with the history of the old list (one level: all of
             // it; two: the inner one, the only pairs that have any) merged in the same pass
-            expand_with_history(&self.sorted, &self.scratch, &mut self.pairs);
+            expand_with_history(
+                &self.sorted,
+                (&self.scratch, &self.scratch_springs),
+                (&mut self.pairs, &mut self.springs),
+            );
         }
         self.pos_at_build.clear();
         self.pos_at_build.extend_from_slice(&st.pos);
@@ -426,9 +471,11 @@ impl NeighborList {
         self.builds += 1;
         if self.inner_skin > 0.0 {
             std::mem::swap(&mut self.pairs, &mut self.outer);
+            std::mem::swap(&mut self.springs, &mut self.outer_springs);
             self.filter(st, bx);
         } else {
             self.outer.clear();
+            self.outer_springs.clear();
         }
     }
 
@@ -449,11 +496,18 @@ impl NeighborList {
         }
     }
 
-    /// Load contact history (e.g. from a specimen file): pairs sorted by (i, j). The indices are
-    /// slots: a specimen's ids may be imported only while slots are ids (a fresh `Sim`).
-    pub fn import_history(&mut self, mut hist: Vec<Pair>) {
-        hist.sort_unstable_by_key(|p| (p.i, p.j));
-        merge_history(&mut self.pairs, &hist);
+    /// Load contact history (e.g. from a specimen file): pairs with their springs, in any
+    /// order. The indices are slots: a specimen's ids may be imported only while slots are ids
+    /// (a fresh `Sim`).
+    pub fn import_history(&mut self, mut hist: Vec<(Pair, Spring)>) {
+        hist.sort_unstable_by_key(|(p, _)| (p.i, p.j));
+        let (p, s): (Vec<Pair>, Vec<Spring>) = hist.into_iter().unzip();
+        merge_history((&mut self.pairs, &mut self.springs), (&p, &s));
+    }
+
+    /// The pairs with their springs, as records (checkpoints, tests).
+    pub fn with_springs(&self) -> impl Iterator<Item = (&Pair, &Spring)> {
+        self.pairs.iter().zip(&self.springs)
     }
 }
 
@@ -771,36 +825,49 @@ pub(crate) mod rows512 {
     use super::Pair;
     use std::arch::x86_64::*;
 
-    /// i, j and the image-and-touch word of the eight pairs `p` in lanes: per pair one masked
-    /// 128-bit load of its first three 32-bit words (i, j, image and touch; the padding after
-    /// them is not read), two pairs' in one 256-bit vector (pairs l and l + 4), and a 4 x 3
-    /// transpose of the four vectors (seven unpacks), instead of three 8-lane gathers.
+    /// i, j and the image-and-touch word of the eight pairs `p` in lanes: the eight 12-byte
+    /// headers are 24 consecutive 32-bit words, read by one 512-bit and one 256-bit load and
+    /// dealt into the three vectors by three two-source permutes (every third word), instead
+    /// of three 8-lane gathers or a load per pair.
     ///
     /// # Safety
     /// The CPU must support AVX-512F and VL; `p` holds at least eight pairs.
     #[inline(always)]
     pub(crate) unsafe fn headers(p: &[Pair]) -> (__m256i, __m256i, __m256i) {
+        const _: () = assert!(std::mem::size_of::<Pair>() == 12);
         const _: () = assert!(std::mem::offset_of!(Pair, img) == 8);
-        let ld = |a: &Pair| unsafe {
-            _mm_maskz_loadu_epi32(0b0111, a as *const Pair as *const i32 as *const _)
+        assert!(p.len() >= 8);
+        let at = p.as_ptr() as *const i32;
+        // SAFETY: words 0..24 are the first eight pairs
+        let (a, b) = unsafe {
+            (
+                _mm512_loadu_si512(at as *const _),
+                _mm512_zextsi256_si512(_mm256_loadu_si256(at.add(16) as *const __m256i)),
+            )
         };
-        let two =
-            |a: &Pair, b: &Pair| _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(ld(a)), ld(b));
-        // rows: (i, j, w, 0) of pair l in the low half, of pair l + 4 in the high
-        let (r0, r1, r2, r3) = (
-            two(&p[0], &p[4]),
-            two(&p[1], &p[5]),
-            two(&p[2], &p[6]),
-            two(&p[3], &p[7]),
-        );
-        // (i_l, i_l+1, j_l, j_l+1) and (w_l, w_l+1, 0, 0) per half
-        let (a, b) = (_mm256_unpacklo_epi32(r0, r1), _mm256_unpacklo_epi32(r2, r3));
-        let (c, d) = (_mm256_unpackhi_epi32(r0, r1), _mm256_unpackhi_epi32(r2, r3));
-        (
-            _mm256_unpacklo_epi64(a, b),
-            _mm256_unpackhi_epi64(a, b),
-            _mm256_unpacklo_epi64(c, d),
-        )
+        // word 3 l + c of the 24 (indices 16.. select from b), in the low eight lanes
+        let every3 = |c: i32| {
+            _mm512_setr_epi32(
+                c,
+                3 + c,
+                6 + c,
+                9 + c,
+                12 + c,
+                15 + c,
+                18 + c,
+                21 + c,
+                0,
+                0,
+                0,
+                0,
+                0,
+                0,
+                0,
+                0,
+            )
+        };
+        let deal = |c| _mm512_castsi512_si256(_mm512_permutex2var_epi32(a, every3(c), b));
+        (deal(0), deal(1), deal(2))
     }
 
     /// x_i - x_j of the eight pairs `p` in lanes, by rows instead of gathers: per pair one
@@ -826,6 +893,16 @@ pub(crate) mod rows512 {
             two(&p[4], &p[5]),
             two(&p[6], &p[7]),
         ];
+        lanes3(c)
+    }
+
+    /// Eight (x, y, z, _) rows, two to a vector (rows 2m and 2m + 1 in vector m), as three
+    /// vectors of eight lanes (seven shuffles).
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    #[inline(always)]
+    pub(crate) unsafe fn lanes3(c: [__m512d; 4]) -> [__m512d; 3] {
         let q = |x, y, ix| _mm512_permutex2var_pd(x, ix, y);
         // pairs 0-3 (from c[0], c[1]) and 4-7: x of the four, then y; z twice
         let xy = _mm512_set_epi64(13, 9, 5, 1, 12, 8, 4, 0);
@@ -853,15 +930,16 @@ pub(crate) mod rows512 {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,avx512f,avx512vl")]
 unsafe fn filter512(
-    outer: &[Pair],
+    (outer, outer_springs): (&[Pair], &[Spring]),
     pos: &[V3],
     bx: &SimBox,
     rc2: f64,
-    inner: &mut [Pair],
+    (inner, springs): (&mut [Pair], &mut [Spring]),
     idx: &mut [u32],
 ) -> (usize, usize) {
     use std::arch::x86_64::*;
     assert!(inner.len() >= outer.len() && idx.len() >= outer.len());
+    assert!(springs.len() >= outer.len() && outer_springs.len() == outer.len());
     let m = outer.len();
     let main = m - m % 8;
     let s = _mm512_set1_pd;
@@ -890,6 +968,7 @@ unsafe fn filter512(
         for l in 0..8 {
             // c <= k + l < m: in bounds
             inner[c] = outer[k + l];
+            springs[c] = outer_springs[k + l];
             idx[c] = (k + l) as u32;
             c += ((keep >> l) & 1) as usize;
         }
@@ -1007,41 +1086,53 @@ impl<'a> History<'a> {
         History { old, k: 0 }
     }
 
-    /// The old pair (i, j), if any; calls must come in ascending (i, j).
+    /// The index of the old pair (i, j), if any; calls must come in ascending (i, j).
     #[inline(always)]
-    fn find(&mut self, i: u32, j: u32) -> Option<&'a Pair> {
+    fn find(&mut self, i: u32, j: u32) -> Option<usize> {
         let key = |i: u32, j: u32| (u64::from(i) << 32) | u64::from(j);
         let want = key(i, j);
         while self.k < self.old.len() && key(self.old[self.k].i, self.old[self.k].j) < want {
             self.k += 1;
         }
-        self.old.get(self.k).filter(|o| key(o.i, o.j) == want)
+        let k = self.k;
+        self.old.get(k).filter(|o| key(o.i, o.j) == want).map(|_| k)
     }
 }
 
-/// The (i, j)-sorted records `found` as pairs into `out`, each with the `touch` and `shear`
-/// of the matching pair of the sorted `old` list, in one pass.
-fn expand_with_history(found: &[Found], old: &[Pair], out: &mut Vec<Pair>) {
+/// The (i, j)-sorted records `found` as pairs and springs into `out`, each with the `touch`
+/// and spring of the matching pair of the sorted `old` list, in one pass.
+fn expand_with_history(
+    found: &[Found],
+    (old, old_springs): (&[Pair], &[Spring]),
+    (out, out_springs): (&mut Vec<Pair>, &mut Vec<Spring>),
+) {
     out.clear();
     out.reserve(found.len());
+    out_springs.clear();
+    out_springs.reserve(found.len());
     let mut h = History::of(old);
     for f in found {
         let mut p = Pair::fresh(f.i, f.j, f.img);
-        if let Some(o) = h.find(f.i, f.j) {
-            p.touch = o.touch;
-            p.shear = o.shear;
+        let mut s = Spring::ZERO;
+        if let Some(k) = h.find(f.i, f.j) {
+            p.touch = old[k].touch;
+            s = old_springs[k];
         }
         out.push(p);
+        out_springs.push(s);
     }
 }
 
-/// Copy `touch` and `shear` from `old` to the matching (i, j) pairs of `new`; both sorted.
-fn merge_history(new: &mut [Pair], old: &[Pair]) {
+/// Copy `touch` and the spring from `old` to the matching (i, j) pairs of `new`; both sorted.
+fn merge_history(
+    (new, new_springs): (&mut [Pair], &mut [Spring]),
+    (old, old_springs): (&[Pair], &[Spring]),
+) {
     let mut h = History::of(old);
-    for p in new.iter_mut() {
-        if let Some(o) = h.find(p.i, p.j) {
-            p.touch = o.touch;
-            p.shear = o.shear;
+    for (p, s) in new.iter_mut().zip(new_springs.iter_mut()) {
+        if let Some(k) = h.find(p.i, p.j) {
+            p.touch = old[k].touch;
+            *s = old_springs[k];
         }
     }
 }

@@ -28,7 +28,7 @@
 
 use crate::contact::ContactLaw;
 use crate::force::PairObs;
-use crate::neighbor::Pair;
+use crate::neighbor::{Pair, Spring};
 use crate::sim::Sim;
 use crate::vec3::norm2;
 use granshear_scene::Scales;
@@ -181,7 +181,7 @@ impl Observer {
             ft_fn_w,
         } = contact_sums(
             &flagged[..nt],
-            pairs,
+            (pairs, &sim.nl.springs),
             &sim.obs,
             &inr[..n],
             &sim.law,
@@ -276,7 +276,7 @@ struct ContactSums {
 #[inline(always)]
 fn contact_sums(
     flagged: &[u32],
-    pairs: &[Pair],
+    (pairs, springs): (&[Pair], &[Spring]),
     obs: &[PairObs],
     inr: &[bool],
     law: &ContactLaw,
@@ -318,7 +318,7 @@ fn contact_sums(
         // branch-free (sliding contacts come in no pattern); adding +0 to the sum, which
         // starts at +0, changes no bit
         sliding += if o.sliding { w } else { 0.0 };
-        eel += w * law.energy(ov, p.shear);
+        eel += w * law.energy(ov, springs[k as usize].shear);
         max_ov = max_ov.max(ov);
         let r2 = norm2(d);
         if r2 > 0.0 {

@@ -27,7 +27,7 @@ use crate::boundary::SimBox;
 use crate::checkpoint::{self, Flow, PrepareCheckpoint, PrepareFileCheckpoint, SimSnapshot};
 use crate::contact::ContactLaw;
 use crate::error::EngineError;
-use crate::neighbor::Pair;
+use crate::neighbor::{Pair, Spring};
 use crate::observe::{Observer, Region};
 use crate::progress::Progress;
 use crate::schedule::CheckpointOptions;
@@ -187,19 +187,22 @@ pub fn sim_from_specimen(
         threads,
         damped(scene),
     )?;
-    let hist: Vec<Pair> = sp
+    let hist: Vec<(Pair, Spring)> = sp
         .contacts
         .iter()
-        .map(|c| Pair {
-            i: c.i.min(c.j),
-            j: c.i.max(c.j),
-            img: c.image,
-            touch: true,
-            shear: if c.i <= c.j {
+        .map(|c| {
+            let pair = Pair {
+                i: c.i.min(c.j),
+                j: c.i.max(c.j),
+                img: c.image,
+                touch: true,
+            };
+            let shear = if c.i <= c.j {
                 c.shear
             } else {
                 [-c.shear[0], -c.shear[1], -c.shear[2]]
-            },
+            };
+            (pair, Spring::new(shear))
         })
         .collect();
     sim.nl.import_history(hist);
@@ -213,11 +216,11 @@ pub fn specimen_from_sim(scene: &Scene, sim: &mut Sim) -> Specimen {
     let contacts = sim
         .contact_history()
         .into_iter()
-        .map(|p| ContactHistory {
+        .map(|(p, s)| ContactHistory {
             i: p.i,
             j: p.j,
             image: p.img,
-            shear: p.shear,
+            shear: s.shear,
         })
         .collect();
     let st = &sim.st;

@@ -20,7 +20,7 @@ use crate::contact::ContactLaw;
 use crate::error::EngineError;
 use crate::force::{run_kernel, uniform_radius, Inputs, KernelSpec, PairObs};
 use crate::integrate::{self, Span};
-use crate::neighbor::{NeighborList, Pair};
+use crate::neighbor::{NeighborList, Pair, Spring};
 use crate::state::{State, Wrench};
 use crate::vec3::{norm2, V3};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -464,19 +464,27 @@ impl Sim {
             inv[old as usize] = new as u32;
         }
         self.st.permute(&order);
-        for p in self.nl.pairs.iter_mut() {
-            let (a, b) = (inv[p.i as usize], inv[p.j as usize]);
-            if a < b {
-                p.i = a;
-                p.j = b;
-            } else {
-                p.i = b;
-                p.j = a;
-                p.img = [-p.img[0], -p.img[1], -p.img[2]];
-                p.shear = [-p.shear[0], -p.shear[1], -p.shear[2]];
-            }
-        }
-        self.nl.pairs.sort_unstable_by_key(|p| (p.i, p.j));
+        let mut hist: Vec<(Pair, Spring)> = self
+            .nl
+            .with_springs()
+            .map(|(p, s)| {
+                let (a, b) = (inv[p.i as usize], inv[p.j as usize]);
+                if a < b {
+                    (Pair { i: a, j: b, ..*p }, *s)
+                } else {
+                    let q = Pair {
+                        i: b,
+                        j: a,
+                        img: [-p.img[0], -p.img[1], -p.img[2]],
+                        ..*p
+                    };
+                    let t = s.shear;
+                    (q, Spring::new([-t[0], -t[1], -t[2]]))
+                }
+            })
+            .collect();
+        hist.sort_unstable_by_key(|(p, _)| (p.i, p.j));
+        (self.nl.pairs, self.nl.springs) = hist.into_iter().unzip();
         self.nl.pos_at_build.clear();
         self.nl.filtering.pos.clear();
         // the pairs were renumbered: the team's split must be made again
@@ -516,6 +524,7 @@ impl Sim {
             observe,
             &inp,
             &mut self.nl.pairs,
+            &mut self.nl.springs,
             &mut self.obs[..np],
             &mut self.st.wrench,
         );
@@ -670,6 +679,7 @@ impl Sim {
             radius: st.radius.as_ptr(),
             mobile: st.mobile.as_ptr(),
             pairs: SyncPtr(self.nl.pairs.as_mut_ptr()),
+            springs: SyncPtr(self.nl.springs.as_mut_ptr()),
             obs: SyncPtr(self.obs.as_mut_ptr()),
         };
         let bufs = &self.buf_ptrs[..];
@@ -748,9 +758,10 @@ impl Sim {
             } else {
                 bufs[k].get()
             };
-            let (pc, oc, w) = unsafe {
+            let (pc, sc, oc, w) = unsafe {
                 (
                     std::slice::from_raw_parts_mut(raw.pairs.get().add(plo), phi - plo),
+                    std::slice::from_raw_parts_mut(raw.springs.get().add(plo), phi - plo),
                     std::slice::from_raw_parts_mut(raw.obs.get().add(plo), phi - plo),
                     std::slice::from_raw_parts_mut(wp, n),
                 )
@@ -772,7 +783,7 @@ impl Sim {
                     w[g as usize] = Wrench::default();
                 }
             }
-            run_kernel(spec, observe, &inp, pc, oc, w);
+            run_kernel(spec, observe, &inp, pc, sc, oc, w);
         });
         team.run(&|k| {
             let (lo, hi) = region(k);
@@ -831,7 +842,7 @@ impl Sim {
     pub fn elastic_energy_and_max_overlap(&self) -> (f64, f64) {
         let mut e = 0.0;
         let mut m = 0.0f64;
-        for p in &self.nl.pairs {
+        for (p, sp) in self.nl.with_springs() {
             let (i, j) = (p.i as usize, p.j as usize);
             let s = self.bx.image_shift(p.img);
             let d = [
@@ -841,7 +852,7 @@ impl Sim {
             ];
             let ov = self.st.radius[i] + self.st.radius[j] - norm2(d).sqrt();
             if ov > 0.0 {
-                e += self.law.energy(ov, p.shear);
+                e += self.law.energy(ov, sp.shear);
                 m = m.max(ov);
             }
         }
@@ -897,30 +908,30 @@ impl Sim {
 
     /// Contacts with history, images relative to the current (wrapped) positions, numbered by
     /// particle id (`st.id`, not slot), i < j, sorted by (i, j). Call right after
-    /// [`Sim::rebuild`] so images match wrapped positions.
-    pub fn contact_history(&self) -> Vec<Pair> {
+    /// [`Sim::rebuild`] so images match wrapped positions. Each with its spring.
+    pub fn contact_history(&self) -> Vec<(Pair, Spring)> {
         let id = &self.st.id;
-        let mut h: Vec<Pair> = self
+        let mut h: Vec<(Pair, Spring)> = self
             .nl
-            .pairs
-            .iter()
-            .filter(|p| p.touch)
-            .map(|p| {
+            .with_springs()
+            .filter(|(p, _)| p.touch)
+            .map(|(p, s)| {
                 let (a, b) = (id[p.i as usize], id[p.j as usize]);
                 if a < b {
-                    Pair { i: a, j: b, ..*p }
+                    (Pair { i: a, j: b, ..*p }, *s)
                 } else {
-                    Pair {
+                    let q = Pair {
                         i: b,
                         j: a,
                         img: [-p.img[0], -p.img[1], -p.img[2]],
-                        shear: [-p.shear[0], -p.shear[1], -p.shear[2]],
                         ..*p
-                    }
+                    };
+                    let t = s.shear;
+                    (q, Spring::new([-t[0], -t[1], -t[2]]))
                 }
             })
             .collect();
-        h.sort_unstable_by_key(|p| (p.i, p.j));
+        h.sort_unstable_by_key(|(p, _)| (p.i, p.j));
         h
     }
 }
@@ -949,6 +960,7 @@ struct Raw {
     radius: *const f64,
     mobile: *const bool,
     pairs: SyncPtr<Pair>,
+    springs: SyncPtr<Spring>,
     obs: SyncPtr<PairObs>,
 }
 

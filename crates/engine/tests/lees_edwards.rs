@@ -60,7 +60,7 @@ fn straddling(fault: bool) -> (Sim, f64) {
     // A set-up evaluation: it sees the boundary velocity but does not advance the spring (no
     // time step is taken; LAMMPS's set-up does the same), so the spring stays at zero.
     s.compute_forces(false);
-    assert!(s.nl.pairs.iter().all(|p| p.shear == [0.0; 3]));
+    assert!(s.nl.springs.iter().all(|s| s.shear == [0.0; 3]));
     (s, rate * l)
 }
 

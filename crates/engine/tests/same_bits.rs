@@ -35,9 +35,9 @@ fn state_bits(s: &Sim) -> Vec<u64> {
     for a in [st.forces(), st.torques()] {
         v.extend(a.iter().flatten().map(|x| x.to_bits()));
     }
-    let mut touching: Vec<_> = s.nl.pairs.iter().filter(|p| p.touch).collect();
-    touching.sort_by_key(|p| (p.i, p.j));
-    v.extend(touching.iter().flat_map(|p| p.shear.map(f64::to_bits)));
+    let mut touching: Vec<_> = s.nl.with_springs().filter(|(p, _)| p.touch).collect();
+    touching.sort_by_key(|(p, _)| (p.i, p.j));
+    v.extend(touching.iter().flat_map(|(_, s)| s.shear.map(f64::to_bits)));
     v
 }
 

@@ -20,7 +20,7 @@ use granshear_engine::contact::{
 };
 use granshear_engine::force::{run_kernel_with, Inputs, KernelSpec, PairObs};
 use granshear_engine::lanes::Lanes;
-use granshear_engine::neighbor::Pair;
+use granshear_engine::neighbor::{Pair, Spring};
 use granshear_engine::prepare::{random_gas, sim_from_specimen};
 use granshear_engine::sim::Sim;
 use granshear_engine::state::Wrench;
@@ -65,6 +65,7 @@ struct Out {
     force: Vec<V4>,
     torque: Vec<V4>,
     pairs: Vec<Pair>,
+    springs: Vec<Spring>,
     obs: Vec<PairObs>,
 }
 
@@ -88,7 +89,7 @@ fn inputs<'a>(s: &'a Sim, law: &'a ContactLaw, radius: &'a [f64], advance: bool)
 fn run(
     s: &Sim,
     radius: &[f64],
-    pairs: &[Pair],
+    (pairs, springs): (&[Pair], &[Spring]),
     simd: u8,
     spec: KernelSpec,
     observe: bool,
@@ -99,20 +100,30 @@ fn run(
     law_mod(&mut law);
     let n = s.st.len();
     let inp = inputs(s, &law, radius, advance);
-    let mut pairs = pairs.to_vec();
+    let (mut pairs, mut springs) = (pairs.to_vec(), springs.to_vec());
     let mut obs = vec![PairObs::default(); pairs.len()];
     let mut wrench = vec![Wrench::default(); n];
-    run_kernel_with(simd, spec, observe, &inp, &mut pairs, &mut obs, &mut wrench);
-    Out::new(&wrench, pairs, obs)
+    run_kernel_with(
+        simd,
+        spec,
+        observe,
+        &inp,
+        &mut pairs,
+        &mut springs,
+        &mut obs,
+        &mut wrench,
+    );
+    Out::new(&wrench, pairs, springs, obs)
 }
 
 impl Out {
     /// The results of one kernel call: the wrenches split into force and torque rows.
-    fn new(wrench: &[Wrench], pairs: Vec<Pair>, obs: Vec<PairObs>) -> Out {
+    fn new(wrench: &[Wrench], pairs: Vec<Pair>, springs: Vec<Spring>, obs: Vec<PairObs>) -> Out {
         Out {
             force: wrench.iter().map(|w| w.force).collect(),
             torque: wrench.iter().map(|w| w.torque).collect(),
             pairs,
+            springs,
             obs,
         }
     }
@@ -151,7 +162,7 @@ fn avx2_matches_scalar_bits_prefetching() {
 
 fn matches_scalar_bits(s: &Sim) {
     let touching = s.nl.pairs.iter().filter(|p| p.touch).count();
-    let springs = s.nl.pairs.iter().filter(|p| p.shear != [0.0; 3]).count();
+    let springs = s.nl.springs.iter().filter(|p| p.shear != [0.0; 3]).count();
     eprintln!(
         "{} pairs, {touching} touching, {springs} with a spring; avx2 available: {}, avx512f: {}",
         s.nl.pairs.len(),
@@ -183,16 +194,17 @@ fn matches_scalar_bits(s: &Sim) {
                         };
                         // variant 3: springs turned well out of the tangent plane (the projection's
                         // direct rescale instead of its series)
-                        let mut pairs = s.nl.pairs.clone();
+                        let (pairs, mut springs) = (s.nl.pairs.clone(), s.nl.springs.clone());
                         if variant == 3 {
-                            for p in pairs.iter_mut().filter(|p| p.touch) {
-                                p.shear[0] += 1e-4;
-                                p.shear[2] -= 2e-4;
+                            for (_, sp) in pairs.iter().zip(&mut springs).filter(|(p, _)| p.touch) {
+                                sp.shear[0] += 1e-4;
+                                sp.shear[2] -= 2e-4;
                             }
                         }
-                        let a = run(s, radius, &pairs, 0, spec, observe, advance, m);
+                        let list = (&pairs[..], &springs[..]);
+                        let a = run(s, radius, list, 0, spec, observe, advance, m);
                         for level in [1u8, 2] {
-                            let b = run(s, radius, &pairs, level, spec, observe, advance, m);
+                            let b = run(s, radius, list, level, spec, observe, advance, m);
                             let what = format!("level {level} le {le} observe {observe} advance {advance} variant {variant}");
                             same(&a.force, &b.force, &format!("force, {what}"));
                             same(&a.torque, &b.torque, &format!("torque, {what}"));
@@ -202,6 +214,8 @@ fn matches_scalar_bits(s: &Sim) {
                                     (q.i, q.j, q.img, q.touch),
                                     "{what}"
                                 );
+                            }
+                            for (p, q) in a.springs.iter().zip(&b.springs) {
                                 assert_eq!(
                                     p.shear.map(f64::to_bits),
                                     q.shear.map(f64::to_bits),
@@ -239,17 +253,21 @@ fn short_pair_lists_match_scalar_bits() {
         le: true,
     };
     // touching pairs and others, interleaved
-    let (touch, apart): (Vec<Pair>, Vec<Pair>) = s.nl.pairs.iter().partition(|p| p.touch);
+    type Rec = (Pair, Spring);
+    let (touch, apart): (Vec<Rec>, Vec<Rec>) =
+        s.nl.with_springs()
+            .map(|(p, s)| (*p, *s))
+            .partition(|(p, _)| p.touch);
     assert!(
         touch.len() > 20 && apart.len() > 20,
         "too few pairs of either kind"
     );
-    let mixed: Vec<Pair> = (0..18)
+    let (mixed, mixed_springs): (Vec<Pair>, Vec<Spring>) = (0..18)
         .map(|k| if k % 3 == 2 { apart[k] } else { touch[k] })
-        .collect();
+        .unzip();
     for len in 0..=17 {
         for observe in [false, true] {
-            let pairs = &mixed[..len];
+            let pairs = (&mixed[..len], &mixed_springs[..len]);
             let a = run(&s, &s.st.radius, pairs, 0, spec, observe, true, |_| {});
             for level in [1u8, 2] {
                 let b = run(&s, &s.st.radius, pairs, level, spec, observe, true, |_| {});
@@ -257,9 +275,10 @@ fn short_pair_lists_match_scalar_bits() {
                 same(&a.force, &b.force, &format!("force, {what}"));
                 same(&a.torque, &b.torque, &format!("torque, {what}"));
                 for (k, (p, q)) in a.pairs.iter().zip(&b.pairs).enumerate() {
+                    let (ps, qs) = (&a.springs[k], &b.springs[k]);
                     assert_eq!(
-                        (p.touch, p.shear.map(f64::to_bits)),
-                        (q.touch, q.shear.map(f64::to_bits)),
+                        (p.touch, ps.shear.map(f64::to_bits)),
+                        (q.touch, qs.shear.map(f64::to_bits)),
                         "{what}"
                     );
                     // the observation record of every touching pair
@@ -284,7 +303,8 @@ fn short_pair_lists_match_scalar_bits() {
 fn observation_records_carry_the_contact_geometry() {
     let s = sheared_dense(700);
     let spec = s.spec;
-    let o = run(&s, &s.st.radius, &s.nl.pairs, 0, spec, true, false, |_| {});
+    let list = (&s.nl.pairs[..], &s.nl.springs[..]);
+    let o = run(&s, &s.st.radius, list, 0, spec, true, false, |_| {});
     let mut touching = 0;
     for (p, r) in o.pairs.iter().zip(&o.obs) {
         if !p.touch {
@@ -319,18 +339,20 @@ fn portable_scalar_loop_matches_the_fma_loops() {
                 le: $l,
             };
             let (mut pa, mut pb) = (s.nl.pairs.clone(), s.nl.pairs.clone());
+            let (mut sa, mut sb) = (s.nl.springs.clone(), s.nl.springs.clone());
             let (mut oa, mut ob) = (
                 vec![PairObs::default(); pa.len()],
                 vec![PairObs::default(); pa.len()],
             );
             let (mut wa, mut wb) = (vec![Wrench::default(); n], vec![Wrench::default(); n]);
-            pair_loop_portable::<$f, $d, $l, true>(&inp, &mut pa, &mut oa, &mut wa);
-            run_kernel_with(2, spec, true, &inp, &mut pb, &mut ob, &mut wb);
+            pair_loop_portable::<$f, $d, $l, true>(&inp, &mut pa, &mut sa, &mut oa, &mut wa);
+            run_kernel_with(2, spec, true, &inp, &mut pb, &mut sb, &mut ob, &mut wb);
             let what = format!("fric {} damp {} le {}", $f, $d, $l);
-            let (a, b) = (Out::new(&wa, pa, oa), Out::new(&wb, pb, ob));
+            let (a, b) = (Out::new(&wa, pa, sa, oa), Out::new(&wb, pb, sb, ob));
             same(&a.force, &b.force, &format!("force, {what}"));
             same(&a.torque, &b.torque, &format!("torque, {what}"));
-            for (p, q) in a.pairs.iter().zip(&b.pairs) {
+            assert_eq!(a.pairs, b.pairs, "{what}");
+            for (p, q) in a.springs.iter().zip(&b.springs) {
                 assert_eq!(
                     p.shear.map(f64::to_bits),
                     q.shear.map(f64::to_bits),

@@ -95,18 +95,18 @@ fn reordered_run_is_the_same_physics_by_particle_id() {
     assert_eq!(ha.len(), hb.len());
     let smax = ha
         .iter()
-        .map(|p| p.shear.iter().fold(0.0f64, |m, x| m.max(x.abs())))
+        .map(|(_, s)| s.shear.iter().fold(0.0f64, |m, x| m.max(x.abs())))
         .fold(0.0, f64::max);
-    for (x, y) in ha.iter().zip(&hb) {
+    for ((x, xs), (y, ys)) in ha.iter().zip(&hb) {
         assert_eq!((x.i, x.j, x.img, x.touch), (y.i, y.j, y.img, y.touch));
         for k in 0..3 {
             assert!(
-                (x.shear[k] - y.shear[k]).abs() < 1e-6 * smax,
+                (xs.shear[k] - ys.shear[k]).abs() < 1e-6 * smax,
                 "spring of ({}, {}): {:?} vs {:?}",
                 x.i,
                 x.j,
-                x.shear,
-                y.shear
+                xs.shear,
+                ys.shear
             );
         }
     }
@@ -209,6 +209,7 @@ fn reordered_runs_are_deterministic_and_resume_from_a_checkpoint_to_the_same_bit
     assert_eq!(a.st.omega, c.st.omega);
     assert_eq!(a.st.id, c.st.id);
     assert_eq!(a.nl.pairs, c.nl.pairs);
+    assert_eq!(a.nl.springs, c.nl.springs);
     // a checkpoint whose ids are not a permutation is refused, naming the field
     let mut bad = snap.clone();
     bad.id[0] = bad.id[1];

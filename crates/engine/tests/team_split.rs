@@ -107,12 +107,11 @@ fn team_forces_equal_one_thread_forces_to_round_off() {
             "{threads} threads: velocities differ by {dv}"
         );
         let ds =
-            c.nl.pairs
-                .iter()
-                .zip(&b.nl.pairs)
-                .map(|(p, q)| {
+            c.nl.with_springs()
+                .zip(b.nl.with_springs())
+                .map(|((p, ps), (q, qs))| {
                     assert_eq!((p.i, p.j, p.touch), (q.i, q.j, q.touch));
-                    (0..3).fold(0.0f64, |m, k| m.max((p.shear[k] - q.shear[k]).abs()))
+                    (0..3).fold(0.0f64, |m, k| m.max((ps.shear[k] - qs.shear[k]).abs()))
                 })
                 .fold(0.0, f64::max);
         assert!(ds <= 1e-12, "{threads} threads: springs differ by {ds} d");
