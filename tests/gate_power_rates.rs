@@ -45,7 +45,7 @@ use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-const MUTANTS: &str = "kt-scale=1.2,en=0.6,mu=0.25,no-tangent-projection,no-le-velocity-shift,wrong-meff,dashpot-wrong-mass,cap-spring-only";
+const MUTANTS: &str = "kt-scale=1.2,en=0.6,mu=0.25,no-tangent-projection,no-le-velocity-shift,wrong-meff,dashpot-wrong-mass,cap-spring-only,torque-j-sign,kt-default-1-3,le-offset-late,sxz-sign";
 
 fn env_u64(name: &str, default: u64) -> u64 {
     std::env::var(name)

@@ -79,6 +79,13 @@ pub struct LawRecord {
     /// The Hertzian normal force instead of the linear one (absent in older checkpoints).
     #[serde(default)]
     pub hertz: bool,
+    /// The deliberate fault [`ContactLaw::torque_j_sign`] (stored only when set).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub torque_j_sign: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 /// The outer level of a two-level neighbour list: its pairs (no history: the inner list in
@@ -136,6 +143,9 @@ pub struct SimSnapshot {
     /// Background damping b (1 / time).
     pub background: f64,
     pub le_vel_shift: bool,
+    /// The deliberate fault [`Sim::le_offset_late`] (stored only when set).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub le_offset_late: bool,
     pub step: u64,
     pub momentum_jump: f64,
     pub threads: usize,
@@ -211,10 +221,12 @@ impl SimSnapshot {
                 spring_only: t.spring_only,
                 project: t.project,
                 hertz: sim.law.normal == NormalModel::Hertz,
+                torque_j_sign: sim.law.torque_j_sign,
             },
             dt: sim.dt,
             background: sim.background,
             le_vel_shift: sim.le_vel_shift,
+            le_offset_late: sim.le_offset_late,
             step: sim.step,
             momentum_jump: sim.momentum_jump,
             threads: sim.threads(),
@@ -387,6 +399,7 @@ impl SimSnapshot {
                 spring_only: l.spring_only,
                 project: l.project,
             },
+            torque_j_sign: l.torque_j_sign,
         };
         let spec = KernelSpec {
             fric: self.fric,
@@ -407,6 +420,7 @@ impl SimSnapshot {
             self.threads,
         )?;
         sim.set_kick_pending(self.kick_pending);
+        sim.le_offset_late = self.le_offset_late;
         Ok(sim)
     }
 }

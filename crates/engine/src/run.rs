@@ -223,6 +223,7 @@ fn shear_start(
     let dia = scene.particles.diameter;
     let mut sim = sim_from_specimen(scene, specimen, scene.contact.mu, threads)?;
     sim.le_vel_shift = !scene.faults().no_le_velocity_shift;
+    sim.le_offset_late = scene.faults().le_offset_late;
     let l = sim.bx.l[2];
     let rate = d.rate;
     match scene.shear.driver {
@@ -250,6 +251,7 @@ fn shear_start(
     }
     let mut samples = Vec::with_capacity((d.shear_steps / d.sample_every + 2) as usize);
     let mut s0 = Observer::default().measure(&sim, rate, region, &sc);
+    observable_faults(scene, &mut s0);
     stamp(scene, &mut s0, 0);
     samples.push(s0);
     let mut dump = dump_every.map(|_| String::new());
@@ -264,6 +266,13 @@ fn shear_start(
         stream: None,
         done: 0,
     })
+}
+
+/// The deliberate faults of the observables (`sxz_sign`) on a shear sample.
+fn observable_faults(scene: &Scene, s: &mut Sample) {
+    if scene.faults().sxz_sign {
+        s.sxz = -s.sxz;
+    }
 }
 
 /// Step, strain and time of a sample at shear step `k` (dimensionless t = k dt / t*).
@@ -304,6 +313,7 @@ fn shear_loop(
         r.done = k;
         if observe {
             let mut s = obs.measure(&r.sim, rate, r.region, &sc);
+            observable_faults(scene, &mut s);
             stamp(scene, &mut s, k);
             let bad = !(s.p.is_finite() && s.z.is_finite());
             r.samples.push(s);

@@ -37,6 +37,9 @@ pub struct Sim {
     pub background: f64,
     /// Apply the Lees-Edwards velocity shift in pair velocities (false only under the fault).
     pub le_vel_shift: bool,
+    /// Advance the Lees-Edwards offset after the step's force evaluation, so that it sees the
+    /// previous step's offset (true only under the fault).
+    pub le_offset_late: bool,
     /// Steps taken since construction.
     pub step: u64,
     /// Per-pair forces of the last observation step (parallel to `nl.pairs`).
@@ -243,6 +246,7 @@ impl Sim {
             dt,
             background: 0.0,
             le_vel_shift: true,
+            le_offset_late: false,
             step: 0,
             obs: Vec::new(),
             momentum_jump: 0.0,
@@ -293,6 +297,7 @@ impl Sim {
             dt,
             background,
             le_vel_shift,
+            le_offset_late: false,
             step,
             obs: vec![PairObs::default(); np],
             momentum_jump,
@@ -536,7 +541,7 @@ impl Sim {
     /// checkpoint stores the flag instead). Every step does a pending kick first.
     pub fn step_deferred(&mut self, observe: bool, defer: bool) {
         let spin = self.spec.fric;
-        if self.spec.le {
+        if self.spec.le && !self.le_offset_late {
             self.bx.offset += self.bx.shear_vel * self.dt;
         }
         if self.pool.is_some() {
@@ -555,6 +560,9 @@ impl Sim {
             }
         }
         self.kick_pending = defer;
+        if self.spec.le && self.le_offset_late {
+            self.bx.offset += self.bx.shear_vel * self.dt;
+        }
         self.step += 1;
     }
 

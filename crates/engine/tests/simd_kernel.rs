@@ -169,7 +169,7 @@ fn matches_scalar_bits(s: &Sim) {
         for le in [true, false] {
             for observe in [false, true] {
                 for advance in [true, false] {
-                    for variant in 0..5 {
+                    for variant in 0..6 {
                         let spec = KernelSpec {
                             fric: true,
                             damp: true,
@@ -179,6 +179,7 @@ fn matches_scalar_bits(s: &Sim) {
                             1 => l.tangential.cap_total = false,
                             2 => l.tangential.project = false,
                             4 => l.tangential.spring_only = true,
+                            5 => l.torque_j_sign = true,
                             _ => {}
                         };
                         // variant 3: springs turned well out of the tangent plane (the projection's
@@ -191,6 +192,12 @@ fn matches_scalar_bits(s: &Sim) {
                             }
                         }
                         let a = run(s, radius, &pairs, 0, spec, observe, advance, m);
+                        if variant == 5 {
+                            // the fault `torque_j_sign` changes the torques, not the forces
+                            let c = run(s, radius, &pairs, 0, spec, observe, advance, |_| {});
+                            same(&a.force, &c.force, "force under torque_j_sign");
+                            assert!(a.torque != c.torque, "torque_j_sign changed no torque");
+                        }
                         for level in [1u8, 2] {
                             let b = run(s, radius, &pairs, level, spec, observe, advance, m);
                             let what = format!("level {level} le {le} observe {observe} advance {advance} variant {variant}");
@@ -565,6 +572,8 @@ fn law_lanes_match_scalar_bits_on_random_contacts() {
                             project,
                         )
                         .unwrap(),
+                        // the wrong sign of the torque on j (the deliberate fault) in half the cases
+                        torque_j_sign: !cap_total,
                     };
                     let what = format!("cap_total {cap_total} spring_only {spring_only} project {project} advance {adv}");
                     macro_rules! widths {

@@ -411,6 +411,16 @@ pub struct Faults {
     pub no_tangent_projection: bool,
     /// Omit the Lees-Edwards velocity shift for images across the sheared boundary.
     pub no_le_velocity_shift: bool,
+    /// Add the contact torque to particle j instead of subtracting it (the wrong sign of the
+    /// torque on j), in every pair loop.
+    pub torque_j_sign: bool,
+    /// Derive the default k_t (`contact.kt_over_kn` unset) with 1/3 instead of 2/7.
+    pub kt_default_one_third: bool,
+    /// Advance the Lees-Edwards image offset after each step's force evaluation instead of
+    /// before it: the forces of every shear step see the previous step's offset.
+    pub le_offset_late: bool,
+    /// Flip the sign of sigma_xz in the observables of the shear.
+    pub sxz_sign: bool,
 }
 
 impl Faults {
@@ -927,7 +937,14 @@ impl Scene {
         let ln2 = |e: f64| if e >= 1.0 { 0.0 } else { e.ln().powi(2) };
         let kt = match self.contact.kt_over_kn {
             Some(r) => r * kn,
-            None => 2.0 / 7.0 * kn * (PI * PI + ln2(et)) / (PI * PI + ln2(en)),
+            None => {
+                let ratio = if self.faults.kt_default_one_third {
+                    1.0 / 3.0
+                } else {
+                    2.0 / 7.0
+                };
+                ratio * kn * (PI * PI + ln2(et)) / (PI * PI + ln2(en))
+            }
         };
         let gamma_n = dashpot_for_restitution(meff, kn, en);
         // Tangential oscillator of a sticking contact between solid spheres has mass (2/7) m_eff.
@@ -1095,6 +1112,16 @@ strain = 0.1
         // the correct scene reads back as it was
         let back: Scene = serde_json::from_str(&serde_json::to_string(&clean).unwrap()).unwrap();
         assert_eq!(back, clean);
+        // the k_t default 1/3 instead of 2/7, where kt_over_kn is unset only
+        let mut third = clean.clone();
+        third.inject_faults(Faults {
+            kt_default_one_third: true,
+            ..third.faults()
+        });
+        let (kt, kt3) = (clean.derived().kt, third.derived().kt);
+        assert!((kt3 / kt - 7.0 / 6.0).abs() < 1e-15, "{kt} {kt3}");
+        third.contact.kt_over_kn = Some(0.25);
+        assert_eq!(third.derived().kt, 0.25 * third.contact.kn);
     }
 
     /// `contact.normal`: "linear" is the default and leaves the resolved scene (and its hash)

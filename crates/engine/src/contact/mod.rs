@@ -45,6 +45,9 @@ pub struct ContactLaw {
     /// The elastic normal force (the scene's `contact.normal`).
     pub normal: NormalModel,
     pub tangential: TangentialLaw,
+    /// The torque on j with the wrong sign (true only under the deliberate fault
+    /// `torque_j_sign`).
+    pub torque_j_sign: bool,
 }
 
 impl ContactLaw {
@@ -77,6 +80,7 @@ impl ContactLaw {
                 NormalForce::Hertz => NormalModel::Hertz,
             },
             tangential,
+            torque_j_sign: scene.faults().torque_j_sign,
         })
     }
 
@@ -96,6 +100,7 @@ impl ContactLaw {
                 zero: L::splat(0.0),
                 one: L::splat(1.0),
                 tangential: self.tangential.lanes(dt, advance),
+                torque_j_sign: self.torque_j_sign,
             }
         }
     }
@@ -142,6 +147,8 @@ pub struct LawLanes<L> {
     pub zero: L,
     pub one: L,
     pub tangential: TangentialLanes<L>,
+    /// [`ContactLaw::torque_j_sign`].
+    pub torque_j_sign: bool,
 }
 
 /// The law up to the Coulomb test ([`LawLanes::trial`]), the input of [`LawLanes::finish`]. The
@@ -257,6 +264,8 @@ impl<L: Lanes> LawLanes<L> {
             t.fnm.fma(n[2], ft[2]),
         ];
         let tq = fcross(n, ft);
+        // under the fault the torque on j is -r_j n x f_t, which its subtraction adds
+        let rj = if self.torque_j_sign { zero - rj } else { rj };
         PairForce {
             f,
             ti: lscale(tq, ri),
@@ -279,6 +288,7 @@ mod tests {
             gamma_n: 0.0,
             normal: NormalModel::Linear,
             tangential: TangentialLaw::new(2.0 / 7.0, 0.0, 0.3, true, false, true).unwrap(),
+            torque_j_sign: false,
         };
         let n = [0.6, 0.0, 0.8];
         let w = [0.2, 0.5, 0.1];

@@ -27,7 +27,8 @@ pub struct GateArgs {
     pub quiet: bool,
     /// Prove the gate: apply a deliberate physics error to every scene (kt-scale=1.2, en=0.6,
     /// mu=0.25, no-tangent-projection, no-le-velocity-shift, wrong-meff, dashpot-wrong-mass,
-    /// cap-spring-only; docs/MUTANTS.md). The gate must fail.
+    /// cap-spring-only, torque-j-sign, kt-default-1-3, le-offset-late, sxz-sign;
+    /// docs/MUTANTS.md). The gate must fail.
     #[arg(long)]
     pub inject: Option<String>,
     /// Print the report as JSON instead of a table.

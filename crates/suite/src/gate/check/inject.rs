@@ -26,6 +26,17 @@ pub enum Injection {
     /// The Coulomb test and cap on the tangential spring alone, the dashpot dropped while
     /// sliding (the spring-only sliding rule in a scene that uses spring plus dashpot).
     CapSpringOnly,
+    /// The torque on particle j with the wrong sign, in every pair loop (scalar, AVX2,
+    /// AVX-512).
+    TorqueJSign,
+    /// The derived k_t default with 1/3 instead of 2/7 (where the scene leaves
+    /// `contact.kt_over_kn` unset, as the gate scenes do).
+    KtDefaultOneThird,
+    /// The Lees-Edwards image offset one step late: each shear step's forces see the previous
+    /// step's offset.
+    LeOffsetLate,
+    /// The sign of sigma_xz flipped in the observables.
+    SxzSign,
 }
 
 /// The restitution whose dashpot ([`granshear_scene::dashpot_for_restitution`]) on an oscillator
@@ -85,6 +96,22 @@ impl Injection {
             Injection::CapSpringOnly => {
                 scene.contact.sliding = granshear_scene::SlidingRule::SpringOnly
             }
+            Injection::TorqueJSign => scene.inject_faults(Faults {
+                torque_j_sign: true,
+                ..scene.faults()
+            }),
+            Injection::KtDefaultOneThird => scene.inject_faults(Faults {
+                kt_default_one_third: true,
+                ..scene.faults()
+            }),
+            Injection::LeOffsetLate => scene.inject_faults(Faults {
+                le_offset_late: true,
+                ..scene.faults()
+            }),
+            Injection::SxzSign => scene.inject_faults(Faults {
+                sxz_sign: true,
+                ..scene.faults()
+            }),
         }
     }
 
@@ -98,6 +125,10 @@ impl Injection {
             Injection::WrongEffectiveMass => "wrong-meff".into(),
             Injection::TangentialDashpotMass => "dashpot-wrong-mass".into(),
             Injection::CapSpringOnly => "cap-spring-only".into(),
+            Injection::TorqueJSign => "torque-j-sign".into(),
+            Injection::KtDefaultOneThird => "kt-default-1-3".into(),
+            Injection::LeOffsetLate => "le-offset-late".into(),
+            Injection::SxzSign => "sxz-sign".into(),
         }
     }
 }
@@ -105,7 +136,7 @@ impl Injection {
 impl FromStr for Injection {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let allowed = "allowed: kt-scale=F (F in (0, 10]), en=E (E in (0, 1]), mu=M (M in [0, 10]), no-tangent-projection, no-le-velocity-shift, wrong-meff, dashpot-wrong-mass, cap-spring-only";
+        let allowed = "allowed: kt-scale=F (F in (0, 10]), en=E (E in (0, 1]), mu=M (M in [0, 10]), no-tangent-projection, no-le-velocity-shift, wrong-meff, dashpot-wrong-mass, cap-spring-only, torque-j-sign, kt-default-1-3, le-offset-late, sxz-sign";
         let num = |v: &str| -> Result<f64, String> {
             v.parse::<f64>()
                 .map_err(|_| format!("--inject {s:?}: {v:?} is not a number; {allowed}"))
@@ -119,6 +150,10 @@ impl FromStr for Injection {
             None if s == "wrong-meff" => Injection::WrongEffectiveMass,
             None if s == "dashpot-wrong-mass" => Injection::TangentialDashpotMass,
             None if s == "cap-spring-only" => Injection::CapSpringOnly,
+            None if s == "torque-j-sign" => Injection::TorqueJSign,
+            None if s == "kt-default-1-3" => Injection::KtDefaultOneThird,
+            None if s == "le-offset-late" => Injection::LeOffsetLate,
+            None if s == "sxz-sign" => Injection::SxzSign,
             _ => return Err(format!("--inject {s:?} is unknown; {allowed}")),
         };
         let ok = match out {
