@@ -11,7 +11,7 @@ bin=${GRANSHEAR:-target/release/granshear}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 printf '| mutant | statistical layer | trajectory layer | whole gate (exit) |\n|---|---|---|---|\n'
-for m in kt-scale=1.2 en=0.6 mu=0.25 no-tangent-projection no-le-velocity-shift wrong-meff dashpot-wrong-mass cap-spring-only; do
+for m in kt-scale=1.2 en=0.6 mu=0.25 no-tangent-projection no-le-velocity-shift wrong-meff dashpot-wrong-mass cap-spring-only torque-j-sign kt-default-1-3 le-offset-late sxz-sign; do
   set +e
   "$bin" gate --inject "$m" --simd widest --threads 1 --json --quiet --work "$work/$m" >"$work/$m.json"
   code=$?

@@ -69,7 +69,8 @@ for path in sys.argv[1:]:
             checks[name].update(p)
 
 KNOWN = ["kt-scale=1.2", "en=0.6", "mu=0.25", "no-tangent-projection", "no-le-velocity-shift",
-         "wrong-meff", "dashpot-wrong-mass", "cap-spring-only"]
+         "wrong-meff", "dashpot-wrong-mass", "cap-spring-only", "torque-j-sign", "kt-default-1-3",
+         "le-offset-late", "sxz-sign"]
 order.sort(key=lambda m: (KNOWN.index(m) if m in KNOWN else len(KNOWN), m))
 print("Counts with exact 95 % (Clopper-Pearson) intervals.\n")
 print("| mutant | statistical layer | steady means, onset | paired transient | trajectory layer | whole gate | failing checks (tries) |")
