@@ -557,7 +557,7 @@ fn critical_difference_coverage_and_false_equivalence() {
 /// coverage falls to ~0.90 (the clustered points pull the local lines into the step).
 #[test]
 fn adaptive_refinement_intervals_cover_the_truth() {
-    adaptive_coverage(0.0, 0.93);
+    adaptive_coverage(0.0, 0.93, 3, 2);
 }
 
 /// The adaptive sweep when the slowest rate's Z steps across nu_c (amplitude 0.45 on either side,
@@ -565,11 +565,13 @@ fn adaptive_refinement_intervals_cover_the_truth() {
 /// requirement after the coarse pass and one round.
 #[test]
 fn adaptive_refinement_intervals_cover_a_stepped_truth() {
-    adaptive_coverage(0.45, 0.93);
+    adaptive_coverage(0.45, 0.93, 3, 2);
 }
 
-/// Coverage of the adaptive sweep after rounds 0, 1, 2; rounds 0 and 1 must reach `required`.
-fn adaptive_coverage(jump: f64, required: f64) {
+/// Coverage of the adaptive sweep after rounds 0 ..= `last_round` (at most 2), with
+/// `refine_seeds` seeds per cell at the refined points (3 in the coarse pass); rounds 0 and 1
+/// must reach `required`.
+fn adaptive_coverage(jump: f64, required: f64, refine_seeds: u64, last_round: usize) {
     let reps = 200u64;
     let rates = [(1e-4, 60.0), (1e-3, 110.0), (3e-3, 150.0), (1e-2, 200.0)];
     let offsets = [-0.5, -0.25, 0.25, 0.5];
@@ -578,12 +580,12 @@ fn adaptive_coverage(jump: f64, required: f64) {
     let mut hw_z: [Vec<f64>; 3] = Default::default();
     for k in 0..reps {
         let n_rates = 2 + (k % 3) as usize;
-        let mk = |nus: Vec<f64>| Sweep {
+        let mk = |nus: Vec<f64>, seeds: u64| Sweep {
             nus,
             rates: rates[..n_rates].to_vec(),
             curvature: [0.0, -800.0, 800.0][((k / 3) % 3) as usize],
             jump,
-            seeds: 3,
+            seeds,
             nu_c: 0.596,
             z_c: 4.6,
             seed_sd_peak: 0.25,
@@ -594,8 +596,8 @@ fn adaptive_coverage(jump: f64, required: f64) {
         };
         let coarse: Vec<f64> = (0..9).map(|i| 0.580 + 0.005 * i as f64).collect();
         let mut grid = coarse.clone();
-        let mut runs = mk(coarse).runs(40_000 + k);
-        for round in 0..3 {
+        let mut runs = mk(coarse, 3).runs(40_000 + k);
+        for round in 0..=last_round {
             let r = critical_point(&runs, &reference(199, 900 + k)).unwrap();
             cov[round][0] += holds(r.nu_c.ci_lo, r.nu_c.ci_hi, 0.596) as usize;
             cov[round][1] += holds(r.z_c.ci_lo, r.z_c.ci_hi, 4.6) as usize;
@@ -604,8 +606,8 @@ fn adaptive_coverage(jump: f64, required: f64) {
             if bounded {
                 hw_z[round].push(0.5 * (r.z_c.ci_hi - r.z_c.ci_lo));
             }
-            if round == 2 || !r.nu_c.estimate.is_finite() {
-                for later in round + 1..3 {
+            if round == last_round || !r.nu_c.estimate.is_finite() {
+                for later in round + 1..=last_round {
                     cov[later][0] += holds(r.nu_c.ci_lo, r.nu_c.ci_hi, 0.596) as usize;
                     cov[later][1] += holds(r.z_c.ci_lo, r.z_c.ci_hi, 4.6) as usize;
                     unbounded[later] += !bounded as usize;
@@ -621,7 +623,7 @@ fn adaptive_coverage(jump: f64, required: f64) {
                 .collect();
             grid.extend(&new);
             if !new.is_empty() {
-                let mut more = mk(new).runs(70_000 + 1000 * round as u64 + k);
+                let mut more = mk(new, refine_seeds).runs(70_000 + 1000 * round as u64 + k);
                 for run in &mut more {
                     run.dir = PathBuf::from(format!("{}-round{}", run.dir.display(), round + 1));
                 }
@@ -633,17 +635,45 @@ fn adaptive_coverage(jump: f64, required: f64) {
         v.sort_by(f64::total_cmp);
         v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
     };
-    for (round, c) in cov.iter().enumerate() {
+    for (round, c) in cov.iter().enumerate().take(last_round + 1) {
         let (c_nu, c_z) = (c[0] as f64 / reps as f64, c[1] as f64 / reps as f64);
         eprintln!(
-            "adaptive sweep (step {jump}), after round {round} ({}): coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width of the bounded {:.3}",
-            ["coarse 0.005 grid", "one round around the estimate (shipped)", "two rounds (not asserted)"][round],
+            "adaptive sweep (step {jump}{}), after round {round} ({}): coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width of the bounded {:.3}",
+            if refine_seeds == 3 { String::new() } else { format!(", {refine_seeds} seeds per refined cell") },
+            match (round, refine_seeds) {
+                (0, _) => "coarse 0.005 grid",
+                (1, 3) => "one round around the estimate (shipped)",
+                (1, _) => "one round around the estimate",
+                _ => "two rounds (not asserted)",
+            },
             unbounded[round],
             median(&mut hw_z[round])
         );
         if round <= 1 {
             assert!(c_nu >= required, "round {round}: nu_c coverage {c_nu}");
             assert!(c_z >= required, "round {round}: Z_c coverage {c_z}");
+        }
+    }
+}
+
+/// One round with 9 seeds per cell at the refined points (`[sweep.refine] replicas = 9`, the
+/// coarse pass at 3): the intervals after the round hold the truth in >= 93 % of 200 replicates,
+/// on the smooth and on the stepped truth.
+#[test]
+fn adaptive_refinement_with_nine_seeds_covers_the_truth() {
+    adaptive_coverage(0.0, 0.93, 9, 1);
+    adaptive_coverage(0.45, 0.93, 9, 1);
+}
+
+/// The design "one round, k seeds per cell at the refined points" (k = 3 .. 27; the coarse pass
+/// at 3 seeds) on the smooth and the stepped truths: coverage and median Z_c half-width after
+/// the coarse pass and after the round (docs/critical-cost.md). About 4 CPU-min.
+#[test]
+#[ignore]
+fn adaptive_refine_seeds_study() {
+    for k in [3, 6, 9, 12, 18, 27] {
+        for jump in [0.0, 0.45] {
+            adaptive_coverage(jump, 0.0, k, 1);
         }
     }
 }

@@ -17,7 +17,7 @@
 //! 3. Otherwise the next round r + 1 adds nu = round(nu_c + o x s / 2^r, 4 decimals) for every
 //!    offset o of `offsets`, s the coarse spacing (the smallest gap of the coarse grid), keeping
 //!    those inside the coarse range and not already in the grid (within 5e-5); none left: stop.
-//! 4. Each new nu gets every rate and `replicas` seeds, the same specimens (seed -> specimen) for
+//! 4. Each new nu gets every rate and the refinement's `replicas` seeds (default: the sweep's), the same specimens (seed -> specimen) for
 //!    every code. Budget: the planned CPU seconds (`reference/perf/plan.toml` throughputs, not
 //!    those measured on this machine, so that the grid does not depend on the cache) of the coarse
 //!    pass and of every round so far, with the new round's: the refining code runs the round
@@ -53,7 +53,7 @@ pub fn rule_text(sw: &SweepSpec) -> Option<String> {
         r.code.name(),
         coarse_spacing(&sw.nu),
         r.offsets,
-        sw.replicas,
+        r.replicas,
         r.rounds,
         r.shrink,
         r.shrink,
@@ -144,7 +144,9 @@ pub fn plan_text(suite: &Suite) -> Vec<String> {
         let round: Vec<f64> = (0..r.offsets.len())
             .map(|k| lo + coarse_spacing(&sw.nu) * (k as f64 + 1.0) / (n + 1.0))
             .collect();
-        let one = probe.expand(&round, &sw.codes).unwrap_or_default();
+        let one = probe
+            .expand_seeds(&round, &sw.codes, r.replicas)
+            .unwrap_or_default();
         let o = planned_cpu_s(&one, &t);
         let fmt = |v: &[(Code, f64)]| {
             v.iter()
@@ -160,7 +162,7 @@ pub fn plan_text(suite: &Suite) -> Vec<String> {
             fmt(&c),
             r.offsets.len(),
             sw.rates.len(),
-            sw.replicas,
+            r.replicas,
             fmt(&o),
             r.rounds,
             (total_c + r.rounds as f64 * total_o).min(r.budget_cpu_s.max(total_c)),
@@ -312,7 +314,9 @@ pub fn refine(suite: &mut Suite, mut results: Results, opts: &ExecOptions) -> Re
             let mut probe = sw.clone();
             let scenes_of = |probe: &mut SweepSpec, cs: &[Code]| {
                 probe.points.clear();
-                probe.expand(&pts, cs).unwrap_or_default()
+                probe
+                    .expand_seeds(&pts, cs, spec.replicas)
+                    .unwrap_or_default()
             };
             let cost = |cs: &[Code], probe: &mut SweepSpec| -> f64 {
                 planned_cpu_s(&scenes_of(probe, cs), &t)
@@ -376,7 +380,7 @@ pub fn refine(suite: &mut Suite, mut results: Results, opts: &ExecOptions) -> Re
             suite.sweeps[si].rounds.push(rec);
             // Keep the sweep's order of codes.
             codes.retain(|c| chosen.contains(c));
-            let new = match suite.sweeps[si].expand(&pts, &codes) {
+            let new = match suite.sweeps[si].expand_seeds(&pts, &codes, spec.replicas) {
                 Ok(n) => n,
                 Err(e) => {
                     if let Some(last) = suite.sweeps[si].rounds.last_mut() {
@@ -453,6 +457,26 @@ mod tests {
         assert!(n[0].scene.name.contains("nu0p603"), "{}", n[0].scene.name);
     }
 
+    /// The refined points' seeds per cell: the sweep's by default, `replicas` when given; the
+    /// first seeds are the coarse pass's (the same seed -> specimen map).
+    #[test]
+    fn refine_replicas_set_the_round_seeds() {
+        let s = sweep("[sweep.refine]\nrounds = 1\nbudget_cpu_s = 2400\n");
+        assert_eq!(s.sweeps[0].refine.as_ref().unwrap().replicas, 3);
+        let s = sweep("[sweep.refine]\nrounds = 1\nbudget_cpu_s = 2400\nreplicas = 9\n");
+        let mut w = s.sweeps[0].clone();
+        let k = w.refine.as_ref().unwrap().replicas;
+        assert_eq!(k, 9);
+        let n = w.expand_seeds(&[0.603], &[Code::Granshear], k).unwrap();
+        assert_eq!(n.len(), 2 * 9);
+        let mut seeds: Vec<u64> = n.iter().map(|x| x.scene.seed).collect();
+        seeds.sort();
+        seeds.dedup();
+        let base = w.base.seed;
+        assert_eq!(seeds, (0..9).map(|j| base + j).collect::<Vec<_>>());
+        assert!(rule_text(&w).unwrap().contains("every rate, 9 seeds"));
+    }
+
     /// The stop rule: shrinking by the width, or by the miss share when both are unbounded.
     #[test]
     fn shrink_rule() {
@@ -485,6 +509,14 @@ mod tests {
             (
                 "rounds = 2\nbudget_cpu_s = 10\ncode = \"yade\"",
                 "refine.code",
+            ),
+            (
+                "rounds = 2\nbudget_cpu_s = 10\nreplicas = 0",
+                "refine.replicas",
+            ),
+            (
+                "rounds = 2\nbudget_cpu_s = 10\nreplicas = 65",
+                "refine.replicas",
             ),
         ] {
             let f = dir.path().join("s.toml");

@@ -50,6 +50,8 @@
 //!                                       # fell to <= shrink x that of the round before
 //! budget_cpu_s = 2400                   # planned CPU seconds of the whole sweep, every code
 //! code = "granshear"                    # whose estimate places the points (default: the first code)
+//! replicas = 3                          # seeds per (nu, rate) cell at the refined points
+//!                                       # (1 ..= 64; default: the sweep's replicas)
 //!
 //! [performance]                         # optional: measured after the runs, into the report
 //! n = [500, 2000, 8000]                 # throughput against LAMMPS at these N (`granshear bench`)
@@ -267,6 +269,8 @@ struct RawRefine {
     budget_cpu_s: f64,
     #[serde(default)]
     code: Option<String>,
+    #[serde(default)]
+    replicas: Option<usize>,
 }
 
 fn default_offsets() -> Vec<f64> {
@@ -391,6 +395,8 @@ pub struct RefineSpec {
     pub budget_cpu_s: f64,
     /// The code whose estimate places the points.
     pub code: Code,
+    /// Seeds per (nu, rate) cell at the refined points (the coarse pass keeps the sweep's).
+    pub replicas: usize,
 }
 
 /// A loaded, validated suite.
@@ -465,10 +471,20 @@ impl SweepSpec {
         nus: &[f64],
         codes: &[Code],
     ) -> Result<Vec<SuiteScene>, granshear_scene::SceneError> {
+        self.expand_seeds(nus, codes, self.replicas)
+    }
+
+    /// [`Self::expand`] with `replicas` seeds per (nu, rate) point instead of the sweep's.
+    pub fn expand_seeds(
+        &mut self,
+        nus: &[f64],
+        codes: &[Code],
+        replicas: usize,
+    ) -> Result<Vec<SuiteScene>, granshear_scene::SceneError> {
         let mut out = Vec::new();
         for &rate in &self.rates {
             for &nu in nus {
-                for k in 0..self.replicas {
+                for k in 0..replicas {
                     let mut sc = self.base.clone();
                     sc.preparation.nu = nu;
                     if sc.preparation.nu0 > nu {
@@ -515,6 +531,7 @@ fn refine_of(
     r: &RawRefine,
     nu: &[f64],
     codes: &[Code],
+    replicas: usize,
     critical: bool,
     range: &dyn Fn(String, String, &str) -> SpecError,
 ) -> Result<RefineSpec, SpecError> {
@@ -548,6 +565,14 @@ fn refine_of(
             field("budget_cpu_s"),
             r.budget_cpu_s.to_string(),
             "(0, inf) planned CPU seconds",
+        ));
+    }
+    let replicas = r.replicas.unwrap_or(replicas);
+    if !(1..=64).contains(&replicas) {
+        return Err(range(
+            field("replicas"),
+            replicas.to_string(),
+            "1 ..= 64 (seeds per (nu, rate) cell at the refined points)",
         ));
     }
     let mut sorted = nu.to_vec();
@@ -585,6 +610,7 @@ fn refine_of(
         shrink: r.shrink,
         budget_cpu_s: r.budget_cpu_s,
         code,
+        replicas,
     })
 }
 
@@ -768,7 +794,9 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
             ));
         }
         if let Some(r) = &w.refine {
-            sw.refine = Some(refine_of(i, r, &w.nu, &codes, w.critical, &range)?);
+            sw.refine = Some(refine_of(
+                i, r, &w.nu, &codes, replicas, w.critical, &range,
+            )?);
         }
         sweeps.push(sw);
     }
