@@ -667,7 +667,7 @@ fn adaptive_refinement_with_nine_seeds_covers_the_truth() {
 
 /// The design "one round, k seeds per cell at the refined points" (k = 3 .. 27; the coarse pass
 /// at 3 seeds) on the smooth and the stepped truths: coverage and median Z_c half-width after
-/// the coarse pass and after the round (docs/critical-cost.md). About 4 CPU-min.
+/// the coarse pass and after the round (docs/critical-cost.md). About 0.5 CPU-min.
 #[test]
 #[ignore]
 fn adaptive_refine_seeds_study() {
