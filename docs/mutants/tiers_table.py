@@ -26,6 +26,7 @@ SHORT = {
     "quick_walls1000_nu062": "walls",
     "ci_le_nu058": "ν=0.58",
     "ci_le_nu062": "ν=0.62",
+    "yade_le256_nu060": "Yade ν=0.60",
 }
 WORD = {"pass": "PASS", "fail": "FAIL", "inconclusive": "INCONCLUSIVE", "error": "ERROR",
         "skipped": "SKIPPED"}
