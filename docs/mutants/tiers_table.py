@@ -12,7 +12,8 @@ bits (checked here on the control whenever OUT has its TIER-without-contact repo
 line "control check" says whether every check matched). "Seen" means a check that does not
 pass and whose status differs from the control's (a check that passes for the control, or
 is inconclusive there and fails here); "not seen" is the tier unable to tell the mutant from
-correct physics. Percentages: granshear minus the stored peer, relative to their mean.
+correct physics. Percentages: granshear minus the stored peer, relative to their mean
+("sign flipped" where the two means have opposite signs).
 """
 import glob
 import json
@@ -57,7 +58,12 @@ def describe(v):
     q = v["quantity"].split(" (")[0]
     kind = "" if " vs " in v["check"] else f" ({v['check'].split(' (')[0]})"
     rel = v.get("value_rel")
-    if "sign" in v["detail"] and "flip" in v["detail"]:
+    means = v["detail"].split(" (")[0].split(" vs ")
+    try:
+        flipped = len(means) == 2 and float(means[0]) * float(means[1]) < 0
+    except ValueError:
+        flipped = False
+    if flipped:
         amount = " (sign flipped)"
     elif rel is not None and " vs " in v["check"]:
         amount = f" {100 * rel:+.1f}%"
