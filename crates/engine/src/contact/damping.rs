@@ -28,3 +28,29 @@ pub fn validate(gamma: f64, m: f64, k: f64, name: &str) -> Result<(), String> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dashpots_are_refused_at_critical_damping_and_when_not_finite_or_negative() {
+        // m = k = 0.5: critical damping 2 sqrt(m k) = 1 (m k, m / k, m + k and 2 / sqrt(m k)
+        // all differ here)
+        assert_eq!(validate(0.0, 0.5, 0.5, "gamma_n"), Ok(()));
+        assert_eq!(validate(0.99, 0.5, 0.5, "gamma_n"), Ok(()));
+        for g in [1.0, 1.01] {
+            let e = validate(g, 0.5, 0.5, "gamma_n").unwrap_err();
+            assert_eq!(
+                e,
+                format!("gamma_n = {g}: allowed < critical damping 2 sqrt(m k) = 1")
+            );
+        }
+        // no spring (k = 0): no oscillator to overdamp, any finite dashpot >= 0
+        assert_eq!(validate(3.0, 0.5, 0.0, "gamma_t"), Ok(()));
+        for g in [-0.1, f64::NAN, f64::INFINITY] {
+            let e = validate(g, 0.5, 0.5, "gamma_t").unwrap_err();
+            assert_eq!(e, format!("gamma_t = {g}: allowed a finite number >= 0"));
+        }
+    }
+}

@@ -271,6 +271,30 @@ impl<L: Lanes> LawLanes<L> {
 mod tests {
     use super::*;
 
+    /// Two particles in a dilute box, the law's inputs given as `[contact]` lines.
+    fn scene(contact: &str) -> Scene {
+        let text = format!(
+            "name = \"pair\"\n[particles]\ncount = 2\n[contact]\n{contact}\n\
+             [preparation]\nnu0 = 0.01\nmu0 = 0.0\nnu = 0.01\n[shear]\nrate = 0.0\nstrain = 0.1\n"
+        );
+        Scene::from_toml_str(&text, "pair.toml").unwrap()
+    }
+
+    #[test]
+    fn from_scene_refuses_a_normal_stiffness_that_is_not_a_finite_positive_number() {
+        // a scene file is validated when loaded; the law refuses on its own a k_n set after
+        // loading (e_n = 1: no dashpot, so the stiffness is the first thing checked)
+        let mut sc = scene("en = 1.0");
+        assert_eq!(ContactLaw::from_scene(&sc, 0.3).unwrap().kn, 1.0);
+        for kn in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            sc.contact.kn = kn;
+            assert_eq!(
+                ContactLaw::from_scene(&sc, 0.3),
+                Err(format!("contact.kn = {kn}: allowed a finite number > 0"))
+            );
+        }
+    }
+
     #[test]
     fn tangential_velocity_of_the_contact_points_includes_the_spins() {
         // contact point of i at -r_i n, of j at +r_j n: v_t = v_r - v_n n - (r_i w_i + r_j w_j) x n

@@ -63,3 +63,27 @@ impl NormalModel {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spring_forces_are_the_derivatives_of_their_energies() {
+        // k_n = 2, delta_n = 0.01 (k_n != 1: the scenes' units have k_n = 1)
+        let (kn, d) = (2.0, 0.01);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+        let lin = NormalModel::Linear;
+        let hz = NormalModel::Hertz;
+        assert!(close(lin.force(kn, d), 0.02));
+        assert!(close(lin.energy(kn, d), 1e-4));
+        assert!(close(hz.force(kn, d), 2e-3));
+        assert!(close(hz.energy(kn, d), 8e-6));
+        for m in [lin, hz] {
+            let h = 1e-6;
+            let de = (m.energy(kn, d + h) - m.energy(kn, d - h)) / (2.0 * h);
+            let f = m.force(kn, d);
+            assert!((de - f).abs() < 1e-8 * f, "{m:?}: dE/d delta {de} vs f {f}");
+        }
+    }
+}

@@ -329,6 +329,21 @@ mod tests {
     }
 
     #[test]
+    fn stored_energy_is_the_springs_work() {
+        // k_t = 0.5, |delta_t| = 0.05; with k_n = 2, delta_n = 0.01 the contact stores both
+        let t = TangentialLaw::new(0.5, 0.0, 0.3, true, false, true).unwrap();
+        let s = [0.03, 0.0, -0.04];
+        assert!((t.energy(s) - 6.25e-4).abs() < 1e-18);
+        let c = crate::contact::ContactLaw {
+            kn: 2.0,
+            gamma_n: 0.0,
+            normal: crate::contact::NormalModel::Linear,
+            tangential: t,
+        };
+        assert!((c.energy(0.01, s) - (1e-4 + 6.25e-4)).abs() < 1e-18);
+    }
+
+    #[test]
     fn coulomb_cap_and_sliding_rules() {
         let n = [0.0, 0.0, 1.0];
         let vt = [0.1, 0.0, 0.0];
