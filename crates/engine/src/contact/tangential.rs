@@ -329,6 +329,41 @@ mod tests {
     }
 
     #[test]
+    fn coefficients_are_refused_unless_finite_and_non_negative() {
+        let new = |kt, gamma_t, mu| TangentialLaw::new(kt, gamma_t, mu, true, false, true);
+        // zero is allowed for each: no spring, no dashpot, no friction
+        assert!(new(0.0, 0.0, 0.0).is_ok());
+        for bad in [-0.1, f64::NAN, f64::INFINITY] {
+            let want = |name: &str| Err(format!("{name} = {bad}: allowed a finite number >= 0"));
+            assert_eq!(new(bad, 0.0, 0.3), want("contact kt"));
+            assert_eq!(new(0.2, bad, 0.3), want("gamma_t"));
+            assert_eq!(new(0.2, 0.0, bad), want("contact mu"));
+        }
+    }
+
+    #[test]
+    fn without_a_spring_a_sliding_dashpot_is_capped_and_no_spring_is_stored() {
+        // k_t = 0: the tangential force is the dashpot's, -gamma_t v_t, capped at mu |f_n|;
+        // there is no spring to reset (a reset would divide by k_t)
+        let l = TangentialLaw::new(0.0, 0.5, 0.3, true, false, true).unwrap();
+        let n = [0.0, 0.0, 1.0];
+        let vt = [0.1, 0.0, 0.0];
+        let mut s = [0.0; 3];
+        for step in 0..2 {
+            let (f, sliding) = l.step::<true>(n, vt, &mut s, 0.01, 0.01, true);
+            assert!(
+                sliding,
+                "step {step}: |gamma_t v_t| = 0.05 > mu |f_n| = 0.003"
+            );
+            assert!(
+                (f[0] + 0.003).abs() < 1e-15 && f[1] == 0.0 && f[2] == 0.0,
+                "{f:?}"
+            );
+            assert!(s.iter().all(|x| x.is_finite()), "step {step}: spring {s:?}");
+        }
+    }
+
+    #[test]
     fn stored_energy_is_the_springs_work() {
         // k_t = 0.5, |delta_t| = 0.05; with k_n = 2, delta_n = 0.01 the contact stores both
         let t = TangentialLaw::new(0.5, 0.0, 0.3, true, false, true).unwrap();
