@@ -296,6 +296,36 @@ mod tests {
     }
 
     #[test]
+    fn from_scene_takes_the_scenes_sliding_rule_and_coulomb_normal() {
+        let cases = [
+            ("", false, true),
+            ("sliding = \"spring-only\"", true, true),
+            ("coulomb_normal = \"elastic\"", false, false),
+        ];
+        for (line, spring_only, cap_total) in cases {
+            let law = ContactLaw::from_scene(&scene(&format!("en = 0.7\n{line}")), 0.3).unwrap();
+            let t = law.tangential;
+            assert_eq!(
+                (t.spring_only, t.cap_total),
+                (spring_only, cap_total),
+                "{line}"
+            );
+            // a sliding contact (|f_n| = 0.01, cap 0.003): the spring-only rule leaves the
+            // spring alone at the cap, the other the spring plus dashpot force
+            let (vt, mut s) = ([0.1, 0.0, 0.0], [0.5, 0.0, 0.0]);
+            let (f, sliding) = t.step::<true>([0.0, 0.0, 1.0], vt, &mut s, 0.01, 0.01, true);
+            assert!(sliding, "{line}");
+            assert!((f[0] + 0.003).abs() < 1e-15, "{line}: {f:?}");
+            let held = if spring_only {
+                -t.kt * s[0]
+            } else {
+                -t.kt * s[0] - t.gamma_t * vt[0]
+            };
+            assert!((held + 0.003).abs() < 1e-15, "{line}: {held}");
+        }
+    }
+
+    #[test]
     fn tangential_velocity_of_the_contact_points_includes_the_spins() {
         // contact point of i at -r_i n, of j at +r_j n: v_t = v_r - v_n n - (r_i w_i + r_j w_j) x n
         let law = ContactLaw {
