@@ -326,6 +326,30 @@ mod tests {
     }
 
     #[test]
+    fn from_scene_rotates_the_spring_unless_the_fault_is_injected() {
+        let mut sc = scene("en = 0.7");
+        assert!(ContactLaw::from_scene(&sc, 0.3).unwrap().tangential.project);
+        sc.inject_faults(granshear_scene::Faults {
+            no_tangent_projection: true,
+            ..Default::default()
+        });
+        assert!(!ContactLaw::from_scene(&sc, 0.3).unwrap().tangential.project);
+    }
+
+    #[test]
+    fn heavy_particles_with_strong_tangential_damping_are_accepted() {
+        // m_eff = 2.6 (density 10) and e_t = 0.1: gamma_t is its critical damping
+        // 2 sqrt((2/7) m_eff k_t) times sqrt(ln^2 e_t / (pi^2 + ln^2 e_t)) = 0.591
+        let mut sc = scene("en = 0.7\net = 0.1");
+        sc.particles.density = 10.0;
+        let d = sc.derived();
+        let law = ContactLaw::from_scene(&sc, 0.3).unwrap();
+        assert_eq!(law.tangential.gamma_t, d.gamma_t);
+        let ratio = d.gamma_t / (2.0 * (2.0 / 7.0 * d.meff * d.kt).sqrt());
+        assert!((ratio - 0.591).abs() < 1e-3, "{ratio}");
+    }
+
+    #[test]
     fn tangential_velocity_of_the_contact_points_includes_the_spins() {
         // contact point of i at -r_i n, of j at +r_j n: v_t = v_r - v_n n - (r_i w_i + r_j w_j) x n
         let law = ContactLaw {
