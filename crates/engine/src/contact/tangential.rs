@@ -379,6 +379,28 @@ mod tests {
     }
 
     #[test]
+    fn small_rotations_rescale_by_the_series_to_the_bit() {
+        // below X_SERIES the rescale is 1 + x/2 + 3x^2/8, fused as in the law: the direct
+        // form agrees to a few ulp (above) but not bit for bit, and every stored series and
+        // baseline depends on these bits
+        let s0 = [2.5e-3, -1.5e-3, 0.0];
+        for theta in [1e-6f64, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4, 5e-4, 9.9e-4] {
+            let n = [theta.sin(), 0.0, theta.cos()];
+            let mut s = s0;
+            law(true, false).step::<true>(n, [0.0; 3], &mut s, 1.0, 0.01, true);
+            let old2 = s0[2].mul_add(s0[2], s0[1].mul_add(s0[1], s0[0] * s0[0]));
+            let sn = s0[2].mul_add(n[2], s0[1].mul_add(n[1], s0[0] * n[0]));
+            let x = (sn * sn) * (1.0 / old2);
+            assert!(x < X_SERIES);
+            let f = x.mul_add(0.375f64.mul_add(x, 0.5), 1.0);
+            for a in 0..3 {
+                let want = (-sn).mul_add(n[a], s0[a]) * f;
+                assert_eq!(s[a].to_bits(), want.to_bits(), "theta {theta:e}: {s:?}");
+            }
+        }
+    }
+
+    #[test]
     fn coulomb_cap_and_sliding_rules() {
         let n = [0.0, 0.0, 1.0];
         let vt = [0.1, 0.0, 0.0];
