@@ -280,6 +280,84 @@ impl<L: Lanes> LawLanes<L> {
 mod tests {
     use super::*;
 
+    /// Two particles in a dilute box, the law's inputs given as `[contact]` lines.
+    fn scene(contact: &str) -> Scene {
+        let text = format!(
+            "name = \"pair\"\n[particles]\ncount = 2\n[contact]\n{contact}\n\
+             [preparation]\nnu0 = 0.01\nmu0 = 0.0\nnu = 0.01\n[shear]\nrate = 0.0\nstrain = 0.1\n"
+        );
+        Scene::from_toml_str(&text, "pair.toml").unwrap()
+    }
+
+    #[test]
+    fn from_scene_refuses_a_normal_stiffness_that_is_not_a_finite_positive_number() {
+        // a scene file is validated when loaded; the law refuses on its own a k_n set after
+        // loading (e_n = 1: no dashpot, so the stiffness is the first thing checked)
+        let mut sc = scene("en = 1.0");
+        assert_eq!(ContactLaw::from_scene(&sc, 0.3).unwrap().kn, 1.0);
+        for kn in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            sc.contact.kn = kn;
+            assert_eq!(
+                ContactLaw::from_scene(&sc, 0.3),
+                Err(format!("contact.kn = {kn}: allowed a finite number > 0"))
+            );
+        }
+    }
+
+    #[test]
+    fn from_scene_takes_the_scenes_sliding_rule_and_coulomb_normal() {
+        let cases = [
+            ("", false, true),
+            ("sliding = \"spring-only\"", true, true),
+            ("coulomb_normal = \"elastic\"", false, false),
+        ];
+        for (line, spring_only, cap_total) in cases {
+            let law = ContactLaw::from_scene(&scene(&format!("en = 0.7\n{line}")), 0.3).unwrap();
+            let t = law.tangential;
+            assert_eq!(
+                (t.spring_only, t.cap_total),
+                (spring_only, cap_total),
+                "{line}"
+            );
+            // a sliding contact (|f_n| = 0.01, cap 0.003): the spring-only rule leaves the
+            // spring alone at the cap, the other the spring plus dashpot force
+            let (vt, mut s) = ([0.1, 0.0, 0.0], [0.5, 0.0, 0.0]);
+            let (f, sliding) = t.step::<true>([0.0, 0.0, 1.0], vt, &mut s, 0.01, 0.01, true);
+            assert!(sliding, "{line}");
+            assert!((f[0] + 0.003).abs() < 1e-15, "{line}: {f:?}");
+            let held = if spring_only {
+                -t.kt * s[0]
+            } else {
+                -t.kt * s[0] - t.gamma_t * vt[0]
+            };
+            assert!((held + 0.003).abs() < 1e-15, "{line}: {held}");
+        }
+    }
+
+    #[test]
+    fn from_scene_rotates_the_spring_unless_the_fault_is_injected() {
+        let mut sc = scene("en = 0.7");
+        assert!(ContactLaw::from_scene(&sc, 0.3).unwrap().tangential.project);
+        sc.inject_faults(granshear_scene::Faults {
+            no_tangent_projection: true,
+            ..Default::default()
+        });
+        assert!(!ContactLaw::from_scene(&sc, 0.3).unwrap().tangential.project);
+    }
+
+    #[test]
+    fn heavy_particles_with_strong_tangential_damping_are_accepted() {
+        // m_eff = 2.6 (density 10) and e_t = 0.1: gamma_t is its critical damping
+        // 2 sqrt((2/7) m_eff k_t) times sqrt(ln^2 e_t / (pi^2 + ln^2 e_t)) = 0.591
+        let mut sc = scene("en = 0.7\net = 0.1");
+        sc.particles.density = 10.0;
+        let d = sc.derived();
+        let law = ContactLaw::from_scene(&sc, 0.3).unwrap();
+        assert_eq!(law.tangential.gamma_t, d.gamma_t);
+        let ratio = d.gamma_t / (2.0 * (2.0 / 7.0 * d.meff * d.kt).sqrt());
+        assert!((ratio - 0.591).abs() < 1e-3, "{ratio}");
+    }
+
     #[test]
     fn tangential_velocity_of_the_contact_points_includes_the_spins() {
         // contact point of i at -r_i n, of j at +r_j n: v_t = v_r - v_n n - (r_i w_i + r_j w_j) x n

@@ -329,6 +329,78 @@ mod tests {
     }
 
     #[test]
+    fn coefficients_are_refused_unless_finite_and_non_negative() {
+        let new = |kt, gamma_t, mu| TangentialLaw::new(kt, gamma_t, mu, true, false, true);
+        // zero is allowed for each: no spring, no dashpot, no friction
+        assert!(new(0.0, 0.0, 0.0).is_ok());
+        for bad in [-0.1, f64::NAN, f64::INFINITY] {
+            let want = |name: &str| Err(format!("{name} = {bad}: allowed a finite number >= 0"));
+            assert_eq!(new(bad, 0.0, 0.3), want("contact kt"));
+            assert_eq!(new(0.2, bad, 0.3), want("gamma_t"));
+            assert_eq!(new(0.2, 0.0, bad), want("contact mu"));
+        }
+    }
+
+    #[test]
+    fn without_a_spring_a_sliding_dashpot_is_capped_and_no_spring_is_stored() {
+        // k_t = 0: the tangential force is the dashpot's, -gamma_t v_t, capped at mu |f_n|;
+        // there is no spring to reset (a reset would divide by k_t)
+        let l = TangentialLaw::new(0.0, 0.5, 0.3, true, false, true).unwrap();
+        let n = [0.0, 0.0, 1.0];
+        let vt = [0.1, 0.0, 0.0];
+        let mut s = [0.0; 3];
+        for step in 0..2 {
+            let (f, sliding) = l.step::<true>(n, vt, &mut s, 0.01, 0.01, true);
+            assert!(
+                sliding,
+                "step {step}: |gamma_t v_t| = 0.05 > mu |f_n| = 0.003"
+            );
+            assert!(
+                (f[0] + 0.003).abs() < 1e-15 && f[1] == 0.0 && f[2] == 0.0,
+                "{f:?}"
+            );
+            assert!(s.iter().all(|x| x.is_finite()), "step {step}: spring {s:?}");
+        }
+    }
+
+    #[test]
+    fn stored_energy_is_the_springs_work() {
+        // k_t = 0.5, |delta_t| = 0.05; with k_n = 2, delta_n = 0.01 the contact stores both
+        let t = TangentialLaw::new(0.5, 0.0, 0.3, true, false, true).unwrap();
+        let s = [0.03, 0.0, -0.04];
+        assert!((t.energy(s) - 6.25e-4).abs() < 1e-18);
+        let c = crate::contact::ContactLaw {
+            kn: 2.0,
+            gamma_n: 0.0,
+            normal: crate::contact::NormalModel::Linear,
+            tangential: t,
+        };
+        assert!((c.energy(0.01, s) - (1e-4 + 6.25e-4)).abs() < 1e-18);
+    }
+
+    #[test]
+    fn small_rotations_rescale_by_the_series_to_the_bit() {
+        // below X_SERIES the rescale is 1 + x/2 + 3x^2/8, fused as in the law: the direct
+        // form agrees to a few ulp (above) but not bit for bit, and every stored series and
+        // baseline depends on these bits
+        let s0 = [2.5e-3, -1.5e-3, 0.0];
+        for theta in [1e-6f64, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4, 5e-4, 9.9e-4] {
+            let n = [theta.sin(), 0.0, theta.cos()];
+            let mut s = s0;
+            law(true, false).step::<true>(n, [0.0; 3], &mut s, 1.0, 0.01, true);
+            let old2 = s0[2].mul_add(s0[2], s0[1].mul_add(s0[1], s0[0] * s0[0]));
+            let sn = s0[2].mul_add(n[2], s0[1].mul_add(n[1], s0[0] * n[0]));
+            let x = (sn * sn) * (1.0 / old2);
+            assert!(x < X_SERIES);
+            let f = x.mul_add(0.375f64.mul_add(x, 0.5), 1.0);
+            for a in 0..3 {
+                let want = (-sn).mul_add(n[a], s0[a]) * f;
+                assert_eq!(s[a].to_bits(), want.to_bits(), "theta {theta:e}: {s:?}");
+            }
+        }
+    }
+
+    #[test]
     fn coulomb_cap_and_sliding_rules() {
         let n = [0.0, 0.0, 1.0];
         let vt = [0.1, 0.0, 0.0];
