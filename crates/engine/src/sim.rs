@@ -472,21 +472,7 @@ impl Sim {
         let mut hist: Vec<(Pair, Spring)> = self
             .nl
             .with_springs()
-            .map(|(p, s)| {
-                let (a, b) = (inv[p.i as usize], inv[p.j as usize]);
-                if a < b {
-                    (Pair { i: a, j: b, ..*p }, *s)
-                } else {
-                    let q = Pair {
-                        i: b,
-                        j: a,
-                        img: [-p.img[0], -p.img[1], -p.img[2]],
-                        ..*p
-                    };
-                    let t = s.shear;
-                    (q, Spring::new([-t[0], -t[1], -t[2]]))
-                }
-            })
+            .map(|(p, s)| renumbered(p, s, inv[p.i as usize], inv[p.j as usize]))
             .collect();
         hist.sort_unstable_by_key(|(p, _)| (p.i, p.j));
         (self.nl.pairs, self.nl.springs) = hist.into_iter().unzip();
@@ -923,21 +909,7 @@ impl Sim {
             .nl
             .with_springs()
             .filter(|(p, _)| p.touch)
-            .map(|(p, s)| {
-                let (a, b) = (id[p.i as usize], id[p.j as usize]);
-                if a < b {
-                    (Pair { i: a, j: b, ..*p }, *s)
-                } else {
-                    let q = Pair {
-                        i: b,
-                        j: a,
-                        img: [-p.img[0], -p.img[1], -p.img[2]],
-                        ..*p
-                    };
-                    let t = s.shear;
-                    (q, Spring::new([-t[0], -t[1], -t[2]]))
-                }
-            })
+            .map(|(p, s)| renumbered(p, s, id[p.i as usize], id[p.j as usize]))
             .collect();
         h.sort_unstable_by_key(|(p, _)| (p.i, p.j));
         h
@@ -1019,5 +991,22 @@ unsafe impl<T> Send for SyncPtr<T> {}
 impl<T> SyncPtr<T> {
     fn get(&self) -> *mut T {
         self.0
+    }
+}
+
+/// A pair and its spring with the particles renumbered to `a` (was i) and `b` (was j), stored
+/// with the lower number first: swapping the two reverses the image and the spring.
+fn renumbered(p: &Pair, s: &Spring, a: u32, b: u32) -> (Pair, Spring) {
+    if a < b {
+        (Pair { i: a, j: b, ..*p }, *s)
+    } else {
+        let q = Pair {
+            i: b,
+            j: a,
+            img: [-p.img[0], -p.img[1], -p.img[2]],
+            ..*p
+        };
+        let t = s.shear;
+        (q, Spring::new([-t[0], -t[1], -t[2]]))
     }
 }
