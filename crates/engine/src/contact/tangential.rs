@@ -374,6 +374,7 @@ mod tests {
             gamma_n: 0.0,
             normal: crate::contact::NormalModel::Linear,
             tangential: t,
+            torque_j_sign: false,
         };
         assert!((c.energy(0.01, s) - (1e-4 + 6.25e-4)).abs() < 1e-18);
     }
