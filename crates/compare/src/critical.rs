@@ -379,7 +379,7 @@ impl CriticalResult {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "granshear critical: {} runs, mu = {}, rates {:?}",
+            "critical point from {} runs, mu = {}, rates {:?}",
             self.runs.len(),
             self.mu,
             self.rates
