@@ -9,34 +9,13 @@
 //! for docs/mutants/pilot.py, which measures the paired effects.
 //! Run: `PILOT_OUT=/tmp/pilot cargo test --release --test gate_power_pilot -- --ignored --nocapture`.
 
+mod common;
+
+use common::{env_u64, perturb};
 use granshear_series::{write_series, Specimen};
 use granshear_suite::gate::{GateSpec, Injection};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// Move every position by up to +-eps/2 (in d), from a generator seeded by `seed`.
-pub fn perturb(sp: &mut Specimen, eps: f64, seed: u64) {
-    let mut k = seed.wrapping_mul(0x9E3779B97F4A7C15) | 1;
-    for v in sp.pos.iter_mut() {
-        for c in v.iter_mut() {
-            k = k
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = (k >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-            *c += eps * u;
-        }
-    }
-}
-
-fn env_u64(name: &str, default: u64) -> u64 {
-    std::env::var(name)
-        .ok()
-        .map(|v| {
-            v.parse()
-                .unwrap_or_else(|_| panic!("{name}={v:?}: not a number"))
-        })
-        .unwrap_or(default)
-}
 
 #[test]
 #[ignore = "a pilot measurement of a few CPU-minutes; docs/MUTANTS.md"]

@@ -32,6 +32,9 @@
 //! per try).
 //! Run: `GATE_POWER_OUT=/tmp/gp.jsonl cargo test --release --test gate_power_rates -- --ignored --nocapture`.
 
+mod common;
+
+use common::{env_u64, perturb};
 use granshear_compare::stats::Verdict;
 use granshear_compare::{compare_runs, CompareOptions};
 use granshear_scene::Scene;
@@ -46,16 +49,6 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 const MUTANTS: &str = "kt-scale=1.2,en=0.6,mu=0.25,no-tangent-projection,no-le-velocity-shift,wrong-meff,dashpot-wrong-mass,cap-spring-only,torque-j-sign,kt-default-1-3,le-offset-late,sxz-sign";
-
-fn env_u64(name: &str, default: u64) -> u64 {
-    std::env::var(name)
-        .ok()
-        .map(|v| {
-            v.parse()
-                .unwrap_or_else(|_| panic!("{name}={v:?}: not a number"))
-        })
-        .unwrap_or(default)
-}
 
 fn side_seeds(seed0: u64, k: u64, side: u64, m: usize) -> Vec<u64> {
     (0..m as u64)
@@ -141,21 +134,6 @@ fn trajectory_caught(
     }
     let t = check_trajectory(&spec, scene, &dir, &base.samples, Some(inject), None).unwrap();
     !t.pass
-}
-
-/// Move every position by up to +-eps/2 (in d), from a generator seeded by `seed`: a stand-in
-/// for a change of round-off only.
-fn perturb(sp: &mut Specimen, eps: f64, seed: u64) {
-    let mut k = seed.wrapping_mul(0x9E3779B97F4A7C15) | 1;
-    for v in sp.pos.iter_mut() {
-        for c in v.iter_mut() {
-            k = k
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = (k >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-            *c += eps * u;
-        }
-    }
 }
 
 /// The paired transient's failing checks for the runs of side a (`work/<scene>/seed-<s>/`,

@@ -2,6 +2,8 @@
 //! change (a round-off-sized perturbation, another thread count) stays far inside the tolerance,
 //! while every injected physics error leaves it. Fast: a few hundred steps of N = 500.
 
+mod common;
+
 use granshear_series::Specimen;
 use granshear_suite::gate::baseline;
 use granshear_suite::gate::check::check_trajectory;
@@ -24,18 +26,7 @@ fn base_samples(g: &GateSpec) -> Vec<granshear_series::Sample> {
 /// Perturb every position by up to +-eps/2 (in d), deterministically: a stand-in for a benign
 /// change of round-off (another summation order, another compiler).
 fn perturb(eps: f64) -> impl Fn(&mut Specimen) {
-    move |sp: &mut Specimen| {
-        let mut k = 0u64;
-        for v in sp.pos.iter_mut() {
-            for c in v.iter_mut() {
-                k = k
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                let u = (k >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-                *c += eps * u;
-            }
-        }
-    }
+    move |sp: &mut Specimen| common::perturb_from(sp, eps, 0)
 }
 
 fn faults() -> [Injection; 5] {
