@@ -491,6 +491,176 @@ mod tests {
         (scene, dia, m)
     }
 
+    /// A scene of `decks/small` in units none of which is 1: d = 2, rho_p = 2, k_n = 3
+    /// (length 2, time 4/sqrt(3), stress 3/2, temperature 3/4, energy 12), with its diameter
+    /// and particle mass.
+    fn scene_in_odd_units() -> (Scene, f64, f64) {
+        let (mut scene, _, _) = small_scene("small_packing_nu060_r1e-3.toml");
+        scene.particles.diameter = 2.0;
+        scene.particles.density = 2.0;
+        scene.contact.kn = 3.0;
+        let (dia, m) = (scene.particles.diameter, scene.derived().mass);
+        (scene, dia, m)
+    }
+
+    fn assert_close(what: &str, got: f64, want: f64) {
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs().max(1e-300),
+            "{what}: {got:e}, want {want:e}"
+        );
+    }
+
+    /// Kinetic stress, T and kinetic energy of free spheres against their definitions: each
+    /// sphere moves with the streaming profile u(z) = rate (z - L/2) e_x plus a peculiar
+    /// velocity c, and spins; sigma = sum m c c / V, T = <|c|^2> / 3, E = sum (m |c|^2 +
+    /// I |omega|^2) / 2 per sphere (I = m d^2 / 10), each in the scene's units; no contact.
+    #[test]
+    fn kinetic_stress_temperature_and_energy_of_free_spheres_are_their_definitions() {
+        let (scene, dia, m) = scene_in_odd_units();
+        let sc = scene.scales();
+        let l = 12.0 * dia;
+        let rate = 0.05 / sc.time;
+        let z = [1.5, 4.5, 7.5, 10.5].map(|f| f * dia);
+        let c: [[f64; 3]; 4] = [
+            [0.3, -0.2, 0.5],
+            [-0.4, 0.1, 0.2],
+            [0.1, 0.6, -0.3],
+            [0.2, -0.5, -0.4],
+        ]
+        .map(|v| v.map(|x| 3.0 * x * sc.velocity));
+        let omega: [[f64; 3]; 4] = [
+            [0.2, 0.0, -0.1],
+            [0.0, 0.3, 0.1],
+            [-0.2, 0.1, 0.0],
+            [0.1, -0.1, 0.4],
+        ]
+        .map(|w| w.map(|x| x / sc.time));
+        let mut sp = Specimen::at_rest("kinetic", 4, [l; 3], dia, m);
+        for k in 0..4 {
+            sp.pos[k] = [
+                (2.0 + 3.0 * k as f64) * dia,
+                (9.0 - 2.0 * k as f64) * dia,
+                z[k],
+            ];
+            sp.vel[k] = [c[k][0] + rate * (z[k] - 0.5 * l), c[k][1], c[k][2]];
+            sp.omega[k] = omega[k];
+        }
+        let mut sim = sim_from_specimen(&scene, &sp, 0.3, 1).unwrap();
+        sim.compute_forces(true);
+        let s = Observer::default().measure(&sim, rate, Region::whole(), &sc);
+        assert_eq!(s.contacts, 0.0);
+        let vol = l * l * l;
+        let kin = |a: usize, b: usize| c.iter().map(|v| m * v[a] * v[b]).sum::<f64>() / vol;
+        let want = [
+            kin(0, 0),
+            kin(1, 1),
+            kin(2, 2),
+            kin(0, 1),
+            kin(0, 2),
+            kin(1, 2),
+        ]
+        .map(|x| x / sc.stress);
+        let got = [s.sxx, s.syy, s.szz, s.sxy, s.sxz, s.syz];
+        for (name, (g, w)) in ["sxx", "syy", "szz", "sxy", "sxz", "syz"]
+            .iter()
+            .zip(got.iter().zip(&want))
+        {
+            assert_close(name, *g, *w);
+        }
+        assert_close("p", s.p, (want[0] + want[1] + want[2]) / 3.0);
+        let c2: f64 = c.iter().map(|v| norm2(*v)).sum();
+        assert_close("T", s.temp, c2 / 12.0 / sc.temperature);
+        let inertia = m * dia * dia / 10.0;
+        let erot: f64 = omega.iter().map(|w| 0.5 * inertia * norm2(*w)).sum();
+        let etrans = 0.5 * m * c2;
+        assert_close("ekin", s.ekin, (etrans + erot) / 4.0 / sc.energy);
+        assert_close("erot_frac", s.erot_frac, erot / (etrans + erot));
+    }
+
+    /// Contact stress, spring energy, coordination and |F_t| / |F_n| of two resting contacts
+    /// against their definitions: A-B with normal force only (k_n delta along n), C-D with a
+    /// tangential spring s in its tangent plane below the Coulomb cap (force on C
+    /// k_n delta n - k_t s); sigma = sum_c sym(d (x) f) / V, E = sum (k_n delta^2 +
+    /// k_t |s|^2) / 2 per sphere, |F_t| / |F_n| = 0 and k_t |s| / (k_n delta).
+    #[test]
+    fn contact_stress_energy_and_force_ratio_of_resting_contacts_are_their_definitions() {
+        let (scene, dia, m) = scene_in_odd_units();
+        let sc = scene.scales();
+        let (kn, kt) = (scene.contact.kn, scene.derived().kt);
+        let l = 12.0 * dia;
+        let unit = |v: [f64; 3]| {
+            let r = norm2(v).sqrt();
+            v.map(|x| x / r)
+        };
+        let (n1, n2) = (unit([0.5, 0.4, 0.7]), unit([-0.3, 0.8, 0.5]));
+        let (del1, del2) = (0.1 * dia, 0.05 * dia);
+        let (a, cc) = ([3.0 * dia; 3], [8.0 * dia; 3]);
+        let b: [f64; 3] = std::array::from_fn(|k| a[k] - (dia - del1) * n1[k]);
+        let dd: [f64; 3] = std::array::from_fn(|k| cc[k] - (dia - del2) * n2[k]);
+        // a tangent direction of C-D: n2 x e_x, normalised; |k_t s| = 0.4 mu k_n delta2
+        let t2 = unit([0.0, n2[2], -n2[1]]);
+        let s_len = 0.4 * 0.3 * kn * del2 / kt;
+        let s: [f64; 3] = t2.map(|x| s_len * x);
+        let mut sp = Specimen::at_rest("contacts", 4, [l; 3], dia, m);
+        sp.pos = vec![a, b, cc, dd];
+        sp.contacts = vec![granshear_series::ContactHistory {
+            i: 2,
+            j: 3,
+            image: [0; 3],
+            shear: s,
+        }];
+        let mut sim = sim_from_specimen(&scene, &sp, 0.3, 1).unwrap();
+        sim.compute_forces(true);
+        let o = Observer::default().measure(&sim, 0.0, Region::whole(), &sc);
+        let contacts: [([f64; 3], [f64; 3]); 2] = [
+            (n1.map(|x| (dia - del1) * x), n1.map(|x| kn * del1 * x)),
+            (
+                n2.map(|x| (dia - del2) * x),
+                std::array::from_fn(|k| kn * del2 * n2[k] - kt * s[k]),
+            ),
+        ];
+        let vol = l * l * l;
+        let vir = |x: usize, y: usize| {
+            contacts
+                .iter()
+                .map(|(d, f)| 0.5 * (d[x] * f[y] + d[y] * f[x]))
+                .sum::<f64>()
+                / vol
+                / sc.stress
+        };
+        let want = [
+            vir(0, 0),
+            vir(1, 1),
+            vir(2, 2),
+            vir(0, 1),
+            vir(0, 2),
+            vir(1, 2),
+        ];
+        let got = [o.sxx, o.syy, o.szz, o.sxy, o.sxz, o.syz];
+        let big = want.iter().fold(0.0f64, |a, w| a.max(w.abs()));
+        for (name, (g, w)) in ["sxx", "syy", "szz", "sxy", "sxz", "syz"]
+            .iter()
+            .zip(got.iter().zip(&want))
+        {
+            assert!(
+                w.abs() > 0.05 * big,
+                "{name}: the case must load every component"
+            );
+            assert_close(name, *g, *w);
+        }
+        assert_close("p", o.p, (want[0] + want[1] + want[2]) / 3.0);
+        assert_eq!((o.contacts, o.z, o.sliding), (2.0, 1.0, 0.0));
+        let eel = 0.5 * kn * (del1 * del1 + del2 * del2) + 0.5 * kt * s_len * s_len;
+        assert_close("eel", o.eel, eel / 4.0 / sc.energy);
+        assert_close("max_overlap", o.max_overlap, del1 / sc.length);
+        // the mean over the two contacts of 0 and 0.4 mu
+        assert!(
+            (o.ft_fn - 0.5 * 0.4 * 0.3).abs() < 1e-12,
+            "ft_fn {}",
+            o.ft_fn
+        );
+    }
+
     /// Two resting overlapping pairs along z in a 10 d box: pair A-B straddles the region's
     /// lower face (A below, B and the contact midpoint above), pair C-D lies inside. Per-atom
     /// halves count A-B as one half: region virial x V = 0.75 of the whole-box virial x V.
