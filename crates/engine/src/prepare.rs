@@ -63,6 +63,16 @@ fn damped(scene: &Scene) -> bool {
     scene.contact.en < 1.0 || (scene.et() < 1.0 && scene.contact.tangential_damping)
 }
 
+/// The cell of `p` in a grid of `nc`^3 cells of edge `w`; a coordinate whose quotient by `w`
+/// rounds up to `nc` (a point within rounding of the upper face) is in the last cell.
+fn rsa_cell(p: V3, w: f64, nc: usize) -> [usize; 3] {
+    [
+        ((p[0] / w) as usize).min(nc - 1),
+        ((p[1] / w) as usize).min(nc - 1),
+        ((p[2] / w) as usize).min(nc - 1),
+    ]
+}
+
 /// Random sequential addition of `n` spheres of diameter `dia` in a periodic cube of edge `l`.
 fn rsa(n: usize, dia: f64, l: f64, rng: &mut ChaCha8Rng) -> Result<Vec<V3>, EngineError> {
     let nc = ((l / dia).floor() as usize).max(1);
@@ -71,13 +81,7 @@ fn rsa(n: usize, dia: f64, l: f64, rng: &mut ChaCha8Rng) -> Result<Vec<V3>, Engi
     let mut pos: Vec<V3> = Vec::with_capacity(n);
     let bx = SimBox::cubic(l);
     let d2 = dia * dia;
-    let cell = |p: V3| -> [usize; 3] {
-        [
-            ((p[0] / w) as usize).min(nc - 1),
-            ((p[1] / w) as usize).min(nc - 1),
-            ((p[2] / w) as usize).min(nc - 1),
-        ]
-    };
+    let cell = |p: V3| rsa_cell(p, w, nc);
     let mut tries = 0u64;
     while pos.len() < n {
         tries += 1;
@@ -676,5 +680,66 @@ pub fn prepare_resumable(
                 checkpoint: path,
             })
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Random sequential addition places every sphere, none overlapping another or its
+    /// periodic images, at the stage's volume fraction (N = 400, nu = 0.25, where about half
+    /// of the late tries are rejected), inside the box.
+    #[test]
+    fn random_sequential_addition_places_no_overlapping_spheres() {
+        let (n, dia) = (400, 1.3);
+        let l = dia * (n as f64 * std::f64::consts::PI / (6.0 * RSA_NU)).cbrt();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let pos = rsa(n, dia, l, &mut rng).unwrap();
+        assert_eq!(pos.len(), n);
+        let bx = SimBox::cubic(l);
+        let mut closest = f64::INFINITY;
+        for (i, p) in pos.iter().enumerate() {
+            assert!(p.iter().all(|&x| (0.0..l).contains(&x)), "{i}: {p:?}");
+            for q in &pos[..i] {
+                let (d, _) = bx.min_image(*p, *q);
+                closest = closest.min((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt());
+            }
+        }
+        assert!(closest >= dia, "closest centres {closest} < d = {dia}");
+    }
+
+    /// A coordinate just below the box edge whose quotient by the cell edge rounds up to the
+    /// cell count (as `rng.gen::<f64>() * l` can give: here l - ulp) is in the last cell.
+    #[test]
+    fn a_point_within_rounding_of_the_upper_face_is_in_the_last_cell() {
+        let l = 21.289824318069073;
+        let nc = 21;
+        let w = l / nc as f64;
+        let x = f64::from_bits(l.to_bits() - 1);
+        assert_eq!((x / w) as usize, nc, "the case rounds up to nc");
+        assert_eq!(rsa_cell([x; 3], w, nc), [nc - 1; 3]);
+        assert_eq!(rsa_cell([0.0, 0.5 * w, 1.5 * w], w, nc), [0, 0, 1]);
+    }
+
+    /// The preparation's stage lengths are given in t*, so in steps they do not depend on the
+    /// unit system: the same scene in units of d = 4, rho_p = 2, k_n = 2 (time unit 8)
+    /// takes as many steps per stage, ceil(time / (dt / t*)) each.
+    #[test]
+    fn stage_steps_do_not_depend_on_the_units() {
+        let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../decks/small/small_packing_nu060_r1e-3.toml");
+        let unit = Scene::load(&p).unwrap();
+        let mut scaled = unit.clone();
+        scaled.particles.diameter = 4.0;
+        scaled.particles.density = 2.0;
+        scaled.contact.kn = 2.0;
+        assert_eq!(scaled.scales().time, 8.0);
+        let dt = unit.derived().dt / unit.scales().time;
+        let pr = &unit.preparation;
+        let want =
+            [pr.gas_time, pr.compression_time, pr.max_relax_time].map(|t| (t / dt).ceil() as u64);
+        assert_eq!(stage_steps(&unit), want);
+        assert_eq!(stage_steps(&scaled), want);
     }
 }
