@@ -661,6 +661,28 @@ mod tests {
         );
     }
 
+    /// Z and the rattler-free Z' of a small network: a triangle A-B-C (two contacts each) with
+    /// a sphere D touching A alone. Z = (3 + 2 + 2 + 1) / 4 = 2; removing D (one contact)
+    /// leaves the triangle, Z' = 2 over its three spheres.
+    #[test]
+    fn rattler_free_coordination_of_a_triangle_with_a_dangling_sphere() {
+        let (scene, dia, m) = scene_in_odd_units();
+        let sc = scene.scales();
+        let l = 12.0 * dia;
+        let (o, r) = (6.0 * dia, 0.9 * dia);
+        let mut sp = Specimen::at_rest("network", 4, [l; 3], dia, m);
+        sp.pos = vec![
+            [o, o, o],
+            [o + r, o, o],
+            [o + 0.5 * r, o + 0.75f64.sqrt() * r, o],
+            [o - r, o, o],
+        ];
+        let mut sim = sim_from_specimen(&scene, &sp, 0.3, 1).unwrap();
+        sim.compute_forces(true);
+        let s = Observer::default().measure(&sim, 0.0, Region::whole(), &sc);
+        assert_eq!((s.contacts, s.z, s.z_nr), (4.0, 2.0, 2.0));
+    }
+
     /// Two resting overlapping pairs along z in a 10 d box: pair A-B straddles the region's
     /// lower face (A below, B and the contact midpoint above), pair C-D lies inside. Per-atom
     /// halves count A-B as one half: region virial x V = 0.75 of the whole-box virial x V.
