@@ -43,12 +43,6 @@ impl SimBox {
         ]
     }
 
-    /// Velocity shift (x only) of the image of j with image index `iz` along z.
-    #[inline(always)]
-    pub fn image_vel_shift(&self, iz: i8) -> f64 {
-        iz as f64 * self.shear_vel
-    }
-
     /// Wrap one particle into the box, applying the Lees-Edwards position and velocity shift when
     /// it crosses the z boundary. Returns the x-velocity jump applied (for momentum bookkeeping).
     pub fn wrap(&self, p: &mut V3, v: &mut V3) -> f64 {
