@@ -537,3 +537,55 @@ fn performance_section_is_measured_into_the_report() {
         "{err}"
     );
 }
+
+/// A sweep's `strains` reach the runs: each rate's granshear run shears to its own strain (the
+/// last sample of its series), and the run's resolved scene says so (the LAMMPS deck of such a
+/// scene: `spec::tests::sweep_strains_per_rate`).
+#[test]
+fn sweep_strains_reach_the_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    std::fs::write(dir.join("tiny.toml"), SCENE).unwrap();
+    let f = dir.join("suite.toml");
+    std::fs::write(
+        &f,
+        "name = \"tiny\"\ndescription = \"per-rate strains\"\n[[sweep]]\nname = \"w\"\nbase = \"tiny.toml\"\n\
+         nu = [0.62]\nrates = [1e-2, 2e-2]\nstrains = [0.1, 0.25]\ncodes = [\"granshear\"]\ncritical = false\n\
+         [[expect]]\nscene = \"w_nu0p62_r0p01\"\ncode = \"granshear\"\nquantity = \"Z\"\nmin = 0\nmax = 12\n",
+    )
+    .unwrap();
+    // Only the runs are looked at here, not the suite's verdict.
+    let _ = validate(dir, &f);
+    let mut seen = Vec::new();
+    for e in std::fs::read_dir(dir.join("cache/runs")).unwrap().flatten() {
+        let meta: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(e.path().join("run.json")).unwrap()).unwrap();
+        let rate = meta["scene"]["shear"]["rate"].as_f64().unwrap();
+        let strain = meta["scene"]["shear"]["strain"].as_f64().unwrap();
+        let want = if rate == 1e-2 { 0.1 } else { 0.25 };
+        assert_eq!(strain, want, "rate {rate}");
+        let series = std::fs::read_to_string(e.path().join("series.csv")).unwrap();
+        let mut lines = series.lines();
+        let col = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .position(|c| c == "strain")
+            .unwrap();
+        let last: f64 = lines
+            .last()
+            .unwrap()
+            .split(',')
+            .nth(col)
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(
+            (last - want).abs() < 0.01,
+            "rate {rate}: last sample at strain {last}"
+        );
+        seen.push(rate);
+    }
+    seen.sort_by(f64::total_cmp);
+    assert_eq!(seen, vec![1e-2, 2e-2]);
+}

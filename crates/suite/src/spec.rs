@@ -35,6 +35,9 @@
 //! base = "../small/sweep_base.toml"
 //! nu = [0.58, 0.59, 0.60, 0.61, 0.62]
 //! rates = [1e-3, 1e-4]
+//! strains = [1.0, 3.0]                  # optional: the total shear strain of each rate's runs
+//!                                       # (same length as `rates`, each in (0, 1000]; default:
+//!                                       # the base scene's shear.strain at every rate)
 //! codes = ["granshear"]
 //! replicas = 3                          # independent seeds per sweep point (default 1); the
 //!                                       # critical-point estimator averages them per (nu, rate)
@@ -244,6 +247,8 @@ struct RawSweep {
     base: String,
     nu: Vec<f64>,
     rates: Vec<f64>,
+    #[serde(default)]
+    strains: Option<Vec<f64>>,
     #[serde(default = "default_codes")]
     codes: Vec<String>,
     #[serde(default)]
@@ -334,6 +339,9 @@ pub struct SweepSpec {
     pub base: Scene,
     pub nu: Vec<f64>,
     pub rates: Vec<f64>,
+    /// The total shear strain of each rate's runs (`strains`, parallel to `rates`; the base
+    /// scene's strain at every rate when not given).
+    pub strains: Vec<f64>,
     pub codes: Vec<Code>,
     /// Check the critical point (nu_c, Z_c) of the sweep.
     pub critical: bool,
@@ -482,7 +490,7 @@ impl SweepSpec {
         replicas: usize,
     ) -> Result<Vec<SuiteScene>, granshear_scene::SceneError> {
         let mut out = Vec::new();
-        for &rate in &self.rates {
+        for (ri, &rate) in self.rates.iter().enumerate() {
             for &nu in nus {
                 for k in 0..replicas {
                     let mut sc = self.base.clone();
@@ -491,15 +499,17 @@ impl SweepSpec {
                         sc.preparation.nu0 = nu;
                     }
                     sc.shear.rate = rate;
+                    sc.shear.strain = self.strains[ri];
                     sc.name = format!("{}_nu{}_r{}", self.name, tag(nu), tag(rate));
                     if k > 0 {
                         sc.seed = self.base.seed.wrapping_add(k as u64);
                         sc.name = format!("{}-seed{}", sc.name, sc.seed);
                     }
                     sc.validate(&format!(
-                        "{} (sweep {} point nu = {nu}, rate = {rate})",
+                        "{} (sweep {} point nu = {nu}, rate = {rate}, strain = {})",
                         self.base_file.display(),
-                        self.name
+                        self.name,
+                        sc.shear.strain
                     ))?;
                     self.points.push((nu, rate, sc.name.clone()));
                     let seed = sc.seed;
@@ -508,9 +518,10 @@ impl SweepSpec {
                         primary: true,
                         scene: sc,
                         origin: format!(
-                            "{} (sweep {}: nu = {nu}, rate = {rate}, seed {})",
+                            "{} (sweep {}: nu = {nu}, rate = {rate}, strain = {}, seed {})",
                             self.base_file.display(),
                             self.name,
+                            self.strains[ri],
                             seed
                         ),
                         codes: codes.to_vec(),
@@ -763,11 +774,43 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
             w.replicas,
             "independent seeds per sweep point, averaged per nu and rate",
         )?;
+        let strains = match &w.strains {
+            None => vec![base.shear.strain; w.rates.len()],
+            Some(v) => {
+                if v.len() != w.rates.len() {
+                    return Err(range(
+                        format!("sweep[{i}].strains"),
+                        format!("{v:?} ({} values)", v.len()),
+                        &format!(
+                            "one total shear strain per rate: {} values, as in rates = {:?}",
+                            w.rates.len(),
+                            w.rates
+                        ),
+                    ));
+                }
+                if let Some((k, x)) = v
+                    .iter()
+                    .enumerate()
+                    .find(|(_, x)| !(x.is_finite() && **x > 0.0 && **x <= 1000.0))
+                {
+                    return Err(range(
+                        format!("sweep[{i}].strains[{k}]"),
+                        x.to_string(),
+                        &format!(
+                            "(0, 1000] (the total shear strain of the runs at rate {})",
+                            w.rates[k]
+                        ),
+                    ));
+                }
+                v.clone()
+            }
+        };
         let mut sw = SweepSpec {
             name: w.name.clone(),
             base,
             nu: w.nu.clone(),
             rates: w.rates.clone(),
+            strains,
             codes: codes.clone(),
             critical: w.critical,
             reference: w.reference.as_ref().map(|r| dir.join(r)),
@@ -1093,5 +1136,99 @@ mod tests {
             e.contains("`threads` = 0") && e.contains("1 ..= 256"),
             "{e}"
         );
+    }
+
+    /// `strains` gives each rate's runs their total shear strain: the scenes of every nu and
+    /// seed at a rate carry it (so the cache key and the planned steps follow), and so does the
+    /// LAMMPS deck generated from them; without it every rate keeps the base scene's strain.
+    /// A list of the wrong length, or a strain out of (0, 1000], is refused by field and value.
+    #[test]
+    fn sweep_strains_per_rate() {
+        let dir = tempfile::tempdir().unwrap();
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let base = repo.join("decks/suites/scenes/critical_base_n500.toml");
+        let suite = dir.path().join("s.toml");
+        let text = |strains: &str| {
+            format!(
+                "name = \"s\"\n[[sweep]]\nname = \"w\"\nbase = {:?}\nnu = [0.58, 0.6, 0.62]\nrates = [3.16e-3, 1e-3, 3.16e-4]\n{strains}replicas = 2\ncodes = [\"granshear\", \"lammps\"]\n[sweep.refine]\nrounds = 1\nbudget_cpu_s = 2400\n",
+                base.display().to_string()
+            )
+        };
+        std::fs::write(&suite, text("")).unwrap();
+        let s = load(&suite).unwrap();
+        assert_eq!(s.sweeps[0].strains, vec![1.0; 3]);
+        std::fs::write(&suite, text("strains = [1.0, 3.0, 2.5]\n")).unwrap();
+        let s = load(&suite).unwrap();
+        let w = &s.sweeps[0];
+        assert_eq!(w.strains, vec![1.0, 3.0, 2.5]);
+        let want = |rate: f64| [1.0, 3.0, 2.5][w.rates.iter().position(|&r| r == rate).unwrap()];
+        for &(_, rate, ref name) in &w.points {
+            let sc = &s.scene(name).unwrap().scene;
+            assert_eq!(sc.shear.strain, want(rate), "{name}");
+        }
+        // The refined points too, and the LAMMPS deck of a scene shears to its strain.
+        let mut w2 = w.clone();
+        let new = w2.expand_seeds(&[0.603], &[Code::Granshear], 3).unwrap();
+        assert_eq!(new.len(), 9);
+        for x in &new {
+            assert_eq!(x.scene.shear.strain, want(x.scene.shear.rate));
+            let deck = granshear_peers::deck::input_script(
+                &x.scene,
+                granshear_peers::Code::Lammps,
+                granshear_peers::StartMode::Specimen,
+            )
+            .unwrap();
+            let shear = deck.lines().find(|l| l.starts_with("# Shear:")).unwrap();
+            let strain: f64 = shear
+                .split("strain ")
+                .nth(1)
+                .and_then(|t| t.split(',').next())
+                .and_then(|t| t.parse().ok())
+                .unwrap_or(f64::NAN);
+            assert_eq!(strain, want(x.scene.shear.rate), "{shear}");
+        }
+        let at = |strain: f64| {
+            new.iter()
+                .find(|x| x.scene.shear.strain == strain)
+                .unwrap()
+                .scene
+                .clone()
+        };
+        assert_ne!(at(3.0).hash(), at(1.0).hash());
+        for (strains, field, value) in [
+            (
+                "strains = [1.0, 3.0]\n",
+                "sweep[0].strains",
+                "[1.0, 3.0] (2 values)",
+            ),
+            ("strains = [1.0, 0.0, 2.0]\n", "sweep[0].strains[1]", "= 0 "),
+            (
+                "strains = [1.0, 3.0, -1.0]\n",
+                "sweep[0].strains[2]",
+                "= -1 ",
+            ),
+            (
+                "strains = [1.0, 3.0, 1e4]\n",
+                "sweep[0].strains[2]",
+                "= 10000 ",
+            ),
+            (
+                "strains = [nan, 3.0, 1.0]\n",
+                "sweep[0].strains[0]",
+                "= NaN ",
+            ),
+        ] {
+            std::fs::write(&suite, text(strains)).unwrap();
+            let e = load(&suite).unwrap_err().to_string();
+            assert!(
+                e.contains(&format!("`{field}`")) && e.contains(value) && e.contains("allowed"),
+                "{strains}: {e}"
+            );
+            if field != "sweep[0].strains" {
+                assert!(e.contains("(0, 1000]"), "{e}");
+            } else {
+                assert!(e.contains("3 values"), "{e}");
+            }
+        }
     }
 }

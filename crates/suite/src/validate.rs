@@ -694,12 +694,13 @@ fn sweep_section(
         ..Default::default()
     };
     sec.text.push(format!(
-        "Base scene {} (N = {}, mu = {}), nu in {:?}, rates gamma_dot* in {:?}, codes {}.",
+        "Base scene {} (N = {}, mu = {}), nu in {:?}, rates gamma_dot* in {:?} sheared to strains {:?}, codes {}.",
         sw.base.name,
         sw.base.particles.count,
         sw.base.contact.mu,
         sw.nu,
         sw.rates,
+        sw.strains,
         sw.codes
             .iter()
             .map(|c| c.name())
