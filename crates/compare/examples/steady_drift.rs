@@ -79,9 +79,7 @@ fn main() -> anyhow::Result<()> {
             let at: Vec<_> = res.runs.iter().filter(|x| x.rate == rate).collect();
             let strain = runs
                 .iter()
-                .find(|r| {
-                    r.meta.as_ref().unwrap().scene["shear"]["rate"].as_f64() == Some(rate)
-                })
+                .find(|r| r.meta.as_ref().unwrap().scene["shear"]["rate"].as_f64() == Some(rate))
                 .and_then(|r| r.samples.last())
                 .map_or(f64::NAN, |s| s.strain);
             println!(
