@@ -551,13 +551,18 @@ fn sweep_strains_reach_the_runs() {
         &f,
         "name = \"tiny\"\ndescription = \"per-rate strains\"\n[[sweep]]\nname = \"w\"\nbase = \"tiny.toml\"\n\
          nu = [0.62]\nrates = [1e-2, 2e-2]\nstrains = [0.1, 0.25]\ncodes = [\"granshear\"]\ncritical = false\n\
-         [[expect]]\nscene = \"w_nu0p62_r0p01\"\ncode = \"granshear\"\nquantity = \"Z\"\nmin = 0\nmax = 12\n",
+         [[scene]]\nfile = \"tiny.toml\"\ncodes = [\"granshear\"]\n\
+         [[expect]]\nscene = \"tiny\"\ncode = \"granshear\"\nquantity = \"Z\"\nmin = 0\nmax = 12\n",
     )
     .unwrap();
-    // Only the runs are looked at here, not the suite's verdict.
+    // Only the sweep's runs are looked at here, not the suite's verdict.
     let _ = validate(dir, &f);
     let mut seen = Vec::new();
-    for e in std::fs::read_dir(dir.join("cache/runs")).unwrap().flatten() {
+    for e in std::fs::read_dir(dir.join("cache/runs"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with("w_"))
+    {
         let meta: serde_json::Value =
             serde_json::from_slice(&std::fs::read(e.path().join("run.json")).unwrap()).unwrap();
         let rate = meta["scene"]["shear"]["rate"].as_f64().unwrap();
@@ -588,4 +593,30 @@ fn sweep_strains_reach_the_runs() {
     }
     seen.sort_by(f64::total_cmp);
     assert_eq!(seen, vec![1e-2, 2e-2]);
+}
+
+/// A `[[expect]]` or `[[compare]]` naming a sweep's point is refused before any run (the sweep
+/// judges its points), with the field, the value and the scenes it may name.
+#[test]
+fn an_expect_on_a_sweep_point_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    std::fs::write(dir.join("tiny.toml"), SCENE).unwrap();
+    let f = dir.join("suite.toml");
+    std::fs::write(
+        &f,
+        "name = \"tiny\"\ndescription = \"expect on a sweep point\"\n[[sweep]]\nname = \"w\"\nbase = \"tiny.toml\"\n\
+         nu = [0.62]\nrates = [1e-2, 2e-2]\ncodes = [\"granshear\"]\ncritical = false\n\
+         [[expect]]\nscene = \"w_nu0p62_r0p01\"\ncode = \"granshear\"\nquantity = \"Z\"\nmin = 0\nmax = 12\n",
+    )
+    .unwrap();
+    validate(dir, &f)
+        .code(2)
+        .stderr(predicates::str::contains("expect[0].scene"))
+        .stderr(predicates::str::contains("point of sweep \"w\""))
+        .stderr(predicates::str::contains("the suite has no [[scene]]"));
+    assert!(
+        !dir.join("cache/runs").exists(),
+        "no run before the refusal"
+    );
 }

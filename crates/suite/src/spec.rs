@@ -23,7 +23,7 @@
 //! quantities = ["Z", "p", "T"]
 //! tolerances = "../tolerances.toml"     # optional; the comparator's defaults otherwise
 //!
-//! [[expect]]                            # a steady value of one code within bounds
+//! [[expect]]                            # a steady value of one code within bounds (a [[scene]], not a sweep point)
 //! scene = "le_nu060"
 //! code = "granshear"
 //! quantity = "Z"
@@ -843,15 +843,32 @@ pub fn load(path: &Path) -> Result<Suite, SpecError> {
         }
         sweeps.push(sw);
     }
-    let scene_names: Vec<String> = scenes.iter().map(|s| s.scene.name.clone()).collect();
+    // [[compare]] and [[expect]] judge the suite's own [[scene]]s; a sweep's points are judged by
+    // the sweep (its critical point), so naming one is refused rather than silently never judged.
+    let scene_names: Vec<String> = scenes
+        .iter()
+        .filter(|s| s.sweep.is_none())
+        .map(|s| s.scene.name.clone())
+        .collect();
     let find_scene = |field: String, name: &str| -> Result<&SuiteScene, SpecError> {
-        scenes.iter().find(|s| s.scene.name == name).ok_or_else(|| {
-            range(
-                field,
-                format!("{name:?}"),
-                &format!("one of the suite's scenes: {}", scene_names.join(", ")),
-            )
-        })
+        scenes
+            .iter()
+            .find(|s| s.sweep.is_none() && s.scene.name == name)
+            .ok_or_else(|| {
+                let what = match scenes.iter().find(|s| s.scene.name == name) {
+                    Some(s) => format!(
+                        "a [[scene]] of the suite ({name:?} is a point of sweep {:?}, judged by the sweep only): {}",
+                        s.sweep.as_deref().unwrap_or(""),
+                        if scene_names.is_empty() {
+                            "the suite has no [[scene]]".to_string()
+                        } else {
+                            scene_names.join(", ")
+                        }
+                    ),
+                    None => format!("one of the suite's scenes: {}", scene_names.join(", ")),
+                };
+                range(field, format!("{name:?}"), &what)
+            })
     };
     let quantity = |field: String, q: &str| -> Result<Quantity, SpecError> {
         Quantity::from_name(q).ok_or_else(|| {
