@@ -51,7 +51,7 @@ fn false_alarms(index: usize) {
     for k in 0..pairs {
         let a = &runs[2 * m * k..2 * m * k + m];
         let b = &runs[2 * m * k + m..2 * m * (k + 1)];
-        let q = judge_quantities(&g, a, b, gs.steady_from, end, true, &gs.skip);
+        let q = judge_quantities(&g, a, b, gs.steady_from, end, true, gs);
         let ok = q.iter().all(|r| !r.required || r.verdict == Verdict::Agree);
         pass += ok as usize;
         for r in &q {

@@ -29,7 +29,9 @@
 //! `GATE_POWER_SEED0` (default 400001; the first study, docs/MUTANTS.md, used 200001), `GATE_POWER_MUTANTS` (comma list of `--inject` names;
 //! default every injection below), `GATE_POWER_WORKERS` (runs at the same time; default the gate
 //! file's `workers`: the numbers do not depend on it), `GATE_POWER_OUT` (a file for one JSON line
-//! per try).
+//! per try: the failing checks, and for every required steady check judged the difference, its
+//! standard error, df, margin and the base side's mean, under `false_alarm_steady` for the pair
+//! and `steady` for each mutant).
 //! Run: `GATE_POWER_OUT=/tmp/gp.jsonl cargo test --release --test gate_power_rates -- --ignored --nocapture`.
 
 mod common;
@@ -82,19 +84,31 @@ fn ensemble(
 }
 
 /// The gate's statistical verdict on `current` against `base` (its `judge_scene` without the
-/// trajectory): the failing checks, empty when the scene passes.
+/// trajectory): the failing checks, empty when the scene passes, and the numbers behind every
+/// required steady check, `"<scene> <quantity>"` -> [difference current - base, its standard
+/// error, df, margin, mean of the base side] (what the false-alarm rate of a check depends on).
 fn statistical_failures(
     g: &GateSpec,
     gs: &GateScene,
+    scene: &str,
     current: &[Run],
     base: &[Run],
+    numbers: &mut serde_json::Map<String, serde_json::Value>,
 ) -> Vec<String> {
     let to = current
         .iter()
         .chain(base)
         .filter_map(|r| r.samples.last().map(|s| s.strain))
         .fold(f64::INFINITY, f64::min);
-    let mut f: Vec<String> = judge_quantities(g, current, base, gs.steady_from, to, true, &gs.skip)
+    let q = judge_quantities(g, current, base, gs.steady_from, to, true, gs);
+    for r in q.iter().filter(|r| r.required) {
+        let e = &r.equivalence;
+        numbers.insert(
+            format!("{scene} {}", r.quantity),
+            serde_json::json!([e.diff, e.se, e.df, e.margin, r.other.mean]),
+        );
+    }
+    let mut f: Vec<String> = q
         .into_iter()
         .filter(|r| r.required && r.verdict != Verdict::Agree)
         .map(|r| format!("{} {}", r.quantity, r.verdict.name()))
@@ -249,11 +263,12 @@ fn catch_rates_and_false_alarms_over_independent_tries() {
         }
         if k < pairs {
             let mut fails = Vec::new();
+            let mut numbers = serde_json::Map::new();
             for (i, (gs, scene)) in g.file.scene.iter().zip(&g.scenes).enumerate() {
                 let seeds = side_seeds(seed0, k, 1, gs.seeds.len());
                 let b = ensemble(scene, &seeds, &wk.join("b"), None, workers)
                     .unwrap_or_else(|e| panic!("unmutated run failed: {e:?}"));
-                for f in statistical_failures(&g, gs, &b, &side_a[i]) {
+                for f in statistical_failures(&g, gs, &scene.name, &b, &side_a[i], &mut numbers) {
                     *fa_checks.entry(format!("{} {f}", scene.name)).or_default() += 1;
                     fails.push(format!("{} {f}", scene.name));
                 }
@@ -284,6 +299,7 @@ fn catch_rates_and_false_alarms_over_independent_tries() {
                 fails.join("; ")
             );
             line["false_alarm"] = serde_json::json!(fails);
+            line["false_alarm_steady"] = serde_json::Value::Object(numbers);
         }
         if k < tries {
             let mut rows = serde_json::Map::new();
@@ -291,6 +307,7 @@ fn catch_rates_and_false_alarms_over_independent_tries() {
                 let name = inj.describe();
                 let wm = wk.join(format!("m{mi}"));
                 let mut stat = Vec::new();
+                let mut numbers = serde_json::Map::new();
                 let mut failed = Vec::new();
                 for &i in &order {
                     if !stat.is_empty() || !failed.is_empty() {
@@ -300,9 +317,16 @@ fn catch_rates_and_false_alarms_over_independent_tries() {
                     let seeds = side_seeds(seed0, k, 0, gs.seeds.len());
                     match ensemble(scene, &seeds, &wm, Some(*inj), workers) {
                         Ok(cur) => stat.extend(
-                            statistical_failures(&g, gs, &cur, &side_a[i])
-                                .into_iter()
-                                .map(|f| format!("{} {f}", scene.name)),
+                            statistical_failures(
+                                &g,
+                                gs,
+                                &scene.name,
+                                &cur,
+                                &side_a[i],
+                                &mut numbers,
+                            )
+                            .into_iter()
+                            .map(|f| format!("{} {f}", scene.name)),
                         ),
                         Err(e) => failed.extend(e),
                     }
@@ -363,7 +387,7 @@ fn catch_rates_and_false_alarms_over_independent_tries() {
                 );
                 rows.insert(
                     name,
-                    serde_json::json!({ "statistical": stat, "paired": paired, "trajectory": traj, "run_failed": failed }),
+                    serde_json::json!({ "statistical": stat, "steady": numbers, "paired": paired, "trajectory": traj, "run_failed": failed }),
                 );
                 let _ = std::fs::remove_dir_all(&wm);
             }

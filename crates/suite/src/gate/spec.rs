@@ -69,6 +69,13 @@ pub struct GateScene {
     /// comparator's absolute margin of 0.02 is below what 8 seeds resolve); say why in the file.
     #[serde(default)]
     pub skip: Vec<String>,
+    /// Steady margins of this scene (`[scene.margins]`) that replace the comparator's margin
+    /// (Z, p, T, mu_eff) or the gate's `[extra]` margin of the same quantity in the scene's
+    /// steady means, against the baseline and against its peers: margin = max(abs, rel * |mean
+    /// of the two sides|), `required` as in the tolerances file (default true). Set from the
+    /// scene's measured between-seed spread; say in the file where each comes from.
+    #[serde(default)]
+    pub margins: BTreeMap<String, Margin>,
     /// The paired transient: the baseline's specimens of some seeds re-sheared by the current
     /// engine over a short strain window and judged seed by seed against the baseline's series.
     #[serde(default)]
@@ -302,6 +309,33 @@ impl GateSpec {
                 )));
             }
         }
+        for (i, gs) in file.scene.iter().enumerate() {
+            for (q, m) in &gs.margins {
+                let field = format!("table `scene[{i}].margins.{q}`");
+                let known =
+                    COMPARATOR_QUANTITIES.contains(&q.as_str()) || file.extra.contains_key(q);
+                if !known {
+                    return Err(err(format!(
+                        "{field}: allowed one of the judged quantities ({}, or an [extra] quantity: {})",
+                        COMPARATOR_QUANTITIES.join(", "),
+                        file.extra.keys().cloned().collect::<Vec<_>>().join(", ")
+                    )));
+                }
+                if gs.skip.contains(q) {
+                    return Err(err(format!(
+                        "{field}: {q:?} is in scene[{i}].skip: allowed a margin only for a quantity the scene judges"
+                    )));
+                }
+                if !(m.rel.is_finite() && m.rel >= 0.0 && m.abs.is_finite() && m.abs >= 0.0)
+                    || (m.rel == 0.0 && m.abs == 0.0)
+                {
+                    return Err(err(format!(
+                        "{field}: rel = {}, abs = {}: allowed finite values >= 0, not both 0",
+                        m.rel, m.abs
+                    )));
+                }
+            }
+        }
         let t = &file.trajectory;
         if t.steps == 0 || t.steps > 100_000 {
             return Err(err(format!(
@@ -395,6 +429,29 @@ mod tests {
         check(
             good.replacen("to = 0.2", "to = 9.0", 1),
             &["`scene[0].paired.to` = 9", "shear.strain = 2"],
+        );
+        check(
+            good.replacen(
+                "[scene.margins]",
+                "[scene.margins]\nonset = { rel = 0.1 }",
+                1,
+            ),
+            &[
+                "`scene[0].margins.onset`",
+                "allowed one of the judged quantities",
+            ],
+        );
+        check(
+            good.replacen("[scene.margins]", "[scene.margins]\nZ = { rel = 0.1 }", 2)
+                .replacen("[scene.margins]\nZ = { rel = 0.1 }", "[scene.margins]", 1),
+            &["`scene[1].margins.Z`", "\"Z\" is in scene[1].skip"],
+        );
+        check(
+            good.replacen("T = { rel = 0.20,", "T = { rel = -1,", 1),
+            &[
+                "`scene[0].margins.T`: rel = -1",
+                "allowed finite values >= 0",
+            ],
         );
         check(
             good.replacen("rel = 0.001", "rel = 0", 1),

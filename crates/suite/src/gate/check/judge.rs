@@ -57,9 +57,9 @@ pub(super) fn ensemble_estimate(x: &[f64]) -> Option<MeanEstimate> {
 }
 
 /// Judge the steady quantities (the comparator's, with its margins, and with `with_extra` the
-/// gate's own) on the seed means over [lo, hi] of strain, except those in `skip` (the gate
-/// scene's `skip`). Quantities that one side does not measure (NaN columns of a peer) are left
-/// out.
+/// gate's own) on the seed means over [lo, hi] of strain, except those in the gate scene's
+/// `skip`, with the scene's own `margins` where it sets one. Quantities that one side does not
+/// measure (NaN columns of a peer) are left out.
 #[allow(clippy::too_many_arguments)]
 pub fn judge_quantities(
     spec: &GateSpec,
@@ -68,7 +68,7 @@ pub fn judge_quantities(
     lo: f64,
     hi: f64,
     with_extra: bool,
-    skip: &[String],
+    gs: &GateScene,
 ) -> Vec<QuantityResult> {
     let mut list: Vec<(String, Margin, &str)> = COMPARATOR_QUANTITIES
         .iter()
@@ -83,9 +83,13 @@ pub fn judge_quantities(
     }
     let mut out = Vec::new();
     for (name, margin, from) in list {
-        if skip.contains(&name) {
+        if gs.skip.contains(&name) {
             continue;
         }
+        let (margin, from) = match gs.margins.get(&name) {
+            Some(m) => (*m, "scene"),
+            None => (margin, from),
+        };
         let Some(q) = Quantity::from_name(&name) else {
             continue;
         };
@@ -135,4 +139,64 @@ pub fn ensemble_steady(runs: &[Run], steady_from: f64) -> Vec<SteadyCheck> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ensemble(p: &[f64]) -> Vec<Run> {
+        p.iter()
+            .map(|&p| Run {
+                dir: PathBuf::new(),
+                samples: (0..20)
+                    .map(|k| Sample {
+                        strain: 0.1 * k as f64,
+                        p,
+                        ..Sample::default()
+                    })
+                    .collect(),
+                meta: None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_scene_margin_replaces_the_comparators() {
+        let spec = GateSpec::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../decks/gate/gate.toml"),
+        )
+        .unwrap();
+        let mut gs = spec.file.scene[1].clone();
+        let rel = gs.margins["p"].rel;
+        assert!(rel > 0.10, "the gas scene's p margin {rel}");
+        // p 11 % apart, spread 0.1 %: inside the scene's margin, outside the comparator's 10 %
+        let a = ensemble(&[1.0, 1.001, 0.999, 1.0005]);
+        let b = ensemble(&[1.11, 1.111, 1.109, 1.1105]);
+        let p = |gs: &GateScene| {
+            judge_quantities(&spec, &a, &b, 0.5, 1.9, false, gs)
+                .into_iter()
+                .find(|r| r.quantity == "p")
+                .unwrap()
+        };
+        let with = p(&gs);
+        assert_eq!(
+            (with.verdict, with.margin_from.as_str()),
+            (Verdict::Agree, "scene")
+        );
+        assert!(
+            (with.equivalence.margin - rel * 1.055125).abs() < 1e-12,
+            "{with:?}"
+        );
+        gs.margins.clear();
+        let without = p(&gs);
+        assert_eq!(
+            (without.verdict, without.margin_from.as_str()),
+            (Verdict::Differ, "comparator")
+        );
+        gs.skip.push("p".into());
+        assert!(judge_quantities(&spec, &a, &b, 0.5, 1.9, false, &gs)
+            .iter()
+            .all(|r| r.quantity != "p"));
+    }
 }

@@ -10,9 +10,10 @@
 //! path:
 //! 1. **Steady means** ([`judge_quantities`]): for Z, p*, T*, sigma_xz/p with the comparator's
 //!    margins (its tolerances file, default `reference/tolerances.toml`) and for the gate's own
-//!    quantities (`[extra.*]`, e.g. the sliding fraction and ekin / (k_n d^2)), TOST at the
-//!    comparator's alpha on the seed means over [steady_from, end]: side mean, standard error
-//!    from the between-seed spread, df = seeds - 1, Welch. Independent seeds make this exact
+//!    quantities (`[extra.*]`, e.g. the sliding fraction and ekin / (k_n d^2)), or the scene's
+//!    own margin where `[scene.margins]` sets one, TOST at the comparator's alpha on the seed
+//!    means over [steady_from, end]: side mean, standard error from the between-seed spread,
+//!    df = seeds - 1, Welch. Independent seeds make this exact
 //!    whatever the autocorrelation inside a run. When both sides ran the same seeds (the
 //!    baseline and the current engine always do), the decision uses the **seed-paired**
 //!    differences instead: mean of the per-seed differences, standard error from their spread,
@@ -130,7 +131,8 @@ impl GateOptions {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct QuantityResult {
     pub quantity: String,
-    /// Where the margin comes from: "comparator" (its tolerances file) or "gate" (`[extra]`).
+    /// Where the margin comes from: "comparator" (its tolerances file), "gate" (`[extra]`) or
+    /// "scene" (the gate scene's `[scene.margins]`).
     pub margin_from: String,
     pub required: bool,
     pub verdict: Verdict,
@@ -415,7 +417,7 @@ fn judge_scene(
             gs.steady_from,
             steady_to,
             true,
-            &gs.skip,
+            gs,
         );
         quantity_failures("vs baseline", &steady, &mut failures);
         let opts = CompareOptions {
@@ -482,7 +484,7 @@ fn judge_scene(
                 continue;
             };
             let to = common_end(&current, runs);
-            let q = judge_quantities(spec, &current, runs, gs.steady_from, to, false, &gs.skip);
+            let q = judge_quantities(spec, &current, runs, gs.steady_from, to, false, gs);
             let error = if q.is_empty() {
                 Some("no quantity measured by both sides".to_string())
             } else {
