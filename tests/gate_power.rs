@@ -77,9 +77,10 @@ fn en_0_6_is_caught_by_the_steady_state() {
 fn mu_0_25_is_caught_by_the_steady_state() {
     let r = caught(Injection::Mu(0.25), true);
     let s = statistical(&r);
-    // the dense scene's p* moves by about 12 % against a 10 % margin: the gate must not call it
-    // equal, but whether the 90 % interval clears the margin ("differ") or straddles it
-    // ("inconclusive") depends on the trajectories (both seen, on two engine builds)
+    // the dense scene's p* moves by about 11-12 %: against the comparator's 10 % margin both
+    // "differ" and "inconclusive" were seen (two engine builds); against the scene's own 12 %
+    // (decks/gate/gate.toml, [scene.margins]) the committed seeds give -11.2 % with the 90 %
+    // interval straddling the margin: not called equal
     assert!(
         s.iter()
             .any(|f| f.contains(" p differ") || f.contains(" p inconclusive")),
