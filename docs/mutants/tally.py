@@ -181,9 +181,10 @@ if fa_numbers:
     print()
     print("Null scatter of each steady check over the false-alarm pairs (Welch, two independent "
           "ensembles): x = (|difference| + t(0.95, df) se) / margin, an alarm when x >= 1.\n")
-    print("| check | pairs | margin (first pair) | sd of the difference / margin | median se / "
-          "margin | largest x | alarms | alarms under the old margins |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| check | pairs | margin (first pair) | sd of the difference, % of the base mean | "
+          "sd of the difference / margin | median se / margin | largest x | alarms | alarms "
+          "under the old margins |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for c in sorted(fa_numbers):
         v = fa_numbers[c]
         d = [x[0] / x[3] for x in v]
@@ -192,7 +193,11 @@ if fa_numbers:
         ses = sorted(x[1] / x[3] for x in v)
         xs = [(abs(x[0]) + t_quantile(0.95, max(x[2], 1.0)) * x[1]) / x[3] for x in v]
         old = sum(verdict(x[0], x[1], x[2], old_margin(c, x[0], x[4])) != "agree" for x in v)
-        print(f"| {c} | {len(v)} | {v[0][3]:.3g} | {sd:.3f} | {ses[len(ses) // 2]:.3f} | "
+        dm = [x[0] / abs(x[4]) for x in v]
+        mdm = sum(dm) / len(dm)
+        sdm = math.sqrt(sum((x - mdm) ** 2 for x in dm) / max(len(dm) - 1, 1))
+        print(f"| {c} | {len(v)} | {v[0][3]:.3g} | {100 * sdm:.2f} | {sd:.3f} | "
+              f"{ses[len(ses) // 2]:.3f} | "
               f"{max(xs):.2f} | {sum(x >= 1 for x in xs)} | {old} |")
 print()
 print(
