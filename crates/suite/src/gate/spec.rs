@@ -432,8 +432,8 @@ mod tests {
         );
         check(
             good.replacen(
-                "[scene.margins]",
-                "[scene.margins]\nonset = { rel = 0.1 }",
+                "\n[scene.margins]\n",
+                "\n[scene.margins]\nonset = { rel = 0.1 }\n",
                 1,
             ),
             &[
@@ -442,8 +442,16 @@ mod tests {
             ],
         );
         check(
-            good.replacen("[scene.margins]", "[scene.margins]\nZ = { rel = 0.1 }", 2)
-                .replacen("[scene.margins]\nZ = { rel = 0.1 }", "[scene.margins]", 1),
+            good.replacen(
+                "\n[scene.margins]\n",
+                "\n[scene.margins]\nZ = { rel = 0.1 }\n",
+                2,
+            )
+            .replacen(
+                "\n[scene.margins]\nZ = { rel = 0.1 }\n",
+                "\n[scene.margins]\n",
+                1,
+            ),
             &["`scene[1].margins.Z`", "\"Z\" is in scene[1].skip"],
         );
         check(
