@@ -20,9 +20,8 @@
 
 use granshear_compare::stats::bootstrap;
 use granshear_compare::stats::synth::{ar1, normal};
-use granshear_compare::{critical_point, read_runs, CriticalReference};
+use granshear_compare::{critical_point, runs_by_code, CriticalReference};
 use granshear_series::{Run, Sample};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 fn half(lo: f64, hi: f64) -> f64 {
@@ -60,19 +59,7 @@ fn main() -> anyhow::Result<()> {
     let [root, prefix] = args.as_slice() else {
         anyhow::bail!("usage: cost_table RUNS-ROOT PREFIX (e.g. cache/runs critical_sweep_)");
     };
-    let mut dirs: Vec<PathBuf> = std::fs::read_dir(root)?
-        .filter_map(|e| e.ok())
-        .filter(|e| e.file_name().to_string_lossy().starts_with(prefix.as_str()))
-        .map(|e| e.path())
-        .filter(|p| p.join("run.json").is_file())
-        .collect();
-    dirs.sort();
-    let runs = read_runs(&dirs)?;
-    let mut by_code: BTreeMap<String, Vec<Run>> = BTreeMap::new();
-    for r in runs {
-        let code = r.meta.as_ref().map_or("?".into(), |m| m.code.clone());
-        by_code.entry(code).or_default().push(r);
-    }
+    let by_code = runs_by_code(Path::new(root), prefix)?;
     let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let plan: toml::Value = toml::from_str(&std::fs::read_to_string(
         repo.join("reference/perf/plan.toml"),

@@ -11,10 +11,10 @@
 //! Reads every run directory under RUNS-ROOT whose name starts with PREFIX, grouped by run.json
 //! `code`.
 
-use granshear_compare::{critical_point, read_runs, CriticalReference};
+use granshear_compare::{critical_point, runs_by_code, CriticalReference};
 use granshear_series::Run;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::Path;
 
 fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len() as f64
@@ -48,19 +48,7 @@ fn main() -> anyhow::Result<()> {
     let [root, prefix] = args.as_slice() else {
         anyhow::bail!("usage: steady_drift RUNS-ROOT PREFIX (e.g. cache/runs critical_sweep_)");
     };
-    let mut dirs: Vec<PathBuf> = std::fs::read_dir(root)?
-        .filter_map(|e| e.ok())
-        .filter(|e| e.file_name().to_string_lossy().starts_with(prefix.as_str()))
-        .map(|e| e.path())
-        .filter(|p| p.join("run.json").is_file())
-        .collect();
-    dirs.sort();
-    let runs = read_runs(&dirs)?;
-    let mut by_code: BTreeMap<String, Vec<Run>> = BTreeMap::new();
-    for r in runs {
-        let code = r.meta.as_ref().map_or("?".into(), |m| m.code.clone());
-        by_code.entry(code).or_default().push(r);
-    }
+    let by_code = runs_by_code(Path::new(root), prefix)?;
     for (code, runs) in &by_code {
         let res = critical_point(runs, &CriticalReference::default())?;
         let drifts: BTreeMap<String, f64> = runs

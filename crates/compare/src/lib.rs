@@ -63,6 +63,34 @@ pub fn read_runs(paths: &[PathBuf]) -> Result<Vec<Run>, CompareError> {
         .collect()
 }
 
+/// The runs under `root` whose directory names start with `prefix` (a suite cache's `runs/` and a
+/// sweep's name, say), in name order, grouped by the code their `run.json` names ("?" without one).
+pub fn runs_by_code(
+    root: &Path,
+    prefix: &str,
+) -> Result<std::collections::BTreeMap<String, Vec<Run>>, CompareError> {
+    let io = |error| {
+        CompareError::Series(SeriesError::Io {
+            path: root.to_path_buf(),
+            error,
+        })
+    };
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(root)
+        .map_err(io)?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with(prefix))
+        .map(|e| e.path())
+        .filter(|p| p.join("run.json").is_file())
+        .collect();
+    dirs.sort();
+    let mut by_code = std::collections::BTreeMap::<String, Vec<Run>>::new();
+    for r in read_runs(&dirs)? {
+        let code = r.meta.as_ref().map_or("?".into(), |m| m.code.clone());
+        by_code.entry(code).or_default().push(r);
+    }
+    Ok(by_code)
+}
+
 /// The `series.csv` an input names, canonicalised: a run directory and its `series.csv`, or two
 /// spellings of one path (`a`, `./a`, a symbolic link), are the same input.
 fn canonical_series(path: &Path) -> Result<PathBuf, CompareError> {
