@@ -55,6 +55,14 @@ max = {zmax}
     f
 }
 
+/// `tiny.toml` (the scene above) and a suite file of `text` in `dir`: the suite's path.
+fn tiny_suite(dir: &Path, text: &str) -> std::path::PathBuf {
+    std::fs::write(dir.join("tiny.toml"), SCENE).unwrap();
+    let f = dir.join("suite.toml");
+    std::fs::write(&f, text).unwrap();
+    f
+}
+
 fn validate(dir: &Path, suite: &Path) -> assert_cmd::assert::Assert {
     Command::cargo_bin("granshear")
         .unwrap()
@@ -545,16 +553,13 @@ fn performance_section_is_measured_into_the_report() {
 fn sweep_strains_reach_the_runs() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
-    std::fs::write(dir.join("tiny.toml"), SCENE).unwrap();
-    let f = dir.join("suite.toml");
-    std::fs::write(
-        &f,
+    let f = tiny_suite(
+        dir,
         "name = \"tiny\"\ndescription = \"per-rate strains\"\n[[sweep]]\nname = \"w\"\nbase = \"tiny.toml\"\n\
          nu = [0.62]\nrates = [1e-2, 2e-2]\nstrains = [0.1, 0.25]\ncodes = [\"granshear\"]\ncritical = false\n\
          [[scene]]\nfile = \"tiny.toml\"\ncodes = [\"granshear\"]\n\
          [[expect]]\nscene = \"tiny\"\ncode = \"granshear\"\nquantity = \"Z\"\nmin = 0\nmax = 12\n",
-    )
-    .unwrap();
+    );
     // Only the sweep's runs are looked at here, not the suite's verdict.
     let _ = validate(dir, &f);
     let mut seen = Vec::new();
@@ -601,15 +606,12 @@ fn sweep_strains_reach_the_runs() {
 fn an_expect_on_a_sweep_point_is_refused() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
-    std::fs::write(dir.join("tiny.toml"), SCENE).unwrap();
-    let f = dir.join("suite.toml");
-    std::fs::write(
-        &f,
+    let f = tiny_suite(
+        dir,
         "name = \"tiny\"\ndescription = \"expect on a sweep point\"\n[[sweep]]\nname = \"w\"\nbase = \"tiny.toml\"\n\
          nu = [0.62]\nrates = [1e-2, 2e-2]\ncodes = [\"granshear\"]\ncritical = false\n\
          [[expect]]\nscene = \"w_nu0p62_r0p01\"\ncode = \"granshear\"\nquantity = \"Z\"\nmin = 0\nmax = 12\n",
-    )
-    .unwrap();
+    );
     validate(dir, &f)
         .code(2)
         .stderr(predicates::str::contains("expect[0].scene"))
