@@ -136,6 +136,31 @@ pub struct GateSpec {
     pub tolerances: Tolerances,
 }
 
+/// None when the gate judges `q` (a comparator quantity or an `[extra]` one); otherwise what is
+/// allowed, for the error message.
+fn unjudged(file: &GateFile, q: &str) -> Option<String> {
+    if COMPARATOR_QUANTITIES.contains(&q) || file.extra.contains_key(q) {
+        return None;
+    }
+    Some(format!(
+        "allowed one of the judged quantities ({}, or an [extra] quantity: {})",
+        COMPARATOR_QUANTITIES.join(", "),
+        file.extra.keys().cloned().collect::<Vec<_>>().join(", ")
+    ))
+}
+
+/// None for a usable margin (finite rel and abs, both >= 0, not both 0); otherwise the values
+/// and what is allowed, for the error message.
+fn bad_margin(m: &Margin) -> Option<String> {
+    let ok = m.rel.is_finite() && m.rel >= 0.0 && m.abs.is_finite() && m.abs >= 0.0;
+    (!ok || (m.rel == 0.0 && m.abs == 0.0)).then(|| {
+        format!(
+            "rel = {}, abs = {}: allowed finite values >= 0, not both 0",
+            m.rel, m.abs
+        )
+    })
+}
+
 impl GateSpec {
     /// The default gate file: `decks/gate/gate.toml` under the current directory, else under
     /// the source tree this binary was built from.
@@ -201,13 +226,9 @@ impl GateSpec {
                 )));
             }
             for (k, q) in gs.skip.iter().enumerate() {
-                let known =
-                    COMPARATOR_QUANTITIES.contains(&q.as_str()) || file.extra.contains_key(q);
-                if !known {
+                if let Some(allowed) = unjudged(&file, q) {
                     return Err(err(format!(
-                        "field `scene[{i}].skip[{k}]` = {q:?}: allowed one of the judged quantities ({}, or an [extra] quantity: {})",
-                        COMPARATOR_QUANTITIES.join(", "),
-                        file.extra.keys().cloned().collect::<Vec<_>>().join(", ")
+                        "field `scene[{i}].skip[{k}]` = {q:?}: {allowed}"
                     )));
                 }
             }
@@ -300,39 +321,23 @@ impl GateSpec {
                         .join(", ")
                 )));
             }
-            if !(m.rel.is_finite() && m.rel >= 0.0 && m.abs.is_finite() && m.abs >= 0.0)
-                || (m.rel == 0.0 && m.abs == 0.0)
-            {
-                return Err(err(format!(
-                    "table `extra.{name}`: rel = {}, abs = {}: allowed finite values >= 0, not both 0",
-                    m.rel, m.abs
-                )));
+            if let Some(allowed) = bad_margin(m) {
+                return Err(err(format!("table `extra.{name}`: {allowed}")));
             }
         }
         for (i, gs) in file.scene.iter().enumerate() {
             for (q, m) in &gs.margins {
                 let field = format!("table `scene[{i}].margins.{q}`");
-                let known =
-                    COMPARATOR_QUANTITIES.contains(&q.as_str()) || file.extra.contains_key(q);
-                if !known {
-                    return Err(err(format!(
-                        "{field}: allowed one of the judged quantities ({}, or an [extra] quantity: {})",
-                        COMPARATOR_QUANTITIES.join(", "),
-                        file.extra.keys().cloned().collect::<Vec<_>>().join(", ")
-                    )));
+                if let Some(allowed) = unjudged(&file, q) {
+                    return Err(err(format!("{field}: {allowed}")));
                 }
                 if gs.skip.contains(q) {
                     return Err(err(format!(
                         "{field}: {q:?} is in scene[{i}].skip: allowed a margin only for a quantity the scene judges"
                     )));
                 }
-                if !(m.rel.is_finite() && m.rel >= 0.0 && m.abs.is_finite() && m.abs >= 0.0)
-                    || (m.rel == 0.0 && m.abs == 0.0)
-                {
-                    return Err(err(format!(
-                        "{field}: rel = {}, abs = {}: allowed finite values >= 0, not both 0",
-                        m.rel, m.abs
-                    )));
+                if let Some(allowed) = bad_margin(m) {
+                    return Err(err(format!("{field}: {allowed}")));
                 }
             }
         }
