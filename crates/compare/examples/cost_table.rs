@@ -9,20 +9,20 @@
 //! number of codes: grouped by run.json `code`). Per code it prints
 //! * **measured**: `critical_point` on subsets of the real runs, the first k seeds of every cell
 //!   (k = 2 .. all) and every subset of two or more rates;
-//! * **model**: synthetic sweeps calibrated to that code's runs (each rate's truth the
-//!   piecewise-linear curve of its cell means; each cell's specimen sd its measured seed sd,
-//!   floored at 0.02; AR(1) noise sd 0.02 within a run), on the same nu grid, at k = 3, 6, 12,
+//! * **model**: synthetic sweeps calibrated to that code's runs
+//!   (`granshear_compare::critical_model::ModelTruth`: each rate's truth the piecewise-linear
+//!   curve of its cell means; each cell's specimen sd its measured seed sd, floored at 0.02;
+//!   AR(1) noise sd 0.02 within a run), on the same nu grid, at k = 3, 6, 12,
 //!   24 seeds and the slowest + fastest rate or all rates: the median half-width over 40
 //!   replicates;
 //! * the CPU-hours of each design: the particle-steps of its runs (run.json particles x steps,
 //!   per rate) over the shear throughput of `reference/perf/plan.toml` for that code (the
 //!   granshear preparation of the specimens, shared by the codes, is not counted).
 
-use granshear_compare::stats::bootstrap;
-use granshear_compare::stats::synth::{ar1, normal};
+use granshear_compare::critical_model::ModelTruth;
 use granshear_compare::{critical_point, runs_by_code, CriticalReference};
-use granshear_series::{Run, Sample};
-use std::path::{Path, PathBuf};
+use granshear_series::Run;
+use std::path::Path;
 
 fn half(lo: f64, hi: f64) -> f64 {
     0.5 * (hi - lo)
@@ -156,28 +156,13 @@ fn main() -> anyhow::Result<()> {
                 }
             }
         }
-        // The model: cell means and seed sd per (rate, nu).
+        // The model: cell means and seed sd per (rate, nu) (granshear_compare::critical_model).
         let full = critical_point(runs, &reference)?;
-        let cell = |ri: usize, nu: f64| {
-            full.cells
-                .iter()
-                .find(|c| same(c.rate, rates[ri]) && (c.nu - nu).abs() < 1e-9)
-                .map(|c| {
-                    (
-                        c.z,
-                        if c.seed_sd.is_finite() {
-                            c.seed_sd.max(0.02)
-                        } else {
-                            0.25
-                        },
-                    )
-                })
-                .unwrap_or((f64::NAN, 0.25))
-        };
+        let truth = ModelTruth::from_cells(&full.cells);
         let sd_list: Vec<String> = nus
             .iter()
             .map(|&nu| {
-                let v: Vec<f64> = (0..rates.len()).map(|ri| cell(ri, nu).1).collect();
+                let v: Vec<f64> = rates.iter().map(|&q| truth.sd(q, nu)).collect();
                 format!(
                     "{nu:.3}: {:.2}",
                     (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
@@ -206,38 +191,16 @@ fn main() -> anyhow::Result<()> {
             for rs in &designs {
                 let (mut hn, mut hz) = (Vec::new(), Vec::new());
                 for rep in 0..40u64 {
-                    let mut rng = bootstrap::rng(1000 * k as u64 + rep);
-                    let mut sweep = Vec::new();
-                    let mut n = 0u64;
-                    for &ri in rs.iter() {
-                        for &nu in &nus {
-                            let (z, sd) = cell(ri, nu);
-                            for s in 0..k as u64 {
-                                n += 1;
-                                let z_ss = z + sd * normal(&mut rng);
-                                let noise = ar1(200, 0.9, 0.0, 0.02, rep * 1_000_003 + n);
-                                let samples = (0..200)
-                                    .map(|i| Sample {
-                                        step: i as u64,
-                                        t: i as f64 * 5e-3 / rates[ri],
-                                        strain: i as f64 * 5e-3,
-                                        z: z_ss + noise[i],
-                                        p: 1e-4 * (1.0 + 0.1 * noise[i]),
-                                        ..Sample::default()
-                                    })
-                                    .collect();
-                                let mut meta = runs[0].meta.clone().unwrap();
-                                meta.seed = s;
-                                meta.scene["preparation"]["nu"] = serde_json::json!(nu);
-                                meta.scene["shear"]["rate"] = serde_json::json!(rates[ri]);
-                                sweep.push(Run {
-                                    dir: PathBuf::from(format!("model/{ri}_{nu}_{s}")),
-                                    samples,
-                                    meta: Some(meta),
-                                });
-                            }
-                        }
-                    }
+                    let design: Vec<f64> = rs.iter().map(|&i| rates[i]).collect();
+                    let sweep = truth.runs(
+                        &design,
+                        &nus,
+                        k as u64,
+                        1000 * k as u64 + rep,
+                        rep * 1_000_003,
+                        runs[0].meta.as_ref().unwrap(),
+                        "model",
+                    );
                     model_ref.bootstrap.seed = rep;
                     if let Ok(c) = critical_point(&sweep, &model_ref) {
                         hn.push(half(c.nu_c.ci_lo, c.nu_c.ci_hi));

@@ -25,6 +25,16 @@
 //! sign change of every pair of piecewise-linear cell-mean curves is also reported as a candidate
 //! (`candidates`), with the piecewise-linear estimate in the notes.
 //!
+//! `[estimator]` of the reference file ([`EstimatorSettings`]) chooses another window for the
+//! same lines, the same iteration from the same start and the same interval:
+//! `method = "narrowing-lines"`, one half-width for every rate, the smallest (at least `floor`,
+//! default 0.002) that holds `min_nu` (default 4) distinct nu of every rate about the estimate,
+//! so the window narrows as a refined grid fills in around it; `method = "bracket"`, per rate
+//! the runs at the two grid nu that bracket the estimate, i.e. the piecewise-linear curves of
+//! the cell means, crossed where they run closest together. With either, the t scaling's df is
+//! the fewest over the rates of (runs minus distinct nu in the window): the specimen scatter
+//! within the cells, since two to five nu leave the lines no other residual df.
+//!
 //! Interval (wild bootstrap, the specimen as the unit): a run's steady mean is its rate's line
 //! plus a specimen effect plus the run's own error; its residual about the fitted line holds
 //! both. Each replicate moves every run mean in the windows to fitted + t g_u r / (1 - h) (r the
@@ -53,7 +63,7 @@
 //! the figure is a lower bound ("at least"): more seeds must also bring the others inside. All
 //! dimensionless.
 
-use crate::stats::local_linear::{self, local_linear_crossing};
+use crate::stats::local_linear::{self, crossing_by_rule, local_linear_crossing, WindowRule};
 use crate::stats::{self, bootstrap, crossings, mser5, synth};
 use crate::CompareError;
 use granshear_series::{window_stats, Quantity, Run};
@@ -128,6 +138,84 @@ pub struct CriticalReference {
     /// Margins of the code-to-code difference ([`critical_difference`]); defaults when absent.
     #[serde(default)]
     pub code_difference: CodeDifferenceSettings,
+    /// The crossing estimator's window ([`EstimatorSettings`]); the local lines of
+    /// [`LOCAL_HALF_WIDTH`] when absent.
+    #[serde(default)]
+    pub estimator: EstimatorSettings,
+}
+
+/// Which window the crossing estimator's lines use (`[estimator]` of `reference/critical.toml`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CrossingMethod {
+    /// Every point within [`LOCAL_HALF_WIDTH`] of the estimate (the module docs).
+    #[default]
+    LocalLines,
+    /// The smallest half-width (at least `floor`) that holds `min_nu` distinct nu of every rate
+    /// about the estimate: the window narrows as the grid refines around it.
+    NarrowingLines,
+    /// Per rate the runs at the two grid nu that bracket the estimate: the piecewise-linear
+    /// curves of the cell means, crossed where they run closest together.
+    Bracket,
+}
+
+/// `[estimator]`: the crossing estimator (module docs). `min_nu` and `floor` apply to
+/// `narrowing-lines` only.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EstimatorSettings {
+    #[serde(default)]
+    pub method: CrossingMethod,
+    #[serde(default = "default_min_nu")]
+    pub min_nu: usize,
+    #[serde(default = "default_floor")]
+    pub floor: f64,
+}
+
+fn default_min_nu() -> usize {
+    4
+}
+
+fn default_floor() -> f64 {
+    0.002
+}
+
+impl Default for EstimatorSettings {
+    fn default() -> Self {
+        EstimatorSettings {
+            method: CrossingMethod::LocalLines,
+            min_nu: default_min_nu(),
+            floor: default_floor(),
+        }
+    }
+}
+
+impl EstimatorSettings {
+    /// The window rule of the local lines.
+    pub fn rule(&self) -> WindowRule {
+        match self.method {
+            CrossingMethod::LocalLines => WindowRule::Fixed(LOCAL_HALF_WIDTH),
+            CrossingMethod::NarrowingLines => WindowRule::Narrowing {
+                min_x: self.min_nu,
+                floor: self.floor,
+            },
+            CrossingMethod::Bracket => WindowRule::Bracket,
+        }
+    }
+
+    /// The window in words, for reports.
+    pub fn describe(&self) -> String {
+        match self.method {
+            CrossingMethod::LocalLines => format!("local lines (half-width {LOCAL_HALF_WIDTH} in nu)"),
+            CrossingMethod::NarrowingLines => format!(
+                "narrowing local lines (the smallest half-width >= {} holding {} distinct nu of every rate)",
+                self.floor, self.min_nu
+            ),
+            CrossingMethod::Bracket => {
+                "piecewise-linear cell means (per rate the two grid nu bracketing the estimate)".into()
+            }
+        }
+    }
 }
 
 impl Default for CriticalReference {
@@ -188,6 +276,19 @@ impl CriticalReference {
             return Err(err(format!(
                 "field `code_difference.confidence` = {}: allowed range is (0.5, 1)",
                 d.confidence
+            )));
+        }
+        let e = r.estimator;
+        if !(2..=50).contains(&e.min_nu) {
+            return Err(err(format!(
+                "field `estimator.min_nu` = {}: allowed range is [2, 50]",
+                e.min_nu
+            )));
+        }
+        if !(e.floor.is_finite() && e.floor > 0.0 && e.floor <= 0.1) {
+            return Err(err(format!(
+                "field `estimator.floor` = {}: allowed range is (0, 0.1]",
+                e.floor
             )));
         }
         if !(20..=100_000).contains(&r.bootstrap.reps) {
@@ -1048,7 +1149,11 @@ fn analyse(
         },
         |p| p.0,
     );
-    let fitted = local_linear_crossing(&run_curves, start, LOCAL_HALF_WIDTH);
+    let est = reference.estimator;
+    let fitted = match est.method {
+        CrossingMethod::LocalLines => local_linear_crossing(&run_curves, start, LOCAL_HALF_WIDTH),
+        _ => crossing_by_rule(&run_curves, start, est.rule()),
+    };
     let point = fitted.as_ref().map(|f| f.0);
     if let Some((gn, gz)) = grid_point {
         notes.push(format!(
@@ -1087,9 +1192,16 @@ fn analyse(
     let mut rng = bootstrap::rng(bs.seed);
     let mut rep_nu = Vec::new();
     let mut rep_z = Vec::new();
-    let boot = fitted
-        .as_ref()
-        .map(|(_, lines)| Boot::new(run_curves.clone(), lines, &curve_runs, &unit_of, unit_keys));
+    let boot = fitted.as_ref().map(|(_, lines)| {
+        Boot::new(
+            run_curves.clone(),
+            lines,
+            &curve_runs,
+            &unit_of,
+            unit_keys,
+            est.method != CrossingMethod::LocalLines,
+        )
+    });
     let residual_df = boot.as_ref().map_or(0, |b| b.df);
     if let Some(b) = &boot {
         let mut g = vec![0.0; b.units.len()];
@@ -1137,13 +1249,19 @@ fn analyse(
         min_seeds,
     );
     let interval_method = format!(
-        "{:.0}% percentile interval of {} wild-bootstrap replicates of the local lines (half-width {LOCAL_HALF_WIDTH} in nu), the specimen (seed) as the unit: every run mean moves by its leverage-corrected residual times a normal multiplier drawn per specimen{}, scaled by sqrt(df / chi2(df)), df = {residual_df}",
+        "{:.0}% percentile interval of {} wild-bootstrap replicates of the {}, the specimen (seed) as the unit: every run mean moves by its leverage-corrected residual times a normal multiplier drawn per specimen{}, scaled by sqrt(df / chi2(df)), df = {residual_df}{}",
         100.0 * bs.confidence,
         bs.reps,
+        est.describe(),
         if shared.iter().any(|&x| x) {
             " (shared by the rates that sheared it)"
         } else {
             ""
+        },
+        if est.method == CrossingMethod::LocalLines {
+            ""
+        } else {
+            " (runs minus distinct nu in a window, the fewest over the rates)"
         },
     );
     let cell_summaries: Vec<CellSummary> = cells
@@ -1224,7 +1342,24 @@ impl Boot {
         curve_runs: &[Vec<usize>],
         unit_of: &[usize],
         units: Vec<UnitKey>,
+        pure_error_df: bool,
     ) -> Boot {
+        let pure = lines
+            .iter()
+            .enumerate()
+            .map(|(g, l)| {
+                let mut xs: Vec<u64> = l
+                    .idx
+                    .iter()
+                    .map(|&j| run_curves[g][j].0.to_bits())
+                    .collect();
+                xs.sort_unstable();
+                xs.dedup();
+                l.idx.len().saturating_sub(xs.len())
+            })
+            .min()
+            .unwrap_or(0)
+            .max(1);
         let df = lines
             .iter()
             .enumerate()
@@ -1241,6 +1376,7 @@ impl Boot {
             .min()
             .unwrap_or(0)
             .max(1);
+        let df = if pure_error_df { pure } else { df };
         let terms = lines
             .iter()
             .enumerate()
@@ -1557,6 +1693,22 @@ mod result_word_tests {
             3,
         );
         assert_eq!(u.seeds_needed, Some(7));
+    }
+
+    #[test]
+    fn estimator_setting_parses_and_is_checked() {
+        let p = Path::new("x.toml");
+        let d = CriticalReference::default();
+        assert_eq!(d.estimator.method, CrossingMethod::LocalLines);
+        let with =
+            |extra: &str| CriticalReference::parse(p, &format!("{DEFAULT_CRITICAL}\n{extra}"));
+        let b = with("[estimator]\nmethod = \"bracket\"\n").unwrap();
+        assert_eq!(b.estimator.method, CrossingMethod::Bracket);
+        let n = with("[estimator]\nmethod = \"narrowing-lines\"\nmin_nu = 5\n").unwrap();
+        assert_eq!((n.estimator.min_nu, n.estimator.floor), (5, 0.002));
+        let e = with("[estimator]\nmethod = \"narrowing-lines\"\nfloor = 0\n").unwrap_err();
+        assert!(e.to_string().contains("estimator.floor"), "{e}");
+        assert!(with("[estimator]\nmethod = \"spline\"\n").is_err());
     }
 
     fn check(status: CheckStatus) -> Check {

@@ -7,6 +7,7 @@
 pub mod cli;
 pub mod compare;
 pub mod critical;
+pub mod critical_model;
 pub mod stats;
 pub mod tolerances;
 

@@ -4,7 +4,8 @@
 //! Each replicate is built from its own seeds, so the figures printed (eprintln) are
 //! deterministic.
 
-use granshear_compare::critical::CheckStatus;
+use granshear_compare::critical::{CheckStatus, CrossingMethod, EstimatorSettings};
+use granshear_compare::critical_model::{CellTruth, ModelTruth};
 use granshear_compare::stats::synth::{ar1, normal};
 use granshear_compare::stats::{
     block_average, bootstrap, equivalence, mean_estimate, tost, MeanEstimate,
@@ -572,7 +573,27 @@ fn adaptive_refinement_intervals_cover_a_stepped_truth() {
 /// `refine_seeds` seeds per cell at the refined points (3 in the coarse pass); rounds 0 and 1
 /// must reach `required`.
 fn adaptive_coverage(jump: f64, required: f64, refine_seeds: u64, last_round: usize) {
+    adaptive_coverage_by(
+        EstimatorSettings::default(),
+        jump,
+        required,
+        refine_seeds,
+        last_round,
+    );
+}
+
+/// [`adaptive_coverage`] with the estimator `est` placing the rounds and giving the intervals;
+/// returns per round the coverage of nu_c and Z_c and the median Z_c half-width over every
+/// replicate (an unbounded interval counting as infinite).
+fn adaptive_coverage_by(
+    est: EstimatorSettings,
+    jump: f64,
+    required: f64,
+    refine_seeds: u64,
+    last_round: usize,
+) -> Vec<(f64, f64, f64)> {
     let reps = 200u64;
+    let mut hw_all: [Vec<f64>; 3] = Default::default();
     let rates = [(1e-4, 60.0), (1e-3, 110.0), (3e-3, 150.0), (1e-2, 200.0)];
     let offsets = [-0.5, -0.25, 0.25, 0.5];
     let mut cov = [[0usize; 2]; 3];
@@ -598,19 +619,28 @@ fn adaptive_coverage(jump: f64, required: f64, refine_seeds: u64, last_round: us
         let mut grid = coarse.clone();
         let mut runs = mk(coarse, 3).runs(40_000 + k);
         for round in 0..=last_round {
-            let r = critical_point(&runs, &reference(199, 900 + k)).unwrap();
+            let mut rf = reference(199, 900 + k);
+            rf.estimator = est;
+            let r = critical_point(&runs, &rf).unwrap();
             cov[round][0] += holds(r.nu_c.ci_lo, r.nu_c.ci_hi, 0.596) as usize;
             cov[round][1] += holds(r.z_c.ci_lo, r.z_c.ci_hi, 4.6) as usize;
             let bounded = r.z_c.ci_lo.is_finite() && r.z_c.ci_hi.is_finite();
             unbounded[round] += !bounded as usize;
+            let hw = if bounded {
+                0.5 * (r.z_c.ci_hi - r.z_c.ci_lo)
+            } else {
+                f64::INFINITY
+            };
             if bounded {
-                hw_z[round].push(0.5 * (r.z_c.ci_hi - r.z_c.ci_lo));
+                hw_z[round].push(hw);
             }
+            hw_all[round].push(hw);
             if round == last_round || !r.nu_c.estimate.is_finite() {
                 for later in round + 1..=last_round {
                     cov[later][0] += holds(r.nu_c.ci_lo, r.nu_c.ci_hi, 0.596) as usize;
                     cov[later][1] += holds(r.z_c.ci_lo, r.z_c.ci_hi, 4.6) as usize;
                     unbounded[later] += !bounded as usize;
+                    hw_all[later].push(hw);
                 }
                 break;
             }
@@ -635,10 +665,13 @@ fn adaptive_coverage(jump: f64, required: f64, refine_seeds: u64, last_round: us
         v.sort_by(f64::total_cmp);
         v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
     };
+    let mut out = Vec::new();
     for (round, c) in cov.iter().enumerate().take(last_round + 1) {
         let (c_nu, c_z) = (c[0] as f64 / reps as f64, c[1] as f64 / reps as f64);
+        out.push((c_nu, c_z, median(&mut hw_all[round])));
         eprintln!(
-            "adaptive sweep (step {jump}{}), after round {round} ({}): coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width of the bounded {:.3}",
+            "adaptive sweep ({}step {jump}{}), after round {round} ({}): coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width of the bounded {:.3}",
+            if est.method == CrossingMethod::LocalLines { String::new() } else { format!("{:?}, ", est.method) },
             if refine_seeds == 3 { String::new() } else { format!(", {refine_seeds} seeds per refined cell") },
             match (round, refine_seeds) {
                 (0, _) => "coarse 0.005 grid",
@@ -654,6 +687,7 @@ fn adaptive_coverage(jump: f64, required: f64, refine_seeds: u64, last_round: us
             assert!(c_z >= required, "round {round}: Z_c coverage {c_z}");
         }
     }
+    out
 }
 
 /// One round with 9 seeds per cell at the refined points (`[sweep.refine] replicas = 9`, the
@@ -675,5 +709,149 @@ fn adaptive_refine_seeds_study() {
         for jump in [0.0, 0.45] {
             adaptive_coverage(jump, 0.0, k, 1);
         }
+    }
+}
+
+/// The strain-3 truth of a code (`tests/data/strain3_cells.csv`: the cell means and seed sd of
+/// the 117 runs per code of the critical tier run once at strain 3 at every rate; the command
+/// that wrote it is in docs/critical-cost.md).
+fn strain3_truth(code: &str) -> ModelTruth {
+    let text = include_str!("data/strain3_cells.csv");
+    let cells: Vec<CellTruth> = text
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').next() == Some(code))
+        .map(|l| {
+            let f: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+            CellTruth {
+                rate: f[0],
+                nu: f[1],
+                z: f[3],
+                sd: f[4],
+            }
+        })
+        .collect();
+    assert_eq!(cells.len(), 39, "{code}");
+    ModelTruth::new(&cells)
+}
+
+/// The critical tier's design on a strain-3 truth (`strain3_truth`): the coarse pass (9 nu
+/// 0.580 .. 0.620 by 0.005, the three rates, 3 seeds per cell), then one round of 4 nu at the
+/// estimate +- 1/2 and 1/4 of the spacing (rounded to 4 decimals, 3 seeds, new specimens),
+/// placed by the estimator `est` itself, as the suite does. `reps` replicates; returns per round
+/// (0, 1) the coverage of the truth's nu_c and Z_c (the crossing of the true curves,
+/// `ModelTruth::crossing`) and the median Z_c half-width (unbounded = infinite).
+fn strain3_coverage(code: &str, est: EstimatorSettings, reps: u64) -> [(f64, f64, f64); 2] {
+    let truth = strain3_truth(code);
+    let rates = truth.rates();
+    let (nu_t, z_t) = truth.crossing(&rates).unwrap();
+    let template = meta(0, 0.6, 1e-3);
+    let coarse: Vec<f64> = (0..9).map(|i| 0.580 + 0.005 * i as f64).collect();
+    let mut cov = [[0usize; 2]; 2];
+    let mut hw: [Vec<f64>; 2] = Default::default();
+    let mut unbounded = [0usize; 2];
+    for k in 0..reps {
+        let mut runs = truth.runs(
+            &rates,
+            &coarse,
+            3,
+            80_000 + k,
+            k * 1_000_003,
+            &template,
+            "s3",
+        );
+        let mut record = |round: usize, r: &granshear_compare::critical::CriticalResult| {
+            let bounded = r.z_c.ci_lo.is_finite() && r.z_c.ci_hi.is_finite();
+            cov[round][0] += holds(r.nu_c.ci_lo, r.nu_c.ci_hi, nu_t) as usize;
+            cov[round][1] += holds(r.z_c.ci_lo, r.z_c.ci_hi, z_t) as usize;
+            unbounded[round] += !bounded as usize;
+            hw[round].push(if bounded {
+                0.5 * (r.z_c.ci_hi - r.z_c.ci_lo)
+            } else {
+                f64::INFINITY
+            });
+        };
+        let mut rf = reference(199, 1900 + k);
+        rf.estimator = est;
+        let r0 = critical_point(&runs, &rf).unwrap();
+        record(0, &r0);
+        let new: Vec<f64> = [-0.5, -0.25, 0.25, 0.5]
+            .iter()
+            .map(|o| ((r0.nu_c.estimate + o * 0.005) * 1e4).round() / 1e4)
+            .filter(|&nu| (0.58..=0.62).contains(&nu))
+            .filter(|&nu| !coarse.iter().any(|&x| (x - nu).abs() < 5e-5))
+            .collect();
+        if !r0.nu_c.estimate.is_finite() || new.is_empty() {
+            record(1, &r0);
+            continue;
+        }
+        runs.extend(truth.runs(
+            &rates,
+            &new,
+            3,
+            90_000 + k,
+            7_000_000_000 + k * 1_000_003,
+            &template,
+            "s3-round1",
+        ));
+        let r1 = critical_point(&runs, &rf).unwrap();
+        record(1, &r1);
+    }
+    let mut out = [(0.0, 0.0, 0.0); 2];
+    for round in 0..2 {
+        hw[round].sort_by(f64::total_cmp);
+        let (c_nu, c_z) = (
+            cov[round][0] as f64 / reps as f64,
+            cov[round][1] as f64 / reps as f64,
+        );
+        let med = hw[round][hw[round].len() / 2];
+        let bounded: Vec<f64> = hw[round]
+            .iter()
+            .copied()
+            .filter(|h| h.is_finite())
+            .collect();
+        eprintln!(
+            "strain-3 truth ({code}: nu_c {nu_t:.4}, Z_c {z_t:.3}), {:?}, after round {round}: coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width {med:.3} (of the bounded {:.3})",
+            est.method,
+            unbounded[round],
+            bounded.get(bounded.len() / 2).copied().unwrap_or(f64::NAN)
+        );
+        out[round] = (c_nu, c_z, med);
+    }
+    out
+}
+
+/// The candidates of issue #21's estimator study (docs/critical-cost.md, "An estimator that
+/// follows the step"): the shipped local lines, the narrowing local lines and the bracket
+/// (piecewise-linear) crossing, each placing its own round, on the smooth, the stepped and the
+/// two strain-3 truths; 200 replicates each. Prints every line and the summary table.
+#[test]
+#[ignore]
+fn estimator_candidates_study() {
+    let candidates = [
+        CrossingMethod::LocalLines,
+        CrossingMethod::NarrowingLines,
+        CrossingMethod::Bracket,
+    ];
+    let mut table = Vec::new();
+    for method in candidates {
+        let est = EstimatorSettings {
+            method,
+            ..EstimatorSettings::default()
+        };
+        let smooth = adaptive_coverage_by(est, 0.0, 0.0, 3, 1);
+        let stepped = adaptive_coverage_by(est, 0.45, 0.0, 3, 1);
+        let g = strain3_coverage("granshear", est, 200);
+        let l = strain3_coverage("lammps", est, 200);
+        table.push((method, smooth[1], stepped[1], g[1], l[1]));
+    }
+    eprintln!("after the round (nu_c / Z_c coverage, median hw(Z_c)):");
+    for (m, a, b, g, l) in table {
+        let row = [a, b, g, l];
+        let qualifies = row.iter().all(|r| r.0 >= 0.93 && r.1 >= 0.93);
+        eprintln!(
+            "{m:?}: smooth {:.3} / {:.3}, {:.3}; stepped {:.3} / {:.3}, {:.3}; strain-3 granshear {:.3} / {:.3}, {:.3}; strain-3 lammps {:.3} / {:.3}, {:.3}; qualifies {qualifies}; strain-3 score (the larger median) {:.3}",
+            a.0, a.1, a.2, b.0, b.1, b.2, g.0, g.1, g.2, l.0, l.1, l.2, g.2.max(l.2)
+        );
     }
 }

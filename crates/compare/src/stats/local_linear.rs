@@ -118,6 +118,101 @@ pub fn local_linear_crossing(
     intersect(&lines).map(|p| (p, lines))
 }
 
+/// How the window of each curve's line is chosen around the current estimate x.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WindowRule {
+    /// The points within x +- this half-width ([`window`]).
+    Fixed(f64),
+    /// One half-width for every curve: the smallest h >= `floor` such that every curve holds
+    /// at least `min_x` distinct x within x +- h, so the window narrows as the grid refines.
+    Narrowing { min_x: usize, floor: f64 },
+    /// Per curve the points at the two distinct x that bracket x (the nearest at or below and
+    /// the nearest above; the two end x outside the curve's range): the line through the mean
+    /// y of each, the piecewise-linear curve of the means.
+    Bracket,
+}
+
+/// The distinct x of a curve, sorted.
+fn distinct_x(pts: &[(f64, f64)]) -> Vec<f64> {
+    let mut xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    xs.sort_by(f64::total_cmp);
+    xs.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+    xs
+}
+
+/// The smallest half-width about `x0` holding `min_x` distinct x of the curve (infinite when
+/// it has fewer).
+fn half_width_holding(pts: &[(f64, f64)], x0: f64, min_x: usize) -> f64 {
+    let mut d: Vec<f64> = distinct_x(pts).iter().map(|x| (x - x0).abs()).collect();
+    d.sort_by(f64::total_cmp);
+    d.get(min_x.max(1) - 1).copied().unwrap_or(f64::INFINITY)
+}
+
+/// The windows of every curve about `x0` by `rule` (indices into each curve's points).
+pub fn windows(curves: &[Vec<(f64, f64)>], x0: f64, rule: WindowRule) -> Vec<Vec<usize>> {
+    match rule {
+        WindowRule::Fixed(h) => curves.iter().map(|c| window(c, x0, h)).collect(),
+        WindowRule::Narrowing { min_x, floor } => {
+            let h = curves
+                .iter()
+                .map(|c| half_width_holding(c, x0, min_x))
+                .fold(floor, f64::max);
+            curves.iter().map(|c| window(c, x0, h)).collect()
+        }
+        WindowRule::Bracket => curves
+            .iter()
+            .map(|c| {
+                let xs = distinct_x(c);
+                let keep: Vec<f64> = if xs.len() < 2 {
+                    xs
+                } else {
+                    let above = xs.iter().position(|&x| x > x0 + 1e-12);
+                    let i = match above {
+                        Some(0) => 0,
+                        Some(i) => i - 1,
+                        None => xs.len() - 2,
+                    };
+                    vec![xs[i], xs[i + 1]]
+                };
+                (0..c.len())
+                    .filter(|&i| keep.iter().any(|&x| (c[i].0 - x).abs() < 1e-12))
+                    .collect()
+            })
+            .collect(),
+    }
+}
+
+/// [`local_linear_crossing`] with the windows chosen by `rule`.
+pub fn crossing_by_rule(
+    curves: &[Vec<(f64, f64)>],
+    start: f64,
+    rule: WindowRule,
+) -> Option<((f64, f64), Vec<Line>)> {
+    let (lo, hi) = common_range(curves)?;
+    let lines_at = |x: f64| -> Option<Vec<Line>> {
+        curves
+            .iter()
+            .zip(windows(curves, x, rule))
+            .map(|(c, w)| fit(c, w))
+            .collect()
+    };
+    let mut x = start.clamp(lo, hi);
+    for _ in 0..50 {
+        let lines = lines_at(x)?;
+        let (nx, ny) = intersect(&lines)?;
+        if !(nx >= lo && nx <= hi) {
+            return None;
+        }
+        let moved = (nx - x).abs();
+        x = nx;
+        if moved < 1e-9 {
+            return Some(((nx, ny), lines));
+        }
+    }
+    let lines = lines_at(x)?;
+    intersect(&lines).map(|p| (p, lines))
+}
+
 /// [min over curves of the largest x, ...]: the x range every curve covers.
 pub fn common_range(curves: &[Vec<(f64, f64)>]) -> Option<(f64, f64)> {
     let lo = curves
@@ -168,5 +263,41 @@ mod tests {
         // Repeated x (seeds) count as points; the window keeps the 3 nearest distinct x.
         let pts = [(0.0, 1.0), (0.0, 1.2), (1.0, 2.0), (2.0, 3.0), (3.0, 4.0)];
         assert_eq!(window(&pts, 0.0, 0.1), vec![0, 1, 2, 3]);
+    }
+
+    #[test]
+    fn narrowing_and_bracket_windows() {
+        let pts = [
+            (0.0, 1.0),
+            (0.0, 1.2),
+            (1.0, 2.0),
+            (2.0, 3.0),
+            (3.0, 4.0),
+            (4.0, 5.0),
+        ];
+        let c = vec![pts.to_vec()];
+        // Four distinct x about 1.4: 1, 2 (0.6), 0 (1.4), 3 (1.6) -> h = 1.6.
+        let n = WindowRule::Narrowing {
+            min_x: 4,
+            floor: 0.1,
+        };
+        assert_eq!(windows(&c, 1.4, n), vec![vec![0, 1, 2, 3, 4]]);
+        // The floor wins when the grid is finer than it.
+        let f = WindowRule::Narrowing {
+            min_x: 2,
+            floor: 1.5,
+        };
+        assert_eq!(windows(&c, 1.4, f), vec![vec![0, 1, 2, 3]]);
+        // Bracket: the x at or below and the x above; the end pair outside the range.
+        assert_eq!(windows(&c, 1.4, WindowRule::Bracket), vec![vec![2, 3]]);
+        assert_eq!(windows(&c, 2.0, WindowRule::Bracket), vec![vec![3, 4]]);
+        assert_eq!(windows(&c, -1.0, WindowRule::Bracket), vec![vec![0, 1, 2]]);
+        assert_eq!(windows(&c, 9.0, WindowRule::Bracket), vec![vec![4, 5]]);
+        // The bracket crossing of two piecewise-linear curves is their crossing.
+        let a: Vec<(f64, f64)> = vec![(0.0, 0.0), (1.0, 0.0), (2.0, 3.0), (3.0, 3.5)];
+        let b: Vec<(f64, f64)> = vec![(0.0, 1.0), (1.0, 1.5), (2.0, 2.0), (3.0, 2.5)];
+        let ((x, y), _) = crossing_by_rule(&[a, b], 1.2, WindowRule::Bracket).unwrap();
+        // On [1, 2]: 3 (x - 1) = 1.5 + 0.5 (x - 1) -> x = 1.6, y = 1.8.
+        assert!((x - 1.6).abs() < 1e-9 && (y - 1.8).abs() < 1e-9, "{x} {y}");
     }
 }
