@@ -569,6 +569,32 @@ fn adaptive_refinement_intervals_cover_a_stepped_truth() {
     adaptive_coverage(0.45, 0.93, 3, 2);
 }
 
+/// What one design measures on one truth after one round: the coverage of the 95 % intervals of
+/// nu_c and Z_c, the median Z_c half-width over every replicate (an unbounded interval counting
+/// as infinite), and the median error of the estimates (estimate - truth).
+#[derive(Debug, Clone, Copy)]
+struct Measured {
+    cov_nu: f64,
+    cov_z: f64,
+    hw_z: f64,
+    err_nu: f64,
+    err_z: f64,
+    /// Half the central 95 % range of the Z_c estimates over the replicates (the half-width an
+    /// interval of exact coverage would have, for an unbiased estimate).
+    spread_z: f64,
+}
+
+/// Half the central 95 % range of the finite values.
+fn spread95(v: &[f64]) -> f64 {
+    let mut v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.len() < 2 {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let q = |p: f64| v[((p * (v.len() - 1) as f64).round() as usize).min(v.len() - 1)];
+    0.5 * (q(0.975) - q(0.025))
+}
+
 /// Coverage of the adaptive sweep after rounds 0 ..= `last_round` (at most 2), with
 /// `refine_seeds` seeds per cell at the refined points (3 in the coarse pass); rounds 0 and 1
 /// must reach `required`.
@@ -583,17 +609,17 @@ fn adaptive_coverage(jump: f64, required: f64, refine_seeds: u64, last_round: us
 }
 
 /// [`adaptive_coverage`] with the estimator `est` placing the rounds and giving the intervals;
-/// returns per round the coverage of nu_c and Z_c and the median Z_c half-width over every
-/// replicate (an unbounded interval counting as infinite).
+/// returns per round what [`Measured`] holds.
 fn adaptive_coverage_by(
     est: EstimatorSettings,
     jump: f64,
     required: f64,
     refine_seeds: u64,
     last_round: usize,
-) -> Vec<(f64, f64, f64)> {
+) -> Vec<Measured> {
     let reps = 200u64;
     let mut hw_all: [Vec<f64>; 3] = Default::default();
+    let mut err: [[Vec<f64>; 2]; 3] = Default::default();
     let rates = [(1e-4, 60.0), (1e-3, 110.0), (3e-3, 150.0), (1e-2, 200.0)];
     let offsets = [-0.5, -0.25, 0.25, 0.5];
     let mut cov = [[0usize; 2]; 3];
@@ -635,12 +661,16 @@ fn adaptive_coverage_by(
                 hw_z[round].push(hw);
             }
             hw_all[round].push(hw);
+            err[round][0].push(r.nu_c.estimate - 0.596);
+            err[round][1].push(r.z_c.estimate - 4.6);
             if round == last_round || !r.nu_c.estimate.is_finite() {
                 for later in round + 1..=last_round {
                     cov[later][0] += holds(r.nu_c.ci_lo, r.nu_c.ci_hi, 0.596) as usize;
                     cov[later][1] += holds(r.z_c.ci_lo, r.z_c.ci_hi, 4.6) as usize;
                     unbounded[later] += !bounded as usize;
                     hw_all[later].push(hw);
+                    err[later][0].push(r.nu_c.estimate - 0.596);
+                    err[later][1].push(r.z_c.estimate - 4.6);
                 }
                 break;
             }
@@ -668,7 +698,14 @@ fn adaptive_coverage_by(
     let mut out = Vec::new();
     for (round, c) in cov.iter().enumerate().take(last_round + 1) {
         let (c_nu, c_z) = (c[0] as f64 / reps as f64, c[1] as f64 / reps as f64);
-        out.push((c_nu, c_z, median(&mut hw_all[round])));
+        out.push(Measured {
+            cov_nu: c_nu,
+            cov_z: c_z,
+            hw_z: median(&mut hw_all[round]),
+            spread_z: spread95(&err[round][1]),
+            err_nu: median(&mut err[round][0]),
+            err_z: median(&mut err[round][1]),
+        });
         eprintln!(
             "adaptive sweep ({}step {jump}{}), after round {round} ({}): coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width of the bounded {:.3}",
             if est.method == CrossingMethod::LocalLines { String::new() } else { format!("{:?}, ", est.method) },
@@ -741,7 +778,17 @@ fn strain3_truth(code: &str) -> ModelTruth {
 /// placed by the estimator `est` itself, as the suite does. `reps` replicates; returns per round
 /// (0, 1) the coverage of the truth's nu_c and Z_c (the crossing of the true curves,
 /// `ModelTruth::crossing`) and the median Z_c half-width (unbounded = infinite).
-fn strain3_coverage(code: &str, est: EstimatorSettings, reps: u64) -> [(f64, f64, f64); 2] {
+fn strain3_coverage(code: &str, est: EstimatorSettings, reps: u64) -> [Measured; 2] {
+    strain3_coverage_seeds(code, est, reps, 3)
+}
+
+/// [`strain3_coverage`] with `seeds` seeds per cell in the coarse pass and in the round.
+fn strain3_coverage_seeds(
+    code: &str,
+    est: EstimatorSettings,
+    reps: u64,
+    seeds: u64,
+) -> [Measured; 2] {
     let truth = strain3_truth(code);
     let rates = truth.rates();
     let (nu_t, z_t) = truth.crossing(&rates).unwrap();
@@ -750,11 +797,12 @@ fn strain3_coverage(code: &str, est: EstimatorSettings, reps: u64) -> [(f64, f64
     let mut cov = [[0usize; 2]; 2];
     let mut hw: [Vec<f64>; 2] = Default::default();
     let mut unbounded = [0usize; 2];
+    let mut err: [[Vec<f64>; 2]; 2] = Default::default();
     for k in 0..reps {
         let mut runs = truth.runs(
             &rates,
             &coarse,
-            3,
+            seeds,
             80_000 + k,
             k * 1_000_003,
             &template,
@@ -765,6 +813,8 @@ fn strain3_coverage(code: &str, est: EstimatorSettings, reps: u64) -> [(f64, f64
             cov[round][0] += holds(r.nu_c.ci_lo, r.nu_c.ci_hi, nu_t) as usize;
             cov[round][1] += holds(r.z_c.ci_lo, r.z_c.ci_hi, z_t) as usize;
             unbounded[round] += !bounded as usize;
+            err[round][0].push(r.nu_c.estimate - nu_t);
+            err[round][1].push(r.z_c.estimate - z_t);
             hw[round].push(if bounded {
                 0.5 * (r.z_c.ci_hi - r.z_c.ci_lo)
             } else {
@@ -788,7 +838,7 @@ fn strain3_coverage(code: &str, est: EstimatorSettings, reps: u64) -> [(f64, f64
         runs.extend(truth.runs(
             &rates,
             &new,
-            3,
+            seeds,
             90_000 + k,
             7_000_000_000 + k * 1_000_003,
             &template,
@@ -797,7 +847,11 @@ fn strain3_coverage(code: &str, est: EstimatorSettings, reps: u64) -> [(f64, f64
         let r1 = critical_point(&runs, &rf).unwrap();
         record(1, &r1);
     }
-    let mut out = [(0.0, 0.0, 0.0); 2];
+    let med_of = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let mut out = Vec::new();
     for round in 0..2 {
         hw[round].sort_by(f64::total_cmp);
         let (c_nu, c_z) = (
@@ -811,14 +865,22 @@ fn strain3_coverage(code: &str, est: EstimatorSettings, reps: u64) -> [(f64, f64
             .filter(|h| h.is_finite())
             .collect();
         eprintln!(
-            "strain-3 truth ({code}: nu_c {nu_t:.4}, Z_c {z_t:.3}), {:?}, after round {round}: coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width {med:.3} (of the bounded {:.3})",
+            "strain-3 truth ({code}: nu_c {nu_t:.4}, Z_c {z_t:.3}), {:?}{}, after round {round}: coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width {med:.3} (of the bounded {:.3})",
             est.method,
+            if seeds == 3 { String::new() } else { format!(", {seeds} seeds per cell") },
             unbounded[round],
             bounded.get(bounded.len() / 2).copied().unwrap_or(f64::NAN)
         );
-        out[round] = (c_nu, c_z, med);
+        out.push(Measured {
+            cov_nu: c_nu,
+            cov_z: c_z,
+            hw_z: med,
+            spread_z: spread95(&err[round][1]),
+            err_nu: med_of(&mut err[round][0]),
+            err_z: med_of(&mut err[round][1]),
+        });
     }
-    out
+    [out[0], out[1]]
 }
 
 /// The candidates of issue #21's estimator study (docs/critical-cost.md, "An estimator that
@@ -845,13 +907,46 @@ fn estimator_candidates_study() {
         let l = strain3_coverage("lammps", est, 200);
         table.push((method, smooth[1], stepped[1], g[1], l[1]));
     }
-    eprintln!("after the round (nu_c / Z_c coverage, median hw(Z_c)):");
+    eprintln!("after the round (nu_c / Z_c coverage, median hw(Z_c); median error of nu_c, Z_c; half the central 95 % range of the Z_c estimates):");
     for (m, a, b, g, l) in table {
         let row = [a, b, g, l];
-        let qualifies = row.iter().all(|r| r.0 >= 0.93 && r.1 >= 0.93);
+        let qualifies = row.iter().all(|r| r.cov_nu >= 0.93 && r.cov_z >= 0.93);
+        let cell = |r: &Measured| {
+            format!(
+                "{:.3} / {:.3}, {:.3} ({:+.4}, {:+.3}; {:.3})",
+                r.cov_nu, r.cov_z, r.hw_z, r.err_nu, r.err_z, r.spread_z
+            )
+        };
         eprintln!(
-            "{m:?}: smooth {:.3} / {:.3}, {:.3}; stepped {:.3} / {:.3}, {:.3}; strain-3 granshear {:.3} / {:.3}, {:.3}; strain-3 lammps {:.3} / {:.3}, {:.3}; qualifies {qualifies}; strain-3 score (the larger median) {:.3}",
-            a.0, a.1, a.2, b.0, b.1, b.2, g.0, g.1, g.2, l.0, l.1, l.2, g.2.max(l.2)
+            "{m:?}: smooth {}; stepped {}; strain-3 granshear {}; strain-3 lammps {}; qualifies {qualifies}; strain-3 score (the larger median hw) {:.3}",
+            cell(&a),
+            cell(&b),
+            cell(&g),
+            cell(&l),
+            g.hw_z.max(l.hw_z)
         );
+    }
+}
+
+/// More seeds per cell (coarse pass and round alike) on the strain-3 truths, for the two
+/// windows that follow the step: coverage, median Z_c half-width and the spread of the Z_c
+/// estimates after the round (docs/critical-cost.md). About 3 CPU-min.
+#[test]
+#[ignore]
+fn strain3_seeds_study() {
+    for method in [CrossingMethod::NarrowingLines, CrossingMethod::Bracket] {
+        let est = EstimatorSettings {
+            method,
+            ..EstimatorSettings::default()
+        };
+        for seeds in [6, 12, 24] {
+            for code in ["granshear", "lammps"] {
+                let m = strain3_coverage_seeds(code, est, 200, seeds)[1];
+                eprintln!(
+                    "  -> {method:?}, {seeds} seeds, {code}: after the round coverage {:.3} / {:.3}, median hw(Z_c) {:.3}, median error {:+.4} / {:+.3}, spread of Z_c {:.3}",
+                    m.cov_nu, m.cov_z, m.hw_z, m.err_nu, m.err_z, m.spread_z
+                );
+            }
+        }
     }
 }
