@@ -753,7 +753,11 @@ fn adaptive_refine_seeds_study() {
 /// the 117 runs per code of the critical tier run once at strain 3 at every rate; the command
 /// that wrote it is in docs/critical-cost.md).
 fn strain3_truth(code: &str) -> ModelTruth {
-    let text = include_str!("data/strain3_cells.csv");
+    truth_of(include_str!("data/strain3_cells.csv"), code)
+}
+
+/// The truth of a code from a cell table (`code,rate,nu,seeds,z,seed_sd`, 13 nu x 3 rates).
+fn truth_of(text: &str, code: &str) -> ModelTruth {
     let cells: Vec<CellTruth> = text
         .lines()
         .skip(1)
@@ -789,7 +793,18 @@ fn strain3_coverage_seeds(
     reps: u64,
     seeds: u64,
 ) -> [Measured; 2] {
-    let truth = strain3_truth(code);
+    design_coverage(&strain3_truth(code), "strain-3", code, est, reps, seeds)
+}
+
+/// [`strain3_coverage_seeds`] on any calibrated truth (`label` names it in the output).
+fn design_coverage(
+    truth: &ModelTruth,
+    label: &str,
+    code: &str,
+    est: EstimatorSettings,
+    reps: u64,
+    seeds: u64,
+) -> [Measured; 2] {
     let rates = truth.rates();
     let (nu_t, z_t) = truth.crossing(&rates).unwrap();
     let template = meta(0, 0.6, 1e-3);
@@ -865,7 +880,7 @@ fn strain3_coverage_seeds(
             .filter(|h| h.is_finite())
             .collect();
         eprintln!(
-            "strain-3 truth ({code}: nu_c {nu_t:.4}, Z_c {z_t:.3}), {:?}{}, after round {round}: coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width {med:.3} (of the bounded {:.3})",
+            "{label} truth ({code}: nu_c {nu_t:.4}, Z_c {z_t:.3}), {:?}{}, after round {round}: coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width {med:.3} (of the bounded {:.3})",
             est.method,
             if seeds == 3 { String::new() } else { format!(", {seeds} seeds per cell") },
             unbounded[round],
@@ -948,5 +963,45 @@ fn strain3_seeds_study() {
                 );
             }
         }
+    }
+}
+
+/// The shipped tier's design (strain 1, 3 seeds, one round) on a truth calibrated to the
+/// shipped tier's own 117 runs per code (`tests/data/strain1_cells.csv`, written like the
+/// strain-3 table from the runs of seeds 51-53), for each estimator: does the interval cover
+/// a truth shaped like the data it was reported on? Printed, not asserted. About 20 CPU-s.
+#[test]
+#[ignore]
+fn strain1_truth_study() {
+    for method in [
+        CrossingMethod::LocalLines,
+        CrossingMethod::NarrowingLines,
+        CrossingMethod::Bracket,
+    ] {
+        let est = EstimatorSettings {
+            method,
+            ..EstimatorSettings::default()
+        };
+        for code in ["granshear", "lammps"] {
+            let truth = truth_of(include_str!("data/strain1_cells.csv"), code);
+            let m = design_coverage(&truth, "strain-1", code, est, 200, 3)[1];
+            eprintln!(
+                "  -> {method:?}, strain-1 {code}: after the round coverage {:.3} / {:.3}, median hw(Z_c) {:.3}, median error {:+.4} / {:+.3}, spread of Z_c {:.3}",
+                m.cov_nu, m.cov_z, m.hw_z, m.err_nu, m.err_z, m.spread_z
+            );
+        }
+    }
+}
+
+/// The strain-3 truths' crossings, as docs/critical-cost.md quotes them.
+#[test]
+fn strain3_truth_crossings() {
+    for (code, nu, z) in [("granshear", 0.5976, 4.689), ("lammps", 0.5982, 4.775)] {
+        let t = strain3_truth(code);
+        let (n, zc) = t.crossing(&t.rates()).unwrap();
+        assert!(
+            (n - nu).abs() < 6e-5 && (zc - z).abs() < 6e-4,
+            "{code}: {n} {zc}"
+        );
     }
 }
