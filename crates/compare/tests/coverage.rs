@@ -4,7 +4,8 @@
 //! Each replicate is built from its own seeds, so the figures printed (eprintln) are
 //! deterministic.
 
-use granshear_compare::critical::CheckStatus;
+use granshear_compare::critical::{CheckStatus, CrossingMethod, EstimatorSettings};
+use granshear_compare::critical_model::{CellTruth, ModelTruth};
 use granshear_compare::stats::synth::{ar1, normal};
 use granshear_compare::stats::{
     block_average, bootstrap, equivalence, mean_estimate, tost, MeanEstimate,
@@ -568,11 +569,57 @@ fn adaptive_refinement_intervals_cover_a_stepped_truth() {
     adaptive_coverage(0.45, 0.93, 3, 2);
 }
 
+/// What one design measures on one truth after one round: the coverage of the 95 % intervals of
+/// nu_c and Z_c, the median Z_c half-width over every replicate (an unbounded interval counting
+/// as infinite), and the median error of the estimates (estimate - truth).
+#[derive(Debug, Clone, Copy)]
+struct Measured {
+    cov_nu: f64,
+    cov_z: f64,
+    hw_z: f64,
+    err_nu: f64,
+    err_z: f64,
+    /// Half the central 95 % range of the Z_c estimates over the replicates (the half-width an
+    /// interval of exact coverage would have, for an unbiased estimate).
+    spread_z: f64,
+}
+
+/// Half the central 95 % range of the finite values.
+fn spread95(v: &[f64]) -> f64 {
+    let mut v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.len() < 2 {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let q = |p: f64| v[((p * (v.len() - 1) as f64).round() as usize).min(v.len() - 1)];
+    0.5 * (q(0.975) - q(0.025))
+}
+
 /// Coverage of the adaptive sweep after rounds 0 ..= `last_round` (at most 2), with
 /// `refine_seeds` seeds per cell at the refined points (3 in the coarse pass); rounds 0 and 1
 /// must reach `required`.
 fn adaptive_coverage(jump: f64, required: f64, refine_seeds: u64, last_round: usize) {
+    adaptive_coverage_by(
+        EstimatorSettings::default(),
+        jump,
+        required,
+        refine_seeds,
+        last_round,
+    );
+}
+
+/// [`adaptive_coverage`] with the estimator `est` placing the rounds and giving the intervals;
+/// returns per round what [`Measured`] holds.
+fn adaptive_coverage_by(
+    est: EstimatorSettings,
+    jump: f64,
+    required: f64,
+    refine_seeds: u64,
+    last_round: usize,
+) -> Vec<Measured> {
     let reps = 200u64;
+    let mut hw_all: [Vec<f64>; 3] = Default::default();
+    let mut err: [[Vec<f64>; 2]; 3] = Default::default();
     let rates = [(1e-4, 60.0), (1e-3, 110.0), (3e-3, 150.0), (1e-2, 200.0)];
     let offsets = [-0.5, -0.25, 0.25, 0.5];
     let mut cov = [[0usize; 2]; 3];
@@ -598,19 +645,32 @@ fn adaptive_coverage(jump: f64, required: f64, refine_seeds: u64, last_round: us
         let mut grid = coarse.clone();
         let mut runs = mk(coarse, 3).runs(40_000 + k);
         for round in 0..=last_round {
-            let r = critical_point(&runs, &reference(199, 900 + k)).unwrap();
+            let mut rf = reference(199, 900 + k);
+            rf.estimator = est;
+            let r = critical_point(&runs, &rf).unwrap();
             cov[round][0] += holds(r.nu_c.ci_lo, r.nu_c.ci_hi, 0.596) as usize;
             cov[round][1] += holds(r.z_c.ci_lo, r.z_c.ci_hi, 4.6) as usize;
             let bounded = r.z_c.ci_lo.is_finite() && r.z_c.ci_hi.is_finite();
             unbounded[round] += !bounded as usize;
+            let hw = if bounded {
+                0.5 * (r.z_c.ci_hi - r.z_c.ci_lo)
+            } else {
+                f64::INFINITY
+            };
             if bounded {
-                hw_z[round].push(0.5 * (r.z_c.ci_hi - r.z_c.ci_lo));
+                hw_z[round].push(hw);
             }
+            hw_all[round].push(hw);
+            err[round][0].push(r.nu_c.estimate - 0.596);
+            err[round][1].push(r.z_c.estimate - 4.6);
             if round == last_round || !r.nu_c.estimate.is_finite() {
                 for later in round + 1..=last_round {
                     cov[later][0] += holds(r.nu_c.ci_lo, r.nu_c.ci_hi, 0.596) as usize;
                     cov[later][1] += holds(r.z_c.ci_lo, r.z_c.ci_hi, 4.6) as usize;
                     unbounded[later] += !bounded as usize;
+                    hw_all[later].push(hw);
+                    err[later][0].push(r.nu_c.estimate - 0.596);
+                    err[later][1].push(r.z_c.estimate - 4.6);
                 }
                 break;
             }
@@ -635,10 +695,20 @@ fn adaptive_coverage(jump: f64, required: f64, refine_seeds: u64, last_round: us
         v.sort_by(f64::total_cmp);
         v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
     };
+    let mut out = Vec::new();
     for (round, c) in cov.iter().enumerate().take(last_round + 1) {
         let (c_nu, c_z) = (c[0] as f64 / reps as f64, c[1] as f64 / reps as f64);
+        out.push(Measured {
+            cov_nu: c_nu,
+            cov_z: c_z,
+            hw_z: median(&mut hw_all[round]),
+            spread_z: spread95(&err[round][1]),
+            err_nu: median(&mut err[round][0]),
+            err_z: median(&mut err[round][1]),
+        });
         eprintln!(
-            "adaptive sweep (step {jump}{}), after round {round} ({}): coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width of the bounded {:.3}",
+            "adaptive sweep ({}step {jump}{}), after round {round} ({}): coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width of the bounded {:.3}",
+            if est.method == CrossingMethod::LocalLines { String::new() } else { format!("{:?}, ", est.method) },
             if refine_seeds == 3 { String::new() } else { format!(", {refine_seeds} seeds per refined cell") },
             match (round, refine_seeds) {
                 (0, _) => "coarse 0.005 grid",
@@ -654,6 +724,7 @@ fn adaptive_coverage(jump: f64, required: f64, refine_seeds: u64, last_round: us
             assert!(c_z >= required, "round {round}: Z_c coverage {c_z}");
         }
     }
+    out
 }
 
 /// One round with 9 seeds per cell at the refined points (`[sweep.refine] replicas = 9`, the
@@ -675,5 +746,262 @@ fn adaptive_refine_seeds_study() {
         for jump in [0.0, 0.45] {
             adaptive_coverage(jump, 0.0, k, 1);
         }
+    }
+}
+
+/// The strain-3 truth of a code (`tests/data/strain3_cells.csv`: the cell means and seed sd of
+/// the 117 runs per code of the critical tier run once at strain 3 at every rate; the command
+/// that wrote it is in docs/critical-cost.md).
+fn strain3_truth(code: &str) -> ModelTruth {
+    truth_of(include_str!("data/strain3_cells.csv"), code)
+}
+
+/// The truth of a code from a cell table (`code,rate,nu,seeds,z,seed_sd`, 13 nu x 3 rates).
+fn truth_of(text: &str, code: &str) -> ModelTruth {
+    let cells: Vec<CellTruth> = text
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').next() == Some(code))
+        .map(|l| {
+            let f: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+            CellTruth {
+                rate: f[0],
+                nu: f[1],
+                z: f[3],
+                sd: f[4],
+            }
+        })
+        .collect();
+    assert_eq!(cells.len(), 39, "{code}");
+    ModelTruth::new(&cells)
+}
+
+/// The critical tier's design on a strain-3 truth (`strain3_truth`): the coarse pass (9 nu
+/// 0.580 .. 0.620 by 0.005, the three rates, 3 seeds per cell), then one round of 4 nu at the
+/// estimate +- 1/2 and 1/4 of the spacing (rounded to 4 decimals, 3 seeds, new specimens),
+/// placed by the estimator `est` itself, as the suite does. `reps` replicates; returns per round
+/// (0, 1) the coverage of the truth's nu_c and Z_c (the crossing of the true curves,
+/// `ModelTruth::crossing`) and the median Z_c half-width (unbounded = infinite).
+fn strain3_coverage(code: &str, est: EstimatorSettings, reps: u64) -> [Measured; 2] {
+    strain3_coverage_seeds(code, est, reps, 3)
+}
+
+/// [`strain3_coverage`] with `seeds` seeds per cell in the coarse pass and in the round.
+fn strain3_coverage_seeds(
+    code: &str,
+    est: EstimatorSettings,
+    reps: u64,
+    seeds: u64,
+) -> [Measured; 2] {
+    design_coverage(&strain3_truth(code), "strain-3", code, est, reps, seeds)
+}
+
+/// [`strain3_coverage_seeds`] on any calibrated truth (`label` names it in the output).
+fn design_coverage(
+    truth: &ModelTruth,
+    label: &str,
+    code: &str,
+    est: EstimatorSettings,
+    reps: u64,
+    seeds: u64,
+) -> [Measured; 2] {
+    let rates = truth.rates();
+    let (nu_t, z_t) = truth.crossing(&rates).unwrap();
+    let template = meta(0, 0.6, 1e-3);
+    let coarse: Vec<f64> = (0..9).map(|i| 0.580 + 0.005 * i as f64).collect();
+    let mut cov = [[0usize; 2]; 2];
+    let mut hw: [Vec<f64>; 2] = Default::default();
+    let mut unbounded = [0usize; 2];
+    let mut err: [[Vec<f64>; 2]; 2] = Default::default();
+    for k in 0..reps {
+        let mut runs = truth.runs(
+            &rates,
+            &coarse,
+            seeds,
+            80_000 + k,
+            k * 1_000_003,
+            &template,
+            "s3",
+        );
+        let mut record = |round: usize, r: &granshear_compare::critical::CriticalResult| {
+            let bounded = r.z_c.ci_lo.is_finite() && r.z_c.ci_hi.is_finite();
+            cov[round][0] += holds(r.nu_c.ci_lo, r.nu_c.ci_hi, nu_t) as usize;
+            cov[round][1] += holds(r.z_c.ci_lo, r.z_c.ci_hi, z_t) as usize;
+            unbounded[round] += !bounded as usize;
+            err[round][0].push(r.nu_c.estimate - nu_t);
+            err[round][1].push(r.z_c.estimate - z_t);
+            hw[round].push(if bounded {
+                0.5 * (r.z_c.ci_hi - r.z_c.ci_lo)
+            } else {
+                f64::INFINITY
+            });
+        };
+        let mut rf = reference(199, 1900 + k);
+        rf.estimator = est;
+        let r0 = critical_point(&runs, &rf).unwrap();
+        record(0, &r0);
+        let new: Vec<f64> = [-0.5, -0.25, 0.25, 0.5]
+            .iter()
+            .map(|o| ((r0.nu_c.estimate + o * 0.005) * 1e4).round() / 1e4)
+            .filter(|&nu| (0.58..=0.62).contains(&nu))
+            .filter(|&nu| !coarse.iter().any(|&x| (x - nu).abs() < 5e-5))
+            .collect();
+        if !r0.nu_c.estimate.is_finite() || new.is_empty() {
+            record(1, &r0);
+            continue;
+        }
+        runs.extend(truth.runs(
+            &rates,
+            &new,
+            seeds,
+            90_000 + k,
+            7_000_000_000 + k * 1_000_003,
+            &template,
+            "s3-round1",
+        ));
+        let r1 = critical_point(&runs, &rf).unwrap();
+        record(1, &r1);
+    }
+    let med_of = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let mut out = Vec::new();
+    for round in 0..2 {
+        hw[round].sort_by(f64::total_cmp);
+        let (c_nu, c_z) = (
+            cov[round][0] as f64 / reps as f64,
+            cov[round][1] as f64 / reps as f64,
+        );
+        let med = hw[round][hw[round].len() / 2];
+        let bounded: Vec<f64> = hw[round]
+            .iter()
+            .copied()
+            .filter(|h| h.is_finite())
+            .collect();
+        eprintln!(
+            "{label} truth ({code}: nu_c {nu_t:.4}, Z_c {z_t:.3}), {:?}{}, after round {round}: coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width {med:.3} (of the bounded {:.3})",
+            est.method,
+            if seeds == 3 { String::new() } else { format!(", {seeds} seeds per cell") },
+            unbounded[round],
+            bounded.get(bounded.len() / 2).copied().unwrap_or(f64::NAN)
+        );
+        out.push(Measured {
+            cov_nu: c_nu,
+            cov_z: c_z,
+            hw_z: med,
+            spread_z: spread95(&err[round][1]),
+            err_nu: med_of(&mut err[round][0]),
+            err_z: med_of(&mut err[round][1]),
+        });
+    }
+    [out[0], out[1]]
+}
+
+/// The candidates of issue #21's estimator study (docs/critical-cost.md, "An estimator that
+/// follows the step"): the shipped local lines, the narrowing local lines and the bracket
+/// (piecewise-linear) crossing, each placing its own round, on the smooth, the stepped and the
+/// two strain-3 truths; 200 replicates each. Prints every line and the summary table.
+#[test]
+#[ignore]
+fn estimator_candidates_study() {
+    let candidates = [
+        CrossingMethod::LocalLines,
+        CrossingMethod::NarrowingLines,
+        CrossingMethod::Bracket,
+    ];
+    let mut table = Vec::new();
+    for method in candidates {
+        let est = EstimatorSettings {
+            method,
+            ..EstimatorSettings::default()
+        };
+        let smooth = adaptive_coverage_by(est, 0.0, 0.0, 3, 1);
+        let stepped = adaptive_coverage_by(est, 0.45, 0.0, 3, 1);
+        let g = strain3_coverage("granshear", est, 200);
+        let l = strain3_coverage("lammps", est, 200);
+        table.push((method, smooth[1], stepped[1], g[1], l[1]));
+    }
+    eprintln!("after the round (nu_c / Z_c coverage, median hw(Z_c); median error of nu_c, Z_c; half the central 95 % range of the Z_c estimates):");
+    for (m, a, b, g, l) in table {
+        let row = [a, b, g, l];
+        let qualifies = row.iter().all(|r| r.cov_nu >= 0.93 && r.cov_z >= 0.93);
+        let cell = |r: &Measured| {
+            format!(
+                "{:.3} / {:.3}, {:.3} ({:+.4}, {:+.3}; {:.3})",
+                r.cov_nu, r.cov_z, r.hw_z, r.err_nu, r.err_z, r.spread_z
+            )
+        };
+        eprintln!(
+            "{m:?}: smooth {}; stepped {}; strain-3 granshear {}; strain-3 lammps {}; qualifies {qualifies}; strain-3 score (the larger median hw) {:.3}",
+            cell(&a),
+            cell(&b),
+            cell(&g),
+            cell(&l),
+            g.hw_z.max(l.hw_z)
+        );
+    }
+}
+
+/// More seeds per cell (coarse pass and round alike) on the strain-3 truths, for the two
+/// windows that follow the step: coverage, median Z_c half-width and the spread of the Z_c
+/// estimates after the round (docs/critical-cost.md). About 3 CPU-min.
+#[test]
+#[ignore]
+fn strain3_seeds_study() {
+    for method in [CrossingMethod::NarrowingLines, CrossingMethod::Bracket] {
+        let est = EstimatorSettings {
+            method,
+            ..EstimatorSettings::default()
+        };
+        for seeds in [6, 12, 24] {
+            for code in ["granshear", "lammps"] {
+                let m = strain3_coverage_seeds(code, est, 200, seeds)[1];
+                eprintln!(
+                    "  -> {method:?}, {seeds} seeds, {code}: after the round coverage {:.3} / {:.3}, median hw(Z_c) {:.3}, median error {:+.4} / {:+.3}, spread of Z_c {:.3}",
+                    m.cov_nu, m.cov_z, m.hw_z, m.err_nu, m.err_z, m.spread_z
+                );
+            }
+        }
+    }
+}
+
+/// The shipped tier's design (strain 1, 3 seeds, one round) on a truth calibrated to the
+/// shipped tier's own 117 runs per code (`tests/data/strain1_cells.csv`, written like the
+/// strain-3 table from the runs of seeds 51-53), for each estimator: does the interval cover
+/// a truth shaped like the data it was reported on? Printed, not asserted. About 20 CPU-s.
+#[test]
+#[ignore]
+fn strain1_truth_study() {
+    for method in [
+        CrossingMethod::LocalLines,
+        CrossingMethod::NarrowingLines,
+        CrossingMethod::Bracket,
+    ] {
+        let est = EstimatorSettings {
+            method,
+            ..EstimatorSettings::default()
+        };
+        for code in ["granshear", "lammps"] {
+            let truth = truth_of(include_str!("data/strain1_cells.csv"), code);
+            let m = design_coverage(&truth, "strain-1", code, est, 200, 3)[1];
+            eprintln!(
+                "  -> {method:?}, strain-1 {code}: after the round coverage {:.3} / {:.3}, median hw(Z_c) {:.3}, median error {:+.4} / {:+.3}, spread of Z_c {:.3}",
+                m.cov_nu, m.cov_z, m.hw_z, m.err_nu, m.err_z, m.spread_z
+            );
+        }
+    }
+}
+
+/// The strain-3 truths' crossings, as docs/critical-cost.md quotes them.
+#[test]
+fn strain3_truth_crossings() {
+    for (code, nu, z) in [("granshear", 0.5976, 4.689), ("lammps", 0.5982, 4.775)] {
+        let t = strain3_truth(code);
+        let (n, zc) = t.crossing(&t.rates()).unwrap();
+        assert!(
+            (n - nu).abs() < 6e-5 && (zc - z).abs() < 6e-4,
+            "{code}: {n} {zc}"
+        );
     }
 }
