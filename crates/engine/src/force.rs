@@ -532,16 +532,6 @@ mod avx2 {
     const IMG_DWORD: usize = std::mem::offset_of!(Pair, img) / 4;
     const _: () = assert!(PAIR_BYTES == 12 && std::mem::size_of::<Spring>() == 32);
     const _: () = assert!(std::mem::offset_of!(Pair, img).is_multiple_of(4));
-    /// The [`PairObs`] layout `write_rows` stores: f at f64 0, d at 3, the overlap at 6, the
-    /// sliding flag in the low byte of f64 7 (the rest of that word is padding), 64 bytes.
-    const _: () = assert!(
-        std::mem::offset_of!(PairObs, f) == 0
-            && std::mem::offset_of!(PairObs, d) == 24
-            && std::mem::offset_of!(PairObs, overlap) == 48
-            && std::mem::offset_of!(PairObs, sliding) == 56
-            && std::mem::size_of::<PairObs>() == 64
-            && std::mem::align_of::<PairObs>() == 64
-    );
 
     /// Touching pairs waiting for the contact law: pair index, 3 i, 3 j (32-bit), separation,
     /// r^2, radii (unless uniform) and z image.
@@ -891,24 +881,15 @@ mod avx2 {
                     upd(wj.add(4), false, tj[l]);
                 }
                 if OBS {
-                    // the record as two aligned 256-bit stores (f and d_x; d_y, d_z, the
-                    // overlap and the sliding flag as the word 0 or 1: the layout asserted above)
+                    let mut f4 = [0.0; 4];
+                    _mm256_storeu_pd(f4.as_mut_ptr(), f[l]);
                     let s = o + l;
-                    let at = obs.as_mut_ptr().add(k) as *mut f64;
-                    let sliding = (slide >> l) & 1;
-                    _mm256_store_pd(
-                        at,
-                        _mm256_blend_pd::<0b1000>(f[l], _mm256_set1_pd(st.d0[s])),
-                    );
-                    _mm256_store_pd(
-                        at.add(4),
-                        _mm256_setr_pd(
-                            st.d1[s],
-                            st.d2[s],
-                            overlap[l],
-                            f64::from_bits(sliding as u64),
-                        ),
-                    );
+                    *obs.get_unchecked_mut(k) = PairObs {
+                        f: [f4[0], f4[1], f4[2]],
+                        d: [st.d0[s], st.d1[s], st.d2[s]],
+                        overlap: overlap[l],
+                        sliding: slide & (1 << l) != 0,
+                    };
                 }
             }
         }

@@ -272,64 +272,6 @@ struct ContactSums {
     ft_fn_w: f64,
 }
 
-/// How many contacts [`Ratios`] holds.
-const RATIOS: usize = 64;
-
-/// Contacts waiting for their |F_t| / |F_n| term (separation `d`, force `f`, weight `w`, by
-/// components), so that its two square roots and four divisions run for many contacts at
-/// once ([`Ratios::add_to`]) instead of one contact's chain after another's.
-struct Ratios {
-    d: [[f64; RATIOS]; 3],
-    f: [[f64; RATIOS]; 3],
-    w: [f64; RATIOS],
-    n: usize,
-}
-
-impl Default for Ratios {
-    fn default() -> Ratios {
-        Ratios {
-            d: [[0.0; RATIOS]; 3],
-            f: [[0.0; RATIOS]; 3],
-            w: [0.0; RATIOS],
-            n: 0,
-        }
-    }
-}
-
-impl Ratios {
-    /// The held contacts' terms: with F_n = (f . d) / |d| (|d| > 0) and F_t = f - F_n d / |d|,
-    /// w |F_t| / |F_n| added to `sum` and w to `weight`, in the contacts' order, for the
-    /// contacts with F_n != 0; then empty. Every slot's term is computed (a loop the compiler
-    /// vectorises; each lane does one contact's operations, so the bits are those of one
-    /// contact at a time) and only the held ones are added.
-    #[inline(always)]
-    fn add_to(&mut self, sum: &mut f64, weight: &mut f64) {
-        let mut term = [0.0f64; RATIOS];
-        let mut counts = [false; RATIOS];
-        for c in 0..RATIOS {
-            let d = [self.d[0][c], self.d[1][c], self.d[2][c]];
-            let f = [self.f[0][c], self.f[1][c], self.f[2][c]];
-            let r2 = norm2(d);
-            let r = r2.sqrt();
-            let fnl = (f[0] * d[0] + f[1] * d[1] + f[2] * d[2]) / r;
-            let ft = [
-                f[0] - fnl * d[0] / r,
-                f[1] - fnl * d[1] / r,
-                f[2] - fnl * d[2] / r,
-            ];
-            term[c] = norm2(ft).sqrt() / fnl.abs();
-            counts[c] = r2 > 0.0 && fnl != 0.0;
-        }
-        for c in 0..self.n {
-            if counts[c] {
-                *sum += self.w[c] * term[c];
-                *weight += self.w[c];
-            }
-        }
-        self.n = 0;
-    }
-}
-
 /// [`ContactSums`] of the flagged (touching) pairs, in their order, with each particle's
 /// contact count and partner XOR ([`two_core`]) into `count` and `partners` (zeroed by the
 /// caller).
@@ -351,7 +293,6 @@ fn contact_sums(
     let mut max_ov = 0.0f64;
     let mut ft_fn = 0.0f64;
     let mut ft_fn_w = 0.0f64;
-    let mut ratios = Ratios::default();
     for &k in flagged {
         let (p, o) = (&pairs[k as usize], &obs[k as usize]);
         let (i, j) = (p.i as usize, p.j as usize);
@@ -381,17 +322,21 @@ fn contact_sums(
         sliding += if o.sliding { w } else { 0.0 };
         eel += w * law.energy(ov, springs[k as usize].shear);
         max_ov = max_ov.max(ov);
-        let c = ratios.n;
-        for a in 0..3 {
-            (ratios.d[a][c], ratios.f[a][c]) = (d[a], f[a]);
-        }
-        ratios.w[c] = w;
-        ratios.n += 1;
-        if ratios.n == RATIOS {
-            ratios.add_to(&mut ft_fn, &mut ft_fn_w);
+        let r2 = norm2(d);
+        if r2 > 0.0 {
+            let fnl = (f[0] * d[0] + f[1] * d[1] + f[2] * d[2]) / r2.sqrt();
+            if fnl != 0.0 {
+                let r = r2.sqrt();
+                let ft = [
+                    f[0] - fnl * d[0] / r,
+                    f[1] - fnl * d[1] / r,
+                    f[2] - fnl * d[2] / r,
+                ];
+                ft_fn += w * (norm2(ft).sqrt() / fnl.abs());
+                ft_fn_w += w;
+            }
         }
     }
-    ratios.add_to(&mut ft_fn, &mut ft_fn_w);
     ContactSums {
         sc,
         contacts,
