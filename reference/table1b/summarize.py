@@ -3,8 +3,11 @@
 series.csv, i.e. the prepared specimen), per code (run.json `code`), with mean, sd and the
 95 % t interval over seeds, and the Welch difference of the first two codes.
 
-    summarize.py RUN_DIR...                      the runs themselves
-    summarize.py --csv table1b.csv --nu 0.59     the per-seed rows stored in table1b.csv
+    summarize.py RUN_DIR...                      the runs themselves (all of one N)
+    summarize.py --csv table1b.csv --nu 0.59 [--n 2000]
+                                                 the per-seed rows stored in table1b.csv; --n
+                                                 is needed when the file holds several N at nu
+    summarize.py --rows RUN_DIR...               print the runs as table1b.csv rows
     ... --paper Z0 P0                            also each code's mean minus the paper's value,
                                                  with its 95 % t interval over seeds
 """
@@ -21,14 +24,39 @@ if "--paper" in args:
 by = defaultdict(list)
 if args and args[0] == "--csv":
     path, nu = args[1], float(args[args.index("--nu") + 1])
-    for r in csv.DictReader(open(path)):
-        if abs(float(r["nu"]) - nu) < 1e-9:
+    n_want = int(args[args.index("--n") + 1]) if "--n" in args else None
+    rows = [r for r in csv.DictReader(open(path)) if abs(float(r["nu"]) - nu) < 1e-9]
+    ns = sorted({int(r["N"]) for r in rows})
+    if n_want is None and len(ns) > 1:
+        sys.exit(f"{path} holds N = {', '.join(map(str, ns))} at nu = {nu}: give --n (one of them)")
+    for r in rows:
+        if n_want is None or int(r["N"]) == n_want:
             by[r["code"]].append((int(r["seed"]), float(r["Z0"]), float(r["p0"])))
+    if not by:
+        sys.exit(f"{path} has no row with nu = {nu}" + (f" and N = {n_want}" if n_want else "") + f" (N there: {ns})")
+    print(f"N = {n_want or ns[0]}, nu = {nu} ({path})")
 else:
+    rows_only = bool(args) and args[0] == "--rows"
+    if rows_only:
+        args = args[1:]
+        print("N,nu,nu0,mu0,code,seed,Z0,p0")
+    ns = set()
     for d in args:
         meta = json.load(open(f"{d}/run.json"))
         row = next(csv.DictReader(open(f"{d}/series.csv")))
+        if float(row["strain"]) != 0.0:
+            sys.exit(f"{d}/series.csv: first row at strain {row['strain']}, not the prepared state (strain 0)")
+        ns.add(meta["particles"])
+        if rows_only:
+            pr = meta["scene"]["preparation"]
+            print(f"{meta['particles']},{pr['nu']},{pr['nu0']},{pr['mu0']},{meta['code']},{meta['seed']},"
+                  f"{float(row['Z']):.3f},{float(row['p']):.3e}")
         by[meta["code"]].append((meta["seed"], float(row["Z"]), float(row["p"])))
+    if rows_only:
+        sys.exit(0)
+    if len(ns) > 1:
+        sys.exit(f"the run directories mix N = {sorted(ns)}: give runs of one N")
+    print(f"N = {ns.pop()}")
 for code, rows in by.items():
     rows.sort()
     for s, z, p in rows:
