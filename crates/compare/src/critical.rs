@@ -50,6 +50,17 @@
 //! verdict is given unless every cell holds at least [`MIN_SEEDS_FOR_VERDICT`] seeds (3
 //! recommended). The coverage of these intervals is measured in `tests/coverage.rs`.
 //!
+//! `[bootstrap] kind` ([`BootstrapKind`]) chooses what a replicate re-runs: `fixed-windows`
+//! (above); `full-percentile`, a wild cluster bootstrap of the whole procedure: every run's
+//! steady mean becomes its cell mean + t g_u (run mean - cell mean) sqrt(n / (n - 1)) (n the
+//! cell's runs, g_u per specimen as above, t as above with df the within-cell df of the
+//! estimate's windows: runs minus distinct nu, the fewest over the rates), and the whole
+//! estimator (start, windows, re-centring, crossing) is re-run on the replicate, percentile
+//! interval; `full-basic`, the same replicates and the basic interval estimate - (quantiles of
+//! replicate - truth), reversed, the replicates' truth being the crossing of the
+//! piecewise-linear curves of the observed cell means (per code; for the difference of two
+//! codes the difference of theirs).
+//!
 //! Verdict per value ([`check`]): within when the whole interval lies inside reference +-
 //! tolerance, outside when it lies entirely outside, otherwise inconclusive; then the seeds per
 //! cell that the measured scatter says would decide it, n_needed = max(n + 1, ceil(n f^2)), with
@@ -124,6 +135,62 @@ pub struct BootstrapSettings {
     pub reps: usize,
     pub seed: u64,
     pub confidence: f64,
+    /// What a replicate re-runs and which interval it gives ([`BootstrapKind`]); the fixed
+    /// windows when absent.
+    #[serde(default)]
+    pub kind: BootstrapKind,
+}
+
+/// `[bootstrap] kind`: what each bootstrap replicate re-runs (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BootstrapKind {
+    /// The lines refitted over the windows of the estimate (held fixed), percentile interval.
+    #[default]
+    FixedWindows,
+    /// Every run's steady mean regenerated about its cell mean and the whole estimator re-run
+    /// (start, windows, re-centring, crossing); percentile interval.
+    FullPercentile,
+    /// As `full-percentile`, the basic (pivotal) interval about the crossing of the
+    /// piecewise-linear curves of the observed cell means (the replicates' truth).
+    FullBasic,
+}
+
+impl BootstrapKind {
+    /// The values `[bootstrap] kind` accepts.
+    pub const ALLOWED: [&'static str; 3] = ["fixed-windows", "full-percentile", "full-basic"];
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            BootstrapKind::FixedWindows => Self::ALLOWED[0],
+            BootstrapKind::FullPercentile => Self::ALLOWED[1],
+            BootstrapKind::FullBasic => Self::ALLOWED[2],
+        }
+    }
+
+    /// Every replicate re-runs the whole estimator.
+    pub fn full(&self) -> bool {
+        *self != BootstrapKind::FixedWindows
+    }
+}
+
+impl<'de> Deserialize<'de> for BootstrapKind {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = String::deserialize(d)?;
+        match v.as_str() {
+            "fixed-windows" => Ok(BootstrapKind::FixedWindows),
+            "full-percentile" => Ok(BootstrapKind::FullPercentile),
+            "full-basic" => Ok(BootstrapKind::FullBasic),
+            _ => Err(serde::de::Error::custom(format!(
+                "field `bootstrap.kind` = \"{v}\": allowed values are {}",
+                BootstrapKind::ALLOWED
+                    .iter()
+                    .map(|a| format!("\"{a}\""))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))),
+        }
+    }
 }
 
 /// Reference values and tolerances of the critical point (`reference/critical.toml`).
@@ -959,7 +1026,7 @@ pub fn critical_point(
 fn analyse(
     runs: &[Run],
     reference: &CriticalReference,
-) -> Result<(CriticalResult, Option<Boot>), CompareError> {
+) -> Result<(CriticalResult, Option<Resampler>), CompareError> {
     if runs.is_empty() {
         return Err(CompareError::Input("no runs given".into()));
     }
@@ -1187,29 +1254,57 @@ fn analyse(
             "some cells hold 2 seeds: their spread is poorly known; 3 or more seeds per cell are recommended".into(),
         );
     }
-    // Wild-bootstrap replicates of the local lines (module docs).
+    // Wild-bootstrap replicates (module docs): of the local lines over fixed windows, or of the
+    // whole estimator from regenerated run means.
     let bs = reference.bootstrap;
     let mut rng = bootstrap::rng(bs.seed);
     let mut rep_nu = Vec::new();
     let mut rep_z = Vec::new();
     let boot = fitted.as_ref().map(|(_, lines)| {
-        Boot::new(
+        let fixed = Boot::new(
             run_curves.clone(),
             lines,
             &curve_runs,
             &unit_of,
-            unit_keys,
-            est.method != CrossingMethod::LocalLines,
-        )
+            unit_keys.clone(),
+            est.method != CrossingMethod::LocalLines || bs.kind.full(),
+        );
+        if !bs.kind.full() {
+            return Resampler::Fixed(fixed);
+        }
+        let groups = groups_of(&means);
+        let world = estimate_crossing(&groups)
+            .and_then(|s| crossing_by_rule(&groups, s.0, WindowRule::Bracket).map(|r| r.0));
+        let mut run_cell = vec![usize::MAX; steady.len()];
+        for (k, c) in cells.iter().enumerate() {
+            for &i in &c.2 {
+                run_cell[i] = k;
+            }
+        }
+        Resampler::Full(FullBoot {
+            nu: steady.iter().map(|s| s.nu).collect(),
+            z: steady.iter().map(|s| s.z).collect(),
+            run_cell,
+            cells: cells.iter().map(|c| (c.0, c.1, c.2.len())).collect(),
+            cell_mean: means.clone(),
+            curve_runs: curve_runs.clone(),
+            unit_of: unit_of.clone(),
+            units: unit_keys.clone(),
+            df: fixed.df,
+            est,
+            start_fallback: start,
+            range: fixed.range,
+            world,
+        })
     });
-    let residual_df = boot.as_ref().map_or(0, |b| b.df);
+    let residual_df = boot.as_ref().map_or(0, |b| b.df());
     if let Some(b) = &boot {
-        let mut g = vec![0.0; b.units.len()];
+        let mut g = vec![0.0; b.units().len()];
         for _ in 0..bs.reps {
             for v in g.iter_mut() {
                 *v = synth::normal(&mut rng);
             }
-            let t_scale = t_scale(&mut rng, b.df);
+            let t_scale = t_scale(&mut rng, b.df());
             if let Some((n, z)) = b.replicate(&g, t_scale) {
                 rep_nu.push(n);
                 rep_z.push(z);
@@ -1219,8 +1314,17 @@ fn analyse(
     let share = rep_nu.len() as f64 / bs.reps as f64;
     let missing = bs.reps - rep_nu.len();
     let nan2 = (f64::NAN, f64::NAN);
-    let ci_nu = interval_with_missing(&mut rep_nu, missing, bs.confidence);
-    let ci_z = interval_with_missing(&mut rep_z, missing, bs.confidence);
+    let (nu_c, z_c) = point.unwrap_or(nan2);
+    // The basic interval's pivot: the replicates' truth (None: the percentile interval).
+    let pivot = match (bs.kind, &boot) {
+        (BootstrapKind::FullBasic, Some(b)) => b.world(),
+        _ => None,
+    };
+    if bs.kind == BootstrapKind::FullBasic && boot.is_some() && pivot.is_none() {
+        notes.push("the piecewise-linear curves of the cell means do not cross: the basic interval has no pivot, the percentile interval is given".into());
+    }
+    let ci_nu = bootstrap_interval(&rep_nu, missing, bs.confidence, pivot.map(|p| (nu_c, p.0)));
+    let ci_z = bootstrap_interval(&rep_z, missing, bs.confidence, pivot.map(|p| (z_c, p.1)));
     if missing > 0 {
         notes.push(format!(
             "the local lines do not meet inside the swept nu range in {:.1}% of the replicates: they count as lying beyond either end of the interval{}",
@@ -1228,10 +1332,9 @@ fn analyse(
             if ci_nu.0.is_finite() && ci_nu.1.is_finite() { "" } else { ", which is therefore unbounded" }
         ));
     }
-    let (nu_c, z_c) = point.unwrap_or(nan2);
     let t = reference.tolerance;
-    let meet_nu = interval_with_missing(&mut rep_nu, 0, bs.confidence);
-    let meet_z = interval_with_missing(&mut rep_z, 0, bs.confidence);
+    let meet_nu = bootstrap_interval(&rep_nu, 0, bs.confidence, pivot.map(|p| (nu_c, p.0)));
+    let meet_z = bootstrap_interval(&rep_z, 0, bs.confidence, pivot.map(|p| (z_c, p.1)));
     let nu_check = seeds_from_meeting(
         check(nu_c, ci_nu, nu_ref, t.nu_c, min_seeds),
         meet_nu,
@@ -1248,22 +1351,37 @@ fn analyse(
         meet_z,
         min_seeds,
     );
-    let interval_method = format!(
-        "{:.0}% percentile interval of {} wild-bootstrap replicates of the {}, the specimen (seed) as the unit: every run mean moves by its leverage-corrected residual times a normal multiplier drawn per specimen{}, scaled by sqrt(df / chi2(df)), df = {residual_df}{}",
-        100.0 * bs.confidence,
-        bs.reps,
-        est.describe(),
-        if shared.iter().any(|&x| x) {
-            " (shared by the rates that sheared it)"
-        } else {
-            ""
-        },
-        if est.method == CrossingMethod::LocalLines {
-            ""
-        } else {
-            " (runs minus distinct nu in a window, the fewest over the rates)"
-        },
-    );
+    let shared_words = if shared.iter().any(|&x| x) {
+        " (shared by the rates that sheared it)"
+    } else {
+        ""
+    };
+    let interval_method = if bs.kind.full() {
+        format!(
+            "{:.0}% {} interval of {} wild cluster bootstrap replicates of the whole estimator ({}: start, windows, re-centring and crossing re-run in every replicate), the specimen (seed) as the unit: every run mean moves to its cell mean plus its deviation from it times sqrt(n / (n - 1)) times a normal multiplier drawn per specimen{shared_words}, scaled by sqrt(df / chi2(df)), df = {residual_df} (runs minus distinct nu in a window of the estimate, the fewest over the rates){}",
+            100.0 * bs.confidence,
+            if pivot.is_some() { "basic (pivotal)" } else { "percentile" },
+            bs.reps,
+            est.describe(),
+            if pivot.is_some() {
+                ", pivoted about the crossing of the piecewise-linear curves of the cell means"
+            } else {
+                ""
+            },
+        )
+    } else {
+        format!(
+            "{:.0}% percentile interval of {} wild-bootstrap replicates of the {}, the specimen (seed) as the unit: every run mean moves by its leverage-corrected residual times a normal multiplier drawn per specimen{shared_words}, scaled by sqrt(df / chi2(df)), df = {residual_df}{}",
+            100.0 * bs.confidence,
+            bs.reps,
+            est.describe(),
+            if est.method == CrossingMethod::LocalLines {
+                ""
+            } else {
+                " (runs minus distinct nu in a window, the fewest over the rates)"
+            },
+        )
+    };
     let cell_summaries: Vec<CellSummary> = cells
         .iter()
         .zip(&cell_stats)
@@ -1429,6 +1547,130 @@ impl Boot {
     }
 }
 
+/// The whole estimator re-run on regenerated run means (`[bootstrap] kind = "full-..."`,
+/// module docs).
+struct FullBoot {
+    /// Per run (the order of the steady states): nu, steady mean, its cell.
+    nu: Vec<f64>,
+    z: Vec<f64>,
+    run_cell: Vec<usize>,
+    /// Per cell: (rate index, nu, runs).
+    cells: Vec<(usize, f64, usize)>,
+    cell_mean: Vec<f64>,
+    curve_runs: Vec<Vec<usize>>,
+    unit_of: Vec<usize>,
+    units: Vec<UnitKey>,
+    df: usize,
+    est: EstimatorSettings,
+    /// The estimator's start when the cell means' curves do not cross.
+    start_fallback: f64,
+    range: Option<(f64, f64)>,
+    /// The crossing of the piecewise-linear curves of the observed cell means.
+    world: Option<(f64, f64)>,
+}
+
+impl FullBoot {
+    fn replicate(&self, g: &[f64], t_scale: f64) -> Option<(f64, f64)> {
+        let zr: Vec<f64> = (0..self.z.len())
+            .map(|i| {
+                let c = self.run_cell[i];
+                if c == usize::MAX {
+                    return self.z[i];
+                }
+                let n = self.cells[c].2 as f64;
+                let scale = if n > 1.0 { (n / (n - 1.0)).sqrt() } else { 0.0 };
+                let m = self.cell_mean[c];
+                m + t_scale * g[self.unit_of[i]] * (self.z[i] - m) * scale
+            })
+            .collect();
+        let mut sums = vec![0.0; self.cells.len()];
+        for (i, &c) in self.run_cell.iter().enumerate() {
+            if c != usize::MAX {
+                sums[c] += zr[i];
+            }
+        }
+        let groups: Vec<Vec<(f64, f64)>> = (0..self.curve_runs.len())
+            .map(|gi| {
+                self.cells
+                    .iter()
+                    .zip(&sums)
+                    .filter(|(c, _)| c.0 == gi)
+                    .map(|(c, s)| (c.1, s / c.2 as f64))
+                    .collect()
+            })
+            .collect();
+        let start = estimate_crossing(&groups).map_or(self.start_fallback, |p| p.0);
+        let curves: Vec<Vec<(f64, f64)>> = self
+            .curve_runs
+            .iter()
+            .map(|rs| rs.iter().map(|&i| (self.nu[i], zr[i])).collect())
+            .collect();
+        let fitted = match self.est.method {
+            CrossingMethod::LocalLines => local_linear_crossing(&curves, start, LOCAL_HALF_WIDTH),
+            _ => crossing_by_rule(&curves, start, self.est.rule()),
+        };
+        fitted
+            .map(|f| f.0)
+            .filter(|p| self.range.is_some_and(|(lo, hi)| p.0 >= lo && p.0 <= hi))
+    }
+}
+
+/// A sweep's bootstrap: the fixed windows or the whole estimator (`[bootstrap] kind`).
+enum Resampler {
+    Fixed(Boot),
+    Full(FullBoot),
+}
+
+impl Resampler {
+    fn units(&self) -> &[UnitKey] {
+        match self {
+            Resampler::Fixed(b) => &b.units,
+            Resampler::Full(b) => &b.units,
+        }
+    }
+
+    fn df(&self) -> usize {
+        match self {
+            Resampler::Fixed(b) => b.df,
+            Resampler::Full(b) => b.df,
+        }
+    }
+
+    fn replicate(&self, g: &[f64], t_scale: f64) -> Option<(f64, f64)> {
+        match self {
+            Resampler::Fixed(b) => b.replicate(g, t_scale),
+            Resampler::Full(b) => b.replicate(g, t_scale),
+        }
+    }
+
+    /// The replicates' truth, the basic interval's pivot (whole-estimator replicates only).
+    fn world(&self) -> Option<(f64, f64)> {
+        match self {
+            Resampler::Fixed(_) => None,
+            Resampler::Full(b) => b.world,
+        }
+    }
+}
+
+/// The bootstrap interval of `reps` (`missing` replicates beyond either end): the percentile
+/// interval, or with `pivot` = (estimate, the replicates' truth) the basic interval
+/// estimate - (quantiles of reps - truth), reversed.
+fn bootstrap_interval(
+    reps: &[f64],
+    missing: usize,
+    confidence: f64,
+    pivot: Option<(f64, f64)>,
+) -> (f64, f64) {
+    match pivot {
+        None => interval_with_missing(&mut reps.to_vec(), missing, confidence),
+        Some((est, world)) => {
+            let mut d: Vec<f64> = reps.iter().map(|r| r - world).collect();
+            let (lo, hi) = interval_with_missing(&mut d, missing, confidence);
+            (est - hi, est - lo)
+        }
+    }
+}
+
 /// sqrt(df / chi^2(df)) from `df` standard normals.
 fn t_scale<R: rand::Rng>(rng: &mut R, df: usize) -> f64 {
     let chi2: f64 = (0..df).map(|_| synth::normal(rng).powi(2)).sum();
@@ -1566,7 +1808,7 @@ pub fn critical_difference(
     }
     let paired = match (&ba, &bb) {
         (Some(x), Some(y)) => {
-            x.units.len() == y.units.len() && x.units.iter().all(|u| y.units.contains(u))
+            x.units().len() == y.units().len() && x.units().iter().all(|u| y.units().contains(u))
         }
         _ => false,
     };
@@ -1575,13 +1817,13 @@ pub fn critical_difference(
     let (mut d_nu, mut d_z) = (Vec::new(), Vec::new());
     if let (Some(x), Some(y)) = (&ba, &bb) {
         let map_y: Vec<usize> = y
-            .units
+            .units()
             .iter()
-            .map(|u| x.units.iter().position(|v| v == u).unwrap_or(usize::MAX))
+            .map(|u| x.units().iter().position(|v| v == u).unwrap_or(usize::MAX))
             .collect();
-        let df = x.df.min(y.df);
-        let mut gx = vec![0.0; x.units.len()];
-        let mut gy = vec![0.0; y.units.len()];
+        let df = x.df().min(y.df());
+        let mut gx = vec![0.0; x.units().len()];
+        let mut gy = vec![0.0; y.units().len()];
         for _ in 0..bs.reps {
             for v in gx.iter_mut() {
                 *v = synth::normal(&mut rng);
@@ -1602,8 +1844,30 @@ pub fn critical_difference(
     }
     let share = d_nu.len() as f64 / bs.reps as f64;
     let missing = bs.reps - d_nu.len();
-    let ci_nu = interval_with_missing(&mut d_nu, missing, settings.confidence);
-    let ci_z = interval_with_missing(&mut d_z, missing, settings.confidence);
+    let (est_nu, est_z) = (
+        ra.nu_c.estimate - rb.nu_c.estimate,
+        ra.z_c.estimate - rb.z_c.estimate,
+    );
+    // The basic interval's pivot: the difference of the two replicate worlds' truths.
+    let pivot = match (bs.kind, &ba, &bb) {
+        (BootstrapKind::FullBasic, Some(x), Some(y)) => x
+            .world()
+            .zip(y.world())
+            .map(|(p, q)| (p.0 - q.0, p.1 - q.1)),
+        _ => None,
+    };
+    let ci_nu = bootstrap_interval(
+        &d_nu,
+        missing,
+        settings.confidence,
+        pivot.map(|p| (est_nu, p.0)),
+    );
+    let ci_z = bootstrap_interval(
+        &d_z,
+        missing,
+        settings.confidence,
+        pivot.map(|p| (est_z, p.1)),
+    );
     if missing > 0 {
         notes.push(format!(
             "in {:.1}% of the replicates the lines of one code do not meet inside its swept range: they count as lying beyond either end of the interval",
@@ -1616,34 +1880,24 @@ pub fn critical_difference(
         );
     }
     let seeds = ra.min_seeds.min(rb.min_seeds);
-    let meet_nu = interval_with_missing(&mut d_nu, 0, settings.confidence);
-    let meet_z = interval_with_missing(&mut d_z, 0, settings.confidence);
+    let meet_nu = bootstrap_interval(&d_nu, 0, settings.confidence, pivot.map(|p| (est_nu, p.0)));
+    let meet_z = bootstrap_interval(&d_z, 0, settings.confidence, pivot.map(|p| (est_z, p.1)));
     let nu_c = seeds_from_meeting(
-        check(
-            ra.nu_c.estimate - rb.nu_c.estimate,
-            ci_nu,
-            0.0,
-            settings.nu_c,
-            seeds,
-        ),
+        check(est_nu, ci_nu, 0.0, settings.nu_c, seeds),
         meet_nu,
         seeds,
     );
-    let z_c = seeds_from_meeting(
-        check(
-            ra.z_c.estimate - rb.z_c.estimate,
-            ci_z,
-            0.0,
-            settings.z_c,
-            seeds,
-        ),
-        meet_z,
-        seeds,
-    );
+    let z_c = seeds_from_meeting(check(est_z, ci_z, 0.0, settings.z_c, seeds), meet_z, seeds);
     let interval_method = format!(
-        "{:.0}% percentile interval of {} wild-bootstrap replicates of both codes' local lines, the specimen as the unit{}",
+        "{:.0}% {} interval of {} wild-bootstrap replicates of both codes' {}, the specimen as the unit{}",
         100.0 * settings.confidence,
+        if pivot.is_some() { "basic (pivotal)" } else { "percentile" },
         bs.reps,
+        if bs.kind.full() {
+            "whole estimators (run means regenerated about their cell means, the estimator re-run)"
+        } else {
+            "local lines over fixed windows"
+        },
         if paired {
             ": one multiplier per specimen moves both codes' runs of it (paired)"
         } else {
@@ -1709,6 +1963,35 @@ mod result_word_tests {
         let e = with("[estimator]\nmethod = \"narrowing-lines\"\nfloor = 0\n").unwrap_err();
         assert!(e.to_string().contains("estimator.floor"), "{e}");
         assert!(with("[estimator]\nmethod = \"spline\"\n").is_err());
+    }
+
+    #[test]
+    fn bootstrap_kind_parses_and_is_refused_by_name() {
+        let p = Path::new("x.toml");
+        assert_eq!(
+            CriticalReference::default().bootstrap.kind,
+            BootstrapKind::FixedWindows
+        );
+        let with = |kind: &str| {
+            let text = DEFAULT_CRITICAL.replace(
+                "confidence = 0.95\n",
+                &format!("confidence = 0.95\nkind = \"{kind}\"\n"),
+            );
+            CriticalReference::parse(p, &text)
+        };
+        for (name, k) in [
+            ("fixed-windows", BootstrapKind::FixedWindows),
+            ("full-percentile", BootstrapKind::FullPercentile),
+            ("full-basic", BootstrapKind::FullBasic),
+        ] {
+            assert_eq!(with(name).unwrap().bootstrap.kind, k);
+            assert_eq!(k.name(), name);
+        }
+        let e = with("jackknife").unwrap_err().to_string();
+        assert!(
+            e.contains("bootstrap.kind") && e.contains("jackknife") && e.contains("full-basic"),
+            "{e}"
+        );
     }
 
     fn check(status: CheckStatus) -> Check {

@@ -4,7 +4,7 @@
 //! Each replicate is built from its own seeds, so the figures printed (eprintln) are
 //! deterministic.
 
-use granshear_compare::critical::{CheckStatus, CrossingMethod, EstimatorSettings};
+use granshear_compare::critical::{BootstrapKind, CheckStatus, CrossingMethod, EstimatorSettings};
 use granshear_compare::critical_model::{CellTruth, ModelTruth};
 use granshear_compare::stats::synth::{ar1, normal};
 use granshear_compare::stats::{
@@ -617,7 +617,27 @@ fn adaptive_coverage_by(
     refine_seeds: u64,
     last_round: usize,
 ) -> Vec<Measured> {
-    let reps = 200u64;
+    adaptive_coverage_kind(
+        est,
+        BootstrapKind::FixedWindows,
+        jump,
+        required,
+        refine_seeds,
+        last_round,
+        200,
+    )
+}
+
+/// [`adaptive_coverage_by`] with the bootstrap `kind` and `reps` replicates.
+fn adaptive_coverage_kind(
+    est: EstimatorSettings,
+    kind: BootstrapKind,
+    jump: f64,
+    required: f64,
+    refine_seeds: u64,
+    last_round: usize,
+    reps: u64,
+) -> Vec<Measured> {
     let mut hw_all: [Vec<f64>; 3] = Default::default();
     let mut err: [[Vec<f64>; 2]; 3] = Default::default();
     let rates = [(1e-4, 60.0), (1e-3, 110.0), (3e-3, 150.0), (1e-2, 200.0)];
@@ -647,6 +667,7 @@ fn adaptive_coverage_by(
         for round in 0..=last_round {
             let mut rf = reference(199, 900 + k);
             rf.estimator = est;
+            rf.bootstrap.kind = kind;
             let r = critical_point(&runs, &rf).unwrap();
             cov[round][0] += holds(r.nu_c.ci_lo, r.nu_c.ci_hi, 0.596) as usize;
             cov[round][1] += holds(r.z_c.ci_lo, r.z_c.ci_hi, 4.6) as usize;
@@ -708,7 +729,11 @@ fn adaptive_coverage_by(
         });
         eprintln!(
             "adaptive sweep ({}step {jump}{}), after round {round} ({}): coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width of the bounded {:.3}",
-            if est.method == CrossingMethod::LocalLines { String::new() } else { format!("{:?}, ", est.method) },
+            match (est.method, kind) {
+                (CrossingMethod::LocalLines, BootstrapKind::FixedWindows) => String::new(),
+                (m, BootstrapKind::FixedWindows) => format!("{m:?}, "),
+                (m, k) => format!("{m:?}, {}, ", k.name()),
+            },
             if refine_seeds == 3 { String::new() } else { format!(", {refine_seeds} seeds per refined cell") },
             match (round, refine_seeds) {
                 (0, _) => "coarse 0.005 grid",
@@ -805,6 +830,27 @@ fn design_coverage(
     reps: u64,
     seeds: u64,
 ) -> [Measured; 2] {
+    design_coverage_kind(
+        truth,
+        label,
+        code,
+        est,
+        BootstrapKind::FixedWindows,
+        reps,
+        seeds,
+    )
+}
+
+/// [`design_coverage`] with the bootstrap `kind`.
+fn design_coverage_kind(
+    truth: &ModelTruth,
+    label: &str,
+    code: &str,
+    est: EstimatorSettings,
+    kind: BootstrapKind,
+    reps: u64,
+    seeds: u64,
+) -> [Measured; 2] {
     let rates = truth.rates();
     let (nu_t, z_t) = truth.crossing(&rates).unwrap();
     let template = meta(0, 0.6, 1e-3);
@@ -838,6 +884,7 @@ fn design_coverage(
         };
         let mut rf = reference(199, 1900 + k);
         rf.estimator = est;
+        rf.bootstrap.kind = kind;
         let r0 = critical_point(&runs, &rf).unwrap();
         record(0, &r0);
         let new: Vec<f64> = [-0.5, -0.25, 0.25, 0.5]
@@ -880,8 +927,9 @@ fn design_coverage(
             .filter(|h| h.is_finite())
             .collect();
         eprintln!(
-            "{label} truth ({code}: nu_c {nu_t:.4}, Z_c {z_t:.3}), {:?}{}, after round {round}: coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width {med:.3} (of the bounded {:.3})",
+            "{label} truth ({code}: nu_c {nu_t:.4}, Z_c {z_t:.3}), {:?}{}{}, after round {round}: coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width {med:.3} (of the bounded {:.3})",
             est.method,
+            if kind.full() { format!(", {}", kind.name()) } else { String::new() },
             if seeds == 3 { String::new() } else { format!(", {seeds} seeds per cell") },
             unbounded[round],
             bounded.get(bounded.len() / 2).copied().unwrap_or(f64::NAN)
@@ -1002,6 +1050,75 @@ fn strain3_truth_crossings() {
         assert!(
             (n - nu).abs() < 6e-5 && (zc - z).abs() < 6e-4,
             "{code}: {n} {zc}"
+        );
+    }
+}
+
+/// The candidates of the full-procedure interval (docs/critical-cost.md, "An interval that
+/// resamples the whole procedure"): {local lines, narrowing lines, bracket} x {percentile,
+/// basic}, every replicate re-running the whole estimator, each candidate placing its own
+/// round, on the smooth, the stepped, the strain-1 and the strain-3 truths of both codes; 200
+/// replicates each. Prints every line and the summary.
+#[test]
+#[ignore]
+fn full_bootstrap_candidates_study() {
+    let mut table = Vec::new();
+    for method in [
+        CrossingMethod::LocalLines,
+        CrossingMethod::NarrowingLines,
+        CrossingMethod::Bracket,
+    ] {
+        for kind in [BootstrapKind::FullPercentile, BootstrapKind::FullBasic] {
+            let est = EstimatorSettings {
+                method,
+                ..EstimatorSettings::default()
+            };
+            let smooth = adaptive_coverage_kind(est, kind, 0.0, 0.0, 3, 1, 200)[1];
+            let stepped = adaptive_coverage_kind(est, kind, 0.45, 0.0, 3, 1, 200)[1];
+            let mut row = vec![("smooth", smooth), ("stepped", stepped)];
+            for (label, text) in [
+                ("strain-1", include_str!("data/strain1_cells.csv")),
+                ("strain-3", include_str!("data/strain3_cells.csv")),
+            ] {
+                for code in ["granshear", "lammps"] {
+                    let truth = truth_of(text, code);
+                    let m = design_coverage_kind(&truth, label, code, est, kind, 200, 3)[1];
+                    row.push((
+                        if label == "strain-1" {
+                            if code == "granshear" {
+                                "strain-1 granshear"
+                            } else {
+                                "strain-1 lammps"
+                            }
+                        } else if code == "granshear" {
+                            "strain-3 granshear"
+                        } else {
+                            "strain-3 lammps"
+                        },
+                        m,
+                    ));
+                }
+            }
+            table.push((method, kind, row));
+        }
+    }
+    eprintln!("after the round (nu_c / Z_c coverage, median hw(Z_c); median error of nu_c, Z_c; half the central 95 % range of the Z_c estimates):");
+    for (m, k, row) in table {
+        let qualifies = row.iter().all(|(_, r)| r.cov_nu >= 0.93 && r.cov_z >= 0.93);
+        let cells: Vec<String> = row
+            .iter()
+            .map(|(l, r)| {
+                format!(
+                    "{l} {:.3} / {:.3}, {:.3} ({:+.4}, {:+.3}; {:.3})",
+                    r.cov_nu, r.cov_z, r.hw_z, r.err_nu, r.err_z, r.spread_z
+                )
+            })
+            .collect();
+        eprintln!(
+            "{m:?} {}: {}; qualifies {qualifies}; strain-1 score (the larger median hw) {:.3}",
+            k.name(),
+            cells.join("; "),
+            row[2].1.hw_z.max(row[3].1.hw_z)
         );
     }
 }
