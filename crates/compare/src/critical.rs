@@ -25,8 +25,10 @@
 //! sign change of every pair of piecewise-linear cell-mean curves is also reported as a candidate
 //! (`candidates`), with the piecewise-linear estimate in the notes.
 //!
-//! `[estimator]` of the reference file ([`EstimatorSettings`]) chooses another window for the
-//! same lines, the same iteration from the same start and the same interval:
+//! `[estimator]` of the reference file ([`EstimatorSettings`]) chooses the window for the
+//! same lines, the same iteration from the same start and the same interval (default, also
+//! when absent: `bracket` with `[bootstrap] kind = "full-percentile"` below, the one pairing
+//! whose coverage held on every truth of docs/critical-cost.md; `local-lines` is the above):
 //! `method = "narrowing-lines"`, one half-width for every rate, the smallest (at least `floor`,
 //! default 0.002) that holds `min_nu` (default 4) distinct nu of every rate about the estimate,
 //! so the window narrows as a refined grid fills in around it; `method = "bracket"`, per rate
@@ -135,8 +137,8 @@ pub struct BootstrapSettings {
     pub reps: usize,
     pub seed: u64,
     pub confidence: f64,
-    /// What a replicate re-runs and which interval it gives ([`BootstrapKind`]); the fixed
-    /// windows when absent.
+    /// What a replicate re-runs and which interval it gives ([`BootstrapKind`]); the whole
+    /// estimator, percentile interval, when absent.
     #[serde(default)]
     pub kind: BootstrapKind,
 }
@@ -146,10 +148,10 @@ pub struct BootstrapSettings {
 #[serde(rename_all = "kebab-case")]
 pub enum BootstrapKind {
     /// The lines refitted over the windows of the estimate (held fixed), percentile interval.
-    #[default]
     FixedWindows,
     /// Every run's steady mean regenerated about its cell mean and the whole estimator re-run
-    /// (start, windows, re-centring, crossing); percentile interval.
+    /// (start, windows, re-centring, crossing); percentile interval. The default.
+    #[default]
     FullPercentile,
     /// As `full-percentile`, the basic (pivotal) interval about the crossing of the
     /// piecewise-linear curves of the observed cell means (the replicates' truth).
@@ -205,8 +207,7 @@ pub struct CriticalReference {
     /// Margins of the code-to-code difference ([`critical_difference`]); defaults when absent.
     #[serde(default)]
     pub code_difference: CodeDifferenceSettings,
-    /// The crossing estimator's window ([`EstimatorSettings`]); the local lines of
-    /// [`LOCAL_HALF_WIDTH`] when absent.
+    /// The crossing estimator's window ([`EstimatorSettings`]); the bracket when absent.
     #[serde(default)]
     pub estimator: EstimatorSettings,
 }
@@ -216,13 +217,15 @@ pub struct CriticalReference {
 #[serde(rename_all = "kebab-case")]
 pub enum CrossingMethod {
     /// Every point within [`LOCAL_HALF_WIDTH`] of the estimate (the module docs).
-    #[default]
     LocalLines,
     /// The smallest half-width (at least `floor`) that holds `min_nu` distinct nu of every rate
     /// about the estimate: the window narrows as the grid refines around it.
     NarrowingLines,
     /// Per rate the runs at the two grid nu that bracket the estimate: the piecewise-linear
-    /// curves of the cell means, crossed where they run closest together.
+    /// curves of the cell means, crossed where they run closest together. The default: with
+    /// `[bootstrap] kind = "full-percentile"` the one candidate whose intervals kept their
+    /// coverage on every truth measured (docs/critical-cost.md).
+    #[default]
     Bracket,
 }
 
@@ -250,7 +253,7 @@ fn default_floor() -> f64 {
 impl Default for EstimatorSettings {
     fn default() -> Self {
         EstimatorSettings {
-            method: CrossingMethod::LocalLines,
+            method: CrossingMethod::default(),
             min_nu: default_min_nu(),
             floor: default_floor(),
         }
@@ -1953,7 +1956,7 @@ mod result_word_tests {
     fn estimator_setting_parses_and_is_checked() {
         let p = Path::new("x.toml");
         let d = CriticalReference::default();
-        assert_eq!(d.estimator.method, CrossingMethod::LocalLines);
+        assert_eq!(d.estimator.method, CrossingMethod::Bracket);
         let with =
             |extra: &str| CriticalReference::parse(p, &format!("{DEFAULT_CRITICAL}\n{extra}"));
         let b = with("[estimator]\nmethod = \"bracket\"\n").unwrap();
@@ -1970,7 +1973,7 @@ mod result_word_tests {
         let p = Path::new("x.toml");
         assert_eq!(
             CriticalReference::default().bootstrap.kind,
-            BootstrapKind::FixedWindows
+            BootstrapKind::FullPercentile
         );
         let with = |kind: &str| {
             let text = DEFAULT_CRITICAL.replace(

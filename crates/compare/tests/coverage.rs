@@ -490,12 +490,13 @@ fn code_pair(
     (a, b)
 }
 
-/// The code-to-code difference of the critical point (two codes shearing the same specimens,
-/// 3 seeds per cell, 2 rates x 7 nu on the 0.005 grid, specimen sd 0.25 half of it shared by
-/// both codes): the 90 % interval of the difference of nu_c and of Z_c must hold the true
-/// difference in >= 87 % of 200 replicates, paired by specimen. And at a small scatter (sd 0.05)
-/// with a true Z_c difference equal to the margin (0.2), the codes may be called equivalent in
-/// Z_c in <= 5 % of 200 replicates (printed beside the rate at no difference).
+/// The code-to-code difference of the critical point with the shipped interval (two codes
+/// shearing the same specimens, 3 seeds per cell, 2 rates x 7 nu on the 0.005 grid, specimen sd
+/// 0.25 half of it shared by both codes): the 90 % interval of the difference of nu_c and of Z_c
+/// must hold the true difference in >= 87 % of 200 replicates, paired by specimen. And at a
+/// small scatter (sd 0.05) with a true Z_c difference equal to the margin (0.2), the codes may
+/// be called equivalent in Z_c in <= 5 % of 600 replicates (printed beside the rate at no
+/// difference, 200 replicates).
 #[test]
 fn critical_difference_coverage_and_false_equivalence() {
     use granshear_compare::critical::CodeDifferenceSettings;
@@ -532,16 +533,18 @@ fn critical_difference_coverage_and_false_equivalence() {
     assert!(c_nu >= 0.87, "nu_c coverage {c_nu}");
     assert!(c_z >= 0.87, "Z_c coverage {c_z}");
     let mut agree = [0usize; 2];
+    let fe_reps = [600u64, reps];
     for (i, dz) in [0.2, 0.0].into_iter().enumerate() {
-        for k in 0..reps {
+        for k in 0..fe_reps[i] {
             let (a, b) = code_pair(20_000 + k, &nus, &rates, 3, 0.05, 0.5, (0.0, dz));
             let d = critical_difference(&b, &a, &reference(199, 700 + k), &settings).unwrap();
             agree[i] += (d.z_c.status == CheckStatus::Within) as usize;
         }
     }
-    let fe = agree[0] as f64 / reps as f64;
+    let fe = agree[0] as f64 / fe_reps[0] as f64;
     eprintln!(
-        "  Z_c called equivalent (margin 0.2, sd 0.05): {fe:.3} of {reps} at a true difference = margin, {:.3} at no difference",
+        "  Z_c called equivalent (margin 0.2, sd 0.05): {fe:.3} of {} at a true difference = margin, {:.3} of {reps} at no difference",
+        fe_reps[0],
         agree[1] as f64 / reps as f64
     );
     assert!(fe <= 0.05, "false equivalence {fe}");
@@ -600,7 +603,10 @@ fn spread95(v: &[f64]) -> f64 {
 /// must reach `required`.
 fn adaptive_coverage(jump: f64, required: f64, refine_seeds: u64, last_round: usize) {
     adaptive_coverage_by(
-        EstimatorSettings::default(),
+        EstimatorSettings {
+            method: CrossingMethod::LocalLines,
+            ..EstimatorSettings::default()
+        },
         jump,
         required,
         refine_seeds,
@@ -1119,6 +1125,36 @@ fn full_bootstrap_candidates_study() {
             k.name(),
             cells.join("; "),
             row[2].1.hw_z.max(row[3].1.hw_z)
+        );
+    }
+}
+
+/// The shipped interval (the bracket, every replicate re-running the whole estimator,
+/// percentile interval: the winner of `full_bootstrap_candidates_study`) on the tier's design
+/// and the truths calibrated to its own strain-1 runs of both codes: the 95 % intervals after
+/// the round hold the truth's nu_c and Z_c in >= 93 % of 100 replicates per code (the study's
+/// first 100 of 200). A few CPU-s.
+#[test]
+fn shipped_interval_covers_the_strain1_truths() {
+    let d = CriticalReference::default();
+    assert_eq!(d.estimator.method, CrossingMethod::Bracket);
+    assert_eq!(d.bootstrap.kind, BootstrapKind::FullPercentile);
+    for code in ["granshear", "lammps"] {
+        let truth = truth_of(include_str!("data/strain1_cells.csv"), code);
+        let m = design_coverage_kind(
+            &truth,
+            "strain-1",
+            code,
+            d.estimator,
+            d.bootstrap.kind,
+            100,
+            3,
+        )[1];
+        assert!(
+            m.cov_nu >= 0.93 && m.cov_z >= 0.93,
+            "{code}: coverage {} / {}",
+            m.cov_nu,
+            m.cov_z
         );
     }
 }
