@@ -30,7 +30,7 @@
 //! only the grids that were stored (`validate --write-references` stores the refined points
 //! too); a refined point without a stored run makes that code's critical row SKIPPED.
 
-use crate::exec::{execute, ExecOptions, Outcome, Results};
+use crate::exec::{execute, ExecOptions, Outcome, Results, Source};
 use crate::spec::{Code, Suite, SuiteScene, SweepSpec};
 use crate::work::Throughputs;
 use granshear_compare::critical::{CheckStatus, CriticalResult};
@@ -394,16 +394,78 @@ pub fn refine(suite: &mut Suite, mut results: Results, opts: &ExecOptions) -> Re
             round_cost = c;
             round += 1;
             added = pts;
-            results = execute(suite, opts);
+            let earlier = std::mem::replace(&mut results, execute(suite, opts));
+            keep_live(&mut results, &earlier);
         }
     }
     results
+}
+
+/// A run this invocation produced in an earlier round is found in the cache by the next
+/// `execute`; it stays `Live`, so the report's provenance and wall-time scope say what was run now.
+fn keep_live(results: &mut Results, earlier: &Results) {
+    for (name, code, outcome) in results.runs.iter_mut() {
+        if let Outcome::Done(d) = outcome {
+            let was_live = earlier.runs.iter().any(|(n, c, o)| {
+                n == name && c == code && matches!(o, Outcome::Done(e) if e.source == Source::Live)
+            });
+            if was_live && d.source == Source::Cache {
+                d.source = Source::Live;
+            }
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::path::Path;
+
+    fn results(runs: &[(&str, Source)]) -> Results {
+        Results {
+            runs: runs
+                .iter()
+                .map(|(name, source)| {
+                    let source = source.clone();
+                    let run = Run {
+                        dir: name.into(),
+                        samples: Vec::new(),
+                        meta: None,
+                    };
+                    let done = crate::exec::Done { run, source };
+                    (
+                        name.to_string(),
+                        Code::Granshear,
+                        Outcome::Done(Box::new(done)),
+                    )
+                })
+                .collect(),
+            specimens: Vec::new(),
+            peer_versions: Vec::new(),
+        }
+    }
+
+    /// The coarse pass's runs, produced by this invocation, are found in the cache by the
+    /// round's `execute`: they stay live; runs that were cached before stay cached.
+    #[test]
+    fn runs_of_an_earlier_round_stay_live() {
+        let earlier = results(&[("a", Source::Live), ("b", Source::Cache)]);
+        let mut now = results(&[
+            ("a", Source::Cache),
+            ("b", Source::Cache),
+            ("c", Source::Live),
+        ]);
+        keep_live(&mut now, &earlier);
+        let sources: Vec<Source> = now
+            .runs
+            .iter()
+            .map(|(_, _, o)| match o {
+                Outcome::Done(d) => d.source.clone(),
+                _ => unreachable!(),
+            })
+            .collect();
+        assert_eq!(sources, vec![Source::Live, Source::Cache, Source::Live]);
+    }
 
     fn sweep(refine: &str) -> Suite {
         let dir = tempfile::tempdir().unwrap();
