@@ -27,15 +27,13 @@
 //!
 //! `[estimator]` of the reference file ([`EstimatorSettings`]) chooses the window for the
 //! same lines, the same iteration from the same start and the same interval (default, also
-//! when absent: `bracket` with `[bootstrap] kind = "full-percentile"` below, the one pairing
-//! whose coverage held on every truth of docs/critical-cost.md; `local-lines` is the above):
-//! `method = "narrowing-lines"`, one half-width for every rate, the smallest (at least `floor`,
-//! default 0.002) that holds `min_nu` (default 4) distinct nu of every rate about the estimate,
-//! so the window narrows as a refined grid fills in around it; `method = "bracket"`, per rate
-//! the runs at the two grid nu that bracket the estimate, i.e. the piecewise-linear curves of
-//! the cell means, crossed where they run closest together. With either, the t scaling's df is
-//! the fewest over the rates of (runs minus distinct nu in the window): the specimen scatter
-//! within the cells, since two to five nu leave the lines no other residual df.
+//! when absent: `method = "bracket"` with `[bootstrap] kind = "full-percentile"` below, the
+//! pairing whose coverage held on every truth of docs/critical-cost.md; `local-lines` is the
+//! above, the former default): per rate the runs at the two grid nu that bracket the estimate,
+//! i.e. the piecewise-linear curves of the cell means, crossed where they run closest together.
+//! With it the t scaling's df is the fewest over the rates of (runs minus distinct nu in the
+//! window): the specimen scatter within the cells, since two nu leave the lines no other
+//! residual df.
 //!
 //! Interval (wild bootstrap, the specimen as the unit): a run's steady mean is its rate's line
 //! plus a specimen effect plus the run's own error; its residual about the fitted line holds
@@ -58,10 +56,7 @@
 //! cell's runs, g_u per specimen as above, t as above with df the within-cell df of the
 //! estimate's windows: runs minus distinct nu, the fewest over the rates), and the whole
 //! estimator (start, windows, re-centring, crossing) is re-run on the replicate, percentile
-//! interval; `full-basic`, the same replicates and the basic interval estimate - (quantiles of
-//! replicate - truth), reversed, the replicates' truth being the crossing of the
-//! piecewise-linear curves of the observed cell means (per code; for the difference of two
-//! codes the difference of theirs).
+//! interval (the default).
 //!
 //! Verdict per value ([`check`]): within when the whole interval lies inside reference +-
 //! tolerance, outside when it lies entirely outside, otherwise inconclusive; then the seeds per
@@ -153,20 +148,16 @@ pub enum BootstrapKind {
     /// (start, windows, re-centring, crossing); percentile interval. The default.
     #[default]
     FullPercentile,
-    /// As `full-percentile`, the basic (pivotal) interval about the crossing of the
-    /// piecewise-linear curves of the observed cell means (the replicates' truth).
-    FullBasic,
 }
 
 impl BootstrapKind {
     /// The values `[bootstrap] kind` accepts.
-    pub const ALLOWED: [&'static str; 3] = ["fixed-windows", "full-percentile", "full-basic"];
+    pub const ALLOWED: [&'static str; 2] = ["fixed-windows", "full-percentile"];
 
     pub fn name(&self) -> &'static str {
         match self {
             BootstrapKind::FixedWindows => Self::ALLOWED[0],
             BootstrapKind::FullPercentile => Self::ALLOWED[1],
-            BootstrapKind::FullBasic => Self::ALLOWED[2],
         }
     }
 
@@ -182,7 +173,6 @@ impl<'de> Deserialize<'de> for BootstrapKind {
         match v.as_str() {
             "fixed-windows" => Ok(BootstrapKind::FixedWindows),
             "full-percentile" => Ok(BootstrapKind::FullPercentile),
-            "full-basic" => Ok(BootstrapKind::FullBasic),
             _ => Err(serde::de::Error::custom(format!(
                 "field `bootstrap.kind` = \"{v}\": allowed values are {}",
                 BootstrapKind::ALLOWED
@@ -216,11 +206,12 @@ pub struct CriticalReference {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum CrossingMethod {
-    /// Every point within [`LOCAL_HALF_WIDTH`] of the estimate (the module docs).
+    /// Every point within [`LOCAL_HALF_WIDTH`] of the estimate (the module docs). The former
+    /// default, kept because documented figures and stored reports were made with it; replaced
+    /// because a line through a window that spans the slow rate's step in Z(nu) crosses above
+    /// the step, and its intervals (fixed windows or whole-procedure) under-cover truths shaped
+    /// like the real sweeps (docs/critical-cost.md).
     LocalLines,
-    /// The smallest half-width (at least `floor`) that holds `min_nu` distinct nu of every rate
-    /// about the estimate: the window narrows as the grid refines around it.
-    NarrowingLines,
     /// Per rate the runs at the two grid nu that bracket the estimate: the piecewise-linear
     /// curves of the cell means, crossed where they run closest together. The default: with
     /// `[bootstrap] kind = "full-percentile"` the one candidate whose intervals kept their
@@ -229,35 +220,12 @@ pub enum CrossingMethod {
     Bracket,
 }
 
-/// `[estimator]`: the crossing estimator (module docs). `min_nu` and `floor` apply to
-/// `narrowing-lines` only.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// `[estimator]`: the crossing estimator (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EstimatorSettings {
     #[serde(default)]
     pub method: CrossingMethod,
-    #[serde(default = "default_min_nu")]
-    pub min_nu: usize,
-    #[serde(default = "default_floor")]
-    pub floor: f64,
-}
-
-fn default_min_nu() -> usize {
-    4
-}
-
-fn default_floor() -> f64 {
-    0.002
-}
-
-impl Default for EstimatorSettings {
-    fn default() -> Self {
-        EstimatorSettings {
-            method: CrossingMethod::default(),
-            min_nu: default_min_nu(),
-            floor: default_floor(),
-        }
-    }
 }
 
 impl EstimatorSettings {
@@ -265,10 +233,6 @@ impl EstimatorSettings {
     pub fn rule(&self) -> WindowRule {
         match self.method {
             CrossingMethod::LocalLines => WindowRule::Fixed(LOCAL_HALF_WIDTH),
-            CrossingMethod::NarrowingLines => WindowRule::Narrowing {
-                min_x: self.min_nu,
-                floor: self.floor,
-            },
             CrossingMethod::Bracket => WindowRule::Bracket,
         }
     }
@@ -276,13 +240,12 @@ impl EstimatorSettings {
     /// The window in words, for reports.
     pub fn describe(&self) -> String {
         match self.method {
-            CrossingMethod::LocalLines => format!("local lines (half-width {LOCAL_HALF_WIDTH} in nu)"),
-            CrossingMethod::NarrowingLines => format!(
-                "narrowing local lines (the smallest half-width >= {} holding {} distinct nu of every rate)",
-                self.floor, self.min_nu
-            ),
+            CrossingMethod::LocalLines => {
+                format!("local lines (half-width {LOCAL_HALF_WIDTH} in nu)")
+            }
             CrossingMethod::Bracket => {
-                "piecewise-linear cell means (per rate the two grid nu bracketing the estimate)".into()
+                "piecewise-linear cell means (per rate the two grid nu bracketing the estimate)"
+                    .into()
             }
         }
     }
@@ -346,19 +309,6 @@ impl CriticalReference {
             return Err(err(format!(
                 "field `code_difference.confidence` = {}: allowed range is (0.5, 1)",
                 d.confidence
-            )));
-        }
-        let e = r.estimator;
-        if !(2..=50).contains(&e.min_nu) {
-            return Err(err(format!(
-                "field `estimator.min_nu` = {}: allowed range is [2, 50]",
-                e.min_nu
-            )));
-        }
-        if !(e.floor.is_finite() && e.floor > 0.0 && e.floor <= 0.1) {
-            return Err(err(format!(
-                "field `estimator.floor` = {}: allowed range is (0, 0.1]",
-                e.floor
             )));
         }
         if !(20..=100_000).contains(&r.bootstrap.reps) {
@@ -1275,9 +1225,6 @@ fn analyse(
         if !bs.kind.full() {
             return Resampler::Fixed(fixed);
         }
-        let groups = groups_of(&means);
-        let world = estimate_crossing(&groups)
-            .and_then(|s| crossing_by_rule(&groups, s.0, WindowRule::Bracket).map(|r| r.0));
         let mut run_cell = vec![usize::MAX; steady.len()];
         for (k, c) in cells.iter().enumerate() {
             for &i in &c.2 {
@@ -1297,7 +1244,6 @@ fn analyse(
             est,
             start_fallback: start,
             range: fixed.range,
-            world,
         })
     });
     let residual_df = boot.as_ref().map_or(0, |b| b.df());
@@ -1318,16 +1264,8 @@ fn analyse(
     let missing = bs.reps - rep_nu.len();
     let nan2 = (f64::NAN, f64::NAN);
     let (nu_c, z_c) = point.unwrap_or(nan2);
-    // The basic interval's pivot: the replicates' truth (None: the percentile interval).
-    let pivot = match (bs.kind, &boot) {
-        (BootstrapKind::FullBasic, Some(b)) => b.world(),
-        _ => None,
-    };
-    if bs.kind == BootstrapKind::FullBasic && boot.is_some() && pivot.is_none() {
-        notes.push("the piecewise-linear curves of the cell means do not cross: the basic interval has no pivot, the percentile interval is given".into());
-    }
-    let ci_nu = bootstrap_interval(&rep_nu, missing, bs.confidence, pivot.map(|p| (nu_c, p.0)));
-    let ci_z = bootstrap_interval(&rep_z, missing, bs.confidence, pivot.map(|p| (z_c, p.1)));
+    let ci_nu = bootstrap_interval(&rep_nu, missing, bs.confidence);
+    let ci_z = bootstrap_interval(&rep_z, missing, bs.confidence);
     if missing > 0 {
         notes.push(format!(
             "the local lines do not meet inside the swept nu range in {:.1}% of the replicates: they count as lying beyond either end of the interval{}",
@@ -1336,8 +1274,8 @@ fn analyse(
         ));
     }
     let t = reference.tolerance;
-    let meet_nu = bootstrap_interval(&rep_nu, 0, bs.confidence, pivot.map(|p| (nu_c, p.0)));
-    let meet_z = bootstrap_interval(&rep_z, 0, bs.confidence, pivot.map(|p| (z_c, p.1)));
+    let meet_nu = bootstrap_interval(&rep_nu, 0, bs.confidence);
+    let meet_z = bootstrap_interval(&rep_z, 0, bs.confidence);
     let nu_check = seeds_from_meeting(
         check(nu_c, ci_nu, nu_ref, t.nu_c, min_seeds),
         meet_nu,
@@ -1361,16 +1299,10 @@ fn analyse(
     };
     let interval_method = if bs.kind.full() {
         format!(
-            "{:.0}% {} interval of {} wild cluster bootstrap replicates of the whole estimator ({}: start, windows, re-centring and crossing re-run in every replicate), the specimen (seed) as the unit: every run mean moves to its cell mean plus its deviation from it times sqrt(n / (n - 1)) times a normal multiplier drawn per specimen{shared_words}, scaled by sqrt(df / chi2(df)), df = {residual_df} (runs minus distinct nu in a window of the estimate, the fewest over the rates){}",
+            "{:.0}% percentile interval of {} wild cluster bootstrap replicates of the whole estimator ({}: start, windows, re-centring and crossing re-run in every replicate), the specimen (seed) as the unit: every run mean moves to its cell mean plus its deviation from it times sqrt(n / (n - 1)) times a normal multiplier drawn per specimen{shared_words}, scaled by sqrt(df / chi2(df)), df = {residual_df} (runs minus distinct nu in a window of the estimate, the fewest over the rates)",
             100.0 * bs.confidence,
-            if pivot.is_some() { "basic (pivotal)" } else { "percentile" },
             bs.reps,
             est.describe(),
-            if pivot.is_some() {
-                ", pivoted about the crossing of the piecewise-linear curves of the cell means"
-            } else {
-                ""
-            },
         )
     } else {
         format!(
@@ -1568,8 +1500,6 @@ struct FullBoot {
     /// The estimator's start when the cell means' curves do not cross.
     start_fallback: f64,
     range: Option<(f64, f64)>,
-    /// The crossing of the piecewise-linear curves of the observed cell means.
-    world: Option<(f64, f64)>,
 }
 
 impl FullBoot {
@@ -1645,33 +1575,11 @@ impl Resampler {
             Resampler::Full(b) => b.replicate(g, t_scale),
         }
     }
-
-    /// The replicates' truth, the basic interval's pivot (whole-estimator replicates only).
-    fn world(&self) -> Option<(f64, f64)> {
-        match self {
-            Resampler::Fixed(_) => None,
-            Resampler::Full(b) => b.world,
-        }
-    }
 }
 
-/// The bootstrap interval of `reps` (`missing` replicates beyond either end): the percentile
-/// interval, or with `pivot` = (estimate, the replicates' truth) the basic interval
-/// estimate - (quantiles of reps - truth), reversed.
-fn bootstrap_interval(
-    reps: &[f64],
-    missing: usize,
-    confidence: f64,
-    pivot: Option<(f64, f64)>,
-) -> (f64, f64) {
-    match pivot {
-        None => interval_with_missing(&mut reps.to_vec(), missing, confidence),
-        Some((est, world)) => {
-            let mut d: Vec<f64> = reps.iter().map(|r| r - world).collect();
-            let (lo, hi) = interval_with_missing(&mut d, missing, confidence);
-            (est - hi, est - lo)
-        }
-    }
+/// The percentile interval of `reps` (`missing` replicates beyond either end).
+fn bootstrap_interval(reps: &[f64], missing: usize, confidence: f64) -> (f64, f64) {
+    interval_with_missing(&mut reps.to_vec(), missing, confidence)
 }
 
 /// sqrt(df / chi^2(df)) from `df` standard normals.
@@ -1851,26 +1759,8 @@ pub fn critical_difference(
         ra.nu_c.estimate - rb.nu_c.estimate,
         ra.z_c.estimate - rb.z_c.estimate,
     );
-    // The basic interval's pivot: the difference of the two replicate worlds' truths.
-    let pivot = match (bs.kind, &ba, &bb) {
-        (BootstrapKind::FullBasic, Some(x), Some(y)) => x
-            .world()
-            .zip(y.world())
-            .map(|(p, q)| (p.0 - q.0, p.1 - q.1)),
-        _ => None,
-    };
-    let ci_nu = bootstrap_interval(
-        &d_nu,
-        missing,
-        settings.confidence,
-        pivot.map(|p| (est_nu, p.0)),
-    );
-    let ci_z = bootstrap_interval(
-        &d_z,
-        missing,
-        settings.confidence,
-        pivot.map(|p| (est_z, p.1)),
-    );
+    let ci_nu = bootstrap_interval(&d_nu, missing, settings.confidence);
+    let ci_z = bootstrap_interval(&d_z, missing, settings.confidence);
     if missing > 0 {
         notes.push(format!(
             "in {:.1}% of the replicates the lines of one code do not meet inside its swept range: they count as lying beyond either end of the interval",
@@ -1883,8 +1773,8 @@ pub fn critical_difference(
         );
     }
     let seeds = ra.min_seeds.min(rb.min_seeds);
-    let meet_nu = bootstrap_interval(&d_nu, 0, settings.confidence, pivot.map(|p| (est_nu, p.0)));
-    let meet_z = bootstrap_interval(&d_z, 0, settings.confidence, pivot.map(|p| (est_z, p.1)));
+    let meet_nu = bootstrap_interval(&d_nu, 0, settings.confidence);
+    let meet_z = bootstrap_interval(&d_z, 0, settings.confidence);
     let nu_c = seeds_from_meeting(
         check(est_nu, ci_nu, 0.0, settings.nu_c, seeds),
         meet_nu,
@@ -1892,9 +1782,8 @@ pub fn critical_difference(
     );
     let z_c = seeds_from_meeting(check(est_z, ci_z, 0.0, settings.z_c, seeds), meet_z, seeds);
     let interval_method = format!(
-        "{:.0}% {} interval of {} wild-bootstrap replicates of both codes' {}, the specimen as the unit{}",
+        "{:.0}% percentile interval of {} wild-bootstrap replicates of both codes' {}, the specimen as the unit{}",
         100.0 * settings.confidence,
-        if pivot.is_some() { "basic (pivotal)" } else { "percentile" },
         bs.reps,
         if bs.kind.full() {
             "whole estimators (run means regenerated about their cell means, the estimator re-run)"
@@ -1961,10 +1850,11 @@ mod result_word_tests {
             |extra: &str| CriticalReference::parse(p, &format!("{DEFAULT_CRITICAL}\n{extra}"));
         let b = with("[estimator]\nmethod = \"bracket\"\n").unwrap();
         assert_eq!(b.estimator.method, CrossingMethod::Bracket);
-        let n = with("[estimator]\nmethod = \"narrowing-lines\"\nmin_nu = 5\n").unwrap();
-        assert_eq!((n.estimator.min_nu, n.estimator.floor), (5, 0.002));
-        let e = with("[estimator]\nmethod = \"narrowing-lines\"\nfloor = 0\n").unwrap_err();
-        assert!(e.to_string().contains("estimator.floor"), "{e}");
+        let l = with("[estimator]\nmethod = \"local-lines\"\n").unwrap();
+        assert_eq!(l.estimator.method, CrossingMethod::LocalLines);
+        let e = with("[estimator]\nmethod = \"narrowing-lines\"\n").unwrap_err();
+        assert!(e.to_string().contains("narrowing-lines"), "{e}");
+        assert!(with("[estimator]\nmethod = \"bracket\"\nmin_nu = 4\n").is_err());
         assert!(with("[estimator]\nmethod = \"spline\"\n").is_err());
     }
 
@@ -1985,16 +1875,18 @@ mod result_word_tests {
         for (name, k) in [
             ("fixed-windows", BootstrapKind::FixedWindows),
             ("full-percentile", BootstrapKind::FullPercentile),
-            ("full-basic", BootstrapKind::FullBasic),
         ] {
             assert_eq!(with(name).unwrap().bootstrap.kind, k);
             assert_eq!(k.name(), name);
         }
         let e = with("jackknife").unwrap_err().to_string();
         assert!(
-            e.contains("bootstrap.kind") && e.contains("jackknife") && e.contains("full-basic"),
+            e.contains("bootstrap.kind")
+                && e.contains("jackknife")
+                && e.contains("full-percentile"),
             "{e}"
         );
+        assert!(with("full-basic").is_err());
     }
 
     fn check(status: CheckStatus) -> Check {

@@ -605,7 +605,6 @@ fn adaptive_coverage(jump: f64, required: f64, refine_seeds: u64, last_round: us
     adaptive_coverage_by(
         EstimatorSettings {
             method: CrossingMethod::LocalLines,
-            ..EstimatorSettings::default()
         },
         jump,
         required,
@@ -953,23 +952,17 @@ fn design_coverage_kind(
 }
 
 /// The candidates of issue #21's estimator study (docs/critical-cost.md, "An estimator that
-/// follows the step"): the shipped local lines, the narrowing local lines and the bracket
+/// follows the step") with the fixed-windows interval: the local lines and the bracket
 /// (piecewise-linear) crossing, each placing its own round, on the smooth, the stepped and the
-/// two strain-3 truths; 200 replicates each. Prints every line and the summary table.
+/// two strain-3 truths; 200 replicates each. Prints every line and the summary table. (The
+/// study's third candidate, the narrowing lines, is at the tag `probe/critical-candidates`.)
 #[test]
 #[ignore]
 fn estimator_candidates_study() {
-    let candidates = [
-        CrossingMethod::LocalLines,
-        CrossingMethod::NarrowingLines,
-        CrossingMethod::Bracket,
-    ];
+    let candidates = [CrossingMethod::LocalLines, CrossingMethod::Bracket];
     let mut table = Vec::new();
     for method in candidates {
-        let est = EstimatorSettings {
-            method,
-            ..EstimatorSettings::default()
-        };
+        let est = EstimatorSettings { method };
         let smooth = adaptive_coverage_by(est, 0.0, 0.0, 3, 1);
         let stepped = adaptive_coverage_by(est, 0.45, 0.0, 3, 1);
         let g = strain3_coverage("granshear", est, 200);
@@ -997,17 +990,15 @@ fn estimator_candidates_study() {
     }
 }
 
-/// More seeds per cell (coarse pass and round alike) on the strain-3 truths, for the two
-/// windows that follow the step: coverage, median Z_c half-width and the spread of the Z_c
-/// estimates after the round (docs/critical-cost.md). About 3 CPU-min.
+/// More seeds per cell (coarse pass and round alike) on the strain-3 truths, for the bracket
+/// with the fixed-windows interval: coverage, median Z_c half-width and the spread of the Z_c
+/// estimates after the round (docs/critical-cost.md; its narrowing-lines rows are at the tag
+/// `probe/critical-candidates`). About 1 CPU-min.
 #[test]
 #[ignore]
 fn strain3_seeds_study() {
-    for method in [CrossingMethod::NarrowingLines, CrossingMethod::Bracket] {
-        let est = EstimatorSettings {
-            method,
-            ..EstimatorSettings::default()
-        };
+    for method in [CrossingMethod::Bracket] {
+        let est = EstimatorSettings { method };
         for seeds in [6, 12, 24] {
             for code in ["granshear", "lammps"] {
                 let m = strain3_coverage_seeds(code, est, 200, seeds)[1];
@@ -1023,19 +1014,14 @@ fn strain3_seeds_study() {
 /// The shipped tier's design (strain 1, 3 seeds, one round) on a truth calibrated to the
 /// shipped tier's own 117 runs per code (`tests/data/strain1_cells.csv`, written like the
 /// strain-3 table from the runs of seeds 51-53), for each estimator: does the interval cover
-/// a truth shaped like the data it was reported on? Printed, not asserted. About 20 CPU-s.
+/// a truth shaped like the data it was reported on? Fixed-windows interval; printed, not
+/// asserted (its narrowing-lines rows are at the tag `probe/critical-candidates`). About 15
+/// CPU-s.
 #[test]
 #[ignore]
 fn strain1_truth_study() {
-    for method in [
-        CrossingMethod::LocalLines,
-        CrossingMethod::NarrowingLines,
-        CrossingMethod::Bracket,
-    ] {
-        let est = EstimatorSettings {
-            method,
-            ..EstimatorSettings::default()
-        };
+    for method in [CrossingMethod::LocalLines, CrossingMethod::Bracket] {
+        let est = EstimatorSettings { method };
         for code in ["granshear", "lammps"] {
             let truth = truth_of(include_str!("data/strain1_cells.csv"), code);
             let m = design_coverage(&truth, "strain-1", code, est, 200, 3)[1];
@@ -1061,24 +1047,18 @@ fn strain3_truth_crossings() {
 }
 
 /// The candidates of the full-procedure interval (docs/critical-cost.md, "An interval that
-/// resamples the whole procedure"): {local lines, narrowing lines, bracket} x {percentile,
-/// basic}, every replicate re-running the whole estimator, each candidate placing its own
+/// resamples the whole procedure"): the local lines and the bracket with the percentile
+/// interval, every replicate re-running the whole estimator, each candidate placing its own
 /// round, on the smooth, the stepped, the strain-1 and the strain-3 truths of both codes; 200
-/// replicates each. Prints every line and the summary.
+/// replicates each. Prints every line and the summary. (The study's other four candidates,
+/// the narrowing lines and the basic interval, are at the tag `probe/critical-candidates`.)
 #[test]
 #[ignore]
 fn full_bootstrap_candidates_study() {
     let mut table = Vec::new();
-    for method in [
-        CrossingMethod::LocalLines,
-        CrossingMethod::NarrowingLines,
-        CrossingMethod::Bracket,
-    ] {
-        for kind in [BootstrapKind::FullPercentile, BootstrapKind::FullBasic] {
-            let est = EstimatorSettings {
-                method,
-                ..EstimatorSettings::default()
-            };
+    for method in [CrossingMethod::LocalLines, CrossingMethod::Bracket] {
+        for kind in [BootstrapKind::FullPercentile] {
+            let est = EstimatorSettings { method };
             let smooth = adaptive_coverage_kind(est, kind, 0.0, 0.0, 3, 1, 200)[1];
             let stepped = adaptive_coverage_kind(est, kind, 0.45, 0.0, 3, 1, 200)[1];
             let mut row = vec![("smooth", smooth), ("stepped", stepped)];

@@ -123,9 +123,6 @@ pub fn local_linear_crossing(
 pub enum WindowRule {
     /// The points within x +- this half-width ([`window`]).
     Fixed(f64),
-    /// One half-width for every curve: the smallest h >= `floor` such that every curve holds
-    /// at least `min_x` distinct x within x +- h, so the window narrows as the grid refines.
-    Narrowing { min_x: usize, floor: f64 },
     /// Per curve the points at the two distinct x that bracket x (the nearest at or below and
     /// the nearest above; the two end x outside the curve's range): the line through the mean
     /// y of each, the piecewise-linear curve of the means.
@@ -140,25 +137,10 @@ fn distinct_x(pts: &[(f64, f64)]) -> Vec<f64> {
     xs
 }
 
-/// The smallest half-width about `x0` holding `min_x` distinct x of the curve (infinite when
-/// it has fewer).
-fn half_width_holding(pts: &[(f64, f64)], x0: f64, min_x: usize) -> f64 {
-    let mut d: Vec<f64> = distinct_x(pts).iter().map(|x| (x - x0).abs()).collect();
-    d.sort_by(f64::total_cmp);
-    d.get(min_x.max(1) - 1).copied().unwrap_or(f64::INFINITY)
-}
-
 /// The windows of every curve about `x0` by `rule` (indices into each curve's points).
 pub fn windows(curves: &[Vec<(f64, f64)>], x0: f64, rule: WindowRule) -> Vec<Vec<usize>> {
     match rule {
         WindowRule::Fixed(h) => curves.iter().map(|c| window(c, x0, h)).collect(),
-        WindowRule::Narrowing { min_x, floor } => {
-            let h = curves
-                .iter()
-                .map(|c| half_width_holding(c, x0, min_x))
-                .fold(floor, f64::max);
-            curves.iter().map(|c| window(c, x0, h)).collect()
-        }
         WindowRule::Bracket => curves
             .iter()
             .map(|c| {
@@ -266,7 +248,7 @@ mod tests {
     }
 
     #[test]
-    fn narrowing_and_bracket_windows() {
+    fn bracket_windows() {
         let pts = [
             (0.0, 1.0),
             (0.0, 1.2),
@@ -276,18 +258,6 @@ mod tests {
             (4.0, 5.0),
         ];
         let c = vec![pts.to_vec()];
-        // Four distinct x about 1.4: 1, 2 (0.6), 0 (1.4), 3 (1.6) -> h = 1.6.
-        let n = WindowRule::Narrowing {
-            min_x: 4,
-            floor: 0.1,
-        };
-        assert_eq!(windows(&c, 1.4, n), vec![vec![0, 1, 2, 3, 4]]);
-        // The floor wins when the grid is finer than it.
-        let f = WindowRule::Narrowing {
-            min_x: 2,
-            floor: 1.5,
-        };
-        assert_eq!(windows(&c, 1.4, f), vec![vec![0, 1, 2, 3]]);
         // Bracket: the x at or below and the x above; the end pair outside the range.
         assert_eq!(windows(&c, 1.4, WindowRule::Bracket), vec![vec![2, 3]]);
         assert_eq!(windows(&c, 2.0, WindowRule::Bracket), vec![vec![3, 4]]);
