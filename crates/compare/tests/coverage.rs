@@ -555,10 +555,11 @@ fn critical_difference_coverage_and_false_equivalence() {
 /// placed around the *current estimate* of each replicate (estimate +- 1/2 and 1/4 of the
 /// spacing, halved in round 2, rounded to 4 decimals, new specimens at the new nu): since the
 /// grid depends on the data, the coverage of the final intervals is measured here, not assumed.
-/// 200 replicates (2-4 rates, straight or curved Z(nu)); the 95 % intervals of nu_c and Z_c after
-/// the coarse pass and after one round must hold the truth in >= 93 % of them (the suites ship
-/// one round). The second round is printed, not asserted: on the stepped truth below its
-/// coverage falls to ~0.90 (the clustered points pull the local lines into the step).
+/// 200 replicates (2-4 rates, straight or curved Z(nu)); the shipped estimator and interval
+/// (the reference file's defaults) place the rounds and give the intervals, as in the suites;
+/// the 95 % intervals of nu_c and Z_c after the coarse pass and after one round must hold the
+/// truth in >= 93 % of them (the suites ship one round). The second round is printed, not
+/// asserted.
 #[test]
 fn adaptive_refinement_intervals_cover_the_truth() {
     adaptive_coverage(0.0, 0.93, 3, 2);
@@ -598,18 +599,20 @@ fn spread95(v: &[f64]) -> f64 {
     0.5 * (q(0.975) - q(0.025))
 }
 
-/// Coverage of the adaptive sweep after rounds 0 ..= `last_round` (at most 2), with
-/// `refine_seeds` seeds per cell at the refined points (3 in the coarse pass); rounds 0 and 1
-/// must reach `required`.
+/// Coverage of the adaptive sweep with the shipped estimator and interval (the defaults of
+/// `reference/critical.toml`) after rounds 0 ..= `last_round` (at most 2), with `refine_seeds`
+/// seeds per cell at the refined points (3 in the coarse pass); rounds 0 and 1 must reach
+/// `required`.
 fn adaptive_coverage(jump: f64, required: f64, refine_seeds: u64, last_round: usize) {
-    adaptive_coverage_by(
-        EstimatorSettings {
-            method: CrossingMethod::LocalLines,
-        },
+    let d = CriticalReference::default();
+    adaptive_coverage_kind(
+        d.estimator,
+        d.bootstrap.kind,
         jump,
         required,
         refine_seeds,
         last_round,
+        200,
     );
 }
 
@@ -721,6 +724,8 @@ fn adaptive_coverage_kind(
         v.sort_by(f64::total_cmp);
         v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
     };
+    let shipped = CriticalReference::default();
+    let shipped = est == shipped.estimator && kind == shipped.bootstrap.kind;
     let mut out = Vec::new();
     for (round, c) in cov.iter().enumerate().take(last_round + 1) {
         let (c_nu, c_z) = (c[0] as f64 / reps as f64, c[1] as f64 / reps as f64);
@@ -733,17 +738,15 @@ fn adaptive_coverage_kind(
             err_z: median(&mut err[round][1]),
         });
         eprintln!(
-            "adaptive sweep ({}step {jump}{}), after round {round} ({}): coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width of the bounded {:.3}",
-            match (est.method, kind) {
-                (CrossingMethod::LocalLines, BootstrapKind::FixedWindows) => String::new(),
-                (m, BootstrapKind::FixedWindows) => format!("{m:?}, "),
-                (m, k) => format!("{m:?}, {}, ", k.name()),
-            },
+            "adaptive sweep ({:?}, {}{}, step {jump}{}), after round {round} ({}): coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width of the bounded {:.3}",
+            est.method,
+            kind.name(),
+            if shipped { " (shipped)" } else { "" },
             if refine_seeds == 3 { String::new() } else { format!(", {refine_seeds} seeds per refined cell") },
-            match (round, refine_seeds) {
-                (0, _) => "coarse 0.005 grid",
-                (1, 3) => "one round around the estimate (shipped)",
-                (1, _) => "one round around the estimate",
+            match (round, refine_seeds, shipped) {
+                (0, _, _) => "coarse 0.005 grid",
+                (1, 3, true) => "one round around the estimate (the shipped design)",
+                (1, _, _) => "one round around the estimate",
                 _ => "two rounds (not asserted)",
             },
             unbounded[round],
@@ -768,13 +771,17 @@ fn adaptive_refinement_with_nine_seeds_covers_the_truth() {
 
 /// The design "one round, k seeds per cell at the refined points" (k = 3 .. 27; the coarse pass
 /// at 3 seeds) on the smooth and the stepped truths: coverage and median Z_c half-width after
-/// the coarse pass and after the round (docs/critical-cost.md). About 0.5 CPU-min.
+/// the coarse pass and after the round (docs/critical-cost.md), with the estimator the table
+/// there was made with, the former default (local lines, fixed windows). About 0.5 CPU-min.
 #[test]
 #[ignore]
 fn adaptive_refine_seeds_study() {
+    let former = EstimatorSettings {
+        method: CrossingMethod::LocalLines,
+    };
     for k in [3, 6, 9, 12, 18, 27] {
         for jump in [0.0, 0.45] {
-            adaptive_coverage(jump, 0.0, k, 1);
+            adaptive_coverage_by(former, jump, 0.0, k, 1);
         }
     }
 }
