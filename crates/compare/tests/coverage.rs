@@ -1022,7 +1022,7 @@ fn strain3_seeds_study() {
 /// shipped tier's own 117 runs per code (`tests/data/strain1_cells.csv`, written like the
 /// strain-3 table from the runs of seeds 51-53), for each estimator: does the interval cover
 /// a truth shaped like the data it was reported on? Fixed-windows interval; printed, not
-/// asserted (its narrowing-lines rows are at the tag `probe/critical-candidates`). About 15
+/// asserted (its narrowing-lines rows are at the tag `probe/critical-candidates`). About 4
 /// CPU-s.
 #[test]
 #[ignore]
