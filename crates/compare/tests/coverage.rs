@@ -555,10 +555,11 @@ fn critical_difference_coverage_and_false_equivalence() {
 /// placed around the *current estimate* of each replicate (estimate +- 1/2 and 1/4 of the
 /// spacing, halved in round 2, rounded to 4 decimals, new specimens at the new nu): since the
 /// grid depends on the data, the coverage of the final intervals is measured here, not assumed.
-/// 200 replicates (2-4 rates, straight or curved Z(nu)); the 95 % intervals of nu_c and Z_c after
-/// the coarse pass and after one round must hold the truth in >= 93 % of them (the suites ship
-/// one round). The second round is printed, not asserted: on the stepped truth below its
-/// coverage falls to ~0.90 (the clustered points pull the local lines into the step).
+/// 200 replicates (2-4 rates, straight or curved Z(nu)); the shipped estimator and interval
+/// (the reference file's defaults) place the rounds and give the intervals, as in the suites;
+/// the 95 % intervals of nu_c and Z_c after the coarse pass and after one round must hold the
+/// truth in >= 93 % of them (the suites ship one round). The second round is printed, not
+/// asserted.
 #[test]
 fn adaptive_refinement_intervals_cover_the_truth() {
     adaptive_coverage(0.0, 0.93, 3, 2);
@@ -598,19 +599,20 @@ fn spread95(v: &[f64]) -> f64 {
     0.5 * (q(0.975) - q(0.025))
 }
 
-/// Coverage of the adaptive sweep after rounds 0 ..= `last_round` (at most 2), with
-/// `refine_seeds` seeds per cell at the refined points (3 in the coarse pass); rounds 0 and 1
-/// must reach `required`.
+/// Coverage of the adaptive sweep with the shipped estimator and interval (the defaults of
+/// `reference/critical.toml`) after rounds 0 ..= `last_round` (at most 2), with `refine_seeds`
+/// seeds per cell at the refined points (3 in the coarse pass); rounds 0 and 1 must reach
+/// `required`.
 fn adaptive_coverage(jump: f64, required: f64, refine_seeds: u64, last_round: usize) {
-    adaptive_coverage_by(
-        EstimatorSettings {
-            method: CrossingMethod::LocalLines,
-            ..EstimatorSettings::default()
-        },
+    let d = CriticalReference::default();
+    adaptive_coverage_kind(
+        d.estimator,
+        d.bootstrap.kind,
         jump,
         required,
         refine_seeds,
         last_round,
+        200,
     );
 }
 
@@ -722,6 +724,8 @@ fn adaptive_coverage_kind(
         v.sort_by(f64::total_cmp);
         v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
     };
+    let shipped = CriticalReference::default();
+    let shipped = est == shipped.estimator && kind == shipped.bootstrap.kind;
     let mut out = Vec::new();
     for (round, c) in cov.iter().enumerate().take(last_round + 1) {
         let (c_nu, c_z) = (c[0] as f64 / reps as f64, c[1] as f64 / reps as f64);
@@ -734,17 +738,15 @@ fn adaptive_coverage_kind(
             err_z: median(&mut err[round][1]),
         });
         eprintln!(
-            "adaptive sweep ({}step {jump}{}), after round {round} ({}): coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width of the bounded {:.3}",
-            match (est.method, kind) {
-                (CrossingMethod::LocalLines, BootstrapKind::FixedWindows) => String::new(),
-                (m, BootstrapKind::FixedWindows) => format!("{m:?}, "),
-                (m, k) => format!("{m:?}, {}, ", k.name()),
-            },
+            "adaptive sweep ({:?}, {}{}, step {jump}{}), after round {round} ({}): coverage over {reps} replicates nu_c {c_nu:.3}, Z_c {c_z:.3}; {} unbounded; median Z_c half-width of the bounded {:.3}",
+            est.method,
+            kind.name(),
+            if shipped { " (shipped)" } else { "" },
             if refine_seeds == 3 { String::new() } else { format!(", {refine_seeds} seeds per refined cell") },
-            match (round, refine_seeds) {
-                (0, _) => "coarse 0.005 grid",
-                (1, 3) => "one round around the estimate (shipped)",
-                (1, _) => "one round around the estimate",
+            match (round, refine_seeds, shipped) {
+                (0, _, _) => "coarse 0.005 grid",
+                (1, 3, true) => "one round around the estimate (the shipped design)",
+                (1, _, _) => "one round around the estimate",
                 _ => "two rounds (not asserted)",
             },
             unbounded[round],
@@ -769,13 +771,17 @@ fn adaptive_refinement_with_nine_seeds_covers_the_truth() {
 
 /// The design "one round, k seeds per cell at the refined points" (k = 3 .. 27; the coarse pass
 /// at 3 seeds) on the smooth and the stepped truths: coverage and median Z_c half-width after
-/// the coarse pass and after the round (docs/critical-cost.md). About 0.5 CPU-min.
+/// the coarse pass and after the round (docs/critical-cost.md), with the estimator the table
+/// there was made with, the former default (local lines, fixed windows). About 0.5 CPU-min.
 #[test]
 #[ignore]
 fn adaptive_refine_seeds_study() {
+    let former = EstimatorSettings {
+        method: CrossingMethod::LocalLines,
+    };
     for k in [3, 6, 9, 12, 18, 27] {
         for jump in [0.0, 0.45] {
-            adaptive_coverage(jump, 0.0, k, 1);
+            adaptive_coverage_by(former, jump, 0.0, k, 1);
         }
     }
 }
@@ -953,23 +959,17 @@ fn design_coverage_kind(
 }
 
 /// The candidates of issue #21's estimator study (docs/critical-cost.md, "An estimator that
-/// follows the step"): the shipped local lines, the narrowing local lines and the bracket
+/// follows the step") with the fixed-windows interval: the local lines and the bracket
 /// (piecewise-linear) crossing, each placing its own round, on the smooth, the stepped and the
-/// two strain-3 truths; 200 replicates each. Prints every line and the summary table.
+/// two strain-3 truths; 200 replicates each. Prints every line and the summary table. (The
+/// study's third candidate, the narrowing lines, is at the tag `probe/critical-candidates`.)
 #[test]
 #[ignore]
 fn estimator_candidates_study() {
-    let candidates = [
-        CrossingMethod::LocalLines,
-        CrossingMethod::NarrowingLines,
-        CrossingMethod::Bracket,
-    ];
+    let candidates = [CrossingMethod::LocalLines, CrossingMethod::Bracket];
     let mut table = Vec::new();
     for method in candidates {
-        let est = EstimatorSettings {
-            method,
-            ..EstimatorSettings::default()
-        };
+        let est = EstimatorSettings { method };
         let smooth = adaptive_coverage_by(est, 0.0, 0.0, 3, 1);
         let stepped = adaptive_coverage_by(est, 0.45, 0.0, 3, 1);
         let g = strain3_coverage("granshear", est, 200);
@@ -997,17 +997,15 @@ fn estimator_candidates_study() {
     }
 }
 
-/// More seeds per cell (coarse pass and round alike) on the strain-3 truths, for the two
-/// windows that follow the step: coverage, median Z_c half-width and the spread of the Z_c
-/// estimates after the round (docs/critical-cost.md). About 3 CPU-min.
+/// More seeds per cell (coarse pass and round alike) on the strain-3 truths, for the bracket
+/// with the fixed-windows interval: coverage, median Z_c half-width and the spread of the Z_c
+/// estimates after the round (docs/critical-cost.md; its narrowing-lines rows are at the tag
+/// `probe/critical-candidates`). About 1 CPU-min.
 #[test]
 #[ignore]
 fn strain3_seeds_study() {
-    for method in [CrossingMethod::NarrowingLines, CrossingMethod::Bracket] {
-        let est = EstimatorSettings {
-            method,
-            ..EstimatorSettings::default()
-        };
+    for method in [CrossingMethod::Bracket] {
+        let est = EstimatorSettings { method };
         for seeds in [6, 12, 24] {
             for code in ["granshear", "lammps"] {
                 let m = strain3_coverage_seeds(code, est, 200, seeds)[1];
@@ -1023,19 +1021,14 @@ fn strain3_seeds_study() {
 /// The shipped tier's design (strain 1, 3 seeds, one round) on a truth calibrated to the
 /// shipped tier's own 117 runs per code (`tests/data/strain1_cells.csv`, written like the
 /// strain-3 table from the runs of seeds 51-53), for each estimator: does the interval cover
-/// a truth shaped like the data it was reported on? Printed, not asserted. About 20 CPU-s.
+/// a truth shaped like the data it was reported on? Fixed-windows interval; printed, not
+/// asserted (its narrowing-lines rows are at the tag `probe/critical-candidates`). About 4
+/// CPU-s.
 #[test]
 #[ignore]
 fn strain1_truth_study() {
-    for method in [
-        CrossingMethod::LocalLines,
-        CrossingMethod::NarrowingLines,
-        CrossingMethod::Bracket,
-    ] {
-        let est = EstimatorSettings {
-            method,
-            ..EstimatorSettings::default()
-        };
+    for method in [CrossingMethod::LocalLines, CrossingMethod::Bracket] {
+        let est = EstimatorSettings { method };
         for code in ["granshear", "lammps"] {
             let truth = truth_of(include_str!("data/strain1_cells.csv"), code);
             let m = design_coverage(&truth, "strain-1", code, est, 200, 3)[1];
@@ -1061,24 +1054,18 @@ fn strain3_truth_crossings() {
 }
 
 /// The candidates of the full-procedure interval (docs/critical-cost.md, "An interval that
-/// resamples the whole procedure"): {local lines, narrowing lines, bracket} x {percentile,
-/// basic}, every replicate re-running the whole estimator, each candidate placing its own
+/// resamples the whole procedure"): the local lines and the bracket with the percentile
+/// interval, every replicate re-running the whole estimator, each candidate placing its own
 /// round, on the smooth, the stepped, the strain-1 and the strain-3 truths of both codes; 200
-/// replicates each. Prints every line and the summary.
+/// replicates each. Prints every line and the summary. (The study's other four candidates,
+/// the narrowing lines and the basic interval, are at the tag `probe/critical-candidates`.)
 #[test]
 #[ignore]
 fn full_bootstrap_candidates_study() {
     let mut table = Vec::new();
-    for method in [
-        CrossingMethod::LocalLines,
-        CrossingMethod::NarrowingLines,
-        CrossingMethod::Bracket,
-    ] {
-        for kind in [BootstrapKind::FullPercentile, BootstrapKind::FullBasic] {
-            let est = EstimatorSettings {
-                method,
-                ..EstimatorSettings::default()
-            };
+    for method in [CrossingMethod::LocalLines, CrossingMethod::Bracket] {
+        for kind in [BootstrapKind::FullPercentile] {
+            let est = EstimatorSettings { method };
             let smooth = adaptive_coverage_kind(est, kind, 0.0, 0.0, 3, 1, 200)[1];
             let stepped = adaptive_coverage_kind(est, kind, 0.45, 0.0, 3, 1, 200)[1];
             let mut row = vec![("smooth", smooth), ("stepped", stepped)];
