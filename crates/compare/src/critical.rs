@@ -1186,7 +1186,7 @@ fn analyse(
         .count();
     if pairs_with_many > 0 {
         notes.push(format!(
-            "{pairs_with_many} pair(s) of piecewise-linear rate curves cross more than once (noise where the curves run together): the local lines start from the most decisive crossing; see `candidates`"
+            "{pairs_with_many} pair(s) of piecewise-linear rate curves cross more than once (noise where the curves run together): the estimator starts from the most decisive crossing; see `candidates`"
         ));
     }
     if point.is_none() {
@@ -1268,7 +1268,7 @@ fn analyse(
     let ci_z = bootstrap_interval(&rep_z, missing, bs.confidence);
     if missing > 0 {
         notes.push(format!(
-            "the local lines do not meet inside the swept nu range in {:.1}% of the replicates: they count as lying beyond either end of the interval{}",
+            "the fitted rate curves do not meet inside the swept nu range in {:.1}% of the replicates: they count as lying beyond either end of the interval{}",
             100.0 * (1.0 - share),
             if ci_nu.0.is_finite() && ci_nu.1.is_finite() { "" } else { ", which is therefore unbounded" }
         ));
@@ -1763,7 +1763,7 @@ pub fn critical_difference(
     let ci_z = bootstrap_interval(&d_z, missing, settings.confidence);
     if missing > 0 {
         notes.push(format!(
-            "in {:.1}% of the replicates the lines of one code do not meet inside its swept range: they count as lying beyond either end of the interval",
+            "in {:.1}% of the replicates the fitted curves of one code do not meet inside its swept range: they count as lying beyond either end of the interval",
             100.0 * (1.0 - share)
         ));
     }

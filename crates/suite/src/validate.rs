@@ -1066,7 +1066,7 @@ fn code_difference_rows(
                     c.tolerance
                 );
                 r.detail = format!(
-                    "{}{}; {level:.0}% interval of the difference resampling the specimens ({}); both codes' lines meet in {:.0}% of {} replicates{}",
+                    "{}{}; {level:.0}% interval of the difference resampling the specimens ({}); both codes' fitted curves meet in {:.0}% of {} replicates{}",
                     match c.status {
                         CheckStatus::Within => "the codes agree",
                         CheckStatus::Outside => "the codes differ",
