@@ -1397,7 +1397,8 @@ impl Boot {
         units: Vec<UnitKey>,
         pure_error_df: bool,
     ) -> Boot {
-        let pure = lines
+        // Per line: its runs, and its distinct nu.
+        let counts: Vec<(usize, usize)> = lines
             .iter()
             .enumerate()
             .map(|(g, l)| {
@@ -1408,27 +1409,19 @@ impl Boot {
                     .collect();
                 xs.sort_unstable();
                 xs.dedup();
-                l.idx.len().saturating_sub(xs.len())
+                (l.idx.len(), xs.len())
             })
-            .min()
-            .unwrap_or(0)
-            .max(1);
-        let df = lines
-            .iter()
-            .enumerate()
-            .map(|(g, l)| {
-                let mut xs: Vec<u64> = l
-                    .idx
-                    .iter()
-                    .map(|&j| run_curves[g][j].0.to_bits())
-                    .collect();
-                xs.sort_unstable();
-                xs.dedup();
-                xs.len().saturating_sub(2)
-            })
-            .min()
-            .unwrap_or(0)
-            .max(1);
+            .collect();
+        let fewest = |f: fn(usize, usize) -> usize| {
+            counts
+                .iter()
+                .map(|&(n, k)| f(n, k))
+                .min()
+                .unwrap_or(0)
+                .max(1)
+        };
+        let pure = fewest(|n, k| n.saturating_sub(k));
+        let df = fewest(|_, k| k.saturating_sub(2));
         let df = if pure_error_df { pure } else { df };
         let terms = lines
             .iter()

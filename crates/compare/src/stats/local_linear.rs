@@ -94,28 +94,7 @@ pub fn local_linear_crossing(
     start: f64,
     half_width: f64,
 ) -> Option<((f64, f64), Vec<Line>)> {
-    let (lo, hi) = common_range(curves)?;
-    let mut x = start.clamp(lo, hi);
-    for _ in 0..50 {
-        let lines: Vec<Line> = curves
-            .iter()
-            .map(|c| fit(c, window(c, x, half_width)))
-            .collect::<Option<_>>()?;
-        let (nx, ny) = intersect(&lines)?;
-        if !(nx >= lo && nx <= hi) {
-            return None;
-        }
-        let moved = (nx - x).abs();
-        x = nx;
-        if moved < 1e-9 {
-            return Some(((nx, ny), lines));
-        }
-    }
-    let lines: Vec<Line> = curves
-        .iter()
-        .map(|c| fit(c, window(c, x, half_width)))
-        .collect::<Option<_>>()?;
-    intersect(&lines).map(|p| (p, lines))
+    crossing_by_rule(curves, start, WindowRule::Fixed(half_width))
 }
 
 /// How the window of each curve's line is chosen around the current estimate x.
