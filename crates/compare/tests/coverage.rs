@@ -495,8 +495,8 @@ fn code_pair(
 /// 0.25 half of it shared by both codes): the 90 % interval of the difference of nu_c and of Z_c
 /// must hold the true difference in >= 87 % of 200 replicates, paired by specimen. And at a
 /// small scatter (sd 0.05) with a true Z_c difference equal to the margin (0.2), the codes may
-/// be called equivalent in Z_c in <= 5 % of 600 replicates (printed beside the rate at no
-/// difference, 200 replicates).
+/// be called equivalent in Z_c in <= 5 % of 1000 replicates on streams no other test draws
+/// from (printed beside the rate at no difference, 200 replicates).
 #[test]
 fn critical_difference_coverage_and_false_equivalence() {
     use granshear_compare::critical::CodeDifferenceSettings;
@@ -533,17 +533,22 @@ fn critical_difference_coverage_and_false_equivalence() {
     assert!(c_nu >= 0.87, "nu_c coverage {c_nu}");
     assert!(c_z >= 0.87, "Z_c coverage {c_z}");
     let mut agree = [0usize; 2];
-    let fe_reps = [600u64, reps];
+    // At the margin: the confirmatory design of docs/critical-cost.md (fresh streams, 1000
+    // replicates); at no difference: the earlier 200.
+    let fe_reps = [1000u64, reps];
+    let streams = [(123_000u64, 23_000u64), (20_000, 700)];
     for (i, dz) in [0.2, 0.0].into_iter().enumerate() {
+        let (data, boot) = streams[i];
         for k in 0..fe_reps[i] {
-            let (a, b) = code_pair(20_000 + k, &nus, &rates, 3, 0.05, 0.5, (0.0, dz));
-            let d = critical_difference(&b, &a, &reference(199, 700 + k), &settings).unwrap();
+            let (a, b) = code_pair(data + k, &nus, &rates, 3, 0.05, 0.5, (0.0, dz));
+            let d = critical_difference(&b, &a, &reference(199, boot + k), &settings).unwrap();
             agree[i] += (d.z_c.status == CheckStatus::Within) as usize;
         }
     }
     let fe = agree[0] as f64 / fe_reps[0] as f64;
     eprintln!(
-        "  Z_c called equivalent (margin 0.2, sd 0.05): {fe:.3} of {} at a true difference = margin, {:.3} of {reps} at no difference",
+        "  Z_c called equivalent (margin 0.2, sd 0.05): {fe:.3} ({} of {}) at a true difference = margin, {:.3} of {reps} at no difference",
+        agree[0],
         fe_reps[0],
         agree[1] as f64 / reps as f64
     );
