@@ -1590,7 +1590,9 @@ pub struct CodeDifferenceSettings {
     pub nu_c: f64,
     /// |Z_c(a) - Z_c(b)| the codes may differ by.
     pub z_c: f64,
-    /// Confidence of the interval of the difference (0.90: two one-sided tests at 5 %).
+    /// Confidence of the interval of the difference (0.95: two one-sided tests at a nominal
+    /// 2.5 % each, which the percentile interval's short tails bring to at most 5 %, measured in
+    /// tests/coverage.rs).
     pub confidence: f64,
 }
 
@@ -1599,7 +1601,7 @@ impl Default for CodeDifferenceSettings {
         CodeDifferenceSettings {
             nu_c: 0.004,
             z_c: 0.1,
-            confidence: 0.90,
+            confidence: 0.95,
         }
     }
 }

@@ -492,8 +492,8 @@ fn code_pair(
 
 /// The code-to-code difference of the critical point with the shipped interval (two codes
 /// shearing the same specimens, 3 seeds per cell, 2 rates x 7 nu on the 0.005 grid, specimen sd
-/// 0.25 half of it shared by both codes): the 90 % interval of the difference of nu_c and of Z_c
-/// must hold the true difference in >= 87 % of 200 replicates, paired by specimen. And at a
+/// 0.25 half of it shared by both codes): the 95 % interval of the difference of nu_c and of Z_c
+/// must hold the true difference in >= 93 % of 200 replicates, paired by specimen. And at a
 /// small scatter (sd 0.05) with a true Z_c difference equal to the margin (0.2), the codes may
 /// be called equivalent in Z_c in <= 5 % of 1000 replicates on streams no other test draws
 /// from (printed beside the rate at no difference, 200 replicates).
@@ -506,7 +506,7 @@ fn critical_difference_coverage_and_false_equivalence() {
     let settings = CodeDifferenceSettings {
         nu_c: 0.004,
         z_c: 0.2,
-        confidence: 0.90,
+        confidence: CodeDifferenceSettings::default().confidence,
     };
     let reps = 200u64;
     let truth = (0.002, 0.1);
@@ -524,19 +524,20 @@ fn critical_difference_coverage_and_false_equivalence() {
     widths.sort_by(f64::total_cmp);
     let (c_nu, c_z) = (cov_nu as f64 / reps as f64, cov_z as f64 / reps as f64);
     eprintln!(
-        "critical difference over {reps} synthetic code pairs (true difference nu_c {}, Z_c {}; 3 seeds per cell, sd 0.25, paired by specimen in {paired}): 90% interval coverage nu_c {c_nu:.3}, Z_c {c_z:.3}; median Z_c difference interval width {:.3}",
+        "critical difference over {reps} synthetic code pairs (true difference nu_c {}, Z_c {}; 3 seeds per cell, sd 0.25, paired by specimen in {paired}): {:.0}% interval coverage nu_c {c_nu:.3}, Z_c {c_z:.3}; median Z_c difference interval width {:.3}",
         truth.0,
         truth.1,
+        100.0 * settings.confidence,
         widths[widths.len() / 2]
     );
     assert_eq!(paired, reps as usize);
-    assert!(c_nu >= 0.87, "nu_c coverage {c_nu}");
-    assert!(c_z >= 0.87, "Z_c coverage {c_z}");
+    assert!(c_nu >= 0.93, "nu_c coverage {c_nu}");
+    assert!(c_z >= 0.93, "Z_c coverage {c_z}");
     let mut agree = [0usize; 2];
-    // At the margin: the confirmatory design of docs/critical-cost.md (fresh streams, 1000
-    // replicates); at no difference: the earlier 200.
+    // At the margin: the second confirmatory design of docs/critical-cost.md (fresh streams,
+    // 1000 replicates); at no difference: the earlier 200.
     let fe_reps = [1000u64, reps];
-    let streams = [(123_000u64, 23_000u64), (20_000, 700)];
+    let streams = [(223_000u64, 33_000u64), (20_000, 700)];
     for (i, dz) in [0.2, 0.0].into_iter().enumerate() {
         let (data, boot) = streams[i];
         for k in 0..fe_reps[i] {
