@@ -1861,9 +1861,11 @@ mod result_word_tests {
             BootstrapKind::FullPercentile
         );
         let with = |kind: &str| {
-            let text = DEFAULT_CRITICAL.replace(
+            // The first `confidence` is [bootstrap]'s.
+            let text = DEFAULT_CRITICAL.replacen(
                 "confidence = 0.95\n",
                 &format!("confidence = 0.95\nkind = \"{kind}\"\n"),
+                1,
             );
             CriticalReference::parse(p, &text)
         };
