@@ -14,8 +14,9 @@
 //!
 //! Cells: the runs of one (rate, nu) are a cell, its runs the specimens (seeds) there.
 //!
-//! Crossing estimator (grid-free, [`crate::stats::local_linear`]): each rate's steady Z(nu) is
-//! fitted by a least-squares line through its run means (every run one point) within
+//! Crossing estimator ([`crate::stats::local_linear`]), shown here for the local lines (the
+//! former default; the default bracket below differs only in the window): each rate's steady
+//! Z(nu) is fitted by a least-squares line through its run means (every run one point) within
 //! [`LOCAL_HALF_WIDTH`] of the current estimate; nu_c is where the lines run closest together
 //! (for two rates their intersection; for more, the pairwise intersections weighted by their
 //! squared slope differences, so two rates whose curves run nearly parallel do not throw it far)
@@ -71,7 +72,7 @@
 //! the figure is a lower bound ("at least"): more seeds must also bring the others inside. All
 //! dimensionless.
 
-use crate::stats::local_linear::{self, crossing_by_rule, local_linear_crossing, WindowRule};
+use crate::stats::local_linear::{self, crossing_by_rule, WindowRule};
 use crate::stats::{self, bootstrap, crossings, mser5, synth};
 use crate::CompareError;
 use granshear_series::{window_stats, Quantity, Run};
@@ -229,7 +230,7 @@ pub struct EstimatorSettings {
 }
 
 impl EstimatorSettings {
-    /// The window rule of the local lines.
+    /// The window rule of the estimator's lines.
     pub fn rule(&self) -> WindowRule {
         match self.method {
             CrossingMethod::LocalLines => WindowRule::Fixed(LOCAL_HALF_WIDTH),
@@ -1170,10 +1171,7 @@ fn analyse(
         |p| p.0,
     );
     let est = reference.estimator;
-    let fitted = match est.method {
-        CrossingMethod::LocalLines => local_linear_crossing(&run_curves, start, LOCAL_HALF_WIDTH),
-        _ => crossing_by_rule(&run_curves, start, est.rule()),
-    };
+    let fitted = crossing_by_rule(&run_curves, start, est.rule());
     let point = fitted.as_ref().map(|f| f.0);
     if let Some((gn, gz)) = grid_point {
         notes.push(format!(
@@ -1531,11 +1529,7 @@ impl FullBoot {
             .iter()
             .map(|rs| rs.iter().map(|&i| (self.nu[i], zr[i])).collect())
             .collect();
-        let fitted = match self.est.method {
-            CrossingMethod::LocalLines => local_linear_crossing(&curves, start, LOCAL_HALF_WIDTH),
-            _ => crossing_by_rule(&curves, start, self.est.rule()),
-        };
-        fitted
+        crossing_by_rule(&curves, start, self.est.rule())
             .map(|f| f.0)
             .filter(|p| self.range.is_some_and(|(lo, hi)| p.0 >= lo && p.0 <= hi))
     }

@@ -86,17 +86,6 @@ pub fn intersect(lines: &[Line]) -> Option<(f64, f64)> {
     Some((x, ma + mb * x))
 }
 
-/// The crossing of the curves `curves[g]` (points (x, y)) by local lines (module docs), with
-/// the final lines. `None` when a curve has fewer than 2 distinct x in its window, the lines are
-/// parallel, or the estimate leaves the common x range of the curves.
-pub fn local_linear_crossing(
-    curves: &[Vec<(f64, f64)>],
-    start: f64,
-    half_width: f64,
-) -> Option<((f64, f64), Vec<Line>)> {
-    crossing_by_rule(curves, start, WindowRule::Fixed(half_width))
-}
-
 /// How the window of each curve's line is chosen around the current estimate x.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum WindowRule {
@@ -143,7 +132,10 @@ pub fn windows(curves: &[Vec<(f64, f64)>], x0: f64, rule: WindowRule) -> Vec<Vec
     }
 }
 
-/// [`local_linear_crossing`] with the windows chosen by `rule`.
+/// The crossing of the curves `curves[g]` (points (x, y)) by local lines (module docs), their
+/// windows chosen by `rule` about the current estimate, with the final lines. `None` when a
+/// curve has fewer than 2 distinct x in its window, the lines are parallel, or the estimate
+/// leaves the common x range of the curves.
 pub fn crossing_by_rule(
     curves: &[Vec<(f64, f64)>],
     start: f64,
@@ -200,16 +192,16 @@ mod tests {
                 .collect();
             let c1: Vec<(f64, f64)> = xs.iter().map(|&x| (x, 1.0 + 2.0 * x)).collect();
             let c2: Vec<(f64, f64)> = xs.iter().map(|&x| (x, 3.0 - x)).collect();
-            let ((x, y), lines) = local_linear_crossing(&[c1, c2], 0.1, 0.2).unwrap();
+            let ((x, y), lines) = crossing_by_rule(&[c1, c2], 0.1, WindowRule::Fixed(0.2)).unwrap();
             assert!((x - 2.0 / 3.0).abs() < 1e-9 && (y - 7.0 / 3.0).abs() < 1e-9);
             assert_eq!(lines.len(), 2);
         }
         // Parallel lines never cross; a crossing outside the common range is not reported.
         let c1: Vec<(f64, f64)> = (0..5).map(|i| (i as f64, i as f64)).collect();
         let c2: Vec<(f64, f64)> = (0..5).map(|i| (i as f64, i as f64 + 1.0)).collect();
-        assert!(local_linear_crossing(&[c1.clone(), c2], 2.0, 1.5).is_none());
+        assert!(crossing_by_rule(&[c1.clone(), c2], 2.0, WindowRule::Fixed(1.5)).is_none());
         let c3: Vec<(f64, f64)> = (0..5).map(|i| (i as f64, 0.5 * i as f64 - 10.0)).collect();
-        assert!(local_linear_crossing(&[c1, c3], 2.0, 1.5).is_none());
+        assert!(crossing_by_rule(&[c1, c3], 2.0, WindowRule::Fixed(1.5)).is_none());
         // Three lines through one point give that point; a nearly parallel pair barely moves it.
         let mk = |a: f64, b: f64| Line {
             a,
