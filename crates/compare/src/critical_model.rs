@@ -4,6 +4,14 @@
 //! linearly interpolated in nu between cells. A synthetic run at (rate, nu) draws its specimen's
 //! steady mean from a normal of that mean and sd and adds AR(1) noise (sd 0.02, coefficient 0.9)
 //! over 200 samples of strain 0.005. Used by `examples/cost_table.rs` and `tests/coverage.rs`.
+//!
+//! [`ModelTruth::runs`] draws every run's specimen effect independently; the suites shear one
+//! prepared specimen (seed, nu) at every rate, whose deviations are correlated across the rates
+//! (`examples/specimen_correlation.rs` measures it). [`ModelTruth::runs_correlated`] gives the
+//! specimen (seed, nu) an effect shared by the rates: the run at rate r draws
+//! `sd(r, nu) (sqrt(rho) u + sqrt(1 - rho) e)`, u one standard normal per specimen from its own
+//! stream, e one per run, so the cells keep their sd and two rates of one specimen correlate by
+//! rho.
 
 use crate::critical::{estimate_crossing, CellSummary};
 use crate::stats::local_linear::{crossing_by_rule, WindowRule};
@@ -118,6 +126,7 @@ impl ModelTruth {
     /// `rates` (in that order), specimen offsets from the normal stream seeded `rng_seed`, the
     /// noise of the n-th run seeded `noise_base + n`; run.json from `template` with its seed,
     /// `scene.preparation.nu` and `scene.shear.rate` set; run directories `{tag}/{rate}_{nu}_{seed}`.
+    /// Every run's specimen effect is independent ([`ModelTruth::runs_correlated`] with rho 0).
     #[allow(clippy::too_many_arguments)]
     pub fn runs(
         &self,
@@ -129,15 +138,47 @@ impl ModelTruth {
         template: &RunMeta,
         tag: &str,
     ) -> Vec<Run> {
+        self.runs_correlated(
+            rates, nus, seeds, 0.0, 0, rng_seed, noise_base, template, tag,
+        )
+    }
+
+    /// [`ModelTruth::runs`] with the specimen (seed, nu) shared by the rates (module docs): the
+    /// shared normals u, one per (nu, seed) in the order of `nus` then seeds, from the stream
+    /// seeded `shared_seed`; the per-run normals e from `rng_seed` in the order of
+    /// [`ModelTruth::runs`], so rho = 0 gives its runs bit for bit. `rho` in [0, 1].
+    #[allow(clippy::too_many_arguments)]
+    pub fn runs_correlated(
+        &self,
+        rates: &[f64],
+        nus: &[f64],
+        seeds: u64,
+        rho: f64,
+        shared_seed: u64,
+        rng_seed: u64,
+        noise_base: u64,
+        template: &RunMeta,
+        tag: &str,
+    ) -> Vec<Run> {
+        assert!(
+            (0.0..=1.0).contains(&rho),
+            "rho = {rho}: a correlation share must lie in [0, 1]"
+        );
+        let mut shared_rng = bootstrap::rng(shared_seed);
+        let shared: Vec<Vec<f64>> = nus
+            .iter()
+            .map(|_| (0..seeds).map(|_| normal(&mut shared_rng)).collect())
+            .collect();
+        let (a, b) = (rho.sqrt(), (1.0 - rho).sqrt());
         let mut rng = bootstrap::rng(rng_seed);
         let mut out = Vec::new();
         let mut n = 0u64;
         for &rate in rates {
-            for &nu in nus {
+            for (i, &nu) in nus.iter().enumerate() {
                 let (z, sd) = (self.z(rate, nu), self.sd(rate, nu));
                 for s in 0..seeds {
                     n += 1;
-                    let z_ss = z + sd * normal(&mut rng);
+                    let z_ss = z + sd * (b * normal(&mut rng) + a * shared[i][s as usize]);
                     let noise = ar1(200, 0.9, 0.0, 0.02, noise_base.wrapping_add(n));
                     let samples = (0..200)
                         .map(|i| Sample {
@@ -207,5 +248,83 @@ mod tests {
         let (x, y) = t.crossing(&[1e-3, 1e-2]).unwrap();
         assert!((x - (0.59 + 1.0 / 150.0)).abs() < 1e-9, "{x}");
         assert!((y - (3.0 + 200.0 / 150.0)).abs() < 1e-9, "{y}");
+    }
+
+    fn template() -> RunMeta {
+        serde_json::from_value(serde_json::json!({
+            "format_version": granshear_series::FORMAT_VERSION,
+            "code": "synthetic", "code_version": "s", "git_commit": "unknown",
+            "scene_name": "s", "scene_hash": "h",
+            "scene": {"preparation": {"nu": 0.6}, "shear": {"rate": 1e-3}},
+            "driver": "lees-edwards", "seed": 0, "dt": 0.02, "threads": 1,
+            "particles": 1, "steps": 0, "wall_time_s": 0.0, "shear_wall_time_s": 0.0,
+            "steps_per_s": 0.0, "particle_steps_per_s": 0.0, "complete": true, "notes": []
+        }))
+        .unwrap()
+    }
+
+    /// The specimen offset of every run (its first sample less its noise), standardised by the
+    /// cell's sd, in the order of the runs.
+    fn offsets(t: &ModelTruth, runs: &[Run], noise_base: u64) -> Vec<f64> {
+        runs.iter()
+            .enumerate()
+            .map(|(n, r)| {
+                let m = r.meta.as_ref().unwrap();
+                let rate = m.scene["shear"]["rate"].as_f64().unwrap();
+                let nu = m.scene["preparation"]["nu"].as_f64().unwrap();
+                let noise = ar1(200, 0.9, 0.0, 0.02, noise_base + n as u64 + 1);
+                (r.samples[0].z - noise[0] - t.z(rate, nu)) / t.sd(rate, nu)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn correlated_runs_share_the_specimen_across_rates() {
+        let cells: Vec<CellTruth> = [1e-3, 1e-2]
+            .iter()
+            .flat_map(|&rate| {
+                [0.59, 0.60].map(|nu| CellTruth {
+                    rate,
+                    nu,
+                    z: 4.0 + 100.0 * (nu - 0.59) * rate.log10(),
+                    sd: 0.1 + 10.0 * (nu - 0.59),
+                })
+            })
+            .collect();
+        let t = ModelTruth::new(&cells);
+        let (rates, nus, meta) = ([1e-3, 1e-2], [0.59, 0.595, 0.60], template());
+        // rho = 0: the independent draws, in order, of the `rng_seed` stream.
+        let runs = t.runs(&rates, &nus, 4, 17, 500, &meta, "a");
+        let mut rng = bootstrap::rng(17);
+        for (o, _) in offsets(&t, &runs, 500).iter().zip(&runs) {
+            let e = normal(&mut rng);
+            assert!((o - e).abs() < 1e-9, "{o} {e}");
+        }
+        // rho = 1: one offset per specimen (seed, nu), the same at both rates.
+        let runs = t.runs_correlated(&rates, &nus, 4, 1.0, 5, 17, 500, &meta, "b");
+        let o = offsets(&t, &runs, 500);
+        let half = o.len() / 2;
+        for i in 0..half {
+            assert!(
+                (o[i] - o[half + i]).abs() < 1e-9,
+                "{i}: {} {}",
+                o[i],
+                o[half + i]
+            );
+        }
+        // rho = 0.5 over many specimens: the two rates' offsets correlate by about 0.5.
+        let runs = t.runs_correlated(&rates, &nus, 2000, 0.5, 5, 17, 500, &meta, "c");
+        let o = offsets(&t, &runs, 500);
+        let half = o.len() / 2;
+        let (xy, xx, yy) = (0..half).fold((0.0, 0.0, 0.0), |(a, b, c), i| {
+            (
+                a + o[i] * o[half + i],
+                b + o[i] * o[i],
+                c + o[half + i] * o[half + i],
+            )
+        });
+        let r = xy / (xx * yy).sqrt();
+        assert!((r - 0.5).abs() < 0.05, "{r}");
+        assert!((xx / half as f64 - 1.0).abs() < 0.1, "{xx}");
     }
 }

@@ -423,7 +423,10 @@ fn coarse_and_refined_grids_give_overlapping_intervals() {
 /// Two codes' sweeps of the same specimens: steady Z of code c at (rate, nu) is its own straight
 /// line through (nu_c + dnu_c, z_c + dz_c) plus the specimen's offset and AR(1) noise. A
 /// specimen (nu, seed) carries one effect shared by every rate and both codes (weight rho of the
-/// variance) and each run an independent rest, sd `sd` in all.
+/// variance), at each rate one more shared by the two codes (weight kappa - rho: the codes'
+/// runs of one specimen and rate then correlate by kappa, its runs at two rates by rho; drawn
+/// only when kappa > rho, so kappa = rho leaves the stream as it was) and each run an
+/// independent rest, sd `sd` in all.
 #[allow(clippy::too_many_arguments)]
 fn code_pair(
     base: u64,
@@ -431,9 +434,13 @@ fn code_pair(
     rates: &[(f64, f64)],
     seeds: u64,
     sd: f64,
-    rho: f64,
+    (rho, kappa): (f64, f64),
     (dnu, dz): (f64, f64),
 ) -> (Vec<Run>, Vec<Run>) {
+    assert!(
+        (0.0..=kappa).contains(&rho) && kappa <= 1.0,
+        "{rho} {kappa}"
+    );
     let (nu_c, z_c) = (0.596, 4.6);
     let mut rng = bootstrap::rng(base);
     let (mut a, mut b) = (Vec::new(), Vec::new());
@@ -442,6 +449,11 @@ fn code_pair(
         for seed in 0..seeds {
             let shared = sd * rho.sqrt() * normal(&mut rng);
             for &(rate, slope) in rates {
+                let by_rate = if kappa > rho {
+                    sd * (kappa - rho).sqrt() * normal(&mut rng)
+                } else {
+                    0.0
+                };
                 for code in 0..2 {
                     k += 1;
                     let (nc, zc) = if code == 0 {
@@ -452,7 +464,8 @@ fn code_pair(
                     let z_ss = zc
                         + slope * (nu - nc)
                         + shared
-                        + sd * (1.0 - rho).sqrt() * normal(&mut rng);
+                        + by_rate
+                        + sd * (1.0 - kappa).sqrt() * normal(&mut rng);
                     let n = 300;
                     let noise = ar1(n, 0.9, 0.0, 0.02, base.wrapping_mul(7_000_003) + k);
                     let samples = (0..n)
@@ -513,7 +526,7 @@ fn critical_difference_coverage_and_false_equivalence() {
     let (mut cov_nu, mut cov_z, mut paired) = (0, 0, 0);
     let mut widths = Vec::new();
     for k in 0..reps {
-        let (a, b) = code_pair(9000 + k, &nus, &rates, 3, 0.25, 0.5, truth);
+        let (a, b) = code_pair(9000 + k, &nus, &rates, 3, 0.25, (0.5, 0.5), truth);
         let d = critical_difference(&b, &a, &reference(199, 300 + k), &settings).unwrap();
         cov_nu += holds(d.nu_c.ci_lo, d.nu_c.ci_hi, truth.0) as usize;
         cov_z += holds(d.z_c.ci_lo, d.z_c.ci_hi, truth.1) as usize;
@@ -541,7 +554,7 @@ fn critical_difference_coverage_and_false_equivalence() {
     for (i, dz) in [0.2, 0.0].into_iter().enumerate() {
         let (data, boot) = streams[i];
         for k in 0..fe_reps[i] {
-            let (a, b) = code_pair(data + k, &nus, &rates, 3, 0.05, 0.5, (0.0, dz));
+            let (a, b) = code_pair(data + k, &nus, &rates, 3, 0.05, (0.5, 0.5), (0.0, dz));
             let d = critical_difference(&b, &a, &reference(199, boot + k), &settings).unwrap();
             agree[i] += (d.z_c.status == CheckStatus::Within) as usize;
         }
@@ -587,6 +600,8 @@ struct Measured {
     cov_nu: f64,
     cov_z: f64,
     hw_z: f64,
+    /// Median nu_c half-width (unbounded = infinite); NaN where the study does not record it.
+    hw_nu: f64,
     err_nu: f64,
     err_z: f64,
     /// Half the central 95 % range of the Z_c estimates over the replicates (the half-width an
@@ -739,6 +754,7 @@ fn adaptive_coverage_kind(
             cov_nu: c_nu,
             cov_z: c_z,
             hw_z: median(&mut hw_all[round]),
+            hw_nu: f64::NAN,
             spread_z: spread95(&err[round][1]),
             err_nu: median(&mut err[round][0]),
             err_z: median(&mut err[round][1]),
@@ -869,21 +885,85 @@ fn design_coverage_kind(
     reps: u64,
     seeds: u64,
 ) -> [Measured; 2] {
+    design_coverage_draws(
+        truth,
+        label,
+        code,
+        est,
+        kind,
+        reps,
+        seeds,
+        &Draws::INDEPENDENT,
+    )
+}
+
+/// How [`design_coverage_draws`] draws its replicates: the share `rho` of a specimen's variance
+/// common to the rates ([`ModelTruth::runs_correlated`]) and the streams of replicate k (coarse
+/// pass, round): specimen normals `data.0 + k`, `data.1 + k`; shared normals `shared.0 + k`,
+/// `shared.1 + k`; noise bases `noise.0 + k * 1_000_003`, `noise.1 + k * 1_000_003`; bootstrap
+/// seed `boot + k`.
+struct Draws {
+    rho: f64,
+    data: (u64, u64),
+    shared: (u64, u64),
+    noise: (u64, u64),
+    boot: u64,
+}
+
+impl Draws {
+    /// Independent specimen effects per rate, on the streams of the studies before the
+    /// correlated truths (their figures in docs/critical-cost.md).
+    const INDEPENDENT: Draws = Draws {
+        rho: 0.0,
+        data: (80_000, 90_000),
+        shared: (0, 0),
+        noise: (0, 7_000_000_000),
+        boot: 1900,
+    };
+
+    /// The correlated truths' streams (docs/critical-cost.md, "Specimen effects shared across
+    /// rates"): used by no other test.
+    const fn correlated(rho: f64) -> Draws {
+        Draws {
+            rho,
+            data: (310_000, 320_000),
+            shared: (330_000, 340_000),
+            noise: (5_000_000_000_000, 6_000_000_000_000),
+            boot: 41_000,
+        }
+    }
+}
+
+/// [`design_coverage_kind`] with the replicates drawn as `draws` says.
+#[allow(clippy::too_many_arguments)]
+fn design_coverage_draws(
+    truth: &ModelTruth,
+    label: &str,
+    code: &str,
+    est: EstimatorSettings,
+    kind: BootstrapKind,
+    reps: u64,
+    seeds: u64,
+    draws: &Draws,
+) -> [Measured; 2] {
     let rates = truth.rates();
     let (nu_t, z_t) = truth.crossing(&rates).unwrap();
     let template = meta(0, 0.6, 1e-3);
     let coarse: Vec<f64> = (0..9).map(|i| 0.580 + 0.005 * i as f64).collect();
     let mut cov = [[0usize; 2]; 2];
     let mut hw: [Vec<f64>; 2] = Default::default();
+    let mut hw_nu: [Vec<f64>; 2] = Default::default();
     let mut unbounded = [0usize; 2];
     let mut err: [[Vec<f64>; 2]; 2] = Default::default();
     for k in 0..reps {
-        let mut runs = truth.runs(
+        let mut runs = truth.runs_correlated(
             &rates,
             &coarse,
             seeds,
-            80_000 + k,
-            k * 1_000_003,
+            draws.rho,
+            draws.shared.0 + k,
+            draws.data.0 + k,
+            draws.noise.0 + k * 1_000_003,
             &template,
             "s3",
         );
@@ -894,13 +974,14 @@ fn design_coverage_kind(
             unbounded[round] += !bounded as usize;
             err[round][0].push(r.nu_c.estimate - nu_t);
             err[round][1].push(r.z_c.estimate - z_t);
+            hw_nu[round].push(0.5 * (r.nu_c.ci_hi - r.nu_c.ci_lo));
             hw[round].push(if bounded {
                 0.5 * (r.z_c.ci_hi - r.z_c.ci_lo)
             } else {
                 f64::INFINITY
             });
         };
-        let mut rf = reference(199, 1900 + k);
+        let mut rf = reference(199, draws.boot + k);
         rf.estimator = est;
         rf.bootstrap.kind = kind;
         let r0 = critical_point(&runs, &rf).unwrap();
@@ -915,12 +996,14 @@ fn design_coverage_kind(
             record(1, &r0);
             continue;
         }
-        runs.extend(truth.runs(
+        runs.extend(truth.runs_correlated(
             &rates,
             &new,
             seeds,
-            90_000 + k,
-            7_000_000_000 + k * 1_000_003,
+            draws.rho,
+            draws.shared.1 + k,
+            draws.data.1 + k,
+            draws.noise.1 + k * 1_000_003,
             &template,
             "s3-round1",
         ));
@@ -956,6 +1039,7 @@ fn design_coverage_kind(
             cov_nu: c_nu,
             cov_z: c_z,
             hw_z: med,
+            hw_nu: med_of(&mut hw_nu[round]),
             spread_z: spread95(&err[round][1]),
             err_nu: med_of(&mut err[round][0]),
             err_z: med_of(&mut err[round][1]),
@@ -1148,6 +1232,155 @@ fn shipped_interval_covers_the_strain1_truths() {
             "{code}: coverage {} / {}",
             m.cov_nu,
             m.cov_z
+        );
+    }
+}
+
+/// Exact (Clopper-Pearson) 95 % interval of a proportion of `x` in `n`.
+fn exact95(x: usize, n: usize) -> (f64, f64) {
+    use statrs::distribution::{Beta, ContinuousCDF};
+    let (x, n) = (x as f64, n as f64);
+    let lo = if x == 0.0 {
+        0.0
+    } else {
+        Beta::new(x, n - x + 1.0).unwrap().inverse_cdf(0.025)
+    };
+    let hi = if x == n {
+        1.0
+    } else {
+        Beta::new(x + 1.0, n - x).unwrap().inverse_cdf(0.975)
+    };
+    (lo, hi)
+}
+
+/// The share of a specimen's variance common to the rates that sheared it, per code, as
+/// measured on the critical tier's stored runs (`examples/specimen_correlation.rs`, the pooled
+/// correlation of the standardised steady-Z residuals across rates, bias-corrected;
+/// docs/critical-cost.md, "Specimen effects shared across rates"): on every stored run of the
+/// tier's cache (9 seeds) and on the runs of its last live run alone (3 seeds).
+const RHO_MEASURED: [(&str, [f64; 2]); 2] = [("granshear", [0.32, 0.60]), ("lammps", [0.40, 0.52])];
+
+/// One correlated truth of the study: coverage after the round with its exact interval and the
+/// median half-widths, as one line; and whether both coverages reach 0.93.
+fn correlated_line(text: &str, label: &str, code: &str, rho: f64, reps: u64) -> (String, bool) {
+    let d = CriticalReference::default();
+    let m = design_coverage_draws(
+        &truth_of(text, code),
+        &format!("{label} rho {rho}"),
+        code,
+        d.estimator,
+        d.bootstrap.kind,
+        reps,
+        3,
+        &Draws::correlated(rho),
+    )[1];
+    let x = |c: f64| (c * reps as f64).round() as usize;
+    let (nl, nh) = exact95(x(m.cov_nu), reps as usize);
+    let (zl, zh) = exact95(x(m.cov_z), reps as usize);
+    let pass = m.cov_nu >= 0.93 && m.cov_z >= 0.93;
+    (
+        format!(
+            "{label} {code}, rho {rho}: nu_c {:.3} ({} of {reps}) [{nl:.3}, {nh:.3}], Z_c {:.3} ({} of {reps}) [{zl:.3}, {zh:.3}]; median half-width nu_c {:.4}, Z_c {:.3}; median error {:+.4} / {:+.3}; >= 0.93: {pass}",
+            m.cov_nu,
+            x(m.cov_nu),
+            m.cov_z,
+            x(m.cov_z),
+            m.hw_nu,
+            m.hw_z,
+            m.err_nu,
+            m.err_z,
+        ),
+        pass,
+    )
+}
+
+/// The shipped interval on the calibrated truths with specimen effects shared across rates
+/// (`ModelTruth::runs_correlated`), the tier's design (coarse pass and one round, 3 seeds),
+/// 200 replicates per truth on streams no other test draws from (`Draws::correlated`): the
+/// strain-1 and strain-3 truths of both codes at the two measured shares (`RHO_MEASURED`), and
+/// the strain-1 truths at 0.9. Prints coverage with its exact 95 % interval and the median
+/// half-widths; the pre-registered criterion (docs/critical-cost.md) is >= 0.93 on the eight
+/// truths at the measured shares. About 2 CPU-min.
+#[test]
+#[ignore]
+fn correlated_truth_study() {
+    let mut primary_pass = true;
+    eprintln!("after the round, 95 % intervals of the shipped interval, coverage [exact 95 %]:");
+    for (label, text, extra) in [
+        (
+            "strain-1",
+            include_str!("data/strain1_cells.csv"),
+            &[0.9][..],
+        ),
+        ("strain-3", include_str!("data/strain3_cells.csv"), &[][..]),
+    ] {
+        for (code, measured) in RHO_MEASURED {
+            for &rho in measured.iter().chain(extra) {
+                let (line, pass) = correlated_line(text, label, code, rho, 200);
+                let primary = measured.contains(&rho);
+                if primary {
+                    primary_pass &= pass;
+                }
+                eprintln!("  {line}{}", if primary { " (measured share)" } else { "" });
+            }
+        }
+    }
+    eprintln!(
+        "pre-registered criterion (>= 0.93 on the eight truths at the measured shares): {primary_pass}"
+    );
+}
+
+/// The code-to-code difference with the shipped interval on code pairs whose specimen effects
+/// are shared as measured (`code_pair` with rho across rates the mean of the two codes'
+/// measured shares and kappa between the codes' runs of one specimen and rate, (0.36, 0.59) on
+/// every stored run, (0.56, 0.63) on the last live run's): coverage
+/// of the true difference over 200 pairs at sd 0.25, and the false equivalence at sd 0.05 and a
+/// true Z_c difference equal to the margin over 1000 pairs, on streams no other test draws from
+/// (docs/critical-cost.md, "Specimen effects shared across rates"). About 3 CPU-min.
+#[test]
+#[ignore]
+fn correlated_code_difference_study() {
+    use granshear_compare::critical::CodeDifferenceSettings;
+    use granshear_compare::critical_difference;
+    let nus: Vec<f64> = (0..7).map(|i| 0.580 + 0.005 * i as f64).collect();
+    let rates = [(1e-4, 60.0), (1e-3, 110.0)];
+    let settings = CodeDifferenceSettings {
+        nu_c: 0.004,
+        z_c: 0.2,
+        confidence: CodeDifferenceSettings::default().confidence,
+    };
+    for shares in [(0.36, 0.59), (0.56, 0.63)] {
+        let (reps, truth) = (200u64, (0.002, 0.1));
+        let (mut cov_nu, mut cov_z) = (0usize, 0usize);
+        let mut widths = Vec::new();
+        for k in 0..reps {
+            let (a, b) = code_pair(410_000 + k, &nus, &rates, 3, 0.25, shares, truth);
+            let d = critical_difference(&b, &a, &reference(199, 51_000 + k), &settings).unwrap();
+            assert!(d.paired);
+            cov_nu += holds(d.nu_c.ci_lo, d.nu_c.ci_hi, truth.0) as usize;
+            cov_z += holds(d.z_c.ci_lo, d.z_c.ci_hi, truth.1) as usize;
+            widths.push(d.z_c.ci_hi - d.z_c.ci_lo);
+        }
+        widths.sort_by(f64::total_cmp);
+        let (nl, nh) = exact95(cov_nu, reps as usize);
+        let (zl, zh) = exact95(cov_z, reps as usize);
+        eprintln!(
+            "critical difference, shares (rho, kappa) {shares:?}, sd 0.25, true difference {truth:?}: {:.0}% interval coverage nu_c {cov_nu} of {reps} [{nl:.3}, {nh:.3}], Z_c {cov_z} of {reps} [{zl:.3}, {zh:.3}]; median Z_c interval width {:.3}; >= 0.93: {}",
+            100.0 * settings.confidence,
+            widths[widths.len() / 2],
+            cov_nu as f64 >= 0.93 * reps as f64 && cov_z as f64 >= 0.93 * reps as f64
+        );
+        let fe_reps = 1000u64;
+        let mut agree = 0usize;
+        for k in 0..fe_reps {
+            let (a, b) = code_pair(420_000 + k, &nus, &rates, 3, 0.05, shares, (0.0, 0.2));
+            let d = critical_difference(&b, &a, &reference(199, 52_000 + k), &settings).unwrap();
+            agree += (d.z_c.status == CheckStatus::Within) as usize;
+        }
+        let (fl, fh) = exact95(agree, fe_reps as usize);
+        eprintln!(
+            "  Z_c called equivalent (margin 0.2, sd 0.05, true difference = margin): {agree} of {fe_reps} [{fl:.3}, {fh:.3}]; pre-registered pass (<= 50): {}",
+            agree <= 50
         );
     }
 }
