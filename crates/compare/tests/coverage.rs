@@ -1236,6 +1236,26 @@ fn shipped_interval_covers_the_strain1_truths() {
     }
 }
 
+/// The shipped interval on the strain-1 truths with specimen effects shared across rates at the
+/// measured shares (`RHO_MEASURED`, both per code): the 95 % intervals after the round hold
+/// the truth's nu_c and Z_c in >= 93 % of 100 replicates per truth (the first 100 of
+/// `correlated_truth_study`). A few CPU-s.
+#[test]
+fn shipped_interval_covers_the_correlated_strain1_truths() {
+    for (code, measured) in RHO_MEASURED {
+        for rho in measured {
+            let (line, pass) = correlated_line(
+                include_str!("data/strain1_cells.csv"),
+                "strain-1",
+                code,
+                rho,
+                100,
+            );
+            assert!(pass, "{line}");
+        }
+    }
+}
+
 /// Exact (Clopper-Pearson) 95 % interval of a proportion of `x` in `n`.
 fn exact95(x: usize, n: usize) -> (f64, f64) {
     use statrs::distribution::{Beta, ContinuousCDF};
@@ -1297,10 +1317,12 @@ fn correlated_line(text: &str, label: &str, code: &str, rho: f64, reps: u64) -> 
 /// The shipped interval on the calibrated truths with specimen effects shared across rates
 /// (`ModelTruth::runs_correlated`), the tier's design (coarse pass and one round, 3 seeds),
 /// 200 replicates per truth on streams no other test draws from (`Draws::correlated`): the
-/// strain-1 and strain-3 truths of both codes at the two measured shares (`RHO_MEASURED`), and
-/// the strain-1 truths at 0.9. Prints coverage with its exact 95 % interval and the median
-/// half-widths; the pre-registered criterion (docs/critical-cost.md) is >= 0.93 on the eight
-/// truths at the measured shares. About 2 CPU-min.
+/// strain-1 and strain-3 truths of both codes at the two measured shares (`RHO_MEASURED`), the
+/// strain-1 truths at 0.9, and every truth at 0 (independent effects on the same streams, for
+/// comparison: added after the pre-registered run, whose rows it reproduces). Prints coverage
+/// with its exact 95 % interval and the median half-widths; the pre-registered criterion
+/// (docs/critical-cost.md) is >= 0.93 on the eight truths at the measured shares. About
+/// 30 CPU-s.
 #[test]
 #[ignore]
 fn correlated_truth_study() {
@@ -1310,9 +1332,13 @@ fn correlated_truth_study() {
         (
             "strain-1",
             include_str!("data/strain1_cells.csv"),
-            &[0.9][..],
+            &[0.9, 0.0][..],
         ),
-        ("strain-3", include_str!("data/strain3_cells.csv"), &[][..]),
+        (
+            "strain-3",
+            include_str!("data/strain3_cells.csv"),
+            &[0.0][..],
+        ),
     ] {
         for (code, measured) in RHO_MEASURED {
             for &rho in measured.iter().chain(extra) {
