@@ -10,7 +10,7 @@
 
 use crate::exec::{Outcome, Results};
 use crate::spec::{Code, Suite, SuiteScene};
-use crate::steady::steady;
+use crate::steady::{bound_status, over_seeds, steady};
 use granshear_compare::critical::CheckStatus;
 use granshear_compare::stats::Verdict;
 use granshear_compare::{
@@ -472,8 +472,8 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
         }
         for e in suite.expects.iter().filter(|e| &e.scene == name) {
             let check = format!("steady bound ({})", e.code.name());
-            match run_of(results, name, e.code) {
-                Ok(run) => {
+            match side(results, &replicas, e.code) {
+                Ok((runs, missing)) => {
                     let mut r = row(
                         &check,
                         name,
@@ -486,7 +486,9 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
                         (true, false) => format!(">= {}", e.min),
                         _ => format!("<= {}", e.max),
                     };
-                    match steady(&run.samples, e.quantity, ss.steady_from) {
+                    let series: Vec<&[granshear_series::Sample]> =
+                        runs.iter().map(|r| r.samples.as_slice()).collect();
+                    match over_seeds(&series, e.quantity, ss.steady_from) {
                         Some(s) => {
                             r.value = s.mean;
                             r.ci = Some((s.lo, s.hi));
@@ -498,19 +500,32 @@ pub fn build_report(suite: &Suite, results: &Results, dir: &Path, policy: Policy
                                     r.value_rel = Some((s.mean - centre) / centre.abs());
                                 }
                             }
-                            r.status = if s.mean >= e.min && s.mean <= e.max {
-                                Status::Pass
-                            } else {
-                                Status::Fail
-                            };
-                            r.detail = format!(
-                                "mean of {} samples with strain >= {}",
-                                s.n,
-                                granshear_report::page::num(
-                                    ss.steady_from
-                                        * run.samples.last().map(|x| x.strain).unwrap_or(0.0)
-                                )
+                            r.status = bound_status(&s, e.min, e.max);
+                            let from = granshear_report::page::num(
+                                ss.steady_from
+                                    * runs[0].samples.last().map(|x| x.strain).unwrap_or(0.0),
                             );
+                            r.detail = if s.seeds > 1 {
+                                format!(
+                                    "mean over {} seeds of their steady means ({} samples with strain >= {from}); 95 % interval from the spread of the seeds' means (t, {} df): PASS needs it inside the bound, FAIL entirely outside",
+                                    s.seeds,
+                                    s.n,
+                                    s.seeds - 1
+                                )
+                            } else {
+                                format!(
+                                    "mean of {} samples with strain >= {from}, one seed: 95 % interval from the run's blocked standard error, which holds no specimen-to-specimen scatter; PASS needs it inside the bound, FAIL entirely outside{}",
+                                    s.n,
+                                    if s.trusted {
+                                        ""
+                                    } else {
+                                        "; blocking found no plateau (series short for its correlation time): the error is not trusted, a pass is not claimed"
+                                    }
+                                )
+                            };
+                            if let Some(m) = missing {
+                                r.detail.push_str(&format!("; {m}"));
+                            }
                         }
                         None => {
                             r.detail = format!(
