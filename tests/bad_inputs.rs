@@ -1631,7 +1631,7 @@ fn umount(at: &Path) {
 
 /// A full disk (a 64 KiB tmpfs): the run fails with the OS's reason, said once, exit 2, no
 /// panic, and the file already on that disk is intact. A read-only mount: refused before any
-/// work.
+/// work. Skipped where a tmpfs cannot be mounted, except under CI (env `CI` set).
 #[test]
 fn disk_full_and_read_only() {
     let dir = tempfile::tempdir().unwrap();
@@ -1639,6 +1639,10 @@ fn disk_full_and_read_only() {
     write(&d.join("s.toml"), TINY);
     let full = d.join("full");
     if small_tmpfs(&full, "size=64k").is_none() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI is set but a tmpfs cannot be mounted for the disk-full case (.ci/run runs as root)"
+        );
         eprintln!("skipping the disk-full case: mounting a tmpfs is not allowed here");
         return;
     }
@@ -1659,6 +1663,10 @@ fn disk_full_and_read_only() {
 
     let ro = d.join("ro");
     if small_tmpfs(&ro, "ro,size=64k").is_none() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI is set but a tmpfs cannot be mounted for the read-only case (.ci/run runs as root)"
+        );
         eprintln!("skipping the read-only case: mounting a tmpfs is not allowed here");
         return;
     }
