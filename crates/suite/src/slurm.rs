@@ -71,19 +71,23 @@ struct Item {
     outcome: Option<Result<Option<u64>, String>>,
 }
 
-fn run_cmd(cmd: &mut Command, what: &str) -> Result<String, String> {
-    let out = cmd
-        .stdin(Stdio::null())
-        .output()
+/// Wall-time limit of one Slurm client command (`squeue`, `sacct`, `scontrol`, `sbatch`,
+/// `scancel`): they answer in a second or so; one that hangs on an unresponsive controller is
+/// ended with its process group and reported, so the driver never waits on it for ever.
+pub const SLURM_COMMAND_LIMIT: Duration = Duration::from_secs(60);
+
+/// Run a Slurm client command in a process group of its own, at most `limit` of wall time
+/// (`granshear_peers::launch`): its stdout, or an error with its stderr and status.
+fn run_cmd(cmd: &mut Command, what: &str, limit: Duration) -> Result<String, String> {
+    let (outcome, out, err) = granshear_peers::launch::capture_output(cmd, limit)
         .map_err(|e| format!("{what}: cannot start ({e}); is Slurm installed?"))?;
-    if !out.status.success() {
-        return Err(format!(
-            "{what}: {} ({})",
-            String::from_utf8_lossy(&out.stderr).trim(),
-            out.status
-        ));
+    if let Some(why) = outcome.stopped {
+        return Err(format!("{what}: {why}"));
     }
-    Ok(String::from_utf8_lossy(&out.stdout).into_owned())
+    if !outcome.status.success() {
+        return Err(format!("{what}: {} ({})", err.trim(), outcome.status));
+    }
+    Ok(out)
 }
 
 /// Ids (`JOB_TASK` or `JOB`) of the given jobs that Slurm still has pending or running.
@@ -101,6 +105,7 @@ fn active(ids: &[String]) -> Result<std::collections::BTreeSet<String>, String> 
     let text = run_cmd(
         Command::new("squeue").args(["-h", "-r", "-o", "%i %T", "-j", &list]),
         "squeue",
+        SLURM_COMMAND_LIMIT,
     )
     .or_else(|e| {
         // squeue fails for job ids it has already forgotten: none of them is active then.
@@ -136,6 +141,7 @@ fn end_state(id: &str) -> String {
     if let Ok(t) = run_cmd(
         Command::new("sacct").args(["-n", "-X", "-P", "-o", "State,ExitCode", "-j", id]),
         "sacct",
+        SLURM_COMMAND_LIMIT,
     ) {
         if let Some(l) = t.lines().find(|l| !l.trim().is_empty()) {
             return l.trim().replace('|', " exit ");
@@ -144,6 +150,7 @@ fn end_state(id: &str) -> String {
     if let Ok(t) = run_cmd(
         Command::new("scontrol").args(["show", "job", id]),
         "scontrol",
+        SLURM_COMMAND_LIMIT,
     ) {
         let field = |k: &str| {
             t.split_whitespace()
@@ -222,6 +229,9 @@ fn submit(
         list = list.display(),
         exe = exe.display()
     );
+    // the batch script as a file beside the list (sbatch reads it from its last argument)
+    let script_file = adir.join(format!("{group}-{stamp}.sh"));
+    granshear_series::atomic_write(&script_file, script.as_bytes()).map_err(|e| e.to_string())?;
     let mut cmd = Command::new("sbatch");
     cmd.arg("--parsable")
         .arg(format!("--job-name=gs-{group}"))
@@ -240,37 +250,12 @@ fn submit(
             cmd.arg(format!("{flag}={v}"));
         }
     }
-    cmd.args(&opts.extra);
-    let mut child = cmd
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .map_err(|e| format!("sbatch: cannot start ({e}); is Slurm installed?"))?;
-    {
-        use std::io::Write;
-        let mut stdin = child.stdin.take().expect("piped");
-        stdin
-            .write_all(script.as_bytes())
-            .map_err(|e| format!("sbatch: {e}"))?;
-    }
-    let out = child
-        .wait_with_output()
-        .map_err(|e| format!("sbatch: {e}"))?;
-    if !out.status.success() {
-        return Err(format!(
-            "sbatch refused the {group} array: {}",
-            String::from_utf8_lossy(&out.stderr).trim()
-        ));
-    }
-    let id = String::from_utf8_lossy(&out.stdout)
-        .trim()
-        .split(';')
-        .next()
-        .unwrap_or("")
-        .to_string();
+    cmd.args(&opts.extra).arg(&script_file);
+    let out = run_cmd(&mut cmd, "sbatch", SLURM_COMMAND_LIMIT)
+        .map_err(|e| format!("sbatch refused the {group} array: {e}"))?;
+    let id = out.trim().split(';').next().unwrap_or("").to_string();
     if id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
-        return Err(format!("sbatch printed no job id: {:?}", out.stdout));
+        return Err(format!("sbatch printed no job id: {out:?}"));
     }
     for (k, it) in items.iter_mut().enumerate() {
         let task = format!("{id}_{k}");
@@ -292,11 +277,40 @@ fn cancel(ids: &[String]) {
     if ids.is_empty() {
         return;
     }
-    let _ = Command::new("scancel")
-        .args(ids)
-        .stdin(Stdio::null())
-        .status();
-    eprintln!("cancelled {} Slurm task(s): {}", ids.len(), ids.join(" "));
+    match wait_bounded(
+        Command::new("scancel").args(ids).stdin(Stdio::null()),
+        SLURM_COMMAND_LIMIT,
+    ) {
+        Ok(_) => eprintln!("cancelled {} Slurm task(s): {}", ids.len(), ids.join(" ")),
+        Err(e) => eprintln!(
+            "scancel of {} Slurm task(s) ({}): {e}",
+            ids.len(),
+            ids.join(" ")
+        ),
+    }
+}
+
+/// Run `cmd` to its end or at most `limit`, then kill it. For `scancel`, which the signal
+/// hook runs while granshear is ending (when `granshear_peers::launch` no longer starts
+/// programs).
+fn wait_bounded(cmd: &mut Command, limit: Duration) -> Result<std::process::ExitStatus, String> {
+    let mut child = cmd.spawn().map_err(|e| format!("cannot start ({e})"))?;
+    let t0 = Instant::now();
+    loop {
+        match child.try_wait() {
+            Ok(Some(st)) => return Ok(st),
+            Ok(None) if t0.elapsed() < limit => std::thread::sleep(Duration::from_millis(20)),
+            Ok(None) => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(format!(
+                    "stopped after its time limit of {:.0} s",
+                    limit.as_secs_f64()
+                ));
+            }
+            Err(e) => return Err(e.to_string()),
+        }
+    }
 }
 
 /// Whether an item whose job ended while no driver watched left a usable result: a successful
@@ -510,4 +524,42 @@ pub fn run_all(
         .into_iter()
         .map(|i| i.outcome.unwrap_or_else(|| Err("not run".into())))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A Slurm client that hangs (an unresponsive controller) is ended at its limit and
+    /// reported; one that answers gives its stdout, or its stderr on failure.
+    #[test]
+    fn slurm_commands_are_bounded_in_time() {
+        let t0 = Instant::now();
+        let e = run_cmd(
+            Command::new("sh").args(["-c", "sleep 300"]),
+            "squeue",
+            Duration::from_millis(300),
+        )
+        .unwrap_err();
+        assert!(e.starts_with("squeue: stopped after its time limit"), "{e}");
+        let st = wait_bounded(
+            Command::new("sh").args(["-c", "sleep 300"]),
+            Duration::from_millis(300),
+        );
+        assert!(st.unwrap_err().contains("time limit"));
+        assert!(t0.elapsed() < Duration::from_secs(10), "{:?}", t0.elapsed());
+        let out = run_cmd(
+            Command::new("sh").args(["-c", "echo 42"]),
+            "sbatch",
+            SLURM_COMMAND_LIMIT,
+        );
+        assert_eq!(out.as_deref(), Ok("42\n"));
+        let e = run_cmd(
+            Command::new("sh").args(["-c", "echo Invalid job id >&2; exit 1"]),
+            "squeue",
+            SLURM_COMMAND_LIMIT,
+        )
+        .unwrap_err();
+        assert!(e.contains("Invalid job id"), "{e}");
+    }
 }
