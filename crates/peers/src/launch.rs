@@ -287,52 +287,6 @@ pub fn capture_stdout(cmd: &mut Command, limit: Duration) -> std::io::Result<(Ou
     Ok((outcome, text))
 }
 
-/// [`launch`] with stdout and stderr captured (stdin closed): for short commands whose answer
-/// and error text are both read (Slurm's `squeue`, `sacct`, `sbatch`). Returns the outcome,
-/// stdout and stderr.
-pub fn capture_output(
-    cmd: &mut Command,
-    limit: Duration,
-) -> std::io::Result<(Outcome, String, String)> {
-    if let Some(s) = signalled() {
-        return Err(std::io::Error::other(format!(
-            "not started: granshear received {}",
-            signal_name(s)
-        )));
-    }
-    cmd.stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let mut child = spawn_in_group(cmd)?;
-    let read = |pipe: Option<Box<dyn Read + Send>>| {
-        std::thread::spawn(move || {
-            let mut buf = Vec::new();
-            if let Some(mut o) = pipe {
-                let _ = o.read_to_end(&mut buf);
-            }
-            String::from_utf8_lossy(&buf).into_owned()
-        })
-    };
-    let out = read(
-        child
-            .stdout
-            .take()
-            .map(|o| Box::new(o) as Box<dyn Read + Send>),
-    );
-    let err = read(
-        child
-            .stderr
-            .take()
-            .map(|o| Box::new(o) as Box<dyn Read + Send>),
-    );
-    let outcome = supervise(child, limit, &mut || {})?;
-    Ok((
-        outcome,
-        out.join().unwrap_or_default(),
-        err.join().unwrap_or_default(),
-    ))
-}
-
 /// The last `n` non-empty lines of a text file, each prefixed with "  | ", or None when the
 /// file is missing or empty.
 pub fn tail(path: &Path, n: usize) -> Option<String> {
@@ -388,25 +342,6 @@ mod tests {
             .unwrap_or(false);
         assert!(!alive, "the grandchild {child} outlived the kill");
         let _ = std::fs::remove_dir_all(&dir);
-    }
-
-    #[test]
-    fn captured_output_is_bounded_and_keeps_both_streams() {
-        let mut cmd = Command::new("sh");
-        cmd.arg("-c").arg("echo out; echo err >&2; exit 4");
-        let (o, out, err) = capture_output(&mut cmd, Duration::from_secs(10)).unwrap();
-        assert_eq!((o.status.code(), o.stopped), (Some(4), None));
-        assert_eq!((out.as_str(), err.as_str()), ("out\n", "err\n"));
-        let mut cmd = Command::new("sh");
-        cmd.arg("-c").arg("sleep 300 & wait");
-        let t0 = Instant::now();
-        let (o, _, _) = capture_output(&mut cmd, Duration::from_millis(300)).unwrap();
-        assert_eq!(
-            o.stopped,
-            Some(Stopped::Timeout(Duration::from_millis(300)))
-        );
-        // the reader threads end with the group: the call does not wait for the orphan's pipe
-        assert!(t0.elapsed() < Duration::from_secs(5), "{:?}", t0.elapsed());
     }
 
     #[test]

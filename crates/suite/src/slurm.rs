@@ -77,10 +77,30 @@ struct Item {
 pub const SLURM_COMMAND_LIMIT: Duration = Duration::from_secs(60);
 
 /// Run a Slurm client command in a process group of its own, at most `limit` of wall time
-/// (`granshear_peers::launch`): its stdout, or an error with its stderr and status.
+/// (`granshear_peers::launch::launch`, which kills the group past it): its stdout, or an error
+/// with its stderr and status. Its output goes through two scratch files in the temporary
+/// directory (removed after), so no pipe can fill and stall it.
 fn run_cmd(cmd: &mut Command, what: &str, limit: Duration) -> Result<String, String> {
-    let (outcome, out, err) = granshear_peers::launch::capture_output(cmd, limit)
-        .map_err(|e| format!("{what}: cannot start ({e}); is Slurm installed?"))?;
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    let scratch = |k: &str| {
+        std::env::temp_dir().join(format!("granshear-{}-{n}-{what}.{k}", std::process::id()))
+    };
+    let (out_path, err_path) = (scratch("out"), scratch("err"));
+    let file =
+        |p: &Path| std::fs::File::create(p).map_err(|e| format!("{what}: {}: {e}", p.display()));
+    cmd.stdin(Stdio::null())
+        .stdout(file(&out_path)?)
+        .stderr(file(&err_path)?);
+    let outcome = granshear_peers::launch::launch(cmd, limit, &mut || {});
+    let read = |p: &Path| {
+        let text = std::fs::read_to_string(p).unwrap_or_default();
+        let _ = std::fs::remove_file(p);
+        text
+    };
+    let (out, err) = (read(&out_path), read(&err_path));
+    let outcome =
+        outcome.map_err(|e| format!("{what}: cannot start ({e}); is Slurm installed?"))?;
     if let Some(why) = outcome.stopped {
         return Err(format!("{what}: {why}"));
     }
