@@ -65,44 +65,52 @@ pub const PHYSICS_PATHS: [&str; 4] = [
 /// Identity of the granshear source that produces runs, for cache keys: the crate version and a
 /// hash of the committed trees of [`PHYSICS_PATHS`] plus any uncommitted change to them (so a
 /// commit elsewhere, say to the report, does not invalidate finished runs, while editing the
-/// engine without committing does). Returns (version, identity); "unknown" outside git.
+/// engine without committing does). Returns (version, identity). Outside git, or when git cannot
+/// say what changed (it fails, or runs past [`GIT_LIMIT`]), the identity is the hash of the
+/// running executable (`exe.<hash>`), so runs of another engine are never taken for this one's.
 pub fn source_identity(repo: &Path) -> (String, String) {
     let version = env!("CARGO_PKG_VERSION").to_string();
     let git = |args: &[&str]| -> Option<String> {
-        let out = Command::new("git")
-            .arg("-C")
-            .arg(repo)
-            .args(args)
-            .output()
-            .ok()?;
-        out.status
-            .success()
-            .then(|| String::from_utf8_lossy(&out.stdout).into_owned())
+        let mut cmd = Command::new("git");
+        cmd.arg("-C").arg(repo).args(args);
+        let (outcome, out) = granshear_peers::launch::capture_stdout(&mut cmd, GIT_LIMIT).ok()?;
+        outcome.success().then_some(out)
     };
     let mut tree_args = vec!["ls-tree", "HEAD", "--"];
     tree_args.extend(PHYSICS_PATHS);
-    let Some(trees) = git(&tree_args) else {
-        return (version, "unknown".into());
-    };
     let mut diff_args = vec!["diff", "HEAD", "--"];
     diff_args.extend(PHYSICS_PATHS);
     let mut status_args = vec!["status", "--porcelain", "--untracked-files=all", "--"];
     status_args.extend(PHYSICS_PATHS);
+    let (Some(trees), Some(d), Some(st)) = (git(&tree_args), git(&diff_args), git(&status_args))
+    else {
+        return (version, executable_identity());
+    };
     let mut key = trees;
-    if let (Some(d), Some(st)) = (git(&diff_args), git(&status_args)) {
-        key.push_str(&d);
-        // Untracked files count by content, not only by name.
-        for line in st.lines().filter(|l| l.starts_with("??")) {
-            key.push_str(line);
-            if let Ok(bytes) = std::fs::read(repo.join(line[3..].trim())) {
-                key.push_str(&sha256_hex(&bytes));
-            }
+    key.push_str(&d);
+    // Untracked files count by content, not only by name.
+    for line in st.lines().filter(|l| l.starts_with("??")) {
+        key.push_str(line);
+        if let Ok(bytes) = std::fs::read(repo.join(line[3..].trim())) {
+            key.push_str(&sha256_hex(&bytes));
         }
     }
     (
         version,
         format!("src.{}", &sha256_hex(key.as_bytes())[..16]),
     )
+}
+
+/// Wall-time limit of each git command of [`source_identity`].
+pub const GIT_LIMIT: std::time::Duration = std::time::Duration::from_secs(60);
+
+/// `exe.<16 hex digits>`: the hash of the running executable, the engine that makes the runs
+/// (`exe.unreadable` when it cannot be read, which no cached run carries).
+fn executable_identity() -> String {
+    match std::env::current_exe().and_then(std::fs::read) {
+        Ok(bytes) => format!("exe.{}", &sha256_hex(&bytes)[..16]),
+        Err(_) => "exe.unreadable".into(),
+    }
 }
 
 /// Hash of a list of key parts, 16 hex digits.
@@ -232,6 +240,18 @@ impl Cache {
 mod tests {
     use super::*;
     use granshear_series::{write_meta, write_series, RunMeta, Sample};
+
+    /// Outside git the identity is the running engine's, not one shared by every engine.
+    #[test]
+    fn outside_git_the_identity_is_the_executable() {
+        let dir = tempfile::tempdir().unwrap();
+        let (_, id) = source_identity(dir.path());
+        let exe = std::fs::read(std::env::current_exe().unwrap()).unwrap();
+        assert_eq!(id, format!("exe.{}", &sha256_hex(&exe)[..16]));
+        // inside the repository: the source trees
+        let (_, id) = source_identity(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../.."));
+        assert!(id.starts_with("src."), "{id}");
+    }
 
     fn meta(complete: bool) -> RunMeta {
         RunMeta {
