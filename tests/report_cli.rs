@@ -292,3 +292,80 @@ fn report_of_runs_marks_imported_runs() {
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.matches("code-b (imported)").count() >= 2, "{md}");
 }
+
+/// A required quantity that one code's runs do not measure (an empty `T` column) is not shown
+/// to agree: `report` marks it SKIPPED and exits 1, `compare` says INCONCLUSIVE and exits 1;
+/// the same runs with T measured agree (exit 0).
+#[test]
+fn an_unmeasured_required_quantity_is_not_an_agreement() {
+    let t = tempfile::tempdir().unwrap();
+    let a: Vec<PathBuf> = [1, 3]
+        .iter()
+        .map(|&s| write_run(t.path(), &format!("a{s}"), "code-a", s))
+        .collect();
+    let b: Vec<PathBuf> = [2, 4]
+        .iter()
+        .map(|&s| {
+            let d = t.path().join(format!("b{s}"));
+            let mut x = samples(s, 5.0, 2000);
+            for q in &mut x {
+                q.temp = f64::NAN;
+            }
+            write_series(&d.join("series.csv"), &x).unwrap();
+            write_meta(&d.join("run.json"), &meta("code-b", s)).unwrap();
+            d
+        })
+        .collect();
+    let out = t.path().join("rep");
+    let o = bin()
+        .arg("report")
+        .args(a.iter().chain(&b))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(o.status.code(), Some(1), "{j}");
+    assert_eq!(
+        (
+            j["counts"]["pass"].as_u64(),
+            j["counts"]["skipped"].as_u64()
+        ),
+        (Some(3), Some(1)),
+        "{j}"
+    );
+    let o = bin()
+        .arg("compare")
+        .arg("--a")
+        .args(&a)
+        .arg("--b")
+        .args(&b)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert!(
+        text.contains("VERDICT: INCONCLUSIVE") && text.contains("T (not measured)"),
+        "{text}"
+    );
+    // with T measured on both sides the same runs agree
+    let b2: Vec<PathBuf> = [2, 4]
+        .iter()
+        .map(|&s| write_run(t.path(), &format!("c{s}"), "code-b", s))
+        .collect();
+    let o = bin()
+        .arg("compare")
+        .arg("--a")
+        .args(&a)
+        .arg("--b")
+        .args(&b2)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+}

@@ -509,7 +509,8 @@ fn comparison_is_deterministic_and_symmetric() {
 
 #[test]
 fn unmeasured_quantities_are_skipped_not_failed() {
-    // A peer that prints no temperature: T is "not measured", the rest still decides.
+    // A peer that prints no temperature: T is "not measured", the rest is still judged, and the
+    // comparison as a whole is not an agreement (T is required: not shown is not agreement).
     let a = run(&Spec::default());
     let mut b = run(&Spec {
         seed: 2,
@@ -519,8 +520,8 @@ fn unmeasured_quantities_are_skipped_not_failed() {
         s.temp = f64::NAN;
     }
     let c = compare_runs(
-        &[a],
-        &[b],
+        std::slice::from_ref(&a),
+        std::slice::from_ref(&b),
         &Tolerances::default(),
         &CompareOptions::default(),
     )
@@ -532,8 +533,18 @@ fn unmeasured_quantities_are_skipped_not_failed() {
     assert_eq!(back.verdict, c.verdict);
     let t = back.steady.iter().find(|s| s.quantity == "T").unwrap();
     assert!(t.rel_diff.is_nan());
-    assert!(c.agree(), "{}", c.render_text());
+    assert!(!c.agree(), "{}", c.render_text());
+    assert_eq!(c.verdict, Verdict::Inconclusive, "{}", c.render_text());
+    assert_eq!(c.failures(), vec!["T (not measured)".to_string()]);
+    for q in ["Z", "p", "mu_eff"] {
+        assert_eq!(c.steady_verdict(q), Some(Verdict::Agree), "{q}");
+    }
     assert!(c.transient.iter().all(|t| t.quantity != "T"));
+    // Not required: reported, and the rest decides.
+    let mut tol = Tolerances::default();
+    tol.steady.get_mut("T").unwrap().required = false;
+    let c = compare_runs(&[a], &[b], &tol, &CompareOptions::default()).unwrap();
+    assert!(c.agree(), "{}", c.render_text());
 }
 
 #[test]

@@ -287,7 +287,8 @@ pub fn main(a: ReportArgs) -> anyhow::Result<ExitCode> {
         summary,
         sections,
         provenance,
-        skips_fail: false,
+        // a quantity one code does not measure is SKIPPED: not shown to agree, exit 1
+        skips_fail: true,
         no_checks_pass: true,
     };
     write_report(&a.out, &report)?;

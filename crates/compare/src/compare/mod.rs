@@ -45,7 +45,8 @@
 //!    with each side's standard error replaced by its worst case, the sample standard deviation
 //!    / sqrt(runs) (the error of a mean never exceeds the spread of the values it averages): an
 //!    underestimated error must not turn slow noise into a failure. The overall verdict: "differ" if any required quantity differs,
-//!    else "inconclusive" if any required quantity is inconclusive, else "agree".
+//!    else "inconclusive" if any required quantity is inconclusive or not measured by a side
+//!    (empty column: not shown is not agreement), else "agree".
 //!
 //! Effect sizes: `rel_diff` = (a - b) / |mean of the means|; `effect_size` = (a - b) / pooled
 //! sample standard deviation (Cohen's d: how many fluctuation widths apart the means are).
@@ -309,12 +310,18 @@ impl Comparison {
             .map(|s| s.verdict)
     }
 
-    /// Required quantities that did not agree ("Z", "p", "onset", ...).
+    /// Required quantities that did not agree ("Z", "p", "onset", ...), not measured ones too.
     pub fn failures(&self) -> Vec<String> {
         let mut out: Vec<String> = self
             .steady
             .iter()
-            .filter(|s| s.required && matches!(s.verdict, Verdict::Differ | Verdict::Inconclusive))
+            .filter(|s| {
+                s.required
+                    && matches!(
+                        s.verdict,
+                        Verdict::Differ | Verdict::Inconclusive | Verdict::NotMeasured
+                    )
+            })
             .map(|s| format!("{} ({})", s.quantity, s.verdict.name()))
             .collect();
         if self.onset.required
@@ -579,9 +586,13 @@ pub fn compare_runs(
         required.push(onset.verdict);
     }
     required.extend(transient.iter().filter(|t| t.required).map(|t| t.verdict));
+    // A required quantity that one side does not measure is not shown to agree.
     let verdict = if required.contains(&Verdict::Differ) {
         Verdict::Differ
-    } else if required.contains(&Verdict::Inconclusive) {
+    } else if required
+        .iter()
+        .any(|v| matches!(v, Verdict::Inconclusive | Verdict::NotMeasured))
+    {
         Verdict::Inconclusive
     } else {
         Verdict::Agree
