@@ -26,6 +26,75 @@ pub struct RunProvenance {
     /// SHA-256 of the stored series.csv.
     pub series_sha256: String,
     pub samples: usize,
+    /// The run's prepared state (Z0, p0*, stage times, ...), for the gate's prepared-state
+    /// layer; absent in baselines accepted before it was recorded (their run.json notes carry
+    /// it: [`PreparedState::from_notes`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prepared: Option<PreparedState>,
+}
+
+/// What the preparation (stages (i)-(iii)) of one seed reached, as the prepared-state layer of
+/// the gate compares it (dimensionless, as in the specimen file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PreparedState {
+    pub seed: u64,
+    /// Coordination number of the prepared packing.
+    pub z0: f64,
+    /// Pressure p0* = p0 d / k_n of the prepared packing.
+    pub p0: f64,
+    /// Kinetic energy per particle / (k_n d^2) at the end of stage (iii) (None when read from
+    /// a run.json note, which does not carry it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ke_final: Option<f64>,
+    /// Durations of stages (i), (ii), (iii), t*.
+    pub stage_times: [f64; 3],
+    /// Volume fraction of the specimen: sum of pi d^3 / 6 over the box volume (None when read
+    /// from a run.json note).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nu: Option<f64>,
+}
+
+impl PreparedState {
+    /// The prepared state recorded in a specimen.
+    pub fn of_specimen(sp: &granshear_series::Specimen) -> PreparedState {
+        let solid: f64 = sp
+            .diameter
+            .iter()
+            .map(|d| std::f64::consts::PI * d.powi(3) / 6.0)
+            .sum();
+        PreparedState {
+            seed: sp.seed,
+            z0: sp.z0,
+            p0: sp.p0,
+            ke_final: Some(sp.ke_final),
+            stage_times: sp.stage_times,
+            nu: Some(solid / (sp.lx * sp.ly * sp.lz)),
+        }
+    }
+
+    /// The prepared state in a run.json note of a run that prepared its own specimen:
+    /// "prepared in T s: Z0 = Z, p0* = P, stage times t* = [T1, T2, T3]" (None without one).
+    pub fn from_notes(seed: u64, notes: &[String]) -> Option<PreparedState> {
+        notes.iter().find_map(|n| {
+            let rest = n.strip_prefix("prepared in ")?;
+            let (_, rest) = rest.split_once(": Z0 = ")?;
+            let (z0, rest) = rest.split_once(", p0* = ")?;
+            let (p0, rest) = rest.split_once(", stage times t* = [")?;
+            let t: Vec<f64> = rest
+                .strip_suffix(']')?
+                .split(',')
+                .map(|x| x.trim().parse().ok())
+                .collect::<Option<_>>()?;
+            Some(PreparedState {
+                seed,
+                z0: z0.trim().parse().ok()?,
+                p0: p0.trim().parse().ok()?,
+                ke_final: None,
+                stage_times: t.try_into().ok()?,
+                nu: None,
+            })
+        })
+    }
 }
 
 /// Provenance of one stored ensemble (granshear or a peer).
@@ -142,6 +211,38 @@ pub fn load(baselines: &Path, scene: &str) -> Result<Option<Baseline>, GateError
     }))
 }
 
+impl Baseline {
+    /// The prepared state of every granshear run, in the order of its runs: from PROVENANCE.json
+    /// where recorded, else from the stored specimen.json, else from the run.json note.
+    pub fn prepared(&self) -> Result<Vec<PreparedState>, GateError> {
+        let mut out = Vec::new();
+        for (run, r) in self.granshear.iter().zip(&self.provenance.granshear.runs) {
+            if let Some(p) = &r.prepared {
+                out.push(p.clone());
+                continue;
+            }
+            let sp = seed_dir(&self.dir, "granshear", r.seed).join("specimen.json");
+            if sp.is_file() {
+                out.push(PreparedState::of_specimen(
+                    &granshear_series::Specimen::read(&sp)?,
+                ));
+                continue;
+            }
+            let notes = run.meta.as_ref().map(|m| m.notes.as_slice()).unwrap_or(&[]);
+            out.push(
+                PreparedState::from_notes(r.seed, notes).ok_or_else(|| GateError::Baseline {
+                    path: seed_dir(&self.dir, "granshear", r.seed).join("run.json"),
+                    message: format!(
+                        "seed {}: no prepared state (no `prepared` in PROVENANCE.json, no specimen.json, no \"prepared in ...\" note in run.json); run `granshear gate accept --why \"...\"` to store one",
+                        r.seed
+                    ),
+                })?,
+            );
+        }
+        Ok(out)
+    }
+}
+
 fn copy_atomic(from: &Path, to: &Path) -> Result<(), GateError> {
     let bytes = std::fs::read(from).map_err(|e| io_err(from, e))?;
     atomic_write(to, &bytes)?;
@@ -150,7 +251,8 @@ fn copy_atomic(from: &Path, to: &Path) -> Result<(), GateError> {
 
 /// Store an ensemble of run directories (`runs[i]` is the run of `seeds[i]`) as
 /// `<scene_dir>/<code>/seed-<s>/`, replacing what was there; the seeds in `specimen_seeds` also keep
-/// their `specimen.json`. Returns the run provenances.
+/// their `specimen.json`. Returns the run provenances, each with the run's prepared state when
+/// its directory holds the specimen it sheared.
 pub fn store_ensemble(
     scene_dir: &Path,
     code: &str,
@@ -180,6 +282,10 @@ pub fn store_ensemble(
                 .unwrap_or_default(),
             series_sha256: sha256_hex(&bytes),
             samples: run.samples.len(),
+            prepared: (code == "granshear")
+                .then(|| granshear_series::Specimen::read(&src.join("specimen.json")).ok())
+                .flatten()
+                .map(|sp| PreparedState::of_specimen(&sp)),
         });
     }
     let live = scene_dir.join(code);

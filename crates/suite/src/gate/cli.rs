@@ -27,7 +27,8 @@ pub struct GateArgs {
     pub quiet: bool,
     /// Prove the gate: apply a deliberate physics error to every scene (kt-scale=1.2, en=0.6,
     /// mu=0.25, no-tangent-projection, no-le-velocity-shift, wrong-meff, dashpot-wrong-mass,
-    /// cap-spring-only, torque-j-sign, kt-default-1-3, le-offset-late, sxz-sign;
+    /// cap-spring-only, torque-j-sign, kt-default-1-3, le-offset-late, sxz-sign; in the
+    /// preparation only: prep-mu0-as-mu, prep-nu-scale=F, prep-nu0=V, prep-no-relax-threshold;
     /// docs/MUTANTS.md). The gate must fail.
     #[arg(long)]
     pub inject: Option<String>,

@@ -1,6 +1,7 @@
 //! The gate's result as JUnit XML (`granshear gate --junit FILE`): a test suite per gate
 //! scene; a test case per seed run that failed (error), per steady quantity against the
-//! baseline and each stored peer, for the onset and the short-horizon trajectory, and one
+//! baseline and each stored peer, per prepared-state quantity and one for the prepared state's
+//! exact checks, for the onset and the short-horizon trajectory, and one
 //! "gate verdict" case that fails exactly when the gate fails the scene, with its reasons.
 //! A comparison that does not show agreement is a failure when the gate requires it (FAIL or
 //! INCONCLUSIVE in its type), and passes with the verdict in its output when it is
@@ -80,6 +81,30 @@ fn scene_suite(gate: &str, sc: &SceneReport, peers_required: bool) -> TestSuite 
                 e.clone(),
             ));
         }
+    }
+    if let Some(pr) = &sc.prepared {
+        for mut c in quantity_cases(&class, "baseline", &pr.quantities, true) {
+            c.name = c.name.replacen("steady ", "prepared ", 1);
+            cases.push(c);
+        }
+        let m = format!(
+            "{} of {} exact checks hold{}",
+            pr.exact_checks - pr.exact_failures.len(),
+            pr.exact_checks,
+            pr.exact_failures
+                .iter()
+                .map(|f| format!("; {f}"))
+                .collect::<String>()
+        );
+        cases.push(case(
+            "prepared state, exact checks".into(),
+            if pr.exact_failures.is_empty() {
+                Outcome::Passed
+            } else {
+                Outcome::Failure("FAIL".into(), m.clone())
+            },
+            m,
+        ));
     }
     if let Some(c) = &sc.comparator {
         let o = &c.onset;

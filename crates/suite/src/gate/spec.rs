@@ -14,6 +14,11 @@ use std::path::{Path, PathBuf};
 /// The comparator's steady quantities judged with its margins on the ensembles.
 pub const COMPARATOR_QUANTITIES: [&str; 4] = ["Z", "p", "T", "mu_eff"];
 
+/// Quantities of the prepared state a scene's `[scene.prepared]` can judge: the coordination
+/// number Z0 and pressure p0* of the prepared packing, and stage (iii)'s duration t* (the
+/// relaxation until the kinetic energy falls below `ke_threshold`).
+pub const PREPARED_QUANTITIES: [&str; 3] = ["z0", "p0", "relax_time"];
+
 /// The gate file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -80,6 +85,15 @@ pub struct GateScene {
     /// engine over a short strain window and judged seed by seed against the baseline's series.
     #[serde(default)]
     pub paired: Option<PairedSpec>,
+    /// Margins of the prepared-state layer (`[scene.prepared]`): the current engine's prepared
+    /// specimens of the scene's seeds against the baseline's, per quantity of
+    /// [`PREPARED_QUANTITIES`], TOST on the seed values as the steady means (seed-paired when
+    /// both sides hold the same seeds), margin = max(abs, rel * |mean of the two sides|).
+    /// Set from the baselines' per-seed scatter; say in the file where each comes from. The
+    /// layer's exact checks (packing fraction, stage times, relaxation ended by its threshold)
+    /// run whether or not this table is given.
+    #[serde(default)]
+    pub prepared: BTreeMap<String, Margin>,
 }
 
 /// The paired transient of a gate scene (`[scene.paired]`): the baseline's stored specimens of
@@ -326,6 +340,18 @@ impl GateSpec {
             }
         }
         for (i, gs) in file.scene.iter().enumerate() {
+            for (q, m) in &gs.prepared {
+                let field = format!("table `scene[{i}].prepared.{q}`");
+                if !PREPARED_QUANTITIES.contains(&q.as_str()) {
+                    return Err(err(format!(
+                        "{field}: {q:?} is not a prepared-state quantity: allowed {}",
+                        PREPARED_QUANTITIES.join(", ")
+                    )));
+                }
+                if let Some(allowed) = bad_margin(m) {
+                    return Err(err(format!("{field}: {allowed}")));
+                }
+            }
             for (q, m) in &gs.margins {
                 let field = format!("table `scene[{i}].margins.{q}`");
                 if let Some(allowed) = unjudged(&file, q) {
@@ -469,6 +495,32 @@ mod tests {
         check(
             good.replacen("rel = 0.001", "rel = 0", 1),
             &["`scene[0].paired.rel` = 0", "(0, 1)"],
+        );
+        check(
+            good.replacen(
+                "\n[scene.prepared]\n",
+                "\n[scene.prepared]\nZ = { rel = 0.1 }\n",
+                1,
+            ),
+            &[
+                "`scene[0].prepared.Z`",
+                "\"Z\" is not a prepared-state quantity",
+                "allowed z0, p0, relax_time",
+            ],
+        );
+        check(
+            good.replacen("z0 = { rel = 0.076", "z0 = { rel = -0.5", 1),
+            &[
+                "`scene[0].prepared.z0`: rel = -0.5",
+                "allowed finite values >= 0, not both 0",
+            ],
+        );
+        check(
+            good.replacen("relax_time = { rel = 0.014", "relax_time = { rel = nan", 1),
+            &[
+                "`scene[1].prepared.relax_time`: rel = NaN",
+                "allowed finite",
+            ],
         );
         check(
             good.replacen("\"eel\", \"ekin\"]", "\"eel\", \"bogus\"]", 1),

@@ -37,6 +37,16 @@ pub enum Injection {
     LeOffsetLate,
     /// The sign of sigma_xz flipped in the observables.
     SxzSign,
+    /// Preparation only: stage (ii) compresses with the shear's friction mu instead of mu0.
+    PrepMu0AsMu,
+    /// Preparation only: the compression target's volume fraction multiplied by this factor
+    /// (the specimen, and so the shear, at nu x factor).
+    PrepNuScale(f64),
+    /// Preparation only: the random gas of stage (i) made at this volume fraction nu0.
+    PrepNu0(f64),
+    /// Preparation only: the relaxation's kinetic-energy threshold ignored (stage (iii) always
+    /// runs to max_relax_time).
+    PrepNoRelaxThreshold,
 }
 
 /// The restitution whose dashpot ([`granshear_scene::dashpot_for_restitution`]) on an oscillator
@@ -112,7 +122,23 @@ impl Injection {
                 sxz_sign: true,
                 ..scene.faults()
             }),
+            Injection::PrepMu0AsMu => scene.preparation.mu0 = scene.contact.mu,
+            Injection::PrepNuScale(f) => scene.preparation.nu *= f,
+            Injection::PrepNu0(v) => scene.preparation.nu0 = v,
+            Injection::PrepNoRelaxThreshold => scene.preparation.ke_threshold = 0.0,
         }
+    }
+
+    /// True for the errors of the preparation alone, which do not act on a shear of a stored
+    /// specimen (the paired transient and the trajectory layer shear without them).
+    pub fn preparation_only(&self) -> bool {
+        matches!(
+            self,
+            Injection::PrepMu0AsMu
+                | Injection::PrepNuScale(_)
+                | Injection::PrepNu0(_)
+                | Injection::PrepNoRelaxThreshold
+        )
     }
 
     pub fn describe(&self) -> String {
@@ -129,6 +155,10 @@ impl Injection {
             Injection::KtDefaultOneThird => "kt-default-1-3".into(),
             Injection::LeOffsetLate => "le-offset-late".into(),
             Injection::SxzSign => "sxz-sign".into(),
+            Injection::PrepMu0AsMu => "prep-mu0-as-mu".into(),
+            Injection::PrepNuScale(f) => format!("prep-nu-scale={f}"),
+            Injection::PrepNu0(v) => format!("prep-nu0={v}"),
+            Injection::PrepNoRelaxThreshold => "prep-no-relax-threshold".into(),
         }
     }
 }
@@ -136,7 +166,7 @@ impl Injection {
 impl FromStr for Injection {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let allowed = "allowed: kt-scale=F (F in (0, 10]), en=E (E in (0, 1]), mu=M (M in [0, 10]), no-tangent-projection, no-le-velocity-shift, wrong-meff, dashpot-wrong-mass, cap-spring-only, torque-j-sign, kt-default-1-3, le-offset-late, sxz-sign";
+        let allowed = "allowed: kt-scale=F (F in (0, 10]), en=E (E in (0, 1]), mu=M (M in [0, 10]), no-tangent-projection, no-le-velocity-shift, wrong-meff, dashpot-wrong-mass, cap-spring-only, torque-j-sign, kt-default-1-3, le-offset-late, sxz-sign; preparation only: prep-mu0-as-mu, prep-nu-scale=F (F in [0.9, 1.1]), prep-nu0=V (V in (0, 0.55]), prep-no-relax-threshold";
         let num = |v: &str| -> Result<f64, String> {
             v.parse::<f64>()
                 .map_err(|_| format!("--inject {s:?}: {v:?} is not a number; {allowed}"))
@@ -145,6 +175,8 @@ impl FromStr for Injection {
             Some(("kt-scale", v)) => Injection::KtScale(num(v)?),
             Some(("en", v)) => Injection::En(num(v)?),
             Some(("mu", v)) => Injection::Mu(num(v)?),
+            Some(("prep-nu-scale", v)) => Injection::PrepNuScale(num(v)?),
+            Some(("prep-nu0", v)) => Injection::PrepNu0(num(v)?),
             None if s == "no-tangent-projection" => Injection::NoTangentProjection,
             None if s == "no-le-velocity-shift" => Injection::NoLeVelocityShift,
             None if s == "wrong-meff" => Injection::WrongEffectiveMass,
@@ -154,12 +186,16 @@ impl FromStr for Injection {
             None if s == "kt-default-1-3" => Injection::KtDefaultOneThird,
             None if s == "le-offset-late" => Injection::LeOffsetLate,
             None if s == "sxz-sign" => Injection::SxzSign,
+            None if s == "prep-mu0-as-mu" => Injection::PrepMu0AsMu,
+            None if s == "prep-no-relax-threshold" => Injection::PrepNoRelaxThreshold,
             _ => return Err(format!("--inject {s:?} is unknown; {allowed}")),
         };
         let ok = match out {
             Injection::KtScale(f) => f > 0.0 && f <= 10.0,
             Injection::En(e) => e > 0.0 && e <= 1.0,
             Injection::Mu(m) => (0.0..=10.0).contains(&m),
+            Injection::PrepNuScale(f) => (0.9..=1.1).contains(&f),
+            Injection::PrepNu0(v) => v > 0.0 && v <= 0.55,
             _ => true,
         };
         if ok {

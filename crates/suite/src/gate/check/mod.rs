@@ -38,6 +38,12 @@
 //!    means unchanged to ~1e-10 %, while a change of the law moves them (docs/MUTANTS.md).
 //! 5. Stored peer ensembles (e.g. LAMMPS on the same specimens) are judged like 1 with the
 //!    comparator's margins, on the quantities both codes measure.
+//! 6. **Prepared state** ([`check_prepared`]): the specimens the current runs prepared (their
+//!    `specimen.json`) against the baseline's prepared states, the one layer besides 1 that
+//!    sees stages (i)-(iii): exact checks (the packing fraction reached is the scene's nu, the
+//!    stage (i) and (ii) durations are the baseline's, the relaxation ends by its
+//!    `ke_threshold` where the baseline's did) and, with the scene's `[scene.prepared]`
+//!    margins, TOST of Z0, p0* and the relaxation time on the seeds as in 1.
 //!
 //! A scene passes when every required verdict is "agree" (equivalence shown: "inconclusive"
 //! fails too, the burden of proof is on agreement) and the trajectory is reproduced.
@@ -66,6 +72,7 @@ mod accept;
 mod inject;
 mod judge;
 mod paired;
+mod prepared;
 mod render;
 mod trajectory;
 
@@ -73,6 +80,9 @@ pub use accept::{accept, Accepted};
 pub use inject::Injection;
 pub use judge::{ensemble_steady, judge_quantities};
 pub use paired::{check_paired, PairedResult, SpecimenChange};
+pub use prepared::{
+    check_prepared, current_prepared, judge_prepared, relaxed_by_threshold, PreparedResult,
+};
 pub use trajectory::{check_trajectory, check_trajectory_on};
 
 /// One code path the gate runs its scenes on: the SIMD level of the pair loop (0 scalar,
@@ -211,6 +221,10 @@ pub struct SceneReport {
     /// The paired transient (`[scene.paired]`), part of the statistical layer.
     #[serde(default)]
     pub paired: Option<PairedResult>,
+    /// The prepared-state layer: the current engine's prepared specimens against the
+    /// baseline's (absent in reports written before it, and when a run failed).
+    #[serde(default)]
+    pub prepared: Option<PreparedResult>,
     /// Current series byte-identical to the baseline (of `seeds.len()`).
     pub identical: usize,
     pub peers: Vec<PeerResult>,
@@ -371,10 +385,12 @@ fn judge_scene(
     let mut failures = Vec::new();
     let mut run_failures = Vec::new();
     let mut current = Vec::new();
+    let mut dirs = Vec::new();
     let mut identical = 0;
     for (k, r) in results.into_iter().enumerate() {
         match r {
             Ok(dir) => {
+                dirs.push((gs.seeds[k], dir.clone()));
                 let csv = dir.join("series.csv");
                 let bytes = std::fs::read(&csv).map_err(|e| io_err(&csv, e))?;
                 if p.granshear
@@ -397,6 +413,7 @@ fn judge_scene(
     let mut steady = Vec::new();
     let mut comparator = None;
     let mut comparator_error = None;
+    let mut prepared = None;
     if ok_runs {
         steady_check = ensemble_steady(&current, gs.steady_from);
         for c in &steady_check {
@@ -420,6 +437,14 @@ fn judge_scene(
             gs,
         );
         quantity_failures("vs baseline", &steady, &mut failures);
+        let pr = check_prepared(spec, gs, scene, base, &dirs)?;
+        failures.extend(
+            pr.exact_failures
+                .iter()
+                .map(|f| format!("prepared state: {f}")),
+        );
+        quantity_failures("prepared state", &pr.quantities, &mut failures);
+        prepared = Some(pr);
         let opts = CompareOptions {
             label_a: "current".into(),
             label_b: "baseline".into(),
@@ -449,8 +474,17 @@ fn judge_scene(
         .find(|(_, r)| r.seed == spec.file.trajectory.seed)
         .map(|(run, _)| run.samples.clone())
         .unwrap_or_default();
-    let trajectory =
-        check_trajectory_on(spec, scene, &base.dir, &base_traj, inject, None, threads)?;
+    // the stored specimens are sheared: an error of the preparation alone does not act there
+    let shear_inject = inject.filter(|i| !i.preparation_only());
+    let trajectory = check_trajectory_on(
+        spec,
+        scene,
+        &base.dir,
+        &base_traj,
+        shear_inject,
+        None,
+        threads,
+    )?;
     if !trajectory.pass {
         let worst = trajectory
             .quantities
@@ -470,7 +504,16 @@ fn judge_scene(
         .zip(&p.granshear.runs)
         .map(|(run, r)| (r.seed, run.samples.as_slice()))
         .collect();
-    let paired = check_paired(spec, gs, scene, &base.dir, &series, inject, None, threads)?;
+    let paired = check_paired(
+        spec,
+        gs,
+        scene,
+        &base.dir,
+        &series,
+        shear_inject,
+        None,
+        threads,
+    )?;
     if let Some(pr) = &paired {
         quantity_failures("paired transient", &pr.quantities, &mut failures);
         if let Some(e) = &pr.error {
@@ -525,6 +568,7 @@ fn judge_scene(
         comparator_error,
         trajectory: Some(trajectory),
         paired,
+        prepared,
         identical,
         peers,
         notes,

@@ -164,6 +164,23 @@ impl GateReport {
                     let _ = writeln!(s, "  paired transient: {e}");
                 }
             }
+            if let Some(pr) = &sc.prepared {
+                let _ = writeln!(
+                    s,
+                    "  prepared state: the {} specimens prepared now against the baseline's (from {}): {} of {} exact checks hold{}",
+                    pr.seeds.len(),
+                    pr.baseline_source,
+                    pr.exact_checks - pr.exact_failures.len(),
+                    pr.exact_checks,
+                    if pr.pass { "" } else { "; DIFFERS" }
+                );
+                for f in &pr.exact_failures {
+                    let _ = writeln!(s, "    {f}");
+                }
+                if !pr.quantities.is_empty() {
+                    quantity_rows(&mut s, "baseline", &pr.quantities);
+                }
+            }
             for p in &sc.peers {
                 let _ = writeln!(s, "  vs stored {} ensemble ({} runs):", p.code, p.runs);
                 quantity_rows(&mut s, &p.code, &p.steady);
