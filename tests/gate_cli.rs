@@ -82,6 +82,16 @@ fn gate_cli_exit_codes_accept_and_history() {
     assert_eq!(prov["granshear"]["why"], "first baseline of the test copy");
     assert_eq!(prov["seeds"], serde_json::json!([1, 2, 3, 4, 5]));
     assert_eq!(prov["granshear"]["runs"].as_array().unwrap().len(), 5);
+    // every run's prepared state, for the prepared-state layer, in a structured field
+    for r in prov["granshear"]["runs"].as_array().unwrap() {
+        let p = &r["prepared"];
+        assert!(p["z0"].as_f64().unwrap() > 0.0, "{r}");
+        assert_eq!(p["stage_times"].as_array().unwrap().len(), 3, "{r}");
+        assert!(
+            p["nu"].as_f64().is_some() && p["ke_final"].as_f64().is_some(),
+            "{r}"
+        );
+    }
     assert!(prov["granshear"]["git_commit"].as_str().unwrap().len() >= 7);
     // The build's provenance, embedded at build time, with the SIMD level the runs used.
     let build = &prov["granshear"]["build"];
@@ -117,6 +127,10 @@ fn gate_cli_exit_codes_accept_and_history() {
     );
     assert!(
         text.contains("scene gate_dense on scalar, 1 thread: PASS"),
+        "{text}"
+    );
+    assert!(
+        text.contains("prepared state: the 5 specimens prepared now against the baseline's (from PROVENANCE.json (5))"),
         "{text}"
     );
     if text.contains("on avx2, 1 thread") {

@@ -17,7 +17,13 @@
 //! 3. **short-horizon trajectory**: from the baseline's stored specimen, the first few hundred
 //!    steps must reproduce the baseline series to a relative tolerance far above round-off
 //!    growth and far below any first-order change of the force law;
-//! 4. stored **peer** ensembles, judged like 1.
+//! 4. stored **peer** ensembles, judged like 1;
+//! 5. the **paired transient**: the baseline's stored specimens of a few seeds re-sheared over a
+//!    short strain window, judged seed by seed (`[scene.paired]`);
+//! 6. the **prepared state**: the specimens the current engine prepares for every seed (stages
+//!    (i)-(iii), the one thing besides 1 that 3 and 5 do not see) against the baseline's: exact
+//!    checks (packing fraction reached, stage times, relaxation ended by its `ke_threshold`) and
+//!    TOST of Z0, p0* and the relaxation time with the scene's `[scene.prepared]` margins.
 //!
 //! Modules: [`spec`] (gate file), [`baseline`] (storage and provenance), [`check`] (running and
 //! judging), [`cli`] (command line). All compared quantities are dimensionless (scaled by d,
