@@ -3,7 +3,7 @@
 //! one thread they are the baselines' bits), and preparations with a preparation-only error
 //! fail: the shear's friction in stage (ii) of the gas (its relaxation time), a compression
 //! target 0.8 % low (the packing fraction, exactly), a relaxation that ignores its kinetic-energy
-//! threshold (the relaxation's end, exactly, and its time). Preparations only, no shear: about
+//! threshold (the relaxation's end in every seed). Preparations only, no shear: about
 //! 10 CPU-seconds.
 
 use granshear_compare::stats::Verdict;
@@ -98,9 +98,6 @@ fn the_dense_scene_passes_and_exact_checks_catch_a_wrong_target_and_an_ignored_t
         .iter()
         .all(|f| f.contains("packing fraction reached")));
     let r = layer(&g, 0, Some(Injection::PrepNoRelaxThreshold));
-    assert_eq!(r.exact_failures.len(), 8, "{r:?}");
-    assert!(r
-        .exact_failures
-        .iter()
-        .all(|f| f.contains("did not end by ke_threshold")));
+    assert_eq!(r.exact_failures.len(), 1, "{r:?}");
+    assert!(r.exact_failures[0].contains("did not end by ke_threshold in 8 of the 8 seeds"));
 }

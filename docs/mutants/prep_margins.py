@@ -91,6 +91,7 @@ def prepared(scene):
 
 
 # scene, seeds, quantities judged
+# (the dense relaxation time is printed for the record; it is not judged: docs/MUTANTS.md)
 SCENES = [("gate_dense", 8, ["z0", "p0", "relax_time"]), ("gate_gas", 16, ["relax_time"])]
 print("| scene | quantity | seeds (df) | mean | sd per seed | sd upper 95 % | r(0.1 %) | design margin (rel) | predicted alarm at it: Welch, paired (point sd; upper sd) |")
 print("|---|---|---|---|---|---|---|---|---|")

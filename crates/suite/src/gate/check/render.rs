@@ -177,6 +177,9 @@ impl GateReport {
                 for f in &pr.exact_failures {
                     let _ = writeln!(s, "    {f}");
                 }
+                for n in &pr.notes {
+                    let _ = writeln!(s, "    note: {n}");
+                }
                 if !pr.quantities.is_empty() {
                     quantity_rows(&mut s, "baseline", &pr.quantities);
                 }
