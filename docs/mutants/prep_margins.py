@@ -16,7 +16,13 @@ energy every 50 steps).
 Also printed: the structural facts the layer checks exactly (every baseline relaxation ended by
 its ke_threshold before max_relax_time; stages (i) and (ii) last the same in every seed).
 
-Usage: docs/mutants/prep_margins.py [REPO_ROOT] (prints a markdown table)."""
+With --estimate, instead: the design margins of the dense Z0 and p0* at m = 8, 16, 32, 64 seeds
+(the baselines' point sd taken as known, its upper bound as if estimated from m seeds) and the
+share of 20000 simulated seed-paired comparisons, paired differences of sd sqrt 2 x sd, that do
+not "agree" under a shift of +2.7 % (Z0) and +28 % (p0*), the median shifts of `prep-nu0=0.45`
+in the fifth measurement (an estimate of the catch rate, not a measurement).
+
+Usage: docs/mutants/prep_margins.py [REPO_ROOT] [--estimate] (prints a markdown table)."""
 import glob
 import json
 import math
@@ -26,7 +32,9 @@ import sys
 
 import numpy as np
 
-ROOT = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "../..")
+ARGS = [a for a in sys.argv[1:] if a != "--estimate"]
+ESTIMATE = "--estimate" in sys.argv[1:]
+ROOT = ARGS[0] if ARGS else os.path.join(os.path.dirname(__file__), "../..")
 ALPHA = 0.05
 N = 400_000
 NOTE = re.compile(r"prepared in .*: Z0 = (\S+), p0\* = (\S+), stage times t\* = \[(.*)\]")
@@ -91,6 +99,28 @@ def prepared(scene):
 
 
 # scene, seeds, quantities judged
+if ESTIMATE:
+    N = 100_000
+    runs = prepared("gate_dense")
+    grid = np.arange(0.3, 6, 0.01)
+    print("| seeds m | r(0.1 %) | sd upper bound / sd | Z0: margin, caught | p0*: margin, caught |")
+    print("|---|---|---|---|---|")
+    for m in (8, 16, 32, 64):
+        welch, paired = draws(m, False, 1), draws(m, True, 2)
+        r = next(x for x in grid if alarm(welch, x) <= 1e-3 and alarm(paired, x) <= 1e-3)
+        up = math.sqrt((m - 1) / chi2_lower(m - 1))
+        rng = np.random.default_rng(3)
+        cells = []
+        for q, delta in (("z0", 2.7), ("p0", 28.0)):
+            v = np.array([x[q] for x in runs])
+            sd = 100 * float(v.std(ddof=1)) / abs(float(v.mean()))
+            margin = r * up * sd
+            d = rng.standard_normal((20000, m)) * math.sqrt(2) * sd + delta
+            hi = np.abs(d.mean(1)) + tq(np.full(20000, m - 1.0)) * d.std(1, ddof=1) / math.sqrt(m)
+            cells.append(f"{margin:.2f} %, {100 * np.mean(hi >= margin):.0f} %")
+        print(f"| {m} | {r:.2f} | {up:.2f} | {cells[0]} | {cells[1]} |")
+    sys.exit(0)
+
 # (the dense relaxation time is printed for the record; it is not judged: docs/MUTANTS.md)
 SCENES = [("gate_dense", 8, ["z0", "p0", "relax_time"]), ("gate_gas", 16, ["relax_time"])]
 print("| scene | quantity | seeds (df) | mean | sd per seed | sd upper 95 % | r(0.1 %) | design margin (rel) | predicted alarm at it: Welch, paired (point sd; upper sd) |")
