@@ -22,8 +22,9 @@
 //!    short strain window, judged seed by seed (`[scene.paired]`);
 //! 6. the **prepared state**: the specimens the current engine prepares for every seed (stages
 //!    (i)-(iii), the one thing besides 1 that 3 and 5 do not see) against the baseline's: exact
-//!    checks (packing fraction reached, stage times, relaxation ended by its `ke_threshold`) and
-//!    TOST of Z0, p0* and the relaxation time with the scene's `[scene.prepared]` margins.
+//!    checks (packing fraction reached, stage times, relaxation ended by its `ke_threshold` in
+//!    most seeds) and TOST of Z0, p0* or the relaxation time with the scene's
+//!    `[scene.prepared]` margins.
 //!
 //! Modules: [`spec`] (gate file), [`baseline`] (storage and provenance), [`check`] (running and
 //! judging), [`cli`] (command line). All compared quantities are dimensionless (scaled by d,

@@ -42,8 +42,9 @@
 //!    `specimen.json`) against the baseline's prepared states, the one layer besides 1 that
 //!    sees stages (i)-(iii): exact checks (the packing fraction reached is the scene's nu, the
 //!    stage (i) and (ii) durations are the baseline's, the relaxation ends by its
-//!    `ke_threshold` where the baseline's did) and, with the scene's `[scene.prepared]`
-//!    margins, TOST of Z0, p0* and the relaxation time on the seeds as in 1.
+//!    `ke_threshold` in more than half the seeds whose baseline relaxation did) and, with the
+//!    scene's `[scene.prepared]` margins, TOST of Z0, p0* or the relaxation time on the seeds
+//!    as in 1.
 //!
 //! A scene passes when every required verdict is "agree" (equivalence shown: "inconclusive"
 //! fails too, the burden of proof is on agreement) and the trajectory is reproduced.
