@@ -11,7 +11,7 @@
 //! * **inconclusive**: otherwise (the data cannot tell; more samples or seeds are needed).
 
 use serde::{Deserialize, Serialize};
-use statrs::distribution::{ContinuousCDF, StudentsT};
+use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
 
 /// A mean with its autocorrelation-aware standard error and degrees of freedom.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -82,17 +82,34 @@ pub fn welch_df(a: &MeanEstimate, b: &MeanEstimate) -> f64 {
     }
 }
 
-/// Student-t quantile with `df` degrees of freedom (normal limit for huge df).
+/// Above this many degrees of freedom the t distribution is taken as the normal one: the
+/// quantiles differ by less than 2e-5 relative there, and statrs's t inverse is wrong from about
+/// 2e6 degrees of freedom on (0.95 quantile 1.624 at 5e6, 1.386 at 1e7) and does not return at
+/// 2e7 (`tests::huge_degrees_of_freedom_are_the_normal_limit`).
+const NORMAL_DF: f64 = 1e5;
+
+/// Student-t quantile with `df` degrees of freedom (at least 1; the normal quantile above
+/// [`NORMAL_DF`] and for infinite df).
 pub fn t_quantile(p: f64, df: f64) -> f64 {
-    let df = if df.is_finite() { df.max(1.0) } else { 1e9 };
-    StudentsT::new(0.0, 1.0, df)
+    if df.is_nan() {
+        return f64::NAN;
+    }
+    if df > NORMAL_DF {
+        return Normal::standard().inverse_cdf(p);
+    }
+    StudentsT::new(0.0, 1.0, df.max(1.0))
         .map(|t| t.inverse_cdf(p))
         .unwrap_or(f64::NAN)
 }
 
 fn t_cdf(x: f64, df: f64) -> f64 {
-    let df = if df.is_finite() { df.max(1.0) } else { 1e9 };
-    StudentsT::new(0.0, 1.0, df)
+    if df.is_nan() {
+        return f64::NAN;
+    }
+    if df > NORMAL_DF {
+        return Normal::standard().cdf(x);
+    }
+    StudentsT::new(0.0, 1.0, df.max(1.0))
         .map(|t| t.cdf(x))
         .unwrap_or(f64::NAN)
 }
@@ -134,4 +151,24 @@ pub fn tost_diff(diff: f64, se: f64, df: f64, margin: f64, alpha: f64) -> Equiva
 pub fn tost(a: &MeanEstimate, b: &MeanEstimate, margin: f64, alpha: f64) -> Equivalence {
     let se = (a.se * a.se + b.se * b.se).sqrt();
     tost_diff(a.mean - b.mean, se, welch_df(a, b), margin, alpha)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn huge_degrees_of_freedom_are_the_normal_limit() {
+        let z = 1.6448536269514722;
+        for df in [1e5 + 1.0, 2e6, 1e7, 2e7, 1e9, f64::INFINITY] {
+            let q = t_quantile(0.95, df);
+            assert!((q - z).abs() < 1e-9, "df {df}: {q}");
+            assert!((t_cdf(z, df) - 0.95).abs() < 1e-9, "df {df}");
+        }
+        // below the switch, statrs's t (which differs from the normal by < 2e-5 at 1e5)
+        let q = t_quantile(0.95, 1e5);
+        assert!((q - z).abs() < 2e-5 * z && q > z, "df 1e5: {q}");
+        assert!((t_quantile(0.95, 2.0) - 2.919985580355516).abs() < 1e-9);
+        assert!(t_quantile(0.95, f64::NAN).is_nan());
+    }
 }
