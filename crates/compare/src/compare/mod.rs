@@ -15,13 +15,8 @@
 //!    **solidification onset** is the strain where the window-mean Z first crosses Z_c from
 //!    below, interpolated between window centres; its standard uncertainty is half the strain
 //!    between the first crossings of Z_c by (window mean + window sd) and (window mean - window
-//!    sd), combined in quadrature with the window quantisation w/sqrt(12). Per side the mean of
-//!    the runs' onsets, the seed the unit as for the steady means (step 3): the between-run
-//!    spread / sqrt(runs) with runs - 1 degrees of freedom when it is larger than the runs' own
-//!    uncertainties. Two sides of the same >= 3 seeds are judged on the per-seed differences
-//!    (paired, as in step 4), independent ones by Welch; one run per side shows nothing of the
-//!    specimen-to-specimen spread of a transient, so its onset is INCONCLUSIVE
-//!    (`tests/onset_coverage.rs` measures the interval's coverage).
+//!    sd), combined in quadrature with the window quantisation w/sqrt(12) (and with the seed
+//!    spread for ensembles).
 //!    Informational **events** ([`EventResult`]): the strain where window sigma_p/p first falls
 //!    below the fluid/solid threshold (`onset.fluid_rel_sigma_p`), compared like the onset.
 //! 3. **Steady state**: where it starts is [`SteadyStart`]: by default (`per-run`) each run from
@@ -216,13 +211,7 @@ pub struct OnsetSide {
     pub strain: Option<f64>,
     /// Its standard uncertainty.
     pub se: Option<f64>,
-    /// Degrees of freedom of `se` (runs - 1 when the between-run spread set it).
-    #[serde(default)]
-    pub df: Option<f64>,
     pub per_run: Vec<Option<f64>>,
-    /// Each crossing run's own standard uncertainty, in run order.
-    #[serde(default)]
-    pub per_run_se: Vec<Option<f64>>,
 }
 
 /// Solidification-onset comparison.
@@ -561,11 +550,11 @@ pub fn compare_runs(
     let zc = opts.zc.unwrap_or(tol.onset.zc);
     let oa = onset_side(a, zc, grid);
     let ob = onset_side(b, zc, grid);
-    let onset = judge_onset(oa, ob, pairs.as_deref(), zc, tol, lo, hi, w);
+    let onset = judge_onset(oa, ob, zc, tol, lo, hi, w);
     let thr = tol.onset.fluid_rel_sigma_p;
     let da = event_side(a, -thr, grid, &|r: &Run| neg_rel_sigma_p(r, grid));
     let db = event_side(b, -thr, grid, &|r: &Run| neg_rel_sigma_p(r, grid));
-    let d = judge_onset(da, db, pairs.as_deref(), -thr, tol, lo, hi, w);
+    let d = judge_onset(da, db, -thr, tol, lo, hi, w);
     let events = vec![EventResult {
         name: "p_fluctuation_drop".into(),
         level: thr,

@@ -81,64 +81,30 @@ pub(super) fn event_side(
     } else {
         OnsetState::Mixed
     };
-    // the side as the steady means are combined: the seed is the unit (between-run spread with
-    // runs - 1 degrees of freedom when it is larger than the runs' own uncertainties)
-    let (strain, se, df) = if state == OnsetState::Crosses {
-        let s = combine(&onset_estimates(&xs_u));
-        (Some(s.mean), Some(s.se), Some(s.df))
+    let (strain, se) = if state == OnsetState::Crosses {
+        let m = xs_u.len() as f64;
+        let mean = xs_u.iter().map(|p| p.0).sum::<f64>() / m;
+        let within = xs_u.iter().map(|p| p.1 * p.1).sum::<f64>() / m;
+        let between = if xs_u.len() > 1 {
+            xs_u.iter().map(|p| (p.0 - mean).powi(2)).sum::<f64>() / (m - 1.0)
+        } else {
+            0.0
+        };
+        (Some(mean), Some(((within + between) / m).sqrt()))
     } else {
-        (None, None, None)
+        (None, None)
     };
     OnsetSide {
         state,
         strain,
         se,
-        df,
         per_run,
-        per_run_se: per_run_se_of(&states, &xs_u),
     }
 }
 
-/// Each crossing run's onset as a per-run estimate: the crossing strain with its standard
-/// uncertainty, whose degrees of freedom are not estimated (taken as very large, the normal
-/// limit), so that only the between-run spread brings a t quantile.
-fn onset_estimates(xs_u: &[(f64, f64)]) -> Vec<RunEst> {
-    xs_u.iter()
-        .map(|&(x, u)| RunEst {
-            est: MeanEstimate {
-                mean: x,
-                se: u,
-                df: 1e6,
-                sd: 0.0,
-            },
-            n: 1,
-            ess: 1.0,
-            plateau: true,
-        })
-        .collect()
-}
-
-/// The per-run uncertainties in run order (None for runs that do not cross).
-fn per_run_se_of(states: &[OnsetState], xs_u: &[(f64, f64)]) -> Vec<Option<f64>> {
-    let mut it = xs_u.iter();
-    states
-        .iter()
-        .map(|&s| {
-            if s == OnsetState::Crosses {
-                it.next().map(|p| p.1)
-            } else {
-                None
-            }
-        })
-        .collect()
-}
-
-/// Decide the onsets of two sides (`pairs`: the runs paired by seed, [`seed_pairs`]).
-#[allow(clippy::too_many_arguments)] // the two sides, their pairing, the level and the grid
 pub(super) fn judge_onset(
     a: OnsetSide,
     b: OnsetSide,
-    pairs: Option<&[(usize, usize)]>,
     zc: f64,
     tol: &Tolerances,
     lo: f64,
@@ -154,40 +120,15 @@ pub(super) fn judge_onset(
             "the runs of one side disagree on whether Z crosses Zc".to_string(),
         ),
         (Crosses, Crosses) => {
-            let per = |side: &OnsetSide| -> Option<Vec<(f64, f64)>> {
-                side.per_run
-                    .iter()
-                    .zip(&side.per_run_se)
-                    .map(|(x, u)| Some(((*x)?, (*u)?)))
-                    .collect()
-            };
-            let (ra, rb) = (per(&a), per(&b));
-            match (pairs, ra, rb) {
-                // the same specimens on both sides: the per-seed differences, as the steady means
-                (Some(p), Some(ra), Some(rb)) => {
-                    let d = paired_diff(&onset_estimates(&ra), &onset_estimates(&rb), p);
-                    let e = tost_diff(d.diff, d.se, d.df, margin, tol.alpha);
-                    equivalence = Some(e);
-                    (e.verdict, format!("paired by seed over {} specimens", d.pairs))
-                }
-                // independent specimens: a run's own crossing uncertainty does not hold the
-                // specimen-to-specimen spread of a transient, so each side needs two runs
-                _ if a.per_run.len() < 2 || b.per_run.len() < 2 => (
-                    Verdict::Inconclusive,
-                    "an onset from one run per side does not show the specimens' spread: at least 2 seeds per side, or the same >= 3 seeds on both".to_string(),
-                ),
-                _ => {
-                    let est = |s: &OnsetSide| MeanEstimate {
-                        mean: s.strain.unwrap_or(f64::NAN),
-                        se: s.se.unwrap_or(f64::NAN),
-                        df: s.df.unwrap_or(f64::NAN),
-                        sd: 0.0,
-                    };
-                    let e = tost(&est(&a), &est(&b), margin, tol.alpha);
-                    equivalence = Some(e);
-                    (e.verdict, String::new())
-                }
-            }
+            let (xa, ua, xb, ub) = (
+                a.strain.unwrap_or(f64::NAN),
+                a.se.unwrap_or(f64::NAN),
+                b.strain.unwrap_or(f64::NAN),
+                b.se.unwrap_or(f64::NAN),
+            );
+            let e = tost_diff(xa - xb, (ua * ua + ub * ub).sqrt(), 1e6, margin, tol.alpha);
+            equivalence = Some(e);
+            (e.verdict, String::new())
         }
         (Never, Never) => (
             Verdict::Agree,
