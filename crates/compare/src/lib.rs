@@ -12,8 +12,8 @@ pub mod stats;
 pub mod tolerances;
 
 pub use compare::{
-    agreement_study, compare_runs, seed_pairs, AgreementStudy, CompareOptions, Comparison,
-    SteadyStart,
+    agreement_study, compare_runs, pairs_by_seed, seed_pairs, AgreementStudy, CompareOptions,
+    Comparison, SteadyStart,
 };
 pub use critical::{
     critical_difference, critical_point, CriticalDifference, CriticalReference, CriticalResult,

@@ -20,17 +20,24 @@ pub struct Steady {
     pub n: usize,
 }
 
+/// The finite values of `q` over the samples with strain >= `steady_from` x the last sample's
+/// strain (None without samples).
+fn steady_values(samples: &[Sample], q: Quantity, steady_from: f64) -> Option<Vec<f64>> {
+    let from = steady_from * samples.last()?.strain;
+    Some(
+        samples
+            .iter()
+            .filter(|s| s.strain >= from)
+            .map(|s| q.of(s))
+            .filter(|v| v.is_finite())
+            .collect(),
+    )
+}
+
 /// Mean of `q` over samples with strain >= `steady_from` x the last sample's strain. None when
 /// fewer than 2 finite values are there (quantity not measured, or run too short).
 pub fn steady(samples: &[Sample], q: Quantity, steady_from: f64) -> Option<Steady> {
-    let last = samples.last()?.strain;
-    let from = steady_from * last;
-    let xs: Vec<f64> = samples
-        .iter()
-        .filter(|s| s.strain >= from)
-        .map(|s| q.of(s))
-        .filter(|v| v.is_finite())
-        .collect();
+    let xs = steady_values(samples, q, steady_from)?;
     let est = mean_estimate(&xs)?;
     let half = t_quantile(0.975, est.df) * est.se;
     Some(Steady {
@@ -71,13 +78,7 @@ pub fn over_seeds(runs: &[&[Sample]], q: Quantity, steady_from: f64) -> Option<S
     let mut n = 0;
     let mut single = None;
     for samples in runs {
-        let from = steady_from * samples.last()?.strain;
-        let xs: Vec<f64> = samples
-            .iter()
-            .filter(|s| s.strain >= from)
-            .map(|s| q.of(s))
-            .filter(|v| v.is_finite())
-            .collect();
+        let xs = steady_values(samples, q, steady_from)?;
         let b = block_average(&xs)?;
         n += xs.len();
         means.push(b.mean);

@@ -69,8 +69,8 @@ mod transient;
 
 use align::*;
 use onset::*;
-pub use steady::seed_pairs;
 use steady::*;
+pub use steady::{pairs_by_seed, seed_pairs};
 use transient::*;
 
 /// Where the steady state starts (see the module docs, step 3).

@@ -260,16 +260,21 @@ pub(super) struct PairedDiff {
 /// Pairs (index in A, index in B) by seed (run.json `seed`) when both sides hold the same >= 3
 /// distinct seeds; None otherwise.
 pub fn seed_pairs(a: &[Run], b: &[Run]) -> Option<Vec<(usize, usize)>> {
-    if a.len() != b.len() || a.len() < 3 {
-        return None;
-    }
     let seeds = |runs: &[Run]| -> Option<Vec<u64>> {
         runs.iter()
             .map(|r| r.meta.as_ref().map(|m| m.seed))
             .collect()
     };
-    let (sa, sb) = (seeds(a)?, seeds(b)?);
-    let mut u = sa.clone();
+    pairs_by_seed(&seeds(a)?, &seeds(b)?)
+}
+
+/// [`seed_pairs`] on the seeds themselves: (index in A, index in B) of each seed when both
+/// sides hold the same >= 3 distinct seeds; None otherwise.
+pub fn pairs_by_seed(sa: &[u64], sb: &[u64]) -> Option<Vec<(usize, usize)>> {
+    if sa.len() != sb.len() || sa.len() < 3 {
+        return None;
+    }
+    let mut u = sa.to_vec();
     u.sort_unstable();
     u.dedup();
     if u.len() != sa.len() {

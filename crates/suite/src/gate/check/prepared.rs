@@ -187,21 +187,10 @@ pub fn judge_prepared(
 }
 
 /// Index pairs (current, base) of the same seed, when both sides hold the same >= 3 distinct
-/// seeds.
+/// seeds (the comparator's rule, [`granshear_compare::pairs_by_seed`]).
 fn seed_pairs(a: &[PreparedState], b: &[PreparedState]) -> Option<Vec<(usize, usize)>> {
-    if a.len() != b.len() || a.len() < 3 {
-        return None;
-    }
-    let mut u: Vec<u64> = a.iter().map(|p| p.seed).collect();
-    u.sort_unstable();
-    u.dedup();
-    if u.len() != a.len() {
-        return None;
-    }
-    a.iter()
-        .enumerate()
-        .map(|(i, p)| b.iter().position(|q| q.seed == p.seed).map(|j| (i, j)))
-        .collect()
+    let seeds = |s: &[PreparedState]| s.iter().map(|p| p.seed).collect::<Vec<_>>();
+    granshear_compare::pairs_by_seed(&seeds(a), &seeds(b))
 }
 
 /// The prepared state of each current run directory (its `specimen.json`, which `granshear
