@@ -23,52 +23,7 @@ import sys
 import numpy as np
 
 ROOT = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "../..")
-ALPHA = 0.05
-N = 400_000
-
-
-def t_quantile_table():
-    x = np.linspace(0, 60, 600001)
-    dfs = np.arange(1, 100.01, 0.25)
-    out = []
-    for df in dfs:
-        c = math.exp(math.lgamma((df + 1) / 2) - math.lgamma(df / 2)) / math.sqrt(df * math.pi)
-        pdf = c * (1 + x * x / df) ** (-(df + 1) / 2)
-        cdf = 0.5 + np.concatenate([[0], np.cumsum((pdf[1:] + pdf[:-1]) / 2 * np.diff(x))])
-        out.append(float(np.interp(1 - ALPHA, cdf, x)))
-    return dfs, np.array(out)
-
-
-DFS, TQ = t_quantile_table()
-
-
-def tq(df):
-    return np.interp(np.minimum(df, DFS[-1]), DFS, TQ)
-
-
-def draws(m, paired, seed):
-    """(|diff| + t se) / sd of N simulated null comparisons of two m-seed ensembles."""
-    rng = np.random.default_rng(seed)
-    if paired:
-        d = rng.standard_normal((N, m)) * math.sqrt(2)
-        diff, se, df = d.mean(1), d.std(1, ddof=1) / math.sqrt(m), np.full(N, m - 1.0)
-    else:
-        a, b = rng.standard_normal((N, m)), rng.standard_normal((N, m))
-        va, vb = a.var(1, ddof=1) / m, b.var(1, ddof=1) / m
-        diff, se = a.mean(1) - b.mean(1), np.sqrt(va + vb)
-        df = (va + vb) ** 2 / (va * va / (m - 1) + vb * vb / (m - 1))
-    return np.sort(np.abs(diff) + tq(df) * se)
-
-
-def alarm(stat, r):
-    """Share of draws whose 90 % interval is not inside (-r, r): not "agree"."""
-    return 1 - np.searchsorted(stat, r, side="left") / len(stat)
-
-
-def chi2_lower(df, z=1.6448536):
-    """0.05 quantile of chi-square (Wilson-Hilferty)."""
-    h = 2 / (9 * df)
-    return df * (1 - h - z * math.sqrt(h)) ** 3
+from gate_stats import alarm, chi2_lower, draws  # noqa: E402
 
 
 def seed_means(scene, code, lo, q):

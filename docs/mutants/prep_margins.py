@@ -35,50 +35,11 @@ import numpy as np
 ARGS = [a for a in sys.argv[1:] if a != "--estimate"]
 ESTIMATE = "--estimate" in sys.argv[1:]
 ROOT = ARGS[0] if ARGS else os.path.join(os.path.dirname(__file__), "../..")
-ALPHA = 0.05
-N = 400_000
 NOTE = re.compile(r"prepared in .*: Z0 = (\S+), p0\* = (\S+), stage times t\* = \[(.*)\]")
 
 
-def t_quantile_table():
-    x = np.linspace(0, 60, 600001)
-    dfs = np.arange(1, 100.01, 0.25)
-    out = []
-    for df in dfs:
-        c = math.exp(math.lgamma((df + 1) / 2) - math.lgamma(df / 2)) / math.sqrt(df * math.pi)
-        pdf = c * (1 + x * x / df) ** (-(df + 1) / 2)
-        cdf = 0.5 + np.concatenate([[0], np.cumsum((pdf[1:] + pdf[:-1]) / 2 * np.diff(x))])
-        out.append(float(np.interp(1 - ALPHA, cdf, x)))
-    return dfs, np.array(out)
-
-
-DFS, TQ = t_quantile_table()
-
-
-def tq(df):
-    return np.interp(np.minimum(df, DFS[-1]), DFS, TQ)
-
-
-def draws(m, paired, seed):
-    rng = np.random.default_rng(seed)
-    if paired:
-        d = rng.standard_normal((N, m)) * math.sqrt(2)
-        diff, se, df = d.mean(1), d.std(1, ddof=1) / math.sqrt(m), np.full(N, m - 1.0)
-    else:
-        a, b = rng.standard_normal((N, m)), rng.standard_normal((N, m))
-        va, vb = a.var(1, ddof=1) / m, b.var(1, ddof=1) / m
-        diff, se = a.mean(1) - b.mean(1), np.sqrt(va + vb)
-        df = (va + vb) ** 2 / (va * va / (m - 1) + vb * vb / (m - 1))
-    return np.sort(np.abs(diff) + tq(df) * se)
-
-
-def alarm(stat, r):
-    return 1 - np.searchsorted(stat, r, side="left") / len(stat)
-
-
-def chi2_lower(df, z=1.6448536):
-    h = 2 / (9 * df)
-    return df * (1 - h - z * math.sqrt(h)) ** 3
+import gate_stats  # noqa: E402
+from gate_stats import alarm, chi2_lower, draws, tq  # noqa: E402
 
 
 def sig2(x):
@@ -100,7 +61,7 @@ def prepared(scene):
 
 # scene, seeds, quantities judged
 if ESTIMATE:
-    N = 100_000
+    gate_stats.N = 100_000  # fewer null draws for the estimate
     runs = prepared("gate_dense")
     grid = np.arange(0.3, 6, 0.01)
     print("| seeds m | r(0.1 %) | sd upper bound / sd | Z0: margin, caught | p0*: margin, caught |")

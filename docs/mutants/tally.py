@@ -14,26 +14,9 @@ import json
 import math
 import sys
 from collections import Counter, defaultdict
-from math import comb
 
 
-def binom_cdf(k, n, p):
-    return sum(comb(n, i) * p**i * (1 - p) ** (n - i) for i in range(k + 1))
-
-
-def clopper_pearson(k, n, alpha=0.05):
-    """Exact two-sided interval for a binomial proportion k/n, by bisection on the CDF."""
-
-    def solve(f):
-        lo, hi = 0.0, 1.0
-        for _ in range(100):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if f(mid) else (lo, mid)
-        return 0.5 * (lo + hi)
-
-    lower = 0.0 if k == 0 else solve(lambda p: 1 - binom_cdf(k - 1, n, p) < alpha / 2)
-    upper = 1.0 if k == n else solve(lambda p: binom_cdf(k, n, p) > alpha / 2)
-    return lower, upper
+from gate_stats import clopper_pearson  # noqa: E402
 
 
 def rate(k, n):
