@@ -3,6 +3,7 @@
 //! mean (sd ~0.25 in Z near nu_c, smaller away from it), on top of AR(1) noise within each run.
 //! Each replicate is built from its own seeds, so the figures printed (eprintln) are
 //! deterministic.
+mod common;
 
 use granshear_compare::critical::{BootstrapKind, CheckStatus, CrossingMethod, EstimatorSettings};
 use granshear_compare::critical_model::{CellTruth, ModelTruth};
@@ -13,36 +14,11 @@ use granshear_compare::stats::{
 use granshear_compare::{
     compare_runs, critical_point, CompareOptions, CriticalReference, Tolerances, Verdict,
 };
-use granshear_series::{Run, RunMeta, Sample, FORMAT_VERSION};
+use granshear_series::{Run, RunMeta, Sample};
 use std::path::PathBuf;
 
 fn meta(seed: u64, nu: f64, rate: f64) -> RunMeta {
-    RunMeta {
-        format_version: FORMAT_VERSION,
-        code: "synthetic".into(),
-        code_version: "synthetic".into(),
-        git_commit: "unknown".into(),
-        scene_name: "synthetic".into(),
-        scene_hash: "h".into(),
-        scene: serde_json::json!({
-            "preparation": {"nu": nu},
-            "shear": {"rate": rate, "window": 0.01},
-            "contact": {"mu": 0.3},
-        }),
-        driver: "lees-edwards".into(),
-        seed,
-        dt: 0.02,
-        threads: 1,
-        particles: 1000,
-        steps: 0,
-        wall_time_s: 0.0,
-        shear_wall_time_s: 0.0,
-        steps_per_s: 0.0,
-        particle_steps_per_s: 0.0,
-        complete: true,
-        notes: vec![],
-        build: None,
-    }
+    common::meta("synthetic", seed, common::scene(nu, rate, 0.3))
 }
 
 /// A synthetic critical sweep. Steady Z of rate k at nu: `truth(k, nu)`; every run adds its

@@ -8,10 +8,11 @@
 //! side 0.220, 3 seeds 0.818, 10 seeds 0.868 unpaired; 1.000 with both sides on the same
 //! specimens (the onset is not paired by seed, so the shared specimen spread stays in the
 //! interval). The study measures; it asserts nothing about the design.
+mod common;
 
 use granshear_compare::stats::synth::{ar1, normal};
 use granshear_compare::{compare_runs, CompareOptions, Tolerances};
-use granshear_series::{Run, RunMeta, Sample, FORMAT_VERSION};
+use granshear_series::{Run, Sample};
 use std::path::PathBuf;
 
 fn run(seed: u64, g0: f64, noise: u64) -> Run {
@@ -35,28 +36,7 @@ fn run(seed: u64, g0: f64, noise: u64) -> Run {
             }
         })
         .collect();
-    let meta = RunMeta {
-        format_version: FORMAT_VERSION,
-        code: "s".into(),
-        code_version: "s".into(),
-        git_commit: "u".into(),
-        scene_name: "s".into(),
-        scene_hash: "h".into(),
-        scene: serde_json::json!({}),
-        driver: "lees-edwards".into(),
-        seed,
-        dt: 0.02,
-        threads: 1,
-        particles: 1000,
-        steps: 0,
-        wall_time_s: 0.0,
-        shear_wall_time_s: 0.0,
-        steps_per_s: 0.0,
-        particle_steps_per_s: 0.0,
-        complete: true,
-        notes: vec![],
-        build: None,
-    };
+    let meta = common::meta("s", seed, serde_json::json!({}));
     Run {
         dir: PathBuf::from(format!("p/{seed}-{noise}")),
         samples,

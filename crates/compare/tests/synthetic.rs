@@ -2,6 +2,7 @@
 //! same-process pairs agree, known shifts of the steady means or of the solidification onset are
 //! caught, the false-alarm share and the power are measured over many independent pairs, and a
 //! sweep built with a known crossing returns it.
+mod common;
 
 use granshear_compare::critical::CheckStatus;
 use granshear_compare::stats::synth::ar1;
@@ -10,36 +11,11 @@ use granshear_compare::{
     agreement_study, compare_runs, critical_point, CompareOptions, CriticalReference, SteadyStart,
     Tolerances, Verdict,
 };
-use granshear_series::{Run, RunMeta, Sample, FORMAT_VERSION};
+use granshear_series::{Run, RunMeta, Sample};
 use std::path::PathBuf;
 
 fn meta(code: &str, seed: u64, nu: f64, rate: f64, mu: f64) -> RunMeta {
-    RunMeta {
-        format_version: FORMAT_VERSION,
-        code: code.into(),
-        code_version: "synthetic".into(),
-        git_commit: "unknown".into(),
-        scene_name: "synthetic".into(),
-        scene_hash: "h".into(),
-        scene: serde_json::json!({
-            "preparation": {"nu": nu},
-            "shear": {"rate": rate, "window": 0.01},
-            "contact": {"mu": mu},
-        }),
-        driver: "lees-edwards".into(),
-        seed,
-        dt: 0.02,
-        threads: 1,
-        particles: 1000,
-        steps: 0,
-        wall_time_s: 0.0,
-        shear_wall_time_s: 0.0,
-        steps_per_s: 0.0,
-        particle_steps_per_s: 0.0,
-        complete: true,
-        notes: vec![],
-        build: None,
-    }
+    common::meta(code, seed, common::scene(nu, rate, mu))
 }
 
 /// A shear run: Z relaxes from `z0` to `z_ss` with strain constant `g0` (crossing 4.6 on the way
